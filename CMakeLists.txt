@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+project(grainflow VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Header-only policy-based 2D DEM for granular silo discharge")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+
+# ---- the library: headers only ------------------------------------------------
+add_library(grainflow INTERFACE)
+add_library(grainflow::grainflow ALIAS grainflow)
+target_include_directories(grainflow INTERFACE
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(grainflow INTERFACE cxx_std_20)
+target_link_libraries(grainflow INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+install(TARGETS grainflow EXPORT grainflowTargets)
+install(DIRECTORY include/grainflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT grainflowTargets NAMESPACE grainflow:: FILE grainflowTargets.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
+configure_package_config_file(cmake/grainflowConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/grainflowConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/grainflowConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/grainflowConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/grainflowConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grainflow)
+
+# ---- the project's own targets (not built when used via add_subdirectory) -----
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+    set(grainflow_top_level ON)
+else()
+    set(grainflow_top_level OFF)
+endif()
+option(GRAINFLOW_BUILD_TESTS "Build the tests" ${grainflow_top_level})
+option(GRAINFLOW_BUILD_EXAMPLES "Build the examples" ${grainflow_top_level})
+option(GRAINFLOW_BUILD_BENCHMARKS "Build the benchmarks" ${grainflow_top_level})
+option(GRAINFLOW_NATIVE "Compile the project's own programs for this CPU (-march=native)" ON)
+option(GRAINFLOW_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+# Flags of the project's own targets only: warnings as errors; no errno from
+# sqrt so that the pair kernel vectorises; no FMA contraction so that two code
+# paths of one build give the same bits (Disc vs Mixture, 1 vs 2 threads).
+add_library(grainflow_project_options INTERFACE)
+target_compile_options(grainflow_project_options INTERFACE
+    -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Werror
+    -fno-math-errno -ffp-contract=off)
+if(GRAINFLOW_NATIVE)
+    target_compile_options(grainflow_project_options INTERFACE -march=native)
+endif()
+if(GRAINFLOW_SANITIZE)
+    target_compile_options(grainflow_project_options INTERFACE
+        -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    target_link_options(grainflow_project_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(GRAINFLOW_BUILD_TESTS)
+    enable_testing()
+    add_subdirectory(tests)
+endif()
+if(GRAINFLOW_BUILD_EXAMPLES)
+    add_subdirectory(examples)
+endif()
+if(GRAINFLOW_BUILD_BENCHMARKS)
+    add_subdirectory(benchmarks)
+endif()

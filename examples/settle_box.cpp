@@ -1,0 +1,52 @@
+// The small default job: pour discs into a closed box, let them settle, and
+// report what happened.
+//
+//   settle_box [N=2000] [width=40] [seed=1]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include <grainflow/boundary/boundary.hpp>
+#include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/fill.hpp>
+#include <grainflow/simulation.hpp>
+
+namespace gf = grainflow;
+
+int main(int argc, char** argv) try {
+    const std::size_t n = argc > 1 ? std::stoul(argv[1]) : 2000;
+    const double width = argc > 2 ? std::stod(argv[2]) : 40.0;
+    const std::uint64_t seed = argc > 3 ? std::stoull(argv[3]) : 1;
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
+
+    gf::shape::Disc shape;
+    gf::fill::FillDef fill;
+    fill.count = n;
+    fill.seed = seed;
+    fill.gap = 0.3;  // a loose pour
+    const double h = gf::fill::fill_height(shape, width, n, 0.0, fill.gap);
+    fill.region = {-0.5 * width, 0.5 * width, 0.0, h};
+    const auto bodies = gf::fill::place(shape, fill);
+
+    gf::SimulationDef def;  // the study's parameters: dt 1e-4, Hertz K_n 2e6 ...
+    Sim sim(def, shape, {}, gf::boundary::Box({-0.5 * width, 0.5 * width, 0.0, h + 1.0}), bodies);
+    std::printf("grainflow settle_box: %zu discs (diameter sqrt 2) poured from a height of %.1f into a box %.1f wide\n",
+                n, h, width);
+    const auto t0 = std::chrono::steady_clock::now();
+    const double threshold = 1e-6;
+    const std::int64_t steps = sim.run_until_settled(threshold, 200.0, 1000);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto bed = gf::fill::bed_stats(sim);
+    const auto [pairs, walls] = sim.contact_counts();
+    std::printf("settled after %lld steps (t = %.2f): kinetic energy per body %.2e M g d (threshold %.0e)\n",
+                static_cast<long long>(steps), sim.time(), sim.kinetic_energy_per_body(), threshold);
+    std::printf("bed height %.2f, bulk area fraction %.4f, contacts %zu disc-disc + %zu disc-wall (z = %.2f)\n",
+                bed.height, bed.area_fraction, pairs, walls, 2.0 * static_cast<double>(pairs) / static_cast<double>(n));
+    std::printf("neighbour-list rebuilds %lld; wall time %.2f s, %.3g body-steps/s\n",
+                static_cast<long long>(sim.rebuild_count()), secs, static_cast<double>(n) * static_cast<double>(steps) / secs);
+    return 0;
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "settle_box: %s\n", e.what());
+    return 1;
+}

@@ -1,0 +1,106 @@
+#pragma once
+// Boundary policies: the walls of a scene, its orifices, and what counts as a
+// body having left. The simulation asks a boundary for
+//   segments()                the current wall segments (they change when orifices open),
+//   container()               the silo interior (x range, base, top of the walls),
+//   circle_outside(x, y, r)   whether a circle has fully left through an orifice side,
+//   orifice_of(x, y)          which orifice a leaving body went through,
+//   escaped(x, y)             whether a circle centre is where no body can legally be
+//                             (the guard against bodies tunnelling through a wall).
+// A boundary with `has_exits == false` (a closed box) costs nothing after the step.
+#include <concepts>
+#include <string_view>
+#include <vector>
+
+#include "../geometry/segment.hpp"
+
+namespace grainflow::boundary {
+
+/// An axis-aligned rectangle [d].
+struct Rect {
+    double x_min = 0, x_max = 0, y_min = 0, y_max = 0;
+    double width() const { return x_max - x_min; }
+    double height() const { return y_max - y_min; }
+};
+
+template <class B>
+concept BoundaryPolicy = requires(B b, const B cb, double x, double y, double r) {
+    { B::name } -> std::convertible_to<std::string_view>;
+    { B::has_exits } -> std::convertible_to<bool>;
+    { cb.segments() } -> std::same_as<const std::vector<geometry::Segment>&>;
+    { cb.container() } -> std::same_as<Rect>;
+    { cb.validate(r) };
+    { b.open() };
+    { cb.is_open() } -> std::same_as<bool>;
+    { cb.orifice_count() } -> std::convertible_to<int>;
+    { cb.circle_outside(x, y, r) } -> std::same_as<bool>;
+    { cb.orifice_of(x, y) } -> std::convertible_to<int>;
+    { cb.escaped(x, y) } -> std::same_as<bool>;
+};
+
+template <class B>
+constexpr bool check_boundary() {
+    static_assert(requires { B::name; }, "boundary: needs `static constexpr std::string_view name`");
+    static_assert(requires { B::has_exits; },
+                  "boundary: needs `static constexpr bool has_exits` (false: no after-step work)");
+    static_assert(requires(const B b) { { b.segments() } -> std::same_as<const std::vector<geometry::Segment>&>; },
+                  "boundary: needs `const std::vector<geometry::Segment>& segments() const`");
+    static_assert(requires(const B b) { { b.container() } -> std::same_as<Rect>; },
+                  "boundary: needs `Rect container() const` (the silo interior)");
+    static_assert(requires(const B b) { b.validate(1.0); },
+                  "boundary: needs `void validate(double largest_circle_diameter) const`");
+    static_assert(requires(B b, const B cb) { b.open(); { cb.is_open() } -> std::same_as<bool>; },
+                  "boundary: needs `void open()` and `bool is_open() const`");
+    static_assert(requires(const B b) {
+        { b.orifice_count() } -> std::convertible_to<int>;
+        { b.circle_outside(0.0, 0.0, 1.0) } -> std::same_as<bool>;
+        { b.orifice_of(0.0, 0.0) } -> std::convertible_to<int>;
+        { b.escaped(0.0, 0.0) } -> std::same_as<bool>;
+    }, "boundary: needs orifice_count(), circle_outside(x,y,r), orifice_of(x,y) and escaped(x,y)");
+    return BoundaryPolicy<B>;
+}
+
+/// A closed rectangular box: four walls, no orifice.
+class Box {
+public:
+    static constexpr std::string_view name = "box";
+    static constexpr bool has_exits = false;
+
+    Box() : Box(Rect{-50, 50, 0, 100}) {}
+    explicit Box(Rect r) : rect_(r) {
+        require_finite("box x_min", r.x_min);
+        require_finite("box x_max", r.x_max);
+        require_finite("box y_min", r.y_min);
+        require_finite("box y_max", r.y_max);
+        require(r.x_max > r.x_min, "box x_max (", r.x_max, ") must exceed x_min (", r.x_min, ")");
+        require(r.y_max > r.y_min, "box y_max (", r.y_max, ") must exceed y_min (", r.y_min, ")");
+        segments_ = {{r.x_min, r.y_min, r.x_max, r.y_min, 0},
+                     {r.x_max, r.y_min, r.x_max, r.y_max, 1},
+                     {r.x_max, r.y_max, r.x_min, r.y_max, 2},
+                     {r.x_min, r.y_max, r.x_min, r.y_min, 3}};
+    }
+
+    const std::vector<geometry::Segment>& segments() const { return segments_; }
+    Rect container() const { return rect_; }
+    void validate(double largest_circle_diameter) const {
+        require(rect_.width() > largest_circle_diameter && rect_.height() > largest_circle_diameter,
+                "box ", rect_.width(), " x ", rect_.height(), " cannot hold a circle of diameter ",
+                largest_circle_diameter);
+    }
+    void open() {}
+    bool is_open() const { return false; }
+    int orifice_count() const { return 0; }
+    bool circle_outside(double, double, double) const { return false; }
+    int orifice_of(double, double) const { return -1; }
+    bool escaped(double x, double y) const {
+        return x < rect_.x_min || x > rect_.x_max || y < rect_.y_min || y > rect_.y_max;
+    }
+
+private:
+    Rect rect_;
+    std::vector<geometry::Segment> segments_;
+};
+
+static_assert(check_boundary<Box>());
+
+}  // namespace grainflow::boundary

@@ -1,0 +1,91 @@
+#pragma once
+// grainflow::error and the validation helpers used before any work is done.
+//
+// Rule (docs/architecture.md): every check that can fail on user input runs when
+// an object is built, never inside step(). A failed check throws grainflow::error
+// whose message names the quantity and the offending value. A run that goes
+// numerically wrong (NaN, a body escaping through a wall) throws
+// grainflow::numerical_error, which says where (body id, step, time) and why.
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace grainflow {
+
+/// Bad input: a value out of range, an inconsistent geometry, a NaN.
+class error : public std::invalid_argument {
+public:
+    using std::invalid_argument::invalid_argument;
+};
+
+/// A run that went numerically wrong: thrown from the step's guard checks
+/// (which run at neighbour-list rebuilds and in the boundary's after-step).
+class numerical_error : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+namespace detail {
+template <class... Args>
+std::string cat(const Args&... args) {
+    std::ostringstream os;
+    os.precision(17);
+    (os << ... << args);
+    return os.str();
+}
+}  // namespace detail
+
+/// Throws grainflow::error with the concatenated message when `ok` is false.
+template <class... Args>
+void require(bool ok, const Args&... message) {
+    if (!ok) throw error(detail::cat(message...));
+}
+
+/// `name` must be a finite number.
+inline void require_finite(std::string_view name, double value) {
+    if (!std::isfinite(value)) throw error(detail::cat(name, " must be finite, got ", value));
+}
+
+/// `name` must be finite and > 0.
+inline void require_positive(std::string_view name, double value) {
+    require_finite(name, value);
+    if (!(value > 0.0)) throw error(detail::cat(name, " must be > 0, got ", value));
+}
+
+/// `name` must be finite and >= 0.
+inline void require_non_negative(std::string_view name, double value) {
+    require_finite(name, value);
+    if (!(value >= 0.0)) throw error(detail::cat(name, " must be >= 0, got ", value));
+}
+
+/// `name` must lie in [lo, hi].
+inline void require_in_range(std::string_view name, double value, double lo, double hi) {
+    require_finite(name, value);
+    if (!(value >= lo && value <= hi))
+        throw error(detail::cat(name, " must be in [", lo, ", ", hi, "], got ", value));
+}
+
+/// Warnings (for example a time step close to the contact time) go through one
+/// replaceable handler; the default writes to std::cerr.
+using warning_handler = void (*)(const std::string&);
+void default_warning_handler(const std::string& message);
+inline warning_handler& current_warning_handler() {
+    static warning_handler handler = &default_warning_handler;
+    return handler;
+}
+/// Replace the warning handler (nullptr restores the default); returns the previous one.
+inline warning_handler set_warning_handler(warning_handler h) {
+    warning_handler old = current_warning_handler();
+    current_warning_handler() = h ? h : &default_warning_handler;
+    return old;
+}
+inline void warn(const std::string& message) { current_warning_handler()(message); }
+
+}  // namespace grainflow
+
+#include <iostream>
+inline void grainflow::default_warning_handler(const std::string& message) {
+    std::cerr << "grainflow warning: " << message << '\n';
+}

@@ -1,0 +1,54 @@
+#pragma once
+// Wall segments (zero thickness) and the circle-segment closest point.
+// PHYSICS.md section 3: a circle touches a segment when the distance from its
+// centre to the segment's closest point is below its radius; when that point is
+// an end point the contact is a corner contact and n runs from the end point to
+// the centre (orifice edges are segment ends).
+#include <cmath>
+
+#include "../error.hpp"
+
+namespace grainflow::geometry {
+
+struct Segment {
+    double x0 = 0, y0 = 0;  ///< first end [d]
+    double x1 = 0, y1 = 0;  ///< second end [d]
+    /// Stable wall id for contact-history keys. The pieces of one wall line (a
+    /// side wall cut by an orifice) share an id, so a circle touching the wall
+    /// above an orifice keeps its history when the orifice opens. Two pieces of
+    /// one line are never touched by one circle at once, because an orifice is
+    /// wider than the largest circle (checked by the boundaries).
+    int wall_id = 0;
+
+    double length() const { return std::hypot(x1 - x0, y1 - y0); }
+    void validate(int index) const {
+        const char* what = "wall segment";
+        require_finite(detail::cat(what, ' ', index, " x0"), x0);
+        require_finite(detail::cat(what, ' ', index, " y0"), y0);
+        require_finite(detail::cat(what, ' ', index, " x1"), x1);
+        require_finite(detail::cat(what, ' ', index, " y1"), y1);
+        require(length() > 0, what, ' ', index, " has zero length at (", x0, ", ", y0, ")");
+    }
+};
+
+/// Closest point of segment s to (px, py); `corner` tells whether it is an end point.
+struct ClosestPoint {
+    double x, y;
+    bool corner;
+};
+
+inline ClosestPoint closest_point(const Segment& s, double px, double py) {
+    const double ex = s.x1 - s.x0, ey = s.y1 - s.y0;
+    const double t = ((px - s.x0) * ex + (py - s.y0) * ey) / (ex * ex + ey * ey);
+    if (t <= 0.0) return {s.x0, s.y0, true};
+    if (t >= 1.0) return {s.x1, s.y1, true};
+    return {s.x0 + t * ex, s.y0 + t * ey, false};
+}
+
+/// Squared distance from (px, py) to the segment.
+inline double distance2(const Segment& s, double px, double py) {
+    const ClosestPoint q = closest_point(s, px, py);
+    return (px - q.x) * (px - q.x) + (py - q.y) * (py - q.y);
+}
+
+}  // namespace grainflow::geometry

@@ -1,0 +1,168 @@
+#pragma once
+// Cell grid and Verlet contact lists with history columns.
+//
+// A ContactList holds candidate contacts (circle pairs, or circle-wall pairs)
+// within the cut-off plus the skin, each with a stable 64-bit key and
+// `history_size` history columns parallel to it, so the force loop reads them
+// sequentially. A rebuild carries histories over by key with a sorted lookup,
+// never a hash map, so the iteration order is fixed and results do not depend
+// on anything but the state (PITFALLS.md: contact history lost on rebuild).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <vector>
+
+#include "../state.hpp"
+
+namespace grainflow::neighbor {
+
+/// Uniform grid of square cells over a bounding box; `order` lists the items
+/// sorted by cell (row-major, y slowest), `start[c]..start[c+1]` those in cell c.
+struct CellGrid {
+    double x0 = 0, y0 = 0, cell = 1, inv_cell = 1;
+    int nx = 1, ny = 1;
+    std::vector<index_t> start, order, cell_of;
+
+    int cell_x(double x) const { return std::clamp(static_cast<int>((x - x0) * inv_cell), 0, nx - 1); }
+    int cell_y(double y) const { return std::clamp(static_cast<int>((y - y0) * inv_cell), 0, ny - 1); }
+
+    /// Counting sort of n points by cell; stable, so ties keep their index order.
+    void build(const double* x, const double* y, std::size_t n, double cell_size) {
+        double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
+        if (n > 0) {
+            xmin = xmax = x[0];
+            ymin = ymax = y[0];
+            for (std::size_t i = 1; i < n; ++i) {
+                xmin = std::min(xmin, x[i]);
+                xmax = std::max(xmax, x[i]);
+                ymin = std::min(ymin, y[i]);
+                ymax = std::max(ymax, y[i]);
+            }
+        }
+        cell = cell_size;
+        inv_cell = 1.0 / cell_size;
+        x0 = xmin;
+        y0 = ymin;
+        nx = std::max(1, static_cast<int>((xmax - xmin) * inv_cell) + 1);
+        ny = std::max(1, static_cast<int>((ymax - ymin) * inv_cell) + 1);
+        const std::size_t nc = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
+        start.assign(nc + 1, 0);
+        cell_of.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const index_t c = cell_y(y[i]) * nx + cell_x(x[i]);
+            cell_of[i] = c;
+            ++start[static_cast<std::size_t>(c) + 1];
+        }
+        for (std::size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+        order.resize(n);
+        std::vector<index_t> fill(start.begin(), start.end() - 1);
+        for (std::size_t i = 0; i < n; ++i)
+            order[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[i])]++)] = static_cast<index_t>(i);
+    }
+};
+
+/// Candidate contacts with their history columns and the per-contact force
+/// outputs of the two-phase force loop (compute all, then scatter).
+template <int H>
+struct ContactList {
+    std::vector<index_t> a, b;         ///< circle indices (wall list: b = segment index)
+    std::vector<std::uint64_t> key;    ///< stable key of the contact
+    std::array<std::vector<double>, H> history;
+    std::vector<double> out_fx, out_fy, out_ta, out_tb;  ///< scratch of the force loop
+
+    std::size_t size() const { return a.size(); }
+
+    void clear() {
+        a.clear();
+        b.clear();
+        key.clear();
+    }
+    void push(index_t i, index_t j, std::uint64_t k) {
+        a.push_back(i);
+        b.push_back(j);
+        key.push_back(k);
+    }
+
+    /// After a.b.key were refilled: give each contact the history its key had
+    /// in `old` (zero if none, or if `erased(key)` says so).
+    template <class Erased>
+    void carry_over_from(const std::vector<std::uint64_t>& old_keys,
+                         const std::array<std::vector<double>, H>& old_hist, Erased erased) {
+        const std::size_t n = size();
+        for (auto& col : history) col.assign(n, 0.0);
+        out_fx.assign(n, 0.0);
+        out_fy.assign(n, 0.0);
+        out_ta.assign(n, 0.0);
+        out_tb.assign(n, 0.0);
+        if constexpr (H > 0) {
+            if (old_keys.empty()) return;
+            for (std::size_t k = 0; k < n; ++k) {
+                const auto it = std::lower_bound(old_keys.begin(), old_keys.end(), key[k]);
+                if (it == old_keys.end() || *it != key[k] || erased(key[k])) continue;
+                const auto slot = static_cast<std::size_t>(it - old_keys.begin());
+                for (int h = 0; h < H; ++h) history[h][k] = old_hist[h][slot];
+            }
+        }
+    }
+
+    /// The contacts that hold a non-zero history, sorted by key (input of carry_over_from).
+    void live_history(std::vector<std::uint64_t>& keys, std::array<std::vector<double>, H>& hist) const {
+        keys.clear();
+        for (auto& col : hist) col.clear();
+        if constexpr (H > 0) {
+            std::vector<std::size_t> idx;
+            for (std::size_t k = 0; k < size(); ++k) {
+                bool live = false;
+                for (int h = 0; h < H; ++h) live = live || history[h][k] != 0.0;
+                if (live) idx.push_back(k);
+            }
+            std::sort(idx.begin(), idx.end(), [&](std::size_t p, std::size_t q) { return key[p] < key[q]; });
+            for (std::size_t k : idx) {
+                keys.push_back(key[k]);
+                for (int h = 0; h < H; ++h) hist[h].push_back(history[h][k]);
+            }
+        }
+    }
+};
+
+/// Builds the half list of circle pairs closer than r_a + r_b + skin, skipping
+/// circles of one body. `body` may be null (one circle per body). Pairs come
+/// out ordered by the cell of their first circle, then by index.
+template <int H>
+void build_pairs(ContactList<H>& list, CellGrid& grid, const double* x, const double* y, const double* r,
+                 const index_t* body, const std::int64_t* ckey, std::size_t n, double max_radius,
+                 double skin) {
+    list.clear();
+    grid.build(x, y, n, 2 * max_radius + skin);
+    // half stencil: this cell (later items only), E, NW, N, NE
+    constexpr int sx[4] = {1, -1, 0, 1};
+    constexpr int sy[4] = {0, 1, 1, 1};
+    for (int cy = 0; cy < grid.ny; ++cy) {
+        for (int cx = 0; cx < grid.nx; ++cx) {
+            const index_t c = cy * grid.nx + cx;
+            for (index_t p = grid.start[static_cast<std::size_t>(c)]; p < grid.start[static_cast<std::size_t>(c) + 1]; ++p) {
+                const auto i = static_cast<std::size_t>(grid.order[static_cast<std::size_t>(p)]);
+                auto test = [&](std::size_t j) {
+                    if (body && body[i] == body[j]) return;
+                    const double dx = x[i] - x[j], dy = y[i] - y[j];
+                    const double cut = r[i] + r[j] + skin;
+                    if (dx * dx + dy * dy < cut * cut)
+                        list.push(static_cast<index_t>(i), static_cast<index_t>(j), pair_key(ckey[i], ckey[j]));
+                };
+                for (index_t q = p + 1; q < grid.start[static_cast<std::size_t>(c) + 1]; ++q)
+                    test(static_cast<std::size_t>(grid.order[static_cast<std::size_t>(q)]));
+                for (int s = 0; s < 4; ++s) {
+                    const int ux = cx + sx[s], uy = cy + sy[s];
+                    if (ux < 0 || ux >= grid.nx || uy >= grid.ny) continue;
+                    const index_t u = uy * grid.nx + ux;
+                    for (index_t q = grid.start[static_cast<std::size_t>(u)]; q < grid.start[static_cast<std::size_t>(u) + 1]; ++q)
+                        test(static_cast<std::size_t>(grid.order[static_cast<std::size_t>(q)]));
+                }
+            }
+        }
+    }
+}
+
+}  // namespace grainflow::neighbor

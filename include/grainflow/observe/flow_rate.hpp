@@ -1,0 +1,161 @@
+#pragma once
+// observe::FlowRate: the mass flow rate Q from the discharge events
+// (PHYSICS.md section 5).
+//
+// Q is the least-squares slope of the cumulative discharged mass M(t) against
+// time, M sampled on a regular grid of `samples` points over the fit window
+// [t_begin, t_end]. The window skips the initial transient: by default it
+// starts at t_skip = max(min_skip, skip_fraction * t_end) (2 time units or 20%
+// of the run, whichever is longer; a user may give t_begin instead).
+// Errors: the slope's ordinary standard error (which treats the residuals of
+// a cumulative curve as independent and so understates the error), and a block
+// error: the window cut into B blocks, the slope fitted in each, error =
+// std(block slopes) / sqrt(B). The block error is the one to quote.
+// Results come in total, per orifice and per body kind.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <vector>
+
+#include "../error.hpp"
+#include "observer.hpp"
+
+namespace grainflow::observe {
+
+struct FlowFit {
+    double rate = 0;            ///< Q [rho d^2 / sqrt(d/g)], mass per time
+    double standard_error = 0;  ///< of the least-squares slope
+    double block_error = 0;     ///< std of B block slopes / sqrt(B)
+    double t_begin = 0, t_end = 0;
+    std::size_t events = 0;     ///< discharges inside the window
+};
+
+struct FlowRateDef {
+    double t_begin = -1;        ///< fit window start; < 0: the transient rule
+    double t_end = -1;          ///< fit window end; < 0: the last time observed
+    double min_skip = 2.0;      ///< transient rule: skip at least this long [sqrt(d/g)]
+    double skip_fraction = 0.2; ///< ... or this fraction of the run, whichever is longer
+    int blocks = 5;             ///< B
+    int samples = 400;          ///< points of M(t) in the window
+};
+
+namespace detail {
+struct Line {
+    double slope = 0, intercept = 0, standard_error = 0;
+};
+inline Line fit_line(const std::vector<double>& t, const std::vector<double>& m, std::size_t lo, std::size_t hi) {
+    const double n = static_cast<double>(hi - lo);
+    double st = 0, sm = 0;
+    for (std::size_t k = lo; k < hi; ++k) {
+        st += t[k];
+        sm += m[k];
+    }
+    const double tb = st / n, mb = sm / n;
+    double stt = 0, stm = 0;
+    for (std::size_t k = lo; k < hi; ++k) {
+        stt += (t[k] - tb) * (t[k] - tb);
+        stm += (t[k] - tb) * (m[k] - mb);
+    }
+    Line l;
+    l.slope = stt > 0 ? stm / stt : 0.0;
+    l.intercept = mb - l.slope * tb;
+    double ss = 0;
+    for (std::size_t k = lo; k < hi; ++k) {
+        const double r = m[k] - (l.intercept + l.slope * t[k]);
+        ss += r * r;
+    }
+    l.standard_error = (n > 2 && stt > 0) ? std::sqrt(ss / (n - 2) / stt) : 0.0;
+    return l;
+}
+}  // namespace detail
+
+/// Fits Q to events (time, mass) over [t_begin, t_end] (both given).
+inline FlowFit fit_flow_rate(std::vector<std::pair<double, double>> events, double t_begin, double t_end,
+                             int blocks = 5, int samples = 400) {
+    require_finite("flow-rate window t_begin", t_begin);
+    require_finite("flow-rate window t_end", t_end);
+    require(t_end > t_begin, "flow-rate window [", t_begin, ", ", t_end, "] is empty");
+    require(blocks >= 2, "flow-rate blocks must be >= 2, got ", blocks);
+    require(samples >= 4 * blocks, "flow-rate samples (", samples, ") must be >= 4 x blocks (", 4 * blocks, ")");
+    std::sort(events.begin(), events.end());
+    FlowFit f;
+    f.t_begin = t_begin;
+    f.t_end = t_end;
+    std::vector<double> t(static_cast<std::size_t>(samples)), m(static_cast<std::size_t>(samples));
+    std::size_t e = 0;
+    double cumulative = 0;
+    for (int k = 0; k < samples; ++k) {
+        const double tk = t_begin + (t_end - t_begin) * k / (samples - 1);
+        while (e < events.size() && events[e].first <= tk) {
+            cumulative += events[e].second;
+            if (events[e].first > t_begin) ++f.events;
+            ++e;
+        }
+        t[static_cast<std::size_t>(k)] = tk;
+        m[static_cast<std::size_t>(k)] = cumulative;
+    }
+    const detail::Line all = detail::fit_line(t, m, 0, t.size());
+    f.rate = all.slope;
+    f.standard_error = all.standard_error;
+    std::vector<double> slopes;
+    const std::size_t per = t.size() / static_cast<std::size_t>(blocks);
+    for (int b = 0; b < blocks; ++b) {
+        const std::size_t lo = static_cast<std::size_t>(b) * per;
+        const std::size_t hi = (b == blocks - 1) ? t.size() : lo + per;
+        slopes.push_back(detail::fit_line(t, m, lo, hi).slope);
+    }
+    double mean = 0;
+    for (double s : slopes) mean += s;
+    mean /= static_cast<double>(slopes.size());
+    double var = 0;
+    for (double s : slopes) var += (s - mean) * (s - mean);
+    var /= static_cast<double>(slopes.size() - 1);
+    f.block_error = std::sqrt(var / static_cast<double>(slopes.size()));
+    return f;
+}
+
+/// Observer: records every discharge; fits Q on demand.
+class FlowRate {
+public:
+    explicit FlowRate(FlowRateDef def = {}) : def_(def) {
+        require(def.blocks >= 2, "FlowRate blocks must be >= 2, got ", def.blocks);
+        require_non_negative("FlowRate min_skip", def.min_skip);
+        require_in_range("FlowRate skip_fraction", def.skip_fraction, 0.0, 0.9);
+    }
+
+    void on_discharge(const DischargeEvent& e) { events_.push_back(e); }
+    const std::vector<DischargeEvent>& events() const { return events_; }
+    void clear() { events_.clear(); }
+
+    /// The fit window for a run that has reached time t_now.
+    std::pair<double, double> window(double t_now) const {
+        const double t1 = def_.t_end >= 0 ? def_.t_end : t_now;
+        const double t0 = def_.t_begin >= 0 ? def_.t_begin : std::max(def_.min_skip, def_.skip_fraction * t1);
+        return {t0, t1};
+    }
+
+    /// Q of the events selected by `keep` (default: all).
+    template <class Keep>
+    FlowFit fit(double t_now, Keep keep) const {
+        const auto [t0, t1] = window(t_now);
+        std::vector<std::pair<double, double>> ev;
+        for (const DischargeEvent& e : events_)
+            if (keep(e)) ev.emplace_back(e.time, e.mass);
+        return fit_flow_rate(std::move(ev), t0, t1, def_.blocks, def_.samples);
+    }
+    FlowFit total(double t_now) const {
+        return fit(t_now, [](const DischargeEvent&) { return true; });
+    }
+    FlowFit orifice(double t_now, int k) const {
+        return fit(t_now, [k](const DischargeEvent& e) { return e.orifice == k; });
+    }
+    FlowFit kind(double t_now, std::int8_t kind) const {
+        return fit(t_now, [kind](const DischargeEvent& e) { return e.kind == kind; });
+    }
+
+private:
+    FlowRateDef def_;
+    std::vector<DischargeEvent> events_;
+};
+
+}  // namespace grainflow::observe

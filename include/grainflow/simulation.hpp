@@ -1,0 +1,1075 @@
+#pragma once
+// Simulation<Shape, Law, Boundary, Observers...>: the step, composed at compile
+// time from the policies (docs/architecture.md).
+//
+// One step (velocity Verlet, PHYSICS.md section 3):
+//   1. half kick (gravity in the kick) and drift of the bodies;
+//   2. circle positions and velocities from the bodies (not for shape::Disc);
+//   3. neighbour lists rebuilt if some circle moved more than skin/2 since the
+//      last build (then: guard checks, spatial sort, history carried over);
+//   4. forces: the pair loop (two phases: compute every contact into per-contact
+//      arrays, then scatter), then the wall contacts, with the same kernel;
+//   5. circle forces reduced onto bodies (not for shape::Disc); second half kick;
+//   6. boundary after-step: bodies that left are recorded and reinserted on top;
+//   7. observers that are due sample the state.
+// Forces are computed exactly once per step.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <span>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "boundary/boundary.hpp"
+#include "contact/contact.hpp"
+#include "error.hpp"
+#include "neighbor/verlet_list.hpp"
+#include "observe/observer.hpp"
+#include "random.hpp"
+#include "shape/shape.hpp"
+#include "state.hpp"
+
+namespace grainflow {
+
+/// Run parameters shared by every scene. Defaults: the study's (Table 1).
+struct SimulationDef {
+    double dt = 1e-4;          ///< time step [sqrt(d/g)]
+    double gravity = 1.0;      ///< |g| along -y [g]
+    double skin = 0.3;         ///< Verlet skin [d]
+    std::uint64_t seed = 1;    ///< reinsertion positions
+    /// Impact speed for the time-step check [sqrt(g d)]; 0: the free-fall speed
+    /// from the top of the container, sqrt(2 g h).
+    double impact_speed = 0;
+    /// dt must resolve a contact with at least this many steps: fewer warns,
+    /// fewer than a quarter of it is an error.
+    double min_steps_per_contact = 20;
+    bool sort_bodies = true;   ///< spatially sort the bodies at each rebuild (cache locality)
+};
+
+/// Reinsertion on top (the study's periodic boundary in y).
+struct ReinsertionDef {
+    /// Reinserted velocity = speed_factor * exit velocity (the study's "reduced
+    /// velocities" without a value; 0: at rest).
+    double speed_factor = 0.0;
+    /// The band starts `gap` above the top of the highest body at the moment the
+    /// orifices open (the settled bed) and stays there [d].
+    double gap = 2.0;
+    double band_height = 4.0;   ///< height of the band [d]
+    int attempts_per_level = 200;  ///< random tries before the band is raised one body size
+};
+
+template <shape::ShapePolicy Shape, contact::ContactLaw Law, boundary::BoundaryPolicy Boundary,
+          class... Observers>
+class Simulation {
+    static_assert(shape::check_shape<Shape>());
+    static_assert(contact::check_contact_law<Law>());
+    static_assert(boundary::check_boundary<Boundary>());
+
+public:
+    static constexpr int history_size = Law::history_size;
+    static constexpr bool one_circle = Shape::one_circle_per_body;
+    using shape_type = Shape;
+    using law_type = Law;
+    using boundary_type = Boundary;
+
+    Simulation(const SimulationDef& def, Shape shape, Law law, Boundary boundary,
+               std::span<const BodyInit> bodies, Observers... observers)
+        : def_(def), shape_(std::move(shape)), law_(std::move(law)), boundary_(std::move(boundary)),
+          observers_(std::move(observers)...), rng_(def.seed) {
+        validate_def();
+        law_.validate();
+        add_bodies(bodies);
+        boundary_.validate(2 * max_circle_radius_);
+        check_time_step();
+        rebuild();
+        compute_forces();
+    }
+
+    // ---- running -------------------------------------------------------------
+
+    void step() {
+        const double dt = def_.dt, half = 0.5 * dt, g = def_.gravity;
+        Bodies& B = bodies_;
+        const std::size_t n = B.size();
+        {
+            double* __restrict x = B.x.data();
+            double* __restrict y = B.y.data();
+            double* __restrict vx = B.vx.data();
+            double* __restrict vy = B.vy.data();
+            double* __restrict th = B.theta.data();
+            double* __restrict w = B.omega.data();
+            const double* __restrict fx = B.fx.data();
+            const double* __restrict fy = B.fy.data();
+            const double* __restrict tq = B.torque.data();
+            const double* __restrict im = B.inv_mass.data();
+            const double* __restrict ii = B.inv_inertia.data();
+            for (std::size_t b = 0; b < n; ++b) {
+                vx[b] += half * (fx[b] * im[b]);
+                vy[b] += half * (fy[b] * im[b] - g);
+                w[b] += half * (tq[b] * ii[b]);
+                x[b] += dt * vx[b];
+                y[b] += dt * vy[b];
+                th[b] += dt * w[b];
+            }
+        }
+        if constexpr (!one_circle) {
+            rotate_axes(dt);
+            update_circles();
+        }
+        if (needs_rebuild_ || moved_beyond_skin()) rebuild();
+        compute_forces();
+        {
+            double* __restrict vx = B.vx.data();
+            double* __restrict vy = B.vy.data();
+            double* __restrict w = B.omega.data();
+            const double* __restrict fx = B.fx.data();
+            const double* __restrict fy = B.fy.data();
+            const double* __restrict tq = B.torque.data();
+            const double* __restrict im = B.inv_mass.data();
+            const double* __restrict ii = B.inv_inertia.data();
+            for (std::size_t b = 0; b < n; ++b) {
+                vx[b] += half * (fx[b] * im[b]);
+                vy[b] += half * (fy[b] * im[b] - g);
+                w[b] += half * (tq[b] * ii[b]);
+            }
+        }
+        ++step_;
+        time_ = static_cast<double>(step_) * dt;
+        if constexpr (Boundary::has_exits) {
+            if (boundary_.is_open()) discharge_and_reinsert();
+        }
+        sample_observers();
+    }
+
+    void run(std::int64_t steps) {
+        require(steps >= 0, "number of steps must be >= 0, got ", steps);
+        for (std::int64_t s = 0; s < steps; ++s) step();
+    }
+
+    /// Runs until the kinetic energy per body, in units of M g d (M the mean body
+    /// mass, d = 1), falls below `threshold`, checking every `check_every` steps;
+    /// returns the steps taken. Throws grainflow::error if `max_time` passes first.
+    std::int64_t run_until_settled(double threshold, double max_time, std::int64_t check_every = 1000) {
+        require_positive("settling threshold", threshold);
+        require_positive("settling max_time", max_time);
+        require(check_every > 0, "check_every must be > 0, got ", check_every);
+        const std::int64_t start = step_;
+        const double t_end = time_ + max_time;
+        while (kinetic_energy_per_body() >= threshold) {
+            if (time_ >= t_end)
+                throw error(detail::cat("bed did not settle within max_time = ", max_time,
+                                        ": kinetic energy per body is ", kinetic_energy_per_body(),
+                                        " M g d, threshold ", threshold));
+            run(check_every);
+        }
+        return step_ - start;
+    }
+
+    /// Opens the orifices (t = 0 of a discharge): the orifice segments are
+    /// removed and the reinsertion band is fixed above the current bed.
+    void open_orifices() {
+        boundary_.open();
+        double top = boundary_.container().y_min;
+        for (std::size_t b = 0; b < bodies_.size(); ++b)
+            top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
+        band_bottom_ = top + reinsertion_.gap;
+        needs_rebuild_ = true;
+    }
+
+    void set_reinsertion(const ReinsertionDef& r) {
+        require_non_negative("reinsertion speed_factor", r.speed_factor);
+        require_non_negative("reinsertion gap", r.gap);
+        require_positive("reinsertion band_height", r.band_height);
+        require(r.attempts_per_level > 0, "reinsertion attempts_per_level must be > 0, got ",
+                r.attempts_per_level);
+        reinsertion_ = r;
+    }
+
+    // ---- reading the state ----------------------------------------------------
+
+    const SimulationDef& def() const { return def_; }
+    const Shape& shape() const { return shape_; }
+    const Law& law() const { return law_; }
+    const Boundary& boundary() const { return boundary_; }
+    const Bodies& bodies() const { return bodies_; }
+    /// The circles the force loops see (for shape::Disc: the bodies themselves).
+    CircleView circles() const { return const_cast<Simulation*>(this)->circle_view(); }
+    std::size_t size() const { return bodies_.size(); }
+    double time() const { return time_; }
+    std::int64_t step_count() const { return step_; }
+    std::int64_t rebuild_count() const { return rebuilds_; }
+    const std::vector<DischargeEvent>& discharges() const { return discharges_; }
+    double reinsertion_band_bottom() const { return band_bottom_; }
+    const neighbor::ContactList<history_size>& pair_list() const { return pairs_; }
+    const neighbor::ContactList<history_size>& wall_list() const { return walls_; }
+    const std::vector<std::uint64_t>& pair_keys() const { return pairs_.key; }
+    template <std::size_t I>
+    auto& observer() { return std::get<I>(observers_); }
+    template <class O>
+    O& observer() { return std::get<O>(observers_); }
+
+    /// Index of the body with stable id `id` (linear search: diagnostics only).
+    std::size_t index_of(std::int64_t id) const {
+        for (std::size_t b = 0; b < bodies_.size(); ++b)
+            if (bodies_.id[b] == id) return b;
+        throw error(detail::cat("no body with id ", id));
+    }
+
+    double kinetic_energy() const {
+        double e = 0;
+        for (std::size_t b = 0; b < bodies_.size(); ++b)
+            e += 0.5 * bodies_.mass[b] * (bodies_.vx[b] * bodies_.vx[b] + bodies_.vy[b] * bodies_.vy[b]) +
+                 0.5 * bodies_.inertia[b] * bodies_.omega[b] * bodies_.omega[b];
+        return e;
+    }
+    double kinetic_energy_per_body() const {
+        if (bodies_.size() == 0) return 0;
+        double m = 0;
+        for (double mb : bodies_.mass) m += mb;
+        const double mean_mass = m / static_cast<double>(bodies_.size());
+        const double g = def_.gravity > 0 ? def_.gravity : 1.0;
+        return kinetic_energy() / static_cast<double>(bodies_.size()) / (mean_mass * g);
+    }
+    double potential_energy() const {
+        double e = 0;
+        for (std::size_t b = 0; b < bodies_.size(); ++b) e += bodies_.mass[b] * def_.gravity * bodies_.y[b];
+        return e;
+    }
+    /// Elastic energy of the normal springs of all current contacts (laws that
+    /// provide normal_energy); the tangential spring is not included.
+    double elastic_energy() const
+        requires requires(const Law l) { l.normal_energy(1.0, 1.0); }
+    {
+        const CircleView c = circles();
+        double e = 0;
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
+            const double d = c.radius[i] + c.radius[j] - std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]);
+            if (d > 0) e += law_.normal_energy(d, c.radius[i] * c.radius[j] / (c.radius[i] + c.radius[j]));
+        }
+        const auto& segs = boundary_.segments();
+        for (std::size_t k = 0; k < walls_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(walls_.a[k]);
+            const double dist = std::sqrt(geometry::distance2(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]));
+            const double d = c.radius[i] - dist;
+            if (d > 0) e += law_.normal_energy(d, c.radius[i]);
+        }
+        return e;
+    }
+    /// Number of touching circle pairs and circle-wall contacts.
+    std::pair<std::size_t, std::size_t> contact_counts() const {
+        const CircleView c = circles();
+        std::size_t np = 0, nw = 0;
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
+            const double rs = c.radius[i] + c.radius[j];
+            const double dx = c.x[i] - c.x[j], dy = c.y[i] - c.y[j];
+            if (dx * dx + dy * dy < rs * rs) ++np;
+        }
+        const auto& segs = boundary_.segments();
+        for (std::size_t k = 0; k < walls_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(walls_.a[k]);
+            if (geometry::distance2(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]) <
+                c.radius[i] * c.radius[i])
+                ++nw;
+        }
+        return {np, nw};
+    }
+    /// Largest contact time resolution problem: the shortest estimated contact
+    /// time of the scene at the check's impact speed [sqrt(d/g)].
+    double contact_time_estimate() const { return contact_time_; }
+    double max_circle_radius() const { return max_circle_radius_; }
+
+    /// History of the contact between the circles with stable keys ka and kb
+    /// (zeros when the pair is not listed).
+    std::array<double, history_size> pair_history(std::int64_t ka, std::int64_t kb) const {
+        std::array<double, history_size> h{};
+        const std::uint64_t key = pair_key(ka, kb);
+        for (std::size_t k = 0; k < pairs_.size(); ++k)
+            if (pairs_.key[k] == key)
+                for (int q = 0; q < history_size; ++q) h[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)][k];
+        return h;
+    }
+
+    /// Forces a neighbour-list rebuild at the next step (tests, after editing state).
+    void request_rebuild() { needs_rebuild_ = true; }
+
+    // ---- checkpoints ----------------------------------------------------------
+    // Binary, native endianness, the same build: everything the next step reads,
+    // including the contact lists with their histories and the reference
+    // positions of the skin check, so that save, load and continue gives the
+    // same bits as running straight through (PITFALLS.md, LAMMPS #3022, #2424).
+
+    void save(const std::string& path) const {
+        std::ofstream os(path, std::ios::binary);
+        require(static_cast<bool>(os), "cannot open checkpoint file '", path, "' for writing");
+        write_checkpoint(os);
+        require(static_cast<bool>(os), "writing checkpoint file '", path, "' failed");
+    }
+
+    /// Loads a checkpoint written by save() from the same kind of simulation
+    /// (shape, law, boundary), replacing the whole state. The boundary's
+    /// geometry and the run parameters are this object's; the checkpoint's must match.
+    void load(const std::string& path) {
+        std::ifstream is(path, std::ios::binary);
+        require(static_cast<bool>(is), "cannot open checkpoint file '", path, "'");
+        read_checkpoint(is, path);
+    }
+
+private:
+    // ---- setup ------------------------------------------------------------------
+
+    void validate_def() const {
+        require_positive("time step dt", def_.dt);
+        require_non_negative("gravity", def_.gravity);
+        require_positive("skin", def_.skin);
+        require_non_negative("impact_speed", def_.impact_speed);
+        require_positive("min_steps_per_contact", def_.min_steps_per_contact);
+    }
+
+    void add_bodies(std::span<const BodyInit> init) {
+        require(!init.empty(), "a simulation needs at least one body");
+        const std::size_t n = init.size();
+        const boundary::Rect box = boundary_.container();
+        for (std::size_t b = 0; b < n; ++b) {
+            const BodyInit& s = init[b];
+            auto q = [&](const char* what) { return detail::cat("body ", b, ' ', what); };
+            require(s.kind == BodyKind::disc || s.kind == BodyKind::dumbbell, "body ", b, " has unknown kind ",
+                    static_cast<int>(s.kind));
+            require(shape_.accepts(s.kind), "body ", b, " is a ", to_string(s.kind), ", which shape::",
+                    Shape::name, " does not hold");
+            require_finite(q("x"), s.x);
+            require_finite(q("y"), s.y);
+            require_finite(q("theta"), s.theta);
+            require_finite(q("vx"), s.vx);
+            require_finite(q("vy"), s.vy);
+            require_finite(q("omega"), s.omega);
+        }
+        // geometry tables per kind, validated once
+        for (int k = 0; k < 2; ++k) {
+            const auto kind = static_cast<BodyKind>(k);
+            if (!shape_.accepts(kind)) continue;
+            geometry_[static_cast<std::size_t>(k)] = shape_.geometry(kind);
+            const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
+            require_positive(detail::cat(to_string(kind), " mass"), g.mass);
+            require_positive(detail::cat(to_string(kind), " moment of inertia"), g.inertia);
+            for (int c = 0; c < g.n_circles; ++c) {
+                require_positive(detail::cat(to_string(kind), " circle radius"), g.radius[static_cast<std::size_t>(c)]);
+                max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)]);
+            }
+            max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius);
+        }
+        if constexpr (one_circle) {
+            require(geometry_[0].n_circles == 1 && geometry_[0].offset_x[0] == 0 && geometry_[0].offset_y[0] == 0,
+                    "shape::", Shape::name, " claims one_circle_per_body but its circle is not one centred circle");
+        }
+        bodies_.resize(n);
+        ux_.resize(n);
+        uy_.resize(n);
+        for (std::size_t b = 0; b < n; ++b) {
+            const BodyInit& s = init[b];
+            const BodyGeometry& g = geometry_[static_cast<std::size_t>(s.kind)];
+            bodies_.x[b] = s.x;
+            bodies_.y[b] = s.y;
+            bodies_.theta[b] = s.theta;
+            bodies_.vx[b] = s.vx;
+            bodies_.vy[b] = s.vy;
+            bodies_.omega[b] = s.omega;
+            bodies_.mass[b] = g.mass;
+            bodies_.inv_mass[b] = 1.0 / g.mass;
+            bodies_.inertia[b] = g.inertia;
+            bodies_.inv_inertia[b] = 1.0 / g.inertia;
+            bodies_.radius[b] = one_circle ? g.radius[0] : g.bounding_radius;
+            bodies_.kind[b] = static_cast<std::int8_t>(s.kind);
+            bodies_.id[b] = static_cast<std::int64_t>(b);
+            // every circle must lie inside the container (overlapping a wall by
+            // less than a tenth of its radius, as a settled body does)
+            for (int c = 0; c < g.n_circles; ++c) {
+                const double ct = std::cos(s.theta), st = std::sin(s.theta);
+                const auto cc = static_cast<std::size_t>(c);
+                const double cx = s.x + ct * g.offset_x[cc] - st * g.offset_y[cc];
+                const double cy = s.y + st * g.offset_x[cc] + ct * g.offset_y[cc];
+                const double r = 0.9 * g.radius[cc];  // a resting body overlaps a wall slightly
+                require(cx - r >= box.x_min && cx + r <= box.x_max && cy - r >= box.y_min && cy + r <= box.y_max,
+                        "body ", b, " (", to_string(s.kind), " at x = ", s.x, ", y = ", s.y,
+                        ") is outside the container [", box.x_min, ", ", box.x_max, "] x [", box.y_min, ", ",
+                        box.y_max, "]");
+            }
+        }
+        sync_axes();
+        layout_circles();
+    }
+
+    void check_time_step() {
+        // shortest contact time over the kinds' circle pairs and circle-wall contacts
+        const boundary::Rect box = boundary_.container();
+        const double v = def_.impact_speed > 0 ? def_.impact_speed
+                                               : std::sqrt(2.0 * std::max(def_.gravity, 1e-300) * box.height());
+        const double speed = std::max(v, 1e-3);
+        double tc = std::numeric_limits<double>::infinity();
+        for (int ki = 0; ki < 2; ++ki) {
+            if (!shape_.accepts(static_cast<BodyKind>(ki))) continue;
+            const BodyGeometry& gi = geometry_[static_cast<std::size_t>(ki)];
+            for (int kj = 0; kj < 2; ++kj) {
+                if (!shape_.accepts(static_cast<BodyKind>(kj))) continue;
+                const BodyGeometry& gj = geometry_[static_cast<std::size_t>(kj)];
+                const double m = gi.mass * gj.mass / (gi.mass + gj.mass);
+                const double r = gi.radius[0] * gj.radius[0] / (gi.radius[0] + gj.radius[0]);
+                tc = std::min(tc, law_.contact_time(m, r, speed));
+            }
+            tc = std::min(tc, law_.contact_time(gi.mass, gi.radius[0], speed));
+        }
+        contact_time_ = tc;
+        const double steps = tc / def_.dt;
+        require(steps >= 0.25 * def_.min_steps_per_contact, "time step dt = ", def_.dt,
+                " resolves the shortest contact (t_c = ", tc, " at impact speed ", speed, ") with only ", steps,
+                " steps; use dt <= ", tc / def_.min_steps_per_contact);
+        if (steps < def_.min_steps_per_contact)
+            warn(detail::cat("time step dt = ", def_.dt, " resolves the shortest contact (t_c = ", tc,
+                             " at impact speed ", speed, ") with ", steps, " steps, fewer than ",
+                             def_.min_steps_per_contact));
+    }
+
+    /// Circle arrays from the body arrays' kinds (after adding or permuting bodies).
+    void layout_circles() {
+        Bodies& B = bodies_;
+        const std::size_t n = B.size();
+        std::size_t nc = 0;
+        for (std::size_t b = 0; b < n; ++b) {
+            B.first_circle[b] = static_cast<index_t>(nc);
+            const int k = geometry_[static_cast<std::size_t>(B.kind[b])].n_circles;
+            B.n_circles[b] = static_cast<std::int8_t>(k);
+            nc += static_cast<std::size_t>(k);
+        }
+        if constexpr (one_circle) {
+            ckey_.resize(n);
+            for (std::size_t b = 0; b < n; ++b) ckey_[b] = circle_key(B.id[b], 0);
+        } else {
+            circles_.resize(nc);
+            ckey_.resize(nc);
+            for (std::size_t b = 0; b < n; ++b) {
+                const BodyGeometry& g = geometry_[static_cast<std::size_t>(B.kind[b])];
+                for (int k = 0; k < g.n_circles; ++k) {
+                    const auto c = static_cast<std::size_t>(B.first_circle[b] + k);
+                    const auto kk = static_cast<std::size_t>(k);
+                    circles_.off_x[c] = g.offset_x[kk];
+                    circles_.off_y[c] = g.offset_y[kk];
+                    circles_.radius[c] = g.radius[kk];
+                    circles_.mass[c] = B.mass[b];
+                    circles_.body[c] = static_cast<index_t>(b);
+                    circles_.key[c] = circle_key(B.id[b], k);
+                    ckey_[c] = circles_.key[c];
+                }
+            }
+            update_circles();
+        }
+    }
+
+    CircleView circle_view() {
+        if constexpr (one_circle) {
+            Bodies& B = bodies_;
+            return {B.x.data(), B.y.data(), B.vx.data(), B.vy.data(), B.omega.data(), B.radius.data(),
+                    B.mass.data(), B.fx.data(), B.fy.data(), B.torque.data(), B.size()};
+        } else {
+            Circles& C = circles_;
+            return {C.x.data(), C.y.data(), C.vx.data(), C.vy.data(), C.omega.data(), C.radius.data(),
+                    C.mass.data(), C.fx.data(), C.fy.data(), C.torque.data(), C.size()};
+        }
+    }
+
+    // ---- orientation and circles (multi-circle shapes only) ----------------------
+
+    /// Body axes (cos theta, sin theta) recomputed from theta (setup, rebuilds).
+    void sync_axes() {
+        for (std::size_t b = 0; b < bodies_.size(); ++b) {
+            ux_[b] = std::cos(bodies_.theta[b]);
+            uy_[b] = std::sin(bodies_.theta[b]);
+        }
+    }
+
+    /// Rotates each body's axis by its drift angle a = dt w with Taylor series of
+    /// sin and cos (exact to round-off for |a| < 0.1, far beyond any sane spin
+    /// at the time steps used here; larger angles use std::sin/cos). This keeps
+    /// the per-step cost free of libm calls; the axes are re-synchronised with
+    /// theta at every rebuild.
+    void rotate_axes(double dt) {
+        const std::size_t n = bodies_.size();
+        const double* __restrict w = bodies_.omega.data();
+        double* __restrict ux = ux_.data();
+        double* __restrict uy = uy_.data();
+        bool large = false;
+        for (std::size_t b = 0; b < n; ++b) {
+            const double a = dt * w[b], a2 = a * a;
+            large = large || a2 > 0.01;
+            const double s = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
+            const double c = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
+            const double nx = c * ux[b] - s * uy[b];
+            const double ny = s * ux[b] + c * uy[b];
+            ux[b] = nx;
+            uy[b] = ny;
+        }
+        if (large) sync_axes();
+    }
+
+    void update_circles() {
+        if constexpr (!one_circle) {
+            const Bodies& B = bodies_;
+            Circles& C = circles_;
+            const std::size_t nc = C.size();
+            const index_t* __restrict body = C.body.data();
+            const double* __restrict ox = C.off_x.data();
+            const double* __restrict oy = C.off_y.data();
+            double* __restrict cx = C.x.data();
+            double* __restrict cy = C.y.data();
+            double* __restrict cvx = C.vx.data();
+            double* __restrict cvy = C.vy.data();
+            double* __restrict cw = C.omega.data();
+            for (std::size_t c = 0; c < nc; ++c) {
+                const auto b = static_cast<std::size_t>(body[c]);
+                const double ux = ux_[b], uy = uy_[b];
+                const double rx = ux * ox[c] - uy * oy[c];
+                const double ry = uy * ox[c] + ux * oy[c];
+                cx[c] = B.x[b] + rx;
+                cy[c] = B.y[b] + ry;
+                const double w = B.omega[b];
+                cvx[c] = B.vx[b] - w * ry;
+                cvy[c] = B.vy[b] + w * rx;
+                cw[c] = w;
+            }
+        }
+    }
+
+    // ---- neighbour lists -----------------------------------------------------------
+
+    bool moved_beyond_skin() const {
+        const CircleView c = circles();
+        const double lim = 0.25 * def_.skin * def_.skin;
+        double worst = 0;
+        const double* __restrict x = c.x;
+        const double* __restrict y = c.y;
+        const double* __restrict rx = ref_x_.data();
+        const double* __restrict ry = ref_y_.data();
+        for (std::size_t i = 0; i < c.n; ++i) {
+            const double dx = x[i] - rx[i], dy = y[i] - ry[i];
+            const double d2 = dx * dx + dy * dy;
+            worst = d2 > worst ? d2 : worst;
+        }
+        return !(worst <= lim);  // a NaN also triggers the rebuild, whose guard reports it
+    }
+
+    /// Guard, run at every rebuild: positions finite and inside the walls.
+    void check_state() const {
+        const Bodies& B = bodies_;
+        for (std::size_t b = 0; b < B.size(); ++b) {
+            const bool finite = std::isfinite(B.x[b]) && std::isfinite(B.y[b]) && std::isfinite(B.vx[b]) &&
+                                std::isfinite(B.vy[b]) && std::isfinite(B.omega[b]) && std::isfinite(B.theta[b]);
+            if (!finite)
+                throw numerical_error(detail::cat("body ", B.id[b], " has a non-finite state at step ", step_,
+                                                  " (t = ", time_, "): x = ", B.x[b], ", y = ", B.y[b],
+                                                  ", vx = ", B.vx[b], ", vy = ", B.vy[b], ", omega = ", B.omega[b],
+                                                  "; the time step is probably too large for the contact stiffness"));
+        }
+        const CircleView c = circles();
+        for (std::size_t i = 0; i < c.n; ++i)
+            if (boundary_.escaped(c.x[i], c.y[i])) {
+                const std::size_t b = one_circle ? i : static_cast<std::size_t>(circles_.body[i]);
+                throw numerical_error(detail::cat("body ", B.id[b], " escaped through a wall of ", Boundary::name,
+                                                  " at step ", step_, " (t = ", time_, "): circle at x = ", c.x[i],
+                                                  ", y = ", c.y[i], ", body velocity (", B.vx[b], ", ", B.vy[b],
+                                                  ")"));
+            }
+    }
+
+    void spatial_sort() {
+        Bodies& B = bodies_;
+        const std::size_t n = B.size();
+        grid_.build(B.x.data(), B.y.data(), n, 2 * max_bounding_radius_ + def_.skin);
+        const std::vector<index_t>& perm = grid_.order;  // new position -> old index
+        bool identity = true;
+        for (std::size_t k = 0; k < n && identity; ++k) identity = perm[k] == static_cast<index_t>(k);
+        if (identity) return;
+        auto permute = [&](auto& v) {
+            using V = std::decay_t<decltype(v)>;
+            V tmp(v.size());
+            for (std::size_t k = 0; k < n; ++k) tmp[k] = v[static_cast<std::size_t>(perm[k])];
+            v.swap(tmp);
+        };
+        for (auto* col : B.doubles()) permute(*col);
+        permute(B.kind);
+        permute(B.id);
+        permute(ux_);
+        permute(uy_);
+        layout_circles();
+    }
+
+    void rebuild() {
+        check_state();
+        // histories that hold something, by key, before indices change
+        pairs_.live_history(old_keys_, old_hist_);
+        std::vector<std::uint64_t> old_wall_keys;
+        std::array<std::vector<double>, history_size> old_wall_hist;
+        walls_.live_history(old_wall_keys, old_wall_hist);
+
+        if constexpr (!one_circle) sync_axes();
+        if (def_.sort_bodies) spatial_sort();
+        if constexpr (!one_circle) update_circles();
+
+        const CircleView c = circles();
+        const index_t* body = nullptr;
+        if constexpr (!one_circle) body = circles_.body.data();
+        neighbor::build_pairs(pairs_, grid_, c.x, c.y, c.radius, body, ckey_.data(), c.n, max_circle_radius_,
+                              def_.skin);
+        auto erased = [&](std::uint64_t key) {
+            if (erased_ids_.empty()) return false;
+            const auto lo = static_cast<std::int64_t>(key >> 32) / 2, hi = static_cast<std::int64_t>(key & 0xffffffffu) / 2;
+            return std::binary_search(erased_ids_.begin(), erased_ids_.end(), lo) ||
+                   std::binary_search(erased_ids_.begin(), erased_ids_.end(), hi);
+        };
+        pairs_.carry_over_from(old_keys_, old_hist_, erased);
+
+        // wall candidates: every circle against every segment (few segments)
+        walls_.clear();
+        const auto& segs = boundary_.segments();
+        for (std::size_t i = 0; i < c.n; ++i) {
+            const double cut = c.radius[i] + def_.skin;
+            for (std::size_t s = 0; s < segs.size(); ++s)
+                if (geometry::distance2(segs[s], c.x[i], c.y[i]) < cut * cut)
+                    walls_.push(static_cast<index_t>(i), static_cast<index_t>(s),
+                                static_cast<std::uint64_t>(ckey_[i]) * 8u + static_cast<std::uint64_t>(segs[s].wall_id));
+        }
+        auto wall_erased = [&](std::uint64_t key) {
+            return !erased_ids_.empty() &&
+                   std::binary_search(erased_ids_.begin(), erased_ids_.end(), static_cast<std::int64_t>(key / 8) / 2);
+        };
+        walls_.carry_over_from(old_wall_keys, old_wall_hist, wall_erased);
+        erased_ids_.clear();
+
+        ref_x_.assign(c.x, c.x + c.n);
+        ref_y_.assign(c.y, c.y + c.n);
+        needs_rebuild_ = false;
+        ++rebuilds_;
+    }
+
+    // ---- forces ----------------------------------------------------------------------
+
+    void compute_forces() {
+        const CircleView c = circle_view();
+        std::fill(c.fx, c.fx + c.n, 0.0);
+        std::fill(c.fy, c.fy + c.n, 0.0);
+        std::fill(c.torque, c.torque + c.n, 0.0);
+        pair_forces(c);
+        wall_forces(c);
+        if constexpr (!one_circle) reduce_to_bodies();
+    }
+
+    /// Phase 1 computes every candidate pair (non-touching ones give zero and
+    /// lose their history) into per-pair arrays with no branch, so that it
+    /// vectorises; phase 2 adds them to the circles (Newton's third law).
+    // Memory per pair, phase 1: 2 indices + 2 history in, 4 outputs + 2 history
+    // out, and 2 x 7 gathered circle doubles.
+    void pair_forces(const CircleView& c) {
+        const std::size_t np = pairs_.size();
+        const double dt = def_.dt;
+        const index_t* __restrict A = pairs_.a.data();
+        const index_t* __restrict Bi = pairs_.b.data();
+        const double* __restrict x = c.x;
+        const double* __restrict y = c.y;
+        const double* __restrict vx = c.vx;
+        const double* __restrict vy = c.vy;
+        const double* __restrict w = c.omega;
+        const double* __restrict rad = c.radius;
+        const double* __restrict m = c.mass;
+        double* __restrict ofx = pairs_.out_fx.data();
+        double* __restrict ofy = pairs_.out_fy.data();
+        double* __restrict ota = pairs_.out_ta.data();
+        double* __restrict otb = pairs_.out_tb.data();
+        std::array<double*, history_size> hist{};
+        for (int q = 0; q < history_size; ++q) hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data();
+        const Law law = law_;
+        for (std::size_t k = 0; k < np; ++k) {
+            const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
+            const double rx = x[i] - x[j], ry = y[i] - y[j];
+            const double rsq = rx * rx + ry * ry;
+            const double ra = rad[i], rb = rad[j], rs = ra + rb;
+            const bool touching = rsq < rs * rs;
+            const double dist = touching ? std::sqrt(rsq) : rs;
+            const double r_eff = ra * rb / rs;
+            const double m_eff = m[i] * m[j] / (m[i] + m[j]);
+            const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, r_eff, m_eff, vx[i] - vx[j],
+                                                                vy[i] - vy[j], ra * w[i] + rb * w[j]);
+            std::array<double, history_size> h;
+            for (std::size_t q = 0; q < static_cast<std::size_t>(history_size); ++q) h[q] = hist[q][k];
+            const contact::Force f = law.force(kin, dt, h);
+            const double fx = f.fn * kin.nx + f.ftx;
+            const double fy = f.fn * kin.ny + f.fty;
+            const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
+            ofx[k] = touching ? fx : 0.0;
+            ofy[k] = touching ? fy : 0.0;
+            ota[k] = touching ? -ra * nxft : 0.0;
+            otb[k] = touching ? -rb * nxft : 0.0;
+            for (std::size_t q = 0; q < static_cast<std::size_t>(history_size); ++q) hist[q][k] = touching ? h[q] : 0.0;
+        }
+        double* __restrict fxo = c.fx;
+        double* __restrict fyo = c.fy;
+        double* __restrict tqo = c.torque;
+        for (std::size_t k = 0; k < np; ++k) {
+            const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
+            fxo[i] += ofx[k];
+            fyo[i] += ofy[k];
+            fxo[j] -= ofx[k];
+            fyo[j] -= ofy[k];
+            tqo[i] += ota[k];
+            tqo[j] += otb[k];
+        }
+    }
+
+    /// Circle-wall contacts: the same kinematics and law, the wall at rest with
+    /// R_eff = R_a and m_eff = M_i (LAMMPS fix wall/gran).
+    void wall_forces(const CircleView& c) {
+        const auto& segs = boundary_.segments();
+        const double dt = def_.dt;
+        for (std::size_t k = 0; k < walls_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(walls_.a[k]);
+            const geometry::ClosestPoint q = geometry::closest_point(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]);
+            const double rx = c.x[i] - q.x, ry = c.y[i] - q.y;
+            const double rsq = rx * rx + ry * ry;
+            const double ra = c.radius[i];
+            if (!(rsq < ra * ra)) {
+                for (auto& col : walls_.history) col[k] = 0.0;
+                continue;
+            }
+            const double dist = std::sqrt(rsq);
+            const contact::Kinematics kin =
+                contact::kinematics(rx, ry, dist, ra - dist, ra, c.mass[i], c.vx[i], c.vy[i], ra * c.omega[i]);
+            std::array<double, history_size> h;
+            for (std::size_t p = 0; p < static_cast<std::size_t>(history_size); ++p) h[p] = walls_.history[p][k];
+            const contact::Force f = law_.force(kin, dt, h);
+            for (std::size_t p = 0; p < static_cast<std::size_t>(history_size); ++p) walls_.history[p][k] = h[p];
+            c.fx[i] += f.fn * kin.nx + f.ftx;
+            c.fy[i] += f.fn * kin.ny + f.fty;
+            c.torque[i] += -ra * (kin.nx * f.fty - kin.ny * f.ftx);
+        }
+    }
+
+    /// Body force = sum of its circles' forces; body torque = sum of the
+    /// circles' own torques plus (c - X) x F of each circle.
+    void reduce_to_bodies() {
+        if constexpr (!one_circle) {
+            Bodies& B = bodies_;
+            const Circles& C = circles_;
+            for (std::size_t b = 0; b < B.size(); ++b) {
+                const auto c0 = static_cast<std::size_t>(B.first_circle[b]);
+                const int nc = B.n_circles[b];
+                double fx = 0, fy = 0, tq = 0;
+                for (int k = 0; k < nc; ++k) {
+                    const std::size_t c = c0 + static_cast<std::size_t>(k);
+                    fx += C.fx[c];
+                    fy += C.fy[c];
+                    tq += C.torque[c] + ((C.x[c] - B.x[b]) * C.fy[c] - (C.y[c] - B.y[b]) * C.fx[c]);
+                }
+                B.fx[b] = fx;
+                B.fy[b] = fy;
+                B.torque[b] = tq;
+            }
+        }
+    }
+
+    // ---- discharge and reinsertion -------------------------------------------------
+
+    bool body_outside(std::size_t b) const {
+        if constexpr (one_circle) {
+            return boundary_.circle_outside(bodies_.x[b], bodies_.y[b], bodies_.radius[b]);
+        } else {
+            const auto c0 = static_cast<std::size_t>(bodies_.first_circle[b]);
+            for (int k = 0; k < bodies_.n_circles[b]; ++k) {
+                const std::size_t c = c0 + static_cast<std::size_t>(k);
+                if (!boundary_.circle_outside(circles_.x[c], circles_.y[c], circles_.radius[c])) return false;
+            }
+            return true;
+        }
+    }
+
+    void discharge_and_reinsert() {
+        const std::size_t n = bodies_.size();
+        exits_.clear();
+        for (std::size_t b = 0; b < n; ++b)
+            if (boundary_.circle_outside(bodies_.x[b], bodies_.y[b], 0.0) && body_outside(b)) exits_.push_back(b);
+        if (exits_.empty()) return;
+        for (std::size_t b : exits_) {
+            DischargeEvent e;
+            e.time = time_;
+            e.body = bodies_.id[b];
+            e.kind = bodies_.kind[b];
+            e.mass = bodies_.mass[b];
+            e.orifice = boundary_.orifice_of(bodies_.x[b], bodies_.y[b]);
+            discharges_.push_back(e);
+            std::apply([&](auto&... obs) { (notify_discharge(obs, e), ...); }, observers_);
+            reinsert(b);
+            erased_ids_.push_back(bodies_.id[b]);
+        }
+        std::sort(erased_ids_.begin(), erased_ids_.end());
+        if constexpr (!one_circle) update_circles();
+        needs_rebuild_ = true;  // the reinserted bodies' new neighbours must be listed before they move
+    }
+
+    template <class O>
+    static void notify_discharge(O& o, const DischargeEvent& e) {
+        if constexpr (observe::HasDischargeHook<O>) o.on_discharge(e);
+    }
+
+    /// Puts body b at a random free position in the band on top, random
+    /// orientation, velocity scaled by speed_factor, forces cleared. Free means:
+    /// its bounding circle overlaps no other body's bounding circle.
+    void reinsert(std::size_t b) {
+        const boundary::Rect box = boundary_.container();
+        const double rb = bodies_.radius[b];
+        const double x_lo = box.x_min + rb, x_hi = box.x_max - rb;
+        require(x_hi > x_lo, "container is too narrow to reinsert a body of radius ", rb);
+        double y_lo = band_bottom_ + rb;
+        const double band = reinsertion_.band_height;
+        for (int level = 0;; ++level) {
+            for (int attempt = 0; attempt < reinsertion_.attempts_per_level; ++attempt) {
+                const double px = rng_.uniform(x_lo, x_hi);
+                const double py = y_lo + rng_.uniform() * band;
+                if (is_free(b, px, py, rb)) {
+                    const double f = reinsertion_.speed_factor;
+                    bodies_.x[b] = px;
+                    bodies_.y[b] = py;
+                    bodies_.theta[b] = rng_.angle();
+                    ux_[b] = std::cos(bodies_.theta[b]);
+                    uy_[b] = std::sin(bodies_.theta[b]);
+                    bodies_.vx[b] *= f;
+                    bodies_.vy[b] *= f;
+                    bodies_.omega[b] *= f;
+                    bodies_.fx[b] = bodies_.fy[b] = bodies_.torque[b] = 0.0;
+                    return;
+                }
+            }
+            y_lo += band;  // band full here: try one band higher
+            if (level > 1000)
+                throw numerical_error(detail::cat("could not reinsert body ", bodies_.id[b], " at step ", step_,
+                                                  ": no free place found up to y = ", y_lo));
+        }
+    }
+
+    bool is_free(std::size_t self, double px, double py, double rb) const {
+        const Bodies& B = bodies_;
+        for (std::size_t o = 0; o < B.size(); ++o) {
+            if (o == self) continue;
+            const double dx = B.x[o] - px, dy = B.y[o] - py, rr = B.radius[o] + rb;
+            if (dx * dx + dy * dy < rr * rr) return false;
+        }
+        return true;
+    }
+
+    void sample_observers() {
+        std::apply([&](auto&... obs) { (sample_one(obs), ...); }, observers_);
+    }
+    template <class O>
+    void sample_one(O& o) {
+        if constexpr (observe::HasSampleHook<O, Simulation>) {
+            if (step_ % o.sample_every() == 0) o.sample(*this);
+        }
+    }
+
+    // ---- checkpoint I/O -------------------------------------------------------------
+
+    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '1'};
+
+    template <class T>
+    static void put(std::ostream& os, const T& v) {
+        os.write(reinterpret_cast<const char*>(&v), sizeof(T));
+    }
+    template <class T>
+    static void put_vec(std::ostream& os, const std::vector<T>& v) {
+        put(os, static_cast<std::uint64_t>(v.size()));
+        if (!v.empty()) os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+    }
+    static void put_str(std::ostream& os, std::string_view s) {
+        put(os, static_cast<std::uint64_t>(s.size()));
+        os.write(s.data(), static_cast<std::streamsize>(s.size()));
+    }
+    template <class T>
+    static void get(std::istream& is, T& v, const std::string& path) {
+        is.read(reinterpret_cast<char*>(&v), sizeof(T));
+        require(static_cast<bool>(is), "checkpoint '", path, "' is truncated");
+    }
+    template <class T>
+    static void get_vec(std::istream& is, std::vector<T>& v, const std::string& path) {
+        std::uint64_t n = 0;
+        get(is, n, path);
+        require(n < (1ull << 34), "checkpoint '", path, "' is corrupt (array of ", n, " entries)");
+        v.resize(n);
+        if (n) is.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+        require(static_cast<bool>(is), "checkpoint '", path, "' is truncated");
+    }
+    static std::string get_str(std::istream& is, const std::string& path) {
+        std::uint64_t n = 0;
+        get(is, n, path);
+        require(n < 4096, "checkpoint '", path, "' is corrupt (name of ", n, " bytes)");
+        std::string s(n, '\0');
+        is.read(s.data(), static_cast<std::streamsize>(n));
+        require(static_cast<bool>(is), "checkpoint '", path, "' is truncated");
+        return s;
+    }
+    template <int H>
+    static void put_list(std::ostream& os, const neighbor::ContactList<H>& l) {
+        put_vec(os, l.a);
+        put_vec(os, l.b);
+        put_vec(os, l.key);
+        for (const auto& col : l.history) put_vec(os, col);
+    }
+    template <int H>
+    static void get_list(std::istream& is, neighbor::ContactList<H>& l, const std::string& path) {
+        get_vec(is, l.a, path);
+        get_vec(is, l.b, path);
+        get_vec(is, l.key, path);
+        for (auto& col : l.history) get_vec(is, col, path);
+        const std::size_t n = l.a.size();
+        require(l.b.size() == n && l.key.size() == n, "checkpoint '", path, "' has an inconsistent contact list");
+        for (const auto& col : l.history)
+            require(col.size() == n, "checkpoint '", path, "' has an inconsistent contact history");
+        l.out_fx.assign(n, 0.0);
+        l.out_fy.assign(n, 0.0);
+        l.out_ta.assign(n, 0.0);
+        l.out_tb.assign(n, 0.0);
+    }
+
+    void write_checkpoint(std::ostream& os) const {
+        os.write(magic_, sizeof magic_);
+        put_str(os, Shape::name);
+        put_str(os, Law::name);
+        put_str(os, Boundary::name);
+        put(os, history_size);
+        put(os, def_.dt);
+        put(os, time_);
+        put(os, step_);
+        put(os, rebuilds_);
+        put(os, rng_.state());
+        put(os, static_cast<std::uint8_t>(boundary_.is_open()));
+        put(os, band_bottom_);
+        put(os, static_cast<std::uint8_t>(needs_rebuild_));
+        Bodies& B = const_cast<Bodies&>(bodies_);
+        for (auto* col : B.doubles()) put_vec(os, *col);
+        put_vec(os, B.kind);
+        put_vec(os, B.id);
+        put_vec(os, ux_);
+        put_vec(os, uy_);
+        put_list(os, pairs_);
+        put_list(os, walls_);
+        put_vec(os, ref_x_);
+        put_vec(os, ref_y_);
+        put_vec(os, erased_ids_);
+        put_vec(os, discharges_);
+    }
+
+    void read_checkpoint(std::istream& is, const std::string& path) {
+        char m[8];
+        is.read(m, sizeof m);
+        require(static_cast<bool>(is) && std::memcmp(m, magic_, sizeof m) == 0, "'", path,
+                "' is not a grainflow checkpoint (or of another format version)");
+        const std::string s = get_str(is, path), l = get_str(is, path), bd = get_str(is, path);
+        require(s == Shape::name, "checkpoint '", path, "' holds shape '", s, "', this simulation uses '",
+                Shape::name, "'");
+        require(l == Law::name, "checkpoint '", path, "' holds contact law '", l, "', this simulation uses '",
+                Law::name, "'");
+        require(bd == Boundary::name, "checkpoint '", path, "' holds boundary '", bd,
+                "', this simulation uses '", Boundary::name, "'");
+        int hs = 0;
+        get(is, hs, path);
+        require(hs == history_size, "checkpoint '", path, "' has ", hs, " history values per contact, expected ",
+                history_size);
+        double dt = 0;
+        get(is, dt, path);
+        require(dt == def_.dt, "checkpoint '", path, "' was written with dt = ", dt, ", this simulation has dt = ",
+                def_.dt);
+        get(is, time_, path);
+        get(is, step_, path);
+        get(is, rebuilds_, path);
+        std::array<std::uint64_t, 4> rs{};
+        get(is, rs, path);
+        rng_.set_state(rs);
+        std::uint8_t open = 0, rebuild = 0;
+        get(is, open, path);
+        get(is, band_bottom_, path);
+        get(is, rebuild, path);
+        if (open && !boundary_.is_open()) boundary_.open();
+        require(!(!open && boundary_.is_open()), "checkpoint '", path,
+                "' has closed orifices but this simulation's are open");
+        Bodies& B = bodies_;
+        for (auto* col : B.doubles()) get_vec(is, *col, path);
+        get_vec(is, B.kind, path);
+        get_vec(is, B.id, path);
+        get_vec(is, ux_, path);
+        get_vec(is, uy_, path);
+        const std::size_t n = B.x.size();
+        for (auto* col : B.doubles())
+            require(col->size() == n, "checkpoint '", path, "' has inconsistent body arrays");
+        require(B.kind.size() == n && B.id.size() == n && ux_.size() == n && uy_.size() == n, "checkpoint '", path,
+                "' has inconsistent body arrays");
+        for (std::size_t b = 0; b < n; ++b)
+            require(B.kind[b] >= 0 && B.kind[b] <= 1 && shape_.accepts(static_cast<BodyKind>(B.kind[b])),
+                    "checkpoint '", path, "' holds a body kind that shape::", Shape::name, " does not hold");
+        B.first_circle.resize(n);
+        B.n_circles.resize(n);
+        layout_circles();
+        get_list(is, pairs_, path);
+        get_list(is, walls_, path);
+        get_vec(is, ref_x_, path);
+        get_vec(is, ref_y_, path);
+        get_vec(is, erased_ids_, path);
+        get_vec(is, discharges_, path);
+        needs_rebuild_ = rebuild != 0;
+        const std::size_t nc = circles().n;
+        require(ref_x_.size() == nc && ref_y_.size() == nc, "checkpoint '", path, "' has inconsistent reference positions");
+        for (std::size_t k = 0; k < pairs_.size(); ++k)
+            require(static_cast<std::size_t>(pairs_.a[k]) < nc && static_cast<std::size_t>(pairs_.b[k]) < nc,
+                    "checkpoint '", path, "' has a contact with a circle out of range");
+        for (std::size_t k = 0; k < walls_.size(); ++k)
+            require(static_cast<std::size_t>(walls_.a[k]) < nc &&
+                        static_cast<std::size_t>(walls_.b[k]) < boundary_.segments().size(),
+                    "checkpoint '", path, "' has a wall contact out of range");
+        std::apply([&](auto&... obs) {
+            for (const DischargeEvent& e : discharges_) (notify_discharge(obs, e), ...);
+        }, observers_);
+    }
+
+    // ---- data ------------------------------------------------------------------------
+    SimulationDef def_;
+    Shape shape_;
+    Law law_;
+    Boundary boundary_;
+    std::tuple<Observers...> observers_;
+    ReinsertionDef reinsertion_{};
+    Random rng_;
+
+    std::array<BodyGeometry, 2> geometry_{};
+    double max_circle_radius_ = 0, max_bounding_radius_ = 0, contact_time_ = 0;
+
+    Bodies bodies_;
+    std::vector<double> ux_, uy_;  ///< body axes (cos theta, sin theta)
+    Circles circles_;              ///< empty for shape::Disc
+    std::vector<std::int64_t> ckey_;  ///< stable circle keys
+
+    neighbor::CellGrid grid_;
+    neighbor::ContactList<history_size> pairs_, walls_;
+    std::vector<std::uint64_t> old_keys_;
+    std::array<std::vector<double>, history_size> old_hist_;
+    std::vector<double> ref_x_, ref_y_;
+    std::vector<std::int64_t> erased_ids_;  ///< bodies whose histories the next rebuild drops
+    bool needs_rebuild_ = true;
+
+    double time_ = 0;
+    std::int64_t step_ = 0, rebuilds_ = 0;
+    double band_bottom_ = 0;
+    std::vector<std::size_t> exits_;
+    std::vector<DischargeEvent> discharges_;
+};
+
+}  // namespace grainflow

@@ -1,0 +1,98 @@
+#pragma once
+// Body and circle state as structure of arrays (one std::vector<double> per
+// quantity; dense indices are internal and change at every spatial sort, the
+// stable handle of a body is its `id`).
+//
+// Units: positions [d], velocities [sqrt(g d)], angles [rad], spins
+// [1/sqrt(d/g)], forces [rho d^2 g], torques [rho d^3 g], masses [rho d^2].
+#include <cstdint>
+#include <vector>
+
+#include "shape/shape.hpp"
+
+namespace grainflow {
+
+using index_t = std::int32_t;
+
+/// One body to put into a scene (the initial condition).
+struct BodyInit {
+    BodyKind kind = BodyKind::disc;
+    double x = 0, y = 0;    ///< centre of mass [d]
+    double theta = 0;       ///< orientation [rad]; a dumbbell's axis is (cos, sin)
+    double vx = 0, vy = 0;  ///< [sqrt(g d)]
+    double omega = 0;       ///< [1/sqrt(d/g)]
+};
+
+struct Bodies {
+    std::vector<double> x, y, vx, vy, theta, omega;
+    std::vector<double> fx, fy, torque;  ///< contact forces only (gravity enters the kick)
+    std::vector<double> mass, inv_mass, inertia, inv_inertia;
+    std::vector<double> radius;           ///< circle radius (Disc scenes) or bounding radius
+    std::vector<std::int8_t> kind;        ///< BodyKind
+    std::vector<std::int64_t> id;         ///< stable id, 0..N-1, never reused
+    std::vector<index_t> first_circle;    ///< first circle of the body (multi-circle shapes)
+    std::vector<std::int8_t> n_circles;
+
+    std::size_t size() const { return x.size(); }
+
+    void resize(std::size_t n) {
+        for (auto* v : doubles()) v->resize(n);
+        kind.resize(n);
+        id.resize(n);
+        first_circle.resize(n);
+        n_circles.resize(n);
+    }
+
+    /// Every double column, in a fixed order (checkpoints, permutations).
+    std::vector<std::vector<double>*> doubles() {
+        return {&x, &y, &vx, &vy, &theta, &omega, &fx, &fy, &torque,
+                &mass, &inv_mass, &inertia, &inv_inertia, &radius};
+    }
+};
+
+/// Circles of multi-circle bodies (unused, and empty, in shape::Disc scenes).
+/// Velocities and spins are copies of the body's, refreshed after each drift,
+/// so that the pair loop reads one contiguous record per circle.
+struct Circles {
+    std::vector<double> x, y, vx, vy, omega, radius, mass;  ///< mass: the body's (for m_eff)
+    std::vector<double> off_x, off_y;                       ///< centre in the body frame
+    std::vector<double> fx, fy, torque;  ///< torque about the circle centre
+    std::vector<index_t> body;
+    std::vector<std::int64_t> key;       ///< stable: body id * 2 + circle number
+
+    std::size_t size() const { return x.size(); }
+    void resize(std::size_t n) {
+        for (auto* v : {&x, &y, &vx, &vy, &omega, &radius, &mass, &off_x, &off_y, &fx, &fy, &torque})
+            v->resize(n);
+        body.resize(n);
+        key.resize(n);
+    }
+};
+
+/// Raw-pointer view of the circles, the only thing the force loops see. For
+/// shape::Disc it points into the body arrays themselves.
+struct CircleView {
+    const double* x;
+    const double* y;
+    const double* vx;
+    const double* vy;
+    const double* omega;
+    const double* radius;
+    const double* mass;
+    double* fx;
+    double* fy;
+    double* torque;
+    std::size_t n;
+};
+
+/// Stable key of a circle: body id * 2 + circle number (at most two circles a body).
+inline std::int64_t circle_key(std::int64_t body_id, int k) { return body_id * 2 + k; }
+
+/// Stable key of a circle pair (order-independent).
+inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
+    const auto lo = static_cast<std::uint64_t>(a < b ? a : b);
+    const auto hi = static_cast<std::uint64_t>(a < b ? b : a);
+    return (lo << 32) | hi;
+}
+
+}  // namespace grainflow

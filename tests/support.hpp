@@ -1,0 +1,39 @@
+#pragma once
+// Small helpers shared by the tests (not part of the library).
+#include <boost/test/unit_test.hpp>
+#include <cmath>
+#include <string>
+
+#include <grainflow/error.hpp>
+
+namespace gtest {
+
+/// Relative difference |a - b| / |b|.
+inline double rel(double a, double b) { return std::fabs(a - b) / std::fabs(b); }
+
+/// Runs f, expects grainflow::error (or a subclass E) whose message contains every fragment.
+template <class E = grainflow::error, class F>
+void expect_error(F&& f, std::initializer_list<std::string> fragments) {
+    try {
+        f();
+    } catch (const E& e) {
+        const std::string msg = e.what();
+        for (const auto& frag : fragments)
+            BOOST_TEST(msg.find(frag) != std::string::npos, "message '" << msg << "' lacks '" << frag << "'");
+        return;
+    }
+    BOOST_TEST(false, "expected an exception mentioning " << *fragments.begin());
+}
+
+/// Silences grainflow::warn for the lifetime of the object, counting warnings.
+struct QuietWarnings {
+    static int& count() {
+        static int n = 0;
+        return n;
+    }
+    grainflow::warning_handler old;
+    QuietWarnings() : old(grainflow::set_warning_handler([](const std::string&) { ++count(); })) {}
+    ~QuietWarnings() { grainflow::set_warning_handler(old); }
+};
+
+}  // namespace gtest
