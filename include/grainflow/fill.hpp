@@ -41,15 +41,17 @@ struct Lattice {
 };
 
 inline Lattice lattice_for(const boundary::Rect& region, double bounding_radius, double gap) {
+    // A body stays within a/2 of its site (bounding radius + jitter), so sites
+    // start a/2 inside the region and odd rows, shifted by a/2, end a/2 inside.
     Lattice l;
     l.spacing = 2 * bounding_radius * (1 + gap);
     l.row_height = l.spacing * std::numbers::sqrt3 / 2;
-    const double w = region.width() - 2 * bounding_radius - 0.5 * l.spacing;  // odd rows shift by a/2
-    const double h = region.height() - 2 * bounding_radius;
+    const double w = region.width() - 1.5 * l.spacing;
+    const double h = region.height() - l.spacing;
     l.columns = w >= 0 ? static_cast<int>(std::floor(w / l.spacing)) + 1 : 0;
     l.rows = h >= 0 ? static_cast<int>(std::floor(h / l.row_height)) + 1 : 0;
-    l.x0 = region.x_min + bounding_radius;
-    l.y0 = region.y_min + bounding_radius;
+    l.x0 = region.x_min + 0.5 * l.spacing;
+    l.y0 = region.y_min + 0.5 * l.spacing;
     return l;
 }
 
@@ -77,7 +79,7 @@ std::vector<BodyInit> place(const Shape& shape, const FillDef& def) {
             def.region.x_min, ", ", def.region.x_max, "] x [", def.region.y_min, ", ", def.region.y_max,
             "]: at most ", lat.capacity(), " fit (", lat.columns, " columns x ", lat.rows,
             " rows of spacing ", lat.spacing, "); raise the region's height to about ",
-            def.region.y_min + 2 * rb +
+            def.region.y_min + lat.spacing +
                 std::ceil(static_cast<double>(def.count) / std::max(1, lat.columns)) * lat.row_height);
 
     Random rng(def.seed);
@@ -126,7 +128,7 @@ double fill_height(const Shape& shape, double width, std::size_t count, double d
     if (dumbbell_fraction < 1) rb = std::max(rb, shape.geometry(BodyKind::disc).bounding_radius);
     const Lattice lat = lattice_for({0, width, 0, 1e300}, rb, gap);
     const double rows = std::ceil(static_cast<double>(count) / std::max(1, lat.columns));
-    return 2 * rb + (rows - 1) * lat.row_height + 1e-9;
+    return lat.spacing + (rows - 1) * lat.row_height + 1e-9;
 }
 
 /// Bed statistics of a settled state.

@@ -153,28 +153,35 @@ public:
     }
 
     /// Runs until the kinetic energy per body, in units of M g d (M the mean body
-    /// mass, d = 1), falls below `threshold`, checking every `check_every` steps;
+    /// mass, d = 1), is below `threshold`, checked every `check_every` steps after
+    /// at least `min_time` (a bed released at rest has no kinetic energy yet);
     /// returns the steps taken. Throws grainflow::error if `max_time` passes first.
-    std::int64_t run_until_settled(double threshold, double max_time, std::int64_t check_every = 1000) {
+    std::int64_t run_until_settled(double threshold, double max_time, std::int64_t check_every = 1000,
+                                   double min_time = 1.0) {
         require_positive("settling threshold", threshold);
         require_positive("settling max_time", max_time);
+        require_non_negative("settling min_time", min_time);
         require(check_every > 0, "check_every must be > 0, got ", check_every);
         const std::int64_t start = step_;
-        const double t_end = time_ + max_time;
-        while (kinetic_energy_per_body() >= threshold) {
+        const double t_min = time_ + min_time, t_end = time_ + max_time;
+        do {
             if (time_ >= t_end)
                 throw error(detail::cat("bed did not settle within max_time = ", max_time,
                                         ": kinetic energy per body is ", kinetic_energy_per_body(),
                                         " M g d, threshold ", threshold));
             run(check_every);
-        }
+        } while (time_ < t_min || kinetic_energy_per_body() >= threshold);
         return step_ - start;
     }
 
-    /// Opens the orifices (t = 0 of a discharge): the orifice segments are
-    /// removed and the reinsertion band is fixed above the current bed.
+    /// Opens the orifices: the orifice segments are removed, the reinsertion
+    /// band is fixed above the current bed, and the clock restarts: time() and
+    /// step_count() are 0 at the opening (t = 0 of the discharge).
     void open_orifices() {
+        require(!boundary_.is_open(), "the orifices are already open");
         boundary_.open();
+        time_ = 0;
+        step_ = 0;
         double top = boundary_.container().y_min;
         for (std::size_t b = 0; b < bodies_.size(); ++b)
             top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
