@@ -815,6 +815,10 @@ private:
             e.kind = bodies_.kind[b];
             e.mass = bodies_.mass[b];
             e.orifice = boundary_.orifice_of(bodies_.x[b], bodies_.y[b]);
+            e.x = bodies_.x[b];
+            e.y = bodies_.y[b];
+            e.vx = bodies_.vx[b];
+            e.vy = bodies_.vy[b];
             discharges_.push_back(e);
             std::apply([&](auto&... obs) { (notify_discharge(obs, e), ...); }, observers_);
             reinsert(b);

@@ -17,6 +17,8 @@ struct DischargeEvent {
     std::int8_t kind = 0;    ///< BodyKind
     double mass = 0;         ///< [rho d^2]
     std::int32_t orifice = 0;  ///< index of the orifice it went through
+    double x = 0, y = 0;       ///< centre of mass when it was found outside [d]
+    double vx = 0, vy = 0;     ///< velocity then [sqrt(g d)]
 };
 
 namespace observe {
