@@ -4,3 +4,5 @@ function(grainflow_example name)
 endfunction()
 
 grainflow_example(settle_box)
+grainflow_example(lateral_orifice)
+grainflow_example(two_orifices)

@@ -70,3 +70,21 @@ BOOST_AUTO_TEST_CASE(every_composition_runs) {
     run_one<gf::shape::Mixture, gf::contact::HookeHistory>(box, gf::BodyKind::dumbbell);
     run_one<gf::shape::Mixture, LinearSpring>(box, gf::BodyKind::disc);
 }
+
+// The README's example, compiled (not run: it is a 15000-body job) so that the
+// documented API cannot drift from the real one.
+[[maybe_unused]] static double readme_example() {
+    using Sim = gf::Simulation<gf::shape::Mixture, gf::contact::HertzHistory, gf::boundary::LateralOrifice,
+                               gf::observe::FlowRate>;
+    gf::shape::Mixture shape;
+    gf::fill::FillDef fill{.region = {-50, 50, 0, 700}, .count = 15000, .dumbbell_fraction = 0.5, .seed = 1};
+    gf::boundary::LateralOrifice::Def silo{.half_width = 50, .wall_height = 710, .width = 25, .bottom = 3.5};
+    Sim sim(gf::SimulationDef{}, shape, gf::contact::HertzHistory{}, gf::boundary::LateralOrifice(silo),
+            gf::fill::place(shape, fill), gf::observe::FlowRate{});
+    sim.run_until_settled(1e-4, 400.0);
+    sim.save("bed.ckpt");
+    sim.open_orifices();
+    sim.run(200000);
+    auto q = sim.observer<gf::observe::FlowRate>().total(sim.time());
+    return q.rate;
+}

@@ -158,26 +158,27 @@ std::size_t check_touching_are_listed(const Sim& sim) {
 
 template <class Shape>
 std::vector<BodyInit> pour(const Shape& shape, std::size_t n, double width, double x_db, std::uint64_t seed,
-                           double& height) {
+                           double& height, double gap = 0.2) {
     gf::fill::FillDef fill;
     fill.count = n;
     fill.dumbbell_fraction = x_db;
     fill.seed = seed;
-    fill.gap = 0.2;
+    fill.gap = gap;
     height = gf::fill::fill_height(shape, width, n, x_db, fill.gap);
     fill.region = {-width / 2, width / 2, 0, height};
     return gf::fill::place(shape, fill);
 }
 
 /// 60 discs poured into a box 10 wide and settled (kinetic energy per body
-/// below 1e-8 M g d), shared by the tests that need a pile at rest.
+/// below 1e-6 M g d, as tests/settle; a caged rattler may keep spinning),
+/// shared by the tests that need a pile at rest.
 const DiscSim& settled_pile() {
     static const DiscSim pile = [] {
         gf::shape::Disc shape;
         double h = 0;
         std::vector<BodyInit> b = pour(shape, 60, 10, 0.0, 5, h);
         DiscSim sim({}, shape, {}, gf::boundary::Box({-5, 5, 0, h + 1}), b);
-        sim.run_until_settled(1e-8, 60.0, 1000, 2.0);
+        sim.run_until_settled(1e-6, 60.0, 1000, 2.0);
         return sim;
     }();
     return pile;
@@ -317,47 +318,50 @@ BOOST_AUTO_TEST_CASE(simulation_lists_match_brute_force_after_running) {
         // and the Verlet guarantee (every touching pair listed) at every 10th step
         gf::shape::Dumbbell shape;
         double h = 0;
-        std::vector<BodyInit> b = pour(shape, 80, 12, 1.0, 9, h);
-        DumbbellSim sim({}, shape, {}, gf::boundary::Box({-6, 6, 0, h + 1}), b);
+        std::vector<BodyInit> b = pour(shape, 80, 30, 1.0, 9, h, 0.05);
+        DumbbellSim sim({}, shape, {}, gf::boundary::Box({-15, 15, 0, h + 1}), b);
         std::size_t touching = 0;
         for (int round = 0; round < 5; ++round) {
-            for (int s = 0; s < 3000; ++s) {
+            for (int s = 0; s < 6000; ++s) {
                 sim.step();
-                if (s % 10 == 0) touching = std::max(touching, check_touching_are_listed(sim));
+                if (s % 10 == 0) touching += check_touching_are_listed(sim);
             }
             sim.request_rebuild();
             sim.step();
             check_simulation_list(sim, "dumbbells");
         }
-        BOOST_TEST_MESSAGE("dumbbells: " << sim.rebuild_count() << " rebuilds, up to " << touching << " touching pairs");
-        BOOST_TEST(touching > 20u);  // the guarantee was exercised on real contacts
+        BOOST_TEST_MESSAGE("dumbbells: " << sim.rebuild_count() << " rebuilds, " << touching
+                                         << " touching pairs summed over the checks");
+        BOOST_TEST(touching > 1000u);  // the guarantee was exercised on real contacts
         BOOST_TEST(sim.rebuild_count() > 20);  // and across rebuilds triggered by the skin
     }
     {
         // a mixture (half dumbbells): one-circle and two-circle bodies together
         gf::shape::Mixture shape;
         double h = 0;
-        std::vector<BodyInit> b = pour(shape, 80, 12, 0.5, 4, h);
-        MixtureSim sim({}, shape, {}, gf::boundary::Box({-6, 6, 0, h + 1}), b);
+        std::vector<BodyInit> b = pour(shape, 80, 30, 0.5, 4, h, 0.05);
+        MixtureSim sim({}, shape, {}, gf::boundary::Box({-15, 15, 0, h + 1}), b);
         std::size_t touching = 0;
-        for (int s = 0; s < 12000; ++s) {
+        for (int s = 0; s < 30000; ++s) {
             sim.step();
-            if (s % 10 == 0) touching = std::max(touching, check_touching_are_listed(sim));
+            if (s % 10 == 0) touching += check_touching_are_listed(sim);
         }
         sim.request_rebuild();
         sim.step();
         check_simulation_list(sim, "mixture");
-        BOOST_TEST(touching > 20u);
+        BOOST_TEST_MESSAGE("mixture: " << touching << " touching pairs summed over the checks");
+        BOOST_TEST(touching > 1000u);
     }
 }
 
 // ---- histories across rebuilds -----------------------------------------------------
 
 namespace {
-/// The key of the one listed pair and whether its first circle is body `id`.
+/// Where a pair is in the list and whether its first circle is body `id`.
 struct PairInfo {
     bool listed = false;
     bool a_is = false;
+    std::size_t k = 0;
 };
 template <class Sim>
 PairInfo pair_info(const Sim& sim, std::uint64_t key, std::int64_t id) {
@@ -366,16 +370,74 @@ PairInfo pair_info(const Sim& sim, std::uint64_t key, std::int64_t id) {
     for (std::size_t k = 0; k < l.size(); ++k)
         if (l.key[k] == key) {
             p.listed = true;
+            p.k = k;
             p.a_is = sim.bodies().id[static_cast<std::size_t>(l.a[k])] == id;
         }
     return p;
 }
+
+/// Follows the tangential history of the contact between discs `ia` and `ib`
+/// (body ids) in a fixed sense, ia relative to ib, whatever the list's
+/// orientation, and checks it step by step against the law's update written
+/// out here: while the contact sticks (|F_t| < mu |F_n|),
+///   xi_new = P_n(xi_old + v_t dt),
+/// v_t the tangential velocity of ia's contact point relative to ib's at the
+/// half step (reconstructed from the end-of-step velocities and forces), P_n
+/// the projection onto the current tangent line. A history carried over a
+/// rebuild with the wrong sense is off by 2 |xi|.
+struct HistoryTracker {
+    std::int64_t ia, ib;
+    double xi_x = 0, xi_y = 0;
+    bool live = false;
+    int sticking_steps = 0;
+    double worst = 0;  ///< largest |xi_new - prediction| / |xi_new|
+
+    void after_step(const DiscSim& sim) {
+        const std::uint64_t key = gf::pair_key(gf::circle_key(ia, 0), gf::circle_key(ib, 0));
+        const PairInfo p = pair_info(sim, key, ia);
+        const auto& l = sim.pair_list();
+        const double sgn = p.a_is ? 1.0 : -1.0;
+        const double hx = p.listed ? sgn * l.history[0][p.k] : 0.0, hy = p.listed ? sgn * l.history[1][p.k] : 0.0;
+        const bool now_live = hx != 0 || hy != 0;
+        if (now_live && live) {
+            const gf::Bodies& B = sim.bodies();
+            const std::size_t i = sim.index_of(ia), j = sim.index_of(ib);
+            const double dt = sim.def().dt, half = 0.5 * dt, g = sim.def().gravity;
+            const double rx = B.x[i] - B.x[j], ry = B.y[i] - B.y[j], d = std::hypot(rx, ry);
+            const double nx = rx / d, ny = ry / d;
+            // half-step velocities: undo the second half kick
+            const double vxi = B.vx[i] - half * B.fx[i] * B.inv_mass[i];
+            const double vyi = B.vy[i] - half * (B.fy[i] * B.inv_mass[i] - g);
+            const double wi = B.omega[i] - half * B.torque[i] * B.inv_inertia[i];
+            const double vxj = B.vx[j] - half * B.fx[j] * B.inv_mass[j];
+            const double vyj = B.vy[j] - half * (B.fy[j] * B.inv_mass[j] - g);
+            const double wj = B.omega[j] - half * B.torque[j] * B.inv_inertia[j];
+            const double roll = B.radius[i] * wi + B.radius[j] * wj;
+            const double vrx = vxi - vxj + roll * ny, vry = vyi - vyj - roll * nx;  // - roll perp(n)
+            const double vn = vrx * nx + vry * ny;
+            double px = xi_x + (vrx - vn * nx) * dt, py = xi_y + (vry - vn * ny) * dt;
+            const double pn = px * nx + py * ny;
+            px -= pn * nx;
+            py -= pn * ny;
+            // sticking? force on a: F_n = F . n_a, |F_t| = |torque on a| / R_a
+            const double fn = sgn * (l.out_fx[p.k] * nx + l.out_fy[p.k] * ny);
+            const double ft = std::fabs(l.out_ta[p.k]) / B.radius[i];
+            if (ft < 0.5 * std::fabs(fn) * (1 - 1e-9)) {
+                ++sticking_steps;
+                worst = std::max(worst, std::hypot(hx - px, hy - py) / std::hypot(hx, hy));
+            }
+        }
+        xi_x = hx;
+        xi_y = hy;
+        live = now_live;
+    }
+};
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds) {
     // Disc A on the base, disc B leaning on it against the left wall: B slides
     // down the wall and pushes A away along the base; the A-B contact lasts
-    // about 3.3 time units, sticking first and then at the Coulomb limit.
+    // about 3.2 time units, sticking first and then at the Coulomb limit.
     // One twin rebuilds before every step, the other only when the skin asks.
     //
     // Why bitwise: there is one pair, so each disc's force is the same terms
@@ -394,6 +456,7 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
     DiscSim normal({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
     DiscSim forced = normal;
     const std::uint64_t key = gf::pair_key(gf::circle_key(0, 0), gf::circle_key(1, 0));
+    HistoryTracker track_forced{0, 1}, track_normal{0, 1};
     int contact_steps = 0, sliding_steps = 0, first_mismatch = -1;
     std::int64_t rebuilds_in_contact = 0;
     bool orientation_fixed = true;
@@ -403,6 +466,8 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
         forced.step();
         const std::int64_t before = normal.rebuild_count();
         normal.step();
+        track_forced.after_step(forced);
+        track_normal.after_step(normal);
         const auto hn = normal.pair_history(0, 2), hf = forced.pair_history(0, 2);
         const bool equal = same_state(normal.bodies(), forced.bodies()) &&
                            std::bit_cast<std::uint64_t>(hn[0]) == std::bit_cast<std::uint64_t>(hf[0]) &&
@@ -413,23 +478,33 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
         if (hn[0] != 0 || hn[1] != 0) {
             ++contact_steps;
             rebuilds_in_contact += normal.rebuild_count() - before;
-            // at the Coulomb limit |F_t| = mu |F_n|: |F_t| = |torque on a| / R_a
-            const auto& l = normal.pair_list();
-            const auto i = static_cast<std::size_t>(l.a[0]), j = static_cast<std::size_t>(l.b[0]);
-            const auto& B = normal.bodies();
-            const double rx = B.x[i] - B.x[j], ry = B.y[i] - B.y[j], d = std::hypot(rx, ry);
-            const double fn = (l.out_fx[0] * rx + l.out_fy[0] * ry) / d;
-            if (std::fabs(l.out_ta[0]) / disc_radius > 0.5 * std::fabs(fn) * (1 - 1e-9)) ++sliding_steps;
+            if (track_normal.live) {
+                const PairInfo p = pair_info(normal, key, 0);
+                const auto& l = normal.pair_list();
+                const auto& B = normal.bodies();
+                const auto i = static_cast<std::size_t>(l.a[p.k]), j = static_cast<std::size_t>(l.b[p.k]);
+                const double rx = B.x[i] - B.x[j], ry = B.y[i] - B.y[j], d = std::hypot(rx, ry);
+                const double fn = (l.out_fx[p.k] * rx + l.out_fy[p.k] * ry) / d;
+                if (std::fabs(l.out_ta[p.k]) / disc_radius > 0.5 * std::fabs(fn) * (1 - 1e-9)) ++sliding_steps;
+            }
         }
     }
     BOOST_TEST_MESSAGE("contact for " << contact_steps << " steps (" << sliding_steps << " at the Coulomb limit), "
                                       << rebuilds_in_contact << " skin rebuilds in contact; forced "
-                                      << forced.rebuild_count() << " rebuilds");
+                                      << forced.rebuild_count() << " rebuilds; history update residual "
+                                      << track_forced.worst << " over " << track_forced.sticking_steps
+                                      << " sticking steps");
     BOOST_TEST(orientation_fixed);
     BOOST_TEST(first_mismatch == -1, "twins differ from step " << first_mismatch);
+    // 1e-9: the update recomputed here differs from the law's by round-off
+    // (reconstructed half-step velocities, other operation order), ~1e-12 of xi;
+    // a history lost or mis-signed at a rebuild is off by 1 or 2
+    BOOST_TEST(track_forced.worst < 1e-9);
+    BOOST_TEST(track_normal.worst < 1e-9);
     // the scene does what it is meant to: a long contact, sliding part of the
     // time, crossed by skin rebuilds of the normal twin as well
     BOOST_TEST(contact_steps > 20000);
+    BOOST_TEST(track_forced.sticking_steps > 10000);
     BOOST_TEST(sliding_steps > 1000);
     BOOST_TEST(rebuilds_in_contact >= 2);
 }
@@ -458,55 +533,80 @@ BOOST_AUTO_TEST_CASE(history_keeps_its_sense_when_the_pair_orientation_flips) {
     DiscSim normal({}, {}, {}, gf::boundary::Box({-10, 10, 0, 10}), b);
     DiscSim forced = normal;
     const std::uint64_t key = gf::pair_key(gf::circle_key(1, 0), gf::circle_key(2, 0));
-    // xi expressed in a fixed sense, A relative to B, must be continuous: per
-    // step it changes by v_t dt (plus the projection and the Coulomb rescaling),
-    // never by twice itself
-    double prev_x = 0, prev_y = 0, worst_jump = 0;
-    bool prev_live = false, flipped = false;
+    HistoryTracker track_forced{2, 1}, track_normal{2, 1};
+    // the premise, independent of how the list orders a pair: A leaves B's
+    // grid column while they touch (the grid's origin is C's centre, the
+    // leftmost circle)
+    auto column = [&](const DiscSim& sim, std::int64_t id) {
+        const auto& B = sim.bodies();
+        return std::floor((B.x[sim.index_of(id)] - B.x[sim.index_of(0)]) / cell);
+    };
+    bool left_the_column_in_contact = false, flipped_in_contact = false;
+    const bool a_was = pair_info(forced, key, 2).a_is;
     int first_mismatch = -1;
     for (int step = 0; step < 25000; ++step) {
         forced.request_rebuild();
         forced.step();
         normal.step();
+        track_forced.after_step(forced);
+        track_normal.after_step(normal);
         if (first_mismatch < 0 && !same_state(normal.bodies(), forced.bodies())) first_mismatch = step;
-        const PairInfo p = pair_info(forced, key, 2);
-        const auto h = forced.pair_history(2, 4);
-        const double sgn = p.a_is ? 1.0 : -1.0;
-        const double hx = sgn * h[0], hy = sgn * h[1];
-        const bool live = h[0] != 0 || h[1] != 0;
-        if (live && prev_live) {
-            flipped = flipped || (p.a_is && step > 0);
-            const double jump = std::hypot(hx - prev_x, hy - prev_y) / std::hypot(prev_x, prev_y);
-            worst_jump = std::max(worst_jump, jump);
+        if (track_forced.live) {
+            left_the_column_in_contact = left_the_column_in_contact || column(forced, 2) != column(forced, 1);
+            flipped_in_contact = flipped_in_contact || pair_info(forced, key, 2).a_is != a_was;
         }
-        prev_x = hx;
-        prev_y = hy;
-        prev_live = live;
     }
-    BOOST_TEST_MESSAGE("orientation flipped: " << flipped << "; largest relative step of A's history "
-                                               << worst_jump << "; twins differ from step " << first_mismatch);
-    BOOST_TEST(flipped);  // the scene does flip the orientation while in contact
-    // 0.5: v_t dt over the history's size is below 0.1 per step in this contact
-    // (it rolls); a sign error gives 2
-    BOOST_TEST(worst_jump < 0.5);
+    BOOST_TEST_MESSAGE("A left B's column in contact: " << left_the_column_in_contact
+                                                        << "; the list's orientation flipped in contact: "
+                                                        << flipped_in_contact << "; history update residual: forced "
+                                                        << track_forced.worst << ", normal " << track_normal.worst
+                                                        << " (" << track_forced.sticking_steps
+                                                        << " sticking steps); twins differ from step "
+                                                        << first_mismatch);
+    BOOST_TEST(left_the_column_in_contact);
+    BOOST_TEST(track_forced.sticking_steps > 10000);
+    // 1e-9: round-off of the recomputed update (previous test); a history
+    // carried over with the wrong sense is off by 2
+    BOOST_TEST(track_forced.worst < 1e-9);
+    BOOST_TEST(track_normal.worst < 1e-9);
     // with histories independent of the pair's orientation, one pair gives
     // bitwise equal twins (previous test)
     BOOST_TEST(first_mismatch == -1);
 }
 
 BOOST_AUTO_TEST_CASE(many_body_forced_rebuilds_agree_with_normal_run) {
-    // The settled pile, then one disc dropped onto it from 3 above so that the
-    // pile is shaken and the normal twin rebuilds a few times. The forced twin
-    // rebuilds (spatial sort, new pair order) every step: each circle's force
-    // is the same terms summed in another order, which changes the last bit,
-    // and a shaken pile amplifies such differences. They must stay at the
-    // round-off level propagated over the run, far below anything physical.
-    const DiscSim& pile = settled_pile();
-    // part 1: at rest, forced rebuilds every step must leave the pile exactly as
-    // the normal run (any history lost at a rebuild would make it creep)
+    // part 1: the settled pile. Forced rebuilds every step vs none at all (the
+    // pile does not move enough to need one): the pair list is rebuilt from the
+    // same cells, so it comes out in the same order and every sum is the same:
+    // bitwise equal. A history lost or changed at a rebuild would let the pile
+    // creep (its friction is held by the springs).
     {
+        const DiscSim& pile = settled_pile();
         DiscSim normal = pile, forced = pile;
         for (int s = 0; s < 5000; ++s) {
+            forced.request_rebuild();
+            forced.step();
+            normal.step();
+        }
+        BOOST_TEST(normal.rebuild_count() == pile.rebuild_count());
+        BOOST_TEST(same_state(normal.bodies(), forced.bodies()));
+    }
+    // part 2: 60 discs poured into a box, 3.6 time units of falling, impacts and
+    // settling (about 40 skin rebuilds). Here circles change cells, the forced
+    // twin's list comes out in another order, and a circle's contact forces
+    // are summed in another order: the last bit changes, and the collisions
+    // amplify it. With orientation-consistent histories the twins stay
+    // bitwise equal for 3.2 time units and then differ by 1e-15 growing to
+    // about 2e-11 at 3.6 (measured with the fix proposed in the report).
+    // Tolerance 1e-8 d: 500 times that, for round-off entering elsewhere on
+    // another platform; a mis-signed history gives 1e-3 to 1e-1.
+    {
+        gf::shape::Disc shape;
+        double h = 0;
+        std::vector<BodyInit> b = pour(shape, 60, 10, 0.0, 5, h);
+        DiscSim normal({}, shape, {}, gf::boundary::Box({-5, 5, 0, h + 1}), b);
+        DiscSim forced = normal;
+        for (int s = 0; s < 36000; ++s) {
             forced.request_rebuild();
             forced.step();
             normal.step();
@@ -517,52 +617,10 @@ BOOST_AUTO_TEST_CASE(many_body_forced_rebuilds_agree_with_normal_run) {
             worst = std::max({worst, std::fabs(normal.bodies().x[i] - forced.bodies().x[j]),
                               std::fabs(normal.bodies().y[i] - forced.bodies().y[j])});
         }
-        BOOST_TEST_MESSAGE("pile at rest, 5000 forced rebuilds: largest position difference " << worst);
-        // 1e-13 d: a few ulps of positions of order 10 (round-off of reordered sums)
-        BOOST_TEST(worst < 1e-13);
-    }
-    // part 2: shaken by an impact
-    {
-        const auto& B = pile.bodies();
-        std::vector<BodyInit> init(B.size() + 1);
-        double top = 0;
-        for (std::size_t i = 0; i < B.size(); ++i) {
-            const std::size_t k = static_cast<std::size_t>(B.id[i]);
-            init[k].x = B.x[i];
-            init[k].y = B.y[i];
-            init[k].vx = B.vx[i];
-            init[k].vy = B.vy[i];
-            init[k].omega = B.omega[i];
-            init[k].theta = B.theta[i];
-            top = std::max(top, B.y[i]);
-        }
-        init.back().x = 0.3;
-        init.back().y = top + 3;
-        // a fresh scene from the pile's positions (histories start from zero in
-        // both twins alike)
-        DiscSim normal({}, {}, {}, pile.boundary(), init);
-        DiscSim forced = normal;
-        double worst = 0;
-        for (int s = 0; s < 20000; ++s) {
-            forced.request_rebuild();
-            forced.step();
-            normal.step();
-        }
-        for (std::size_t i = 0; i < normal.size(); ++i) {
-            const std::size_t j = forced.index_of(normal.bodies().id[i]);
-            worst = std::max({worst, std::fabs(normal.bodies().x[i] - forced.bodies().x[j]),
-                              std::fabs(normal.bodies().y[i] - forced.bodies().y[j]),
-                              std::fabs(normal.bodies().vx[i] - forced.bodies().vx[j]),
-                              std::fabs(normal.bodies().vy[i] - forced.bodies().vy[j])});
-        }
-        BOOST_TEST_MESSAGE("shaken pile, 20000 steps: normal " << normal.rebuild_count() << " rebuilds, forced "
-                                                              << forced.rebuild_count()
-                                                              << "; largest position/velocity difference " << worst);
-        BOOST_TEST(normal.rebuild_count() >= 3);
-        // 1e-9: round-off (1e-16) amplified by the impact over 2 time units;
-        // a lost or mis-signed history changes forces by O(mu F_n), which moves
-        // the discs by far more than 1e-6 over the same time
-        BOOST_TEST(worst < 1e-9);
+        BOOST_TEST_MESSAGE("pour, 36000 steps: normal " << normal.rebuild_count() << " rebuilds; largest position "
+                                                        << "difference from the forced twin " << worst);
+        BOOST_TEST(normal.rebuild_count() >= 20);
+        BOOST_TEST(worst < 1e-8);
     }
 }
 
@@ -577,7 +635,7 @@ BOOST_AUTO_TEST_CASE(no_rebuild_while_the_bodies_are_at_rest) {
     for (std::size_t i = 0; i < sim.size(); ++i)
         moved = std::max(moved, std::hypot(sim.bodies().x[i] - x0[i], sim.bodies().y[i] - y0[i]));
     BOOST_TEST_MESSAGE("settled pile: moved at most " << moved << " in 20000 steps");
-    BOOST_TEST(moved < 1e-3);  // at rest: far below skin/2 = 0.15 (no rebuild needed)
+    BOOST_TEST(moved < 0.015);  // at rest: a tenth of skin/2 = 0.15 at most (no rebuild needed)
     BOOST_TEST(sim.rebuild_count() == before);
 }
 

@@ -1,0 +1,137 @@
+#pragma once
+// Shared by the two discharge examples: argument parsing (unknown keys are
+// errors), fill-settle-cache, open, discharge, report Q.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include <grainflow/boundary/silos.hpp>
+#include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/fill.hpp>
+#include <grainflow/observe/flow_rate.hpp>
+#include <grainflow/simulation.hpp>
+
+namespace example {
+namespace gf = grainflow;
+
+/// `--key value` pairs against a table of known keys with defaults.
+class Args {
+public:
+    Args(int argc, char** argv, std::map<std::string, std::string> defaults, const char* usage)
+        : values_(std::move(defaults)) {
+        for (int i = 1; i < argc; ++i) {
+            std::string key = argv[i];
+            if (key == "-h" || key == "--help") {
+                std::printf("%s\noptions (defaults):\n", usage);
+                for (const auto& [k, v] : values_) std::printf("  --%s %s\n", k.c_str(), v.c_str());
+                std::exit(0);
+            }
+            gf::require(key.rfind("--", 0) == 0, "argument '", key, "' is not an option (--key value); try --help");
+            key = key.substr(2);
+            gf::require(values_.count(key) == 1, "unknown option --", key, "; try --help");
+            gf::require(i + 1 < argc, "option --", key, " needs a value");
+            values_[key] = argv[++i];
+        }
+    }
+    double num(const std::string& k) const {
+        const std::string& v = values_.at(k);
+        std::size_t used = 0;
+        double x = 0;
+        try {
+            x = std::stod(v, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        gf::require(used == v.size() && !v.empty(), "option --", k, " must be a number, got '", v, "'");
+        return x;
+    }
+    std::size_t count(const std::string& k) const {
+        const double x = num(k);
+        gf::require(x >= 1 && x == std::floor(x), "option --", k, " must be a positive integer, got ", x);
+        return static_cast<std::size_t>(x);
+    }
+    const std::string& str(const std::string& k) const { return values_.at(k); }
+
+private:
+    std::map<std::string, std::string> values_;
+};
+
+struct Scene {
+    std::size_t n = 0;
+    double xdb = 0;
+    double half_width = 0;
+    double duration = 0;      ///< discharge time [sqrt(d/g)]
+    double settle_threshold = 1e-4;
+    std::uint64_t seed = 1;
+    std::string cache;        ///< directory of settled beds ("" = none)
+    std::string tag;          ///< names the cached bed
+};
+
+template <class Shape, class Boundary>
+int run(const Scene& sc, Boundary boundary, double wall_height) {
+    using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, Boundary, gf::observe::FlowRate>;
+    Shape shape;
+    gf::SimulationDef def;
+    def.seed = sc.seed;
+    gf::fill::FillDef fill;
+    fill.count = sc.n;
+    fill.dumbbell_fraction = sc.xdb;
+    fill.seed = sc.seed;
+    const double h = gf::fill::fill_height(shape, 2 * sc.half_width, sc.n, sc.xdb);
+    gf::require(h < wall_height, "the loose fill (height ", h, ") does not fit below the wall top (", wall_height, ")");
+    fill.region = {-sc.half_width, sc.half_width, 0, h};
+    const auto bodies = gf::fill::place(shape, fill);
+    Sim sim(def, shape, {}, boundary, bodies, gf::observe::FlowRate{});
+
+    const std::string bed = sc.cache.empty() ? std::string()
+                                             : (std::filesystem::path(sc.cache) / (sc.tag + ".ckpt")).string();
+    const auto t0 = std::chrono::steady_clock::now();
+    auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    if (!bed.empty() && std::filesystem::exists(bed)) {
+        sim.load(bed);
+        std::printf("loaded the settled bed %s\n", bed.c_str());
+    } else {
+        std::printf("filling: %zu bodies (X_db = %.2f) from a loose fill %.1f high ...\n", sc.n, sc.xdb, h);
+        std::fflush(stdout);
+        const auto steps = sim.run_until_settled(sc.settle_threshold, 400.0, 5000);
+        std::printf("settled in %lld steps (t = %.1f, %.0f s wall): kinetic energy per body below %.0e M g d\n",
+                    static_cast<long long>(steps), sim.time(), seconds(), sc.settle_threshold);
+        if (!bed.empty()) {
+            std::filesystem::create_directories(sc.cache);
+            sim.save(bed);
+            std::printf("saved the settled bed to %s\n", bed.c_str());
+        }
+    }
+    const auto stats = gf::fill::bed_stats(sim);
+    std::printf("bed: height %.1f, bulk area fraction %.3f\n", stats.height, stats.area_fraction);
+
+    sim.open_orifices();
+    const auto t1 = std::chrono::steady_clock::now();
+    const auto per_unit = static_cast<std::int64_t>(std::llround(1.0 / def.dt));
+    for (int unit = 1; unit <= static_cast<int>(sc.duration); ++unit) {
+        sim.run(per_unit);
+        std::printf("t = %5.1f  discharged %6zu bodies\n", sim.time(), sim.discharges().size());
+        std::fflush(stdout);
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    const auto& fr = sim.template observer<0>();
+    const auto q = fr.total(sim.time());
+    std::printf("\nmass flow rate Q = %.3f +- %.3f (block error, %d blocks; least-squares error %.3f)\n", q.rate,
+                q.block_error, 5, q.standard_error);
+    std::printf("  fit window t = %.1f .. %.1f, %zu bodies discharged in it\n", q.t_begin, q.t_end, q.events);
+    for (int k = 0; k < sim.boundary().orifice_count() && sim.boundary().orifice_count() > 1; ++k) {
+        const auto qo = fr.orifice(sim.time(), k);
+        std::printf("  orifice %d: Q = %.3f +- %.3f\n", k, qo.rate, qo.block_error);
+    }
+    for (int kind = 0; kind < 2; ++kind) {
+        const auto qk = fr.kind(sim.time(), static_cast<std::int8_t>(kind));
+        if (qk.events) std::printf("  %ss: Q = %.3f +- %.3f\n", kind ? "dumbbell" : "disc", qk.rate, qk.block_error);
+    }
+    std::printf("discharge: %.1f s wall per unit of simulated time, %.3g body-steps/s\n", wall / sc.duration,
+                static_cast<double>(sc.n) * sc.duration * static_cast<double>(per_unit) / wall);
+    return 0;
+}
+
+}  // namespace example

@@ -1,0 +1,42 @@
+// The study's side-wall silo (PHYSICS.md section 4, Fig. 1a): walls at x = +-50,
+// N = 15000 bodies, an orifice of width W in the right wall from y = 3.5 to
+// 3.5 + W. Fills and settles (or loads the cached bed), opens the orifice,
+// discharges with reinsertion on top and prints the mass flow rate.
+//
+//   lateral_orifice [--N 15000] [--W 25] [--xdb 0.5] [--time 20] [--seed 1] [--cache runs/beds]
+#include "discharge.hpp"
+
+int main(int argc, char** argv) try {
+    namespace gf = grainflow;
+    const example::Args a(argc, argv,
+                          {{"N", "15000"}, {"W", "25"}, {"xdb", "0.5"}, {"time", "20"}, {"seed", "1"},
+                           {"half_width", "50"}, {"bottom", "3.5"}, {"settle", "1e-4"}, {"cache", "runs/beds"}},
+                          "lateral_orifice: discharge through an orifice in the right wall of a silo");
+    example::Scene sc;
+    sc.n = a.count("N");
+    sc.xdb = a.num("xdb");
+    sc.half_width = a.num("half_width");
+    sc.duration = a.num("time");
+    sc.settle_threshold = a.num("settle");
+    sc.seed = a.count("seed");
+    sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
+    gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
+    gf::require(sc.duration >= 5, "--time must be at least 5 (the fit skips the first 2 and needs blocks), got ",
+                sc.duration);
+    gf::boundary::LateralOrifice::Def d;
+    d.half_width = sc.half_width;
+    d.width = a.num("W");
+    d.bottom = a.num("bottom");
+    const double h = gf::fill::fill_height(gf::shape::Mixture{}, 2 * sc.half_width, sc.n, sc.xdb);
+    d.wall_height = std::max(h, d.bottom + d.width) + 10;
+    sc.tag = gf::detail::cat("lateral_N", sc.n, "_hw", sc.half_width, "_xdb", sc.xdb, "_seed", sc.seed, "_h",
+                             std::llround(d.wall_height));
+    std::printf("lateral orifice silo: N = %zu, X_db = %.2f, W = %.1f, walls x = +-%.0f, %.0f time units\n", sc.n,
+                sc.xdb, d.width, sc.half_width, sc.duration);
+    if (sc.xdb == 0)  // discs only: the zero-overhead disc path
+        return example::run<gf::shape::Disc>(sc, gf::boundary::LateralOrifice(d), d.wall_height);
+    return example::run<gf::shape::Mixture>(sc, gf::boundary::LateralOrifice(d), d.wall_height);
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "lateral_orifice: %s\n", e.what());
+    return 1;
+}

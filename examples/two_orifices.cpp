@@ -1,0 +1,37 @@
+// The study's two-orifice silo (PHYSICS.md section 4, Fig. 1b): walls at
+// x = +-75, N = 33750 bodies, two base orifices of width W whose inner edges are
+// L apart ([-L/2 - W, -L/2] and [L/2, L/2 + W]; L = 0 is one orifice of 2W).
+//
+//   two_orifices [--N 33750] [--W 20] [--L 10] [--xdb 0.5] [--time 20] [--seed 1] [--cache runs/beds]
+#include "discharge.hpp"
+
+int main(int argc, char** argv) try {
+    namespace gf = grainflow;
+    const example::Args a(argc, argv,
+                          {{"N", "33750"}, {"W", "20"}, {"L", "10"}, {"xdb", "0.5"}, {"time", "20"}, {"seed", "1"},
+                           {"half_width", "75"}, {"settle", "1e-4"}, {"cache", "runs/beds"}},
+                          "two_orifices: discharge through two orifices in the base of a silo");
+    example::Scene sc;
+    sc.n = a.count("N");
+    sc.xdb = a.num("xdb");
+    sc.half_width = a.num("half_width");
+    sc.duration = a.num("time");
+    sc.settle_threshold = a.num("settle");
+    sc.seed = a.count("seed");
+    sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
+    gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
+    gf::require(sc.duration >= 5, "--time must be at least 5 (the fit skips the first 2 and needs blocks), got ",
+                sc.duration);
+    const double h = gf::fill::fill_height(gf::shape::Mixture{}, 2 * sc.half_width, sc.n, sc.xdb);
+    const double wall = h + 10;
+    const auto d = gf::boundary::BaseOrifices::two_orifices(a.num("W"), a.num("L"), sc.half_width, wall);
+    sc.tag = gf::detail::cat("base_N", sc.n, "_hw", sc.half_width, "_xdb", sc.xdb, "_seed", sc.seed, "_h",
+                             std::llround(wall));
+    std::printf("two-orifice silo: N = %zu, X_db = %.2f, W = %.1f, L = %.1f, walls x = +-%.0f, %.0f time units\n",
+                sc.n, sc.xdb, a.num("W"), a.num("L"), sc.half_width, sc.duration);
+    if (sc.xdb == 0) return example::run<gf::shape::Disc>(sc, gf::boundary::BaseOrifices(d), wall);
+    return example::run<gf::shape::Mixture>(sc, gf::boundary::BaseOrifices(d), wall);
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "two_orifices: %s\n", e.what());
+    return 1;
+}
