@@ -627,16 +627,42 @@ BOOST_AUTO_TEST_CASE(many_body_forced_rebuilds_agree_with_normal_run) {
 // ---- when the list is rebuilt ----------------------------------------------------------
 
 BOOST_AUTO_TEST_CASE(no_rebuild_while_the_bodies_are_at_rest) {
-    DiscSim sim = settled_pile();
-    const std::int64_t before = sim.rebuild_count();
-    std::vector<double> x0 = sim.bodies().x, y0 = sim.bodies().y;
-    sim.run(20000);
-    double moved = 0;
-    for (std::size_t i = 0; i < sim.size(); ++i)
-        moved = std::max(moved, std::hypot(sim.bodies().x[i] - x0[i], sim.bodies().y[i] - y0[i]));
-    BOOST_TEST_MESSAGE("settled pile: moved at most " << moved << " in 20000 steps");
-    BOOST_TEST(moved < 0.015);  // at rest: a tenth of skin/2 = 0.15 at most (no rebuild needed)
-    BOOST_TEST(sim.rebuild_count() == before);
+    {
+        // eight discs resting on the base near their Hertz balance, 2 apart:
+        // nothing moves beyond the decaying bounce, so the constructor's build
+        // is the only one in 10 time units
+        std::vector<BodyInit> b(8);
+        const double delta = std::pow((std::numbers::pi / 2) / (2.0e6 * std::sqrt(disc_radius)), 2.0 / 3.0);
+        for (std::size_t k = 0; k < b.size(); ++k) {
+            b[k].x = -7 + 2.0 * static_cast<double>(k);
+            b[k].y = disc_radius - 0.5 * delta;
+        }
+        DiscSim sim({}, {}, {}, gf::boundary::Box({-9, 9, 0, 5}), b);
+        sim.run(100000);
+        double moved = 0;
+        for (std::size_t i = 0; i < sim.size(); ++i) {
+            const std::size_t k = static_cast<std::size_t>(sim.bodies().id[i]);
+            moved = std::max(moved, std::hypot(sim.bodies().x[i] - b[k].x, sim.bodies().y[i] - b[k].y));
+        }
+        BOOST_TEST_MESSAGE("discs at rest on the base: moved at most " << moved << ", " << sim.rebuild_count()
+                                                                        << " rebuild(s)");
+        BOOST_TEST(moved < 1e-4);  // half the Hertz overlap (3e-4): the settling from 0.5 delta to delta
+        BOOST_TEST(sim.rebuild_count() == 1);
+    }
+    {
+        // the settled pile creeps a little (kinetic energy per body < 1e-6 M g d)
+        // but no circle gets near skin/2 in 2 time units: no rebuild either
+        DiscSim sim = settled_pile();
+        const std::int64_t before = sim.rebuild_count();
+        std::vector<double> x0 = sim.bodies().x, y0 = sim.bodies().y;
+        sim.run(20000);
+        double moved = 0;
+        for (std::size_t i = 0; i < sim.size(); ++i)
+            moved = std::max(moved, std::hypot(sim.bodies().x[i] - x0[i], sim.bodies().y[i] - y0[i]));
+        BOOST_TEST_MESSAGE("settled pile: moved at most " << moved << " in 20000 steps");
+        BOOST_TEST_REQUIRE(moved < 0.5 * sim.def().skin);  // the premise: nobody moved beyond skin/2
+        BOOST_TEST(sim.rebuild_count() == before);
+    }
 }
 
 namespace {
