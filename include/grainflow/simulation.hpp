@@ -294,7 +294,8 @@ public:
     double max_circle_radius() const { return max_circle_radius_; }
 
     /// History of the contact between the circles with stable keys ka and kb
-    /// (zeros when the pair is not listed).
+    /// (zeros when the pair is not listed), in the sense of the circle with the
+    /// smaller key relative to the other one.
     std::array<double, history_size> pair_history(std::int64_t ka, std::int64_t kb) const {
         std::array<double, history_size> h{};
         const std::uint64_t key = pair_key(ka, kb);

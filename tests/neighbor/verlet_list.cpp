@@ -444,9 +444,8 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
     // summed in the same order in both runs (the pair first, then its walls in
     // segment order); a rebuild of a Disc scene changes no state (no axes to
     // re-synchronise; the sort only permutes); the history is copied by key.
-    // The pair's orientation (which disc is `a`) must stay the same, which it
-    // does here because both discs share one grid cell throughout (checked):
-    // see the next test for what happens when it flips.
+    // The pair's orientation (which disc is `a`) must stay the same (checked);
+    // the next test moves a disc across a cell boundary in contact.
     const double s = 1.0;  // horizontal separation of the centres
     std::vector<BodyInit> b(2);
     b[0].x = -5 + disc_radius + s;
@@ -510,17 +509,17 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
 }
 
 BOOST_AUTO_TEST_CASE(history_keeps_its_sense_when_the_pair_orientation_flips) {
-    // Demonstrates a library bug (see the report): the tangential history xi is
-    // the displacement of circle `a` relative to circle `b`, but a rebuild
-    // copies it by the order-independent key without looking at which circle
-    // is `a` now. When the pair's orientation flips at a rebuild, xi keeps its
-    // sign while it should change it: the spring suddenly pulls the wrong way.
+    // Regression (found by this test): the tangential history xi is the
+    // displacement of circle `a` relative to circle `b`, and a rebuild copies
+    // it by the order-independent key. If the list oriented a pair by cell or
+    // index order, the orientation could flip at a rebuild while xi kept its
+    // sign: the spring would suddenly pull the wrong way. build_pairs now
+    // orients every pair by the circles' stable keys.
     //
     // Scene: disc C in the lower left corner fixes the grid origin, so the
     // cells are fixed in space; disc B on the base, disc A on top of B, left of
-    // its apex, rolls off to the left. While A and B share a cell the pair is
-    // (B, A) (index order); once A crosses into the cell to the left it is
-    // (A, B) (row-major cell order).
+    // its apex, rolls off to the left, out of B's grid cell while in contact
+    // (the case where cell order would flip the pair).
     const double cell = 2 * disc_radius + 0.3;
     std::vector<BodyInit> b(3);
     b[0].x = -10 + disc_radius;  // C
@@ -597,7 +596,7 @@ BOOST_AUTO_TEST_CASE(many_body_forced_rebuilds_agree_with_normal_run) {
     // are summed in another order: the last bit changes, and the collisions
     // amplify it. With orientation-consistent histories the twins stay
     // bitwise equal for 3.2 time units and then differ by 1e-15 growing to
-    // about 2e-11 at 3.6 (measured with the fix proposed in the report).
+    // about 2e-11 at 3.6 (measured).
     // Tolerance 1e-8 d: 500 times that, for round-off entering elsewhere on
     // another platform; a mis-signed history gives 1e-3 to 1e-1.
     {

@@ -129,7 +129,8 @@ struct ContactList {
 
 /// Builds the half list of circle pairs closer than r_a + r_b + skin, skipping
 /// circles of one body. `body` may be null (one circle per body). Pairs come
-/// out ordered by the cell of their first circle, then by index.
+/// out ordered by the cell of the circle found first, then by index; within a
+/// pair, `a` is the circle with the smaller stable key `ckey`.
 template <int H>
 void build_pairs(ContactList<H>& list, CellGrid& grid, const double* x, const double* y, const double* r,
                  const index_t* body, const std::int64_t* ckey, std::size_t n, double max_radius,
@@ -148,8 +149,15 @@ void build_pairs(ContactList<H>& list, CellGrid& grid, const double* x, const do
                     if (body && body[i] == body[j]) return;
                     const double dx = x[i] - x[j], dy = y[i] - y[j];
                     const double cut = r[i] + r[j] + skin;
-                    if (dx * dx + dy * dy < cut * cut)
+                    if (dx * dx + dy * dy >= cut * cut) return;
+                    // orient every pair by its circles' stable keys, never by
+                    // cell or index order: the history xi is the displacement
+                    // of `a` relative to `b`, so a pair that came out the other
+                    // way round after a rebuild would carry xi with the wrong sign
+                    if (ckey[i] < ckey[j])
                         list.push(static_cast<index_t>(i), static_cast<index_t>(j), pair_key(ckey[i], ckey[j]));
+                    else
+                        list.push(static_cast<index_t>(j), static_cast<index_t>(i), pair_key(ckey[i], ckey[j]));
                 };
                 for (index_t q = p + 1; q < grid.start[static_cast<std::size_t>(c) + 1]; ++q)
                     test(static_cast<std::size_t>(grid.order[static_cast<std::size_t>(q)]));
