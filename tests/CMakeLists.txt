@@ -19,9 +19,7 @@ grainflow_test(contact contact/hertz_history.cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/neighbor/verlet_list.cpp)  # being written
     grainflow_test(neighbor neighbor/verlet_list.cpp)
 endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/shape/dumbbell_dynamics.cpp)  # being written
-    grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp)
-endif()
+grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp)
 grainflow_test(settle settle/settle_box.cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/silo/reinsertion.cpp)  # being written
     grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp)

@@ -64,6 +64,140 @@ struct ReinsertionDef {
     int attempts_per_level = 200;  ///< random tries before the band is raised one body size
 };
 
+namespace detail {
+
+/// Rotates each axis (ux, uy) by the drift angle a = dt w with Taylor series
+/// of sin and cos; returns whether some |a| > 0.1 (the caller then recomputes
+/// the axes from theta with libm).
+inline bool rotate_axes(std::size_t n, double dt, const double* __restrict w, double* __restrict ux,
+                        double* __restrict uy) {
+    bool large = false;
+    for (std::size_t b = 0; b < n; ++b) {
+        const double a = dt * w[b], a2 = a * a;
+        large = large || a2 > 0.01;
+        const double s = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
+        const double c = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
+        const double nx = c * ux[b] - s * uy[b];
+        const double ny = s * ux[b] + c * uy[b];
+        ux[b] = nx;
+        uy[b] = ny;
+    }
+    return large;
+}
+
+/// Circle centres and velocities from their bodies: c = X + R(theta) o,
+/// v_c = V + w perp(c - X).
+inline void place_circles(std::size_t nc, const index_t* __restrict body, const double* __restrict ox,
+                          const double* __restrict oy, const double* __restrict ux, const double* __restrict uy,
+                          const double* __restrict bx, const double* __restrict by, const double* __restrict bvx,
+                          const double* __restrict bvy, const double* __restrict bw, double* __restrict cx,
+                          double* __restrict cy, double* __restrict cvx, double* __restrict cvy,
+                          double* __restrict cw) {
+    for (std::size_t c = 0; c < nc; ++c) {
+        const auto b = static_cast<std::size_t>(body[c]);
+        const double rx = ux[b] * ox[c] - uy[b] * oy[c];
+        const double ry = uy[b] * ox[c] + ux[b] * oy[c];
+        cx[c] = bx[b] + rx;
+        cy[c] = by[b] + ry;
+        const double w = bw[b];
+        cvx[c] = bvx[b] - w * ry;
+        cvy[c] = bvy[b] + w * rx;
+        cw[c] = w;
+    }
+}
+
+/// Whether some point moved more than sqrt(lim2) from its reference (or is NaN).
+inline bool any_moved_beyond(std::size_t n, double lim2, const double* __restrict x, const double* __restrict y,
+                             const double* __restrict rx, const double* __restrict ry) {
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double dx = x[i] - rx[i], dy = y[i] - ry[i];
+        any = any | !(dx * dx + dy * dy <= lim2);
+    }
+    return any;
+}
+
+/// Velocity Verlet, first half: v += a dt/2 (gravity -g along y), then x += v dt.
+/// Free functions with restrict parameters so that the loops vectorise.
+inline void kick_drift(std::size_t n, double dt, double g, double* __restrict x, double* __restrict y,
+                       double* __restrict th, double* __restrict vx, double* __restrict vy, double* __restrict w,
+                       const double* __restrict fx, const double* __restrict fy, const double* __restrict tq,
+                       const double* __restrict im, const double* __restrict ii) {
+    const double half = 0.5 * dt;
+    for (std::size_t b = 0; b < n; ++b) {
+        vx[b] += half * (fx[b] * im[b]);
+        vy[b] += half * (fy[b] * im[b] - g);
+        w[b] += half * (tq[b] * ii[b]);
+        x[b] += dt * vx[b];
+        y[b] += dt * vy[b];
+        th[b] += dt * w[b];
+    }
+}
+
+/// Velocity Verlet, second half: v += a dt/2 with the new forces.
+inline void kick(std::size_t n, double dt, double g, double* __restrict vx, double* __restrict vy,
+                 double* __restrict w, const double* __restrict fx, const double* __restrict fy,
+                 const double* __restrict tq, const double* __restrict im, const double* __restrict ii) {
+    const double half = 0.5 * dt;
+    for (std::size_t b = 0; b < n; ++b) {
+        vx[b] += half * (fx[b] * im[b]);
+        vy[b] += half * (fy[b] * im[b] - g);
+        w[b] += half * (tq[b] * ii[b]);
+    }
+}
+
+/// Phase 1 of the pair loop as a free function: every argument a separate
+/// restrict pointer, so that the compiler sees no aliasing with the simulation
+/// object and vectorises it (gathers of the circle columns, AVX2/AVX-512).
+template <class Law, std::size_t H>
+void pair_kernel(const Law& law_in, double dt, std::size_t np, const index_t* __restrict A,
+                 const index_t* __restrict Bi, const double* __restrict r_eff, const double* __restrict m_eff,
+                 const double* __restrict x, const double* __restrict y, const double* __restrict vx,
+                 const double* __restrict vy, const double* __restrict w, const double* __restrict rad,
+                 double* __restrict ofx, double* __restrict ofy, double* __restrict onxft,
+                 std::array<double*, H> hist) {
+    const Law law = law_in;
+    for (std::size_t k = 0; k < np; ++k) {
+        const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
+        const double rx = x[i] - x[j], ry = y[i] - y[j];
+        const double rsq = rx * rx + ry * ry;
+        const double ra = rad[i], rb = rad[j], rs = ra + rb;
+        const bool touching = rsq < rs * rs;
+        const double dist = touching ? std::sqrt(rsq) : rs;
+        const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, r_eff[k], m_eff[k],
+                                                            vx[i] - vx[j], vy[i] - vy[j], ra * w[i] + rb * w[j]);
+        std::array<double, H> h;
+        for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
+        const contact::Force f = law.force(kin, dt, h);
+        const double fx = f.fn * kin.nx + f.ftx;
+        const double fy = f.fn * kin.ny + f.fty;
+        const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
+        ofx[k] = touching ? fx : 0.0;
+        ofy[k] = touching ? fy : 0.0;
+        onxft[k] = touching ? nxft : 0.0;
+        for (std::size_t q = 0; q < H; ++q) hist[q][k] = touching ? h[q] : 0.0;
+    }
+}
+
+/// Phase 2 of the pair loop: adds every pair's force to its two circles
+/// (Newton's third law) in list order; torques -R n x F_t on each.
+inline void scatter_pair_forces(std::size_t np, const index_t* __restrict A, const index_t* __restrict Bi,
+                                const double* __restrict ofx, const double* __restrict ofy,
+                                const double* __restrict onxft, const double* __restrict rad,
+                                double* __restrict fx, double* __restrict fy, double* __restrict tq) {
+    for (std::size_t k = 0; k < np; ++k) {
+        const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
+        fx[i] += ofx[k];
+        fy[i] += ofy[k];
+        fx[j] -= ofx[k];
+        fy[j] -= ofy[k];
+        tq[i] -= rad[i] * onxft[k];
+        tq[j] -= rad[j] * onxft[k];
+    }
+}
+
+}  // namespace detail
+
 template <shape::ShapePolicy Shape, contact::ContactLaw Law, boundary::BoundaryPolicy Boundary,
           class... Observers>
 class Simulation {
@@ -94,51 +228,19 @@ public:
     // ---- running -------------------------------------------------------------
 
     void step() {
-        const double dt = def_.dt, half = 0.5 * dt, g = def_.gravity;
+        const double dt = def_.dt, g = def_.gravity;
         Bodies& B = bodies_;
         const std::size_t n = B.size();
-        {
-            double* __restrict x = B.x.data();
-            double* __restrict y = B.y.data();
-            double* __restrict vx = B.vx.data();
-            double* __restrict vy = B.vy.data();
-            double* __restrict th = B.theta.data();
-            double* __restrict w = B.omega.data();
-            const double* __restrict fx = B.fx.data();
-            const double* __restrict fy = B.fy.data();
-            const double* __restrict tq = B.torque.data();
-            const double* __restrict im = B.inv_mass.data();
-            const double* __restrict ii = B.inv_inertia.data();
-            for (std::size_t b = 0; b < n; ++b) {
-                vx[b] += half * (fx[b] * im[b]);
-                vy[b] += half * (fy[b] * im[b] - g);
-                w[b] += half * (tq[b] * ii[b]);
-                x[b] += dt * vx[b];
-                y[b] += dt * vy[b];
-                th[b] += dt * w[b];
-            }
-        }
+        detail::kick_drift(n, dt, g, B.x.data(), B.y.data(), B.theta.data(), B.vx.data(), B.vy.data(), B.omega.data(),
+                           B.fx.data(), B.fy.data(), B.torque.data(), B.inv_mass.data(), B.inv_inertia.data());
         if constexpr (!one_circle) {
             rotate_axes(dt);
             update_circles();
         }
         if (needs_rebuild_ || moved_beyond_skin()) rebuild();
         compute_forces();
-        {
-            double* __restrict vx = B.vx.data();
-            double* __restrict vy = B.vy.data();
-            double* __restrict w = B.omega.data();
-            const double* __restrict fx = B.fx.data();
-            const double* __restrict fy = B.fy.data();
-            const double* __restrict tq = B.torque.data();
-            const double* __restrict im = B.inv_mass.data();
-            const double* __restrict ii = B.inv_inertia.data();
-            for (std::size_t b = 0; b < n; ++b) {
-                vx[b] += half * (fx[b] * im[b]);
-                vy[b] += half * (fy[b] * im[b] - g);
-                w[b] += half * (tq[b] * ii[b]);
-            }
-        }
+        detail::kick(n, dt, g, B.vx.data(), B.vy.data(), B.omega.data(), B.fx.data(), B.fy.data(), B.torque.data(),
+                     B.inv_mass.data(), B.inv_inertia.data());
         ++step_;
         time_ = static_cast<double>(step_) * dt;
         if constexpr (Boundary::has_exits) {
@@ -507,21 +609,7 @@ private:
     /// the per-step cost free of libm calls; the axes are re-synchronised with
     /// theta at every rebuild.
     void rotate_axes(double dt) {
-        const std::size_t n = bodies_.size();
-        const double* __restrict w = bodies_.omega.data();
-        double* __restrict ux = ux_.data();
-        double* __restrict uy = uy_.data();
-        bool large = false;
-        for (std::size_t b = 0; b < n; ++b) {
-            const double a = dt * w[b], a2 = a * a;
-            large = large || a2 > 0.01;
-            const double s = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
-            const double c = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
-            const double nx = c * ux[b] - s * uy[b];
-            const double ny = s * ux[b] + c * uy[b];
-            ux[b] = nx;
-            uy[b] = ny;
-        }
+        const bool large = detail::rotate_axes(bodies_.size(), dt, bodies_.omega.data(), ux_.data(), uy_.data());
         if (large) sync_axes();
     }
 
@@ -529,27 +617,9 @@ private:
         if constexpr (!one_circle) {
             const Bodies& B = bodies_;
             Circles& C = circles_;
-            const std::size_t nc = C.size();
-            const index_t* __restrict body = C.body.data();
-            const double* __restrict ox = C.off_x.data();
-            const double* __restrict oy = C.off_y.data();
-            double* __restrict cx = C.x.data();
-            double* __restrict cy = C.y.data();
-            double* __restrict cvx = C.vx.data();
-            double* __restrict cvy = C.vy.data();
-            double* __restrict cw = C.omega.data();
-            for (std::size_t c = 0; c < nc; ++c) {
-                const auto b = static_cast<std::size_t>(body[c]);
-                const double ux = ux_[b], uy = uy_[b];
-                const double rx = ux * ox[c] - uy * oy[c];
-                const double ry = uy * ox[c] + ux * oy[c];
-                cx[c] = B.x[b] + rx;
-                cy[c] = B.y[b] + ry;
-                const double w = B.omega[b];
-                cvx[c] = B.vx[b] - w * ry;
-                cvy[c] = B.vy[b] + w * rx;
-                cw[c] = w;
-            }
+            detail::place_circles(C.size(), C.body.data(), C.off_x.data(), C.off_y.data(), ux_.data(), uy_.data(),
+                                  B.x.data(), B.y.data(), B.vx.data(), B.vy.data(), B.omega.data(), C.x.data(),
+                                  C.y.data(), C.vx.data(), C.vy.data(), C.omega.data());
         }
     }
 
@@ -558,17 +628,7 @@ private:
     bool moved_beyond_skin() const {
         const CircleView c = circles();
         const double lim = 0.25 * def_.skin * def_.skin;
-        double worst = 0;
-        const double* __restrict x = c.x;
-        const double* __restrict y = c.y;
-        const double* __restrict rx = ref_x_.data();
-        const double* __restrict ry = ref_y_.data();
-        for (std::size_t i = 0; i < c.n; ++i) {
-            const double dx = x[i] - rx[i], dy = y[i] - ry[i];
-            const double d2 = dx * dx + dy * dy;
-            worst = d2 > worst ? d2 : worst;
-        }
-        return !(worst <= lim);  // a NaN also triggers the rebuild, whose guard reports it
+        return detail::any_moved_beyond(c.n, lim, c.x, c.y, ref_x_.data(), ref_y_.data());  // NaN: true
     }
 
     /// Guard, run at every rebuild: positions finite and inside the walls.
@@ -640,6 +700,7 @@ private:
                    std::binary_search(erased_ids_.begin(), erased_ids_.end(), hi);
         };
         pairs_.carry_over_from(old_keys_, old_hist_, erased);
+        update_pair_constants();
 
         // wall candidates: every circle against every segment (few segments)
         walls_.clear();
@@ -682,58 +743,23 @@ private:
     // Memory per pair, phase 1: 2 indices + 2 history in, 4 outputs + 2 history
     // out, and 2 x 7 gathered circle doubles.
     void pair_forces(const CircleView& c) {
-        const std::size_t np = pairs_.size();
-        const double dt = def_.dt;
-        const index_t* __restrict A = pairs_.a.data();
-        const index_t* __restrict Bi = pairs_.b.data();
-        const double* __restrict x = c.x;
-        const double* __restrict y = c.y;
-        const double* __restrict vx = c.vx;
-        const double* __restrict vy = c.vy;
-        const double* __restrict w = c.omega;
-        const double* __restrict rad = c.radius;
-        const double* __restrict m = c.mass;
-        double* __restrict ofx = pairs_.out_fx.data();
-        double* __restrict ofy = pairs_.out_fy.data();
-        double* __restrict ota = pairs_.out_ta.data();
-        double* __restrict otb = pairs_.out_tb.data();
         std::array<double*, history_size> hist{};
         for (int q = 0; q < history_size; ++q) hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data();
-        const Law law = law_;
-        for (std::size_t k = 0; k < np; ++k) {
-            const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
-            const double rx = x[i] - x[j], ry = y[i] - y[j];
-            const double rsq = rx * rx + ry * ry;
-            const double ra = rad[i], rb = rad[j], rs = ra + rb;
-            const bool touching = rsq < rs * rs;
-            const double dist = touching ? std::sqrt(rsq) : rs;
-            const double r_eff = ra * rb / rs;
-            const double m_eff = m[i] * m[j] / (m[i] + m[j]);
-            const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, r_eff, m_eff, vx[i] - vx[j],
-                                                                vy[i] - vy[j], ra * w[i] + rb * w[j]);
-            std::array<double, history_size> h;
-            for (std::size_t q = 0; q < static_cast<std::size_t>(history_size); ++q) h[q] = hist[q][k];
-            const contact::Force f = law.force(kin, dt, h);
-            const double fx = f.fn * kin.nx + f.ftx;
-            const double fy = f.fn * kin.ny + f.fty;
-            const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
-            ofx[k] = touching ? fx : 0.0;
-            ofy[k] = touching ? fy : 0.0;
-            ota[k] = touching ? -ra * nxft : 0.0;
-            otb[k] = touching ? -rb * nxft : 0.0;
-            for (std::size_t q = 0; q < static_cast<std::size_t>(history_size); ++q) hist[q][k] = touching ? h[q] : 0.0;
-        }
-        double* __restrict fxo = c.fx;
-        double* __restrict fyo = c.fy;
-        double* __restrict tqo = c.torque;
-        for (std::size_t k = 0; k < np; ++k) {
-            const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
-            fxo[i] += ofx[k];
-            fyo[i] += ofy[k];
-            fxo[j] -= ofx[k];
-            fyo[j] -= ofy[k];
-            tqo[i] += ota[k];
-            tqo[j] += otb[k];
+        detail::pair_kernel(law_, def_.dt, pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.r_eff.data(),
+                            pairs_.m_eff.data(), c.x, c.y, c.vx, c.vy, c.omega, c.radius, pairs_.out_fx.data(),
+                            pairs_.out_fy.data(), pairs_.out_nxft.data(), hist);
+        detail::scatter_pair_forces(pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
+                                    pairs_.out_fy.data(), pairs_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
+    }
+
+    /// R_eff and m_eff of every listed pair (after a rebuild or a load).
+    void update_pair_constants() {
+        const CircleView c = circles();
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
+            const double ra = c.radius[i], rb = c.radius[j];
+            pairs_.r_eff[k] = ra * rb / (ra + rb);
+            pairs_.m_eff[k] = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
         }
     }
 
@@ -892,7 +918,7 @@ private:
 
     // ---- checkpoint I/O -------------------------------------------------------------
 
-    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '1'};
+    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '2'};
 
     template <class T>
     static void put(std::ostream& os, const T& v) {
@@ -947,10 +973,7 @@ private:
         require(l.b.size() == n && l.key.size() == n, "checkpoint '", path, "' has an inconsistent contact list");
         for (const auto& col : l.history)
             require(col.size() == n, "checkpoint '", path, "' has an inconsistent contact history");
-        l.out_fx.assign(n, 0.0);
-        l.out_fy.assign(n, 0.0);
-        l.out_ta.assign(n, 0.0);
-        l.out_tb.assign(n, 0.0);
+        l.reset_scratch();
     }
 
     void write_checkpoint(std::ostream& os) const {
@@ -1043,6 +1066,10 @@ private:
         for (std::size_t k = 0; k < pairs_.size(); ++k)
             require(static_cast<std::size_t>(pairs_.a[k]) < nc && static_cast<std::size_t>(pairs_.b[k]) < nc,
                     "checkpoint '", path, "' has a contact with a circle out of range");
+        for (std::size_t k = 0; k < pairs_.size(); ++k)
+            require(ckey_[static_cast<std::size_t>(pairs_.a[k])] < ckey_[static_cast<std::size_t>(pairs_.b[k])],
+                    "checkpoint '", path, "' has a contact not oriented by circle key");
+        update_pair_constants();
         for (std::size_t k = 0; k < walls_.size(); ++k)
             require(static_cast<std::size_t>(walls_.a[k]) < nc &&
                         static_cast<std::size_t>(walls_.b[k]) < boundary_.segments().size(),

@@ -421,7 +421,7 @@ struct HistoryTracker {
             py -= pn * ny;
             // sticking? force on a: F_n = F . n_a, |F_t| = |torque on a| / R_a
             const double fn = sgn * (l.out_fx[p.k] * nx + l.out_fy[p.k] * ny);
-            const double ft = std::fabs(l.out_ta[p.k]) / B.radius[i];
+            const double ft = std::fabs(l.out_nxft[p.k]);
             if (ft < 0.5 * std::fabs(fn) * (1 - 1e-9)) {
                 ++sticking_steps;
                 worst = std::max(worst, std::hypot(hx - px, hy - py) / std::hypot(hx, hy));
@@ -484,7 +484,7 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
                 const auto i = static_cast<std::size_t>(l.a[p.k]), j = static_cast<std::size_t>(l.b[p.k]);
                 const double rx = B.x[i] - B.x[j], ry = B.y[i] - B.y[j], d = std::hypot(rx, ry);
                 const double fn = (l.out_fx[p.k] * rx + l.out_fy[p.k] * ry) / d;
-                if (std::fabs(l.out_ta[p.k]) / disc_radius > 0.5 * std::fabs(fn) * (1 - 1e-9)) ++sliding_steps;
+                if (std::fabs(l.out_nxft[p.k]) > 0.5 * std::fabs(fn) * (1 - 1e-9)) ++sliding_steps;
             }
         }
     }

@@ -70,7 +70,13 @@ struct ContactList {
     std::vector<index_t> a, b;         ///< circle indices (wall list: b = segment index)
     std::vector<std::uint64_t> key;    ///< stable key of the contact
     std::array<std::vector<double>, H> history;
-    std::vector<double> out_fx, out_fy, out_ta, out_tb;  ///< scratch of the force loop
+    /// Per-contact constants of the pair list, set by the simulation after every
+    /// build or load: R_eff = R_a R_b / (R_a + R_b) and m_eff of the two bodies
+    /// (computed once per rebuild instead of twice a division per step).
+    std::vector<double> r_eff, m_eff;
+    /// Scratch of the two-phase force loop: the force on `a` and n x F_t (the
+    /// torques are -R_a and -R_b times it).
+    std::vector<double> out_fx, out_fy, out_nxft;
 
     std::size_t size() const { return a.size(); }
 
@@ -85,6 +91,16 @@ struct ContactList {
         key.push_back(k);
     }
 
+    /// Sizes the per-contact constants and scratch to the list (zeros).
+    void reset_scratch() {
+        const std::size_t n = size();
+        r_eff.assign(n, 0.0);
+        m_eff.assign(n, 0.0);
+        out_fx.assign(n, 0.0);
+        out_fy.assign(n, 0.0);
+        out_nxft.assign(n, 0.0);
+    }
+
     /// After a.b.key were refilled: give each contact the history its key had
     /// in `old` (zero if none, or if `erased(key)` says so).
     template <class Erased>
@@ -92,10 +108,7 @@ struct ContactList {
                          const std::array<std::vector<double>, H>& old_hist, Erased erased) {
         const std::size_t n = size();
         for (auto& col : history) col.assign(n, 0.0);
-        out_fx.assign(n, 0.0);
-        out_fy.assign(n, 0.0);
-        out_ta.assign(n, 0.0);
-        out_tb.assign(n, 0.0);
+        reset_scratch();
         if constexpr (H > 0) {
             if (old_keys.empty()) return;
             for (std::size_t k = 0; k < n; ++k) {

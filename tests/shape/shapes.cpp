@@ -1,0 +1,351 @@
+// Shape policies: mass, centre of mass and moment of inertia of shape::Disc,
+// shape::Dumbbell and shape::Mixture's two kinds against an independent
+// numerical area integral of the union of their circles (PHYSICS.md section 2),
+// what a Simulation stores per body, and the rejection of bad input.
+#define BOOST_TEST_MODULE shape
+#include <boost/test/unit_test.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <utility>
+#include <vector>
+
+#include <grainflow/boundary/boundary.hpp>
+#include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/shape/shape.hpp>
+#include <grainflow/simulation.hpp>
+
+#include "support.hpp"
+
+namespace gf = grainflow;
+using gf::BodyGeometry;
+using gf::BodyInit;
+using gf::BodyKind;
+
+namespace {
+
+constexpr double pi = std::numbers::pi;
+
+/// Mass, centre of mass and inertia about the centre of mass of a uniform
+/// lamina of areal density rho covering the union of the geometry's circles,
+/// computed without any disc formula or parallel-axis theorem: midpoint rule on
+/// `columns` strips in x; in each strip the union of the circles' chords
+/// [y_c - s, y_c + s], s = sqrt(r^2 - (x - x_c)^2), is merged and integrated
+/// exactly in y (length, y, y^2).
+///
+/// Accuracy: the integrands are smooth inside and behave like sqrt(distance)
+/// at the strip ends, so the midpoint rule's error is O(h^1.5) relative
+/// (h = strip width / diameter). With 2e5 strips across a body that is
+/// (2e5)^-1.5 ~ 1e-8; the tests allow 1e-7 (measured: see the messages).
+struct Lamina {
+    double mass = 0, com_x = 0, com_y = 0, inertia = 0;
+};
+Lamina integrate_union(const BodyGeometry& g, double rho, int columns) {
+    double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
+    for (int c = 0; c < g.n_circles; ++c) {
+        const auto k = static_cast<std::size_t>(c);
+        x_lo = std::min(x_lo, g.offset_x[k] - g.radius[k]);
+        x_hi = std::max(x_hi, g.offset_x[k] + g.radius[k]);
+    }
+    const double h = (x_hi - x_lo) / columns;
+    double area = 0, sx = 0, sy = 0, sr2 = 0;
+    std::vector<std::pair<double, double>> chords;
+    for (int i = 0; i < columns; ++i) {
+        const double x = x_lo + (i + 0.5) * h;
+        chords.clear();
+        for (int c = 0; c < g.n_circles; ++c) {
+            const auto k = static_cast<std::size_t>(c);
+            const double dx = x - g.offset_x[k], r = g.radius[k];
+            if (std::fabs(dx) >= r) continue;
+            const double s = std::sqrt(r * r - dx * dx);
+            chords.emplace_back(g.offset_y[k] - s, g.offset_y[k] + s);
+        }
+        std::sort(chords.begin(), chords.end());
+        // merge overlapping chords, then integrate 1, y, x^2 + y^2 over each piece
+        for (std::size_t p = 0; p < chords.size();) {
+            double a = chords[p].first, b = chords[p].second;
+            std::size_t q = p + 1;
+            for (; q < chords.size() && chords[q].first <= b; ++q) b = std::max(b, chords[q].second);
+            const double len = b - a;
+            area += h * len;
+            sx += h * x * len;
+            sy += h * 0.5 * (b * b - a * a);
+            sr2 += h * (x * x * len + (b * b * b - a * a * a) / 3.0);
+            p = q;
+        }
+    }
+    Lamina l;
+    l.mass = rho * area;
+    l.com_x = sx / area;
+    l.com_y = sy / area;
+    // inertia about the centre of mass: integral of |r|^2 minus area |com|^2
+    l.inertia = rho * (sr2 - area * (l.com_x * l.com_x + l.com_y * l.com_y));
+    return l;
+}
+
+constexpr int strips = 200000;
+// The numerical integral's relative accuracy, O(strips^-1.5) ~ 1e-8 (above),
+// with a factor 10 of margin.
+constexpr double integral_tol = 1e-7;
+
+/// Every check of one geometry against the lamina integral and the exact
+/// circle bookkeeping; `what` names it in the messages.
+void check_geometry(const BodyGeometry& g, double rho, const char* what) {
+    const Lamina l = integrate_union(g, rho, strips);
+    BOOST_TEST_MESSAGE(what << ": mass " << g.mass << " (integral " << l.mass << ", rel. diff "
+                            << gtest::rel(g.mass, l.mass) << "), inertia " << g.inertia << " (integral " << l.inertia
+                            << ", rel. diff " << gtest::rel(g.inertia, l.inertia) << ")");
+    BOOST_TEST(gtest::rel(g.mass, l.mass) < integral_tol, what << " mass");
+    BOOST_TEST(gtest::rel(g.inertia, l.inertia) < integral_tol, what << " inertia");
+    // the integral's centre of mass: by the strips' symmetry about x = 0 and
+    // y = 0 it vanishes up to the summation's round-off (1e-12 of the size)
+    const double size = g.bounding_radius;
+    BOOST_TEST(std::fabs(l.com_x) < 1e-12 * size, what << " com_x of the lamina " << l.com_x);
+    BOOST_TEST(std::fabs(l.com_y) < 1e-12 * size, what << " com_y of the lamina " << l.com_y);
+    // the body-frame origin is the centre of mass: sum over circles of
+    // (circle mass = rho pi r^2) x offset is zero; the offsets are +-r exactly,
+    // so the sum is exactly 0 (no round-off tolerance needed)
+    double mx = 0, my = 0, bound = 0;
+    for (int c = 0; c < g.n_circles; ++c) {
+        const auto k = static_cast<std::size_t>(c);
+        const double m = rho * pi * g.radius[k] * g.radius[k];
+        mx += m * g.offset_x[k];
+        my += m * g.offset_y[k];
+        bound = std::max(bound, std::hypot(g.offset_x[k], g.offset_y[k]) + g.radius[k]);
+    }
+    BOOST_TEST(mx == 0.0, what << " sum m_c x_c = " << mx);
+    BOOST_TEST(my == 0.0, what << " sum m_c y_c = " << my);
+    // bounding radius: the smallest centred circle holding every circle (exact:
+    // |offset| + r of values that are exact in binary or one rounding apart)
+    BOOST_TEST(gtest::rel(g.bounding_radius, bound) < 1e-15, what << " bounding radius");
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(default_disc_mass_pi_over_2_inertia_pi_over_8) {
+    const BodyGeometry g = gf::shape::Disc{}.geometry(BodyKind::disc);
+    BOOST_TEST(g.n_circles == 1);
+    BOOST_TEST(g.offset_x[0] == 0.0);
+    BOOST_TEST(g.offset_y[0] == 0.0);
+    // radius sqrt(2)/2: one multiplication by 0.5 of the double sqrt(2), exact
+    BOOST_TEST(g.radius[0] == std::numbers::sqrt2 / 2);
+    // PHYSICS.md's table: pi/2 and pi/8, up to a few roundings of r^2 = (sqrt 2/2)^2
+    // (the double sqrt(2) squared is 2 to 2 ulp): 4 ulp relative
+    BOOST_TEST(gtest::rel(g.mass, pi / 2) < 1e-15);
+    BOOST_TEST(gtest::rel(g.inertia, pi / 8) < 1e-15);
+    check_geometry(g, 1.0, "default disc");
+}
+
+BOOST_AUTO_TEST_CASE(default_dumbbell_mass_pi_over_2_inertia_3pi_over_16) {
+    const BodyGeometry g = gf::shape::Dumbbell{}.geometry(BodyKind::dumbbell);
+    BOOST_TEST(g.n_circles == 2);
+    // circles of diameter 1 at +-1/2 along the body's x axis: exact in binary
+    BOOST_TEST(g.offset_x[0] == -0.5);
+    BOOST_TEST(g.offset_x[1] == 0.5);
+    BOOST_TEST(g.offset_y[0] == 0.0);
+    BOOST_TEST(g.offset_y[1] == 0.0);
+    BOOST_TEST(g.radius[0] == 0.5);
+    BOOST_TEST(g.radius[1] == 0.5);
+    BOOST_TEST(g.bounding_radius == 1.0);
+    // the circles touch: centre distance = diameter, exactly
+    BOOST_TEST(g.offset_x[1] - g.offset_x[0] == g.radius[0] + g.radius[1]);
+    // pi/2 and 3 pi/16: the powers of 2 make every product exact but the last
+    // rounding of pi times them: 1 ulp relative, 2e-16; 1e-15 leaves margin
+    BOOST_TEST(gtest::rel(g.mass, pi / 2) < 1e-15);
+    BOOST_TEST(gtest::rel(g.inertia, 3 * pi / 16) < 1e-15);
+    check_geometry(g, 1.0, "default dumbbell");
+}
+
+BOOST_AUTO_TEST_CASE(equal_areas_of_the_default_disc_and_dumbbell) {
+    // the study's premise: a disc and a dumbbell have the same area (mass at rho = 1)
+    const BodyGeometry d = gf::shape::Disc{}.geometry(BodyKind::disc);
+    const BodyGeometry b = gf::shape::Dumbbell{}.geometry(BodyKind::dumbbell);
+    BOOST_TEST(gtest::rel(d.mass, b.mass) < 1e-15);  // both pi/2 to an ulp or two (above)
+}
+
+BOOST_AUTO_TEST_CASE(non_default_definitions) {
+    // a small dense disc and a large light dumbbell, and the reverse
+    const std::vector<std::pair<double, double>> defs{{0.8, 2.5}, {3.3, 0.4}, {1.0, 1.0}};
+    for (const auto& [diameter, rho] : defs) {
+        gf::shape::DiscDef dd;
+        dd.diameter = diameter;
+        dd.density = rho;
+        const BodyGeometry g = gf::shape::disc_geometry(dd);
+        const double r = diameter / 2;
+        // closed forms written here: M = rho pi r^2, I = M r^2 / 2 (a few roundings: 1e-15)
+        BOOST_TEST(gtest::rel(g.mass, rho * pi * r * r) < 1e-15);
+        BOOST_TEST(gtest::rel(g.inertia, rho * pi * r * r * r * r / 2) < 1e-15);
+        BOOST_TEST(g.radius[0] == r);
+        check_geometry(g, rho, "disc");
+
+        gf::shape::DumbbellDef bd;
+        bd.circle_diameter = diameter;
+        bd.density = rho;
+        const BodyGeometry h = gf::shape::dumbbell_geometry(bd);
+        // two circles of radius r at +-r: M = 2 rho pi r^2 and
+        // I = 2 (m r^2/2 + m r^2) = 3 m r^2 = (3/2) M r^2
+        BOOST_TEST(gtest::rel(h.mass, 2 * rho * pi * r * r) < 1e-15);
+        BOOST_TEST(gtest::rel(h.inertia, 1.5 * h.mass * r * r) < 1e-15);
+        BOOST_TEST(h.offset_x[0] == -r);
+        BOOST_TEST(h.offset_x[1] == r);
+        BOOST_TEST(h.radius[0] == r);
+        BOOST_TEST(h.radius[1] == r);
+        check_geometry(h, rho, "dumbbell");
+    }
+}
+
+BOOST_AUTO_TEST_CASE(mixture_kinds_are_the_disc_and_dumbbell_geometries) {
+    gf::shape::Mixture mix;
+    BOOST_TEST(mix.accepts(BodyKind::disc));
+    BOOST_TEST(mix.accepts(BodyKind::dumbbell));
+    gf::shape::Disc disc;
+    gf::shape::Dumbbell dumbbell;
+    BOOST_TEST(disc.accepts(BodyKind::disc));
+    BOOST_TEST(!disc.accepts(BodyKind::dumbbell));
+    BOOST_TEST(dumbbell.accepts(BodyKind::dumbbell));
+    BOOST_TEST(!dumbbell.accepts(BodyKind::disc));
+    auto same = [](const BodyGeometry& a, const BodyGeometry& b) {
+        // the same function of the same definition: bit-identical
+        return a.n_circles == b.n_circles && a.offset_x == b.offset_x && a.offset_y == b.offset_y &&
+               a.radius == b.radius && a.mass == b.mass && a.inertia == b.inertia &&
+               a.bounding_radius == b.bounding_radius;
+    };
+    BOOST_TEST(same(mix.geometry(BodyKind::disc), disc.geometry(BodyKind::disc)));
+    BOOST_TEST(same(mix.geometry(BodyKind::dumbbell), dumbbell.geometry(BodyKind::dumbbell)));
+    check_geometry(mix.geometry(BodyKind::disc), 1.0, "mixture disc");
+    check_geometry(mix.geometry(BodyKind::dumbbell), 1.0, "mixture dumbbell");
+
+    // non-default kinds in one mixture: each kind keeps its own definition
+    mix.disc.diameter = 1.2;
+    mix.disc.density = 3.0;
+    mix.dumbbell.circle_diameter = 0.7;
+    mix.dumbbell.density = 0.5;
+    const BodyGeometry gd = mix.geometry(BodyKind::disc), gb = mix.geometry(BodyKind::dumbbell);
+    BOOST_TEST(gtest::rel(gd.mass, 3.0 * pi * 0.36) < 1e-15);  // r = 0.6; closed form, roundings only
+    BOOST_TEST(gtest::rel(gb.mass, 2 * 0.5 * pi * 0.35 * 0.35) < 1e-15);
+    check_geometry(gd, 3.0, "mixture disc (d 1.2, rho 3)");
+    check_geometry(gb, 0.5, "mixture dumbbell (d 0.7, rho 0.5)");
+}
+
+BOOST_AUTO_TEST_CASE(simulation_stores_each_kinds_mass_and_inertia) {
+    using Sim = gf::Simulation<gf::shape::Mixture, gf::contact::HertzHistory, gf::boundary::Box>;
+    gf::shape::Mixture mix;
+    mix.dumbbell.density = 2.0;  // kinds of different mass, so a mix-up shows
+    std::vector<BodyInit> b(2);
+    b[0].kind = BodyKind::disc;
+    b[0].x = -2;
+    b[1].kind = BodyKind::dumbbell;
+    b[1].x = 2;
+    b[1].theta = 0.3;
+    b[0].y = b[1].y = 3;
+    Sim sim({}, mix, {}, gf::boundary::Box({-5, 5, 0, 6}), b);
+    const auto& B = sim.bodies();
+    const std::size_t d = sim.index_of(0), db = sim.index_of(1);
+    const BodyGeometry gd = mix.geometry(BodyKind::disc), gb = mix.geometry(BodyKind::dumbbell);
+    // copied from the geometry: exact; the inverses are one division: exact to 1 ulp
+    BOOST_TEST(B.mass[d] == gd.mass);
+    BOOST_TEST(B.inertia[d] == gd.inertia);
+    BOOST_TEST(B.mass[db] == gb.mass);
+    BOOST_TEST(B.inertia[db] == gb.inertia);
+    BOOST_TEST(B.inv_mass[db] == 1.0 / gb.mass);
+    BOOST_TEST(B.inv_inertia[db] == 1.0 / gb.inertia);
+    BOOST_TEST(B.radius[d] == gd.bounding_radius);
+    BOOST_TEST(B.radius[db] == gb.bounding_radius);
+    BOOST_TEST(B.n_circles[d] == 1);
+    BOOST_TEST(B.n_circles[db] == 2);
+    // the circle masses are the body's (the m_eff of a contact uses body masses)
+    const gf::CircleView c = sim.circles();
+    BOOST_TEST(c.n == 3u);
+    const auto c0 = static_cast<std::size_t>(B.first_circle[db]);
+    BOOST_TEST(c.mass[c0] == gb.mass);
+    BOOST_TEST(c.mass[c0 + 1] == gb.mass);
+    // the dumbbell's circles sit at X +- (d/2)(cos theta, sin theta); cos/sin and
+    // one product and sum each: 1e-15 absolute at |X| ~ 3
+    BOOST_TEST(std::fabs(c.x[c0] - (2 - 0.5 * std::cos(0.3))) < 1e-15);
+    BOOST_TEST(std::fabs(c.y[c0] - (3 - 0.5 * std::sin(0.3))) < 1e-15);
+    BOOST_TEST(std::fabs(c.x[c0 + 1] - (2 + 0.5 * std::cos(0.3))) < 1e-15);
+    BOOST_TEST(std::fabs(c.y[c0 + 1] - (3 + 0.5 * std::sin(0.3))) < 1e-15);
+}
+
+BOOST_AUTO_TEST_CASE(non_positive_diameter_or_density_is_rejected_with_its_value) {
+    gf::shape::DiscDef d;
+    d.diameter = 0;
+    gtest::expect_error([&] { gf::shape::disc_geometry(d); }, {"disc diameter", "must be > 0", "got 0"});
+    d.diameter = -1.5;
+    gtest::expect_error([&] { gf::shape::disc_geometry(d); }, {"disc diameter", "got -1.5"});
+    d.diameter = std::numeric_limits<double>::quiet_NaN();
+    gtest::expect_error([&] { gf::shape::disc_geometry(d); }, {"disc diameter", "must be finite", "nan"});
+    d.diameter = 1;
+    d.density = 0;
+    gtest::expect_error([&] { gf::shape::disc_geometry(d); }, {"disc density", "got 0"});
+    d.density = -2;
+    gtest::expect_error([&] { gf::shape::disc_geometry(d); }, {"disc density", "got -2"});
+
+    gf::shape::DumbbellDef b;
+    b.circle_diameter = 0;
+    gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell circle diameter", "got 0"});
+    b.circle_diameter = -0.25;
+    gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell circle diameter", "got -0.25"});
+    b.circle_diameter = std::numeric_limits<double>::infinity();
+    gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell circle diameter", "must be finite", "inf"});
+    b.circle_diameter = 1;
+    b.density = -0.5;
+    gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell density", "got -0.5"});
+    b.density = 0;
+    gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell density", "got 0"});
+
+    // through a Simulation: the shape's definition is validated at construction,
+    // for every kind the shape holds (a Mixture of discs only still checks its
+    // dumbbell definition)
+    using DumbbellSim = gf::Simulation<gf::shape::Dumbbell, gf::contact::HertzHistory, gf::boundary::Box>;
+    using MixSim = gf::Simulation<gf::shape::Mixture, gf::contact::HertzHistory, gf::boundary::Box>;
+    std::vector<BodyInit> bodies(1);
+    bodies[0].kind = BodyKind::dumbbell;
+    bodies[0].y = 2;
+    gf::shape::Dumbbell bad_db;
+    bad_db.dumbbell.circle_diameter = -3;
+    gtest::expect_error([&] { DumbbellSim({}, bad_db, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies); },
+                        {"dumbbell circle diameter", "-3"});
+    bodies[0].kind = BodyKind::disc;
+    gf::shape::Mixture bad_mix;
+    bad_mix.dumbbell.density = -1;
+    gtest::expect_error([&] { MixSim({}, bad_mix, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies); },
+                        {"dumbbell density", "-1"});
+    bad_mix = {};
+    bad_mix.disc.density = 0;
+    gtest::expect_error([&] { MixSim({}, bad_mix, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies); },
+                        {"disc density", "got 0"});
+}
+
+BOOST_AUTO_TEST_CASE(body_kind_names) {
+    BOOST_TEST((gf::body_kind_from_string("disc") == BodyKind::disc));
+    BOOST_TEST((gf::body_kind_from_string("dumbbell") == BodyKind::dumbbell));
+    BOOST_TEST(gf::to_string(BodyKind::disc) == "disc");
+    BOOST_TEST(gf::to_string(BodyKind::dumbbell) == "dumbbell");
+    BOOST_TEST(gf::to_string(gf::body_kind_from_string("dumbbell")) == "dumbbell");
+    gtest::expect_error([] { gf::body_kind_from_string("cube"); }, {"unknown body kind 'cube'", "disc", "dumbbell"});
+    // names are exact: no case folding, no trimming
+    gtest::expect_error([] { gf::body_kind_from_string("Disc"); }, {"'Disc'", "known: disc, dumbbell"});
+    gtest::expect_error([] { gf::body_kind_from_string(""); }, {"''", "known: disc, dumbbell"});
+}
+
+BOOST_AUTO_TEST_CASE(a_shape_rejects_bodies_of_a_kind_it_does_not_hold) {
+    using DiscSim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
+    using DumbbellSim = gf::Simulation<gf::shape::Dumbbell, gf::contact::HertzHistory, gf::boundary::Box>;
+    std::vector<BodyInit> b(2);
+    b[0].x = -2;
+    b[1].x = 2;
+    b[0].y = b[1].y = 2;
+    b[1].kind = BodyKind::dumbbell;
+    gtest::expect_error([&] { DiscSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
+                        {"body 1 is a dumbbell", "shape::disc does not hold"});
+    b[0].kind = BodyKind::dumbbell;
+    b[1].kind = BodyKind::disc;
+    gtest::expect_error([&] { DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
+                        {"body 1 is a disc", "shape::dumbbell does not hold"});
+    b[1].kind = static_cast<BodyKind>(7);  // not a kind at all
+    gtest::expect_error([&] { DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
+                        {"body 1 has unknown kind 7"});
+}
