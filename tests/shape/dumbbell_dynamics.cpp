@@ -53,16 +53,18 @@ std::size_t circle_of(const Sim& sim, std::int64_t id, int k) {
     return static_cast<std::size_t>(sim.bodies().first_circle[sim.index_of(id)] + k);
 }
 
-/// Independent Hertz contact of a circle with the base y = 0 on its first step
-/// of contact (history zero before the increment), PHYSICS.md section 1 written
-/// out for n = (0, 1): returns the force (Fx, Fy) on the circle.
-std::array<double, 2> first_base_force(double cy, double vcx, double vcy, double w, double r, double m, double dt) {
+/// Independent Hertz contact of a circle with the base y = 0, PHYSICS.md
+/// section 1 written out for n = (0, 1), from the circle's centre height,
+/// velocity and spin and the tangential history before the step (`xi_prev`,
+/// along x; 0 on a contact's first step): returns the force (Fx, Fy) on the circle.
+std::array<double, 2> base_force(double cy, double vcx, double vcy, double w, double r, double m, double dt,
+                                 double xi_prev = 0) {
     const double delta = r - cy;
     const double h = std::sqrt(r * delta);          // R_eff = R_a for a wall
     const double vn = vcy;                          // v_rel . n
     const double vt = vcx + r * w;                  // contact point at c - r n moves with v_c + r w (1, 0)
     const double fn = h * (K_n * delta - m * gamma_n * vn);  // m_eff = M_i for a wall
-    const double xi = vt * dt;
+    const double xi = xi_prev + vt * dt;
     const double ft = -h * (K_t * xi + m * gamma_t * vt);
     BOOST_REQUIRE(std::fabs(ft) < mu * std::fabs(fn));  // the scenes below stick: no Coulomb cap
     return {ft, fn};
@@ -108,7 +110,7 @@ BOOST_AUTO_TEST_CASE(wall_force_on_one_circle_gives_the_body_torque_r_cross_f) {
     const double ux = std::cos(theta), uy = std::sin(theta);
     const double cx = b[0].x - 0.5 * ux, cy = b[0].y - 0.5 * uy;
     const double vcx = b[0].vx - b[0].omega * (cy - b[0].y), vcy = b[0].vy + b[0].omega * (cx - b[0].x);
-    const auto F = first_base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, dt);
+    const auto F = base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, dt);
     const double px = cx, py = cy - db_r;  // contact point c - r n, n = (0, 1)
     const double torque = cross(px - b[0].x, py - b[0].y, F[0], F[1]);
     const double fmag = std::hypot(F[0], F[1]);
@@ -116,8 +118,8 @@ BOOST_AUTO_TEST_CASE(wall_force_on_one_circle_gives_the_body_torque_r_cross_f) {
                                                    << " (library " << B.torque[0] << ")");
     // the same arithmetic in another order: round-off of a few ulp of |F| ~ 50
     // (and of |F| times a lever arm below 1 for the torque); 1e-12 relative is
-    // three orders above that and far below any wrong term (the smallest, the
-    // tangential damping, is ~1e-1 of |F|)
+    // three orders above that and far below any wrong or missing term (the
+    // smallest, the tangential spring h K_t xi ~ 1, is 2e-2 of |F|)
     BOOST_TEST(std::fabs(B.fx[0] - F[0]) < 1e-12 * fmag);
     BOOST_TEST(std::fabs(B.fy[0] - F[1]) < 1e-12 * fmag);
     BOOST_TEST(std::fabs(B.torque[0] - torque) < 1e-12 * fmag);
@@ -126,10 +128,30 @@ BOOST_AUTO_TEST_CASE(wall_force_on_one_circle_gives_the_body_torque_r_cross_f) {
     const double centre_only = cross(cx - b[0].x, cy - b[0].y, F[0], F[1]);
     BOOST_TEST(std::fabs(torque - centre_only) > 0.05 * std::fabs(torque));
 
-    // after steps: the body force and torque are exactly the sum over its
-    // circles of F_c and tau_c + (c - X) x F_c (a reduction in one order: round-off only)
+    // after each step: the force on circle 0 is the law's at the state the step
+    // used (the circles hold the half-step velocities the forces were computed
+    // with) and the history before the step; the body torque is (p - X) x F;
+    // and the body force and torque are exactly the sum over the circles of
+    // F_c and tau_c + (c - X) x F_c (a reduction in one order: round-off only)
+    const std::size_t low = circle_of(sim, 0, 0);  // one body: the circle indices never change
     for (int s = 0; s < 20; ++s) {
+        double xi_prev = 0;
+        int listed = 0;
+        const auto& walls = sim.wall_list();
+        for (std::size_t k = 0; k < walls.size(); ++k)
+            if (static_cast<std::size_t>(walls.a[k]) == low && walls.b[k] == 0) {  // segment 0: the base
+                xi_prev = walls.history[0][k];
+                ++listed;
+            }
+        BOOST_REQUIRE(listed == 1);
         sim.step();
+        const gf::CircleView cv = sim.circles();
+        const auto Fs = base_force(cv.y[low], cv.vx[low], cv.vy[low], cv.omega[low], db_r, db_mass, dt, xi_prev);
+        const double fs = std::hypot(Fs[0], Fs[1]);
+        BOOST_TEST(std::fabs(cv.fx[low] - Fs[0]) < 1e-12 * fs);  // round-off, as at step 0
+        BOOST_TEST(std::fabs(cv.fy[low] - Fs[1]) < 1e-12 * fs);
+        BOOST_TEST(std::fabs(B.torque[0] - cross(cv.x[low] - B.x[0], cv.y[low] - db_r - B.y[0], Fs[0], Fs[1])) <
+                   1e-12 * fs);
         const auto h = reduce_by_hand(sim, 0);
         const double scale = std::hypot(B.fx[0], B.fy[0]);
         BOOST_REQUIRE(scale > 0);  // still in contact
@@ -164,7 +186,7 @@ BOOST_AUTO_TEST_CASE(both_circles_on_the_base_torques_add) {
         const double s = k == 0 ? -0.5 : 0.5;
         const double cx = b[0].x + s * std::cos(theta), cy = b[0].y + s * std::sin(theta);
         const double vcx = b[0].vx - b[0].omega * (cy - b[0].y), vcy = b[0].vy + b[0].omega * (cx - b[0].x);
-        const auto F = first_base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, dt);
+        const auto F = base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, dt);
         fx += F[0];
         fy += F[1];
         tq += cross(cx - b[0].x, cy - db_r - b[0].y, F[0], F[1]);
@@ -339,16 +361,29 @@ BOOST_AUTO_TEST_CASE(free_rotation_stays_rigid_at_constant_spin) {
                                   << s.worst_centre << ", axis angle " << s.worst_axis << ", theta - w t "
                                   << s.worst_theta << ", circle velocity " << s.worst_speed << ", rebuilds "
                                   << s.rebuilds);
-        if (k.skin > 1) BOOST_TEST(s.rebuilds == 1);  // only the constructor's
-        // rigidity: the circles are X -+ (1/2) u with |u| = 1 up to the rounding of
-        // the rotation (about 1 ulp a step, a random walk: ~3e-14 after 1e5
-        // steps without a rebuild, linear worst case 2e-11; each rebuild resets u
-        // from theta). 1e-12 is above the random walk by 30x.
-        BOOST_TEST(s.worst_length < 1e-12, k.what);
-        BOOST_TEST(s.worst_centre < 1e-14, k.what);  // X +- e/2: positions ~1, a few ulp
+        // Rigidity: the circles are X -+ (1/2) u. The Taylor rotation applies the
+        // same rounded (c, s) every step, and |(c, s)| = 1 + e with |e| <= 2^-53
+        // (c's rounding), so |u| drifts *linearly*, by up to 2^-53 a step, plus
+        // the products' rounding; each rebuild resets u = (cos, sin)(theta).
+        constexpr double eps = 0x1p-52;  // one ulp of 1: a safe per-step bound
+        if (k.skin > 1) {
+            BOOST_TEST(s.rebuilds == 1);  // only the constructor's: u rotated 1e5 times in a row
+            // n steps without a resync: |len - 1| <= n ulp = 2.2e-11 (measured
+            // 2.7e-13: the e of this w happens to be small)
+            BOOST_TEST(s.worst_length < k.steps * eps, k.what);
+        } else {
+            // resynchronised at every rebuild: with w = 50 one every ~61 steps (a
+            // circle moves skin/2 = 0.15 at speed 25 dt a step), w = 3000 every
+            // ~2 steps and libm every step, so |len - 1| <= ~61 ulp = 1.4e-14;
+            // 1e-13 leaves a factor 7 (measured 1.4e-15 and 2.2e-16)
+            BOOST_TEST(s.rebuilds > k.steps / 100, k.what);
+            BOOST_TEST(s.worst_length < 1e-13, k.what);
+        }
+        BOOST_TEST(s.worst_centre < 1e-14, k.what);  // (c0 + c1)/2 - X: positions ~1, a few ulp
         // theta = theta0 + sum of n equal increments a: each addition rounds by at
-        // most ulp(theta)/2, so |theta - (theta0 + n a)| <= n ulp(theta_end)/2
-        const double theta_bound = k.steps * 0.5 * (std::nextafter(theta_end, 1e300) - theta_end);
+        // most ulp(theta)/2, so |theta - (theta0 + n a)| <= n ulp(theta_end)/2,
+        // plus an ulp or two for the test's own theta0 + n a
+        const double theta_bound = (k.steps + 2) * 0.5 * (std::nextafter(theta_end, 1e300) - theta_end);
         BOOST_TEST(s.worst_theta <= theta_bound, k.what << " bound " << theta_bound);
         // the circles' direction follows theta0 + w t: it inherits theta's
         // rounding at each resynchronisation (bounded as above) plus the
@@ -370,7 +405,7 @@ struct Balance {
     double lever_bound = 0;    ///< sum over steps of dt sum delta |F_t| / L_scale (a bound on the drift)
     double ke_ratio = 0;       ///< final over initial kinetic energy
     int contact_steps = 0, max_pairs = 0;
-    double tangential_impulse = 0;
+    double delta_max = 0;      ///< the largest overlap met
 };
 
 /// Total linear and angular momentum (about the fixed point (x0, y0), spins
@@ -402,7 +437,7 @@ Balance collide(Sim& sim, int steps, double x0, double y0) {
     auto lever_prediction = [&] {
         const gf::CircleView c = sim.circles();
         const auto& L = sim.pair_list();
-        std::array<double, 4> r{};  // prediction, sum delta |F_t|, max |F|, touching pairs
+        std::array<double, 5> r{};  // prediction, sum delta |F_t|, max |F|, touching pairs, max delta
         for (std::size_t k = 0; k < L.size(); ++k) {
             const auto i = static_cast<std::size_t>(L.a[k]), j = static_cast<std::size_t>(L.b[k]);
             const double rx = c.x[i] - c.x[j], ry = c.y[i] - c.y[j], dist = std::hypot(rx, ry);
@@ -413,6 +448,7 @@ Balance collide(Sim& sim, int steps, double x0, double y0) {
             r[1] += delta * std::fabs(nxF);
             r[2] = std::max(r[2], std::hypot(L.out_fx[k], L.out_fy[k]));
             r[3] += 1;
+            r[4] = std::max(r[4], delta);
         }
         return r;
     };
@@ -423,31 +459,32 @@ Balance collide(Sim& sim, int steps, double x0, double y0) {
         l_scale += std::fabs(B.inertia[b] * B.omega[b]) +
                    B.mass[b] * std::fabs(cross(B.x[b] - x0, B.y[b] - y0, B.vx[b], B.vy[b]));
     Balance out;
-    double predicted = 0, prev_rate = lever_prediction()[0], bound = 0;
+    double predicted = 0, prev_rate = lever_prediction()[0], prev_abs = 0, bound = 0;
     BOOST_REQUIRE(torque_total() == 0.0);  // apart at the start
     for (int s = 0; s < steps; ++s) {
         sim.step();
-        const std::array<double, 4> p = momentum(), lev = lever_prediction();
+        const std::array<double, 4> p = momentum();
+        const std::array<double, 5> lev = lever_prediction();
         out.p_rel = std::max(out.p_rel, std::hypot(p[0] - p0[0], p[1] - p0[1]) / p0[3]);
         out.l_rel = std::max(out.l_rel, std::fabs(p[2] - p0[2]) / l_scale);
         // velocity Verlet: L changes only in the two half kicks (a drift keeps
         // x vy - y vx), by dt/2 times the total torque at the old and the new
         // positions: the trapezoidal sum of the lever-arm rates
         predicted += 0.5 * dt * (prev_rate + lev[0]);
-        bound += 0.5 * dt * lev[1];
+        bound += 0.5 * dt * (prev_abs + lev[1]);
         prev_rate = lev[0];
+        prev_abs = lev[1];
         out.l_vs_lever = std::max(out.l_vs_lever, std::fabs(p[2] - p0[2] - predicted) / l_scale);
         if (lev[3] > 0) {
             ++out.contact_steps;
             out.max_pairs = std::max(out.max_pairs, static_cast<int>(lev[3]));
             out.rate_vs_lever =
                 std::max(out.rate_vs_lever, std::fabs(torque_total() - lev[0]) / (lev[2] * sim.max_circle_radius()));
-            out.tangential_impulse += dt * lev[1];
+            out.delta_max = std::max(out.delta_max, lev[4]);
         }
     }
     out.lever_bound = bound / l_scale;
     out.ke_ratio = sim.kinetic_energy() / ke0;
-    out.tangential_impulse = out.tangential_impulse;
     return out;
 }
 
@@ -455,7 +492,8 @@ void report(const char* what, const Balance& r) {
     BOOST_TEST_MESSAGE(what << ": " << r.contact_steps << " steps in contact (up to " << r.max_pairs
                             << " circle pairs at once), |dP|/sum m|v| " << r.p_rel << ", |dL|/L_scale " << r.l_rel
                             << ", |dL - lever-arm prediction|/L_scale " << r.l_vs_lever << ", torque rate vs lever "
-                            << r.rate_vs_lever << ", lever bound " << r.lever_bound << ", KE ratio " << r.ke_ratio);
+                            << r.rate_vs_lever << ", lever bound " << r.lever_bound << ", max overlap " << r.delta_max
+                            << ", KE ratio " << r.ke_ratio);
 }
 
 void check_balance(const char* what, const Balance& r) {
@@ -535,20 +573,40 @@ BOOST_AUTO_TEST_CASE(dumbbell_collisions_conserve_momentum_and_angular_momentum_
         report("dumbbell-disc", r);
         check_balance("dumbbell-disc", r);
     }
+    {
+        // two nearly parallel dumbbells meeting broadside and sliding past each
+        // other: both circle pairs touch at once, each with its own history
+        std::vector<BodyInit> b(2);
+        b[0].kind = b[1].kind = BodyKind::dumbbell;
+        b[0].x = -0.05;
+        b[0].y = -0.6;
+        b[0].theta = 0.002;
+        b[0].vx = 0.3;
+        b[0].vy = 1.0;
+        b[1].x = 0.1;
+        b[1].y = 0.6;
+        b[1].theta = 0.0;
+        b[1].vx = -0.2;
+        b[1].vy = -0.8;
+        DumbbellSim sim(free_space(), {}, {}, gf::boundary::Box({-20, 20, -20, 20}), b);
+        const Balance r = collide(sim, 10000, 2.0, 1.0);
+        report("dumbbell-dumbbell broadside", r);
+        check_balance("dumbbell-dumbbell broadside", r);
+        BOOST_TEST(r.max_pairs == 2);  // both circle pairs at once
+    }
 }
 
 // ---- d. a dumbbell at rest on the base --------------------------------------------------
 
 namespace {
-/// Drops one dumbbell onto the base of a box under gravity (g = 1) and lets it
-/// settle for `time` time units; returns the simulation.
-DumbbellSim drop(double theta, double lowest_gap, double time) {
+/// Drops one dumbbell onto the base of a box under gravity (g = 1) from 0.05
+/// above contact and lets it settle for `time` time units.
+DumbbellSim drop(double theta, double time) {
     std::vector<BodyInit> b(1);
     b[0].kind = BodyKind::dumbbell;
     b[0].x = 0.125;
     b[0].theta = theta;
-    // lowest circle centre at r + gap
-    b[0].y = db_r + lowest_gap + 0.5 * std::fabs(std::sin(theta));
+    b[0].y = db_r + 0.05 + 0.5 * std::fabs(std::sin(theta));  // lowest circle centre at r + 0.05
     gf::SimulationDef def;  // gravity 1, dt 1e-4
     DumbbellSim sim(def, {}, {}, gf::boundary::Box({-3, 3, 0, 4}), b);
     sim.run(static_cast<std::int64_t>(std::llround(time / def.dt)));
@@ -556,76 +614,83 @@ DumbbellSim drop(double theta, double lowest_gap, double time) {
 }
 }  // namespace
 
+// Settling and tolerance, both resting tests. The bounces of the 0.05 drop end
+// after ~3 time units. Then the vertical mode decays at h gamma_n ~ 6 per time
+// unit (h = sqrt(R delta) ~ 6e-3; m_eff = M for a wall), and the slowest mode of
+// the flat dumbbell, rocking coupled to the tangential springs, by about a
+// factor 10 per time unit (measured: 2.5e-9 relative error in the overlap at
+// t = 12, 1e-12 at t = 17). At t = 20 what is left is round-off: velocity
+// Verlet's fixed point is the exact static balance, and delta = r - y with
+// y ~ 0.5 carries ~1e-16 absolute, 2e-12 relative. The brief asked for 1e-6;
+// 1e-9 is justified by this and still 1000x above the measured ~1e-12.
+constexpr double rest_tol = 1e-9;
+
 BOOST_AUTO_TEST_CASE(dumbbell_at_rest_flat_each_circle_carries_half_the_weight) {
     // Hertz against the base: R_eff = R_a = 1/2 (a wall), m_eff = M (damping
     // only, zero at rest): each circle's force h K_n delta = K_n sqrt(R_a) delta^1.5
     // balances M g / 2
     const double delta = std::pow(0.5 * db_mass * 1.0 / (K_n * std::sqrt(db_r)), 2.0 / 3.0);
-    for (double theta : {0.0, 0.01}) {  // exactly flat, and tilted (rocking must damp out too)
-        const DumbbellSim sim = drop(theta, 0.05, 12.0);
+    for (double theta : {0.0, 0.01, 0.05}) {  // exactly flat, and tilted (one circle lands first: rocking)
+        const DumbbellSim sim = drop(theta, 20.0);
         const gf::CircleView c = sim.circles();
         const gf::Bodies& B = sim.bodies();
         const double d0 = db_r - c.y[0], d1 = db_r - c.y[1];
         BOOST_TEST_MESSAGE("flat (theta0 " << theta << "): overlaps " << d0 << ", " << d1 << " (balance " << delta
                                            << "), rel. errors " << gtest::rel(d0, delta) << ", " << gtest::rel(d1, delta)
                                            << ", theta " << B.theta[0] << ", KE " << sim.kinetic_energy());
-        // Tolerance 1e-6 relative (the brief's): what limits it is not the
-        // balance (velocity Verlet's fixed point is the exact static balance, so
-        // round-off: delta = r - y with y ~ 0.5 is good to ~1e-16 absolute,
-        // 2e-12 relative) but the decay of the bounce: the vertical and rocking
-        // modes are damped at the rate h gamma_n ~ 6 per time unit (h =
-        // sqrt(R delta) ~ 6e-3), so after ~11 time units at rest the residual is
-        // e^-60 of the 0.2 impact: nothing. The measured error is ~1e-11.
-        BOOST_TEST(gtest::rel(d0, delta) < 1e-6);
-        BOOST_TEST(gtest::rel(d1, delta) < 1e-6);
-        // at rest: kinetic energy below 1e-20 M g d (the decayed residual)
+        BOOST_TEST(gtest::rel(d0, delta) < rest_tol);  // see rest_tol
+        BOOST_TEST(gtest::rel(d1, delta) < rest_tol);
+        // at rest: kinetic energy at the round-off floor (measured 1e-27 .. 2e-26 M g d)
         BOOST_TEST(sim.kinetic_energy() < 1e-20);
         // flat: equal loads mean equal overlaps, so the axis is horizontal
-        // (|sin theta| = |d0 - d1| / 1, 1e-12 with the round-off above)
+        // (sin theta = d0 - d1, i.e. ~1e-16 absolute with the round-off above)
         BOOST_TEST(std::fabs(std::sin(B.theta[0])) < 1e-12);
         // the base carries the weight: sum of the circles' normal forces = M g
-        // (force balance at rest, the residual acceleration ~e^-60)
-        BOOST_TEST(gtest::rel(B.fy[0], db_mass) < 1e-10);
+        // (force balance at rest; round-off of a sum of two forces ~0.8)
+        BOOST_TEST(gtest::rel(B.fy[0], db_mass) < 1e-12);
     }
 }
 
 BOOST_AUTO_TEST_CASE(dumbbell_at_rest_end_on_lower_circle_carries_the_weight) {
-    // Standing on end (axis vertical) is an unstable equilibrium, and is well
-    // posed only with no perturbation. The nearest double to pi/2 leaves
-    // cos(theta) = 6e-17, a tilt of that size; an inverted pendulum pivoting on
-    // the contact point (friction holds it) grows at sqrt(M g l / I_p) = 0.85
-    // per time unit (l = 1: contact point to centre; I_p = 3pi/16 + M l^2),
-    // so after 12 time units the tilt is ~6e-17 e^10 ~ 1e-12 rad: the test
-    // checks it stays below 1e-9 and that the heights are the one-contact balance.
+    // Standing on end (axis vertical) is an unstable equilibrium, well posed
+    // only with no perturbation. The nearest double to pi/2 leaves
+    // cos(theta) = 6e-17: the lower circle sits 3e-17 off the vertical through
+    // the centre, below the ulp of x = 0.125 (2.8e-17), so the contact torque
+    // is zero or ulp-sized. An inverted pendulum pivoting on the contact point
+    // (friction holds it) would grow a tilt at sqrt(M g l / I_p) = 0.85 per
+    // time unit (l = 1: contact point to centre; I_p = 3pi/16 + M l^2): from
+    // 6e-17 to ~1e-9 takes 21 time units, so 20 time units with a 1e-9 bound on
+    // the tilt checks that nothing else (a spurious torque) tips it. (The
+    // alternative, leaning against a side wall with friction, is statically
+    // indeterminate: its heights depend on the contact history.)
     const double delta = std::pow(db_mass * 1.0 / (K_n * std::sqrt(db_r)), 2.0 / 3.0);
-    const DumbbellSim sim = drop(pi / 2, 0.05, 12.0);
+    const DumbbellSim sim = drop(pi / 2, 20.0);
     const gf::CircleView c = sim.circles();
     const gf::Bodies& B = sim.bodies();
     const double lower = std::min(c.y[0], c.y[1]), upper = std::max(c.y[0], c.y[1]);
     const double d = db_r - lower;
     const double tilt = std::fabs(c.x[1] - c.x[0]);
     BOOST_TEST_MESSAGE("end-on: overlap " << d << " (balance " << delta << "), rel. error " << gtest::rel(d, delta)
-                                          << ", upper - lower " << upper - lower << ", tilt " << tilt << ", KE "
-                                          << sim.kinetic_energy());
-    // the lower circle carries M g: 1e-6 relative (the brief's; the bounce decays
-    // at h gamma_n / 2 ~ 3.7 per time unit, e^-40 after 11 time units; round-off 2e-12)
-    BOOST_TEST(gtest::rel(d, delta) < 1e-6);
-    // rigid: the upper circle sits exactly one diameter higher (|u| = 1 to a few ulp)
+                                          << ", upper - lower - 1 " << upper - lower - 1.0 << ", tilt " << tilt
+                                          << ", KE " << sim.kinetic_energy());
+    // the lower circle carries M g alone (see rest_tol; one contact, decay h gamma_n / 2 ~ 3.7)
+    BOOST_TEST(gtest::rel(d, delta) < rest_tol);
+    // rigid: the upper circle is exactly one diameter higher (|u| = 1 and
+    // positions ~1.5 to a few ulp)
     BOOST_TEST(std::fabs(upper - lower - 1.0) < 1e-14);
-    // the upper circle touches nothing: its centre is 1.5 - delta above the base
-    BOOST_TEST(gtest::rel(upper, 1.5 - delta) < 1e-12);
-    // still upright: the tilt grew from 6e-17 to ~1e-12 (see above)
-    BOOST_TEST(tilt < 1e-9);
+    // it touches nothing: its centre is 1.5 - delta above the base (same round-off)
+    BOOST_TEST(std::fabs(upper - (1.5 - delta)) < 1e-14);
+    BOOST_TEST(tilt < 1e-9);  // still upright (see above)
     BOOST_TEST(sim.kinetic_energy() < 1e-20);
-    BOOST_TEST(gtest::rel(B.fy[0], db_mass) < 1e-10);
+    BOOST_TEST(gtest::rel(B.fy[0], db_mass) < 1e-12);  // the one contact carries M g
 }
 
 // ---- e. shape::Disc against shape::Mixture with no dumbbell ------------------------------
 
 namespace {
 /// Worst difference of x, y, vx, vy, theta, omega between two scenes, body by
-/// body matched by stable id (the dense order may differ); `bits` counts the
-/// values that are not bit-identical.
+/// body matched by stable id (the dense order may differ), and the number of
+/// those values that are not bit-identical.
 template <class SimA, class SimB>
 std::pair<double, std::size_t> difference(const SimA& a, const SimB& b) {
     const gf::Bodies& A = a.bodies();
@@ -647,17 +712,49 @@ std::pair<double, std::size_t> difference(const SimA& a, const SimB& b) {
     return {worst, bits};
 }
 
-bool same_order(const gf::Bodies& a, const gf::Bodies& b) { return a.id == b.id; }
-
-std::vector<BodyInit> pour_discs(std::size_t n, double width, double& h) {
+/// 200 discs on a loose lattice 14 wide (about 32 high), released at rest.
+std::vector<BodyInit> pour_discs(double& h) {
     gf::shape::Disc shape;
     gf::fill::FillDef fill;
-    fill.count = n;
-    fill.gap = 0.2;
+    fill.count = 200;
     fill.seed = 3;
-    h = gf::fill::fill_height(shape, width, n, 0.0, fill.gap);
-    fill.region = {-width / 2, width / 2, 0, h};
+    h = gf::fill::fill_height(shape, 14, fill.count, 0.0, fill.gap);
+    fill.region = {-7, 7, 0, h};
     return gf::fill::place(shape, fill);
+}
+
+/// Runs a Disc scene and a Mixture scene of the same discs side by side for
+/// `steps` steps, comparing them every `every` steps.
+struct Twins {
+    int first_difference = -1;       ///< first compared step with a differing bit (-1: none)
+    double difference_at_first = 0;  ///< the worst difference then
+    double final_difference = 0;
+    std::size_t final_bits = 0, pairs = 0;
+    bool same_order = false;  ///< same dense body order at the end
+};
+Twins run_twins(const gf::SimulationDef& def, const gf::shape::Mixture& mix, int steps, int every) {
+    double h = 0;
+    const std::vector<BodyInit> bodies = pour_discs(h);
+    DiscSim disc(def, {}, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
+    MixSim mixed(def, mix, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
+    Twins t;
+    for (int s = 1; s <= steps; ++s) {
+        disc.step();
+        mixed.step();
+        if (s % every == 0) {
+            const auto d = difference(disc, mixed);
+            if (t.first_difference < 0 && d.second > 0) {
+                t.first_difference = s;
+                t.difference_at_first = d.first;
+            }
+        }
+    }
+    const auto d = difference(disc, mixed);
+    t.final_difference = d.first;
+    t.final_bits = d.second;
+    t.pairs = disc.contact_counts().first;
+    t.same_order = disc.bodies().id == mixed.bodies().id;
+    return t;
 }
 }  // namespace
 
@@ -677,33 +774,32 @@ BOOST_AUTO_TEST_CASE(disc_and_mixture_of_discs_are_bitwise_identical_for_one_col
     MixSim mix(free_space(), {}, {}, gf::boundary::Box({-5, 5, -5, 5}), b);
     std::size_t worst_bits = 0;
     int contact_steps = 0;
-    for (int s = 0; s < 3000; ++s) {
+    for (int s = 0; s < 8000; ++s) {
         disc.step();
         mix.step();
         worst_bits = std::max(worst_bits, difference(disc, mix).second);
         if (disc.bodies().fx[0] != 0) ++contact_steps;
     }
     BOOST_TEST_MESSAGE("two discs: " << contact_steps << " steps in contact, differing values " << worst_bits);
-    BOOST_TEST(contact_steps > 50);
-    BOOST_TEST(worst_bits == 0u);  // bitwise: the same arithmetic in the same order
+    BOOST_TEST(contact_steps > 50);  // a resolved contact happened
+    BOOST_TEST(worst_bits == 0u);    // bitwise: the same arithmetic in the same order
 }
+
+// 200 discs poured and piling up: 60000 steps (6 time units: the lattice
+// falls, lands and piles into ~300 contacts), compared every 1000 steps (a bit
+// difference, once there, grows chaotically and cannot vanish again).
 
 BOOST_AUTO_TEST_CASE(disc_and_mixture_of_discs_are_bitwise_identical_without_spatial_sort) {
     gtest::QuietWarnings quiet;
-    double h = 0;
-    const std::vector<BodyInit> bodies = pour_discs(200, 14, h);
     gf::SimulationDef def;
     def.sort_bodies = false;
-    DiscSim disc(def, {}, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
-    MixSim mix(def, {}, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
-    disc.run(20000);  // two time units: the pour lands and piles up, with many contacts
-    mix.run(20000);
-    const auto [worst, bits] = difference(disc, mix);
-    const auto [pairs, walls] = disc.contact_counts();
-    BOOST_TEST_MESSAGE("200 discs, no sort: " << pairs << " + " << walls << " contacts, worst difference " << worst
-                                              << ", differing values " << bits);
-    BOOST_TEST(pairs > 100u);
-    BOOST_TEST(bits == 0u);  // bitwise
+    const Twins t = run_twins(def, {}, 60000, 1000);
+    BOOST_TEST_MESSAGE("200 discs, no sort: " << t.pairs << " pair contacts at the end, worst difference "
+                                              << t.final_difference << ", first differing step "
+                                              << t.first_difference);
+    BOOST_TEST(t.pairs > 200u);  // a pile with many contacts, most circles touching 3 or more
+    BOOST_TEST(t.first_difference == -1);  // bitwise, all the way
+    BOOST_TEST(t.final_bits == 0u);
 }
 
 BOOST_AUTO_TEST_CASE(disc_and_mixture_of_discs_sorted_alike_are_bitwise_identical) {
@@ -714,54 +810,43 @@ BOOST_AUTO_TEST_CASE(disc_and_mixture_of_discs_sorted_alike_are_bitwise_identica
     // a cell of 2.3 where shape::Disc uses 1.71 (next test). A Mixture whose
     // dumbbell definition is smaller than the disc (bounding radius 0.5 < 0.707)
     // sorts alike, and then the runs are bitwise identical.
-    double h = 0;
-    const std::vector<BodyInit> bodies = pour_discs(200, 14, h);
     gf::shape::Mixture small;
     small.dumbbell.circle_diameter = 0.5;
-    DiscSim disc({}, {}, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
-    MixSim mix({}, small, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
-    disc.run(20000);
-    mix.run(20000);
-    const auto [worst, bits] = difference(disc, mix);
-    BOOST_TEST_MESSAGE("200 discs, sorted, small dumbbell kind: worst difference " << worst << ", differing values "
-                                                                                   << bits << ", same dense order "
-                                                                                   << same_order(disc.bodies(), mix.bodies()));
-    BOOST_TEST(same_order(disc.bodies(), mix.bodies()));
-    BOOST_TEST(bits == 0u);
+    const Twins t = run_twins({}, small, 60000, 1000);
+    BOOST_TEST_MESSAGE("200 discs, sorted, small dumbbell kind: " << t.pairs << " pair contacts, worst difference "
+                                                                  << t.final_difference << ", same dense order "
+                                                                  << t.same_order);
+    BOOST_TEST(t.pairs > 200u);
+    BOOST_TEST(t.same_order);
+    BOOST_TEST(t.first_difference == -1);
+    BOOST_TEST(t.final_bits == 0u);
 }
 
 BOOST_AUTO_TEST_CASE(disc_and_default_mixture_of_discs_with_spatial_sort, *boost::unit_test::expected_failures(2)) {
     gtest::QuietWarnings quiet;
-    // KNOWN LIBRARY DEFECT (see the report): the build promises Disc and
-    // Mixture give the same bits (CMakeLists.txt: -ffp-contract=off "so that two
-    // code paths of one build give the same bits (Disc vs Mixture, ...)"), but
-    // with the default spatial sort a Mixture of discs sorts on a larger cell
-    // (its max_bounding_radius_ includes the absent dumbbell kind,
-    // simulation.hpp add_bodies / spatial_sort), so the bodies end up in another
-    // dense order, the pair list in another order, the force sums round
-    // differently, and the pile's chaos amplifies the last-bit differences.
-    // The two BOOST_TESTs below fail until then; the messages give the size.
-    double h = 0;
-    const std::vector<BodyInit> bodies = pour_discs(200, 14, h);
-    DiscSim disc({}, {}, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
-    MixSim mix({}, {}, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
-    int first = -1;
-    double at_1000 = 0, at_20000 = 0;
-    for (int s = 1; s <= 20000; ++s) {
-        disc.step();
-        mix.step();
-        if (first < 0 || s == 1000 || s == 20000) {
-            const auto d = difference(disc, mix);
-            if (first < 0 && d.second > 0) first = s;
-            if (s == 1000) at_1000 = d.first;
-            if (s == 20000) at_20000 = d.first;
-        }
-    }
-    BOOST_TEST_MESSAGE("200 discs, sorted, default Mixture: first differing step " << first
-                                                                                   << ", worst difference at step 1000 "
-                                                                                   << at_1000 << ", at step 20000 "
-                                                                                   << at_20000 << ", same dense order "
-                                                                                   << same_order(disc.bodies(), mix.bodies()));
-    BOOST_TEST(same_order(disc.bodies(), mix.bodies()));
-    BOOST_TEST(at_20000 == 0.0);
+    // KNOWN LIBRARY DEFECT (see the report). CMakeLists.txt builds with
+    // -ffp-contract=off "so that two code paths of one build give the same
+    // bits (Disc vs Mixture, ...)", but with the default spatial sort a Mixture
+    // of discs sorts on a larger cell: Simulation::add_bodies takes
+    // max_bounding_radius_ over every kind the shape accepts, including the
+    // absent dumbbell (bounding radius 1 > sqrt 2 / 2), and spatial_sort uses
+    // 2 max_bounding_radius_ + skin. The bodies get another dense order, the
+    // pair list another order, and a circle with three or more contacts sums
+    // its forces in another order: the last bit differs, and the pile's chaos
+    // amplifies it to O(1) within ~1.5 time units. The two BOOST_TESTs marked
+    // below fail until the sort cell depends only on the kinds present (or the
+    // pair sums are ordered by key); then remove expected_failures.
+    const Twins t = run_twins({}, {}, 30000, 1);
+    BOOST_TEST_MESSAGE("200 discs, sorted, default Mixture: first differing step " << t.first_difference
+                                                                                   << " (worst difference then "
+                                                                                   << t.difference_at_first
+                                                                                   << "), at step 30000 "
+                                                                                   << t.final_difference
+                                                                                   << ", same dense order "
+                                                                                   << t.same_order);
+    // what the difference is: it starts at the last bit (a summation order, not
+    // a different force law): below 1e-15 absolute at the first differing step
+    if (t.first_difference > 0) BOOST_TEST(t.difference_at_first < 1e-15);
+    BOOST_TEST(t.same_order);              // expected failure 1
+    BOOST_TEST(t.first_difference == -1);  // expected failure 2: not bitwise
 }
