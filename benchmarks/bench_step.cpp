@@ -2,6 +2,7 @@
 //
 //   bench_step [--case LIST] [--repeats R] [--steps S] [--warmup T] [--quick]
 //              [--cache DIR] [--json FILE] [--refill] [--threshold E] [--list]
+//              [--export-lammps DIR [--lammps-check K]]
 //
 // Cases (--case takes a comma-separated list of ids or groups; default: all):
 //   bed      settled beds of N = 15000 in the lateral silo (LateralOrifice's
@@ -33,6 +34,14 @@
 // runs. A checkpoint holds the state only: it is loaded into a simulation built
 // with the same shape, law, boundary (the file names say which) and dt, and
 // load() replaces the whole state.
+//
+// --export-lammps DIR (the same-scene comparison with LAMMPS, benchmarks/lammps):
+// every selected bed-disc-* case writes its bed, as loaded or settled, to
+// DIR/<case>.data, a LAMMPS data file (atom_style sphere, 2D); --lammps-check K
+// then also runs K steps from that bed at rest with no contact history (what
+// LAMMPS sees after read_data and benchmarks/lammps/bed.in -var rest 1) and
+// prints the kinetic energy and mean height. After the timed steps every case
+// prints its kinetic energy and mean height.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -43,6 +52,7 @@
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -88,6 +98,8 @@ struct Options {
     double max_settle = 400.0;   ///< settling gives up after this much simulated time
     double dt = 1e-4;
     std::uint64_t seed = 1;
+    fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
+    std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run from rest (0: none)
 };
 
 void usage(std::FILE* f) {
@@ -104,7 +116,10 @@ void usage(std::FILE* f) {
                  "  --threshold E    settling threshold, kinetic energy per body in M g d (default 1e-4)\n"
                  "  --max-settle T   give up settling after T time units (default 400)\n"
                  "  --seed K         fill seed (default 1)\n"
-                 "  --json FILE      also write the results as JSON\n");
+                 "  --json FILE      also write the results as JSON\n"
+                 "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file)\n"
+                 "  --lammps-check K     with --export-lammps: K steps from that bed at rest, no contact history;\n"
+                 "                       print its kinetic energy and mean height (benchmarks/lammps/compare.sh)\n");
 }
 
 // ---- silos ---------------------------------------------------------------------------
@@ -319,6 +334,32 @@ Stat stat_of(std::vector<double> v) {
     return s;
 }
 
+/// Kinetic energy (translational, rotational) and mean centre height of the bodies.
+struct Probe {
+    double ke_trans = 0, ke_rot = 0, mean_y = 0;
+    json to_json() const {
+        return {{"ke", ke_trans + ke_rot}, {"ke_trans", ke_trans}, {"ke_rot", ke_rot}, {"mean_y", mean_y}};
+    }
+};
+
+template <class Sim>
+Probe probe(const Sim& sim) {
+    const gf::Bodies& b = sim.bodies();
+    Probe p;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+        p.ke_trans += 0.5 * b.mass[k] * (b.vx[k] * b.vx[k] + b.vy[k] * b.vy[k]);
+        p.ke_rot += 0.5 * b.inertia[k] * b.omega[k] * b.omega[k];
+        p.mean_y += b.y[k];
+    }
+    p.mean_y /= static_cast<double>(b.size());
+    return p;
+}
+
+void print_probe(const char* what, const Probe& p) {
+    std::printf("  %s: KE %.17g (translational %.17g, rotational %.17g), mean y %.17g\n", what,
+                p.ke_trans + p.ke_rot, p.ke_trans, p.ke_rot, p.mean_y);
+}
+
 struct Result {
     std::string id, group, shape, silo;
     bool discharge = false;
@@ -334,6 +375,8 @@ struct Result {
     double dt = 0;
     FillInfo fill;
     Stat body_steps, ns_body_step, ns_circle_step, s_per_time_unit;
+    Probe after;        ///< after the timed steps
+    json lammps;        ///< --export-lammps: the data file and the check run
 
     void derive() {
         std::vector<double> bs, nb, nc, st;
@@ -372,7 +415,9 @@ struct Result {
                   {"rebuilds", rebuilds},
                   {"rebuilds_per_1000_steps", 1000.0 * static_cast<double>(rebuilds) /
                                                   (static_cast<double>(steps) * repeats)},
-                  {"fill", fill.to_json()}};
+                  {"fill", fill.to_json()},
+                  {"after_timed_steps", after.to_json()}};
+        if (!lammps.is_null()) j["lammps"] = lammps;
         if (discharge) {
             j["warmup_time_units"] = warmup;
             j["seconds_per_time_unit"] = s_per_time_unit.to_json();
@@ -404,6 +449,7 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
     }
     r.rebuilds = sim.rebuild_count() - rb0;
     r.discharged = sim.discharges().size() - d0;
+    r.after = probe(sim);
     r.derive();
     std::printf("  %zu bodies, %zu circles, %zu pairs listed, %zu touching, %zu wall contacts\n", r.bodies, r.circles,
                 r.pairs_listed, r.contacts, r.wall_contacts);
@@ -415,7 +461,88 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
         std::printf("  %.2f s per time unit median [%.2f, %.2f]; %zu bodies left (%.1f per time unit)\n",
                     r.s_per_time_unit.median, r.s_per_time_unit.min, r.s_per_time_unit.max, r.discharged,
                     static_cast<double>(r.discharged) / r.timed_time());
+    print_probe("after the timed steps", r.after);
     std::fflush(stdout);
+}
+
+// ---- LAMMPS export (benchmarks/lammps) ---------------------------------------------------
+
+/// The density that gives `mass` in LAMMPS' atom_style sphere, which (this
+/// version, also in 2D) sets mass = density * 4/3 pi r^3 from the data file.
+/// The products do not reach every double: for the study's disc LAMMPS' mass
+/// is pi/2 rounded, 1 ulp below grainflow's pi r^2.
+double lammps_density(double mass, double r) {
+    const double volume = 4.0 * std::numbers::pi / 3.0 * r * r * r;  // LAMMPS' order of operations
+    double rho = mass / volume;
+    for (double c : {std::nextafter(rho, 0.0), std::nextafter(rho, 2 * rho)})
+        if (std::fabs(c * volume - mass) < std::fabs(rho * volume - mass)) rho = c;
+    return rho;
+}
+
+/// Writes the bed (one circle per body) as a LAMMPS data file: atom_style sphere,
+/// z = 0, ids = body id + 1, the box the silo's walls and the bed's top with a
+/// margin; every number with 17 digits, so that LAMMPS reads the same doubles.
+template <class Sim>
+void write_lammps_data(const Sim& sim, const std::string& path, const std::string& id) {
+    const gf::Bodies& b = sim.bodies();
+    const double hw = sim.boundary().def().half_width, margin = 2.0;
+    double top = 0;
+    for (std::size_t k = 0; k < b.size(); ++k) top = std::max(top, b.y[k] + b.radius[k]);
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) throw std::runtime_error("cannot write " + path);
+    std::fprintf(f,
+                 "LAMMPS data file from grainflow bench_step: %s, %zu discs at t = %.17g; walls x = %g and %g, "
+                 "base y = 0 (benchmarks/lammps/bed.in)\n\n",
+                 id.c_str(), b.size(), sim.time(), -hw, hw);
+    std::fprintf(f, "%zu atoms\n1 atom types\n\n", b.size());
+    std::fprintf(f, "%g %g xlo xhi\n%g %g ylo yhi\n-0.5 0.5 zlo zhi\n\n", -hw - margin, hw + margin, -margin,
+                 std::ceil(top) + 10.0);
+    std::fprintf(f, "Atoms # sphere\n\n");  // id type diameter density x y z
+    for (std::size_t k = 0; k < b.size(); ++k)
+        std::fprintf(f, "%lld 1 %.17g %.17g %.17g %.17g 0\n", static_cast<long long>(b.id[k] + 1), 2 * b.radius[k],
+                     lammps_density(b.mass[k], b.radius[k]), b.x[k], b.y[k]);
+    std::fprintf(f, "\nVelocities\n\n");  // id vx vy vz wx wy wz
+    for (std::size_t k = 0; k < b.size(); ++k)
+        std::fprintf(f, "%lld %.17g %.17g 0 0 0 %.17g\n", static_cast<long long>(b.id[k] + 1), b.vx[k], b.vy[k],
+                     b.omega[k]);
+    const bool ok = std::ferror(f) == 0;
+    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + path + " failed");
+}
+
+/// --export-lammps: the data file and, with --lammps-check K, K steps of a new
+/// simulation from the same bed at rest with no contact history: the state
+/// LAMMPS starts from (a data file holds no contact history, and LAMMPS' setup
+/// does not advance it while this constructor's first force evaluation does;
+/// at rest both give the same first forces).
+template <class Sim>
+json export_lammps(const Sim& sim, const std::string& id, const Options& o) {
+    fs::create_directories(o.export_dir);
+    const std::string path = (o.export_dir / (id + ".data")).string();
+    write_lammps_data(sim, path, id);
+    std::printf("  LAMMPS data file written to %s\n", path.c_str());
+    json j = {{"data", path}};
+    if (o.lammps_check > 0) {
+        const gf::Bodies& b = sim.bodies();
+        std::vector<gf::BodyInit> init(b.size());
+        for (std::size_t k = 0; k < b.size(); ++k) {
+            init[k].kind = static_cast<gf::BodyKind>(b.kind[k]);
+            init[k].x = b.x[k];
+            init[k].y = b.y[k];
+            init[k].theta = b.theta[k];
+        }
+        Sim rest(sim.def(), sim.shape(), sim.law(), sim.boundary(), init);
+        const auto t0 = Clock::now();
+        rest.run(o.lammps_check);
+        const Probe p = probe(rest);
+        char what[96];
+        std::snprintf(what, sizeof what, "LAMMPS check, %lld steps from the bed at rest",
+                      static_cast<long long>(o.lammps_check));
+        print_probe(what, p);
+        std::printf("  (%.1f s)\n", seconds_since(t0));
+        j["check"] = p.to_json();
+        j["check"]["steps"] = o.lammps_check;
+    }
+    return j;
 }
 
 // ---- cases -----------------------------------------------------------------------------
@@ -442,6 +569,9 @@ Result run_case(const CaseSpec& cs, const Options& o) {
     std::fflush(stdout);
     std::unique_ptr<Sim> sim = settled_bed<Shape, Boundary>(cs.n, cs.x_db, o, r.fill);
     print_bed(r.fill);
+    if constexpr (Shape::one_circle_per_body) {
+        if (!o.export_dir.empty() && cs.id.rfind("bed-disc-", 0) == 0) r.lammps = export_lammps(*sim, cs.id, o);
+    }
     if (r.discharge) {
         r.warmup = o.warmup;
         const std::string path = r.fill.checkpoint.substr(0, r.fill.checkpoint.size() - 5) + "_open_" +
@@ -588,6 +718,10 @@ int main(int argc, char** argv) try {
             o.max_settle = std::stod(value());
         } else if (a == "--seed") {
             o.seed = std::stoull(value());
+        } else if (a == "--export-lammps") {
+            o.export_dir = value();
+        } else if (a == "--lammps-check") {
+            o.lammps_check = std::stoll(value());
         } else if (a == "--quick") {
             o.quick = true;
         } else if (a == "--refill") {
@@ -611,6 +745,9 @@ int main(int argc, char** argv) try {
     if (o.steps < 1) throw std::invalid_argument("--steps must be >= 1");
     if (!(o.warmup >= 0)) throw std::invalid_argument("--warmup must be >= 0");
     if (!(o.threshold > 0)) throw std::invalid_argument("--threshold must be > 0");
+    if (o.lammps_check < 0) throw std::invalid_argument("--lammps-check must be >= 0");
+    if (o.lammps_check > 0 && o.export_dir.empty())
+        throw std::invalid_argument("--lammps-check needs --export-lammps DIR");
     o.cases = split(case_arg);
 
     const std::vector<CaseSpec> all = all_cases(o.quick);

@@ -252,7 +252,9 @@ public:
         boundary_.validate(2 * max_circle_radius_);
         check_time_step();
         rebuild();
-        compute_forces();
+        // the forces of the initial state; the histories (all zero) are not
+        // advanced: history dt = 0, as LAMMPS skips the shear update at setup
+        compute_forces(0.0);
     }
 
     // ---- running -------------------------------------------------------------
@@ -268,7 +270,7 @@ public:
             update_circles();
         }
         if (needs_rebuild_ || moved_beyond_skin()) rebuild();
-        compute_forces();
+        compute_forces(dt);
         detail::kick(n, dt, g, B.vx.data(), B.vy.data(), B.omega.data(), B.fx.data(), B.fy.data(), B.torque.data(),
                      B.inv_mass.data(), B.inv_inertia.data());
         ++step_;
@@ -499,11 +501,8 @@ private:
             const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
             require_positive(detail::cat(to_string(kind), " mass"), g.mass);
             require_positive(detail::cat(to_string(kind), " moment of inertia"), g.inertia);
-            for (int c = 0; c < g.n_circles; ++c) {
+            for (int c = 0; c < g.n_circles; ++c)
                 require_positive(detail::cat(to_string(kind), " circle radius"), g.radius[static_cast<std::size_t>(c)]);
-                max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)]);
-            }
-            max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius);
         }
         if constexpr (one_circle) {
             require(geometry_[0].n_circles == 1 && geometry_[0].offset_x[0] == 0 && geometry_[0].offset_y[0] == 0,
@@ -544,6 +543,28 @@ private:
         }
         sync_axes();
         layout_circles();
+        set_kind_sizes();
+    }
+
+    /// The sizes that set the grid (largest circle and body) and the time-step
+    /// check count only the kinds present (all accepted kinds in an empty
+    /// scene): a Mixture holding only discs then sorts and lists exactly as
+    /// shape::Disc does, bit for bit. Called after the bodies are set or loaded;
+    /// reinsertion keeps the kinds.
+    void set_kind_sizes() {
+        const std::size_t n = bodies_.size();
+        for (int k = 0; k < 2; ++k) present_[static_cast<std::size_t>(k)] = n == 0;
+        for (std::size_t b = 0; b < n; ++b) present_[static_cast<std::size_t>(bodies_.kind[b])] = true;
+        max_circle_radius_ = max_bounding_radius_ = 0;
+        for (int k = 0; k < 2; ++k) {
+            auto& p = present_[static_cast<std::size_t>(k)];
+            p = p && shape_.accepts(static_cast<BodyKind>(k));
+            if (!p) continue;
+            const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
+            for (int c = 0; c < g.n_circles; ++c)
+                max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)]);
+            max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius);
+        }
     }
 
     void check_time_step() {
@@ -554,10 +575,10 @@ private:
         const double speed = std::max(v, 1e-3);
         double tc = std::numeric_limits<double>::infinity();
         for (int ki = 0; ki < 2; ++ki) {
-            if (!shape_.accepts(static_cast<BodyKind>(ki))) continue;
+            if (!present_[static_cast<std::size_t>(ki)]) continue;
             const BodyGeometry& gi = geometry_[static_cast<std::size_t>(ki)];
             for (int kj = 0; kj < 2; ++kj) {
-                if (!shape_.accepts(static_cast<BodyKind>(kj))) continue;
+                if (!present_[static_cast<std::size_t>(kj)]) continue;
                 const BodyGeometry& gj = geometry_[static_cast<std::size_t>(kj)];
                 const double m = gi.mass * gj.mass / (gi.mass + gj.mass);
                 const double r = gi.radius[0] * gj.radius[0] / (gi.radius[0] + gj.radius[0]);
@@ -757,13 +778,15 @@ private:
 
     // ---- forces ----------------------------------------------------------------------
 
-    void compute_forces() {
+    /// Forces and torques of the current state; `history_dt` is the time over
+    /// which the laws advance the contact histories (dt in a step, 0 at setup).
+    void compute_forces(double history_dt) {
         const CircleView c = circle_view();
         std::fill(c.fx, c.fx + c.n, 0.0);
         std::fill(c.fy, c.fy + c.n, 0.0);
         std::fill(c.torque, c.torque + c.n, 0.0);
-        pair_forces(c);
-        wall_forces(c);
+        pair_forces(c, history_dt);
+        wall_forces(c, history_dt);
         if constexpr (!one_circle) reduce_to_bodies();
     }
 
@@ -772,10 +795,10 @@ private:
     /// vectorises; phase 2 adds them to the circles (Newton's third law).
     // Memory per pair, phase 1: 2 indices + 2 history in, 4 outputs + 2 history
     // out, and 2 x 7 gathered circle doubles.
-    void pair_forces(const CircleView& c) {
+    void pair_forces(const CircleView& c, double dt) {
         std::array<double*, history_size> hist{};
         for (int q = 0; q < history_size; ++q) hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data();
-        detail::pair_kernel(law_, def_.dt, pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.r_eff.data(),
+        detail::pair_kernel(law_, dt, pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.r_eff.data(),
                             pairs_.m_eff.data(), c.x, c.y, c.vx, c.vy, c.omega, c.radius, pairs_.out_fx.data(),
                             pairs_.out_fy.data(), pairs_.out_nxft.data(), hist);
         detail::scatter_pair_forces(pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
@@ -795,9 +818,8 @@ private:
 
     /// Circle-wall contacts: the same kinematics and law, the wall at rest with
     /// R_eff = R_a and m_eff = M_i (LAMMPS fix wall/gran).
-    void wall_forces(const CircleView& c) {
+    void wall_forces(const CircleView& c, double dt) {
         const auto& segs = boundary_.segments();
-        const double dt = def_.dt;
         for (std::size_t k = 0; k < walls_.size(); ++k) {
             const auto i = static_cast<std::size_t>(walls_.a[k]);
             const geometry::ClosestPoint q = geometry::closest_point(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]);
@@ -1073,6 +1095,8 @@ private:
         B.first_circle.resize(n);
         B.n_circles.resize(n);
         layout_circles();
+        set_kind_sizes();
+        check_time_step();
         get_list(is, pairs_, path);
         get_list(is, walls_, path);
         get_vec(is, ref_x_, path);
@@ -1108,6 +1132,7 @@ private:
     Random rng_;
 
     std::array<BodyGeometry, 2> geometry_{};
+    std::array<bool, 2> present_{};  ///< kinds the scene holds (set once, from the initial bodies)
     double max_circle_radius_ = 0, max_bounding_radius_ = 0, contact_time_ = 0;
 
     Bodies bodies_;

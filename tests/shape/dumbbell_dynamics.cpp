@@ -110,7 +110,8 @@ BOOST_AUTO_TEST_CASE(wall_force_on_one_circle_gives_the_body_torque_r_cross_f) {
     const double ux = std::cos(theta), uy = std::sin(theta);
     const double cx = b[0].x - 0.5 * ux, cy = b[0].y - 0.5 * uy;
     const double vcx = b[0].vx - b[0].omega * (cy - b[0].y), vcy = b[0].vy + b[0].omega * (cx - b[0].x);
-    const auto F = base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, dt);
+    // the setup does not advance the history (as LAMMPS): history dt = 0
+    const auto F = base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, 0.0);
     const double px = cx, py = cy - db_r;  // contact point c - r n, n = (0, 1)
     const double torque = cross(px - b[0].x, py - b[0].y, F[0], F[1]);
     const double fmag = std::hypot(F[0], F[1]);
@@ -119,7 +120,8 @@ BOOST_AUTO_TEST_CASE(wall_force_on_one_circle_gives_the_body_torque_r_cross_f) {
     // the same arithmetic in another order: round-off of a few ulp of |F| ~ 50
     // (and of |F| times a lever arm below 1 for the torque); 1e-12 relative is
     // three orders above that and far below any wrong or missing term (the
-    // smallest, the tangential spring h K_t xi ~ 1, is 2e-2 of |F|)
+    // smallest, the tangential dashpot, is ~1e-2 of |F|; the spring with its
+    // history is checked at every step below)
     BOOST_TEST(std::fabs(B.fx[0] - F[0]) < 1e-12 * fmag);
     BOOST_TEST(std::fabs(B.fy[0] - F[1]) < 1e-12 * fmag);
     BOOST_TEST(std::fabs(B.torque[0] - torque) < 1e-12 * fmag);
@@ -186,7 +188,7 @@ BOOST_AUTO_TEST_CASE(both_circles_on_the_base_torques_add) {
         const double s = k == 0 ? -0.5 : 0.5;
         const double cx = b[0].x + s * std::cos(theta), cy = b[0].y + s * std::sin(theta);
         const double vcx = b[0].vx - b[0].omega * (cy - b[0].y), vcy = b[0].vy + b[0].omega * (cx - b[0].x);
-        const auto F = base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, dt);
+        const auto F = base_force(cy, vcx, vcy, b[0].omega, db_r, db_mass, 0.0);  // setup: history dt = 0
         fx += F[0];
         fy += F[1];
         tq += cross(cx - b[0].x, cy - db_r - b[0].y, F[0], F[1]);
@@ -240,7 +242,8 @@ BOOST_AUTO_TEST_CASE(pair_force_between_a_dumbbell_circle_and_a_disc) {
     const double r_eff = db_r * disc_r / (db_r + disc_r), m_eff = M_db * M_d / (M_db + M_d);
     const double h = std::sqrt(r_eff * delta);
     const double fn = h * (K_n * delta - m_eff * gamma_n * vn);
-    const double ftx = -h * (K_t * vtx * dt + m_eff * gamma_t * vtx), fty = -h * (K_t * vty * dt + m_eff * gamma_t * vty);
+    // at construction the history is zero and not advanced (LAMMPS setup): dashpot only
+    const double ftx = -h * (m_eff * gamma_t * vtx), fty = -h * (m_eff * gamma_t * vty);
     BOOST_REQUIRE(std::hypot(ftx, fty) < mu * fn);  // sticking: no Coulomb cap
     const double Fx = fn * nx + ftx, Fy = fn * ny + fty, fmag = std::hypot(Fx, Fy);
     const double tq_db = cross(c1x - db_r * nx - b[0].x, c1y - db_r * ny - b[0].y, Fx, Fy);
@@ -259,17 +262,13 @@ BOOST_AUTO_TEST_CASE(pair_force_between_a_dumbbell_circle_and_a_disc) {
     BOOST_TEST(B.fy[j] == -B.fy[i]);
 }
 
-BOOST_AUTO_TEST_CASE(contact_history_is_not_advanced_by_the_constructor,
-                     *boost::unit_test::expected_failures(2)) {
-    // KNOWN LIBRARY DEVIATION (see the report): the constructor computes the
-    // step-0 forces with law.force(), which also advances the tangential
-    // history by v_t dt. LAMMPS, which docs/physics.md says HertzHistory follows
-    // "step for step", does not update the shear history during setup
-    // (pair gran/*/history: `if (update->setupflag) shearupdate = 0;`,
-    // fix wall/gran: "do not update shear history during setup"). So a contact
-    // present at construction starts step 1 with xi = v_t dt instead of 0.
-    // Expected to fail until the constructor's force evaluation leaves the
-    // history alone; then drop expected_failures.
+BOOST_AUTO_TEST_CASE(contact_history_is_not_advanced_by_the_constructor) {
+    // Regression (found by this test): the constructor computes the step-0
+    // forces; it must not advance the tangential history by v_t dt. LAMMPS,
+    // which HertzHistory follows step for step, does not update the shear
+    // history during setup (pair gran/*/history: `if (update->setupflag)
+    // shearupdate = 0;`, fix wall/gran: "do not update shear history during
+    // setup"). A contact present at construction starts step 1 with xi = 0.
     const double dt = 1e-4;
     std::vector<BodyInit> b(1);
     b[0].kind = BodyKind::dumbbell;
@@ -281,13 +280,14 @@ BOOST_AUTO_TEST_CASE(contact_history_is_not_advanced_by_the_constructor,
     for (std::size_t k = 0; k < walls.size(); ++k) xi_max = std::max(xi_max, std::fabs(walls.history[0][k]));
     BOOST_TEST_MESSAGE("tangential history after construction: " << xi_max << " (v_t dt = " << 0.1 * dt << ")");
     BOOST_TEST(xi_max == 0.0);  // LAMMPS: no history update at setup
-    // after one step LAMMPS holds xi = v_t(step 1) dt ~ 1e-5; the library ~2e-5
+    // after one step LAMMPS holds xi = v_t(step 1) dt ~ 1e-5 (twice that if the
+    // setup had advanced it)
     sim.step();
     xi_max = 0;
     for (std::size_t k = 0; k < walls.size(); ++k) xi_max = std::max(xi_max, std::fabs(walls.history[0][k]));
     BOOST_TEST_MESSAGE("tangential history after one step: " << xi_max);
     // v_t changes by less than 1% in one step (|F_t| dt / M ~ 1e-4): 1.02 v_t dt
-    // separates one increment (LAMMPS) from two (the library)
+    // separates one increment (LAMMPS) from two
     BOOST_TEST(xi_max < 1.02 * 0.1 * dt);
 }
 
@@ -822,20 +822,17 @@ BOOST_AUTO_TEST_CASE(disc_and_mixture_of_discs_sorted_alike_are_bitwise_identica
     BOOST_TEST(t.final_bits == 0u);
 }
 
-BOOST_AUTO_TEST_CASE(disc_and_default_mixture_of_discs_with_spatial_sort, *boost::unit_test::expected_failures(2)) {
+BOOST_AUTO_TEST_CASE(disc_and_default_mixture_of_discs_with_spatial_sort) {
     gtest::QuietWarnings quiet;
-    // KNOWN LIBRARY DEFECT (see the report). CMakeLists.txt builds with
-    // -ffp-contract=off "so that two code paths of one build give the same
-    // bits (Disc vs Mixture, ...)", but with the default spatial sort a Mixture
-    // of discs sorts on a larger cell: Simulation::add_bodies takes
-    // max_bounding_radius_ over every kind the shape accepts, including the
-    // absent dumbbell (bounding radius 1 > sqrt 2 / 2), and spatial_sort uses
-    // 2 max_bounding_radius_ + skin. The bodies get another dense order, the
-    // pair list another order, and a circle with three or more contacts sums
-    // its forces in another order: the last bit differs, and the pile's chaos
-    // amplifies it to O(1) within ~1.5 time units. The two BOOST_TESTs marked
-    // below fail until the sort cell depends only on the kinds present (or the
-    // pair sums are ordered by key); then remove expected_failures.
+    // Regression (found by this test). CMakeLists.txt builds with
+    // -ffp-contract=off so that two code paths of one build give the same bits
+    // (Disc vs Mixture). With the default spatial sort a Mixture of discs used
+    // to sort on a larger cell: the grid size counted every kind the shape
+    // accepts, including the absent dumbbell (bounding radius 1 > sqrt 2 / 2).
+    // The bodies got another dense order, the pair list another order, and a
+    // circle with three or more contacts summed its forces in another order:
+    // the last bit differed, and the pile's chaos amplified it to O(1) within
+    // ~1.5 time units. The grid now counts only the kinds present.
     const Twins t = run_twins({}, {}, 30000, 1);
     BOOST_TEST_MESSAGE("200 discs, sorted, default Mixture: first differing step " << t.first_difference
                                                                                    << " (worst difference then "
@@ -847,6 +844,6 @@ BOOST_AUTO_TEST_CASE(disc_and_default_mixture_of_discs_with_spatial_sort, *boost
     // what the difference is: it starts at the last bit (a summation order, not
     // a different force law): below 1e-15 absolute at the first differing step
     if (t.first_difference > 0) BOOST_TEST(t.difference_at_first < 1e-15);
-    BOOST_TEST(t.same_order);              // expected failure 1
-    BOOST_TEST(t.first_difference == -1);  // expected failure 2: not bitwise
+    BOOST_TEST(t.same_order);
+    BOOST_TEST(t.first_difference == -1);  // bitwise
 }
