@@ -38,10 +38,9 @@
 // --export-lammps DIR (the same-scene comparison with LAMMPS, benchmarks/lammps):
 // every selected bed-disc-* case writes its bed, as loaded or settled, to
 // DIR/<case>.data, a LAMMPS data file (atom_style sphere, 2D); --lammps-check K
-// then also runs K steps from that bed at rest with no contact history (what
-// LAMMPS sees after read_data and benchmarks/lammps/bed.in -var rest 1) and
-// prints the kinetic energy and mean height. After the timed steps every case
-// prints its kinetic energy and mean height.
+// then also runs K steps from the state that file holds (what LAMMPS runs from
+// after read_data: no contact history) and prints the kinetic energy and mean
+// height. After the timed steps every case prints its kinetic energy and mean height.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -99,7 +98,7 @@ struct Options {
     double dt = 1e-4;
     std::uint64_t seed = 1;
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
-    std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run from rest (0: none)
+    std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
 };
 
 void usage(std::FILE* f) {
@@ -118,8 +117,8 @@ void usage(std::FILE* f) {
                  "  --seed K         fill seed (default 1)\n"
                  "  --json FILE      also write the results as JSON\n"
                  "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file)\n"
-                 "  --lammps-check K     with --export-lammps: K steps from that bed at rest, no contact history;\n"
-                 "                       print its kinetic energy and mean height (benchmarks/lammps/compare.sh)\n");
+                 "  --lammps-check K     with --export-lammps: K steps from the state of that file (no contact\n"
+                 "                       history); print its kinetic energy and mean height (benchmarks/lammps)\n");
 }
 
 // ---- silos ---------------------------------------------------------------------------
@@ -480,8 +479,8 @@ double lammps_density(double mass, double r) {
 }
 
 /// Writes the bed (one circle per body) as a LAMMPS data file: atom_style sphere,
-/// z = 0, ids = body id + 1, the box the silo's walls and the bed's top with a
-/// margin; every number with 17 digits, so that LAMMPS reads the same doubles.
+/// z = 0, ids = body id + 1, the box around the silo's walls and the bed's top
+/// with a margin; every number with 17 digits, so that LAMMPS reads the same doubles.
 template <class Sim>
 void write_lammps_data(const Sim& sim, const std::string& path, const std::string& id) {
     const gf::Bodies& b = sim.bodies();
@@ -510,10 +509,9 @@ void write_lammps_data(const Sim& sim, const std::string& path, const std::strin
 }
 
 /// --export-lammps: the data file and, with --lammps-check K, K steps of a new
-/// simulation from the same bed at rest with no contact history: the state
-/// LAMMPS starts from (a data file holds no contact history, and LAMMPS' setup
-/// does not advance it while this constructor's first force evaluation does;
-/// at rest both give the same first forces).
+/// simulation built from what the file holds (positions, velocities, spins), so
+/// with no contact history: the state LAMMPS runs from after read_data. Neither
+/// LAMMPS' setup nor this constructor advances the histories in its first forces.
 template <class Sim>
 json export_lammps(const Sim& sim, const std::string& id, const Options& o) {
     fs::create_directories(o.export_dir);
@@ -529,13 +527,16 @@ json export_lammps(const Sim& sim, const std::string& id, const Options& o) {
             init[k].x = b.x[k];
             init[k].y = b.y[k];
             init[k].theta = b.theta[k];
+            init[k].vx = b.vx[k];
+            init[k].vy = b.vy[k];
+            init[k].omega = b.omega[k];
         }
-        Sim rest(sim.def(), sim.shape(), sim.law(), sim.boundary(), init);
+        Sim fresh(sim.def(), sim.shape(), sim.law(), sim.boundary(), init);
         const auto t0 = Clock::now();
-        rest.run(o.lammps_check);
-        const Probe p = probe(rest);
+        fresh.run(o.lammps_check);
+        const Probe p = probe(fresh);
         char what[96];
-        std::snprintf(what, sizeof what, "LAMMPS check, %lld steps from the bed at rest",
+        std::snprintf(what, sizeof what, "LAMMPS check, %lld steps from the exported state",
                       static_cast<long long>(o.lammps_check));
         print_probe(what, p);
         std::printf("  (%.1f s)\n", seconds_since(t0));

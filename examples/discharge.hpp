@@ -69,6 +69,22 @@ struct Scene {
     std::string tag;          ///< names the cached bed
 };
 
+/// The options both silo examples share, checked.
+inline Scene scene_from(const Args& a) {
+    Scene sc;
+    sc.n = a.count("N");
+    sc.xdb = a.num("xdb");
+    sc.half_width = a.num("half_width");
+    sc.duration = a.num("time");
+    sc.settle_threshold = a.num("settle");
+    sc.seed = a.count("seed");
+    sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
+    gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
+    gf::require(sc.duration >= 5, "--time must be at least 5 (the fit skips the first 2 and needs blocks), got ",
+                sc.duration);
+    return sc;
+}
+
 template <class Shape, class Boundary>
 int run(const Scene& sc, Boundary boundary, double wall_height) {
     using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, Boundary, gf::observe::FlowRate>;

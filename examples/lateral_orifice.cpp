@@ -12,17 +12,7 @@ int main(int argc, char** argv) try {
                           {{"N", "15000"}, {"W", "25"}, {"xdb", "0.5"}, {"time", "20"}, {"seed", "1"},
                            {"half_width", "50"}, {"bottom", "3.5"}, {"settle", "1e-4"}, {"cache", "runs/beds"}},
                           "lateral_orifice: discharge through an orifice in the right wall of a silo");
-    example::Scene sc;
-    sc.n = a.count("N");
-    sc.xdb = a.num("xdb");
-    sc.half_width = a.num("half_width");
-    sc.duration = a.num("time");
-    sc.settle_threshold = a.num("settle");
-    sc.seed = a.count("seed");
-    sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
-    gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
-    gf::require(sc.duration >= 5, "--time must be at least 5 (the fit skips the first 2 and needs blocks), got ",
-                sc.duration);
+    example::Scene sc = example::scene_from(a);
     gf::boundary::LateralOrifice::Def d;
     d.half_width = sc.half_width;
     d.width = a.num("W");

@@ -11,17 +11,7 @@ int main(int argc, char** argv) try {
                           {{"N", "33750"}, {"W", "20"}, {"L", "10"}, {"xdb", "0.5"}, {"time", "20"}, {"seed", "1"},
                            {"half_width", "75"}, {"settle", "1e-4"}, {"cache", "runs/beds"}},
                           "two_orifices: discharge through two orifices in the base of a silo");
-    example::Scene sc;
-    sc.n = a.count("N");
-    sc.xdb = a.num("xdb");
-    sc.half_width = a.num("half_width");
-    sc.duration = a.num("time");
-    sc.settle_threshold = a.num("settle");
-    sc.seed = a.count("seed");
-    sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
-    gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
-    gf::require(sc.duration >= 5, "--time must be at least 5 (the fit skips the first 2 and needs blocks), got ",
-                sc.duration);
+    example::Scene sc = example::scene_from(a);
     const double h = gf::fill::fill_height(gf::shape::Mixture{}, 2 * sc.half_width, sc.n, sc.xdb);
     const double wall = h + 10;
     const auto d = gf::boundary::BaseOrifices::two_orifices(a.num("W"), a.num("L"), sc.half_width, wall);

@@ -284,8 +284,11 @@ BOOST_AUTO_TEST_CASE(flow_through_base_orifices) {
 
     // Q grows with W: openings of 7, 10, 13 (5 to 9 disc diameters)
     std::vector<Discharge> runs;
+    // (the widest runs twice as long: it is also the reference for the dumbbells,
+    // whose difference from it is the smallest of the comparisons)
     for (double w : {7.0, 10.0, 13.0}) {
-        runs.push_back(discharge<DiscSilo>(gf::shape::Disc{}, disc_bed, wall_disc, w, 10.0, w == 10.0));
+        runs.push_back(discharge<DiscSilo>(gf::shape::Disc{}, disc_bed, wall_disc, w, w == 13.0 ? 20.0 : 10.0,
+                                           w == 10.0));
         BOOST_TEST_MESSAGE("discs, opening " << w << ": Q = " << runs.back().q.rate << " +- "
                                              << runs.back().q.block_error << " (" << runs.back().events
                                              << " bodies)");
@@ -298,7 +301,7 @@ BOOST_AUTO_TEST_CASE(flow_through_base_orifices) {
 
     // dumbbells (X_db = 1) flow slower than discs through the same opening
     const std::string db_bed = settled_bed<MixSilo>(gf::shape::Mixture{}, 1.0, "grainflow_test_db_bed.ckpt", wall_db);
-    const Discharge db = discharge<MixSilo>(gf::shape::Mixture{}, db_bed, wall_db, 13.0, 10.0, true);
+    const Discharge db = discharge<MixSilo>(gf::shape::Mixture{}, db_bed, wall_db, 13.0, 20.0, true);
     BOOST_TEST_MESSAGE("dumbbells, opening 13: Q = " << db.q.rate << " +- " << db.q.block_error);
     const double err = std::hypot(db.q.block_error, runs[2].q.block_error);
     BOOST_TEST(runs[2].q.rate - db.q.rate > 2 * err);
