@@ -682,6 +682,9 @@ private:
         return detail::any_moved_beyond(c.n, lim, c.x, c.y, ref_x_.data(), ref_y_.data());  // NaN: true
     }
 
+    /// The time at the end of the step in progress (the guard runs inside step()).
+    double guard_time() const { return static_cast<double>(step_ + 1) * def_.dt; }
+
     /// Guard, run at every rebuild: positions finite and inside the walls.
     void check_state() const {
         const Bodies& B = bodies_;
@@ -689,8 +692,8 @@ private:
             const bool finite = std::isfinite(B.x[b]) && std::isfinite(B.y[b]) && std::isfinite(B.vx[b]) &&
                                 std::isfinite(B.vy[b]) && std::isfinite(B.omega[b]) && std::isfinite(B.theta[b]);
             if (!finite)
-                throw numerical_error(detail::cat("body ", B.id[b], " has a non-finite state at step ", step_,
-                                                  " (t = ", time_, "): x = ", B.x[b], ", y = ", B.y[b],
+                throw numerical_error(detail::cat("body ", B.id[b], " has a non-finite state in step ", step_ + 1,
+                                                  " (t = ", guard_time(), "): x = ", B.x[b], ", y = ", B.y[b],
                                                   ", vx = ", B.vx[b], ", vy = ", B.vy[b], ", omega = ", B.omega[b],
                                                   "; the time step is probably too large for the contact stiffness"));
         }
@@ -699,7 +702,7 @@ private:
             if (boundary_.escaped(c.x[i], c.y[i])) {
                 const std::size_t b = one_circle ? i : static_cast<std::size_t>(circles_.body[i]);
                 throw numerical_error(detail::cat("body ", B.id[b], " escaped through a wall of ", Boundary::name,
-                                                  " at step ", step_, " (t = ", time_, "): circle at x = ", c.x[i],
+                                                  " in step ", step_ + 1, " (t = ", guard_time(), "): circle at x = ", c.x[i],
                                                   ", y = ", c.y[i], ", body velocity (", B.vx[b], ", ", B.vy[b],
                                                   ")"));
             }

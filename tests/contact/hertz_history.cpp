@@ -316,3 +316,43 @@ BOOST_AUTO_TEST_CASE(time_step_close_to_contact_time_warns) {
     BOOST_TEST(gtest::QuietWarnings::count() == before + 1);
     BOOST_TEST(sim.contact_time_estimate() > 0.0);
 }
+
+BOOST_AUTO_TEST_CASE(a_run_that_goes_wrong_stops_and_says_where) {
+    gtest::QuietWarnings quiet;
+    // 1. a disc thrown at a side wall so fast that it crosses the wall within one
+    // step (1 d per step; the time-step check only knows the free-fall speed):
+    // the guard at the next rebuild names the body, the step and the position
+    {
+        std::vector<BodyInit> b(1);
+        b[0].x = 4.2;
+        b[0].y = 2;
+        b[0].vx = 1.0e4;
+        DiscSim sim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        gtest::expect_error<gf::numerical_error>([&] { sim.run(10); },
+                                                 {"body 0", "escaped through a wall", "in step 1 ", "x = 5.2"});
+    }
+    // 2. a time step far too large for the stiffness (the check lowered on
+    // purpose to 0.1 steps per contact): two discs pressed together blow up;
+    // the run stops with a numerical_error at the first rebuild after it,
+    // within the first steps, never silently
+    {
+        std::vector<BodyInit> b(2);
+        b[0].x = -0.6;
+        b[1].x = 0.6;
+        b[0].y = b[1].y = 2;
+        gf::SimulationDef def;
+        def.dt = 0.02;
+        def.min_steps_per_contact = 0.1;
+        DiscSim sim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        std::int64_t steps = 0;
+        try {
+            for (; steps < 100; ++steps) sim.step();
+        } catch (const gf::numerical_error& e) {
+            const std::string msg = e.what();
+            BOOST_TEST_MESSAGE("stopped after " << steps << " steps: " << msg);
+            BOOST_TEST(msg.find("body ") != std::string::npos);
+            BOOST_TEST(msg.find("in step") != std::string::npos);
+        }
+        BOOST_TEST(steps < 100);  // it stopped
+    }
+}
