@@ -64,6 +64,7 @@ struct Scene {
     double half_width = 0;
     double duration = 0;      ///< discharge time [sqrt(d/g)]
     double settle_threshold = 1e-4;
+    double fill_dt = 2e-4;    ///< time step of the fall (then the production step relaxes the bed)
     std::uint64_t seed = 1;
     std::string cache;        ///< directory of settled beds ("" = none)
     std::string tag;          ///< names the cached bed
@@ -77,6 +78,8 @@ inline Scene scene_from(const Args& a) {
     sc.half_width = a.num("half_width");
     sc.duration = a.num("time");
     sc.settle_threshold = a.num("settle");
+    sc.fill_dt = a.num("fill_dt");
+    gf::require_positive("--fill_dt", sc.fill_dt);
     sc.seed = a.count("seed");
     sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
     gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
@@ -111,7 +114,16 @@ int run(const Scene& sc, Boundary boundary, double wall_height) {
     } else {
         std::printf("filling: %zu bodies (X_db = %.2f) from a loose fill %.1f high ...\n", sc.n, sc.xdb, h);
         std::fflush(stdout);
-        const auto steps = sim.run_until_settled(sc.settle_threshold, 400.0, 5000);
+        // the fall at the coarser fill step to 10x the threshold, then the bed
+        // relaxed at the production step to the threshold (PHYSICS.md section 4)
+        std::int64_t steps = 0;
+        if (sc.fill_dt != def.dt) {
+            sim.set_time_step(sc.fill_dt);
+            steps += sim.run_until_settled(10 * sc.settle_threshold, 400.0, 2500);
+            std::printf("  fall at dt = %.1e: t = %.1f, %.0f s wall\n", sc.fill_dt, sim.time(), seconds());
+            sim.set_time_step(def.dt);
+        }
+        steps += sim.run_until_settled(sc.settle_threshold, 400.0, 5000, 0.0);
         std::printf("settled in %lld steps (t = %.1f, %.0f s wall): kinetic energy per body below %.0e M g d\n",
                     static_cast<long long>(steps), sim.time(), seconds(), sc.settle_threshold);
         if (!bed.empty()) {

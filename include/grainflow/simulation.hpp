@@ -274,7 +274,7 @@ public:
         detail::kick(n, dt, g, B.vx.data(), B.vy.data(), B.omega.data(), B.fx.data(), B.fy.data(), B.torque.data(),
                      B.inv_mass.data(), B.inv_inertia.data());
         ++step_;
-        time_ = static_cast<double>(step_) * dt;
+        time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * dt;
         if constexpr (Boundary::has_exits) {
             if (boundary_.is_open()) discharge_and_reinsert();
         }
@@ -316,11 +316,32 @@ public:
         boundary_.open();
         time_ = 0;
         step_ = 0;
+        time_origin_ = 0;
+        step_origin_ = 0;
         double top = boundary_.container().y_min;
         for (std::size_t b = 0; b < bodies_.size(); ++b)
             top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
         band_bottom_ = top + reinsertion_.gap;
         needs_rebuild_ = true;
+    }
+
+    /// Changes the time step from the next step on (for example a coarser step
+    /// while a fill falls and settles, then the production step; PHYSICS.md
+    /// section 4 allows it if the bed is relaxed at the production step). The
+    /// clock continues: time() = time at the change + steps since * dt. The new
+    /// step goes through the same contact-time check as at construction.
+    void set_time_step(double dt) {
+        require_positive("time step dt", dt);
+        const double old = def_.dt;
+        def_.dt = dt;
+        try {
+            check_time_step();
+        } catch (...) {
+            def_.dt = old;  // a rejected step changes nothing
+            throw;
+        }
+        time_origin_ = time_;
+        step_origin_ = step_;
     }
 
     void set_reinsertion(const ReinsertionDef& r) {
@@ -962,7 +983,9 @@ private:
 
     // ---- checkpoint I/O -------------------------------------------------------------
 
-    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '2'};
+    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '3'};
+    /// Format 2 (before set_time_step) is still read: it has no clock origin.
+    static constexpr char magic_v2_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '2'};
 
     template <class T>
     static void put(std::ostream& os, const T& v) {
@@ -1029,6 +1052,8 @@ private:
         put(os, def_.dt);
         put(os, time_);
         put(os, step_);
+        put(os, time_origin_);
+        put(os, step_origin_);
         put(os, rebuilds_);
         put(os, rng_.state());
         put(os, static_cast<std::uint8_t>(boundary_.is_open()));
@@ -1051,7 +1076,8 @@ private:
     void read_checkpoint(std::istream& is, const std::string& path) {
         char m[8];
         is.read(m, sizeof m);
-        require(static_cast<bool>(is) && std::memcmp(m, magic_, sizeof m) == 0, "'", path,
+        const bool v3 = std::memcmp(m, magic_, sizeof m) == 0;
+        require(static_cast<bool>(is) && (v3 || std::memcmp(m, magic_v2_, sizeof m) == 0), "'", path,
                 "' is not a grainflow checkpoint (or of another format version)");
         const std::string s = get_str(is, path), l = get_str(is, path), bd = get_str(is, path);
         require(s == Shape::name, "checkpoint '", path, "' holds shape '", s, "', this simulation uses '",
@@ -1070,6 +1096,12 @@ private:
                 def_.dt);
         get(is, time_, path);
         get(is, step_, path);
+        time_origin_ = 0;
+        step_origin_ = 0;
+        if (v3) {
+            get(is, time_origin_, path);
+            get(is, step_origin_, path);
+        }
         get(is, rebuilds_, path);
         std::array<std::uint64_t, 4> rs{};
         get(is, rs, path);
@@ -1153,6 +1185,8 @@ private:
 
     double time_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;
+    double time_origin_ = 0;          ///< time at the last change of dt (or the opening)
+    std::int64_t step_origin_ = 0;    ///< step count then
     double band_bottom_ = 0;
     std::vector<std::size_t> exits_;
     std::vector<DischargeEvent> discharges_;

@@ -1,6 +1,7 @@
 // Checkpoints: save, load and continue gives the same bits as running straight
 // through, contact histories included; bad files are rejected clearly.
 #define BOOST_TEST_MODULE checkpoint
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -124,4 +125,58 @@ BOOST_AUTO_TEST_CASE(bad_checkpoints_are_rejected) {
     gtest::expect_error([&] { disc.load(path); }, {"not a grainflow checkpoint"});
     gtest::expect_error([&] { disc.load(path + ".missing"); }, {"cannot open checkpoint file"});
     fs::remove(path);
+}
+
+BOOST_AUTO_TEST_CASE(time_step_change_keeps_the_clock_and_survives_a_checkpoint) {
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
+    gtest::QuietWarnings quiet;
+    // free fall, no contact: velocity Verlet is exact for a constant
+    // acceleration up to round-off, whatever the steps, so after 1000 steps of
+    // 1e-4 and 1000 of 2.5e-4 the disc is at y0 - g t^2 / 2, t = 0.35
+    {
+        std::vector<gf::BodyInit> b(1);
+        b[0].y = 9;
+        b[0].vy = 0.5;
+        gf::SimulationDef def;
+        def.impact_speed = 3;
+        Sim sim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 10}), b);
+        sim.run(1000);
+        sim.set_time_step(2.5e-4);
+        sim.run(1000);
+        const double t = 1000 * 1e-4 + 1000 * 2.5e-4;
+        // the clock: time at the change plus 1000 steps of the new dt, one rounding each
+        BOOST_TEST(std::fabs(sim.time() - t) < 1e-15);
+        BOOST_TEST(sim.step_count() == 2000);
+        // position: 2000 updates of a quantity of size 9, each rounded: 1e-12 bounds it
+        BOOST_TEST(std::fabs(sim.bodies().y[0] - (9 + 0.5 * t - 0.5 * t * t)) < 1e-12);
+        BOOST_TEST(std::fabs(sim.bodies().vy[0] - (0.5 - t)) < 1e-13);
+        gtest::expect_error([&] { sim.set_time_step(0.0); }, {"time step dt", "0"});
+        gtest::expect_error([&] { sim.set_time_step(std::nan("")); }, {"time step dt", "nan"});
+        gtest::expect_error([&] { sim.set_time_step(5e-3); }, {"time step dt = 0.005", "steps"});
+        BOOST_TEST(sim.def().dt == 2.5e-4);  // a rejected step changes nothing
+    }
+    // a pour that changes dt mid-way, saved and loaded (into a simulation given
+    // the new dt) and continued, gives the bits of the straight run, clock included
+    {
+        double h = 0;
+        const auto bodies = pour(gf::shape::Disc{}, 300, 0.0, 20, h);
+        const gf::boundary::Box box({-10, 10, 0, h + 1});
+        Sim straight({}, {}, {}, box, bodies), first({}, {}, {}, box, bodies);
+        for (Sim* s : {&straight, &first}) {
+            s->run(6000);
+            s->set_time_step(2e-4);
+            s->run(3000);
+        }
+        const std::string path = temp("grainflow_test_dt.ckpt");
+        first.save(path);
+        gf::SimulationDef def;
+        def.dt = 2e-4;
+        Sim resumed(def, {}, {}, box, bodies);
+        resumed.load(path);
+        straight.run(4000);
+        resumed.run(4000);
+        BOOST_TEST(bitwise_equal(straight, resumed));
+        BOOST_TEST(std::fabs(resumed.time() - (6000 * 1e-4 + 7000 * 2e-4)) < 1e-14);
+        fs::remove(path);
+    }
 }
