@@ -93,8 +93,8 @@ struct Options {
     std::string json_path;
     bool quick = false;
     bool refill = false;
-    double threshold = 1e-4;     ///< settling: kinetic energy per body [M g d]
-    double max_settle = 400.0;   ///< settling gives up after this much simulated time
+    double threshold = 1e-4;    ///< settling: kinetic energy per body [M g d]
+    double max_settle = 400.0;  ///< settling gives up after this much simulated time
     double dt = 1e-4;
     std::uint64_t seed = 1;
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
@@ -176,23 +176,18 @@ struct FillInfo {
     bool from_cache = false;
     std::string checkpoint;
     double fill_height = 0, wall_height = 0;
-    double fill_seconds = 0;   ///< place + settle + save, wall clock (of the run that filled)
+    double fill_seconds = 0;  ///< place + settle + save, wall clock (of the run that filled)
     std::int64_t settle_steps = 0;
-    double ke_per_body = 0;    ///< at the end of settling [M g d]
+    double ke_per_body = 0;  ///< at the end of settling [M g d]
     double threshold = 0;
     gf::fill::BedStats bed{};  ///< of the bed as loaded or settled
 
     json to_json() const {
-        return {{"from_cache", from_cache},
-                {"checkpoint", checkpoint},
-                {"fill_height", fill_height},
-                {"wall_height", wall_height},
-                {"fill_seconds", fill_seconds},
-                {"settle_steps", settle_steps},
-                {"ke_per_body", ke_per_body},
-                {"threshold", threshold},
-                {"bed_height", bed.height},
-                {"bulk_height", bed.bulk_height},
+        return {{"from_cache", from_cache},          {"checkpoint", checkpoint},
+                {"fill_height", fill_height},        {"wall_height", wall_height},
+                {"fill_seconds", fill_seconds},      {"settle_steps", settle_steps},
+                {"ke_per_body", ke_per_body},        {"threshold", threshold},
+                {"bed_height", bed.height},          {"bulk_height", bed.bulk_height},
                 {"area_fraction", bed.area_fraction}};
     }
 };
@@ -201,8 +196,8 @@ void print_bed(const FillInfo& f) {
     std::printf("  bed: height %.2f, bulk height %.2f, area fraction %.4f (fill height %.2f, walls %.0f high)\n",
                 f.bed.height, f.bed.bulk_height, f.bed.area_fraction, f.fill_height, f.wall_height);
     if (f.fill_seconds > 0)
-        std::printf("  fill: %.1f s wall clock, %lld steps to KE/body %.2e M g d (threshold %.0e)%s\n",
-                    f.fill_seconds, static_cast<long long>(f.settle_steps), f.ke_per_body, f.threshold,
+        std::printf("  fill: %.1f s wall clock, %lld steps to KE/body %.2e M g d (threshold %.0e)%s\n", f.fill_seconds,
+                    static_cast<long long>(f.settle_steps), f.ke_per_body, f.threshold,
                     f.from_cache ? " [when it was filled]" : "");
 }
 
@@ -254,7 +249,7 @@ void settle(Sim& sim, const Options& o, Clock::time_point t0) {
 /// filled, settled and cached.
 template <class Shape, class Boundary>
 std::unique_ptr<gf::Simulation<Shape, Law, Boundary>> settled_bed(std::size_t n, double x_db, const Options& o,
-                                                                 FillInfo& info) {
+                                                                  FillInfo& info) {
     using Sim = gf::Simulation<Shape, Law, Boundary>;
     using S = Silo<Boundary>;
     const Shape shape{};
@@ -355,8 +350,8 @@ Probe probe(const Sim& sim) {
 }
 
 void print_probe(const char* what, const Probe& p) {
-    std::printf("  %s: KE %.17g (translational %.17g, rotational %.17g), mean y %.17g\n", what,
-                p.ke_trans + p.ke_rot, p.ke_trans, p.ke_rot, p.mean_y);
+    std::printf("  %s: KE %.17g (translational %.17g, rotational %.17g), mean y %.17g\n", what, p.ke_trans + p.ke_rot,
+                p.ke_trans, p.ke_rot, p.mean_y);
 }
 
 struct Result {
@@ -374,8 +369,8 @@ struct Result {
     double dt = 0;
     FillInfo fill;
     Stat body_steps, ns_body_step, ns_circle_step, s_per_time_unit;
-    Probe after;        ///< after the timed steps
-    json lammps;        ///< --export-lammps: the data file and the check run
+    Probe after;  ///< after the timed steps
+    json lammps;  ///< --export-lammps: the data file and the check run
 
     void derive() {
         std::vector<double> bs, nb, nc, st;
@@ -412,8 +407,8 @@ struct Result {
                   {"ns_per_body_step", ns_body_step.to_json()},
                   {"ns_per_circle_step", ns_circle_step.to_json()},
                   {"rebuilds", rebuilds},
-                  {"rebuilds_per_1000_steps", 1000.0 * static_cast<double>(rebuilds) /
-                                                  (static_cast<double>(steps) * repeats)},
+                  {"rebuilds_per_1000_steps",
+                   1000.0 * static_cast<double>(rebuilds) / (static_cast<double>(steps) * repeats)},
                   {"fill", fill.to_json()},
                   {"after_timed_steps", after.to_json()}};
         if (!lammps.is_null()) j["lammps"] = lammps;
@@ -452,10 +447,11 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
     r.derive();
     std::printf("  %zu bodies, %zu circles, %zu pairs listed, %zu touching, %zu wall contacts\n", r.bodies, r.circles,
                 r.pairs_listed, r.contacts, r.wall_contacts);
-    std::printf("  %d x %lld steps: %.3g body-steps/s median [%.3g, %.3g], %.1f ns/body-step, %.1f ns/circle-step, "
-                "%lld rebuilds\n",
-                r.repeats, static_cast<long long>(r.steps), r.body_steps.median, r.body_steps.min, r.body_steps.max,
-                r.ns_body_step.median, r.ns_circle_step.median, static_cast<long long>(r.rebuilds));
+    std::printf(
+        "  %d x %lld steps: %.3g body-steps/s median [%.3g, %.3g], %.1f ns/body-step, %.1f ns/circle-step, "
+        "%lld rebuilds\n",
+        r.repeats, static_cast<long long>(r.steps), r.body_steps.median, r.body_steps.min, r.body_steps.max,
+        r.ns_body_step.median, r.ns_circle_step.median, static_cast<long long>(r.rebuilds));
     if (r.discharge)
         std::printf("  %.2f s per time unit median [%.2f, %.2f]; %zu bodies left (%.1f per time unit)\n",
                     r.s_per_time_unit.median, r.s_per_time_unit.min, r.s_per_time_unit.max, r.discharged,
@@ -753,7 +749,8 @@ int main(int argc, char** argv) try {
 
     const std::vector<CaseSpec> all = all_cases(o.quick);
     if (list) {
-        for (const auto& c : all) std::printf("%-16s group %-8s N = %zu, X_db = %g\n", c.id.c_str(), c.group.c_str(), c.n, c.x_db);
+        for (const auto& c : all)
+            std::printf("%-16s group %-8s N = %zu, X_db = %g\n", c.id.c_str(), c.group.c_str(), c.n, c.x_db);
         return 0;
     }
     const std::vector<CaseSpec> chosen = select(all, o.cases);
@@ -775,7 +772,7 @@ int main(int argc, char** argv) try {
         j["program"] = "bench_step";
         j["cpu"] = cpu_model();
         j["compiler"] = __VERSION__;
-        j["options"] = {{"repeats", o.repeats}, {"steps", o.steps},       {"warmup", o.warmup},
+        j["options"] = {{"repeats", o.repeats}, {"steps", o.steps},         {"warmup", o.warmup},
                         {"quick", o.quick},     {"threshold", o.threshold}, {"dt", o.dt},
                         {"seed", o.seed},       {"cache", o.cache.string()}};
         j["cases"] = json::array();

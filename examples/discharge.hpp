@@ -62,12 +62,12 @@ struct Scene {
     std::size_t n = 0;
     double xdb = 0;
     double half_width = 0;
-    double duration = 0;      ///< discharge time [sqrt(d/g)]
+    double duration = 0;  ///< discharge time [sqrt(d/g)]
     double settle_threshold = 1e-4;
-    double fill_dt = 2e-4;    ///< time step of the fall (then the production step relaxes the bed)
+    double fill_dt = 2e-4;  ///< time step of the fall (then the production step relaxes the bed)
     std::uint64_t seed = 1;
-    std::string cache;        ///< directory of settled beds ("" = none)
-    std::string tag;          ///< names the cached bed
+    std::string cache;  ///< directory of settled beds ("" = none)
+    std::string tag;    ///< names the cached bed
 };
 
 /// The options both silo examples share, checked.
@@ -104,8 +104,8 @@ int run(const Scene& sc, Boundary boundary, double wall_height) {
     const auto bodies = gf::fill::place(shape, fill);
     Sim sim(def, shape, {}, boundary, bodies, gf::observe::FlowRate{});
 
-    const std::string bed = sc.cache.empty() ? std::string()
-                                             : (std::filesystem::path(sc.cache) / (sc.tag + ".ckpt")).string();
+    const std::string bed =
+        sc.cache.empty() ? std::string() : (std::filesystem::path(sc.cache) / (sc.tag + ".ckpt")).string();
     const auto t0 = std::chrono::steady_clock::now();
     auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
     if (!bed.empty() && std::filesystem::exists(bed)) {

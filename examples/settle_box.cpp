@@ -44,7 +44,8 @@ int main(int argc, char** argv) try {
     std::printf("bed height %.2f, bulk area fraction %.4f, contacts %zu disc-disc + %zu disc-wall (z = %.2f)\n",
                 bed.height, bed.area_fraction, pairs, walls, 2.0 * static_cast<double>(pairs) / static_cast<double>(n));
     std::printf("neighbour-list rebuilds %lld; wall time %.2f s, %.3g body-steps/s\n",
-                static_cast<long long>(sim.rebuild_count()), secs, static_cast<double>(n) * static_cast<double>(steps) / secs);
+                static_cast<long long>(sim.rebuild_count()), secs,
+                static_cast<double>(n) * static_cast<double>(steps) / secs);
     return 0;
 } catch (const std::exception& e) {
     std::fprintf(stderr, "settle_box: %s\n", e.what());

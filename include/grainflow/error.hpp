@@ -63,8 +63,7 @@ inline void require_non_negative(std::string_view name, double value) {
 /// `name` must lie in [lo, hi].
 inline void require_in_range(std::string_view name, double value, double lo, double hi) {
     require_finite(name, value);
-    if (!(value >= lo && value <= hi))
-        throw error(detail::cat(name, " must be in [", lo, ", ", hi, "], got ", value));
+    if (!(value >= lo && value <= hi)) throw error(detail::cat(name, " must be in [", lo, ", ", hi, "], got ", value));
 }
 
 /// Warnings (for example a time step close to the contact time) go through one

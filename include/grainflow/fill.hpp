@@ -26,11 +26,11 @@
 namespace grainflow::fill {
 
 struct FillDef {
-    boundary::Rect region{};      ///< where the bodies go [d]
-    std::size_t count = 0;        ///< N
-    double dumbbell_fraction = 0; ///< X_db, by number, in [0, 1]
+    boundary::Rect region{};       ///< where the bodies go [d]
+    std::size_t count = 0;         ///< N
+    double dumbbell_fraction = 0;  ///< X_db, by number, in [0, 1]
     std::uint64_t seed = 1;
-    double gap = 0.05;            ///< lattice spacing = 2 r_b (1 + gap); the jitter lives in the gap
+    double gap = 0.05;  ///< lattice spacing = 2 r_b (1 + gap); the jitter lives in the gap
 };
 
 /// Sites of the lattice that fit in the region.
@@ -75,10 +75,10 @@ std::vector<BodyInit> place(const Shape& shape, const FillDef& def) {
     if (n_db) rb = std::max(rb, shape.geometry(BodyKind::dumbbell).bounding_radius);
     if (n_disc) rb = std::max(rb, shape.geometry(BodyKind::disc).bounding_radius);
     const Lattice lat = lattice_for(def.region, rb, def.gap);
-    require(def.count <= lat.capacity(), "cannot place N = ", def.count, " bodies in the region [",
-            def.region.x_min, ", ", def.region.x_max, "] x [", def.region.y_min, ", ", def.region.y_max,
-            "]: at most ", lat.capacity(), " fit (", lat.columns, " columns x ", lat.rows,
-            " rows of spacing ", lat.spacing, "); raise the region's height to about ",
+    require(def.count <= lat.capacity(), "cannot place N = ", def.count, " bodies in the region [", def.region.x_min,
+            ", ", def.region.x_max, "] x [", def.region.y_min, ", ", def.region.y_max, "]: at most ", lat.capacity(),
+            " fit (", lat.columns, " columns x ", lat.rows, " rows of spacing ", lat.spacing,
+            "); raise the region's height to about ",
             def.region.y_min + lat.spacing +
                 std::ceil(static_cast<double>(def.count) / std::max(1, lat.columns)) * lat.row_height);
 

@@ -28,6 +28,7 @@
 
 #include "boundary/boundary.hpp"
 #include "contact/contact.hpp"
+#include "detail/step_kernels.hpp"
 #include "error.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "observe/observer.hpp"
@@ -39,17 +40,17 @@ namespace grainflow {
 
 /// Run parameters shared by every scene. Defaults: the study's (Table 1).
 struct SimulationDef {
-    double dt = 1e-4;          ///< time step [sqrt(d/g)]
-    double gravity = 1.0;      ///< |g| along -y [g]
-    double skin = 0.3;         ///< Verlet skin [d]
-    std::uint64_t seed = 1;    ///< reinsertion positions
+    double dt = 1e-4;        ///< time step [sqrt(d/g)]
+    double gravity = 1.0;    ///< |g| along -y [g]
+    double skin = 0.3;       ///< Verlet skin [d]
+    std::uint64_t seed = 1;  ///< reinsertion positions
     /// Impact speed for the time-step check [sqrt(g d)]; 0: the free-fall speed
     /// from the top of the container, sqrt(2 g h).
     double impact_speed = 0;
     /// dt must resolve a contact with at least this many steps: fewer warns,
     /// fewer than a quarter of it is an error.
     double min_steps_per_contact = 20;
-    bool sort_bodies = true;   ///< spatially sort the bodies at each rebuild (cache locality)
+    bool sort_bodies = true;  ///< spatially sort the bodies at each rebuild (cache locality)
 };
 
 /// Reinsertion on top (the study's periodic boundary in y).
@@ -60,176 +61,11 @@ struct ReinsertionDef {
     /// The band starts `gap` above the top of the highest body at the moment the
     /// orifices open (the settled bed) and stays there [d].
     double gap = 2.0;
-    double band_height = 4.0;   ///< height of the band [d]
+    double band_height = 4.0;      ///< height of the band [d]
     int attempts_per_level = 200;  ///< random tries before the band is raised one body size
 };
 
-namespace detail {
-
-// The per-step loops. Each is a free function whose arrays are restrict
-// parameters, and [[gnu::noinline]]: inlined into the (large) step, GCC 12
-// loses the restrict information and leaves some of them scalar (checked with
-// -fopt-info-vec; a call per loop per step costs nothing measurable).
-
-/// Rotates each axis (ux, uy) by the drift angle a = dt w with Taylor series
-/// of sin and cos; returns whether some |a| > 0.1 (the caller then recomputes
-/// the axes from theta with libm).
-[[gnu::noinline]] inline bool rotate_axes(std::size_t n, double dt, const double* __restrict w, double* __restrict ux,
-                        double* __restrict uy) {
-    // Horner form with the reciprocals as constants: no division, no branch
-    constexpr double s3 = 1.0 / 6, s5 = 1.0 / 20, s7 = 1.0 / 42, s9 = 1.0 / 72;
-    constexpr double c2 = 1.0 / 2, c4 = 1.0 / 12, c6 = 1.0 / 30, c8 = 1.0 / 56;
-    long large = 0;  // an integer sum, not a bool "or": GCC vectorises only this form
-    for (std::size_t b = 0; b < n; ++b) {
-        const double a = dt * w[b], a2 = a * a;
-        large += a2 > 0.01 ? 1 : 0;
-        const double s = a * (1.0 - a2 * s3 * (1.0 - a2 * s5 * (1.0 - a2 * s7 * (1.0 - a2 * s9))));
-        const double c = 1.0 - a2 * c2 * (1.0 - a2 * c4 * (1.0 - a2 * c6 * (1.0 - a2 * c8)));
-        const double nx = c * ux[b] - s * uy[b];
-        const double ny = s * ux[b] + c * uy[b];
-        ux[b] = nx;
-        uy[b] = ny;
-    }
-    return large != 0;
-}
-
-/// Circle centres and velocities from their bodies: c = X + R(theta) o,
-/// v_c = V + w perp(c - X).
-[[gnu::noinline]] inline void place_circles(std::size_t nc, const index_t* __restrict body, const double* __restrict ox,
-                          const double* __restrict oy, const double* __restrict ux, const double* __restrict uy,
-                          const double* __restrict bx, const double* __restrict by, const double* __restrict bvx,
-                          const double* __restrict bvy, const double* __restrict bw, double* __restrict cx,
-                          double* __restrict cy, double* __restrict cvx, double* __restrict cvy,
-                          double* __restrict cw) {
-    for (std::size_t c = 0; c < nc; ++c) {
-        const auto b = static_cast<std::size_t>(body[c]);
-        const double rx = ux[b] * ox[c] - uy[b] * oy[c];
-        const double ry = uy[b] * ox[c] + ux[b] * oy[c];
-        cx[c] = bx[b] + rx;
-        cy[c] = by[b] + ry;
-        const double w = bw[b];
-        cvx[c] = bvx[b] - w * ry;
-        cvy[c] = bvy[b] + w * rx;
-        cw[c] = w;
-    }
-}
-
-/// Whether some point moved more than sqrt(lim2) from its reference (or is NaN).
-[[gnu::noinline]] inline bool any_moved_beyond(std::size_t n, double lim2, const double* __restrict x, const double* __restrict y,
-                             const double* __restrict rx, const double* __restrict ry) {
-    long count = 0;  // an integer sum, not a bool "or": GCC vectorises only this form
-    for (std::size_t i = 0; i < n; ++i) {
-        const double dx = x[i] - rx[i], dy = y[i] - ry[i];
-        count += dx * dx + dy * dy <= lim2 ? 0 : 1;
-    }
-    return count != 0;
-}
-
-/// Body force = sum of its (one or two) circles' forces; body torque = the
-/// circles' torques plus (c - X) x F of each. Branch-free: a one-circle body
-/// reads its circle twice and masks the second read.
-template <class Count>
-[[gnu::noinline]] void reduce_to_bodies(std::size_t nb, const index_t* __restrict first, const Count* __restrict ncirc,
-                      const double* __restrict bx, const double* __restrict by, const double* __restrict cx,
-                      const double* __restrict cy, const double* __restrict cfx, const double* __restrict cfy,
-                      const double* __restrict ctq, double* __restrict fx, double* __restrict fy,
-                      double* __restrict tq) {
-    for (std::size_t b = 0; b < nb; ++b) {
-        const index_t c0 = first[b];
-        const index_t extra = static_cast<index_t>(ncirc[b]) - 1;  // 0 or 1
-        const index_t c1 = c0 + extra;
-        const bool two = extra != 0;
-        const double t0 = ctq[c0] + ((cx[c0] - bx[b]) * cfy[c0] - (cy[c0] - by[b]) * cfx[c0]);
-        const double t1 = ctq[c1] + ((cx[c1] - bx[b]) * cfy[c1] - (cy[c1] - by[b]) * cfx[c1]);
-        fx[b] = (0.0 + cfx[c0]) + (two ? cfx[c1] : 0.0);
-        fy[b] = (0.0 + cfy[c0]) + (two ? cfy[c1] : 0.0);
-        tq[b] = (0.0 + t0) + (two ? t1 : 0.0);
-    }
-}
-
-/// Velocity Verlet, first half: v += a dt/2 (gravity -g along y), then x += v dt.
-/// Free functions with restrict parameters so that the loops vectorise.
-[[gnu::noinline]] inline void kick_drift(std::size_t n, double dt, double g, double* __restrict x, double* __restrict y,
-                       double* __restrict th, double* __restrict vx, double* __restrict vy, double* __restrict w,
-                       const double* __restrict fx, const double* __restrict fy, const double* __restrict tq,
-                       const double* __restrict im, const double* __restrict ii) {
-    const double half = 0.5 * dt;
-    for (std::size_t b = 0; b < n; ++b) {
-        vx[b] += half * (fx[b] * im[b]);
-        vy[b] += half * (fy[b] * im[b] - g);
-        w[b] += half * (tq[b] * ii[b]);
-        x[b] += dt * vx[b];
-        y[b] += dt * vy[b];
-        th[b] += dt * w[b];
-    }
-}
-
-/// Velocity Verlet, second half: v += a dt/2 with the new forces.
-[[gnu::noinline]] inline void kick(std::size_t n, double dt, double g, double* __restrict vx, double* __restrict vy,
-                 double* __restrict w, const double* __restrict fx, const double* __restrict fy,
-                 const double* __restrict tq, const double* __restrict im, const double* __restrict ii) {
-    const double half = 0.5 * dt;
-    for (std::size_t b = 0; b < n; ++b) {
-        vx[b] += half * (fx[b] * im[b]);
-        vy[b] += half * (fy[b] * im[b] - g);
-        w[b] += half * (tq[b] * ii[b]);
-    }
-}
-
-/// Phase 1 of the pair loop as a free function: every argument a separate
-/// restrict pointer, so that the compiler sees no aliasing with the simulation
-/// object and vectorises it (gathers of the circle columns, AVX2/AVX-512).
-template <class Law, std::size_t H>
-[[gnu::noinline]] void pair_kernel(const Law& law_in, double dt, std::size_t np, const index_t* __restrict A,
-                 const index_t* __restrict Bi, const double* __restrict r_eff, const double* __restrict m_eff,
-                 const double* __restrict x, const double* __restrict y, const double* __restrict vx,
-                 const double* __restrict vy, const double* __restrict w, const double* __restrict rad,
-                 double* __restrict ofx, double* __restrict ofy, double* __restrict onxft,
-                 std::array<double*, H> hist) {
-    const Law law = law_in;
-    for (std::size_t k = 0; k < np; ++k) {
-        const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
-        const double rx = x[i] - x[j], ry = y[i] - y[j];
-        const double rsq = rx * rx + ry * ry;
-        const double ra = rad[i], rb = rad[j], rs = ra + rb;
-        const bool touching = rsq < rs * rs;
-        const double dist = touching ? std::sqrt(rsq) : rs;
-        const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, r_eff[k], m_eff[k],
-                                                            vx[i] - vx[j], vy[i] - vy[j], ra * w[i] + rb * w[j]);
-        std::array<double, H> h;
-        for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
-        const contact::Force f = law.force(kin, dt, h);
-        const double fx = f.fn * kin.nx + f.ftx;
-        const double fy = f.fn * kin.ny + f.fty;
-        const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
-        ofx[k] = touching ? fx : 0.0;
-        ofy[k] = touching ? fy : 0.0;
-        onxft[k] = touching ? nxft : 0.0;
-        for (std::size_t q = 0; q < H; ++q) hist[q][k] = touching ? h[q] : 0.0;
-    }
-}
-
-/// Phase 2 of the pair loop: adds every pair's force to its two circles
-/// (Newton's third law) in list order; torques -R n x F_t on each.
-[[gnu::noinline]] inline void scatter_pair_forces(std::size_t np, const index_t* __restrict A, const index_t* __restrict Bi,
-                                const double* __restrict ofx, const double* __restrict ofy,
-                                const double* __restrict onxft, const double* __restrict rad,
-                                double* __restrict fx, double* __restrict fy, double* __restrict tq) {
-    for (std::size_t k = 0; k < np; ++k) {
-        const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
-        fx[i] += ofx[k];
-        fy[i] += ofy[k];
-        fx[j] -= ofx[k];
-        fy[j] -= ofy[k];
-        tq[i] -= rad[i] * onxft[k];
-        tq[j] -= rad[j] * onxft[k];
-    }
-}
-
-}  // namespace detail
-
-template <shape::ShapePolicy Shape, contact::ContactLaw Law, boundary::BoundaryPolicy Boundary,
-          class... Observers>
+template <shape::ShapePolicy Shape, contact::ContactLaw Law, boundary::BoundaryPolicy Boundary, class... Observers>
 class Simulation {
     static_assert(shape::check_shape<Shape>());
     static_assert(contact::check_contact_law<Law>());
@@ -242,10 +78,14 @@ public:
     using law_type = Law;
     using boundary_type = Boundary;
 
-    Simulation(const SimulationDef& def, Shape shape, Law law, Boundary boundary,
-               std::span<const BodyInit> bodies, Observers... observers)
-        : def_(def), shape_(std::move(shape)), law_(std::move(law)), boundary_(std::move(boundary)),
-          observers_(std::move(observers)...), rng_(def.seed) {
+    Simulation(const SimulationDef& def, Shape shape, Law law, Boundary boundary, std::span<const BodyInit> bodies,
+               Observers... observers)
+        : def_(def),
+          shape_(std::move(shape)),
+          law_(std::move(law)),
+          boundary_(std::move(boundary)),
+          observers_(std::move(observers)...),
+          rng_(def.seed) {
         validate_def();
         law_.validate();
         add_bodies(bodies);
@@ -319,8 +159,7 @@ public:
         time_origin_ = 0;
         step_origin_ = 0;
         double top = boundary_.container().y_min;
-        for (std::size_t b = 0; b < bodies_.size(); ++b)
-            top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
+        for (std::size_t b = 0; b < bodies_.size(); ++b) top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
         band_bottom_ = top + reinsertion_.gap;
         needs_rebuild_ = true;
     }
@@ -348,8 +187,7 @@ public:
         require_non_negative("reinsertion speed_factor", r.speed_factor);
         require_non_negative("reinsertion gap", r.gap);
         require_positive("reinsertion band_height", r.band_height);
-        require(r.attempts_per_level > 0, "reinsertion attempts_per_level must be > 0, got ",
-                r.attempts_per_level);
+        require(r.attempts_per_level > 0, "reinsertion attempts_per_level must be > 0, got ", r.attempts_per_level);
         reinsertion_ = r;
     }
 
@@ -372,9 +210,13 @@ public:
     const neighbor::ContactList<history_size>& wall_list() const { return walls_; }
     const std::vector<std::uint64_t>& pair_keys() const { return pairs_.key; }
     template <std::size_t I>
-    auto& observer() { return std::get<I>(observers_); }
+    auto& observer() {
+        return std::get<I>(observers_);
+    }
     template <class O>
-    O& observer() { return std::get<O>(observers_); }
+    O& observer() {
+        return std::get<O>(observers_);
+    }
 
     /// Index of the body with stable id `id` (linear search: diagnostics only).
     std::size_t index_of(std::int64_t id) const {
@@ -405,8 +247,7 @@ public:
     }
     /// Elastic energy of the normal springs of all current contacts (laws that
     /// provide normal_energy); the tangential spring is not included.
-    double elastic_energy() const
-        requires requires(const Law l) { l.normal_energy(1.0, 1.0); }
+    double elastic_energy() const requires requires(const Law l) { l.normal_energy(1.0, 1.0); }
     {
         const CircleView c = circles();
         double e = 0;
@@ -418,7 +259,8 @@ public:
         const auto& segs = boundary_.segments();
         for (std::size_t k = 0; k < walls_.size(); ++k) {
             const auto i = static_cast<std::size_t>(walls_.a[k]);
-            const double dist = std::sqrt(geometry::distance2(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]));
+            const double dist =
+                std::sqrt(geometry::distance2(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]));
             const double d = c.radius[i] - dist;
             if (d > 0) e += law_.normal_energy(d, c.radius[i]);
         }
@@ -456,7 +298,8 @@ public:
         const std::uint64_t key = pair_key(ka, kb);
         for (std::size_t k = 0; k < pairs_.size(); ++k)
             if (pairs_.key[k] == key)
-                for (int q = 0; q < history_size; ++q) h[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)][k];
+                for (int q = 0; q < history_size; ++q)
+                    h[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)][k];
         return h;
     }
 
@@ -505,8 +348,8 @@ private:
             auto q = [&](const char* what) { return detail::cat("body ", b, ' ', what); };
             require(s.kind == BodyKind::disc || s.kind == BodyKind::dumbbell, "body ", b, " has unknown kind ",
                     static_cast<int>(s.kind));
-            require(shape_.accepts(s.kind), "body ", b, " is a ", to_string(s.kind), ", which shape::",
-                    Shape::name, " does not hold");
+            require(shape_.accepts(s.kind), "body ", b, " is a ", to_string(s.kind), ", which shape::", Shape::name,
+                    " does not hold");
             require_finite(q("x"), s.x);
             require_finite(q("y"), s.y);
             require_finite(q("theta"), s.theta);
@@ -558,8 +401,8 @@ private:
                 const double r = 0.9 * g.radius[cc];  // a resting body overlaps a wall slightly
                 require(cx - r >= box.x_min && cx + r <= box.x_max && cy - r >= box.y_min && cy + r <= box.y_max,
                         "body ", b, " (", to_string(s.kind), " at x = ", s.x, ", y = ", s.y,
-                        ") is outside the container [", box.x_min, ", ", box.x_max, "] x [", box.y_min, ", ",
-                        box.y_max, "]");
+                        ") is outside the container [", box.x_min, ", ", box.x_max, "] x [", box.y_min, ", ", box.y_max,
+                        "]");
             }
         }
         sync_axes();
@@ -591,8 +434,8 @@ private:
     void check_time_step() {
         // shortest contact time over the kinds' circle pairs and circle-wall contacts
         const boundary::Rect box = boundary_.container();
-        const double v = def_.impact_speed > 0 ? def_.impact_speed
-                                               : std::sqrt(2.0 * std::max(def_.gravity, 1e-300) * box.height());
+        const double v =
+            def_.impact_speed > 0 ? def_.impact_speed : std::sqrt(2.0 * std::max(def_.gravity, 1e-300) * box.height());
         const double speed = std::max(v, 1e-3);
         double tc = std::numeric_limits<double>::infinity();
         for (int ki = 0; ki < 2; ++ki) {
@@ -656,11 +499,11 @@ private:
     CircleView circle_view() {
         if constexpr (one_circle) {
             Bodies& B = bodies_;
-            return {B.x.data(), B.y.data(), B.vx.data(), B.vy.data(), B.omega.data(), B.radius.data(),
+            return {B.x.data(),    B.y.data(),  B.vx.data(), B.vy.data(),     B.omega.data(), B.radius.data(),
                     B.mass.data(), B.fx.data(), B.fy.data(), B.torque.data(), B.size()};
         } else {
             Circles& C = circles_;
-            return {C.x.data(), C.y.data(), C.vx.data(), C.vy.data(), C.omega.data(), C.radius.data(),
+            return {C.x.data(),    C.y.data(),  C.vx.data(), C.vy.data(),     C.omega.data(), C.radius.data(),
                     C.mass.data(), C.fx.data(), C.fy.data(), C.torque.data(), C.size()};
         }
     }
@@ -723,9 +566,9 @@ private:
             if (boundary_.escaped(c.x[i], c.y[i])) {
                 const std::size_t b = one_circle ? i : static_cast<std::size_t>(circles_.body[i]);
                 throw numerical_error(detail::cat("body ", B.id[b], " escaped through a wall of ", Boundary::name,
-                                                  " in step ", step_ + 1, " (t = ", guard_time(), "): circle at x = ", c.x[i],
-                                                  ", y = ", c.y[i], ", body velocity (", B.vx[b], ", ", B.vy[b],
-                                                  ")"));
+                                                  " in step ", step_ + 1, " (t = ", guard_time(),
+                                                  "): circle at x = ", c.x[i], ", y = ", c.y[i], ", body velocity (",
+                                                  B.vx[b], ", ", B.vy[b], ")"));
             }
     }
 
@@ -770,7 +613,8 @@ private:
                               def_.skin);
         auto erased = [&](std::uint64_t key) {
             if (erased_ids_.empty()) return false;
-            const auto lo = static_cast<std::int64_t>(key >> 32) / 2, hi = static_cast<std::int64_t>(key & 0xffffffffu) / 2;
+            const auto lo = static_cast<std::int64_t>(key >> 32) / 2,
+                       hi = static_cast<std::int64_t>(key & 0xffffffffu) / 2;
             return std::binary_search(erased_ids_.begin(), erased_ids_.end(), lo) ||
                    std::binary_search(erased_ids_.begin(), erased_ids_.end(), hi);
         };
@@ -784,8 +628,9 @@ private:
             const double cut = c.radius[i] + def_.skin;
             for (std::size_t s = 0; s < segs.size(); ++s)
                 if (geometry::distance2(segs[s], c.x[i], c.y[i]) < cut * cut)
-                    walls_.push(static_cast<index_t>(i), static_cast<index_t>(s),
-                                static_cast<std::uint64_t>(ckey_[i]) * 8u + static_cast<std::uint64_t>(segs[s].wall_id));
+                    walls_.push(
+                        static_cast<index_t>(i), static_cast<index_t>(s),
+                        static_cast<std::uint64_t>(ckey_[i]) * 8u + static_cast<std::uint64_t>(segs[s].wall_id));
         }
         auto wall_erased = [&](std::uint64_t key) {
             return !erased_ids_.empty() &&
@@ -821,7 +666,8 @@ private:
     // out, and 2 x 7 gathered circle doubles.
     void pair_forces(const CircleView& c, double dt) {
         std::array<double*, history_size> hist{};
-        for (int q = 0; q < history_size; ++q) hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data();
+        for (int q = 0; q < history_size; ++q)
+            hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data();
         detail::pair_kernel(law_, dt, pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.r_eff.data(),
                             pairs_.m_eff.data(), c.x, c.y, c.vx, c.vy, c.omega, c.radius, pairs_.out_fx.data(),
                             pairs_.out_fy.data(), pairs_.out_nxft.data(), hist);
@@ -846,7 +692,8 @@ private:
         const auto& segs = boundary_.segments();
         for (std::size_t k = 0; k < walls_.size(); ++k) {
             const auto i = static_cast<std::size_t>(walls_.a[k]);
-            const geometry::ClosestPoint q = geometry::closest_point(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]);
+            const geometry::ClosestPoint q =
+                geometry::closest_point(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]);
             const double rx = c.x[i] - q.x, ry = c.y[i] - q.y;
             const double rsq = rx * rx + ry * ry;
             const double ra = c.radius[i];
@@ -994,7 +841,8 @@ private:
     template <class T>
     static void put_vec(std::ostream& os, const std::vector<T>& v) {
         put(os, static_cast<std::uint64_t>(v.size()));
-        if (!v.empty()) os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+        if (!v.empty())
+            os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
     }
     static void put_str(std::ostream& os, std::string_view s) {
         put(os, static_cast<std::uint64_t>(s.size()));
@@ -1080,20 +928,20 @@ private:
         require(static_cast<bool>(is) && (v3 || std::memcmp(m, magic_v2_, sizeof m) == 0), "'", path,
                 "' is not a grainflow checkpoint (or of another format version)");
         const std::string s = get_str(is, path), l = get_str(is, path), bd = get_str(is, path);
-        require(s == Shape::name, "checkpoint '", path, "' holds shape '", s, "', this simulation uses '",
-                Shape::name, "'");
+        require(s == Shape::name, "checkpoint '", path, "' holds shape '", s, "', this simulation uses '", Shape::name,
+                "'");
         require(l == Law::name, "checkpoint '", path, "' holds contact law '", l, "', this simulation uses '",
                 Law::name, "'");
-        require(bd == Boundary::name, "checkpoint '", path, "' holds boundary '", bd,
-                "', this simulation uses '", Boundary::name, "'");
+        require(bd == Boundary::name, "checkpoint '", path, "' holds boundary '", bd, "', this simulation uses '",
+                Boundary::name, "'");
         int hs = 0;
         get(is, hs, path);
         require(hs == history_size, "checkpoint '", path, "' has ", hs, " history values per contact, expected ",
                 history_size);
         double dt = 0;
         get(is, dt, path);
-        require(dt == def_.dt, "checkpoint '", path, "' was written with dt = ", dt, ", this simulation has dt = ",
-                def_.dt);
+        require(dt == def_.dt, "checkpoint '", path, "' was written with dt = ", dt,
+                ", this simulation has dt = ", def_.dt);
         get(is, time_, path);
         get(is, step_, path);
         time_origin_ = 0;
@@ -1120,8 +968,7 @@ private:
         get_vec(is, ux_, path);
         get_vec(is, uy_, path);
         const std::size_t n = B.x.size();
-        for (auto* col : B.doubles())
-            require(col->size() == n, "checkpoint '", path, "' has inconsistent body arrays");
+        for (auto* col : B.doubles()) require(col->size() == n, "checkpoint '", path, "' has inconsistent body arrays");
         require(B.kind.size() == n && B.id.size() == n && ux_.size() == n && uy_.size() == n, "checkpoint '", path,
                 "' has inconsistent body arrays");
         for (std::size_t b = 0; b < n; ++b)
@@ -1140,7 +987,8 @@ private:
         get_vec(is, discharges_, path);
         needs_rebuild_ = rebuild != 0;
         const std::size_t nc = circles().n;
-        require(ref_x_.size() == nc && ref_y_.size() == nc, "checkpoint '", path, "' has inconsistent reference positions");
+        require(ref_x_.size() == nc && ref_y_.size() == nc, "checkpoint '", path,
+                "' has inconsistent reference positions");
         for (std::size_t k = 0; k < pairs_.size(); ++k)
             require(static_cast<std::size_t>(pairs_.a[k]) < nc && static_cast<std::size_t>(pairs_.b[k]) < nc,
                     "checkpoint '", path, "' has a contact with a circle out of range");
@@ -1152,9 +1000,11 @@ private:
             require(static_cast<std::size_t>(walls_.a[k]) < nc &&
                         static_cast<std::size_t>(walls_.b[k]) < boundary_.segments().size(),
                     "checkpoint '", path, "' has a wall contact out of range");
-        std::apply([&](auto&... obs) {
-            for (const DischargeEvent& e : discharges_) (notify_discharge(obs, e), ...);
-        }, observers_);
+        std::apply(
+            [&](auto&... obs) {
+                for (const DischargeEvent& e : discharges_) (notify_discharge(obs, e), ...);
+            },
+            observers_);
     }
 
     // ---- data ------------------------------------------------------------------------
@@ -1171,8 +1021,8 @@ private:
     double max_circle_radius_ = 0, max_bounding_radius_ = 0, contact_time_ = 0;
 
     Bodies bodies_;
-    std::vector<double> ux_, uy_;  ///< body axes (cos theta, sin theta)
-    Circles circles_;              ///< empty for shape::Disc
+    std::vector<double> ux_, uy_;     ///< body axes (cos theta, sin theta)
+    Circles circles_;                 ///< empty for shape::Disc
     std::vector<std::int64_t> ckey_;  ///< stable circle keys
 
     neighbor::CellGrid grid_;
@@ -1185,8 +1035,8 @@ private:
 
     double time_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;
-    double time_origin_ = 0;          ///< time at the last change of dt (or the opening)
-    std::int64_t step_origin_ = 0;    ///< step count then
+    double time_origin_ = 0;        ///< time at the last change of dt (or the opening)
+    std::int64_t step_origin_ = 0;  ///< step count then
     double band_bottom_ = 0;
     std::vector<std::size_t> exits_;
     std::vector<DischargeEvent> discharges_;

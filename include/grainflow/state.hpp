@@ -27,10 +27,10 @@ struct Bodies {
     std::vector<double> x, y, vx, vy, theta, omega;
     std::vector<double> fx, fy, torque;  ///< contact forces only (gravity enters the kick)
     std::vector<double> mass, inv_mass, inertia, inv_inertia;
-    std::vector<double> radius;           ///< circle radius (Disc scenes) or bounding radius
-    std::vector<std::int8_t> kind;        ///< BodyKind
-    std::vector<std::int64_t> id;         ///< stable id, 0..N-1, never reused
-    std::vector<index_t> first_circle;    ///< first circle of the body (multi-circle shapes)
+    std::vector<double> radius;         ///< circle radius (Disc scenes) or bounding radius
+    std::vector<std::int8_t> kind;      ///< BodyKind
+    std::vector<std::int64_t> id;       ///< stable id, 0..N-1, never reused
+    std::vector<index_t> first_circle;  ///< first circle of the body (multi-circle shapes)
     std::vector<std::int8_t> n_circles;
 
     std::size_t size() const { return x.size(); }
@@ -45,8 +45,7 @@ struct Bodies {
 
     /// Every double column, in a fixed order (checkpoints, permutations).
     std::vector<std::vector<double>*> doubles() {
-        return {&x, &y, &vx, &vy, &theta, &omega, &fx, &fy, &torque,
-                &mass, &inv_mass, &inertia, &inv_inertia, &radius};
+        return {&x, &y, &vx, &vy, &theta, &omega, &fx, &fy, &torque, &mass, &inv_mass, &inertia, &inv_inertia, &radius};
     }
 };
 
@@ -56,14 +55,13 @@ struct Bodies {
 struct Circles {
     std::vector<double> x, y, vx, vy, omega, radius, mass;  ///< mass: the body's (for m_eff)
     std::vector<double> off_x, off_y;                       ///< centre in the body frame
-    std::vector<double> fx, fy, torque;  ///< torque about the circle centre
+    std::vector<double> fx, fy, torque;                     ///< torque about the circle centre
     std::vector<index_t> body;
-    std::vector<std::int64_t> key;       ///< stable: body id * 2 + circle number
+    std::vector<std::int64_t> key;  ///< stable: body id * 2 + circle number
 
     std::size_t size() const { return x.size(); }
     void resize(std::size_t n) {
-        for (auto* v : {&x, &y, &vx, &vy, &omega, &radius, &mass, &off_x, &off_y, &fx, &fy, &torque})
-            v->resize(n);
+        for (auto* v : {&x, &y, &vx, &vy, &omega, &radius, &mass, &off_x, &off_y, &fx, &fy, &torque}) v->resize(n);
         body.resize(n);
         key.resize(n);
     }

@@ -190,8 +190,8 @@ std::array<double, 3> reference_oblique(double vx0, double vy0, double w0, doubl
 BOOST_AUTO_TEST_CASE(oblique_impact_on_wall_coulomb_bound_and_rebound) {
     gtest::QuietWarnings quiet;
     // sliding (vt >> vn), mixed and sticking-then-rolling impacts, with and without spin
-    const std::array<std::array<double, 3>, 4> cases{{{1.0, -1.0, 0.0}, {0.2, -1.0, 0.0}, {0.05, -1.0, 0.0},
-                                                      {0.3, -0.5, -2.0}}};
+    const std::array<std::array<double, 3>, 4> cases{
+        {{1.0, -1.0, 0.0}, {0.2, -1.0, 0.0}, {0.05, -1.0, 0.0}, {0.3, -0.5, -2.0}}};
     for (const auto& c : cases) {
         const double dt = 2e-6;  // ~5000 steps per contact
         std::vector<BodyInit> b(1);
@@ -261,7 +261,8 @@ BOOST_AUTO_TEST_CASE(energy_is_conserved_without_damping_and_friction) {
     }
     const auto [pairs, walls] = sim.contact_counts();
     BOOST_TEST_MESSAGE("energy drift over 1e5 steps: " << worst << " (E0 = " << e0 << "), rebuilds "
-                                                        << sim.rebuild_count() << ", contacts " << pairs << "+" << walls);
+                                                       << sim.rebuild_count() << ", contacts " << pairs << "+"
+                                                       << walls);
     // Velocity Verlet is symplectic: no secular drift, only an O((dt/t_c)^2)
     // error while contacts are open (t_c/dt ~ 100 here); 1e-4 of E bounds it.
     BOOST_TEST(worst < 1e-4);
@@ -278,30 +279,40 @@ BOOST_AUTO_TEST_CASE(bad_parameters_are_rejected_with_their_value) {
     def = {};
     gf::shape::Disc bad;
     bad.disc.diameter = -1;
-    gtest::expect_error([&] { DiscSim(def, bad, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"disc diameter", "-1"});
+    gtest::expect_error([&] { DiscSim(def, bad, {}, gf::boundary::Box({-5, 5, 0, 5}), b); }, {"disc diameter", "-1"});
     bad.disc.diameter = 1;
     bad.disc.density = 0;
-    gtest::expect_error([&] { DiscSim(def, bad, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"disc density", "0"});
+    gtest::expect_error([&] { DiscSim(def, bad, {}, gf::boundary::Box({-5, 5, 0, 5}), b); }, {"disc density", "0"});
     gf::contact::HertzHistory law;
     law.params.k_n = std::nan("");
-    gtest::expect_error([&] { DiscSim(def, {}, law, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"hertz_history k_n", "nan"});
+    gtest::expect_error(
+        [&] {
+            DiscSim(def, {}, law, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"hertz_history k_n", "nan"});
     law = {};
     law.params.mu = -0.1;
-    gtest::expect_error([&] { DiscSim(def, {}, law, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"hertz_history mu", "-0.1"});
+    gtest::expect_error(
+        [&] {
+            DiscSim(def, {}, law, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"hertz_history mu", "-0.1"});
     b[0].x = 7;
-    gtest::expect_error([&] { DiscSim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"body 0", "outside the container", "x = 7"});
+    gtest::expect_error(
+        [&] {
+            DiscSim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"body 0", "outside the container", "x = 7"});
     b[0].x = 0;
     b[0].vy = std::numeric_limits<double>::quiet_NaN();
     gtest::expect_error([&] { DiscSim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); }, {"body 0 vy", "nan"});
     b[0].vy = 0;
     def.dt = 5e-3;  // t_c ~ 7e-3 at the free-fall speed: 1.4 steps per contact
-    gtest::expect_error([&] { DiscSim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"time step dt = 0.005", "steps"});
+    gtest::expect_error(
+        [&] {
+            DiscSim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"time step dt = 0.005", "steps"});
     gtest::expect_error([&] { gf::boundary::Box({5, -5, 0, 5}); }, {"box x_max", "-5"});
 }
 

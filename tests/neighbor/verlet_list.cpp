@@ -34,8 +34,8 @@ const double disc_radius = std::numbers::sqrt2 / 2;
 /// A set of circles as build_pairs sees them.
 struct Cloud {
     std::vector<double> x, y, r;
-    std::vector<index_t> body;     ///< owning body of each circle
-    std::vector<std::int64_t> key; ///< stable circle key
+    std::vector<index_t> body;      ///< owning body of each circle
+    std::vector<std::int64_t> key;  ///< stable circle key
     void add(double px, double py, double pr, index_t b, std::int64_t k) {
         x.push_back(px);
         y.push_back(py);
@@ -87,7 +87,8 @@ std::size_t check_against_brute_force(const Cloud& c, double skin, bool use_body
         if (use_body) BOOST_TEST(c.body[a] != c.body[b]);
     }
     const std::vector<std::uint64_t> want = brute_force(c, skin, use_body);
-    BOOST_TEST((got == want), what << ": build_pairs found " << got.size() << " pairs, the brute force " << want.size());
+    BOOST_TEST((got == want),
+               what << ": build_pairs found " << got.size() << " pairs, the brute force " << want.size());
     return want.size();
 }
 
@@ -332,7 +333,7 @@ BOOST_AUTO_TEST_CASE(simulation_lists_match_brute_force_after_running) {
         }
         BOOST_TEST_MESSAGE("dumbbells: " << sim.rebuild_count() << " rebuilds, " << touching
                                          << " touching pairs summed over the checks");
-        BOOST_TEST(touching > 1000u);  // the guarantee was exercised on real contacts
+        BOOST_TEST(touching > 1000u);          // the guarantee was exercised on real contacts
         BOOST_TEST(sim.rebuild_count() > 20);  // and across rebuilds triggered by the skin
     }
     {
@@ -472,8 +473,8 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
                            std::bit_cast<std::uint64_t>(hn[0]) == std::bit_cast<std::uint64_t>(hf[0]) &&
                            std::bit_cast<std::uint64_t>(hn[1]) == std::bit_cast<std::uint64_t>(hf[1]);
         if (!equal && first_mismatch < 0) first_mismatch = step;
-        orientation_fixed = orientation_fixed && pair_info(normal, key, 0).a_is == a_is_0 &&
-                            pair_info(forced, key, 0).a_is == a_is_0;
+        orientation_fixed =
+            orientation_fixed && pair_info(normal, key, 0).a_is == a_is_0 && pair_info(forced, key, 0).a_is == a_is_0;
         if (hn[0] != 0 || hn[1] != 0) {
             ++contact_steps;
             rebuilds_in_contact += normal.rebuild_count() - before;
@@ -555,13 +556,11 @@ BOOST_AUTO_TEST_CASE(history_keeps_its_sense_when_the_pair_orientation_flips) {
             flipped_in_contact = flipped_in_contact || pair_info(forced, key, 2).a_is != a_was;
         }
     }
-    BOOST_TEST_MESSAGE("A left B's column in contact: " << left_the_column_in_contact
-                                                        << "; the list's orientation flipped in contact: "
-                                                        << flipped_in_contact << "; history update residual: forced "
-                                                        << track_forced.worst << ", normal " << track_normal.worst
-                                                        << " (" << track_forced.sticking_steps
-                                                        << " sticking steps); twins differ from step "
-                                                        << first_mismatch);
+    BOOST_TEST_MESSAGE("A left B's column in contact: "
+                       << left_the_column_in_contact << "; the list's orientation flipped in contact: "
+                       << flipped_in_contact << "; history update residual: forced " << track_forced.worst
+                       << ", normal " << track_normal.worst << " (" << track_forced.sticking_steps
+                       << " sticking steps); twins differ from step " << first_mismatch);
     BOOST_TEST(left_the_column_in_contact);
     BOOST_TEST(track_forced.sticking_steps > 10000);
     // 1e-9: round-off of the recomputed update (previous test); a history
@@ -644,7 +643,7 @@ BOOST_AUTO_TEST_CASE(no_rebuild_while_the_bodies_are_at_rest) {
             moved = std::max(moved, std::hypot(sim.bodies().x[i] - b[k].x, sim.bodies().y[i] - b[k].y));
         }
         BOOST_TEST_MESSAGE("discs at rest on the base: moved at most " << moved << ", " << sim.rebuild_count()
-                                                                        << " rebuild(s)");
+                                                                       << " rebuild(s)");
         BOOST_TEST(moved < 1e-4);  // half the Hertz overlap (3e-4): the settling from 0.5 delta to delta
         BOOST_TEST(sim.rebuild_count() == 1);
     }

@@ -70,7 +70,7 @@ BOOST_AUTO_TEST_CASE(observer_splits_by_orifice_and_kind_and_skips_the_transient
     BOOST_TEST(gtest::rel(fr.kind(20, 0).rate, 10.0) < 5e-3);
     BOOST_TEST(gtest::rel(fr.kind(20, 1).rate, 10.0) < 5e-3);
     BOOST_TEST(gtest::rel(fr.total(20).rate, 20.0) < 5e-3);  // the burst is outside the window
-    BOOST_TEST(fr.orifice(20, 2).rate == 0.0);                 // an orifice nobody used
+    BOOST_TEST(fr.orifice(20, 2).rate == 0.0);               // an orifice nobody used
 }
 
 BOOST_AUTO_TEST_CASE(bad_windows_are_rejected) {

@@ -34,8 +34,8 @@ BOOST_AUTO_TEST_CASE(two_thousand_discs_settle_inside_the_box) {
         BOOST_TEST(B.x[b] > -20.0);
         BOOST_TEST(B.x[b] < 20.0);
         BOOST_TEST(B.y[b] > 0.0);
-        worst_overlap = std::max({worst_overlap, -20.0 - (B.x[b] - B.radius[b]), (B.x[b] + B.radius[b]) - 20.0,
-                                  -(B.y[b] - B.radius[b])});
+        worst_overlap = std::max(
+            {worst_overlap, -20.0 - (B.x[b] - B.radius[b]), (B.x[b] + B.radius[b]) - 20.0, -(B.y[b] - B.radius[b])});
     }
     BOOST_TEST(worst_overlap < 1e-2);
     // a settled bed of equal discs: random close packing in 2D lies near 0.82-0.84,

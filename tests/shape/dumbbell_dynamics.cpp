@@ -60,9 +60,9 @@ std::size_t circle_of(const Sim& sim, std::int64_t id, int k) {
 std::array<double, 2> base_force(double cy, double vcx, double vcy, double w, double r, double m, double dt,
                                  double xi_prev = 0) {
     const double delta = r - cy;
-    const double h = std::sqrt(r * delta);          // R_eff = R_a for a wall
-    const double vn = vcy;                          // v_rel . n
-    const double vt = vcx + r * w;                  // contact point at c - r n moves with v_c + r w (1, 0)
+    const double h = std::sqrt(r * delta);                   // R_eff = R_a for a wall
+    const double vn = vcy;                                   // v_rel . n
+    const double vt = vcx + r * w;                           // contact point at c - r n moves with v_c + r w (1, 0)
     const double fn = h * (K_n * delta - m * gamma_n * vn);  // m_eff = M_i for a wall
     const double xi = xi_prev + vt * dt;
     const double ft = -h * (K_t * xi + m * gamma_t * vt);
@@ -248,9 +248,8 @@ BOOST_AUTO_TEST_CASE(pair_force_between_a_dumbbell_circle_and_a_disc) {
     const double Fx = fn * nx + ftx, Fy = fn * ny + fty, fmag = std::hypot(Fx, Fy);
     const double tq_db = cross(c1x - db_r * nx - b[0].x, c1y - db_r * ny - b[0].y, Fx, Fy);
     const double tq_d = cross(disc_r * nx, disc_r * ny, -Fx, -Fy);  // p_b - X_j = R_b n
-    BOOST_TEST_MESSAGE("pair force on the dumbbell (" << Fx << ", " << Fy << "), torques " << tq_db << " / "
-                                                      << tq_d << " (library " << B.torque[i] << " / " << B.torque[j]
-                                                      << ")");
+    BOOST_TEST_MESSAGE("pair force on the dumbbell (" << Fx << ", " << Fy << "), torques " << tq_db << " / " << tq_d
+                                                      << " (library " << B.torque[i] << " / " << B.torque[j] << ")");
     // round-off (as in the wall test)
     BOOST_TEST(std::fabs(B.fx[i] - Fx) < 1e-12 * fmag);
     BOOST_TEST(std::fabs(B.fy[i] - Fy) < 1e-12 * fmag);
@@ -318,8 +317,8 @@ Spin free_spin(double w, double theta0, double skin, int steps) {
         const gf::CircleView c = sim.circles();
         const double ex = c.x[1] - c.x[0], ey = c.y[1] - c.y[0], len = std::hypot(ex, ey);
         s.worst_length = std::max(s.worst_length, std::fabs(len - 1.0));
-        s.worst_centre = std::max(s.worst_centre, std::hypot(0.5 * (c.x[0] + c.x[1]) - B.x[0],
-                                                             0.5 * (c.y[0] + c.y[1]) - B.y[0]));
+        s.worst_centre =
+            std::max(s.worst_centre, std::hypot(0.5 * (c.x[0] + c.x[1]) - B.x[0], 0.5 * (c.y[0] + c.y[1]) - B.y[0]));
         // the axis points along (cos w t, sin w t) from theta0: sine of the angle between them
         const double phi = theta0 + static_cast<double>(n) * a;
         s.worst_axis = std::max(s.worst_axis, std::fabs(std::cos(phi) * ey - std::sin(phi) * ex) / len);
@@ -405,7 +404,7 @@ struct Balance {
     double lever_bound = 0;    ///< sum over steps of dt sum delta |F_t| / L_scale (a bound on the drift)
     double ke_ratio = 0;       ///< final over initial kinetic energy
     int contact_steps = 0, max_pairs = 0;
-    double delta_max = 0;      ///< the largest overlap met
+    double delta_max = 0;  ///< the largest overlap met
 };
 
 /// Total linear and angular momentum (about the fixed point (x0, y0), spins
@@ -607,7 +606,7 @@ DumbbellSim drop(double theta, double time) {
     b[0].x = 0.125;
     b[0].theta = theta;
     b[0].y = db_r + 0.05 + 0.5 * std::fabs(std::sin(theta));  // lowest circle centre at r + 0.05
-    gf::SimulationDef def;  // gravity 1, dt 1e-4
+    gf::SimulationDef def;                                    // gravity 1, dt 1e-4
     DumbbellSim sim(def, {}, {}, gf::boundary::Box({-3, 3, 0, 4}), b);
     sim.run(static_cast<std::int64_t>(std::llround(time / def.dt)));
     return sim;
@@ -636,8 +635,9 @@ BOOST_AUTO_TEST_CASE(dumbbell_at_rest_flat_each_circle_carries_half_the_weight) 
         const gf::Bodies& B = sim.bodies();
         const double d0 = db_r - c.y[0], d1 = db_r - c.y[1];
         BOOST_TEST_MESSAGE("flat (theta0 " << theta << "): overlaps " << d0 << ", " << d1 << " (balance " << delta
-                                           << "), rel. errors " << gtest::rel(d0, delta) << ", " << gtest::rel(d1, delta)
-                                           << ", theta " << B.theta[0] << ", KE " << sim.kinetic_energy());
+                                           << "), rel. errors " << gtest::rel(d0, delta) << ", "
+                                           << gtest::rel(d1, delta) << ", theta " << B.theta[0] << ", KE "
+                                           << sim.kinetic_energy());
         BOOST_TEST(gtest::rel(d0, delta) < rest_tol);  // see rest_tol
         BOOST_TEST(gtest::rel(d1, delta) < rest_tol);
         // at rest: kinetic energy at the round-off floor (measured 1e-27 .. 2e-26 M g d)
@@ -795,9 +795,8 @@ BOOST_AUTO_TEST_CASE(disc_and_mixture_of_discs_are_bitwise_identical_without_spa
     def.sort_bodies = false;
     const Twins t = run_twins(def, {}, 60000, 1000);
     BOOST_TEST_MESSAGE("200 discs, no sort: " << t.pairs << " pair contacts at the end, worst difference "
-                                              << t.final_difference << ", first differing step "
-                                              << t.first_difference);
-    BOOST_TEST(t.pairs > 200u);  // a pile with many contacts, most circles touching 3 or more
+                                              << t.final_difference << ", first differing step " << t.first_difference);
+    BOOST_TEST(t.pairs > 200u);            // a pile with many contacts, most circles touching 3 or more
     BOOST_TEST(t.first_difference == -1);  // bitwise, all the way
     BOOST_TEST(t.final_bits == 0u);
 }
@@ -834,13 +833,9 @@ BOOST_AUTO_TEST_CASE(disc_and_default_mixture_of_discs_with_spatial_sort) {
     // the last bit differed, and the pile's chaos amplified it to O(1) within
     // ~1.5 time units. The grid now counts only the kinds present.
     const Twins t = run_twins({}, {}, 30000, 1);
-    BOOST_TEST_MESSAGE("200 discs, sorted, default Mixture: first differing step " << t.first_difference
-                                                                                   << " (worst difference then "
-                                                                                   << t.difference_at_first
-                                                                                   << "), at step 30000 "
-                                                                                   << t.final_difference
-                                                                                   << ", same dense order "
-                                                                                   << t.same_order);
+    BOOST_TEST_MESSAGE("200 discs, sorted, default Mixture: first differing step "
+                       << t.first_difference << " (worst difference then " << t.difference_at_first
+                       << "), at step 30000 " << t.final_difference << ", same dense order " << t.same_order);
     // what the difference is: it starts at the last bit (a summation order, not
     // a different force law): below 1e-15 absolute at the first differing step
     if (t.first_difference > 0) BOOST_TEST(t.difference_at_first < 1e-15);

@@ -289,7 +289,8 @@ BOOST_AUTO_TEST_CASE(non_positive_diameter_or_density_is_rejected_with_its_value
     b.circle_diameter = -0.25;
     gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell circle diameter", "got -0.25"});
     b.circle_diameter = std::numeric_limits<double>::infinity();
-    gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell circle diameter", "must be finite", "inf"});
+    gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); },
+                        {"dumbbell circle diameter", "must be finite", "inf"});
     b.circle_diameter = 1;
     b.density = -0.5;
     gtest::expect_error([&] { gf::shape::dumbbell_geometry(b); }, {"dumbbell density", "got -0.5"});
@@ -306,17 +307,26 @@ BOOST_AUTO_TEST_CASE(non_positive_diameter_or_density_is_rejected_with_its_value
     bodies[0].y = 2;
     gf::shape::Dumbbell bad_db;
     bad_db.dumbbell.circle_diameter = -3;
-    gtest::expect_error([&] { DumbbellSim({}, bad_db, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies); },
-                        {"dumbbell circle diameter", "-3"});
+    gtest::expect_error(
+        [&] {
+            DumbbellSim({}, bad_db, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies);
+        },
+        {"dumbbell circle diameter", "-3"});
     bodies[0].kind = BodyKind::disc;
     gf::shape::Mixture bad_mix;
     bad_mix.dumbbell.density = -1;
-    gtest::expect_error([&] { MixSim({}, bad_mix, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies); },
-                        {"dumbbell density", "-1"});
+    gtest::expect_error(
+        [&] {
+            MixSim({}, bad_mix, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies);
+        },
+        {"dumbbell density", "-1"});
     bad_mix = {};
     bad_mix.disc.density = 0;
-    gtest::expect_error([&] { MixSim({}, bad_mix, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies); },
-                        {"disc density", "got 0"});
+    gtest::expect_error(
+        [&] {
+            MixSim({}, bad_mix, {}, gf::boundary::Box({-5, 5, 0, 5}), bodies);
+        },
+        {"disc density", "got 0"});
 }
 
 BOOST_AUTO_TEST_CASE(body_kind_names) {
@@ -339,13 +349,22 @@ BOOST_AUTO_TEST_CASE(a_shape_rejects_bodies_of_a_kind_it_does_not_hold) {
     b[1].x = 2;
     b[0].y = b[1].y = 2;
     b[1].kind = BodyKind::dumbbell;
-    gtest::expect_error([&] { DiscSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"body 1 is a dumbbell", "shape::disc does not hold"});
+    gtest::expect_error(
+        [&] {
+            DiscSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"body 1 is a dumbbell", "shape::disc does not hold"});
     b[0].kind = BodyKind::dumbbell;
     b[1].kind = BodyKind::disc;
-    gtest::expect_error([&] { DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"body 1 is a disc", "shape::dumbbell does not hold"});
+    gtest::expect_error(
+        [&] {
+            DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"body 1 is a disc", "shape::dumbbell does not hold"});
     b[1].kind = static_cast<BodyKind>(7);  // not a kind at all
-    gtest::expect_error([&] { DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b); },
-                        {"body 1 has unknown kind 7"});
+    gtest::expect_error(
+        [&] {
+            DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"body 1 has unknown kind 7"});
 }

@@ -90,7 +90,8 @@ BOOST_AUTO_TEST_CASE(reinsertion_never_overlaps_and_is_deterministic) {
     BOOST_TEST(same);
     const std::size_t first = a.index_of(a.discharges().front().body);
     const std::size_t first_c = c.index_of(a.discharges().front().body);
-    BOOST_TEST((a.bodies().x[first] != c.bodies().x[first_c] || a.discharges().front().time != c.discharges().front().time));
+    BOOST_TEST(
+        (a.bodies().x[first] != c.bodies().x[first_c] || a.discharges().front().time != c.discharges().front().time));
 }
 
 BOOST_AUTO_TEST_CASE(reinsertion_keeps_a_fraction_of_the_velocity_when_asked) {

@@ -90,10 +90,10 @@ namespace {
 /// One disc thrown at `speed` from (x, y) in direction angle; runs 3 time
 /// units at most and reports the worst centre position relative to the silo.
 struct Throw {
-    bool left = false;       ///< it was discharged
-    double cross_y = 0;      ///< centre height when it crossed the orifice wall line
-    double min_y = 1e9;      ///< lowest centre height while inside the silo's x range
-    double max_abs_x = 0;    ///< furthest from the axis while above the orifice band
+    bool left = false;     ///< it was discharged
+    double cross_y = 0;    ///< centre height when it crossed the orifice wall line
+    double min_y = 1e9;    ///< lowest centre height while inside the silo's x range
+    double max_abs_x = 0;  ///< furthest from the axis while above the orifice band
 };
 template <class Boundary>
 Throw throw_disc(Boundary boundary, double x, double y, double angle, double speed, double wall_x) {
@@ -269,7 +269,8 @@ Discharge discharge(const Shape& shape, const std::string& bed, double wall_heig
 BOOST_AUTO_TEST_CASE(flow_through_base_orifices) {
     gtest::QuietWarnings quiet;
     double wall_disc = 0, wall_db = 0;
-    const std::string disc_bed = settled_bed<DiscSilo>(gf::shape::Disc{}, 0.0, "grainflow_test_disc_bed.ckpt", wall_disc);
+    const std::string disc_bed =
+        settled_bed<DiscSilo>(gf::shape::Disc{}, 0.0, "grainflow_test_disc_bed.ckpt", wall_disc);
 
     // a closed orifice: no flow at all
     {
@@ -287,11 +288,10 @@ BOOST_AUTO_TEST_CASE(flow_through_base_orifices) {
     // (the widest runs twice as long: it is also the reference for the dumbbells,
     // whose difference from it is the smallest of the comparisons)
     for (double w : {7.0, 10.0, 13.0}) {
-        runs.push_back(discharge<DiscSilo>(gf::shape::Disc{}, disc_bed, wall_disc, w, w == 13.0 ? 20.0 : 10.0,
-                                           w == 10.0));
+        runs.push_back(
+            discharge<DiscSilo>(gf::shape::Disc{}, disc_bed, wall_disc, w, w == 13.0 ? 20.0 : 10.0, w == 10.0));
         BOOST_TEST_MESSAGE("discs, opening " << w << ": Q = " << runs.back().q.rate << " +- "
-                                             << runs.back().q.block_error << " (" << runs.back().events
-                                             << " bodies)");
+                                             << runs.back().q.block_error << " (" << runs.back().events << " bodies)");
     }
     for (std::size_t k = 1; k < runs.size(); ++k) {
         // each step up in W raises Q by more than twice the combined block error

@@ -29,8 +29,8 @@ concept BoundaryPolicy = requires(B b, const B cb, double x, double y, double r)
     { B::has_exits } -> std::convertible_to<bool>;
     { cb.segments() } -> std::same_as<const std::vector<geometry::Segment>&>;
     { cb.container() } -> std::same_as<Rect>;
-    { cb.validate(r) };
-    { b.open() };
+    {cb.validate(r)};
+    {b.open()};
     { cb.is_open() } -> std::same_as<bool>;
     { cb.orifice_count() } -> std::convertible_to<int>;
     { cb.circle_outside(x, y, r) } -> std::same_as<bool>;
@@ -40,23 +40,37 @@ concept BoundaryPolicy = requires(B b, const B cb, double x, double y, double r)
 
 template <class B>
 constexpr bool check_boundary() {
-    static_assert(requires { B::name; }, "boundary: needs `static constexpr std::string_view name`");
-    static_assert(requires { B::has_exits; },
-                  "boundary: needs `static constexpr bool has_exits` (false: no after-step work)");
-    static_assert(requires(const B b) { { b.segments() } -> std::same_as<const std::vector<geometry::Segment>&>; },
-                  "boundary: needs `const std::vector<geometry::Segment>& segments() const`");
-    static_assert(requires(const B b) { { b.container() } -> std::same_as<Rect>; },
-                  "boundary: needs `Rect container() const` (the silo interior)");
-    static_assert(requires(const B b) { b.validate(1.0); },
-                  "boundary: needs `void validate(double largest_circle_diameter) const`");
-    static_assert(requires(B b, const B cb) { b.open(); { cb.is_open() } -> std::same_as<bool>; },
-                  "boundary: needs `void open()` and `bool is_open() const`");
-    static_assert(requires(const B b) {
-        { b.orifice_count() } -> std::convertible_to<int>;
-        { b.circle_outside(0.0, 0.0, 1.0) } -> std::same_as<bool>;
-        { b.orifice_of(0.0, 0.0) } -> std::convertible_to<int>;
-        { b.escaped(0.0, 0.0) } -> std::same_as<bool>;
-    }, "boundary: needs orifice_count(), circle_outside(x,y,r), orifice_of(x,y) and escaped(x,y)");
+    static_assert(
+        requires { B::name; }, "boundary: needs `static constexpr std::string_view name`");
+    static_assert(
+        requires { B::has_exits; }, "boundary: needs `static constexpr bool has_exits` (false: no after-step work)");
+    static_assert(
+        requires(const B b) {
+            { b.segments() } -> std::same_as<const std::vector<geometry::Segment>&>;
+        },
+        "boundary: needs `const std::vector<geometry::Segment>& segments() const`");
+    static_assert(
+        requires(const B b) {
+            { b.container() } -> std::same_as<Rect>;
+        },
+        "boundary: needs `Rect container() const` (the silo interior)");
+    static_assert(
+        requires(const B b) { b.validate(1.0); },
+        "boundary: needs `void validate(double largest_circle_diameter) const`");
+    static_assert(
+        requires(B b, const B cb) {
+            b.open();
+            { cb.is_open() } -> std::same_as<bool>;
+        },
+        "boundary: needs `void open()` and `bool is_open() const`");
+    static_assert(
+        requires(const B b) {
+            { b.orifice_count() } -> std::convertible_to<int>;
+            { b.circle_outside(0.0, 0.0, 1.0) } -> std::same_as<bool>;
+            { b.orifice_of(0.0, 0.0) } -> std::convertible_to<int>;
+            { b.escaped(0.0, 0.0) } -> std::same_as<bool>;
+        },
+        "boundary: needs orifice_count(), circle_outside(x,y,r), orifice_of(x,y) and escaped(x,y)");
     return BoundaryPolicy<B>;
 }
 
@@ -83,9 +97,8 @@ public:
     const std::vector<geometry::Segment>& segments() const { return segments_; }
     Rect container() const { return rect_; }
     void validate(double largest_circle_diameter) const {
-        require(rect_.width() > largest_circle_diameter && rect_.height() > largest_circle_diameter,
-                "box ", rect_.width(), " x ", rect_.height(), " cannot hold a circle of diameter ",
-                largest_circle_diameter);
+        require(rect_.width() > largest_circle_diameter && rect_.height() > largest_circle_diameter, "box ",
+                rect_.width(), " x ", rect_.height(), " cannot hold a circle of diameter ", largest_circle_diameter);
     }
     void open() {}
     bool is_open() const { return false; }

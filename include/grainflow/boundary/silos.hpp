@@ -27,11 +27,11 @@ public:
     static constexpr bool has_exits = true;
 
     struct Def {
-        double half_width = 50.0;     ///< side walls at x = +-half_width [d]
-        double wall_height = 800.0;   ///< top of the side walls [d]; above the loose fill
-        double width = 25.0;          ///< orifice width W [d]
-        double bottom = 3.5;          ///< height of the orifice's lower edge above the base [d]
-        bool right_wall = true;       ///< orifice in the right (x > 0) or the left wall
+        double half_width = 50.0;    ///< side walls at x = +-half_width [d]
+        double wall_height = 800.0;  ///< top of the side walls [d]; above the loose fill
+        double width = 25.0;         ///< orifice width W [d]
+        double bottom = 3.5;         ///< height of the orifice's lower edge above the base [d]
+        bool right_wall = true;      ///< orifice in the right (x > 0) or the left wall
     };
 
     LateralOrifice() : LateralOrifice(Def{}) {}
@@ -80,8 +80,8 @@ public:
 private:
     void build() {
         const double hw = def_.half_width, h = def_.wall_height;
-        const double xo = def_.right_wall ? hw : -hw;   // orifice wall
-        const double xs = -xo;                          // solid wall
+        const double xo = def_.right_wall ? hw : -hw;  // orifice wall
+        const double xs = -xo;                         // solid wall
         const int id_o = def_.right_wall ? wall_ids::right : wall_ids::left;
         const int id_s = def_.right_wall ? wall_ids::left : wall_ids::right;
         segments_.clear();
@@ -110,8 +110,8 @@ public:
         double lo = 0, hi = 0;  ///< [d]
     };
     struct Def {
-        double half_width = 75.0;      ///< side walls at x = +-half_width [d]
-        double wall_height = 1200.0;   ///< top of the side walls [d]
+        double half_width = 75.0;                                    ///< side walls at x = +-half_width [d]
+        double wall_height = 1200.0;                                 ///< top of the side walls [d]
         std::vector<Interval> orifices{{-25.0, -5.0}, {5.0, 25.0}};  ///< W = 20, L = 10
     };
 
@@ -138,12 +138,12 @@ public:
             require_finite(detail::cat("orifice ", k, " lo"), o.lo);
             require_finite(detail::cat("orifice ", k, " hi"), o.hi);
             require(o.hi > o.lo, "orifice ", k, " [", o.lo, ", ", o.hi, "] has width ", o.hi - o.lo, " <= 0");
-            require(o.lo >= -def_.half_width && o.hi <= def_.half_width, "orifice ", k, " [", o.lo, ", ",
-                    o.hi, "] is wider than the base [", -def_.half_width, ", ", def_.half_width, "]");
+            require(o.lo >= -def_.half_width && o.hi <= def_.half_width, "orifice ", k, " [", o.lo, ", ", o.hi,
+                    "] is wider than the base [", -def_.half_width, ", ", def_.half_width, "]");
             if (k > 0) {
                 const Interval& p = def_.orifices[k - 1];
-                require(o.lo >= p.hi, "orifices ", k - 1, " [", p.lo, ", ", p.hi, "] and ", k, " [", o.lo,
-                        ", ", o.hi, "] overlap (give them in increasing x, not overlapping)");
+                require(o.lo >= p.hi, "orifices ", k - 1, " [", p.lo, ", ", p.hi, "] and ", k, " [", o.lo, ", ", o.hi,
+                        "] overlap (give them in increasing x, not overlapping)");
             }
         }
         build();

@@ -34,8 +34,8 @@ struct Force {
 /// separation vector r = c_a - c_b (|r| = dist > 0), the centre velocities and
 /// the spins of the bodies (a wall: v_b = 0, w_b = 0, R_b = 0 for the rolling
 /// term). Shared by the pair loop and the wall loop.
-inline Kinematics kinematics(double rx, double ry, double dist, double overlap, double r_eff,
-                             double m_eff, double dvx, double dvy, double rolling) {
+inline Kinematics kinematics(double rx, double ry, double dist, double overlap, double r_eff, double m_eff, double dvx,
+                             double dvy, double rolling) {
     // rolling = R_a w_i + R_b w_j
     Kinematics k;
     const double inv = 1.0 / dist;
@@ -56,27 +56,34 @@ inline Kinematics kinematics(double rx, double ry, double dist, double overlap, 
 /// read and update them and is called only for contacts with overlap > 0. The
 /// list erases the history of contacts that are not touching.
 template <class L>
-concept ContactLaw = requires(const L law, const Kinematics& k, double dt,
-                              std::array<double, L::history_size>& h) {
+concept ContactLaw = requires(const L law, const Kinematics& k, double dt, std::array<double, L::history_size>& h) {
     { L::name } -> std::convertible_to<std::string_view>;
     { L::history_size } -> std::convertible_to<int>;
     { law.force(k, dt, h) } -> std::same_as<Force>;
-    { law.validate() };
+    {law.validate()};
     { law.contact_time(1.0, 1.0, 1.0) } -> std::convertible_to<double>;
 };
 
 template <class L>
 constexpr bool check_contact_law() {
-    static_assert(requires { L::name; }, "contact law: needs `static constexpr std::string_view name`");
-    static_assert(requires { L::history_size; },
-                  "contact law: needs `static constexpr int history_size` (doubles of memory per contact, 0 for none)");
-    static_assert(requires(const L law, const Kinematics& k, std::array<double, L::history_size>& h) {
-        { law.force(k, 1.0, h) } -> std::same_as<Force>;
-    }, "contact law: needs `Force force(const Kinematics&, double dt, std::array<double, history_size>&) const`");
-    static_assert(requires(const L law) { law.validate(); },
-                  "contact law: needs `void validate() const` that throws grainflow::error on bad parameters");
-    static_assert(requires(const L law) { { law.contact_time(1.0, 1.0, 1.0) } -> std::convertible_to<double>; },
-                  "contact law: needs `double contact_time(double m_eff, double r_eff, double impact_speed) const`");
+    static_assert(
+        requires { L::name; }, "contact law: needs `static constexpr std::string_view name`");
+    static_assert(
+        requires { L::history_size; },
+        "contact law: needs `static constexpr int history_size` (doubles of memory per contact, 0 for none)");
+    static_assert(
+        requires(const L law, const Kinematics& k, std::array<double, L::history_size>& h) {
+            { law.force(k, 1.0, h) } -> std::same_as<Force>;
+        },
+        "contact law: needs `Force force(const Kinematics&, double dt, std::array<double, history_size>&) const`");
+    static_assert(
+        requires(const L law) { law.validate(); },
+        "contact law: needs `void validate() const` that throws grainflow::error on bad parameters");
+    static_assert(
+        requires(const L law) {
+            { law.contact_time(1.0, 1.0, 1.0) } -> std::convertible_to<double>;
+        },
+        "contact law: needs `double contact_time(double m_eff, double r_eff, double impact_speed) const`");
     return ContactLaw<L>;
 }
 

@@ -30,11 +30,11 @@ namespace grainflow::contact {
 
 /// Parameters, the study's Table 1 as defaults (reduced units: d, g, rho).
 struct HistoryParams {
-    double k_n = 2.0e6;       ///< normal stiffness [rho g d] (Hertz: per sqrt(d))
-    double k_t = 2.45e6;      ///< tangential stiffness, same units as k_n
-    double gamma_n = 1000.0;  ///< normal damping [1/sqrt(d/g)]
-    double gamma_t = 1000.0;  ///< tangential damping [1/sqrt(d/g)]
-    double mu = 0.5;          ///< Coulomb friction coefficient, particle-particle and particle-wall
+    double k_n = 2.0e6;          ///< normal stiffness [rho g d] (Hertz: per sqrt(d))
+    double k_t = 2.45e6;         ///< tangential stiffness, same units as k_n
+    double gamma_n = 1000.0;     ///< normal damping [1/sqrt(d/g)]
+    double gamma_t = 1000.0;     ///< tangential damping [1/sqrt(d/g)]
+    double mu = 0.5;             ///< Coulomb friction coefficient, particle-particle and particle-wall
     bool limit_damping = false;  ///< clamp the normal force at 0 (LAMMPS limit_damping)
 
     void validate(std::string_view law) const {
@@ -115,8 +115,7 @@ struct HertzHistory {
     /// Head-on contact duration with damping neglected:
     /// t_c = 3.218 (m_eff / (K_n sqrt(R_eff)))^(2/5) v^(-1/5).
     double contact_time(double m_eff, double r_eff, double impact_speed) const {
-        return 3.21810 * std::pow(m_eff / (params.k_n * std::sqrt(r_eff)), 0.4) *
-               std::pow(impact_speed, -0.2);
+        return 3.21810 * std::pow(m_eff / (params.k_n * std::sqrt(r_eff)), 0.4) * std::pow(impact_speed, -0.2);
     }
 };
 
@@ -132,9 +131,7 @@ struct HookeHistory {
         return detail::history_force(params, k, 1.0, dt, xi);
     }
 
-    double normal_energy(double overlap, double /*r_eff*/) const {
-        return 0.5 * params.k_n * overlap * overlap;
-    }
+    double normal_energy(double overlap, double /*r_eff*/) const { return 0.5 * params.k_n * overlap * overlap; }
 
     /// Damped linear oscillator half period, independent of the impact speed:
     /// pi / sqrt(K_n/m_eff - (gamma_n/2)^2) (the undamped one if overdamped).

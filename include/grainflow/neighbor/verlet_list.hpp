@@ -67,8 +67,8 @@ struct CellGrid {
 /// outputs of the two-phase force loop (compute all, then scatter).
 template <int H>
 struct ContactList {
-    std::vector<index_t> a, b;         ///< circle indices (wall list: b = segment index)
-    std::vector<std::uint64_t> key;    ///< stable key of the contact
+    std::vector<index_t> a, b;       ///< circle indices (wall list: b = segment index)
+    std::vector<std::uint64_t> key;  ///< stable key of the contact
     std::array<std::vector<double>, H> history;
     /// Per-contact constants of the pair list, set by the simulation after every
     /// build or load: R_eff = R_a R_b / (R_a + R_b) and m_eff of the two bodies
@@ -104,8 +104,8 @@ struct ContactList {
     /// After a.b.key were refilled: give each contact the history its key had
     /// in `old` (zero if none, or if `erased(key)` says so).
     template <class Erased>
-    void carry_over_from(const std::vector<std::uint64_t>& old_keys,
-                         const std::array<std::vector<double>, H>& old_hist, Erased erased) {
+    void carry_over_from(const std::vector<std::uint64_t>& old_keys, const std::array<std::vector<double>, H>& old_hist,
+                         Erased erased) {
         const std::size_t n = size();
         for (auto& col : history) col.assign(n, 0.0);
         reset_scratch();
@@ -146,8 +146,7 @@ struct ContactList {
 /// pair, `a` is the circle with the smaller stable key `ckey`.
 template <int H>
 void build_pairs(ContactList<H>& list, CellGrid& grid, const double* x, const double* y, const double* r,
-                 const index_t* body, const std::int64_t* ckey, std::size_t n, double max_radius,
-                 double skin) {
+                 const index_t* body, const std::int64_t* ckey, std::size_t n, double max_radius, double skin) {
     list.clear();
     grid.build(x, y, n, 2 * max_radius + skin);
     // half stencil: this cell (later items only), E, NW, N, NE
@@ -156,7 +155,8 @@ void build_pairs(ContactList<H>& list, CellGrid& grid, const double* x, const do
     for (int cy = 0; cy < grid.ny; ++cy) {
         for (int cx = 0; cx < grid.nx; ++cx) {
             const index_t c = cy * grid.nx + cx;
-            for (index_t p = grid.start[static_cast<std::size_t>(c)]; p < grid.start[static_cast<std::size_t>(c) + 1]; ++p) {
+            for (index_t p = grid.start[static_cast<std::size_t>(c)]; p < grid.start[static_cast<std::size_t>(c) + 1];
+                 ++p) {
                 const auto i = static_cast<std::size_t>(grid.order[static_cast<std::size_t>(p)]);
                 auto test = [&](std::size_t j) {
                     if (body && body[i] == body[j]) return;
@@ -178,7 +178,8 @@ void build_pairs(ContactList<H>& list, CellGrid& grid, const double* x, const do
                     const int ux = cx + sx[s], uy = cy + sy[s];
                     if (ux < 0 || ux >= grid.nx || uy >= grid.ny) continue;
                     const index_t u = uy * grid.nx + ux;
-                    for (index_t q = grid.start[static_cast<std::size_t>(u)]; q < grid.start[static_cast<std::size_t>(u) + 1]; ++q)
+                    for (index_t q = grid.start[static_cast<std::size_t>(u)];
+                         q < grid.start[static_cast<std::size_t>(u) + 1]; ++q)
                         test(static_cast<std::size_t>(grid.order[static_cast<std::size_t>(q)]));
                 }
             }

@@ -27,16 +27,16 @@ struct FlowFit {
     double standard_error = 0;  ///< of the least-squares slope
     double block_error = 0;     ///< std of B block slopes / sqrt(B)
     double t_begin = 0, t_end = 0;
-    std::size_t events = 0;     ///< discharges inside the window
+    std::size_t events = 0;  ///< discharges inside the window
 };
 
 struct FlowRateDef {
-    double t_begin = -1;        ///< fit window start; < 0: the transient rule
-    double t_end = -1;          ///< fit window end; < 0: the last time observed
-    double min_skip = 2.0;      ///< transient rule: skip at least this long [sqrt(d/g)]
-    double skip_fraction = 0.2; ///< ... or this fraction of the run, whichever is longer
-    int blocks = 5;             ///< B
-    int samples = 400;          ///< points of M(t) in the window
+    double t_begin = -1;         ///< fit window start; < 0: the transient rule
+    double t_end = -1;           ///< fit window end; < 0: the last time observed
+    double min_skip = 2.0;       ///< transient rule: skip at least this long [sqrt(d/g)]
+    double skip_fraction = 0.2;  ///< ... or this fraction of the run, whichever is longer
+    int blocks = 5;              ///< B
+    int samples = 400;           ///< points of M(t) in the window
 };
 
 namespace detail {

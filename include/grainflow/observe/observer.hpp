@@ -12,10 +12,10 @@ namespace grainflow {
 
 /// One body that left the silo through an orifice (and was reinserted on top).
 struct DischargeEvent {
-    double time = 0;         ///< simulation time of the exit [sqrt(d/g)]
-    std::int64_t body = 0;   ///< stable body id
-    std::int8_t kind = 0;    ///< BodyKind
-    double mass = 0;         ///< [rho d^2]
+    double time = 0;           ///< simulation time of the exit [sqrt(d/g)]
+    std::int64_t body = 0;     ///< stable body id
+    std::int8_t kind = 0;      ///< BodyKind
+    double mass = 0;           ///< [rho d^2]
     std::int32_t orifice = 0;  ///< index of the orifice it went through
     double x = 0, y = 0;       ///< centre of mass when it was found outside [d]
     double vx = 0, vy = 0;     ///< velocity then [sqrt(g d)]
@@ -24,7 +24,9 @@ struct DischargeEvent {
 namespace observe {
 
 template <class O>
-concept HasDischargeHook = requires(O o, const DischargeEvent& e) { o.on_discharge(e); };
+concept HasDischargeHook = requires(O o, const DischargeEvent& e) {
+    o.on_discharge(e);
+};
 
 template <class O, class Sim>
 concept HasSampleHook = requires(O o, const O co, const Sim& s) {

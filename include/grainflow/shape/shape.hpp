@@ -37,10 +37,10 @@ struct BodyGeometry {
     int n_circles = 1;
     std::array<double, max_circles> offset_x{};  ///< circle centres in the body frame [d]
     std::array<double, max_circles> offset_y{};
-    std::array<double, max_circles> radius{};    ///< circle radii [d]
-    double mass = 0;          ///< [rho d^2]
-    double inertia = 0;       ///< about the centre of mass [rho d^4]
-    double bounding_radius = 0;  ///< radius of the smallest centred circle holding the body [d]
+    std::array<double, max_circles> radius{};  ///< circle radii [d]
+    double mass = 0;                           ///< [rho d^2]
+    double inertia = 0;                        ///< about the centre of mass [rho d^4]
+    double bounding_radius = 0;                ///< radius of the smallest centred circle holding the body [d]
 };
 
 namespace shape {
@@ -129,13 +129,20 @@ concept ShapePolicy = requires(const S s, BodyKind k) {
 /// static_assert helper that says what a candidate shape lacks.
 template <class S>
 constexpr bool check_shape() {
-    static_assert(requires { S::name; }, "shape policy: needs `static constexpr std::string_view name`");
-    static_assert(requires { S::one_circle_per_body; },
-                  "shape policy: needs `static constexpr bool one_circle_per_body`");
-    static_assert(requires(const S s, BodyKind k) { { s.accepts(k) } -> std::same_as<bool>; },
-                  "shape policy: needs `bool accepts(BodyKind) const`");
-    static_assert(requires(const S s, BodyKind k) { { s.geometry(k) } -> std::same_as<BodyGeometry>; },
-                  "shape policy: needs `BodyGeometry geometry(BodyKind) const`");
+    static_assert(
+        requires { S::name; }, "shape policy: needs `static constexpr std::string_view name`");
+    static_assert(
+        requires { S::one_circle_per_body; }, "shape policy: needs `static constexpr bool one_circle_per_body`");
+    static_assert(
+        requires(const S s, BodyKind k) {
+            { s.accepts(k) } -> std::same_as<bool>;
+        },
+        "shape policy: needs `bool accepts(BodyKind) const`");
+    static_assert(
+        requires(const S s, BodyKind k) {
+            { s.geometry(k) } -> std::same_as<BodyGeometry>;
+        },
+        "shape policy: needs `BodyGeometry geometry(BodyKind) const`");
     return ShapePolicy<S>;
 }
 

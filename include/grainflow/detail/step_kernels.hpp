@@ -1,0 +1,183 @@
+#pragma once
+// The per-step loops of Simulation::step(), as free functions over raw arrays.
+//
+// Each takes its arrays as restrict pointer parameters and is marked
+// [[gnu::noinline]]: inlined into the (large) step, GCC 12 loses the restrict
+// information and leaves some of them scalar (checked with -fopt-info-vec; a
+// call per loop per step costs nothing measurable). docs/performance.md says
+// how to check that they still vectorise after a change.
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+#include "../contact/contact.hpp"
+#include "../state.hpp"
+
+namespace grainflow {
+
+namespace detail {
+
+/// Rotates each axis (ux, uy) by the drift angle a = dt w with Taylor series
+/// of sin and cos; returns whether some |a| > 0.1 (the caller then recomputes
+/// the axes from theta with libm).
+[[gnu::noinline]] inline bool rotate_axes(std::size_t n, double dt, const double* __restrict w, double* __restrict ux,
+                                          double* __restrict uy) {
+    // Horner form with the reciprocals as constants: no division, no branch
+    constexpr double s3 = 1.0 / 6, s5 = 1.0 / 20, s7 = 1.0 / 42, s9 = 1.0 / 72;
+    constexpr double c2 = 1.0 / 2, c4 = 1.0 / 12, c6 = 1.0 / 30, c8 = 1.0 / 56;
+    long large = 0;  // an integer sum, not a bool "or": GCC vectorises only this form
+    for (std::size_t b = 0; b < n; ++b) {
+        const double a = dt * w[b], a2 = a * a;
+        large += a2 > 0.01 ? 1 : 0;
+        const double s = a * (1.0 - a2 * s3 * (1.0 - a2 * s5 * (1.0 - a2 * s7 * (1.0 - a2 * s9))));
+        const double c = 1.0 - a2 * c2 * (1.0 - a2 * c4 * (1.0 - a2 * c6 * (1.0 - a2 * c8)));
+        const double nx = c * ux[b] - s * uy[b];
+        const double ny = s * ux[b] + c * uy[b];
+        ux[b] = nx;
+        uy[b] = ny;
+    }
+    return large != 0;
+}
+
+/// Circle centres and velocities from their bodies: c = X + R(theta) o,
+/// v_c = V + w perp(c - X).
+[[gnu::noinline]] inline void place_circles(std::size_t nc, const index_t* __restrict body, const double* __restrict ox,
+                                            const double* __restrict oy, const double* __restrict ux,
+                                            const double* __restrict uy, const double* __restrict bx,
+                                            const double* __restrict by, const double* __restrict bvx,
+                                            const double* __restrict bvy, const double* __restrict bw,
+                                            double* __restrict cx, double* __restrict cy, double* __restrict cvx,
+                                            double* __restrict cvy, double* __restrict cw) {
+    for (std::size_t c = 0; c < nc; ++c) {
+        const auto b = static_cast<std::size_t>(body[c]);
+        const double rx = ux[b] * ox[c] - uy[b] * oy[c];
+        const double ry = uy[b] * ox[c] + ux[b] * oy[c];
+        cx[c] = bx[b] + rx;
+        cy[c] = by[b] + ry;
+        const double w = bw[b];
+        cvx[c] = bvx[b] - w * ry;
+        cvy[c] = bvy[b] + w * rx;
+        cw[c] = w;
+    }
+}
+
+/// Whether some point moved more than sqrt(lim2) from its reference (or is NaN).
+[[gnu::noinline]] inline bool any_moved_beyond(std::size_t n, double lim2, const double* __restrict x,
+                                               const double* __restrict y, const double* __restrict rx,
+                                               const double* __restrict ry) {
+    long count = 0;  // an integer sum, not a bool "or": GCC vectorises only this form
+    for (std::size_t i = 0; i < n; ++i) {
+        const double dx = x[i] - rx[i], dy = y[i] - ry[i];
+        count += dx * dx + dy * dy <= lim2 ? 0 : 1;
+    }
+    return count != 0;
+}
+
+/// Body force = sum of its (one or two) circles' forces; body torque = the
+/// circles' torques plus (c - X) x F of each. Branch-free: a one-circle body
+/// reads its circle twice and masks the second read.
+template <class Count>
+[[gnu::noinline]] void reduce_to_bodies(std::size_t nb, const index_t* __restrict first, const Count* __restrict ncirc,
+                                        const double* __restrict bx, const double* __restrict by,
+                                        const double* __restrict cx, const double* __restrict cy,
+                                        const double* __restrict cfx, const double* __restrict cfy,
+                                        const double* __restrict ctq, double* __restrict fx, double* __restrict fy,
+                                        double* __restrict tq) {
+    for (std::size_t b = 0; b < nb; ++b) {
+        const index_t c0 = first[b];
+        const index_t extra = static_cast<index_t>(ncirc[b]) - 1;  // 0 or 1
+        const index_t c1 = c0 + extra;
+        const bool two = extra != 0;
+        const double t0 = ctq[c0] + ((cx[c0] - bx[b]) * cfy[c0] - (cy[c0] - by[b]) * cfx[c0]);
+        const double t1 = ctq[c1] + ((cx[c1] - bx[b]) * cfy[c1] - (cy[c1] - by[b]) * cfx[c1]);
+        fx[b] = (0.0 + cfx[c0]) + (two ? cfx[c1] : 0.0);
+        fy[b] = (0.0 + cfy[c0]) + (two ? cfy[c1] : 0.0);
+        tq[b] = (0.0 + t0) + (two ? t1 : 0.0);
+    }
+}
+
+/// Velocity Verlet, first half: v += a dt/2 (gravity -g along y), then x += v dt.
+/// Free functions with restrict parameters so that the loops vectorise.
+[[gnu::noinline]] inline void kick_drift(std::size_t n, double dt, double g, double* __restrict x, double* __restrict y,
+                                         double* __restrict th, double* __restrict vx, double* __restrict vy,
+                                         double* __restrict w, const double* __restrict fx, const double* __restrict fy,
+                                         const double* __restrict tq, const double* __restrict im,
+                                         const double* __restrict ii) {
+    const double half = 0.5 * dt;
+    for (std::size_t b = 0; b < n; ++b) {
+        vx[b] += half * (fx[b] * im[b]);
+        vy[b] += half * (fy[b] * im[b] - g);
+        w[b] += half * (tq[b] * ii[b]);
+        x[b] += dt * vx[b];
+        y[b] += dt * vy[b];
+        th[b] += dt * w[b];
+    }
+}
+
+/// Velocity Verlet, second half: v += a dt/2 with the new forces.
+[[gnu::noinline]] inline void kick(std::size_t n, double dt, double g, double* __restrict vx, double* __restrict vy,
+                                   double* __restrict w, const double* __restrict fx, const double* __restrict fy,
+                                   const double* __restrict tq, const double* __restrict im,
+                                   const double* __restrict ii) {
+    const double half = 0.5 * dt;
+    for (std::size_t b = 0; b < n; ++b) {
+        vx[b] += half * (fx[b] * im[b]);
+        vy[b] += half * (fy[b] * im[b] - g);
+        w[b] += half * (tq[b] * ii[b]);
+    }
+}
+
+/// Phase 1 of the pair loop as a free function: every argument a separate
+/// restrict pointer, so that the compiler sees no aliasing with the simulation
+/// object and vectorises it (gathers of the circle columns, AVX2/AVX-512).
+template <class Law, std::size_t H>
+[[gnu::noinline]] void pair_kernel(const Law& law_in, double dt, std::size_t np, const index_t* __restrict A,
+                                   const index_t* __restrict Bi, const double* __restrict r_eff,
+                                   const double* __restrict m_eff, const double* __restrict x,
+                                   const double* __restrict y, const double* __restrict vx, const double* __restrict vy,
+                                   const double* __restrict w, const double* __restrict rad, double* __restrict ofx,
+                                   double* __restrict ofy, double* __restrict onxft, std::array<double*, H> hist) {
+    const Law law = law_in;
+    for (std::size_t k = 0; k < np; ++k) {
+        const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
+        const double rx = x[i] - x[j], ry = y[i] - y[j];
+        const double rsq = rx * rx + ry * ry;
+        const double ra = rad[i], rb = rad[j], rs = ra + rb;
+        const bool touching = rsq < rs * rs;
+        const double dist = touching ? std::sqrt(rsq) : rs;
+        const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, r_eff[k], m_eff[k], vx[i] - vx[j],
+                                                            vy[i] - vy[j], ra * w[i] + rb * w[j]);
+        std::array<double, H> h;
+        for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
+        const contact::Force f = law.force(kin, dt, h);
+        const double fx = f.fn * kin.nx + f.ftx;
+        const double fy = f.fn * kin.ny + f.fty;
+        const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
+        ofx[k] = touching ? fx : 0.0;
+        ofy[k] = touching ? fy : 0.0;
+        onxft[k] = touching ? nxft : 0.0;
+        for (std::size_t q = 0; q < H; ++q) hist[q][k] = touching ? h[q] : 0.0;
+    }
+}
+
+/// Phase 2 of the pair loop: adds every pair's force to its two circles
+/// (Newton's third law) in list order; torques -R n x F_t on each.
+[[gnu::noinline]] inline void scatter_pair_forces(std::size_t np, const index_t* __restrict A,
+                                                  const index_t* __restrict Bi, const double* __restrict ofx,
+                                                  const double* __restrict ofy, const double* __restrict onxft,
+                                                  const double* __restrict rad, double* __restrict fx,
+                                                  double* __restrict fy, double* __restrict tq) {
+    for (std::size_t k = 0; k < np; ++k) {
+        const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
+        fx[i] += ofx[k];
+        fy[i] += ofy[k];
+        fx[j] -= ofx[k];
+        fy[j] -= ofy[k];
+        tq[i] -= rad[i] * onxft[k];
+        tq[j] -= rad[j] * onxft[k];
+    }
+}
+
+}  // namespace detail
+
+}  // namespace grainflow
