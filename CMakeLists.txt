@@ -50,7 +50,10 @@ target_compile_options(grainflow_project_options INTERFACE
     -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Werror
     -fno-math-errno -ffp-contract=off)
 if(GRAINFLOW_NATIVE)
-    target_compile_options(grainflow_project_options INTERFACE -march=native)
+    # 512-bit vectors where the CPU has them (GCC prefers 256 by default): the
+    # vectorised step loops run 12 to 18 % faster on the test machines
+    # (docs/performance.md); elementwise, so the results are the same bits
+    target_compile_options(grainflow_project_options INTERFACE -march=native -mprefer-vector-width=512)
 endif()
 if(GRAINFLOW_SANITIZE)
     target_compile_options(grainflow_project_options INTERFACE
