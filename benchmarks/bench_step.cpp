@@ -96,6 +96,7 @@ struct Options {
     double threshold = 1e-4;    ///< settling: kinetic energy per body [M g d]
     double max_settle = 400.0;  ///< settling gives up after this much simulated time
     double dt = 1e-4;
+    double skin = 0.3;  ///< Verlet skin of the timed runs (a performance knob: the beds are shared)
     std::uint64_t seed = 1;
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
     std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
@@ -113,6 +114,7 @@ void usage(std::FILE* f) {
                  "  --cache DIR      checkpoint cache (default build/bench-cache)\n"
                  "  --refill         ignore cached checkpoints, fill and settle again (and overwrite them)\n"
                  "  --threshold E    settling threshold, kinetic energy per body in M g d (default 1e-4)\n"
+                 "  --skin S         Verlet skin (default 0.3); the cached beds are used whatever the skin\n"
                  "  --max-settle T   give up settling after T time units (default 400)\n"
                  "  --seed K         fill seed (default 1)\n"
                  "  --json FILE      also write the results as JSON\n"
@@ -265,6 +267,7 @@ std::unique_ptr<gf::Simulation<Shape, Law, Boundary>> settled_bed(std::size_t n,
     gf::SimulationDef def;
     def.dt = o.dt;
     def.seed = o.seed;
+    def.skin = o.skin;
 
     const std::string tag = S::closed_tag(info.wall_height) + "_" + std::string(Shape::name) + "_N" +
                             std::to_string(n) + "_x" + num(x_db) + "_seed" + std::to_string(o.seed) + "_gap" +
@@ -711,6 +714,8 @@ int main(int argc, char** argv) try {
             o.json_path = value();
         } else if (a == "--threshold") {
             o.threshold = std::stod(value());
+        } else if (a == "--skin") {
+            o.skin = std::stod(value());
         } else if (a == "--max-settle") {
             o.max_settle = std::stod(value());
         } else if (a == "--seed") {
@@ -742,6 +747,7 @@ int main(int argc, char** argv) try {
     if (o.steps < 1) throw std::invalid_argument("--steps must be >= 1");
     if (!(o.warmup >= 0)) throw std::invalid_argument("--warmup must be >= 0");
     if (!(o.threshold > 0)) throw std::invalid_argument("--threshold must be > 0");
+    if (!(o.skin > 0)) throw std::invalid_argument("--skin must be > 0");
     if (o.lammps_check < 0) throw std::invalid_argument("--lammps-check must be >= 0");
     if (o.lammps_check > 0 && o.export_dir.empty())
         throw std::invalid_argument("--lammps-check needs --export-lammps DIR");
