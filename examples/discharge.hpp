@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 
@@ -66,9 +67,22 @@ struct Scene {
     double settle_threshold = 1e-4;
     double fill_dt = 2e-4;  ///< time step of the fall (then the production step relaxes the bed)
     std::uint64_t seed = 1;
-    std::string cache;  ///< directory of settled beds ("" = none)
-    std::string tag;    ///< names the cached bed
+    std::string cache;   ///< directory of settled beds ("" = none)
+    std::string tag;     ///< names the cached bed
+    std::string events;  ///< CSV file of the discharge events ("" = none)
 };
+
+/// Every discharge event as a CSV row (Python: pandas.read_csv; ParaView opens it too).
+inline void write_events(const std::string& path, const std::vector<gf::DischargeEvent>& events) {
+    std::ofstream os(path);
+    gf::require(static_cast<bool>(os), "cannot open the events file '", path, "' for writing");
+    os << "time,body,kind,mass,orifice,x,y,vx,vy\n";
+    os.precision(17);
+    for (const auto& e : events)
+        os << e.time << ',' << e.body << ',' << gf::to_string(static_cast<gf::BodyKind>(e.kind)) << ',' << e.mass << ','
+           << e.orifice << ',' << e.x << ',' << e.y << ',' << e.vx << ',' << e.vy << '\n';
+    gf::require(static_cast<bool>(os), "writing the events file '", path, "' failed");
+}
 
 /// The options both silo examples share, checked.
 inline Scene scene_from(const Args& a) {
@@ -79,6 +93,7 @@ inline Scene scene_from(const Args& a) {
     sc.duration = a.num("time");
     sc.settle_threshold = a.num("settle");
     sc.fill_dt = a.num("fill_dt");
+    sc.events = a.str("events") == "none" ? "" : a.str("events");
     gf::require_positive("--fill_dt", sc.fill_dt);
     sc.seed = a.count("seed");
     sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
@@ -156,6 +171,10 @@ int run(const Scene& sc, Boundary boundary, double wall_height) {
     for (int kind = 0; kind < 2; ++kind) {
         const auto qk = fr.kind(sim.time(), static_cast<std::int8_t>(kind));
         if (qk.events) std::printf("  %ss: Q = %.3f +- %.3f\n", kind ? "dumbbell" : "disc", qk.rate, qk.block_error);
+    }
+    if (!sc.events.empty()) {
+        write_events(sc.events, sim.discharges());
+        std::printf("wrote %zu discharge events to %s\n", sim.discharges().size(), sc.events.c_str());
     }
     std::printf("discharge: %.1f s wall per unit of simulated time, %.3g body-steps/s\n", wall / sc.duration,
                 static_cast<double>(sc.n) * sc.duration * static_cast<double>(per_unit) / wall);

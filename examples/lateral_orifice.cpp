@@ -3,8 +3,8 @@
 // 3.5 + W. Fills and settles (or loads the cached bed), opens the orifice,
 // discharges with reinsertion on top and prints the mass flow rate.
 //
-//   lateral_orifice [--N 15000] [--W 25] [--xdb 0.5] [--time 20] [--seed 1] [--settle 1e-4] [--fill_dt 2e-4] [--cache
-//   runs/beds]
+//   lateral_orifice [--N 15000] [--W 25] [--xdb 0.5] [--time 20] [--seed 1]
+//                   [--settle 1e-4] [--fill_dt 2e-4] [--events FILE.csv] [--cache runs/beds]
 #include "discharge.hpp"
 
 int main(int argc, char** argv) try {
@@ -19,6 +19,7 @@ int main(int argc, char** argv) try {
                            {"bottom", "3.5"},
                            {"settle", "1e-4"},
                            {"fill_dt", "2e-4"},
+                           {"events", "none"},
                            {"cache", "runs/beds"}},
                           "lateral_orifice: discharge through an orifice in the right wall of a silo");
     example::Scene sc = example::scene_from(a);

@@ -2,8 +2,8 @@
 // x = +-75, N = 33750 bodies, two base orifices of width W whose inner edges are
 // L apart ([-L/2 - W, -L/2] and [L/2, L/2 + W]; L = 0 is one orifice of 2W).
 //
-//   two_orifices [--N 33750] [--W 20] [--L 10] [--xdb 0.5] [--time 20] [--seed 1] [--settle 1e-4] [--fill_dt 2e-4]
-//   [--cache runs/beds]
+//   two_orifices [--N 33750] [--W 20] [--L 10] [--xdb 0.5] [--time 20] [--seed 1]
+//                [--settle 1e-4] [--fill_dt 2e-4] [--events FILE.csv] [--cache runs/beds]
 #include "discharge.hpp"
 
 int main(int argc, char** argv) try {
@@ -18,6 +18,7 @@ int main(int argc, char** argv) try {
                            {"half_width", "75"},
                            {"settle", "1e-4"},
                            {"fill_dt", "2e-4"},
+                           {"events", "none"},
                            {"cache", "runs/beds"}},
                           "two_orifices: discharge through two orifices in the base of a silo");
     example::Scene sc = example::scene_from(a);
