@@ -429,6 +429,24 @@ private:
                 max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)]);
             max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius);
         }
+        // one circle radius and one body mass over all kinds present: the
+        // uniform pair kernel (same formulas, so the same bits as per pair)
+        uniform_ = true;
+        double r = -1, m = -1;
+        for (int k = 0; k < 2; ++k) {
+            if (!present_[static_cast<std::size_t>(k)]) continue;
+            const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
+            for (int c = 0; c < g.n_circles; ++c) {
+                const double rc = g.radius[static_cast<std::size_t>(c)];
+                uniform_ = uniform_ && (r < 0 || rc == r);
+                r = rc;
+            }
+            uniform_ = uniform_ && (m < 0 || g.mass == m);
+            m = g.mass;
+        }
+        uniform_r_ = r;
+        uniform_r_eff_ = r * r / (r + r);
+        uniform_m_eff_ = m * m / (m + m);
     }
 
     void check_time_step() {
@@ -668,15 +686,26 @@ private:
         std::array<double*, history_size> hist{};
         for (int q = 0; q < history_size; ++q)
             hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data();
-        detail::pair_kernel(law_, dt, pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.r_eff.data(),
-                            pairs_.m_eff.data(), c.x, c.y, c.vx, c.vy, c.omega, c.radius, pairs_.out_fx.data(),
-                            pairs_.out_fy.data(), pairs_.out_nxft.data(), hist);
-        detail::scatter_pair_forces(pairs_.size(), pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
-                                    pairs_.out_fy.data(), pairs_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
+        const std::size_t np = pairs_.size();
+        const index_t* A = pairs_.a.data();
+        const index_t* Bi = pairs_.b.data();
+        double* ofx = pairs_.out_fx.data();
+        double* ofy = pairs_.out_fy.data();
+        double* onx = pairs_.out_nxft.data();
+        if (uniform_) {
+            detail::pair_kernel<true>(law_, dt, np, A, Bi, nullptr, nullptr, c.x, c.y, c.vx, c.vy, c.omega, nullptr,
+                                      uniform_r_, uniform_r_eff_, uniform_m_eff_, ofx, ofy, onx, hist);
+            detail::scatter_pair_forces<true>(np, A, Bi, ofx, ofy, onx, nullptr, uniform_r_, c.fx, c.fy, c.torque);
+        } else {
+            detail::pair_kernel<false>(law_, dt, np, A, Bi, pairs_.r_eff.data(), pairs_.m_eff.data(), c.x, c.y, c.vx,
+                                       c.vy, c.omega, c.radius, 0.0, 0.0, 0.0, ofx, ofy, onx, hist);
+            detail::scatter_pair_forces<false>(np, A, Bi, ofx, ofy, onx, c.radius, 0.0, c.fx, c.fy, c.torque);
+        }
     }
 
     /// R_eff and m_eff of every listed pair (after a rebuild or a load).
     void update_pair_constants() {
+        if (uniform_) return;  // the kernel uses the scene's single values
         const CircleView c = circles();
         for (std::size_t k = 0; k < pairs_.size(); ++k) {
             const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
@@ -1017,6 +1046,8 @@ private:
     Random rng_;
 
     std::array<BodyGeometry, 2> geometry_{};
+    bool uniform_ = false;  ///< one circle radius and one body mass in the scene (set_kind_sizes)
+    double uniform_r_ = 0, uniform_r_eff_ = 0, uniform_m_eff_ = 0;
     std::array<bool, 2> present_{};  ///< kinds the scene holds (set once, from the initial bodies)
     double max_circle_radius_ = 0, max_bounding_radius_ = 0, contact_time_ = 0;
 

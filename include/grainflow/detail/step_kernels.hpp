@@ -127,25 +127,44 @@ template <class Count>
     }
 }
 
+// The pair kernels come in two forms. General: radii per circle, R_eff and
+// m_eff per pair (filled at each rebuild). Uniform (`Uniform = true`): every
+// circle of the scene has one radius r and every body one mass (a Disc scene,
+// a Mixture of only discs or only dumbbells), and the kernel loads none of
+// them. The uniform R_eff and m_eff are computed with the same formulas as the
+// per-pair ones, so both forms give the same bits.
+
 /// Phase 1 of the pair loop as a free function: every argument a separate
 /// restrict pointer, so that the compiler sees no aliasing with the simulation
 /// object and vectorises it (gathers of the circle columns, AVX2/AVX-512).
-template <class Law, std::size_t H>
+template <bool Uniform, class Law, std::size_t H>
 [[gnu::noinline]] void pair_kernel(const Law& law_in, double dt, std::size_t np, const index_t* __restrict A,
                                    const index_t* __restrict Bi, const double* __restrict r_eff,
                                    const double* __restrict m_eff, const double* __restrict x,
                                    const double* __restrict y, const double* __restrict vx, const double* __restrict vy,
-                                   const double* __restrict w, const double* __restrict rad, double* __restrict ofx,
-                                   double* __restrict ofy, double* __restrict onxft, std::array<double*, H> hist) {
+                                   const double* __restrict w, const double* __restrict rad, double r_u,
+                                   double r_eff_u, double m_eff_u, double* __restrict ofx, double* __restrict ofy,
+                                   double* __restrict onxft, std::array<double*, H> hist) {
     const Law law = law_in;
     for (std::size_t k = 0; k < np; ++k) {
         const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
         const double rx = x[i] - x[j], ry = y[i] - y[j];
         const double rsq = rx * rx + ry * ry;
-        const double ra = rad[i], rb = rad[j], rs = ra + rb;
+        double ra, rb, re, me;
+        if constexpr (Uniform) {
+            ra = rb = r_u;
+            re = r_eff_u;
+            me = m_eff_u;
+        } else {
+            ra = rad[i];
+            rb = rad[j];
+            re = r_eff[k];
+            me = m_eff[k];
+        }
+        const double rs = ra + rb;
         const bool touching = rsq < rs * rs;
         const double dist = touching ? std::sqrt(rsq) : rs;
-        const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, r_eff[k], m_eff[k], vx[i] - vx[j],
+        const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, re, me, vx[i] - vx[j],
                                                             vy[i] - vy[j], ra * w[i] + rb * w[j]);
         std::array<double, H> h;
         for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
@@ -162,19 +181,24 @@ template <class Law, std::size_t H>
 
 /// Phase 2 of the pair loop: adds every pair's force to its two circles
 /// (Newton's third law) in list order; torques -R n x F_t on each.
-[[gnu::noinline]] inline void scatter_pair_forces(std::size_t np, const index_t* __restrict A,
-                                                  const index_t* __restrict Bi, const double* __restrict ofx,
-                                                  const double* __restrict ofy, const double* __restrict onxft,
-                                                  const double* __restrict rad, double* __restrict fx,
-                                                  double* __restrict fy, double* __restrict tq) {
+template <bool Uniform>
+[[gnu::noinline]] void scatter_pair_forces(std::size_t np, const index_t* __restrict A, const index_t* __restrict Bi,
+                                           const double* __restrict ofx, const double* __restrict ofy,
+                                           const double* __restrict onxft, const double* __restrict rad, double r_u,
+                                           double* __restrict fx, double* __restrict fy, double* __restrict tq) {
     for (std::size_t k = 0; k < np; ++k) {
         const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
         fx[i] += ofx[k];
         fy[i] += ofy[k];
         fx[j] -= ofx[k];
         fy[j] -= ofy[k];
-        tq[i] -= rad[i] * onxft[k];
-        tq[j] -= rad[j] * onxft[k];
+        if constexpr (Uniform) {
+            tq[i] -= r_u * onxft[k];
+            tq[j] -= r_u * onxft[k];
+        } else {
+            tq[i] -= rad[i] * onxft[k];
+            tq[j] -= rad[j] * onxft[k];
+        }
     }
 }
 
