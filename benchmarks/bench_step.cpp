@@ -436,7 +436,10 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
     r.repeats = o.repeats;
     r.steps = o.steps;
     r.dt = sim.def().dt;
-    sim.run(std::max<std::int64_t>(1, o.steps / 10));  // untimed: caches and the first rebuild
+    // untimed: a rebuild (the lists as this build of the library makes them,
+    // not as the cached checkpoint holds them), then warm caches
+    sim.request_rebuild();
+    sim.run(std::max<std::int64_t>(1, o.steps / 10));
     const std::int64_t rb0 = sim.rebuild_count();
     const std::size_t d0 = sim.discharges().size();
     for (int k = 0; k < o.repeats; ++k) {
