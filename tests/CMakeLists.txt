@@ -16,19 +16,16 @@ function(grainflow_test name)
 endfunction()
 
 grainflow_test(contact contact/hertz_history.cpp)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/neighbor/verlet_list.cpp)  # being written
-    grainflow_test(neighbor neighbor/verlet_list.cpp)
-endif()
+grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp)
 grainflow_test(settle settle/settle_box.cpp)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/silo/reinsertion.cpp)  # being written
-    grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp)
-endif()
+grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp)
 grainflow_test(fill fill/fill.cpp)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/checkpoint.cpp)  # being written
-    grainflow_test(checkpoint io/checkpoint.cpp)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/smoke.cpp)  # being written
-    grainflow_test(smoke smoke.cpp)
-endif()
+grainflow_test(checkpoint io/checkpoint.cpp)
+grainflow_test(smoke smoke.cpp)
+
+# The two tests that run long scenes (a 2000-disc pour, silo discharges) take
+# 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
+# that the debug test preset can leave them out (CMakePresets.json).
+set_tests_properties(settle silo PROPERTIES LABELS slow)
