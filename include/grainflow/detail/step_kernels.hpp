@@ -97,7 +97,8 @@ template <class Count>
 }
 
 /// Velocity Verlet, first half: v += a dt/2 (gravity -g along y), then x += v dt.
-/// Free functions with restrict parameters so that the loops vectorise.
+/// The kick is repeated here rather than calling kick() and a drift, on
+/// purpose: one pass over the body arrays instead of two.
 [[gnu::noinline]] inline void kick_drift(std::size_t n, double dt, double g, double* __restrict x, double* __restrict y,
                                          double* __restrict th, double* __restrict vx, double* __restrict vy,
                                          double* __restrict w, const double* __restrict fx, const double* __restrict fy,
