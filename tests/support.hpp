@@ -2,11 +2,20 @@
 // Small helpers shared by the tests (not part of the library).
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <filesystem>
+#include <unistd.h>
 #include <string>
 
 #include <grainflow/error.hpp>
 
 namespace gtest {
+
+/// A file name in the temporary directory that no other running test process
+/// uses (the process id in the name): two builds' test runs at the same time
+/// must not read or remove each other's checkpoints.
+inline std::string temp_path(const std::string& name) {
+    return (std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "_" + name)).string();
+}
 
 /// Relative difference |a - b| / |b|.
 inline double rel(double a, double b) { return std::fabs(a - b) / std::fabs(b); }

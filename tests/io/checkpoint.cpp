@@ -18,7 +18,7 @@ namespace gf = grainflow;
 namespace fs = std::filesystem;
 
 namespace {
-std::string temp(const char* name) { return (fs::temp_directory_path() / name).string(); }
+std::string temp(const char* name) { return gtest::temp_path(name); }
 
 template <class Sim>
 bool bitwise_equal(const Sim& a, const Sim& b) {

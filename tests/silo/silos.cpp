@@ -214,7 +214,7 @@ std::string settled_bed(const Shape& shape, double xdb, const std::string& name,
     const double h = gf::fill::fill_height(shape, 2 * half_width, n_bodies, xdb);
     fill.region = {-half_width, half_width, 0, h};
     wall_height = h + 5;
-    const std::string path = (std::filesystem::temp_directory_path() / name).string();
+    const std::string path = gtest::temp_path(name);  // per process: parallel test runs do not collide
     Sim sim({}, shape, {}, BaseOrifices{one_opening(10, wall_height)}, gf::fill::place(shape, fill),
             gf::observe::FlowRate{});
     const auto steps = sim.run_until_settled(1e-4, 80.0, 2000);  // at rest to 1e-4 M g d is enough to open
