@@ -1048,7 +1048,7 @@ private:
     std::array<BodyGeometry, 2> geometry_{};
     bool uniform_ = false;  ///< one circle radius and one body mass in the scene (set_kind_sizes)
     double uniform_r_ = 0, uniform_r_eff_ = 0, uniform_m_eff_ = 0;
-    std::array<bool, 2> present_{};  ///< kinds the scene holds (set once, from the initial bodies)
+    std::array<bool, 2> present_{};  ///< kinds the scene holds (set_kind_sizes: construction and load)
     double max_circle_radius_ = 0, max_bounding_radius_ = 0, contact_time_ = 0;
 
     Bodies bodies_;
