@@ -24,7 +24,8 @@
 // the cost per body-step and per circle-step, and for the discharges the
 // wall-clock seconds per unit of simulated time (1/dt steps).
 //
-// Beds: fill::place into the region of fill::fill_height (lattice gap 0.05),
+// Beds: fill::place on the lattice (Method::lattice) into the region of
+// fill::lattice_height (gap 0.05),
 // the side walls at least 10 above the fill (the Def's wall height when that is
 // enough), then Simulation::run_until_settled to a kinetic energy per body
 // below `threshold` M g d (default 1e-4, M the mean body mass: a benchmark bed,
@@ -259,8 +260,9 @@ std::unique_ptr<gf::Simulation<Shape, Law, Boundary>> settled_bed(std::size_t n,
     fd.count = n;
     fd.dumbbell_fraction = x_db;
     fd.seed = o.seed;
+    fd.method = gf::fill::Method::lattice;  // the benchmark's beds: compact, quick to settle, cached
     const double hw = S::half_width();
-    info.fill_height = gf::fill::fill_height(shape, 2 * hw, n, x_db, fd.gap);
+    info.fill_height = gf::fill::lattice_height(shape, 2 * hw, n, x_db, fd.gap);
     info.wall_height = std::max(S::default_wall_height(), std::ceil(info.fill_height) + 10.0);
     info.threshold = o.threshold;
     fd.region = {-hw, hw, 0.0, info.fill_height};

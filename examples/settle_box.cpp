@@ -24,8 +24,8 @@ int main(int argc, char** argv) try {
     gf::fill::FillDef fill;
     fill.count = n;
     fill.seed = seed;
-    fill.gap = 0.3;  // a loose pour
-    const double h = gf::fill::fill_height(shape, width, n, 0.0, fill.gap);
+    // random sequential placement (the default) at the study-like loose area fraction 0.34
+    const double h = gf::fill::region_height(shape, width, n, 0.0);
     fill.region = {-0.5 * width, 0.5 * width, 0.0, h};
     const auto bodies = gf::fill::place(shape, fill);
 
@@ -41,8 +41,10 @@ int main(int argc, char** argv) try {
     const auto [pairs, walls] = sim.contact_counts();
     std::printf("settled after %lld steps (t = %.2f): kinetic energy per body %.2e M g d (threshold %.0e)\n",
                 static_cast<long long>(steps), sim.time(), sim.kinetic_energy_per_body(), threshold);
-    std::printf("bed height %.2f, bulk area fraction %.4f, contacts %zu disc-disc + %zu disc-wall (z = %.2f)\n",
-                bed.height, bed.area_fraction, pairs, walls, 2.0 * static_cast<double>(pairs) / static_cast<double>(n));
+    std::printf("bed height %.2f, contacts %zu disc-disc + %zu disc-wall (z = %.2f over all bodies)\n", bed.height,
+                pairs, walls, 2.0 * static_cast<double>(pairs) / static_cast<double>(n));
+    std::printf("bulk (%.1f < y < %.1f): area fraction %.4f, coordination %.2f, psi6 %.3f local, %.3f global\n",
+                bed.band_bottom, bed.band_top, bed.area_fraction, bed.coordination, bed.psi6_local, bed.psi6_global);
     std::printf("neighbour-list rebuilds %lld; wall time %.2f s, %.3g body-steps/s\n",
                 static_cast<long long>(sim.rebuild_count()), secs,
                 static_cast<double>(n) * static_cast<double>(steps) / secs);

@@ -7,7 +7,9 @@
 // numerically wrong (NaN, a body escaping through a wall) throws
 // grainflow::numerical_error, which says where (body id, step, time) and why.
 #include <cmath>
+#include <charconv>
 #include <sstream>
+#include <type_traits>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -28,11 +30,27 @@ public:
 };
 
 namespace detail {
+/// Doubles in messages in their shortest form that reads back to the same
+/// value (0.6, not 0.59999999999999998; 1e-09, not 1.0000000000000001e-09).
+struct Shortest {
+    double v;
+};
+inline std::ostream& operator<<(std::ostream& os, Shortest s) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, s.v);
+    return os.write(buf, r.ptr - buf);
+}
+template <class T>
+decltype(auto) shortest(const T& v) {
+    if constexpr (std::is_floating_point_v<T>)
+        return Shortest{static_cast<double>(v)};
+    else
+        return (v);
+}
 template <class... Args>
 std::string cat(const Args&... args) {
     std::ostringstream os;
-    os.precision(17);
-    (os << ... << args);
+    (os << ... << shortest(args));
     return os.str();
 }
 }  // namespace detail

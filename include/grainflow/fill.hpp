@@ -1,23 +1,47 @@
 #pragma once
-// Filling a region with bodies (PHYSICS.md section 4).
+// Filling a region with bodies (PHYSICS.md section 4), and the statistics of a
+// settled bed.
 //
-// Placement: a hexagonal lattice of sites spaced a = 2 r_b (1 + gap) apart,
-// r_b the largest bounding radius of the kinds placed, filled from the bottom
-// row up (the top row partly, at random sites); each body is moved from its site
-// by a random offset of at most (a - 2 r_b)/2 and given a random orientation, so
-// bodies never overlap, whatever their orientation. Exactly round(X_db N)
-// bodies are dumbbells, the kinds shuffled at random. Everything comes from one
-// seeded grainflow::Random, so the same seed gives the same bodies.
+// Two placements, chosen by FillDef::method:
 //
-// The lattice makes the capacity of a region exact, so "N does not fit" is an
-// error that says how many do. For dumbbells (r_b = 1) and gap 0.05 the fill's
-// area fraction is about 0.41; for discs alone about 0.82.
+//  * Method::random (the default; the study's "arbitrary locations with random
+//    orientations ... no overlaps"): random sequential placement. Each body in
+//    turn gets a position uniform in the region and an orientation uniform in
+//    [-pi, pi); the trial is kept if every circle of the body lies inside the
+//    region and overlaps no circle of a body already placed (a real
+//    circle-circle test, not bounding circles, which would waste the space
+//    around every dumbbell), else a new trial is drawn. A cell grid over the
+//    circles makes one trial O(1) and the fill O(N). Random sequential
+//    placement jams (for discs near area fraction 0.547); a region asked to
+//    hold more than `max_area_fraction` (0.5) is an error before any work, and
+//    a body that finds no place in `max_attempts` trials is an error that says
+//    how high the region must be. region_height() gives the region for a
+//    target loose area fraction (the study-like 0.34 by default).
+//
+//  * Method::lattice (benchmarks and tests that want a compact, quick fill): a
+//    hexagonal lattice of sites spaced a = 2 r_b (1 + gap) apart, r_b the
+//    largest bounding radius of the kinds placed, filled from the bottom row up
+//    (the top row partly, at random sites); each body is moved from its site by
+//    a random offset of at most (a - 2 r_b)/2 and given a random orientation.
+//    Its capacity is exact (lattice_height). Mono-disperse discs placed this way
+//    fall as an ordered block and settle nearly crystalline (bulk area fraction
+//    0.884 and psi6 near 1 in the study's lateral silo, docs/physics.md), which
+//    changes the flow rate: it is not the study's initial state.
+//
+// Both place exactly round(X_db N) dumbbells, the kinds shuffled at random, and
+// draw everything from one seeded grainflow::Random: the same seed gives the
+// same bodies on every platform.
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <cstdint>
 #include <numbers>
+#include <span>
+#include <string_view>
 #include <vector>
 
 #include "boundary/boundary.hpp"
+#include "geometry/segment.hpp"
 #include "error.hpp"
 #include "random.hpp"
 #include "shape/shape.hpp"
@@ -25,13 +49,132 @@
 
 namespace grainflow::fill {
 
+enum class Method { random, lattice };
+
+inline std::string_view to_string(Method m) { return m == Method::random ? "random" : "lattice"; }
+/// Parses "random" or "lattice"; any other name is an error that lists them.
+inline Method method_from_string(std::string_view name) {
+    if (name == "random") return Method::random;
+    if (name == "lattice") return Method::lattice;
+    throw error(detail::cat("unknown fill method '", name, "' (known: random, lattice)"));
+}
+
+/// Random sequential placement jams near 0.547 for discs (and lower for
+/// elongated bodies); past 0.5 the last bodies take millions of trials each.
+inline constexpr double max_area_fraction = 0.5;
+/// The loose area fraction of the study-like fill (N = 15000 in 100 x 700).
+inline constexpr double default_area_fraction = 0.34;
+/// The most bodies a fill places: circle keys (2 id + k) must fit in 32 bits
+/// (state.hpp), and at about 1 KB a body 2^30 bodies is already a terabyte.
+inline constexpr std::size_t max_bodies = std::size_t{1} << 30;
+
 struct FillDef {
     boundary::Rect region{};       ///< where the bodies go [d]
     std::size_t count = 0;         ///< N
     double dumbbell_fraction = 0;  ///< X_db, by number, in [0, 1]
     std::uint64_t seed = 1;
-    double gap = 0.05;  ///< lattice spacing = 2 r_b (1 + gap); the jitter lives in the gap
+    Method method = Method::random;
+    double gap = 0.05;                 ///< lattice: spacing = 2 r_b (1 + gap); the jitter lives in the gap
+    double clearance = 0.0;            ///< random: least surface distance between circles of two bodies [d]
+    std::size_t max_attempts = 100000; ///< random: trials for one body before the fill gives up
 };
+
+namespace detail {
+
+/// The kinds a fill asks for, checked against the shape.
+template <class Shape>
+std::pair<std::size_t, std::size_t> kind_counts(const Shape& shape, const FillDef& def) {
+    require_in_range("dumbbell fraction X_db", def.dumbbell_fraction, 0.0, 1.0);
+    require(def.count > 0, "fill count N must be > 0");
+    require(def.count <= max_bodies, "fill count N = ", def.count, " is above the library's limit of ", max_bodies,
+            " bodies");
+    const auto n_db = static_cast<std::size_t>(std::llround(def.dumbbell_fraction * static_cast<double>(def.count)));
+    const std::size_t n_disc = def.count - n_db;
+    require(n_db == 0 || shape.accepts(BodyKind::dumbbell), "X_db = ", def.dumbbell_fraction, " asks for ", n_db,
+            " dumbbells, but shape::", Shape::name, " holds none");
+    require(n_disc == 0 || shape.accepts(BodyKind::disc), "X_db = ", def.dumbbell_fraction, " asks for ", n_disc,
+            " discs, but shape::", Shape::name, " holds none");
+    return {n_disc, n_db};
+}
+
+inline void check_region(const boundary::Rect& r) {
+    require_finite("fill region x_min", r.x_min);
+    require_finite("fill region x_max", r.x_max);
+    require_finite("fill region y_min", r.y_min);
+    require_finite("fill region y_max", r.y_max);
+    require(r.x_max > r.x_min && r.y_max > r.y_min, "fill region [", r.x_min, ", ", r.x_max, "] x [", r.y_min, ", ",
+            r.y_max, "] is empty");
+}
+
+/// The kinds of N bodies, n_db of them dumbbells, shuffled (Fisher-Yates on the raw stream).
+inline std::vector<BodyKind> shuffled_kinds(std::size_t count, std::size_t n_db, Random& rng) {
+    std::vector<BodyKind> kinds(count, BodyKind::disc);
+    std::fill(kinds.begin(), kinds.begin() + static_cast<std::ptrdiff_t>(n_db), BodyKind::dumbbell);
+    for (std::size_t i = count; i > 1; --i) std::swap(kinds[i - 1], kinds[rng.below(i)]);
+    return kinds;
+}
+
+/// Area of a body: the sum of its circles' areas (its circles do not overlap:
+/// exact for the disc and the touching dumbbell).
+inline double body_area(const BodyGeometry& g) {
+    double a = 0;
+    for (int c = 0; c < g.n_circles; ++c) a += std::numbers::pi * g.radius[static_cast<std::size_t>(c)] * g.radius[static_cast<std::size_t>(c)];
+    return a;
+}
+
+template <class Shape>
+double mean_body_area(const Shape& shape, double dumbbell_fraction) {
+    double a = 0;
+    if (dumbbell_fraction > 0) a += dumbbell_fraction * body_area(shape.geometry(BodyKind::dumbbell));
+    if (dumbbell_fraction < 1) a += (1 - dumbbell_fraction) * body_area(shape.geometry(BodyKind::disc));
+    return a;
+}
+
+/// Circle centres of a body placed at (x, y, theta).
+template <class F>
+void for_each_circle(const BodyGeometry& g, double x, double y, double theta, F&& f) {
+    const double c = std::cos(theta), s = std::sin(theta);
+    for (int k = 0; k < g.n_circles; ++k) {
+        const auto kk = static_cast<std::size_t>(k);
+        f(x + c * g.offset_x[kk] - s * g.offset_y[kk], y + s * g.offset_x[kk] + c * g.offset_y[kk], g.radius[kk]);
+    }
+}
+
+/// A uniform grid of cells over a rectangle, each cell a linked list of items
+/// (head/next indices): insertion O(1), a 3 x 3 neighbourhood query O(items near).
+class CellGrid {
+public:
+    CellGrid(const boundary::Rect& r, double cell) : x0_(r.x_min), y0_(r.y_min), inv_(1.0 / cell) {
+        nx_ = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(r.width() * inv_)));
+        ny_ = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(r.height() * inv_)));
+        head_.assign(static_cast<std::size_t>(nx_ * ny_), -1);
+    }
+    std::int64_t cx(double x) const { return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((x - x0_) * inv_)), 0, nx_ - 1); }
+    std::int64_t cy(double y) const { return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((y - y0_) * inv_)), 0, ny_ - 1); }
+    void insert(double x, double y, std::int64_t item) {
+        const auto c = static_cast<std::size_t>(cy(y) * nx_ + cx(x));
+        if (static_cast<std::size_t>(item) >= next_.size()) next_.resize(static_cast<std::size_t>(item) + 1, -1);
+        next_[static_cast<std::size_t>(item)] = head_[c];
+        head_[c] = item;
+    }
+    /// f(item) for the items of the 3 x 3 cells around (x, y); stops early when f returns false.
+    template <class F>
+    bool visit(double x, double y, F&& f) const {
+        const std::int64_t i = cx(x), j = cy(y);
+        for (std::int64_t b = std::max<std::int64_t>(0, j - 1); b <= std::min(ny_ - 1, j + 1); ++b)
+            for (std::int64_t a = std::max<std::int64_t>(0, i - 1); a <= std::min(nx_ - 1, i + 1); ++a)
+                for (std::int64_t k = head_[static_cast<std::size_t>(b * nx_ + a)]; k >= 0; k = next_[static_cast<std::size_t>(k)])
+                    if (!f(k)) return false;
+        return true;
+    }
+
+private:
+    double x0_, y0_, inv_;
+    std::int64_t nx_ = 1, ny_ = 1;
+    std::vector<std::int64_t> head_, next_;
+};
+
+}  // namespace detail
 
 /// Sites of the lattice that fit in the region.
 struct Lattice {
@@ -55,38 +198,25 @@ inline Lattice lattice_for(const boundary::Rect& region, double bounding_radius,
     return l;
 }
 
-/// Random non-overlapping bodies in `def.region` (see the file comment).
+/// Bodies on a jittered hexagonal lattice (Method::lattice; see the file comment).
 template <class Shape>
-std::vector<BodyInit> place(const Shape& shape, const FillDef& def) {
-    require_in_range("dumbbell fraction X_db", def.dumbbell_fraction, 0.0, 1.0);
-    require(def.count > 0, "fill count N must be > 0");
+std::vector<BodyInit> place_lattice(const Shape& shape, const FillDef& def) {
+    const auto [n_disc, n_db] = detail::kind_counts(shape, def);
+    detail::check_region(def.region);
     require_in_range("fill gap", def.gap, 1e-6, 10.0);
-    require_finite("fill region x_min", def.region.x_min);
-    require_finite("fill region x_max", def.region.x_max);
-    require_finite("fill region y_min", def.region.y_min);
-    require_finite("fill region y_max", def.region.y_max);
-    const auto n_db = static_cast<std::size_t>(std::llround(def.dumbbell_fraction * static_cast<double>(def.count)));
-    const std::size_t n_disc = def.count - n_db;
-    require(n_db == 0 || shape.accepts(BodyKind::dumbbell), "X_db = ", def.dumbbell_fraction, " asks for ", n_db,
-            " dumbbells, but shape::", Shape::name, " holds none");
-    require(n_disc == 0 || shape.accepts(BodyKind::disc), "X_db = ", def.dumbbell_fraction, " asks for ", n_disc,
-            " discs, but shape::", Shape::name, " holds none");
     double rb = 0;
     if (n_db) rb = std::max(rb, shape.geometry(BodyKind::dumbbell).bounding_radius);
     if (n_disc) rb = std::max(rb, shape.geometry(BodyKind::disc).bounding_radius);
     const Lattice lat = lattice_for(def.region, rb, def.gap);
-    require(def.count <= lat.capacity(), "cannot place N = ", def.count, " bodies in the region [", def.region.x_min,
-            ", ", def.region.x_max, "] x [", def.region.y_min, ", ", def.region.y_max, "]: at most ", lat.capacity(),
-            " fit (", lat.columns, " columns x ", lat.rows, " rows of spacing ", lat.spacing,
+    require(def.count <= lat.capacity(), "cannot place N = ", def.count, " bodies on a lattice in the region [",
+            def.region.x_min, ", ", def.region.x_max, "] x [", def.region.y_min, ", ", def.region.y_max, "]: at most ",
+            lat.capacity(), " fit (", lat.columns, " columns x ", lat.rows, " rows of spacing ", lat.spacing,
             "); raise the region's height to about ",
             def.region.y_min + lat.spacing +
                 std::ceil(static_cast<double>(def.count) / std::max(1, lat.columns)) * lat.row_height);
 
     Random rng(def.seed);
-    // kinds: n_db dumbbells, shuffled (Fisher-Yates on the raw stream)
-    std::vector<BodyKind> kinds(def.count, BodyKind::disc);
-    std::fill(kinds.begin(), kinds.begin() + static_cast<std::ptrdiff_t>(n_db), BodyKind::dumbbell);
-    for (std::size_t i = def.count; i > 1; --i) std::swap(kinds[i - 1], kinds[rng.below(i)]);
+    const std::vector<BodyKind> kinds = detail::shuffled_kinds(def.count, n_db, rng);
 
     // sites: full rows from the bottom, the last row at random sites
     const auto cols = static_cast<std::size_t>(lat.columns);
@@ -120,14 +250,133 @@ std::vector<BodyInit> place(const Shape& shape, const FillDef& def) {
     return out;
 }
 
-/// Height of the loose fill for N bodies across a width (the region to ask for).
+/// Height of a region of the given width that holds N bodies at a loose area
+/// fraction phi (Method::random): N * mean body area / (width * phi).
 template <class Shape>
-double fill_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction, double gap = 0.05) {
+double region_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction,
+                     double area_fraction = default_area_fraction) {
+    require_positive("fill width", width);
+    require(count > 0, "fill count N must be > 0");
+    require_in_range("dumbbell fraction X_db", dumbbell_fraction, 0.0, 1.0);
+    require(std::isfinite(area_fraction) && area_fraction > 0 && area_fraction <= max_area_fraction,
+            "loose fill area fraction must be in (0, ", max_area_fraction,
+            "] (random placement jams beyond it), got ", area_fraction);
+    return static_cast<double>(count) * detail::mean_body_area(shape, dumbbell_fraction) / (width * area_fraction);
+}
+
+/// Random sequential placement (Method::random; see the file comment).
+template <class Shape>
+std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
+    const auto [n_disc, n_db] = detail::kind_counts(shape, def);
+    detail::check_region(def.region);
+    require(std::isfinite(def.clearance) && def.clearance >= 0 && def.clearance < 1.0,
+            "fill clearance must be in [0, 1) d, got ", def.clearance);
+    require(def.max_attempts >= 1, "fill max_attempts must be >= 1, got ", def.max_attempts);
+    const boundary::Rect& R = def.region;
+    const double xdb = static_cast<double>(n_db) / static_cast<double>(def.count);
+    const double area = static_cast<double>(def.count) * detail::mean_body_area(shape, xdb);
+    const double phi = area / (R.width() * R.height());
+    auto needed = [&] { return R.y_min + area / (R.width() * default_area_fraction); };
+    require(phi <= max_area_fraction, "cannot place N = ", def.count, " bodies at random in the region [", R.x_min,
+            ", ", R.x_max, "] x [", R.y_min, ", ", R.y_max, "]: that is an area fraction of ", phi,
+            ", above the ", max_area_fraction, " that random sequential placement can reach (it jams near 0.547 for "
+            "discs); raise the region's top to about y = ", needed(), " (area fraction ", default_area_fraction, ")");
+
+    std::array<BodyGeometry, 2> geo{};
+    double r_max = 0;
+    for (int k = 0; k < 2; ++k) {
+        const auto kind = static_cast<BodyKind>(k);
+        if ((kind == BodyKind::disc ? n_disc : n_db) == 0) continue;
+        geo[static_cast<std::size_t>(k)] = shape.geometry(kind);
+        const BodyGeometry& g = geo[static_cast<std::size_t>(k)];
+        for (int c = 0; c < g.n_circles; ++c) {
+            require_positive(grainflow::detail::cat(to_string(kind), " circle radius"), g.radius[static_cast<std::size_t>(c)]);
+            r_max = std::max(r_max, g.radius[static_cast<std::size_t>(c)]);
+        }
+        require(2 * g.bounding_radius < std::min(R.width(), R.height()), "a ", to_string(kind),
+                " (bounding radius ", g.bounding_radius, ") does not fit in the fill region");
+    }
+
+    Random rng(def.seed);
+    const std::vector<BodyKind> kinds = detail::shuffled_kinds(def.count, n_db, rng);
+    // cells as large as the largest contact distance: a trial circle meets only
+    // circles of the 3 x 3 cells around its own
+    detail::CellGrid grid(R, 2 * r_max + def.clearance);
+    std::vector<double> cx, cy, cr;
+    const std::size_t n_circles = n_disc * static_cast<std::size_t>(geo[0].n_circles) +
+                                  n_db * static_cast<std::size_t>(geo[1].n_circles);
+    cx.reserve(n_circles);
+    cy.reserve(n_circles);
+    cr.reserve(n_circles);
+
+    std::vector<BodyInit> out;
+    out.reserve(def.count);
+    double placed_area = 0;
+    for (std::size_t i = 0; i < def.count; ++i) {
+        const BodyGeometry& g = geo[static_cast<std::size_t>(kinds[i])];
+        bool done = false;
+        for (std::size_t attempt = 0; attempt < def.max_attempts && !done; ++attempt) {
+            const double x = rng.uniform(R.x_min, R.x_max), y = rng.uniform(R.y_min, R.y_max);
+            const double theta = rng.angle();
+            bool ok = true;
+            detail::for_each_circle(g, x, y, theta, [&](double px, double py, double r) {
+                if (!ok) return;
+                const double m = r + def.clearance;
+                if (px - m < R.x_min || px + m > R.x_max || py - m < R.y_min || py + m > R.y_max) {
+                    ok = false;
+                    return;
+                }
+                ok = grid.visit(px, py, [&](std::int64_t k) {
+                    const auto kk = static_cast<std::size_t>(k);
+                    const double dx = px - cx[kk], dy = py - cy[kk], s = r + cr[kk] + def.clearance;
+                    return dx * dx + dy * dy >= s * s;
+                });
+            });
+            if (!ok) continue;
+            detail::for_each_circle(g, x, y, theta, [&](double px, double py, double r) {
+                grid.insert(px, py, static_cast<std::int64_t>(cx.size()));
+                cx.push_back(px);
+                cy.push_back(py);
+                cr.push_back(r);
+            });
+            BodyInit b;
+            b.kind = kinds[i];
+            b.x = x;
+            b.y = y;
+            b.theta = theta;
+            out.push_back(b);
+            placed_area += detail::body_area(g);
+            done = true;
+        }
+        require(done, "random placement jammed: body ", i, " of N = ", def.count, " (a ", to_string(kinds[i]),
+                ") found no place in ", def.max_attempts, " trials, at area fraction ",
+                placed_area / (R.width() * R.height()), " in the region [", R.x_min, ", ", R.x_max, "] x [", R.y_min,
+                ", ", R.y_max, "]; raise the region's top to about y = ", needed(), " (area fraction ",
+                default_area_fraction, ")");
+    }
+    return out;
+}
+
+/// N bodies in `def.region` by `def.method` (see the file comment).
+template <class Shape>
+std::vector<BodyInit> place(const Shape& shape, const FillDef& def) {
+    return def.method == Method::lattice ? place_lattice(shape, def) : place_random(shape, def);
+}
+
+/// Height of the lattice fill (Method::lattice) for N bodies across a width.
+template <class Shape>
+double lattice_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction,
+                      double gap = 0.05) {
+    require_positive("fill width", width);
+    require(count > 0, "fill count N must be > 0");
+    require_in_range("dumbbell fraction X_db", dumbbell_fraction, 0.0, 1.0);
+    require_in_range("fill gap", gap, 1e-6, 10.0);
     double rb = 0;
     if (dumbbell_fraction > 0) rb = std::max(rb, shape.geometry(BodyKind::dumbbell).bounding_radius);
     if (dumbbell_fraction < 1) rb = std::max(rb, shape.geometry(BodyKind::disc).bounding_radius);
     const Lattice lat = lattice_for({0, width, 0, 1e300}, rb, gap);
-    const double rows = std::ceil(static_cast<double>(count) / std::max(1, lat.columns));
+    require(lat.columns > 0, "a lattice row of spacing ", lat.spacing, " does not fit in the width ", width);
+    const double rows = std::ceil(static_cast<double>(count) / lat.columns);
     return lat.spacing + (rows - 1) * lat.row_height + 1e-9;
 }
 
@@ -135,29 +384,135 @@ double fill_height(const Shape& shape, double width, std::size_t count, double d
 struct BedStats {
     double height = 0;         ///< top of the highest circle above the base [d]
     double bulk_height = 0;    ///< height below which lie 99% of the body centres [d]
-    double area_fraction = 0;  ///< circle area / band area, in the band 0.2 to 0.8 of bulk_height
+    double band_bottom = 0;    ///< the band the next figures are taken in: 0.2 to 0.8 of bulk_height [d]
+    double band_top = 0;
+    double area_fraction = 0;  ///< circle area inside the band / band area (circles clipped exactly)
+    double coordination = 0;   ///< mean number of other bodies touched, bodies centred in the band
+    double wall_coordination = 0;  ///< mean number of wall segments touched, same bodies
+    double psi6_local = 0;     ///< mean |psi6_j| over the band's bodies with a contact neighbour
+    double psi6_global = 0;    ///< |mean psi6_j| over the same bodies
+    std::size_t bodies_in_band = 0;
+    std::size_t rattlers = 0;  ///< bodies in the band that touch no other body (left out of psi6)
 };
 
-/// Bed height and bulk area fraction. The area fraction counts each circle
-/// whose centre lies in the band (an estimate good to about a circle diameter
-/// over the band height, 1% for the study's beds).
+namespace detail {
+/// Area of the disc (centre y, radius r) below the line y = h.
+inline double disc_area_below(double y, double r, double h) {
+    const double u = std::clamp((h - y) / r, -1.0, 1.0);
+    return r * r * (u * std::sqrt(1 - u * u) + std::asin(u) + 0.5 * std::numbers::pi);
+}
+}  // namespace detail
+
+/// Bed statistics from body positions (x, y, theta, kind) in a container whose
+/// base is at box.y_min. Contacts are circle pairs of two bodies closer than the
+/// sum of their radii (overlap > 0, the simulation's contact test); a body's
+/// contact neighbours are the bodies it touches; the bond angle theta_jk is the
+/// direction of the line from the centre of body j to that of body k, and
+/// psi6_j = (1/n_j) sum_k exp(6 i theta_jk) (PHYSICS.md section 5). Bodies whose
+/// centre lies in the band 0.2 to 0.8 of the bulk height are counted, away from
+/// the base layer and the free surface. Wall contacts: a circle closer to a
+/// segment than its radius.
+template <class Shape>
+BedStats bed_stats(const Shape& shape, std::span<const double> x, std::span<const double> y,
+                   std::span<const double> theta, std::span<const std::int8_t> kind, const boundary::Rect& box,
+                   std::span<const geometry::Segment> walls = {}) {
+    BedStats s;
+    const std::size_t n = x.size();
+    require(y.size() == n && theta.size() == n && kind.size() == n, "bed_stats: the position arrays differ in size");
+    if (n == 0) return s;
+    std::array<BodyGeometry, 2> geo{};
+    for (int k = 0; k < 2; ++k)
+        if (shape.accepts(static_cast<BodyKind>(k))) geo[static_cast<std::size_t>(k)] = shape.geometry(static_cast<BodyKind>(k));
+    std::vector<double> cx, cy, cr;
+    std::vector<std::size_t> owner;
+    double r_max = 0;
+    for (std::size_t b = 0; b < n; ++b)
+        detail::for_each_circle(geo[static_cast<std::size_t>(kind[b])], x[b], y[b], theta[b],
+                                [&](double px, double py, double r) {
+                                    cx.push_back(px);
+                                    cy.push_back(py);
+                                    cr.push_back(r);
+                                    owner.push_back(b);
+                                    r_max = std::max(r_max, r);
+                                });
+    for (std::size_t i = 0; i < cx.size(); ++i) s.height = std::max(s.height, cy[i] + cr[i] - box.y_min);
+    std::vector<double> ys(y.begin(), y.end());
+    std::sort(ys.begin(), ys.end());
+    s.bulk_height = ys[static_cast<std::size_t>(0.99 * static_cast<double>(n - 1))] - box.y_min;
+    const double lo = box.y_min + 0.2 * s.bulk_height, hi = box.y_min + 0.8 * s.bulk_height;
+    s.band_bottom = lo - box.y_min;
+    s.band_top = hi - box.y_min;
+    if (!(hi > lo)) return s;
+
+    double area = 0;
+    for (std::size_t i = 0; i < cx.size(); ++i)
+        if (cy[i] + cr[i] > lo && cy[i] - cr[i] < hi)
+            area += detail::disc_area_below(cy[i], cr[i], hi) - detail::disc_area_below(cy[i], cr[i], lo);
+    s.area_fraction = area / (box.width() * (hi - lo));
+
+    // contact neighbours of the band's bodies, from a cell grid over the circles
+    double y_top = box.y_min;
+    for (std::size_t i = 0; i < cx.size(); ++i) y_top = std::max(y_top, cy[i] + cr[i]);
+    boundary::Rect cells{box.x_min - 2 * r_max, box.x_max + 2 * r_max, box.y_min - 2 * r_max, y_top + 2 * r_max};
+    detail::CellGrid grid(cells, 2 * r_max);
+    for (std::size_t i = 0; i < cx.size(); ++i) grid.insert(cx[i], cy[i], static_cast<std::int64_t>(i));
+    std::vector<std::vector<std::size_t>> touched(n);
+    std::vector<int> wall_contacts(n, 0);
+    for (std::size_t i = 0; i < cx.size(); ++i) {
+        const std::size_t bi = owner[i];
+        if (y[bi] < lo || y[bi] >= hi) continue;
+        grid.visit(cx[i], cy[i], [&](std::int64_t k) {
+            const auto kk = static_cast<std::size_t>(k);
+            const std::size_t bk = owner[kk];
+            const double dx = cx[i] - cx[kk], dy = cy[i] - cy[kk], sr = cr[i] + cr[kk];
+            if (bk != bi && dx * dx + dy * dy < sr * sr &&
+                std::find(touched[bi].begin(), touched[bi].end(), bk) == touched[bi].end())
+                touched[bi].push_back(bk);
+            return true;
+        });
+        for (const geometry::Segment& w : walls)
+            if (geometry::distance2(w, cx[i], cy[i]) < cr[i] * cr[i]) ++wall_contacts[bi];
+    }
+    std::complex<double> psi_sum{0, 0};
+    double z = 0, zw = 0, psi_abs = 0;
+    std::size_t with_neighbours = 0;
+    for (std::size_t b = 0; b < n; ++b) {
+        if (y[b] < lo || y[b] >= hi) continue;
+        ++s.bodies_in_band;
+        z += static_cast<double>(touched[b].size());
+        zw += wall_contacts[b];
+        if (touched[b].empty()) {
+            ++s.rattlers;
+            continue;
+        }
+        std::complex<double> psi{0, 0};
+        for (std::size_t k : touched[b]) {
+            const double a = 6 * std::atan2(y[k] - y[b], x[k] - x[b]);
+            psi += std::complex<double>(std::cos(a), std::sin(a));
+        }
+        psi /= static_cast<double>(touched[b].size());
+        psi_abs += std::abs(psi);
+        psi_sum += psi;
+        ++with_neighbours;
+    }
+    if (s.bodies_in_band) {
+        s.coordination = z / static_cast<double>(s.bodies_in_band);
+        s.wall_coordination = zw / static_cast<double>(s.bodies_in_band);
+    }
+    if (with_neighbours) {
+        s.psi6_local = psi_abs / static_cast<double>(with_neighbours);
+        s.psi6_global = std::abs(psi_sum) / static_cast<double>(with_neighbours);
+    }
+    return s;
+}
+
+/// Bed statistics of a simulation's current state (see above), its walls included.
 template <class Sim>
 BedStats bed_stats(const Sim& sim) {
-    const CircleView c = sim.circles();
-    const boundary::Rect box = sim.boundary().container();
-    BedStats s;
-    if (c.n == 0) return s;
-    std::vector<double> ys(sim.bodies().y.begin(), sim.bodies().y.end());
-    for (std::size_t i = 0; i < c.n; ++i) s.height = std::max(s.height, c.y[i] + c.radius[i] - box.y_min);
-    std::sort(ys.begin(), ys.end());
-    const auto k = static_cast<std::size_t>(0.99 * static_cast<double>(ys.size() - 1));
-    s.bulk_height = ys[k] - box.y_min;
-    const double lo = box.y_min + 0.2 * s.bulk_height, hi = box.y_min + 0.8 * s.bulk_height;
-    double area = 0;
-    for (std::size_t i = 0; i < c.n; ++i)
-        if (c.y[i] >= lo && c.y[i] < hi) area += std::numbers::pi * c.radius[i] * c.radius[i];
-    s.area_fraction = hi > lo ? area / (box.width() * (hi - lo)) : 0.0;
-    return s;
+    const Bodies& B = sim.bodies();
+    return bed_stats(sim.shape(), std::span<const double>(B.x), std::span<const double>(B.y),
+                     std::span<const double>(B.theta), std::span<const std::int8_t>(B.kind),
+                     sim.boundary().container(), std::span<const geometry::Segment>(sim.boundary().segments()));
 }
 
 }  // namespace grainflow::fill

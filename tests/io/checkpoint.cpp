@@ -42,7 +42,8 @@ std::vector<gf::BodyInit> pour(const Shape& shape, std::size_t n, double xdb, do
     gf::fill::FillDef fill;
     fill.count = n;
     fill.dumbbell_fraction = xdb;
-    h = gf::fill::fill_height(shape, width, n, xdb);
+    fill.method = gf::fill::Method::lattice;  // compact, quick to settle (tests/fill: the random fill)
+    h = gf::fill::lattice_height(shape, width, n, xdb);
     fill.region = {-0.5 * width, 0.5 * width, 0, h};
     return gf::fill::place(shape, fill);
 }

@@ -165,7 +165,8 @@ std::vector<BodyInit> pour(const Shape& shape, std::size_t n, double width, doub
     fill.dumbbell_fraction = x_db;
     fill.seed = seed;
     fill.gap = gap;
-    height = gf::fill::fill_height(shape, width, n, x_db, fill.gap);
+    fill.method = gf::fill::Method::lattice;  // compact, quick to settle (tests/fill: the random fill)
+    height = gf::fill::lattice_height(shape, width, n, x_db, fill.gap);
     fill.region = {-width / 2, width / 2, 0, height};
     return gf::fill::place(shape, fill);
 }

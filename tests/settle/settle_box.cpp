@@ -17,7 +17,8 @@ BOOST_AUTO_TEST_CASE(two_thousand_discs_settle_inside_the_box) {
     fill.count = 2000;
     fill.gap = 0.3;  // a loose pour: the bed falls about half its height
     fill.seed = 11;
-    const double width = 40, h = gf::fill::fill_height(shape, width, fill.count, 0.0, fill.gap);
+    fill.method = gf::fill::Method::lattice;  // compact, quick to settle (tests/fill: the random fill)
+    const double width = 40, h = gf::fill::lattice_height(shape, width, fill.count, 0.0, fill.gap);
     fill.region = {-20, 20, 0, h};
     Sim sim({}, shape, {}, gf::boundary::Box({-20, 20, 0, h + 1}), gf::fill::place(shape, fill));
     const std::int64_t steps = sim.run_until_settled(1e-6, 100.0, 1000);

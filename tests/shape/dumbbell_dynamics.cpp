@@ -718,7 +718,8 @@ std::vector<BodyInit> pour_discs(double& h) {
     gf::fill::FillDef fill;
     fill.count = 200;
     fill.seed = 3;
-    h = gf::fill::fill_height(shape, 14, fill.count, 0.0, fill.gap);
+    fill.method = gf::fill::Method::lattice;  // compact, quick to settle (tests/fill: the random fill)
+    h = gf::fill::lattice_height(shape, 14, fill.count, 0.0, fill.gap);
     fill.region = {-7, 7, 0, h};
     return gf::fill::place(shape, fill);
 }

@@ -23,7 +23,8 @@ Sim make_open_silo(std::uint64_t seed) {
     fill.count = 600;
     fill.dumbbell_fraction = 0.5;
     fill.seed = 9;
-    const double h = gf::fill::fill_height(shape, 20, fill.count, 0.5);
+    fill.method = gf::fill::Method::lattice;  // compact, quick to settle (tests/fill: the random fill)
+    const double h = gf::fill::lattice_height(shape, 20, fill.count, 0.5);
     fill.region = {-10, 10, 0, h};
     BaseOrifices::Def d;
     d.half_width = 10;

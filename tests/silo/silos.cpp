@@ -211,7 +211,8 @@ std::string settled_bed(const Shape& shape, double xdb, const std::string& name,
     fill.count = n_bodies;
     fill.dumbbell_fraction = xdb;
     fill.seed = 3;
-    const double h = gf::fill::fill_height(shape, 2 * half_width, n_bodies, xdb);
+    fill.method = gf::fill::Method::lattice;  // compact, quick to settle (tests/fill: the random fill)
+    const double h = gf::fill::lattice_height(shape, 2 * half_width, n_bodies, xdb);
     fill.region = {-half_width, half_width, 0, h};
     wall_height = h + 5;
     const std::string path = gtest::temp_path(name);  // per process: parallel test runs do not collide

@@ -12,6 +12,12 @@
 // error: the window cut into B blocks, the slope fitted in each, error =
 // std(block slopes) / sqrt(B). The block error is the one to quote.
 // Results come in total, per orifice and per body kind.
+//
+// Steady state (PHYSICS.md section 5): the two halves of the window are fitted
+// apart, each with its own block error (B blocks per half), and the fit is
+// flagged as drifting when the half slopes differ by more than `drift_sigmas`
+// (default 2) times their combined error sqrt(e1^2 + e2^2). At 1 sigma a steady
+// discharge would be flagged about one time in three; at 2, one time in twenty.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -28,6 +34,16 @@ struct FlowFit {
     double block_error = 0;     ///< std of B block slopes / sqrt(B)
     double t_begin = 0, t_end = 0;
     std::size_t events = 0;  ///< discharges inside the window
+    // steady state: the slopes of the two halves of the window, each with its block error
+    double first_half_rate = 0, first_half_error = 0;
+    double second_half_rate = 0, second_half_error = 0;
+    double drift_sigmas = 2;  ///< the threshold the flag was set with
+    bool drift = false;       ///< |second - first| > drift_sigmas * sqrt(e1^2 + e2^2)
+    /// (second - first) / combined error: how many sigmas the halves differ by.
+    double drift_significance() const {
+        const double e = std::hypot(first_half_error, second_half_error);
+        return e > 0 ? (second_half_rate - first_half_rate) / e : 0.0;
+    }
 };
 
 struct FlowRateDef {
@@ -37,6 +53,7 @@ struct FlowRateDef {
     double skip_fraction = 0.2;  ///< ... or this fraction of the run, whichever is longer
     int blocks = 5;              ///< B
     int samples = 400;           ///< points of M(t) in the window
+    double drift_sigmas = 2;     ///< halves differing by more than this many combined errors: a drift
 };
 
 namespace detail {
@@ -69,15 +86,11 @@ inline Line fit_line(const std::vector<double>& t, const std::vector<double>& m,
 }
 }  // namespace detail
 
-/// Fits Q to events (time, mass) over [t_begin, t_end] (both given).
-inline FlowFit fit_flow_rate(std::vector<std::pair<double, double>> events, double t_begin, double t_end,
-                             int blocks = 5, int samples = 400) {
-    require_finite("flow-rate window t_begin", t_begin);
-    require_finite("flow-rate window t_end", t_end);
-    require(t_end > t_begin, "flow-rate window [", t_begin, ", ", t_end, "] is empty");
-    require(blocks >= 2, "flow-rate blocks must be >= 2, got ", blocks);
-    require(samples >= 4 * blocks, "flow-rate samples (", samples, ") must be >= 4 x blocks (", 4 * blocks, ")");
-    std::sort(events.begin(), events.end());
+namespace detail {
+/// One window: the slope over [t_begin, t_end] of the cumulative mass of the
+/// sorted events, its standard error and its block error.
+inline FlowFit fit_window(const std::vector<std::pair<double, double>>& events, double t_begin, double t_end,
+                          int blocks, int samples) {
     FlowFit f;
     f.t_begin = t_begin;
     f.t_end = t_end;
@@ -113,6 +126,37 @@ inline FlowFit fit_flow_rate(std::vector<std::pair<double, double>> events, doub
     f.block_error = std::sqrt(var / static_cast<double>(slopes.size()));
     return f;
 }
+}  // namespace detail
+
+/// Fits Q to events (time, mass) over [t_begin, t_end] (both given), and each
+/// half of that window apart for the drift flag.
+inline FlowFit fit_flow_rate(std::vector<std::pair<double, double>> events, double t_begin, double t_end,
+                             int blocks = 5, int samples = 400, double drift_sigmas = 2) {
+    require_finite("flow-rate window t_begin", t_begin);
+    require_finite("flow-rate window t_end", t_end);
+    require(t_end > t_begin, "flow-rate window [", t_begin, ", ", t_end, "] is empty");
+    require(blocks >= 2, "flow-rate blocks must be >= 2, got ", blocks);
+    require(samples >= 8 * blocks, "flow-rate samples (", samples, ") must be >= 8 x blocks (", 8 * blocks,
+            "): each half of the window is fitted in blocks too");
+    require(std::isfinite(drift_sigmas) && drift_sigmas > 0, "flow-rate drift_sigmas must be > 0, got ",
+            drift_sigmas);
+    for (const auto& [t, m] : events) {
+        require_finite("discharge event time", t);
+        require_finite("discharge event mass", m);
+    }
+    std::sort(events.begin(), events.end());
+    FlowFit f = detail::fit_window(events, t_begin, t_end, blocks, samples);
+    const double t_mid = 0.5 * (t_begin + t_end);
+    const FlowFit a = detail::fit_window(events, t_begin, t_mid, blocks, samples / 2);
+    const FlowFit b = detail::fit_window(events, t_mid, t_end, blocks, samples / 2);
+    f.first_half_rate = a.rate;
+    f.first_half_error = a.block_error;
+    f.second_half_rate = b.rate;
+    f.second_half_error = b.block_error;
+    f.drift_sigmas = drift_sigmas;
+    f.drift = std::fabs(b.rate - a.rate) > drift_sigmas * std::hypot(a.block_error, b.block_error);
+    return f;
+}
 
 /// Observer: records every discharge; fits Q on demand.
 class FlowRate {
@@ -121,6 +165,10 @@ public:
         require(def.blocks >= 2, "FlowRate blocks must be >= 2, got ", def.blocks);
         require_non_negative("FlowRate min_skip", def.min_skip);
         require_in_range("FlowRate skip_fraction", def.skip_fraction, 0.0, 0.9);
+        require(def.samples >= 8 * def.blocks, "FlowRate samples (", def.samples, ") must be >= 8 x blocks (",
+                8 * def.blocks, ")");
+        require(std::isfinite(def.drift_sigmas) && def.drift_sigmas > 0, "FlowRate drift_sigmas must be > 0, got ",
+                def.drift_sigmas);
     }
 
     void on_discharge(const DischargeEvent& e) { events_.push_back(e); }
@@ -141,7 +189,7 @@ public:
         std::vector<std::pair<double, double>> ev;
         for (const DischargeEvent& e : events_)
             if (keep(e)) ev.emplace_back(e.time, e.mass);
-        return fit_flow_rate(std::move(ev), t0, t1, def_.blocks, def_.samples);
+        return fit_flow_rate(std::move(ev), t0, t1, def_.blocks, def_.samples, def_.drift_sigmas);
     }
     FlowFit total(double t_now) const {
         return fit(t_now, [](const DischargeEvent&) { return true; });
