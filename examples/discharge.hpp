@@ -8,6 +8,8 @@
 #include <map>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
@@ -66,11 +68,90 @@ struct Scene {
     double duration = 0;  ///< discharge time [sqrt(d/g)]
     double settle_threshold = 1e-4;
     double fill_dt = 2e-4;  ///< time step of the fall (then the production step relaxes the bed)
+    gf::fill::Method fill = gf::fill::Method::random;
+    double fill_phi = gf::fill::default_area_fraction;  ///< loose area fraction of the random fill
+    double fit_from = -1;  ///< start of the flow-rate fit window; < 0: FlowRate's transient rule
     std::uint64_t seed = 1;
     std::string cache;   ///< directory of settled beds ("" = none)
-    std::string tag;     ///< names the cached bed
     std::string events;  ///< CSV file of the discharge events ("" = none)
 };
+
+/// Height of the loose fill across the silo: the region of the random fill at
+/// `fill_phi`, or the lattice's exact height.
+inline double loose_fill_height(const Scene& sc) {
+    const gf::shape::Mixture m;  // both kinds: the disc and dumbbell of the study
+    return sc.fill == gf::fill::Method::random
+               ? gf::fill::region_height(m, 2 * sc.half_width, sc.n, sc.xdb, sc.fill_phi)
+               : gf::fill::lattice_height(m, 2 * sc.half_width, sc.n, sc.xdb);
+}
+
+/// 64-bit FNV-1a of a string (names a cached bed by its inputs).
+inline std::uint64_t fnv1a(const std::string& text) {
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
+    return h;
+}
+
+/// Every input a settled bed depends on: the shape's bodies (every kind's
+/// circles, mass and inertia), the law and its parameters, the closed silo
+/// (its name, container and wall segments, which do not depend on the orifice
+/// widths: one bed serves a sweep over W or L), the fill, the settling rule
+/// and the run parameters. Two beds with equal inputs are the same bits.
+template <class Shape, class Law, class Boundary>
+nlohmann::json bed_inputs(const Scene& sc, const Shape& shape, const Law& law, const Boundary& closed,
+                          const gf::SimulationDef& def, const gf::fill::FillDef& fill) {
+    using nlohmann::json;
+    json kinds = json::array();
+    for (int k = 0; k < 2; ++k) {
+        const auto kind = static_cast<gf::BodyKind>(k);
+        if (!shape.accepts(kind)) continue;
+        const gf::BodyGeometry g = shape.geometry(kind);
+        json circles = json::array();
+        for (int c = 0; c < g.n_circles; ++c) {
+            const auto cc = static_cast<std::size_t>(c);
+            circles.push_back({g.offset_x[cc], g.offset_y[cc], g.radius[cc]});
+        }
+        kinds.push_back({{"kind", gf::to_string(kind)}, {"circles", circles}, {"mass", g.mass}, {"inertia", g.inertia}});
+    }
+    const auto& p = law.params;
+    json walls = json::array();
+    for (const auto& w : closed.segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1, w.wall_id});
+    const auto box = closed.container();
+    return {{"bed_format", 1},
+            {"shape", {{"name", Shape::name}, {"kinds", kinds}}},
+            {"law",
+             {{"name", Law::name},
+              {"k_n", p.k_n},
+              {"k_t", p.k_t},
+              {"gamma_n", p.gamma_n},
+              {"gamma_t", p.gamma_t},
+              {"mu", p.mu},
+              {"limit_damping", p.limit_damping}}},
+            {"silo", {{"name", Boundary::name}, {"container", {box.x_min, box.x_max, box.y_min, box.y_max}}, {"walls", walls}}},
+            {"fill",
+             {{"method", gf::fill::to_string(fill.method)},
+              {"region", {fill.region.x_min, fill.region.x_max, fill.region.y_min, fill.region.y_max}},
+              {"N", fill.count},
+              {"X_db", fill.dumbbell_fraction},
+              {"seed", fill.seed},
+              {"gap", fill.method == gf::fill::Method::lattice ? fill.gap : 0.0},
+              {"clearance", fill.method == gf::fill::Method::random ? fill.clearance : 0.0}}},
+            {"settle", {{"threshold", sc.settle_threshold}, {"fill_dt", sc.fill_dt}}},
+            {"run", {{"dt", def.dt}, {"gravity", def.gravity}, {"skin", def.skin}, {"sort_bodies", def.sort_bodies}}}};
+}
+
+/// The cached bed for these inputs: `<dir>/<silo>_N<N>_xdb<X>_<fill>_seed<s>_<hash>.ckpt`,
+/// with the inputs beside it in a .json of the same name.
+inline std::string bed_path(const std::string& dir, const nlohmann::json& inputs) {
+    char hash[17];
+    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(fnv1a(inputs.dump())));
+    const auto& f = inputs.at("fill");
+    return (std::filesystem::path(dir) /
+            gf::detail::cat(inputs.at("silo").at("name").get<std::string>(), "_N", f.at("N").get<std::size_t>(),
+                            "_xdb", f.at("X_db").get<double>(), '_', f.at("method").get<std::string>(), "_seed",
+                            f.at("seed").get<std::uint64_t>(), '_', hash, ".ckpt"))
+        .string();
+}
 
 /// Every discharge event as a CSV row (Python: pandas.read_csv; ParaView opens it too).
 inline void write_events(const std::string& path, const std::vector<gf::DischargeEvent>& events) {
@@ -97,6 +178,13 @@ inline Scene scene_from(const Args& a) {
     gf::require_positive("--fill_dt", sc.fill_dt);
     sc.seed = a.count("seed");
     sc.cache = a.str("cache") == "none" ? "" : a.str("cache");
+    sc.fill = gf::fill::method_from_string(a.str("fill"));
+    sc.fill_phi = a.num("fill_phi");
+    sc.fit_from = a.num("fit_from");
+    gf::require(sc.fit_from < sc.duration, "--fit_from (", sc.fit_from, ") must be before the end of the run (--time ",
+                sc.duration, ")");
+    gf::require(sc.fill_phi > 0 && sc.fill_phi <= gf::fill::max_area_fraction, "--fill_phi must be in (0, ",
+                gf::fill::max_area_fraction, "] (random placement jams beyond), got ", sc.fill_phi);
     gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
     gf::require(sc.duration >= 5, "--time must be at least 5 (the fit skips the first 2 and needs blocks), got ",
                 sc.duration);
@@ -104,7 +192,7 @@ inline Scene scene_from(const Args& a) {
 }
 
 template <class Shape, class Boundary>
-int run(const Scene& sc, Boundary boundary, double wall_height) {
+int run(const Scene& sc, Boundary boundary) {
     using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, Boundary, gf::observe::FlowRate>;
     Shape shape;
     gf::SimulationDef def;
@@ -113,21 +201,41 @@ int run(const Scene& sc, Boundary boundary, double wall_height) {
     fill.count = sc.n;
     fill.dumbbell_fraction = sc.xdb;
     fill.seed = sc.seed;
-    const double h = gf::fill::fill_height(shape, 2 * sc.half_width, sc.n, sc.xdb);
+    fill.method = sc.fill;
+    const double h = loose_fill_height(sc);
+    const double wall_height = boundary.container().y_max;
     gf::require(h < wall_height, "the loose fill (height ", h, ") does not fit below the wall top (", wall_height, ")");
     fill.region = {-sc.half_width, sc.half_width, 0, h};
+    const gf::contact::HertzHistory law{};
+    const nlohmann::json inputs = bed_inputs(sc, shape, law, boundary, def, fill);
+    const std::string bed = sc.cache.empty() ? std::string() : bed_path(sc.cache, inputs);
+    const std::string bed_json = bed.empty() ? std::string() : bed.substr(0, bed.size() - 5) + ".json";
+    bool cached = !bed.empty() && std::filesystem::exists(bed);
+    if (cached) {
+        // the name is a hash of the inputs: check them in full beside it
+        std::ifstream js(bed_json);
+        nlohmann::json saved;
+        if (js) saved = nlohmann::json::parse(js, nullptr, false);
+        if (saved != inputs) {
+            std::printf("the cached bed %s has no matching inputs file %s: filling anew\n", bed.c_str(),
+                        bed_json.c_str());
+            cached = false;
+        }
+    }
+    // placed even when the bed is loaded: the checkpoint replaces it (placing takes milliseconds)
     const auto bodies = gf::fill::place(shape, fill);
-    Sim sim(def, shape, {}, boundary, bodies, gf::observe::FlowRate{});
+    gf::observe::FlowRateDef frd;
+    frd.t_begin = sc.fit_from;
+    Sim sim(def, shape, law, boundary, bodies, gf::observe::FlowRate{frd});
 
-    const std::string bed =
-        sc.cache.empty() ? std::string() : (std::filesystem::path(sc.cache) / (sc.tag + ".ckpt")).string();
     const auto t0 = std::chrono::steady_clock::now();
     auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-    if (!bed.empty() && std::filesystem::exists(bed)) {
+    if (cached) {
         sim.load(bed);
         std::printf("loaded the settled bed %s\n", bed.c_str());
     } else {
-        std::printf("filling: %zu bodies (X_db = %.2f) from a loose fill %.1f high ...\n", sc.n, sc.xdb, h);
+        std::printf("filling: %zu bodies (X_db = %.2f), %s placement in a region %.1f high ...\n", sc.n, sc.xdb,
+                    std::string(gf::fill::to_string(sc.fill)).c_str(), h);
         std::fflush(stdout);
         // the fall at the coarser fill step to 10x the threshold, then the bed
         // relaxed at the production step to the threshold (PHYSICS.md section 4)
@@ -144,17 +252,27 @@ int run(const Scene& sc, Boundary boundary, double wall_height) {
         if (!bed.empty()) {
             std::filesystem::create_directories(sc.cache);
             sim.save(bed);
-            std::printf("saved the settled bed to %s\n", bed.c_str());
+            std::ofstream js(bed_json);
+            js << inputs.dump(1) << '\n';
+            gf::require(static_cast<bool>(js), "writing the bed's inputs file '", bed_json, "' failed");
+            std::printf("saved the settled bed to %s (its inputs in %s)\n", bed.c_str(), bed_json.c_str());
         }
     }
     const auto stats = gf::fill::bed_stats(sim);
-    std::printf("bed: height %.1f, bulk area fraction %.3f\n", stats.height, stats.area_fraction);
+    std::printf("bed: height %.1f; in the bulk (%.0f < y < %.0f): area fraction %.3f, coordination %.2f, "
+                "psi6 %.3f local / %.3f global, %zu rattlers of %zu\n",
+                stats.height, stats.band_bottom, stats.band_top, stats.area_fraction, stats.coordination,
+                stats.psi6_local, stats.psi6_global, stats.rattlers, stats.bodies_in_band);
 
     sim.open_orifices();
     const auto t1 = std::chrono::steady_clock::now();
+    // exactly duration / dt steps, reported every unit of time
+    const auto total = static_cast<std::int64_t>(std::llround(sc.duration / def.dt));
     const auto per_unit = static_cast<std::int64_t>(std::llround(1.0 / def.dt));
-    for (int unit = 1; unit <= static_cast<int>(sc.duration); ++unit) {
-        sim.run(per_unit);
+    for (std::int64_t done = 0; done < total;) {
+        const std::int64_t n = std::min(per_unit, total - done);
+        sim.run(n);
+        done += n;
         std::printf("t = %5.1f  discharged %6zu bodies\n", sim.time(), sim.discharges().size());
         std::fflush(stdout);
     }
@@ -164,6 +282,9 @@ int run(const Scene& sc, Boundary boundary, double wall_height) {
     std::printf("\nmass flow rate Q = %.3f +- %.3f (block error, %d blocks; least-squares error %.3f)\n", q.rate,
                 q.block_error, 5, q.standard_error);
     std::printf("  fit window t = %.1f .. %.1f, %zu bodies discharged in it\n", q.t_begin, q.t_end, q.events);
+    std::printf("  steady state: first half Q = %.3f +- %.3f, second half %.3f +- %.3f: %.1f sigma apart, %s\n",
+                q.first_half_rate, q.first_half_error, q.second_half_rate, q.second_half_error,
+                q.drift_significance(), q.drift ? "DRIFT (Q is not steady over the window)" : "no drift");
     for (int k = 0; k < sim.boundary().orifice_count() && sim.boundary().orifice_count() > 1; ++k) {
         const auto qo = fr.orifice(sim.time(), k);
         std::printf("  orifice %d: Q = %.3f +- %.3f\n", k, qo.rate, qo.block_error);
@@ -177,7 +298,7 @@ int run(const Scene& sc, Boundary boundary, double wall_height) {
         std::printf("wrote %zu discharge events to %s\n", sim.discharges().size(), sc.events.c_str());
     }
     std::printf("discharge: %.1f s wall per unit of simulated time, %.3g body-steps/s\n", wall / sc.duration,
-                static_cast<double>(sc.n) * sc.duration * static_cast<double>(per_unit) / wall);
+                static_cast<double>(sc.n) * static_cast<double>(total) / wall);
     return 0;
 }
 

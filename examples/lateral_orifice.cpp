@@ -4,7 +4,8 @@
 // discharges with reinsertion on top and prints the mass flow rate.
 //
 //   lateral_orifice [--N 15000] [--W 25] [--xdb 0.5] [--time 20] [--seed 1]
-//                   [--settle 1e-4] [--fill_dt 2e-4] [--events FILE.csv] [--cache runs/beds]
+//                   [--settle 1e-4] [--fill_dt 2e-4] [--fill random|lattice] [--fill_phi 0.34]
+//                   [--fit_from -1] [--events FILE.csv] [--cache runs/beds]
 #include "discharge.hpp"
 
 int main(int argc, char** argv) try {
@@ -19,6 +20,9 @@ int main(int argc, char** argv) try {
                            {"bottom", "3.5"},
                            {"settle", "1e-4"},
                            {"fill_dt", "2e-4"},
+                           {"fill", "random"},
+                           {"fill_phi", "0.34"},
+                           {"fit_from", "-1"},
                            {"events", "none"},
                            {"cache", "runs/beds"}},
                           "lateral_orifice: discharge through an orifice in the right wall of a silo");
@@ -27,15 +31,14 @@ int main(int argc, char** argv) try {
     d.half_width = sc.half_width;
     d.width = a.num("W");
     d.bottom = a.num("bottom");
-    const double h = gf::fill::fill_height(gf::shape::Mixture{}, 2 * sc.half_width, sc.n, sc.xdb);
-    d.wall_height = std::max(h, d.bottom + d.width) + 10;
-    sc.tag = gf::detail::cat("lateral_N", sc.n, "_hw", sc.half_width, "_xdb", sc.xdb, "_seed", sc.seed, "_h",
-                             std::llround(d.wall_height));
+    // the walls 10 above the loose fill, whatever W: the closed silo, and so the
+    // settled bed, is the same for every W of a sweep
+    d.wall_height = example::loose_fill_height(sc) + 10;
     std::printf("lateral orifice silo: N = %zu, X_db = %.2f, W = %.1f, walls x = +-%.0f, %.0f time units\n", sc.n,
                 sc.xdb, d.width, sc.half_width, sc.duration);
     if (sc.xdb == 0)  // discs only: the zero-overhead disc path
-        return example::run<gf::shape::Disc>(sc, gf::boundary::LateralOrifice(d), d.wall_height);
-    return example::run<gf::shape::Mixture>(sc, gf::boundary::LateralOrifice(d), d.wall_height);
+        return example::run<gf::shape::Disc>(sc, gf::boundary::LateralOrifice(d));
+    return example::run<gf::shape::Mixture>(sc, gf::boundary::LateralOrifice(d));
 } catch (const std::exception& e) {
     std::fprintf(stderr, "lateral_orifice: %s\n", e.what());
     return 1;

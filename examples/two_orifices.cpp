@@ -3,7 +3,8 @@
 // L apart ([-L/2 - W, -L/2] and [L/2, L/2 + W]; L = 0 is one orifice of 2W).
 //
 //   two_orifices [--N 33750] [--W 20] [--L 10] [--xdb 0.5] [--time 20] [--seed 1]
-//                [--settle 1e-4] [--fill_dt 2e-4] [--events FILE.csv] [--cache runs/beds]
+//                [--settle 1e-4] [--fill_dt 2e-4] [--fill random|lattice] [--fill_phi 0.34]
+//                [--fit_from -1] [--events FILE.csv] [--cache runs/beds]
 #include "discharge.hpp"
 
 int main(int argc, char** argv) try {
@@ -18,19 +19,20 @@ int main(int argc, char** argv) try {
                            {"half_width", "75"},
                            {"settle", "1e-4"},
                            {"fill_dt", "2e-4"},
+                           {"fill", "random"},
+                           {"fill_phi", "0.34"},
+                           {"fit_from", "-1"},
                            {"events", "none"},
                            {"cache", "runs/beds"}},
                           "two_orifices: discharge through two orifices in the base of a silo");
     example::Scene sc = example::scene_from(a);
-    const double h = gf::fill::fill_height(gf::shape::Mixture{}, 2 * sc.half_width, sc.n, sc.xdb);
-    const double wall = h + 10;
+    // the walls 10 above the loose fill, whatever W and L: one settled bed serves a sweep
+    const double wall = example::loose_fill_height(sc) + 10;
     const auto d = gf::boundary::BaseOrifices::two_orifices(a.num("W"), a.num("L"), sc.half_width, wall);
-    sc.tag = gf::detail::cat("base_N", sc.n, "_hw", sc.half_width, "_xdb", sc.xdb, "_seed", sc.seed, "_h",
-                             std::llround(wall));
     std::printf("two-orifice silo: N = %zu, X_db = %.2f, W = %.1f, L = %.1f, walls x = +-%.0f, %.0f time units\n", sc.n,
                 sc.xdb, a.num("W"), a.num("L"), sc.half_width, sc.duration);
-    if (sc.xdb == 0) return example::run<gf::shape::Disc>(sc, gf::boundary::BaseOrifices(d), wall);
-    return example::run<gf::shape::Mixture>(sc, gf::boundary::BaseOrifices(d), wall);
+    if (sc.xdb == 0) return example::run<gf::shape::Disc>(sc, gf::boundary::BaseOrifices(d));
+    return example::run<gf::shape::Mixture>(sc, gf::boundary::BaseOrifices(d));
 } catch (const std::exception& e) {
     std::fprintf(stderr, "two_orifices: %s\n", e.what());
     return 1;
