@@ -23,7 +23,10 @@
 #include <numbers>
 #include <span>
 #include <string>
+#include <string_view>
 #include <tuple>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "boundary/boundary.hpp"
@@ -38,6 +41,19 @@
 
 namespace grainflow {
 
+namespace detail {
+/// FNV-1a 64-bit hash (the checkpoint checksum: any changed byte changes it
+/// but with probability 2^-64).
+inline std::uint64_t fnv1a64(std::string_view bytes) {
+    std::uint64_t h = 14695981039346656037ull;
+    for (const char c : bytes) {
+        h ^= static_cast<unsigned char>(c);
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+}  // namespace detail
+
 /// Run parameters shared by every scene. Defaults: the study's (Table 1).
 struct SimulationDef {
     double dt = 1e-4;        ///< time step [sqrt(d/g)]
@@ -51,6 +67,13 @@ struct SimulationDef {
     /// fewer than a quarter of it is an error.
     double min_steps_per_contact = 20;
     bool sort_bodies = true;  ///< spatially sort the bodies at each rebuild (cache locality)
+    /// Largest overlap of two circles of different bodies in the initial state,
+    /// as a fraction of the smaller radius; more is an error naming the two
+    /// bodies, and coincident centres always are. 0.1: a settled bed of the
+    /// study's size overlaps by at most about 0.01 of a radius (Hertz, K_n =
+    /// 2e6, 280 d deep), an impact at 10 sqrt(g d) by 0.03 to 0.05; 0.1 is
+    /// also the wall tolerance of the container check. In [0, 1].
+    double max_initial_overlap = 0.1;
 };
 
 /// Reinsertion on top (the study's periodic boundary in y).
@@ -74,6 +97,9 @@ class Simulation {
 public:
     static constexpr int history_size = Law::history_size;
     static constexpr bool one_circle = Shape::one_circle_per_body;
+    /// Most bodies a scene holds: 2^30, so that the circles (at most two a body)
+    /// have int32 indices and keys below 2^31 (a pair key packs two in 64 bits).
+    static constexpr std::size_t max_bodies = std::size_t{1} << 30;
     using shape_type = Shape;
     using law_type = Law;
     using boundary_type = Boundary;
@@ -85,13 +111,17 @@ public:
           law_(std::move(law)),
           boundary_(std::move(boundary)),
           observers_(std::move(observers)...),
+          initial_observers_(observers_),
           rng_(def.seed) {
         validate_def();
         law_.validate();
+        validate_observers();
         add_bodies(bodies);
         boundary_.validate(2 * max_circle_radius_);
+        validate_segments();
         check_time_step();
         rebuild();
+        check_initial_overlaps();
         // the forces of the initial state; the histories (all zero) are not
         // advanced: history dt = 0, as LAMMPS skips the shear update at setup
         compute_forces(0.0);
@@ -311,21 +341,51 @@ public:
     // including the contact lists with their histories and the reference
     // positions of the skin check, so that save, load and continue gives the
     // same bits as running straight through (PITFALLS.md, LAMMPS #3022, #2424).
+    //
+    // File (format 4): "GRAINFL4", the payload's size in bytes (uint64), its
+    // FNV-1a 64 checksum (uint64), the payload. The payload starts with the
+    // scene: shape, law and boundary names, history size, the orifices' state,
+    // and the named scene parameters (dt, gravity, skin, the shape's geometry
+    // per kind, the law's parameters, the container and the wall segments at
+    // the time of saving), then the state. Formats 2 and 3 are not read.
 
     void save(const std::string& path) const {
+        const std::string payload = write_payload();
         std::ofstream os(path, std::ios::binary);
         require(static_cast<bool>(os), "cannot open checkpoint file '", path, "' for writing");
-        write_checkpoint(os);
+        os.write(magic_, sizeof magic_);
+        put(os, static_cast<std::uint64_t>(payload.size()));
+        put(os, detail::fnv1a64(payload));
+        os.write(payload.data(), static_cast<std::streamsize>(payload.size()));
         require(static_cast<bool>(os), "writing checkpoint file '", path, "' failed");
     }
 
-    /// Loads a checkpoint written by save() from the same kind of simulation
-    /// (shape, law, boundary), replacing the whole state. The boundary's
-    /// geometry and the run parameters are this object's; the checkpoint's must match.
+    /// Loads a checkpoint written by save() of the same scene, replacing the
+    /// whole state. The file's checksum, scene (shape, law and boundary names
+    /// and parameters, dt, gravity, skin) and every size and index are checked
+    /// before anything changes: a failed load throws grainflow::error and leaves
+    /// this simulation exactly as it was. A checkpoint saved with the orifices
+    /// closed is checked against the closed walls (so one settled bed serves
+    /// several orifice widths); one saved open, against the open walls.
+    /// The observers are reset to their state at construction and given the
+    /// checkpoint's discharge events, so nothing is counted twice.
     void load(const std::string& path) {
-        std::ifstream is(path, std::ios::binary);
+        static_assert(std::is_copy_constructible_v<Simulation> && (std::is_copy_assignable_v<Observers> && ...),
+                      "load() reads into a copy and resets the observers: the policies and observers must be copyable");
+        std::ifstream is(path, std::ios::binary | std::ios::ate);
         require(static_cast<bool>(is), "cannot open checkpoint file '", path, "'");
-        read_checkpoint(is, path);
+        const std::streamoff size = is.tellg();
+        require(size >= 0, "cannot read checkpoint file '", path, "'");
+        std::string file(static_cast<std::size_t>(size), '\0');
+        is.seekg(0);
+        is.read(file.data(), static_cast<std::streamsize>(file.size()));
+        require(static_cast<bool>(is), "reading checkpoint file '", path, "' failed");
+        const std::string_view payload = check_file(file, path);
+        Simulation next(*this);
+        Reader r{payload.data(), payload.size(), path};
+        next.read_payload(r);
+        require(r.left == 0, "checkpoint '", path, "' is corrupt: ", r.left, " bytes after the state");
+        *this = std::move(next);
     }
 
 private:
@@ -337,11 +397,85 @@ private:
         require_positive("skin", def_.skin);
         require_non_negative("impact_speed", def_.impact_speed);
         require_positive("min_steps_per_contact", def_.min_steps_per_contact);
+        require_in_range("max_initial_overlap", def_.max_initial_overlap, 0.0, 1.0);
+    }
+
+    /// Every observer that samples says how often, with a positive step count
+    /// (sample_observers takes the step count modulo it).
+    void validate_observers() const {
+        std::size_t index = 0;
+        std::apply([&](const auto&... obs) { (check_sample_every(obs, index++), ...); }, observers_);
+    }
+    template <class O>
+    static void check_sample_every(const O& o, std::size_t index) {
+        if constexpr (observe::HasSampleHook<O, Simulation>) {
+            const auto every = static_cast<std::int64_t>(o.sample_every());
+            require(every > 0, "observer ", index, ": sample_every() must be > 0, got ", every);
+        }
+    }
+
+    /// Every wall segment, before and after the orifices open: finite ends,
+    /// non-zero length, a wall id that fits the wall contact key.
+    void validate_segments() const {
+        auto check = [](const std::vector<geometry::Segment>& segs, std::string_view state) {
+            for (std::size_t s = 0; s < segs.size(); ++s) segs[s].validate(static_cast<int>(s), state);
+        };
+        check(boundary_.segments(), boundary_.is_open() ? "(orifices open)" : "");
+        if constexpr (std::is_copy_constructible_v<Boundary>) {
+            if (!boundary_.is_open()) {
+                Boundary opened = boundary_;
+                opened.open();
+                check(opened.segments(), "(orifices open)");
+            }
+        }
+    }
+
+    /// O(N) over the pair list just built (it holds every pair closer than
+    /// R_a + R_b + skin): no two circles of different bodies overlap by more
+    /// than max_initial_overlap of the smaller radius, none are coincident
+    /// (which would divide by zero in the first force evaluation).
+    void check_initial_overlaps() const {
+        const CircleView c = circles();
+        const double tol = def_.max_initial_overlap;
+        std::size_t bad = 0, first = 0;
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
+            const double dx = c.x[i] - c.x[j], dy = c.y[i] - c.y[j], rs = c.radius[i] + c.radius[j];
+            const double d2 = dx * dx + dy * dy;
+            if (d2 >= rs * rs) continue;
+            const double overlap = rs - std::sqrt(d2);
+            if (d2 == 0 || overlap > tol * std::min(c.radius[i], c.radius[j])) {
+                if (bad == 0) first = k;
+                ++bad;
+            }
+        }
+        if (bad == 0) return;
+        const auto i = static_cast<std::size_t>(pairs_.a[first]), j = static_cast<std::size_t>(pairs_.b[first]);
+        auto body_of = [&](std::size_t ci) {
+            return bodies_.id[one_circle ? ci : static_cast<std::size_t>(circles_.body[ci])];
+        };
+        auto circle = [&](std::size_t ci) {
+            return detail::cat("circle ", ckey_[ci] - 2 * body_of(ci), " of body ", body_of(ci), " (radius ",
+                               c.radius[ci], ", centre (", c.x[ci], ", ", c.y[ci], "))");
+        };
+        const double dx = c.x[i] - c.x[j], dy = c.y[i] - c.y[j];
+        const double overlap = c.radius[i] + c.radius[j] - std::sqrt(dx * dx + dy * dy);
+        const std::string more = bad > 1 ? detail::cat("; ", bad, " pairs of circles in all") : std::string();
+        if (dx == 0 && dy == 0)
+            throw error(detail::cat("initial bodies ", body_of(i), " and ", body_of(j),
+                                    " have coincident circle centres: ", circle(i), " and ", circle(j), more));
+        throw error(detail::cat("initial bodies ", body_of(i), " and ", body_of(j), " overlap by ", overlap, " d, ",
+                                overlap / std::min(c.radius[i], c.radius[j]),
+                                " of the smaller radius (max_initial_overlap = ", tol, "): ", circle(i), " and ",
+                                circle(j), more));
     }
 
     void add_bodies(std::span<const BodyInit> init) {
         require(!init.empty(), "a simulation needs at least one body");
         const std::size_t n = init.size();
+        // circle indices are int32 and circle keys (2 id + k) fill 32 bits of a pair key
+        require(n <= max_bodies, "a simulation holds at most ", max_bodies,
+                " bodies (32-bit circle indices and pair keys), got ", n);
         const boundary::Rect box = boundary_.container();
         for (std::size_t b = 0; b < n; ++b) {
             const BodyInit& s = init[b];
@@ -564,8 +698,9 @@ private:
         return detail::any_moved_beyond(c.n, lim, c.x, c.y, ref_x_.data(), ref_y_.data());  // NaN: true
     }
 
-    /// The time at the end of the step in progress (the guard runs inside step()).
-    double guard_time() const { return static_cast<double>(step_ + 1) * def_.dt; }
+    /// The time at the end of the step in progress (the guard runs inside
+    /// step()), by the clock of step(): since the last change of dt or the opening.
+    double guard_time() const { return time_origin_ + static_cast<double>(step_ + 1 - step_origin_) * def_.dt; }
 
     /// Guard, run at every rebuild: positions finite and inside the walls.
     void check_state() const {
@@ -612,6 +747,13 @@ private:
         layout_circles();
     }
 
+    /// Stable key of a circle-wall contact: circle key * max_wall_ids + wall id
+    /// (wall ids in [0, max_wall_ids), checked with the segments).
+    static std::uint64_t wall_key(std::int64_t circle, int wall_id) {
+        return static_cast<std::uint64_t>(circle) * static_cast<std::uint64_t>(geometry::max_wall_ids) +
+               static_cast<std::uint64_t>(wall_id);
+    }
+
     void rebuild() {
         check_state();
         // histories that hold something, by key, before indices change
@@ -648,11 +790,11 @@ private:
                 if (geometry::distance2(segs[s], c.x[i], c.y[i]) < cut * cut)
                     walls_.push(
                         static_cast<index_t>(i), static_cast<index_t>(s),
-                        static_cast<std::uint64_t>(ckey_[i]) * 8u + static_cast<std::uint64_t>(segs[s].wall_id));
+                        wall_key(ckey_[i], segs[s].wall_id));
         }
         auto wall_erased = [&](std::uint64_t key) {
-            return !erased_ids_.empty() &&
-                   std::binary_search(erased_ids_.begin(), erased_ids_.end(), static_cast<std::int64_t>(key / 8) / 2);
+            return !erased_ids_.empty() && std::binary_search(erased_ids_.begin(), erased_ids_.end(),
+                                                              static_cast<std::int64_t>(key / geometry::max_wall_ids) / 2);
         };
         walls_.carry_over_from(old_wall_keys, old_wall_hist, wall_erased);
         erased_ids_.clear();
@@ -859,81 +1001,177 @@ private:
 
     // ---- checkpoint I/O -------------------------------------------------------------
 
-    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '3'};
-    /// Format 2 (before set_time_step) is still read: it has no clock origin.
-    static constexpr char magic_v2_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '2'};
+    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '4'};
+    static constexpr std::size_t header_size_ = 8 + 8 + 8;  // magic, payload size, checksum
+
+    /// The payload of a checkpoint file, after checking its header, size and checksum.
+    static std::string_view check_file(const std::string& file, const std::string& path) {
+        const bool grainflow_file = file.size() >= 8 && file.compare(0, 7, "GRAINFL") == 0;
+        require(grainflow_file, "'", path, "' is not a grainflow checkpoint");
+        require(file.compare(0, 8, magic_, 8) == 0, "checkpoint '", path, "' is of format ", file[7],
+                ", which this version (format ", magic_[7],
+                ", with a checksum and the scene's parameters) does not read: delete it (a cached settled bed "
+                "is then made again)");
+        require(file.size() >= header_size_, "checkpoint '", path, "' is truncated: ", file.size(),
+                " bytes, shorter than its header");
+        std::uint64_t n = 0, sum = 0;
+        std::memcpy(&n, file.data() + 8, sizeof n);
+        std::memcpy(&sum, file.data() + 16, sizeof sum);
+        const std::uint64_t have = file.size() - header_size_;
+        require(n <= have, "checkpoint '", path, "' is truncated: its header announces ", n,
+                " bytes of content, the file holds ", have);
+        require(n == have, "checkpoint '", path, "' is corrupt: its header announces ", n,
+                " bytes of content, the file holds ", have);
+        const std::string_view payload(file.data() + header_size_, n);
+        const std::uint64_t actual = detail::fnv1a64(payload);
+        require(actual == sum, "checkpoint '", path, "' is corrupt: the checksum of its content is ", actual,
+                ", its header says ", sum);
+        return payload;
+    }
 
     template <class T>
     static void put(std::ostream& os, const T& v) {
         os.write(reinterpret_cast<const char*>(&v), sizeof(T));
     }
     template <class T>
-    static void put_vec(std::ostream& os, const std::vector<T>& v) {
+    static void put(std::string& os, const T& v) {
+        os.append(reinterpret_cast<const char*>(&v), sizeof(T));
+    }
+    template <class T>
+    static void put_vec(std::string& os, const std::vector<T>& v) {
         put(os, static_cast<std::uint64_t>(v.size()));
-        if (!v.empty())
-            os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+        if (!v.empty()) os.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
     }
-    static void put_str(std::ostream& os, std::string_view s) {
+    static void put_str(std::string& os, std::string_view s) {
         put(os, static_cast<std::uint64_t>(s.size()));
-        os.write(s.data(), static_cast<std::streamsize>(s.size()));
+        os.append(s.data(), s.size());
     }
-    template <class T>
-    static void get(std::istream& is, T& v, const std::string& path) {
-        is.read(reinterpret_cast<char*>(&v), sizeof(T));
-        require(static_cast<bool>(is), "checkpoint '", path, "' is truncated");
-    }
-    template <class T>
-    static void get_vec(std::istream& is, std::vector<T>& v, const std::string& path) {
-        std::uint64_t n = 0;
-        get(is, n, path);
-        require(n < (1ull << 34), "checkpoint '", path, "' is corrupt (array of ", n, " entries)");
-        v.resize(n);
-        if (n) is.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-        require(static_cast<bool>(is), "checkpoint '", path, "' is truncated");
-    }
-    static std::string get_str(std::istream& is, const std::string& path) {
-        std::uint64_t n = 0;
-        get(is, n, path);
-        require(n < 4096, "checkpoint '", path, "' is corrupt (name of ", n, " bytes)");
-        std::string s(n, '\0');
-        is.read(s.data(), static_cast<std::streamsize>(n));
-        require(static_cast<bool>(is), "checkpoint '", path, "' is truncated");
-        return s;
-    }
+
+    /// Reads the payload from memory; every size is bounded by the bytes left
+    /// before anything is allocated, so a corrupt size is an error, not bad_alloc.
+    struct Reader {
+        const char* p;
+        std::size_t left;
+        const std::string& path;
+
+        template <class T>
+        void get(T& v) {
+            require(left >= sizeof(T), "checkpoint '", path, "' is corrupt: it ends inside a value");
+            std::memcpy(&v, p, sizeof(T));
+            p += sizeof(T);
+            left -= sizeof(T);
+        }
+        template <class T>
+        void get_vec(std::vector<T>& v) {
+            std::uint64_t n = 0;
+            get(n);
+            require(n <= left / sizeof(T), "checkpoint '", path, "' is corrupt: an array of ", n, " entries of ",
+                    sizeof(T), " bytes, with ", left, " bytes left");
+            v.resize(static_cast<std::size_t>(n));
+            if (n) std::memcpy(v.data(), p, static_cast<std::size_t>(n) * sizeof(T));
+            p += n * sizeof(T);
+            left -= static_cast<std::size_t>(n) * sizeof(T);
+        }
+        std::string get_str() {
+            std::uint64_t n = 0;
+            get(n);
+            require(n <= left && n < 4096, "checkpoint '", path, "' is corrupt: a name of ", n, " bytes, with ", left,
+                    " bytes left");
+            std::string s(p, static_cast<std::size_t>(n));
+            p += n;
+            left -= static_cast<std::size_t>(n);
+            return s;
+        }
+    };
+
     template <int H>
-    static void put_list(std::ostream& os, const neighbor::ContactList<H>& l) {
+    static void put_list(std::string& os, const neighbor::ContactList<H>& l) {
         put_vec(os, l.a);
         put_vec(os, l.b);
         put_vec(os, l.key);
         for (const auto& col : l.history) put_vec(os, col);
     }
     template <int H>
-    static void get_list(std::istream& is, neighbor::ContactList<H>& l, const std::string& path) {
-        get_vec(is, l.a, path);
-        get_vec(is, l.b, path);
-        get_vec(is, l.key, path);
-        for (auto& col : l.history) get_vec(is, col, path);
+    static void get_list(Reader& r, neighbor::ContactList<H>& l) {
+        r.get_vec(l.a);
+        r.get_vec(l.b);
+        r.get_vec(l.key);
+        for (auto& col : l.history) r.get_vec(col);
         const std::size_t n = l.a.size();
-        require(l.b.size() == n && l.key.size() == n, "checkpoint '", path, "' has an inconsistent contact list");
-        for (const auto& col : l.history)
-            require(col.size() == n, "checkpoint '", path, "' has an inconsistent contact history");
+        require(l.b.size() == n && l.key.size() == n, "checkpoint '", r.path, "' has an inconsistent contact list");
+        for (const auto& col : l.history) {
+            require(col.size() == n, "checkpoint '", r.path, "' has an inconsistent contact history");
+            for (double h : col) require(std::isfinite(h), "checkpoint '", r.path, "' has a non-finite contact history");
+        }
         l.reset_scratch();
     }
 
-    void write_checkpoint(std::ostream& os) const {
-        os.write(magic_, sizeof magic_);
+    /// What a checkpoint must agree on with the simulation that loads it, by
+    /// name: the run parameters the state depends on, the shape's geometry of
+    /// every kind it accepts, the law's parameters (laws that list them with
+    /// parameters()), and the boundary's container and wall segments.
+    std::vector<std::pair<std::string, double>> scene_parameters(const Boundary& boundary) const {
+        std::vector<std::pair<std::string, double>> p;
+        p.emplace_back("dt", def_.dt);
+        p.emplace_back("gravity", def_.gravity);
+        p.emplace_back("skin", def_.skin);
+        for (int k = 0; k < 2; ++k) {
+            const auto kind = static_cast<BodyKind>(k);
+            if (!shape_.accepts(kind)) continue;
+            const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
+            const std::string n = detail::cat("shape::", Shape::name, ' ', to_string(kind), ' ');
+            p.emplace_back(n + "mass", g.mass);
+            p.emplace_back(n + "moment of inertia", g.inertia);
+            p.emplace_back(n + "bounding radius", g.bounding_radius);
+            p.emplace_back(n + "circles", g.n_circles);
+            for (std::size_t c = 0; c < static_cast<std::size_t>(g.n_circles); ++c) {
+                p.emplace_back(detail::cat(n, "circle ", c, " radius"), g.radius[c]);
+                p.emplace_back(detail::cat(n, "circle ", c, " offset x"), g.offset_x[c]);
+                p.emplace_back(detail::cat(n, "circle ", c, " offset y"), g.offset_y[c]);
+            }
+        }
+        if constexpr (requires(const Law l) { l.parameters(); }) {
+            for (const auto& [name, value] : law_.parameters())
+                p.emplace_back(detail::cat("contact::", Law::name, ' ', name), static_cast<double>(value));
+        }
+        const boundary::Rect box = boundary.container();
+        const std::string b = detail::cat("boundary::", Boundary::name, ' ');
+        p.emplace_back(b + "container x_min", box.x_min);
+        p.emplace_back(b + "container x_max", box.x_max);
+        p.emplace_back(b + "container y_min", box.y_min);
+        p.emplace_back(b + "container y_max", box.y_max);
+        const auto& segs = boundary.segments();
+        p.emplace_back(b + "wall segments", static_cast<double>(segs.size()));
+        for (std::size_t s = 0; s < segs.size(); ++s) {
+            const std::string w = detail::cat(b, "wall segment ", s, ' ');
+            p.emplace_back(w + "x0", segs[s].x0);
+            p.emplace_back(w + "y0", segs[s].y0);
+            p.emplace_back(w + "x1", segs[s].x1);
+            p.emplace_back(w + "y1", segs[s].y1);
+            p.emplace_back(w + "wall id", segs[s].wall_id);
+        }
+        return p;
+    }
+
+    std::string write_payload() const {
+        std::string os;
         put_str(os, Shape::name);
         put_str(os, Law::name);
         put_str(os, Boundary::name);
         put(os, history_size);
-        put(os, def_.dt);
+        put(os, static_cast<std::uint8_t>(boundary_.is_open()));
+        const auto params = scene_parameters(boundary_);
+        put(os, static_cast<std::uint64_t>(params.size()));
+        for (const auto& [name, value] : params) {
+            put_str(os, name);
+            put(os, value);
+        }
         put(os, time_);
         put(os, step_);
         put(os, time_origin_);
         put(os, step_origin_);
         put(os, rebuilds_);
         put(os, rng_.state());
-        put(os, static_cast<std::uint8_t>(boundary_.is_open()));
         put(os, band_bottom_);
         put(os, static_cast<std::uint8_t>(needs_rebuild_));
         Bodies& B = const_cast<Bodies&>(bodies_);
@@ -948,15 +1186,14 @@ private:
         put_vec(os, ref_y_);
         put_vec(os, erased_ids_);
         put_vec(os, discharges_);
+        return os;
     }
 
-    void read_checkpoint(std::istream& is, const std::string& path) {
-        char m[8];
-        is.read(m, sizeof m);
-        const bool v3 = std::memcmp(m, magic_, sizeof m) == 0;
-        require(static_cast<bool>(is) && (v3 || std::memcmp(m, magic_v2_, sizeof m) == 0), "'", path,
-                "' is not a grainflow checkpoint (or of another format version)");
-        const std::string s = get_str(is, path), l = get_str(is, path), bd = get_str(is, path);
+    /// Reads a payload into this object, a copy of the simulation being
+    /// loaded (load() commits it only if everything here passes).
+    void read_payload(Reader& r) {
+        const std::string& path = r.path;
+        const std::string s = r.get_str(), l = r.get_str(), bd = r.get_str();
         require(s == Shape::name, "checkpoint '", path, "' holds shape '", s, "', this simulation uses '", Shape::name,
                 "'");
         require(l == Law::name, "checkpoint '", path, "' holds contact law '", l, "', this simulation uses '",
@@ -964,71 +1201,110 @@ private:
         require(bd == Boundary::name, "checkpoint '", path, "' holds boundary '", bd, "', this simulation uses '",
                 Boundary::name, "'");
         int hs = 0;
-        get(is, hs, path);
+        r.get(hs);
         require(hs == history_size, "checkpoint '", path, "' has ", hs, " history values per contact, expected ",
                 history_size);
-        double dt = 0;
-        get(is, dt, path);
-        require(dt == def_.dt, "checkpoint '", path, "' was written with dt = ", dt,
-                ", this simulation has dt = ", def_.dt);
-        get(is, time_, path);
-        get(is, step_, path);
-        time_origin_ = 0;
-        step_origin_ = 0;
-        if (v3) {
-            get(is, time_origin_, path);
-            get(is, step_origin_, path);
-        }
-        get(is, rebuilds_, path);
-        std::array<std::uint64_t, 4> rs{};
-        get(is, rs, path);
-        rng_.set_state(rs);
         std::uint8_t open = 0, rebuild = 0;
-        get(is, open, path);
-        get(is, band_bottom_, path);
-        get(is, rebuild, path);
-        if (open && !boundary_.is_open()) boundary_.open();
+        r.get(open);
         require(!(!open && boundary_.is_open()), "checkpoint '", path,
                 "' has closed orifices but this simulation's are open");
+        if (open && !boundary_.is_open()) boundary_.open();
+        // the scene, by name: every difference is an error naming both values
+        const auto mine = scene_parameters(boundary_);
+        std::uint64_t np = 0;
+        r.get(np);
+        require(np <= r.left / 16, "checkpoint '", path, "' is corrupt: ", np, " scene parameters");
+        for (std::uint64_t k = 0; k < np; ++k) {
+            const std::string name = r.get_str();
+            double value = 0;
+            r.get(value);
+            require(k < mine.size() && name == mine[k].first, "checkpoint '", path,
+                    "' was written for another scene: its parameter ", k, " is '", name,
+                    "', this simulation's is '", k < mine.size() ? mine[k].first : std::string("(none)"), "'");
+            require(value == mine[k].second, "checkpoint '", path, "' was written with ", name, " = ", value,
+                    ", this simulation has ", name, " = ", mine[k].second);
+        }
+        require(np == mine.size(), "checkpoint '", path, "' was written for another scene: it has ", np,
+                " scene parameters, this simulation ", mine.size(), " (the first missing: '",
+                mine[std::min<std::size_t>(np, mine.size() - 1)].first, "')");
+        r.get(time_);
+        r.get(step_);
+        r.get(time_origin_);
+        r.get(step_origin_);
+        r.get(rebuilds_);
+        require(std::isfinite(time_) && std::isfinite(time_origin_) && step_ >= 0 && step_origin_ >= 0 &&
+                    step_origin_ <= step_ && rebuilds_ >= 0,
+                "checkpoint '", path, "' has an invalid clock: t = ", time_, ", step ", step_);
+        std::array<std::uint64_t, 4> rs{};
+        r.get(rs);
+        rng_.set_state(rs);
+        r.get(band_bottom_);
+        require(std::isfinite(band_bottom_), "checkpoint '", path, "' has reinsertion band bottom ", band_bottom_);
+        r.get(rebuild);
         Bodies& B = bodies_;
-        for (auto* col : B.doubles()) get_vec(is, *col, path);
-        get_vec(is, B.kind, path);
-        get_vec(is, B.id, path);
-        get_vec(is, ux_, path);
-        get_vec(is, uy_, path);
+        for (auto* col : B.doubles()) r.get_vec(*col);
+        r.get_vec(B.kind);
+        r.get_vec(B.id);
+        r.get_vec(ux_);
+        r.get_vec(uy_);
         const std::size_t n = B.x.size();
+        require(n > 0 && n <= max_bodies, "checkpoint '", path, "' holds ", n, " bodies");
         for (auto* col : B.doubles()) require(col->size() == n, "checkpoint '", path, "' has inconsistent body arrays");
         require(B.kind.size() == n && B.id.size() == n && ux_.size() == n && uy_.size() == n, "checkpoint '", path,
                 "' has inconsistent body arrays");
-        for (std::size_t b = 0; b < n; ++b)
+        std::vector<bool> seen(n, false);
+        for (std::size_t b = 0; b < n; ++b) {
             require(B.kind[b] >= 0 && B.kind[b] <= 1 && shape_.accepts(static_cast<BodyKind>(B.kind[b])),
                     "checkpoint '", path, "' holds a body kind that shape::", Shape::name, " does not hold");
+            require(B.id[b] >= 0 && static_cast<std::size_t>(B.id[b]) < n && !seen[static_cast<std::size_t>(B.id[b])],
+                    "checkpoint '", path, "' has body ids that are not 0..", n - 1, " each once");
+            seen[static_cast<std::size_t>(B.id[b])] = true;
+            const BodyGeometry& g = geometry_[static_cast<std::size_t>(B.kind[b])];
+            require(B.mass[b] == g.mass && B.inertia[b] == g.inertia &&
+                        B.radius[b] == (one_circle ? g.radius[0] : g.bounding_radius),
+                    "checkpoint '", path, "' has body ", B.id[b], " with a mass or size not of its kind");
+        }
+        for (auto* col : B.doubles())
+            for (double v : *col) require(std::isfinite(v), "checkpoint '", path, "' has a non-finite body value");
         B.first_circle.resize(n);
         B.n_circles.resize(n);
         layout_circles();
         set_kind_sizes();
-        check_time_step();
-        get_list(is, pairs_, path);
-        get_list(is, walls_, path);
-        get_vec(is, ref_x_, path);
-        get_vec(is, ref_y_, path);
-        get_vec(is, erased_ids_, path);
-        get_vec(is, discharges_, path);
+        get_list(r, pairs_);
+        get_list(r, walls_);
+        r.get_vec(ref_x_);
+        r.get_vec(ref_y_);
+        r.get_vec(erased_ids_);
+        r.get_vec(discharges_);
         needs_rebuild_ = rebuild != 0;
         const std::size_t nc = circles().n;
         require(ref_x_.size() == nc && ref_y_.size() == nc, "checkpoint '", path,
                 "' has inconsistent reference positions");
-        for (std::size_t k = 0; k < pairs_.size(); ++k)
-            require(static_cast<std::size_t>(pairs_.a[k]) < nc && static_cast<std::size_t>(pairs_.b[k]) < nc,
-                    "checkpoint '", path, "' has a contact with a circle out of range");
-        for (std::size_t k = 0; k < pairs_.size(); ++k)
-            require(ckey_[static_cast<std::size_t>(pairs_.a[k])] < ckey_[static_cast<std::size_t>(pairs_.b[k])],
-                    "checkpoint '", path, "' has a contact not oriented by circle key");
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            const auto a = static_cast<std::size_t>(pairs_.a[k]), b = static_cast<std::size_t>(pairs_.b[k]);
+            require(pairs_.a[k] >= 0 && pairs_.b[k] >= 0 && a < nc && b < nc, "checkpoint '", path,
+                    "' has a contact with a circle out of range");
+            require(ckey_[a] < ckey_[b] && pairs_.key[k] == pair_key(ckey_[a], ckey_[b]), "checkpoint '", path,
+                    "' has a contact not keyed and oriented by its circles' keys");
+        }
         update_pair_constants();
-        for (std::size_t k = 0; k < walls_.size(); ++k)
-            require(static_cast<std::size_t>(walls_.a[k]) < nc &&
-                        static_cast<std::size_t>(walls_.b[k]) < boundary_.segments().size(),
+        // (saved between an opening and the next step, a wall list still holds
+        // the closed walls' segment indices; the rebuild due carries it by key)
+        const auto& segs = boundary_.segments();
+        for (std::size_t k = 0; k < walls_.size(); ++k) {
+            const auto a = static_cast<std::size_t>(walls_.a[k]), seg = static_cast<std::size_t>(walls_.b[k]);
+            require(walls_.a[k] >= 0 && walls_.b[k] >= 0 && a < nc &&
+                        (needs_rebuild_ || (seg < segs.size() && walls_.key[k] == wall_key(ckey_[a], segs[seg].wall_id))),
                     "checkpoint '", path, "' has a wall contact out of range");
+        }
+        require(std::is_sorted(erased_ids_.begin(), erased_ids_.end()), "checkpoint '", path,
+                "' has unsorted erased ids");
+        for (const DischargeEvent& e : discharges_)
+            require(std::isfinite(e.time) && std::isfinite(e.mass) && (e.kind == 0 || e.kind == 1), "checkpoint '",
+                    path, "' has an invalid discharge event (t = ", e.time, ")");
+        check_time_step();
+        // observers as constructed, then the checkpoint's events: none counted twice
+        observers_ = initial_observers_;
         std::apply(
             [&](auto&... obs) {
                 for (const DischargeEvent& e : discharges_) (notify_discharge(obs, e), ...);
@@ -1042,6 +1318,7 @@ private:
     Law law_;
     Boundary boundary_;
     std::tuple<Observers...> observers_;
+    std::tuple<Observers...> initial_observers_;  ///< as constructed: load() resets to them
     ReinsertionDef reinsertion_{};
     Random rng_;
 

@@ -2,8 +2,11 @@
 // through, contact histories included; bad files are rejected clearly.
 #define BOOST_TEST_MODULE checkpoint
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string_view>
 
 #include <grainflow/boundary/boundary.hpp>
 #include <grainflow/boundary/silos.hpp>
@@ -179,4 +182,248 @@ BOOST_AUTO_TEST_CASE(time_step_change_keeps_the_clock_and_survives_a_checkpoint)
         BOOST_TEST(std::fabs(resumed.time() - (6000 * 1e-4 + 7000 * 2e-4)) < 1e-14);
         fs::remove(path);
     }
+}
+
+// ---- bad files: caught before anything changes ------------------------------------
+
+namespace {
+std::string read_all(const std::string& path) {
+    std::ifstream is(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(is), std::istreambuf_iterator<char>()};
+}
+void write_all(const std::string& path, const std::string& bytes) {
+    std::ofstream os(path, std::ios::binary);
+    os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+/// The checkpoint header (format 4): magic, payload size, FNV-1a 64 of the payload.
+constexpr std::size_t header = 24;
+void rewrite_checksum(std::string& file) {
+    const std::uint64_t sum = gf::detail::fnv1a64(std::string_view(file).substr(header));
+    std::memcpy(file.data() + 16, &sum, sizeof sum);
+}
+
+/// Everything a simulation holds that load() replaces, bit for bit.
+template <class Sim>
+bool same_state(const Sim& a, const Sim& b) {
+    return bitwise_equal(a, b) && a.boundary().is_open() == b.boundary().is_open() &&
+           a.wall_list().key == b.wall_list().key && a.rebuild_count() == b.rebuild_count() &&
+           a.reinsertion_band_bottom() == b.reinsertion_band_bottom();
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(corrupt_content_is_caught_and_a_failed_load_changes_nothing) {
+    // a pour saved mid-way (live histories), then loaded, damaged, into a
+    // simulation at another point of the same pour. After each failed load the
+    // object must still be bit for bit its twin that never saw a load, and must
+    // go on exactly as the twin does: a load that half-replaced the state (a
+    // non-transactional read) fails this
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
+    double h = 0;
+    const auto bodies = pour(gf::shape::Disc{}, 400, 0.0, 20, h);
+    const gf::boundary::Box box({-10, 10, 0, h + 1});
+    Sim saved({}, {}, {}, box, bodies), target({}, {}, {}, box, bodies), twin({}, {}, {}, box, bodies);
+    saved.run(9000);
+    target.run(3000);
+    twin.run(3000);
+    const std::string path = temp("grainflow_test_corrupt.ckpt");
+    saved.save(path);
+    const std::string good = read_all(path);
+    BOOST_TEST_REQUIRE(good.size() > 10000u);
+
+    // 1. 64 bytes flipped in the middle of the file (the case: a cached
+    //    bed loaded without a word): the checksum differs
+    {
+        std::string bad = good;
+        for (std::size_t k = 0; k < 64; ++k) bad[bad.size() / 2 + k] = static_cast<char>(bad[bad.size() / 2 + k] ^ 0xff);
+        write_all(path, bad);
+        gtest::expect_error([&] { target.load(path); }, {"is corrupt", "checksum"});
+        BOOST_TEST(same_state(target, twin));
+    }
+    // 2. one bit flipped in the last byte
+    {
+        std::string bad = good;
+        bad.back() = static_cast<char>(bad.back() ^ 1);
+        write_all(path, bad);
+        gtest::expect_error([&] { target.load(path); }, {"is corrupt", "checksum"});
+        BOOST_TEST(same_state(target, twin));
+    }
+    // 3. an array size of 2^61 entries with a checksum that matches (a file
+    //    written wrong, not damaged): an error naming the size, never
+    //    std::bad_alloc (expect_error lets any other exception fail the test).
+    //    The first array is the bodies' x column: its size, then the values
+    {
+        const auto& x = saved.bodies().x;
+        std::string pattern(8 + 8 * x.size(), '\0');
+        const std::uint64_t n = x.size();
+        std::memcpy(pattern.data(), &n, 8);
+        std::memcpy(pattern.data() + 8, x.data(), 8 * x.size());
+        const std::size_t at = good.find(pattern);
+        BOOST_TEST_REQUIRE(at != std::string::npos);
+        std::string bad = good;
+        const std::uint64_t huge = std::uint64_t{1} << 61;
+        std::memcpy(bad.data() + at, &huge, 8);
+        rewrite_checksum(bad);
+        write_all(path, bad);
+        gtest::expect_error([&] { target.load(path); }, {"is corrupt", "array of 2305843009213693952 entries"});
+        BOOST_TEST(same_state(target, twin));
+    }
+    // 4. a size announced in the header that the file does not hold
+    {
+        std::string bad = good;
+        bad.resize(good.size() - 100);
+        write_all(path, bad);
+        gtest::expect_error([&] { target.load(path); },
+                            {"truncated", gf::detail::cat("announces ", good.size() - header, " bytes"),
+                             gf::detail::cat("holds ", good.size() - header - 100)});
+        write_all(path, good + "trailing");
+        gtest::expect_error([&] { target.load(path); }, {"is corrupt", gf::detail::cat("holds ", good.size() - header + 8)});
+        BOOST_TEST(same_state(target, twin));
+    }
+    // 5. a checkpoint of the previous format (no checksum): rejected, saying to delete it
+    {
+        write_all(path, "GRAINFL3" + good.substr(8));
+        gtest::expect_error([&] { target.load(path); }, {"format 3", "does not read", "delete it"});
+        BOOST_TEST(same_state(target, twin));
+    }
+    // the object still works: it continues exactly as its twin
+    target.run(2000);
+    twin.run(2000);
+    BOOST_TEST(same_state(target, twin));
+    // and the good file still loads, giving the saved state
+    write_all(path, good);
+    target.load(path);
+    BOOST_TEST(same_state(target, saved));
+    fs::remove(path);
+}
+
+BOOST_AUTO_TEST_CASE(a_checkpoint_of_another_scene_is_rejected_naming_the_quantity_and_both_values) {
+    // one disc in a box, saved; loaded into simulations that differ in one
+    // parameter each: the message names it and both values (17 digits), and
+    // the failed load leaves the object as it was (its twin is compared)
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
+    std::vector<gf::BodyInit> b(1);
+    b[0].y = 2;
+    const gf::boundary::Box box({-5, 5, 0, 5});
+    const std::string path = temp("grainflow_test_scene.ckpt");
+    {
+        Sim s({}, {}, {}, box, b);
+        s.run(100);
+        s.save(path);
+    }
+    auto check = [&](Sim& sim, Sim& twin, std::initializer_list<std::string> fragments) {
+        sim.run(10);
+        twin.run(10);
+        gtest::expect_error([&] { sim.load(path); }, fragments);
+        BOOST_TEST(same_state(sim, twin));
+    };
+    {  // a law parameter
+        gf::contact::HertzHistory law;
+        law.params.k_n = 3e6;
+        Sim sim({}, {}, law, box, b), twin({}, {}, law, box, b);
+        check(sim, twin, {"contact::hertz_history k_n = 2000000", "this simulation has contact::hertz_history k_n = 3000000"});
+        law = {};
+        law.params.mu = 0.4;
+        Sim sim2({}, {}, law, box, b), twin2({}, {}, law, box, b);
+        check(sim2, twin2, {"contact::hertz_history mu = 0.5", "mu = 0.40000000000000002"});
+    }
+    {  // a shape parameter
+        gf::shape::Disc disc;
+        disc.disc.diameter = 1.0;
+        Sim sim({}, disc, {}, box, b), twin({}, disc, {}, box, b);
+        check(sim, twin, {"shape::disc disc mass = 1.570796326794896", "disc mass = 0.78539816339744828"});
+    }
+    {  // the boundary's geometry
+        const gf::boundary::Box wider({-5, 6, 0, 5});
+        Sim sim({}, {}, {}, wider, b), twin({}, {}, {}, wider, b);
+        check(sim, twin, {"boundary::box container x_max = 5", "boundary::box container x_max = 6"});
+    }
+    {  // gravity and skin
+        gf::SimulationDef def;
+        def.gravity = 2;
+        Sim sim(def, {}, {}, box, b), twin(def, {}, {}, box, b);
+        check(sim, twin, {"written with gravity = 1", "this simulation has gravity = 2"});
+        def = {};
+        def.skin = 0.2;
+        Sim sim2(def, {}, {}, box, b), twin2(def, {}, {}, box, b);
+        check(sim2, twin2, {"skin = 0.29999999999999999", "skin = 0.20000000000000001"});
+    }
+    fs::remove(path);
+}
+
+BOOST_AUTO_TEST_CASE(silo_checkpoints_are_checked_against_the_walls_they_were_saved_with) {
+    // saved closed: the closed walls are checked, so one settled bed serves
+    // every orifice width (the examples' cache, tests/silo), but not another
+    // silo width. Saved open: the open walls, so another W is rejected, and the
+    // failed load leaves this simulation's orifice closed
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::LateralOrifice>;
+    gtest::QuietWarnings quiet;
+    std::vector<gf::BodyInit> b(1);
+    b[0].y = 2;
+    auto silo = [](double half_width, double w) {
+        gf::boundary::LateralOrifice::Def d;
+        d.half_width = half_width;
+        d.wall_height = 20;
+        d.width = w;
+        d.bottom = 1;
+        return gf::boundary::LateralOrifice(d);
+    };
+    const std::string closed = temp("grainflow_test_closed.ckpt"), open = temp("grainflow_test_open.ckpt");
+    {
+        Sim s({}, {}, {}, silo(5, 4), b);
+        s.run(100);
+        s.save(closed);
+        s.open_orifices();
+        s.run(100);
+        s.save(open);
+    }
+    {
+        Sim other_w({}, {}, {}, silo(5, 3), b);
+        other_w.load(closed);  // closed walls identical: accepted
+        BOOST_TEST(other_w.step_count() == 100);
+        Sim sim({}, {}, {}, silo(5, 3), b), twin({}, {}, {}, silo(5, 3), b);
+        // open walls: the piece above the orifice starts at bottom + W = 5, not 4
+        gtest::expect_error([&] { sim.load(open); },
+                            {"boundary::lateral_orifice wall segment 3 y0 = 5", "this simulation has "
+                                                                                "boundary::lateral_orifice wall segment 3 y0 = 4"});
+        BOOST_TEST(!sim.boundary().is_open());
+        BOOST_TEST(same_state(sim, twin));
+    }
+    {
+        Sim sim({}, {}, {}, silo(6, 4), b);
+        gtest::expect_error([&] { sim.load(closed); }, {"container x_min = -5", "container x_min = -6"});
+    }
+    fs::remove(closed);
+    fs::remove(open);
+}
+
+BOOST_AUTO_TEST_CASE(loading_does_not_count_discharges_twice) {
+    // an observer that already holds events (the run went on after the save,
+    // or a checkpoint is loaded twice) ends up with exactly the checkpoint's
+    // events after a load; appending them (the old behaviour) fails the counts
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::BaseOrifices,
+                               gf::observe::FlowRate>;
+    gtest::QuietWarnings quiet;
+    double h = 0;
+    const auto bodies = pour(gf::shape::Disc{}, 300, 0.0, 16, h);
+    gf::boundary::BaseOrifices::Def d;
+    d.half_width = 8;
+    d.wall_height = h + 5;
+    d.orifices = {{-3, 3}};
+    Sim sim({}, {}, {}, gf::boundary::BaseOrifices{d}, bodies, gf::observe::FlowRate{});
+    sim.run(100000);  // the pour lands
+    sim.open_orifices();
+    sim.run(20000);
+    const std::size_t at_save = sim.discharges().size();
+    BOOST_TEST_REQUIRE(at_save > 0u);
+    const std::string path = temp("grainflow_test_events.ckpt");
+    sim.save(path);
+    sim.run(20000);
+    BOOST_TEST_REQUIRE(sim.observer<0>().events().size() > at_save);
+    sim.load(path);
+    BOOST_TEST(sim.discharges().size() == at_save);
+    BOOST_TEST(sim.observer<0>().events().size() == at_save);
+    sim.load(path);
+    BOOST_TEST(sim.observer<0>().events().size() == at_save);
+    for (std::size_t k = 0; k < at_save; ++k) BOOST_TEST(sim.observer<0>().events()[k].body == sim.discharges()[k].body);
+    fs::remove(path);
 }

@@ -90,8 +90,9 @@ private:
         if (!open_) {
             segments_.push_back({xo, 0.0, xo, h, id_o});
         } else {
+            // no piece of zero length: an orifice may start at the base or reach the wall top
             if (def_.bottom > 0) segments_.push_back({xo, 0.0, xo, def_.bottom, id_o});
-            segments_.push_back({xo, def_.bottom + def_.width, xo, h, id_o});
+            if (def_.bottom + def_.width < h) segments_.push_back({xo, def_.bottom + def_.width, xo, h, id_o});
         }
     }
 

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <numbers>
 #include <string_view>
+#include <utility>
 
 #include "../error.hpp"
 #include "contact.hpp"
@@ -44,6 +45,16 @@ struct HistoryParams {
         require_non_negative(q("gamma_n"), gamma_n);
         require_non_negative(q("gamma_t"), gamma_t);
         require_non_negative(q("mu"), mu);
+    }
+
+    /// The parameters by name: a checkpoint records them and load() checks them.
+    std::array<std::pair<std::string_view, double>, 6> named() const {
+        return {{{"k_n", k_n},
+                 {"k_t", k_t},
+                 {"gamma_n", gamma_n},
+                 {"gamma_t", gamma_t},
+                 {"mu", mu},
+                 {"limit_damping", limit_damping ? 1.0 : 0.0}}};
     }
 };
 
@@ -101,6 +112,7 @@ struct HertzHistory {
     HistoryParams params{};
 
     void validate() const { params.validate(name); }
+    auto parameters() const { return params.named(); }
 
     Force force(const Kinematics& k, double dt, std::array<double, 2>& xi) const {
         const double h = std::sqrt(k.r_eff * k.overlap);  // LAMMPS polyhertz
@@ -126,6 +138,7 @@ struct HookeHistory {
     HistoryParams params{};
 
     void validate() const { params.validate(name); }
+    auto parameters() const { return params.named(); }
 
     Force force(const Kinematics& k, double dt, std::array<double, 2>& xi) const {
         return detail::history_force(params, k, 1.0, dt, xi);

@@ -5,10 +5,16 @@
 // an end point the contact is a corner contact and n runs from the end point to
 // the centre (orifice edges are segment ends).
 #include <cmath>
+#include <string_view>
 
 #include "../error.hpp"
 
 namespace grainflow::geometry {
+
+/// Wall ids lie in [0, max_wall_ids): a circle-wall contact key is
+/// circle key * max_wall_ids + wall id, so a larger (or negative) id would give
+/// the key of another circle's contact.
+inline constexpr int max_wall_ids = 8;
 
 struct Segment {
     double x0 = 0, y0 = 0;  ///< first end [d]
@@ -21,13 +27,16 @@ struct Segment {
     int wall_id = 0;
 
     double length() const { return std::hypot(x1 - x0, y1 - y0); }
-    void validate(int index) const {
-        const char* what = "wall segment";
-        require_finite(detail::cat(what, ' ', index, " x0"), x0);
-        require_finite(detail::cat(what, ' ', index, " y0"), y0);
-        require_finite(detail::cat(what, ' ', index, " x1"), x1);
-        require_finite(detail::cat(what, ' ', index, " y1"), y1);
-        require(length() > 0, what, ' ', index, " has zero length at (", x0, ", ", y0, ")");
+    /// `state` is added to the segment's name in messages (e.g. "(orifices open)").
+    void validate(int index, std::string_view state = "") const {
+        const std::string what = detail::cat("wall segment ", index, state.empty() ? "" : " ", state);
+        require_finite(detail::cat(what, " x0"), x0);
+        require_finite(detail::cat(what, " y0"), y0);
+        require_finite(detail::cat(what, " x1"), x1);
+        require_finite(detail::cat(what, " y1"), y1);
+        require(length() > 0, what, " has zero length at (", x0, ", ", y0, ")");
+        require(wall_id >= 0 && wall_id < max_wall_ids, what, " has wall id ", wall_id, ", outside [0, ", max_wall_ids,
+                ") (the id is packed into the wall contact key)");
     }
 };
 
