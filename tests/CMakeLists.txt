@@ -23,6 +23,7 @@ grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
+grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take

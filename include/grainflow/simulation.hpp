@@ -437,15 +437,20 @@ private:
     void check_initial_overlaps() const {
         const CircleView c = circles();
         const double tol = def_.max_initial_overlap;
-        std::size_t bad = 0, first = 0;
+        std::size_t bad = 0, first = 0;  // first: the worst (coincident, else the largest relative overlap)
+        double worst = 0;
         for (std::size_t k = 0; k < pairs_.size(); ++k) {
             const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
             const double dx = c.x[i] - c.x[j], dy = c.y[i] - c.y[j], rs = c.radius[i] + c.radius[j];
             const double d2 = dx * dx + dy * dy;
             if (d2 >= rs * rs) continue;
-            const double overlap = rs - std::sqrt(d2);
-            if (d2 == 0 || overlap > tol * std::min(c.radius[i], c.radius[j])) {
-                if (bad == 0) first = k;
+            const double rel = d2 == 0 ? std::numeric_limits<double>::infinity()
+                                       : (rs - std::sqrt(d2)) / std::min(c.radius[i], c.radius[j]);
+            if (rel > tol) {
+                if (bad == 0 || rel > worst) {
+                    first = k;
+                    worst = rel;
+                }
                 ++bad;
             }
         }

@@ -72,6 +72,13 @@ inline Line fit_line(const std::vector<double>& t, const std::vector<double>& m,
 /// Fits Q to events (time, mass) over [t_begin, t_end] (both given).
 inline FlowFit fit_flow_rate(std::vector<std::pair<double, double>> events, double t_begin, double t_end,
                              int blocks = 5, int samples = 400) {
+    for (std::size_t k = 0; k < events.size(); ++k) {
+        require_finite(grainflow::detail::cat("flow-rate event ", k, " time"), events[k].first);
+        require_finite(grainflow::detail::cat("flow-rate event ", k, " mass"), events[k].second);
+    }
+    require(blocks <= 100000, "flow-rate blocks must be <= 100000, got ", blocks);
+    require(samples <= 10000000, "flow-rate samples must be <= 1e7 (M(t) is held in two arrays of that size), got ",
+            samples);
     require_finite("flow-rate window t_begin", t_begin);
     require_finite("flow-rate window t_end", t_end);
     require(t_end > t_begin, "flow-rate window [", t_begin, ", ", t_end, "] is empty");
@@ -119,6 +126,13 @@ class FlowRate {
 public:
     explicit FlowRate(FlowRateDef def = {}) : def_(def) {
         require(def.blocks >= 2, "FlowRate blocks must be >= 2, got ", def.blocks);
+        require_finite("FlowRate t_begin (< 0: the transient rule)", def.t_begin);
+        require_finite("FlowRate t_end (< 0: the last time observed)", def.t_end);
+        require(def.t_begin < 0 || def.t_end < 0 || def.t_end > def.t_begin, "FlowRate window [", def.t_begin, ", ",
+                def.t_end, "] is empty");
+        require(def.blocks <= 100000, "FlowRate blocks must be <= 100000, got ", def.blocks);
+        require(def.samples >= 4 * def.blocks && def.samples <= 10000000, "FlowRate samples must be in [4 x blocks = ",
+                4 * def.blocks, ", 1e7], got ", def.samples);
         require_non_negative("FlowRate min_skip", def.min_skip);
         require_in_range("FlowRate skip_fraction", def.skip_fraction, 0.0, 0.9);
     }
