@@ -2,6 +2,7 @@
 // Shared by the two discharge examples: argument parsing (unknown keys are
 // errors), fill-settle-cache, open, discharge, report Q.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -32,10 +33,14 @@ public:
             gf::require(key.rfind("--", 0) == 0, "argument '", key, "' is not an option (--key value); try --help");
             key = key.substr(2);
             gf::require(values_.count(key) == 1, "unknown option --", key, "; try --help");
-            gf::require(i + 1 < argc, "option --", key, " needs a value");
-            values_[key] = argv[++i];
+            gf::require(i + 1 < argc, "option --", key, " needs a value; try --help");
+            const std::string value = argv[++i];
+            gf::require(value.rfind("--", 0) != 0, "option --", key, " needs a value, got the option '", value,
+                        "'; try --help");
+            values_[key] = value;
         }
     }
+    /// A finite number (every option's is: inf and nan are errors).
     double num(const std::string& k) const {
         const std::string& v = values_.at(k);
         std::size_t used = 0;
@@ -45,12 +50,15 @@ public:
         } catch (const std::exception&) {
             used = 0;
         }
-        gf::require(used == v.size() && !v.empty(), "option --", k, " must be a number, got '", v, "'");
+        gf::require(used == v.size() && !v.empty() && std::isfinite(x), "option --", k,
+                    " must be a finite number, got '", v, "'");
         return x;
     }
-    std::size_t count(const std::string& k) const {
+    /// A whole number in [1, max]; `why` says where max comes from.
+    std::size_t count(const std::string& k, double max = 9007199254740992.0, const char* why = "") const {
         const double x = num(k);
-        gf::require(x >= 1 && x == std::floor(x), "option --", k, " must be a positive integer, got ", x);
+        gf::require(x >= 1 && x <= max && x == std::floor(x), "option --", k, " must be a whole number in [1, ", max,
+                    "]", why, ", got ", values_.at(k));
         return static_cast<std::size_t>(x);
     }
     const std::string& str(const std::string& k) const { return values_.at(k); }
@@ -87,7 +95,9 @@ inline void write_events(const std::string& path, const std::vector<gf::Discharg
 /// The options both silo examples share, checked.
 inline Scene scene_from(const Args& a) {
     Scene sc;
-    sc.n = a.count("N");
+    // 1e7 bodies take 0.3 s a step (31 ns a body-step, README): far beyond the
+    // study's 33750, and below the library's limit of 2^30
+    sc.n = a.count("N", 1e7, " (10 million bodies take 0.3 s a step; the study's largest bed is 33750)");
     sc.xdb = a.num("xdb");
     sc.half_width = a.num("half_width");
     sc.duration = a.num("time");
@@ -100,6 +110,12 @@ inline Scene scene_from(const Args& a) {
     gf::require_in_range("X_db", sc.xdb, 0.0, 1.0);
     gf::require(sc.duration >= 5, "--time must be at least 5 (the fit skips the first 2 and needs blocks), got ",
                 sc.duration);
+    gf::require(sc.duration == std::floor(sc.duration) && sc.duration <= 1e6,
+                "--time must be a whole number of time units, at most 1e6 (the discharge runs and reports unit by "
+                "unit), got ",
+                a.str("time"));
+    gf::require_positive("--settle", sc.settle_threshold);
+    gf::require_positive("--half_width", sc.half_width);
     return sc;
 }
 

@@ -1,11 +1,15 @@
 // The small default job: pour discs into a closed box, let them settle, and
 // report what happened.
 //
-//   settle_box [N=2000] [width=40] [seed=1]
+//   settle_box [N=2000] [width=40] [seed=1]     (settle_box --help)
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <string_view>
+#include <system_error>
 
 #include <grainflow/boundary/boundary.hpp>
 #include <grainflow/contact/hertz_history.hpp>
@@ -14,10 +18,48 @@
 
 namespace gf = grainflow;
 
+namespace {
+const char* const usage =
+    "usage: settle_box [N] [width] [seed]\n"
+    "pours N discs (diameter sqrt 2) into a closed box, settles them and reports the bed\n"
+    "  N      number of discs, a whole number in [1, 10000000] (default 2000)\n"
+    "  width  box width [d], in [2, 100000] (default 40)\n"
+    "  seed   seed of the fill, a whole number in [0, 18446744073709551615] (default 1)\n";
+
+/// A whole number in [lo, hi], written in digits only (no sign: "-1" must not wrap).
+std::uint64_t whole(const char* what, std::string_view text, std::uint64_t lo, std::uint64_t hi, const char* why) {
+    gf::require(!text.empty() && text.find_first_not_of("0123456789") == std::string_view::npos, what,
+                " must be a whole number (digits only), got '", text, "'; try --help");
+    std::uint64_t v = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    gf::require(ec == std::errc() && end == text.data() + text.size() && v >= lo && v <= hi, what, " must be in [", lo,
+                ", ", hi, "]", why, ", got ", text);
+    return v;
+}
+
+/// A finite number in [lo, hi], the whole argument.
+double number(const char* what, std::string_view text, double lo, double hi, const char* why) {
+    double v = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    gf::require(!text.empty() && ec == std::errc() && end == text.data() + text.size() && std::isfinite(v), what,
+                " must be a finite number, got '", text, "'; try --help");
+    gf::require(v >= lo && v <= hi, what, " must be in [", lo, ", ", hi, "]", why, ", got ", text);
+    return v;
+}
+}  // namespace
+
 int main(int argc, char** argv) try {
-    const std::size_t n = argc > 1 ? std::stoul(argv[1]) : 2000;
-    const double width = argc > 2 ? std::stod(argv[2]) : 40.0;
-    const std::uint64_t seed = argc > 3 ? std::stoull(argv[3]) : 1;
+    for (int i = 1; i < argc; ++i)
+        if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
+            std::printf("%s", usage);
+            return 0;
+        }
+    gf::require(argc <= 4, "at most three arguments (N, width, seed), got ", argc - 1, "; try --help");
+    // bounds: 1e7 discs take 0.3 s a step (31 ns a body-step, README); the
+    // fill lays a lattice across the whole width
+    const std::size_t n = argc > 1 ? whole("N", argv[1], 1, 10000000, " (10 million discs take 0.3 s a step)") : 2000;
+    const double width = argc > 2 ? number("width", argv[2], 2.0, 1e5, " (more than a disc diameter)") : 40.0;
+    const std::uint64_t seed = argc > 3 ? whole("seed", argv[3], 0, UINT64_MAX, "") : 1;
     using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
 
     gf::shape::Disc shape;

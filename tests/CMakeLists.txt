@@ -26,6 +26,15 @@ grainflow_test(checkpoint io/checkpoint.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
 
+# The examples' command lines: bad arguments are clear errors before any work,
+# --help works. Runs the built example programs (a CMake script, not Boost.Test).
+if(GRAINFLOW_BUILD_EXAMPLES)
+    add_test(NAME examples_cli
+             COMMAND ${CMAKE_COMMAND} -DSETTLE_BOX=$<TARGET_FILE:settle_box>
+                     -DLATERAL_ORIFICE=$<TARGET_FILE:lateral_orifice> -DTWO_ORIFICES=$<TARGET_FILE:two_orifices>
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/examples_cli.cmake)
+endif()
+
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
 # 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
 # that the debug test preset can leave them out (CMakePresets.json).

@@ -1,0 +1,78 @@
+# The examples' command lines (issue 12, section 4): every bad argument is an
+# error (exit code 1) whose message names the option and the value, given
+# before any work (each case has a 60 s timeout: a program that started a
+# simulation instead would hit it and fail); --help prints the usage (exit 0).
+#
+#   cmake -DSETTLE_BOX=... -DLATERAL_ORIFICE=... -DTWO_ORIFICES=... -P examples_cli.cmake
+set(failures 0)
+
+# expect(<program> <exit code> <stdout|stderr> <fragment> ARGS <arguments>...)
+function(expect program code stream fragment)
+    cmake_parse_arguments(E "" "" "ARGS" ${ARGN})
+    execute_process(COMMAND ${program} ${E_ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err
+                    TIMEOUT 60)
+    get_filename_component(name ${program} NAME)
+    if(stream STREQUAL "stdout")
+        set(text "${out}")
+    else()
+        set(text "${err}")
+    endif()
+    string(FIND "${text}" "${fragment}" at)
+    if(NOT rc STREQUAL "${code}" OR at EQUAL -1)
+        message(SEND_ERROR "${name} ${E_ARGS}: expected exit code ${code} and '${fragment}' on ${stream}; "
+                           "got exit code ${rc}\n  stdout: ${out}\n  stderr: ${err}")
+        math(EXPR n "${failures} + 1")
+        set(failures ${n} PARENT_SCOPE)
+    else()
+        message(STATUS "ok: ${name} ${E_ARGS} -> ${rc}, '${fragment}'")
+    endif()
+endfunction()
+
+foreach(p SETTLE_BOX LATERAL_ORIFICE TWO_ORIFICES)
+    if(NOT EXISTS "${${p}}")
+        message(FATAL_ERROR "example program ${p} = '${${p}}' does not exist (build the examples)")
+    endif()
+endforeach()
+
+# settle_box: positional N, width, seed
+expect(${SETTLE_BOX} 0 stdout "usage: settle_box [N] [width] [seed]" ARGS --help)
+expect(${SETTLE_BOX} 0 stdout "number of discs" ARGS -h)
+expect(${SETTLE_BOX} 1 stderr "settle_box: N must be a whole number (digits only), got '-1'" ARGS -1)
+expect(${SETTLE_BOX} 1 stderr "N must be a whole number (digits only), got 'abc'" ARGS abc)
+expect(${SETTLE_BOX} 1 stderr "N must be in [1, 10000000] (10 million discs take 0.3 s a step), got 99999999999"
+       ARGS 99999999999)
+expect(${SETTLE_BOX} 1 stderr "N must be in [1, 10000000]" ARGS 0)
+expect(${SETTLE_BOX} 1 stderr "N must be in [1, 10000000]" ARGS 99999999999999999999999)
+expect(${SETTLE_BOX} 1 stderr "width must be a finite number, got 'inf'" ARGS 100 inf)
+expect(${SETTLE_BOX} 1 stderr "width must be a finite number, got 'nan'" ARGS 100 nan)
+expect(${SETTLE_BOX} 1 stderr "width must be a finite number, got '40x'" ARGS 100 40x)
+expect(${SETTLE_BOX} 1 stderr "width must be in [2, 100000] (more than a disc diameter), got 1e9" ARGS 100 1e9)
+expect(${SETTLE_BOX} 1 stderr "seed must be a whole number (digits only), got '-3'" ARGS 100 40 -3)
+expect(${SETTLE_BOX} 1 stderr "at most three arguments (N, width, seed), got 4" ARGS 1 2 3 4)
+
+# the silo examples: --key value
+foreach(program ${LATERAL_ORIFICE} ${TWO_ORIFICES})
+    expect(${program} 0 stdout "options (defaults):" ARGS --help)
+    expect(${program} 0 stdout "--time 20" ARGS --help)
+    expect(${program} 1 stderr "option --time must be a finite number, got 'inf'" ARGS --time inf)
+    expect(${program} 1 stderr "option --time must be a finite number, got 'nan'" ARGS --time nan)
+    expect(${program} 1 stderr "--time must be a whole number of time units, at most 1e6" ARGS --time 7.5)
+    expect(${program} 1 stderr "got 7.5" ARGS --time 7.5)
+    expect(${program} 1 stderr "got 1e7" ARGS --time 1e7)
+    expect(${program} 1 stderr
+           "option --N must be a whole number in [1, 10000000] (10 million bodies take 0.3 s a step; the study's largest bed is 33750), got 99999999999"
+           ARGS --N 99999999999)
+    expect(${program} 1 stderr "option --N must be a whole number in [1, 10000000]" ARGS --N 1e30)
+    expect(${program} 1 stderr "option --N must be a whole number in [1, 10000000]" ARGS --N 2.5)
+    expect(${program} 1 stderr "option --N must be a whole number in [1, 10000000]" ARGS --N -1)
+    expect(${program} 1 stderr "option --W needs a value; try --help" ARGS --W)
+    expect(${program} 1 stderr "option --W needs a value, got the option '--N'" ARGS --W --N 100)
+    expect(${program} 1 stderr "option --W must be a finite number, got 'abc'" ARGS --W abc)
+    expect(${program} 1 stderr "unknown option --Q" ARGS --Q 1)
+    expect(${program} 1 stderr "--settle must be > 0, got -1" ARGS --settle -1)
+    expect(${program} 1 stderr "X_db must be in [0, 1], got 1.5" ARGS --xdb 1.5)
+endforeach()
+
+if(failures GREATER 0)
+    message(FATAL_ERROR "${failures} command-line checks failed")
+endif()
