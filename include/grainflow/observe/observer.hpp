@@ -4,8 +4,10 @@
 // costs nothing, and with no observers the step is the bare integrator.
 //
 //   void on_discharge(const DischargeEvent&)   each body that left through an orifice
-//   std::int64_t sample_every() const          steps between samples (> 0)
+//   std::int64_t sample_every() const          steps between samples (> 0, checked at construction)
 //   template <class Sim> void sample(const Sim&)  after the step, every sample_every steps
+// Simulation::load() resets each observer to its state at construction (a
+// copy) and replays the checkpoint's discharge events into it.
 #include <cstdint>
 
 namespace grainflow {
