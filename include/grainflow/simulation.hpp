@@ -793,13 +793,12 @@ private:
             const double cut = c.radius[i] + def_.skin;
             for (std::size_t s = 0; s < segs.size(); ++s)
                 if (geometry::distance2(segs[s], c.x[i], c.y[i]) < cut * cut)
-                    walls_.push(
-                        static_cast<index_t>(i), static_cast<index_t>(s),
-                        wall_key(ckey_[i], segs[s].wall_id));
+                    walls_.push(static_cast<index_t>(i), static_cast<index_t>(s), wall_key(ckey_[i], segs[s].wall_id));
         }
         auto wall_erased = [&](std::uint64_t key) {
-            return !erased_ids_.empty() && std::binary_search(erased_ids_.begin(), erased_ids_.end(),
-                                                              static_cast<std::int64_t>(key / geometry::max_wall_ids) / 2);
+            return !erased_ids_.empty() &&
+                   std::binary_search(erased_ids_.begin(), erased_ids_.end(),
+                                      static_cast<std::int64_t>(key / geometry::max_wall_ids) / 2);
         };
         walls_.carry_over_from(old_wall_keys, old_wall_hist, wall_erased);
         erased_ids_.clear();
@@ -1106,7 +1105,8 @@ private:
         require(l.b.size() == n && l.key.size() == n, "checkpoint '", r.path, "' has an inconsistent contact list");
         for (const auto& col : l.history) {
             require(col.size() == n, "checkpoint '", r.path, "' has an inconsistent contact history");
-            for (double h : col) require(std::isfinite(h), "checkpoint '", r.path, "' has a non-finite contact history");
+            for (double h : col)
+                require(std::isfinite(h), "checkpoint '", r.path, "' has a non-finite contact history");
         }
         l.reset_scratch();
     }
@@ -1224,8 +1224,8 @@ private:
             double value = 0;
             r.get(value);
             require(k < mine.size() && name == mine[k].first, "checkpoint '", path,
-                    "' was written for another scene: its parameter ", k, " is '", name,
-                    "', this simulation's is '", k < mine.size() ? mine[k].first : std::string("(none)"), "'");
+                    "' was written for another scene: its parameter ", k, " is '", name, "', this simulation's is '",
+                    k < mine.size() ? mine[k].first : std::string("(none)"), "'");
             require(value == mine[k].second, "checkpoint '", path, "' was written with ", name, " = ", value,
                     ", this simulation has ", name, " = ", mine[k].second);
         }
@@ -1298,9 +1298,10 @@ private:
         const auto& segs = boundary_.segments();
         for (std::size_t k = 0; k < walls_.size(); ++k) {
             const auto a = static_cast<std::size_t>(walls_.a[k]), seg = static_cast<std::size_t>(walls_.b[k]);
-            require(walls_.a[k] >= 0 && walls_.b[k] >= 0 && a < nc &&
-                        (needs_rebuild_ || (seg < segs.size() && walls_.key[k] == wall_key(ckey_[a], segs[seg].wall_id))),
-                    "checkpoint '", path, "' has a wall contact out of range");
+            require(
+                walls_.a[k] >= 0 && walls_.b[k] >= 0 && a < nc &&
+                    (needs_rebuild_ || (seg < segs.size() && walls_.key[k] == wall_key(ckey_[a], segs[seg].wall_id))),
+                "checkpoint '", path, "' has a wall contact out of range");
         }
         require(std::is_sorted(erased_ids_.begin(), erased_ids_.end()), "checkpoint '", path,
                 "' has unsorted erased ids");

@@ -51,15 +51,15 @@ BOOST_AUTO_TEST_CASE(overlapping_initial_bodies_are_named_with_the_overlap) {
         b[17].x = b[5].x;
         b[17].y = b[5].y + 0.3;
         gtest::expect_error([&] { DiscSim({}, {}, {}, box, b); },
-                            {"initial bodies 5 and 17 overlap by 1.114213562373", "d, 1.5757359312880", "of the smaller radius",
-                             "max_initial_overlap = 0.10000000000000001"});
+                            {"initial bodies 5 and 17 overlap by 1.114213562373", "d, 1.5757359312880",
+                             "of the smaller radius", "max_initial_overlap = 0.10000000000000001"});
         // exactly coincident: an error whatever the tolerance (1 is the largest allowed)
         b[17].y = b[5].y;
         gf::SimulationDef def;
         def.max_initial_overlap = 1.0;
-        gtest::expect_error([&] { DiscSim(def, {}, {}, box, b); },
-                            {"initial bodies 5 and 17 have coincident circle centres",
-                             gf::detail::cat("centre (", b[5].x, ", 2)")});
+        gtest::expect_error(
+            [&] { DiscSim(def, {}, {}, box, b); },
+            {"initial bodies 5 and 17 have coincident circle centres", gf::detail::cat("centre (", b[5].x, ", 2)")});
     }
     {
         // the tolerance: 0.1 of the smaller radius by default. An overlap of
@@ -70,12 +70,14 @@ BOOST_AUTO_TEST_CASE(overlapping_initial_bodies_are_named_with_the_overlap) {
         DiscSim ok({}, {}, {}, box, b);
         BOOST_TEST(ok.size() == 2u);
         b[1].x = 2 * disc_r - 0.11 * disc_r;
-        gtest::expect_error([&] { DiscSim({}, {}, {}, box, b); }, {"initial bodies 0 and 1 overlap by 0.0777817459305", "0.10999999999"});
+        gtest::expect_error([&] { DiscSim({}, {}, {}, box, b); },
+                            {"initial bodies 0 and 1 overlap by 0.0777817459305", "0.10999999999"});
         // a stricter tolerance rejects the 0.09 r one, naming its value
         gf::SimulationDef def;
         def.max_initial_overlap = 0.05;
         b[1].x = 2 * disc_r - 0.09 * disc_r;
-        gtest::expect_error([&] { DiscSim(def, {}, {}, box, b); }, {"overlap by 0.0636396103067", "max_initial_overlap = 0.05"});
+        gtest::expect_error([&] { DiscSim(def, {}, {}, box, b); },
+                            {"overlap by 0.0636396103067", "max_initial_overlap = 0.05"});
     }
     {
         // a disc on the centre of circle 1 of a dumbbell (theta = 0: circles at x = -0.5, 0.5)

@@ -234,7 +234,8 @@ BOOST_AUTO_TEST_CASE(corrupt_content_is_caught_and_a_failed_load_changes_nothing
     //    bed loaded without a word): the checksum differs
     {
         std::string bad = good;
-        for (std::size_t k = 0; k < 64; ++k) bad[bad.size() / 2 + k] = static_cast<char>(bad[bad.size() / 2 + k] ^ 0xff);
+        for (std::size_t k = 0; k < 64; ++k)
+            bad[bad.size() / 2 + k] = static_cast<char>(bad[bad.size() / 2 + k] ^ 0xff);
         write_all(path, bad);
         gtest::expect_error([&] { target.load(path); }, {"is corrupt", "checksum"});
         BOOST_TEST(same_state(target, twin));
@@ -276,7 +277,8 @@ BOOST_AUTO_TEST_CASE(corrupt_content_is_caught_and_a_failed_load_changes_nothing
                             {"truncated", gf::detail::cat("announces ", good.size() - header, " bytes"),
                              gf::detail::cat("holds ", good.size() - header - 100)});
         write_all(path, good + "trailing");
-        gtest::expect_error([&] { target.load(path); }, {"is corrupt", gf::detail::cat("holds ", good.size() - header + 8)});
+        gtest::expect_error([&] { target.load(path); },
+                            {"is corrupt", gf::detail::cat("holds ", good.size() - header + 8)});
         BOOST_TEST(same_state(target, twin));
     }
     // 5. a checkpoint of the previous format (no checksum): rejected, saying to delete it
@@ -320,7 +322,8 @@ BOOST_AUTO_TEST_CASE(a_checkpoint_of_another_scene_is_rejected_naming_the_quanti
         gf::contact::HertzHistory law;
         law.params.k_n = 3e6;
         Sim sim({}, {}, law, box, b), twin({}, {}, law, box, b);
-        check(sim, twin, {"contact::hertz_history k_n = 2000000", "this simulation has contact::hertz_history k_n = 3000000"});
+        check(sim, twin,
+              {"contact::hertz_history k_n = 2000000", "this simulation has contact::hertz_history k_n = 3000000"});
         law = {};
         law.params.mu = 0.4;
         Sim sim2({}, {}, law, box, b), twin2({}, {}, law, box, b);
@@ -382,9 +385,9 @@ BOOST_AUTO_TEST_CASE(silo_checkpoints_are_checked_against_the_walls_they_were_sa
         BOOST_TEST(other_w.step_count() == 100);
         Sim sim({}, {}, {}, silo(5, 3), b), twin({}, {}, {}, silo(5, 3), b);
         // open walls: the piece above the orifice starts at bottom + W = 5, not 4
-        gtest::expect_error([&] { sim.load(open); },
-                            {"boundary::lateral_orifice wall segment 3 y0 = 5", "this simulation has "
-                                                                                "boundary::lateral_orifice wall segment 3 y0 = 4"});
+        gtest::expect_error([&] { sim.load(open); }, {"boundary::lateral_orifice wall segment 3 y0 = 5",
+                                                      "this simulation has "
+                                                      "boundary::lateral_orifice wall segment 3 y0 = 4"});
         BOOST_TEST(!sim.boundary().is_open());
         BOOST_TEST(same_state(sim, twin));
     }
@@ -400,8 +403,8 @@ BOOST_AUTO_TEST_CASE(loading_does_not_count_discharges_twice) {
     // an observer that already holds events (the run went on after the save,
     // or a checkpoint is loaded twice) ends up with exactly the checkpoint's
     // events after a load; appending them (the old behaviour) fails the counts
-    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::BaseOrifices,
-                               gf::observe::FlowRate>;
+    using Sim =
+        gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::BaseOrifices, gf::observe::FlowRate>;
     gtest::QuietWarnings quiet;
     double h = 0;
     const auto bodies = pour(gf::shape::Disc{}, 300, 0.0, 16, h);
@@ -424,6 +427,7 @@ BOOST_AUTO_TEST_CASE(loading_does_not_count_discharges_twice) {
     BOOST_TEST(sim.observer<0>().events().size() == at_save);
     sim.load(path);
     BOOST_TEST(sim.observer<0>().events().size() == at_save);
-    for (std::size_t k = 0; k < at_save; ++k) BOOST_TEST(sim.observer<0>().events()[k].body == sim.discharges()[k].body);
+    for (std::size_t k = 0; k < at_save; ++k)
+        BOOST_TEST(sim.observer<0>().events()[k].body == sim.discharges()[k].body);
     fs::remove(path);
 }

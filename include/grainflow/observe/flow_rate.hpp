@@ -131,8 +131,8 @@ public:
         require(def.t_begin < 0 || def.t_end < 0 || def.t_end > def.t_begin, "FlowRate window [", def.t_begin, ", ",
                 def.t_end, "] is empty");
         require(def.blocks <= 100000, "FlowRate blocks must be <= 100000, got ", def.blocks);
-        require(def.samples >= 4 * def.blocks && def.samples <= 10000000, "FlowRate samples must be in [4 x blocks = ",
-                4 * def.blocks, ", 1e7], got ", def.samples);
+        require(def.samples >= 4 * def.blocks && def.samples <= 10000000,
+                "FlowRate samples must be in [4 x blocks = ", 4 * def.blocks, ", 1e7], got ", def.samples);
         require_non_negative("FlowRate min_skip", def.min_skip);
         require_in_range("FlowRate skip_fraction", def.skip_fraction, 0.0, 0.9);
     }
