@@ -77,7 +77,7 @@ BOOST_AUTO_TEST_CASE(the_threshold_is_the_one_asked_for_and_bad_arguments_are_na
     gtest::expect_error([&] { gf::observe::fit_flow_rate(ev, 5, 25, 5, 30); }, {"samples (30)", ">= 8 x blocks"});
     auto bad = ev;
     bad[3].first = std::nan("");
-    gtest::expect_error([&] { gf::observe::fit_flow_rate(bad, 5, 25); }, {"discharge event time", "nan"});
+    gtest::expect_error([&] { gf::observe::fit_flow_rate(bad, 5, 25); }, {"flow-rate event 3 time", "nan"});
     gtest::expect_error([] { gf::observe::FlowRate(gf::observe::FlowRateDef{.drift_sigmas = -1}); },
                         {"drift_sigmas", "-1"});
 }

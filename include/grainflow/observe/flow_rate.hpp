@@ -140,10 +140,13 @@ inline FlowFit fit_flow_rate(std::vector<std::pair<double, double>> events, doub
             "): each half of the window is fitted in blocks too");
     require(std::isfinite(drift_sigmas) && drift_sigmas > 0, "flow-rate drift_sigmas must be > 0, got ",
             drift_sigmas);
-    for (const auto& [t, m] : events) {
-        require_finite("discharge event time", t);
-        require_finite("discharge event mass", m);
+    for (std::size_t k = 0; k < events.size(); ++k) {
+        require_finite(grainflow::detail::cat("flow-rate event ", k, " time"), events[k].first);
+        require_finite(grainflow::detail::cat("flow-rate event ", k, " mass"), events[k].second);
     }
+    require(blocks <= 100000, "flow-rate blocks must be <= 100000, got ", blocks);
+    require(samples <= 10000000, "flow-rate samples must be <= 1e7 (M(t) is held in two arrays of that size), got ",
+            samples);
     std::sort(events.begin(), events.end());
     FlowFit f = detail::fit_window(events, t_begin, t_end, blocks, samples);
     const double t_mid = 0.5 * (t_begin + t_end);
@@ -163,10 +166,15 @@ class FlowRate {
 public:
     explicit FlowRate(FlowRateDef def = {}) : def_(def) {
         require(def.blocks >= 2, "FlowRate blocks must be >= 2, got ", def.blocks);
+        require_finite("FlowRate t_begin (< 0: the transient rule)", def.t_begin);
+        require_finite("FlowRate t_end (< 0: the last time observed)", def.t_end);
+        require(def.t_begin < 0 || def.t_end < 0 || def.t_end > def.t_begin, "FlowRate window [", def.t_begin, ", ",
+                def.t_end, "] is empty");
+        require(def.blocks <= 100000, "FlowRate blocks must be <= 100000, got ", def.blocks);
+        require(def.samples >= 8 * def.blocks && def.samples <= 10000000,
+                "FlowRate samples must be in [8 x blocks = ", 8 * def.blocks, ", 1e7], got ", def.samples);
         require_non_negative("FlowRate min_skip", def.min_skip);
         require_in_range("FlowRate skip_fraction", def.skip_fraction, 0.0, 0.9);
-        require(def.samples >= 8 * def.blocks, "FlowRate samples (", def.samples, ") must be >= 8 x blocks (",
-                8 * def.blocks, ")");
         require(std::isfinite(def.drift_sigmas) && def.drift_sigmas > 0, "FlowRate drift_sigmas must be > 0, got ",
                 def.drift_sigmas);
     }
