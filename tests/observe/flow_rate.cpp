@@ -1,6 +1,8 @@
 // observe::FlowRate on synthetic event streams with a known rate.
 #define BOOST_TEST_MODULE flow_rate
+#include <array>
 #include <cmath>
+#include <cstdint>
 
 #include <grainflow/observe/flow_rate.hpp>
 #include <grainflow/random.hpp>
@@ -56,21 +58,46 @@ BOOST_AUTO_TEST_CASE(poisson_stream_error_bar_covers_the_rate) {
 
 BOOST_AUTO_TEST_CASE(observer_splits_by_orifice_and_kind_and_skips_the_transient) {
     gf::observe::FlowRate fr;  // default window: skip max(2, 0.2 t_end)
-    // orifice 0: discs every 0.1 (Q = 10 x 1.0); orifice 1: dumbbells every 0.2 (Q = 5 x 2.0)
-    // both start at t = 0 with a burst of 50 extra bodies at t < 1 (the transient)
-    for (int k = 0; k < 50; ++k) fr.on_discharge({0.5, k, 0, 1.0, 0});
-    for (int k = 1; k <= 200; ++k) fr.on_discharge({0.1 * k - 0.05, 100 + k, 0, 1.0, 0});
-    for (int k = 1; k <= 100; ++k) fr.on_discharge({0.2 * k - 0.1, 400 + k, 1, 2.0, 1});
+    // Four regular streams, one per (orifice, kind), each with its own rate, so
+    // that every filter gives a different answer:
+    //   orifice 0, discs      mass 1 every 0.05   Q = 20
+    //   orifice 0, dumbbells  mass 2 every 0.125  Q = 16
+    //   orifice 1, discs      mass 1 every 0.1    Q = 10
+    //   orifice 1, dumbbells  mass 2 every 0.4    Q = 5
+    // orifice 0: 36, orifice 1: 15, discs: 30, dumbbells: 21, total 51; no two
+    // of these or of the single streams are within 10 % of each other.
+    // Bug it catches: a filter on the wrong field (orifice for kind, or the
+    // reverse), one index for another, counts instead of masses (orifice 0 would
+    // give 20 + 8 = 28), a filter that keeps only one kind of an orifice, the
+    // transient burst inside the window.
+    struct Stream {
+        int orifice;
+        std::int8_t kind;
+        double mass, period;
+    };
+    const std::array<Stream, 4> streams{{{0, 0, 1.0, 0.05}, {0, 1, 2.0, 0.125}, {1, 0, 1.0, 0.1}, {1, 1, 2.0, 0.4}}};
+    std::int64_t body = 0;
+    // a burst of 50 extra discs through orifice 0 at t = 0.5 < 4 (the transient)
+    for (int k = 0; k < 50; ++k) fr.on_discharge({0.5, body++, 0, 1.0, 0});
+    for (const Stream& s : streams)
+        for (double t = 0.5 * s.period; t < 20; t += s.period) fr.on_discharge({t, body++, s.kind, s.mass, s.orifice});
     const auto w = fr.window(20);
     BOOST_TEST(w.first == 4.0);  // 0.2 x 20 > 2
     BOOST_TEST(w.second == 20.0);
-    // 0.5%: the staircase discretisation (see regular_stream_gives_its_rate)
-    BOOST_TEST(gtest::rel(fr.orifice(20, 0).rate, 10.0) < 5e-3);
-    BOOST_TEST(gtest::rel(fr.orifice(20, 1).rate, 10.0) < 5e-3);
-    BOOST_TEST(gtest::rel(fr.kind(20, 0).rate, 10.0) < 5e-3);
-    BOOST_TEST(gtest::rel(fr.kind(20, 1).rate, 10.0) < 5e-3);
-    BOOST_TEST(gtest::rel(fr.total(20).rate, 20.0) < 5e-3);  // the burst is outside the window
-    BOOST_TEST(fr.orifice(20, 2).rate == 0.0);               // an orifice nobody used
+    // 2e-3: the staircase discretisation of M(t) (see regular_stream_gives_its_rate;
+    // measured here at most 5.1e-4, orifice 1 with its stream of one body every
+    // 0.4; a margin of 4). Every swap above moves Q by 10 % or more: 50 times this.
+    const auto check = [&](const gf::observe::FlowFit& f, double q, const char* what) {
+        BOOST_TEST_MESSAGE(what << ": Q = " << f.rate << " (exact " << q << ", rel. error " << gtest::rel(f.rate, q)
+                                << ")");
+        BOOST_TEST(gtest::rel(f.rate, q) < 2e-3, what << ": " << f.rate << " instead of " << q);
+    };
+    check(fr.orifice(20, 0), 36.0, "orifice 0");
+    check(fr.orifice(20, 1), 15.0, "orifice 1");
+    check(fr.kind(20, 0), 30.0, "discs");
+    check(fr.kind(20, 1), 21.0, "dumbbells");
+    check(fr.total(20), 51.0, "total");  // the burst is outside the window
+    BOOST_TEST(fr.orifice(20, 2).rate == 0.0);  // an orifice nobody used
 }
 
 BOOST_AUTO_TEST_CASE(bad_windows_are_rejected) {
