@@ -206,14 +206,32 @@ BOOST_AUTO_TEST_CASE(mixture_kinds_are_the_disc_and_dumbbell_geometries) {
     BOOST_TEST(!disc.accepts(BodyKind::dumbbell));
     BOOST_TEST(dumbbell.accepts(BodyKind::dumbbell));
     BOOST_TEST(!dumbbell.accepts(BodyKind::disc));
-    auto same = [](const BodyGeometry& a, const BodyGeometry& b) {
-        // the same function of the same definition: bit-identical
-        return a.n_circles == b.n_circles && a.offset_x == b.offset_x && a.offset_y == b.offset_y &&
-               a.radius == b.radius && a.mass == b.mass && a.inertia == b.inertia &&
-               a.bounding_radius == b.bounding_radius;
-    };
-    BOOST_TEST(same(mix.geometry(BodyKind::disc), disc.geometry(BodyKind::disc)));
-    BOOST_TEST(same(mix.geometry(BodyKind::dumbbell), dumbbell.geometry(BodyKind::dumbbell)));
+    // The mixture's kinds against the values of PHYSICS.md section 2 written
+    // out here (not against shape::Disc and shape::Dumbbell, which call the same
+    // functions and would agree with a wrong mixture as well): a disc of
+    // diameter sqrt 2 at the origin, M = pi/2, I = pi/8; a dumbbell of two
+    // circles of diameter 1 at (+-1/2, 0), M = pi/2, I = 3 pi/16. Tolerances as
+    // in the default tests above (a few roundings of pi r^2). Bug it catches:
+    // the mixture returning one kind's geometry for the other, or its own
+    // defaults differing from the study's.
+    const BodyGeometry md = mix.geometry(BodyKind::disc), mb = mix.geometry(BodyKind::dumbbell);
+    BOOST_TEST(md.n_circles == 1);
+    BOOST_TEST(md.offset_x[0] == 0.0);
+    BOOST_TEST(md.offset_y[0] == 0.0);
+    BOOST_TEST(md.radius[0] == std::numbers::sqrt2 / 2);
+    BOOST_TEST(gtest::rel(md.mass, pi / 2) < 1e-15);
+    BOOST_TEST(gtest::rel(md.inertia, pi / 8) < 1e-15);
+    BOOST_TEST(md.bounding_radius == std::numbers::sqrt2 / 2);
+    BOOST_TEST(mb.n_circles == 2);
+    BOOST_TEST(mb.offset_x[0] == -0.5);
+    BOOST_TEST(mb.offset_x[1] == 0.5);
+    BOOST_TEST(mb.offset_y[0] == 0.0);
+    BOOST_TEST(mb.offset_y[1] == 0.0);
+    BOOST_TEST(mb.radius[0] == 0.5);
+    BOOST_TEST(mb.radius[1] == 0.5);
+    BOOST_TEST(gtest::rel(mb.mass, pi / 2) < 1e-15);
+    BOOST_TEST(gtest::rel(mb.inertia, 3 * pi / 16) < 1e-15);
+    BOOST_TEST(mb.bounding_radius == 1.0);
     check_geometry(mix.geometry(BodyKind::disc), 1.0, "mixture disc");
     check_geometry(mix.geometry(BodyKind::dumbbell), 1.0, "mixture dumbbell");
 
@@ -243,24 +261,32 @@ BOOST_AUTO_TEST_CASE(simulation_stores_each_kinds_mass_and_inertia) {
     Sim sim({}, mix, {}, gf::boundary::Box({-5, 5, 0, 6}), b);
     const auto& B = sim.bodies();
     const std::size_t d = sim.index_of(0), db = sim.index_of(1);
-    const BodyGeometry gd = mix.geometry(BodyKind::disc), gb = mix.geometry(BodyKind::dumbbell);
-    // copied from the geometry: exact; the inverses are one division: exact to 1 ulp
-    BOOST_TEST(B.mass[d] == gd.mass);
-    BOOST_TEST(B.inertia[d] == gd.inertia);
-    BOOST_TEST(B.mass[db] == gb.mass);
-    BOOST_TEST(B.inertia[db] == gb.inertia);
-    BOOST_TEST(B.inv_mass[db] == 1.0 / gb.mass);
-    BOOST_TEST(B.inv_inertia[db] == 1.0 / gb.inertia);
-    BOOST_TEST(B.radius[d] == gd.bounding_radius);
-    BOOST_TEST(B.radius[db] == gb.bounding_radius);
+    // against the closed forms written here, not against mix.geometry() (which
+    // the simulation copies: comparing the two would pass whatever it returns):
+    // the default disc M = pi/2, I = pi/8; the dumbbell at density 2 M = pi,
+    // I = 2 x 3 pi/16 = 3 pi/8 (a few roundings of pi r^2: 1e-15; the inverses
+    // one division more). Bug it catches: a kind's mass or inertia taken from
+    // the other kind, the density ignored, the inverses not updated.
+    BOOST_TEST(gtest::rel(B.mass[d], pi / 2) < 1e-15);
+    BOOST_TEST(gtest::rel(B.inertia[d], pi / 8) < 1e-15);
+    BOOST_TEST(gtest::rel(B.mass[db], pi) < 1e-15);
+    BOOST_TEST(gtest::rel(B.inertia[db], 3 * pi / 8) < 1e-15);
+    BOOST_TEST(gtest::rel(B.inv_mass[d], 2 / pi) < 1e-15);
+    BOOST_TEST(gtest::rel(B.inv_inertia[d], 8 / pi) < 1e-15);
+    BOOST_TEST(gtest::rel(B.inv_mass[db], 1 / pi) < 1e-15);
+    BOOST_TEST(gtest::rel(B.inv_inertia[db], 8 / (3 * pi)) < 1e-15);
+    BOOST_TEST(B.radius[d] == std::numbers::sqrt2 / 2);
+    BOOST_TEST(B.radius[db] == 1.0);
     BOOST_TEST(B.n_circles[d] == 1);
     BOOST_TEST(B.n_circles[db] == 2);
     // the circle masses are the body's (the m_eff of a contact uses body masses)
     const gf::CircleView c = sim.circles();
     BOOST_TEST(c.n == 3u);
     const auto c0 = static_cast<std::size_t>(B.first_circle[db]);
-    BOOST_TEST(c.mass[c0] == gb.mass);
-    BOOST_TEST(c.mass[c0 + 1] == gb.mass);
+    BOOST_TEST(c.mass[c0] == B.mass[db]);
+    BOOST_TEST(c.mass[c0 + 1] == B.mass[db]);
+    BOOST_TEST(c.radius[c0] == 0.5);
+    BOOST_TEST(c.radius[c0 + 1] == 0.5);
     // the dumbbell's circles sit at X +- (d/2)(cos theta, sin theta); cos/sin and
     // one product and sum each: 1e-15 absolute at |X| ~ 3
     BOOST_TEST(std::fabs(c.x[c0] - (2 - 0.5 * std::cos(0.3))) < 1e-15);
