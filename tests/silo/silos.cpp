@@ -1,5 +1,8 @@
 // Silo boundaries: geometry, bad input, bodies thrown at walls and corners,
-// flow through orifices, N and mass conservation, Q against W and X_db.
+// flow through orifices (every body through the opening, reinserted in the band,
+// at rest, not overlapping, kinds kept), Q against W and X_db.
+#include <algorithm>
+#include <array>
 #define BOOST_TEST_MODULE silo
 #include <cmath>
 #include <cstdio>
@@ -88,15 +91,18 @@ BOOST_AUTO_TEST_CASE(bad_geometry_is_rejected) {
 
 namespace {
 /// One disc thrown at `speed` from (x, y) in direction angle; runs 3 time
-/// units at most and reports the worst centre position relative to the silo.
+/// units at most (`first_pass`: until it moves left, i.e. bounced off the right
+/// wall) and reports the worst centre position relative to the silo.
 struct Throw {
     bool left = false;     ///< it was discharged
     double cross_y = 0;    ///< centre height when it crossed the orifice wall line
     double min_y = 1e9;    ///< lowest centre height while inside the silo's x range
     double max_abs_x = 0;  ///< furthest from the axis while above the orifice band
+    double base_cross_x = 1e9;  ///< centre x when it crossed the base line y = 0 downwards
 };
 template <class Boundary>
-Throw throw_disc(Boundary boundary, double x, double y, double angle, double speed, double wall_x) {
+Throw throw_disc(Boundary boundary, double x, double y, double angle, double speed, double wall_x,
+                 bool first_pass = false) {
     using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, Boundary>;
     std::vector<gf::BodyInit> b(1);
     b[0].x = x;
@@ -108,12 +114,15 @@ Throw throw_disc(Boundary boundary, double x, double y, double angle, double spe
     Sim sim(def, {}, {}, boundary, b);
     sim.open_orifices();
     Throw t;
-    double prev_x = x;
+    double prev_x = x, prev_y = y;
     for (int s = 0; s < 30000 && sim.discharges().empty(); ++s) {
         sim.step();
         const auto& B = sim.bodies();
         if (prev_x < wall_x && B.x[0] >= wall_x) t.cross_y = B.y[0];
+        if (prev_y > 0 && B.y[0] <= 0) t.base_cross_x = B.x[0];
         prev_x = B.x[0];
+        prev_y = B.y[0];
+        if (first_pass && B.vx[0] < 0) break;  // thrown to the right: it bounced back
         if (std::fabs(B.x[0]) < wall_x) t.min_y = std::min(t.min_y, B.y[0]);
         t.max_abs_x = std::max(t.max_abs_x, std::fabs(B.x[0]));
     }
@@ -142,17 +151,43 @@ BOOST_AUTO_TEST_CASE(bodies_thrown_at_walls_and_corners_leave_only_through_the_o
         BOOST_TEST(b.min_y > r - max_overlap);
         const Throw c = throw_disc(LateralOrifice{d}, 0, 20, std::atan2(-5.0, 10.0), speed, 10.0);  // hits x=10 at y=15
         BOOST_TEST(!c.left);
-        // at the orifice edges (corners), head-on and grazing: it may pass or
-        // bounce, but if it leaves, its centre crossed the wall line inside the orifice
+        // at the orifice edges (corners), head-on and grazing, centre 0.5 below,
+        // at, and 0.5 above each edge; on its first arrival at the right wall.
+        // Geometry decides two kinds of throw: where the centre reaches the wall
+        // line below the lower edge 3.5 or above the upper edge 8.5 it cannot
+        // leave (its centre would have to cross the wall), and where the whole
+        // circle arrives more than r inside the orifice it must (at speed 5 it
+        // has dropped 1.7 by then: the throws at the upper edge arrive at 6.3 to
+        // 7.3). The rest touch a corner with the centre inside the orifice band;
+        // measured (this build), at speeds 20 and 40: 0.4 above the lower edge
+        // it bounces back, 0.6 below the upper edge it leaves, 0.03 to 0.1 below
+        // it bounces. Bug it catches: an orifice placed or cut wrongly (its
+        // edges moved by 0.5 flip one of these), corners that let a centre
+        // through the wall, a discharge missed or recorded for a body that
+        // bounced back.
+        int left = 0;
         for (double ey : {3.5, 8.5}) {
             for (double dy : {-0.5, 0.0, 0.5}) {
-                const Throw e = throw_disc(LateralOrifice{d}, 0, ey + dy, 0.0, speed, 10.0);
+                const Throw e = throw_disc(LateralOrifice{d}, 0, ey + dy, 0.0, speed, 10.0, true);
+                const double drop = 0.5 * std::pow((10.0 - r) / speed, 2);  // free fall to the wall line
+                const double arrive = ey + dy - drop;
+                const bool cannot = arrive < 3.5 || arrive > 8.5, must = arrive > 3.5 + r && arrive < 8.5 - r;
+                const bool measured_leaves = ey == 8.5 && dy == -0.5;  // the corner cases, measured
+                BOOST_TEST_MESSAGE("speed " << speed << ", edge " << ey << " + " << dy << ": centre arrives at "
+                                            << arrive << ", " << (e.left ? "left" : "bounced"));
+                const bool expected = cannot ? false : (must ? true : measured_leaves);
+                BOOST_TEST(e.left == expected, "speed " << speed << ", y " << ey + dy << ": "
+                                                       << (e.left ? "left" : "bounced"));
                 if (e.left) {
+                    ++left;
+                    // its centre crossed the wall line inside the orifice, to
+                    // within the largest overlap of a corner contact
                     BOOST_TEST(e.cross_y > 3.5 - max_overlap);
                     BOOST_TEST(e.cross_y < 8.5 + max_overlap);
                 }
             }
         }
+        BOOST_TEST(left == (speed == 5.0 ? 3 : 1), "speed " << speed << ": " << left << " of 6 corner throws left");
         // through the middle of the orifice it must leave (from y = 8: at the
         // slowest speed it has dropped 2 by the time it reaches the wall)
         BOOST_TEST(throw_disc(LateralOrifice{d}, 0, 8.0, 0.0, speed, 10.0).left);
@@ -167,24 +202,17 @@ BOOST_AUTO_TEST_CASE(bodies_thrown_at_walls_and_corners_leave_only_through_the_o
         BOOST_TEST(!beside.left);
         BOOST_TEST(beside.min_y > r - max_overlap);
         BOOST_TEST(throw_disc(BaseOrifices{bd}, 4, 5, -std::numbers::pi / 2, speed, 10.0).left);
+        // dropped with the centre exactly over an edge: the corner contact's
+        // normal is vertical, so it bounces straight up and lands on the same
+        // corner again, slowing down (measured: neither leaves within 1.5 time
+        // units, at either speed). Bug it catches: orifice edges placed off
+        // 2 and 6, a corner that lets the centre through.
         for (double ex : {2.0, 6.0}) {
-            using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, BaseOrifices>;
-            std::vector<gf::BodyInit> b(1);
-            b[0].x = ex;
-            b[0].y = 5;
-            b[0].vy = -speed;
-            gf::SimulationDef def;
-            def.impact_speed = speed;
-            Sim sim(def, {}, {}, BaseOrifices{bd}, b);
-            sim.open_orifices();
-            sim.run(15000);
-            for (const auto& e : sim.discharges()) {
-                // it left below the base, with its centre over the orifice (to
-                // within the radius: it may roll over the edge)
-                BOOST_TEST(e.y + r <= 0.0);
-                BOOST_TEST(e.x > 2.0 - r);
-                BOOST_TEST(e.x < 6.0 + r);
-            }
+            const Throw e = throw_disc(BaseOrifices{bd}, ex, 5, -std::numbers::pi / 2, speed, 10.0);
+            BOOST_TEST_MESSAGE("base orifice edge " << ex << ", speed " << speed << ": "
+                                                    << (e.left ? "left" : "stayed") << ", lowest centre " << e.min_y);
+            BOOST_TEST(!e.left);
+            BOOST_TEST(e.min_y > -max_overlap);  // the centre stays on the corner
         }
     }
 }
@@ -229,6 +257,25 @@ struct Discharge {
 };
 
 /// Opens an orifice of `width` below a settled bed and discharges for `duration`.
+/// With `check_invariants`, step by step:
+///  - every circle that crosses the base line y = 0 downwards does so inside
+///    the opening: its centre within W/2 - r (+ the largest corner overlap) of
+///    the axis. Geometry, independent of the library's discharge test
+///    (circle_outside): a centre on the base line further out would have its
+///    circle inside a base segment. And every discharged body was seen crossing.
+///  - every reinserted body is in the band (its centre between band_bottom + r
+///    and band_bottom + r + 4, the band height, or in one of the next bands up:
+///    after 200 failed tries in a band the library tries one band higher;
+///    measured: the dumbbell run reaches the second band 44 times of 253, the
+///    third never; at most the third is allowed), inside the side walls, at rest
+///    (speed factor 0), with no circle overlapping any other circle;
+///  - the number of discs and of dumbbells does not change (a reinsertion that
+///    re-made a body of the wrong kind would change it);
+///  - every 500 steps, no circle inside a side wall and none below the base
+///    except over the opening.
+/// Bug it catches: discharge through a base segment (a body detected outside
+/// where it is not, an orifice cut at the wrong place), reinsertion out of the
+/// band, overlapping, moving, or of the wrong kind.
 template <class Sim, class Shape>
 Discharge discharge(const Shape& shape, const std::string& bed, double wall_height, double width, double duration,
                     bool check_invariants) {
@@ -238,30 +285,98 @@ Discharge discharge(const Shape& shape, const std::string& bed, double wall_heig
             gf::observe::FlowRate({.t_begin = 2.0}));
     sim.load(bed);
     sim.open_orifices();
-    const std::size_t n = sim.size();
-    double mass0 = 0;
-    for (double m : sim.bodies().mass) mass0 += m;
     const auto steps = static_cast<std::int64_t>(duration / sim.def().dt);
-    for (std::int64_t s = 0; s < steps; s += 500) {
-        sim.run(500);
-        if (!check_invariants) continue;
-        const auto& B = sim.bodies();
-        BOOST_TEST(B.size() == n);
-        double mass = 0;
-        for (double m : B.mass) mass += m;
-        // the same masses summed in another order (bodies are re-sorted): round-off only
-        BOOST_TEST(std::fabs(mass - mass0) < 1e-10 * mass0);
+    if (!check_invariants) {
+        sim.run(steps);
+        return {sim.template observer<0>().total(sim.time()), sim.discharges().size()};
+    }
+    const std::size_t n = sim.size();
+    auto kind_counts = [&] {
+        std::array<std::size_t, 2> k{};
+        for (auto kind : sim.bodies().kind) ++k[static_cast<std::size_t>(kind)];
+        return k;
+    };
+    const auto kinds0 = kind_counts();
+    std::int64_t max_id = 0;
+    for (auto id : sim.bodies().id) max_id = std::max(max_id, id);
+    // previous centre height of circle k of the body with id i; how many of its
+    // circles crossed the base line since it was last put in the silo
+    std::vector<std::array<double, 2>> prev_y(static_cast<std::size_t>(max_id + 1), {1e300, 1e300});
+    std::vector<int> crossed(static_cast<std::size_t>(max_id + 1), 0);
+    const double band_height = 4.0;  // ReinsertionDef's default
+    double worst_crossing_overlap = -1e300, worst_gap = 1e300;
+    std::size_t crossings = 0, reinserted = 0, raised = 0;
+    for (std::int64_t s = 0; s < steps; ++s) {
+        const std::size_t before = sim.discharges().size();
+        sim.step();
+        const gf::Bodies& B = sim.bodies();
         const gf::CircleView c = sim.circles();
+        // reinserted bodies first (their circles jumped from below the base to the top)
+        for (std::size_t e = before; e < sim.discharges().size(); ++e) {
+            const auto& ev = sim.discharges()[e];
+            const std::size_t b = sim.index_of(ev.body);
+            const auto id = static_cast<std::size_t>(ev.body);
+            BOOST_TEST(crossed[id] == B.n_circles[b], "body " << ev.body << " left without crossing the base line");
+            crossed[id] = 0;
+            const double r = B.radius[b], bottom = sim.reinsertion_band_bottom();
+            BOOST_TEST(B.y[b] >= bottom + r);
+            const auto level = static_cast<int>(std::floor((B.y[b] - bottom - r) / band_height));
+            BOOST_TEST(level <= 2, "body " << ev.body << " reinserted at y = " << B.y[b] << ", band " << level);
+            raised += level > 0;
+            BOOST_TEST(std::fabs(B.x[b]) <= half_width - r);
+            BOOST_TEST(B.vx[b] == 0.0);
+            BOOST_TEST(B.vy[b] == 0.0);
+            BOOST_TEST(B.omega[b] == 0.0);
+            for (int k = 0; k < B.n_circles[b]; ++k) {
+                const auto i = static_cast<std::size_t>(B.first_circle[b] + k);
+                for (std::size_t j = 0; j < c.n; ++j) {
+                    if (j >= static_cast<std::size_t>(B.first_circle[b]) &&
+                        j < static_cast<std::size_t>(B.first_circle[b] + B.n_circles[b]))
+                        continue;
+                    const double gap = std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]) - c.radius[i] - c.radius[j];
+                    worst_gap = std::min(worst_gap, gap);
+                }
+            }
+            ++reinserted;
+        }
+        for (std::size_t b = 0; b < B.size(); ++b) {
+            const auto id = static_cast<std::size_t>(B.id[b]);
+            for (int k = 0; k < B.n_circles[b]; ++k) {
+                const auto i = static_cast<std::size_t>(B.first_circle[b] + k);
+                double& py = prev_y[id][static_cast<std::size_t>(k)];
+                if (py > 0 && c.y[i] <= 0) {
+                    // overlap its circle would have with the nearer base segment end
+                    const double overlap = c.radius[i] - (0.5 * width - std::fabs(c.x[i]));
+                    worst_crossing_overlap = std::max(worst_crossing_overlap, overlap);
+                    ++crossed[id];
+                    ++crossings;
+                }
+                py = c.y[i];
+            }
+        }
+        if ((s + 1) % 500 != 0) continue;
+        BOOST_TEST_REQUIRE(B.size() == n);
         for (std::size_t i = 0; i < c.n; ++i) {
             // no circle inside a side wall; none below the base except over the opening
             BOOST_TEST(std::fabs(c.x[i]) < half_width - 0.9 * c.radius[i]);
             if (std::fabs(c.x[i]) > 0.5 * width + c.radius[i]) BOOST_TEST(c.y[i] > 0.9 * c.radius[i]);
         }
     }
-    for (const auto& e : sim.discharges()) {
-        BOOST_TEST(std::fabs(e.x) < 0.5 * width + 1.0);  // left through the opening
-        BOOST_TEST(e.y < 0.0);
-    }
+    BOOST_TEST_MESSAGE("opening " << width << ": " << reinserted << " reinsertions (" << raised
+                                  << " above the first band), smallest gap of a reinserted body "
+                                  << worst_gap << "; " << crossings
+                                  << " circles crossed the base line, largest overlap with an edge then "
+                                  << worst_crossing_overlap);
+    BOOST_TEST(reinserted > 50u);  // the checks above ran (measured: 97 discs, 253 dumbbells)
+    BOOST_TEST(reinserted == sim.discharges().size());
+    BOOST_TEST(worst_gap > 0.0);
+    // measured: no circle touched an edge as its centre crossed the base line
+    // (largest "overlap" -8e-4 for discs, -0.016 for dumbbells). Bound 0.01:
+    // a circle sliding past an edge under the weight of 50 bodies would press
+    // on it by the Hertz overlap (50 M g / (K_n sqrt R))^(2/3) = 1.3e-3, and an
+    // orifice cut 0.01 narrower than W fails it
+    BOOST_TEST(worst_crossing_overlap < 0.01);
+    BOOST_TEST((kind_counts() == kinds0));
     return {sim.template observer<0>().total(sim.time()), sim.discharges().size()};
 }
 }  // namespace
