@@ -1,6 +1,8 @@
 // Reinsertion on top: no overlap ever, deterministic for a seed, N constant,
-// velocity scaled, histories of the reinserted body cleared.
+// velocity scaled, no contact history of the reinserted body after the rebuild
+// that follows.
 #include <cmath>
+#include <vector>
 
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
@@ -37,6 +39,36 @@ Sim make_open_silo(std::uint64_t seed) {
     return sim;
 }
 
+/// Contacts of the body with stable id `id` in the pair and wall lists: how
+/// many are listed, how many hold a non-zero history, and how many touch.
+struct BodyContacts {
+    std::size_t listed = 0, with_history = 0, touching = 0;
+};
+BodyContacts contacts_of(const Sim& sim, std::int64_t id) {
+    BodyContacts r;
+    const gf::CircleView c = sim.circles();
+    const auto& P = sim.pair_list();
+    for (std::size_t k = 0; k < P.size(); ++k) {
+        const auto lo = static_cast<std::int64_t>(P.key[k] >> 32) / 2, hi = static_cast<std::int64_t>(P.key[k] & 0xffffffffu) / 2;
+        if (lo != id && hi != id) continue;
+        ++r.listed;
+        if (P.history[0][k] != 0.0 || P.history[1][k] != 0.0) ++r.with_history;
+        const auto i = static_cast<std::size_t>(P.a[k]), j = static_cast<std::size_t>(P.b[k]);
+        if (std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]) < c.radius[i] + c.radius[j]) ++r.touching;
+    }
+    const auto& W = sim.wall_list();
+    const auto& segs = sim.boundary().segments();
+    for (std::size_t k = 0; k < W.size(); ++k) {
+        if (static_cast<std::int64_t>(W.key[k] / 8) / 2 != id) continue;
+        ++r.listed;
+        if (W.history[0][k] != 0.0 || W.history[1][k] != 0.0) ++r.with_history;
+        const auto i = static_cast<std::size_t>(W.a[k]);
+        const auto& sg = segs[static_cast<std::size_t>(W.b[k])];
+        if (gf::geometry::distance2(sg, c.x[i], c.y[i]) < c.radius[i] * c.radius[i]) ++r.touching;
+    }
+    return r;
+}
+
 /// Smallest gap between the circles of body b and every other circle.
 double min_gap(const Sim& sim, std::size_t b) {
     const gf::CircleView c = sim.circles();
@@ -59,14 +91,40 @@ BOOST_AUTO_TEST_CASE(reinsertion_never_overlaps_and_is_deterministic) {
     gtest::QuietWarnings quiet;
     Sim a = make_open_silo(77), b = make_open_silo(77), c = make_open_silo(78);
     const std::size_t n = a.size();
-    std::size_t checked = 0;
+    std::size_t checked = 0, had_history = 0, pending_checked = 0;
+    // bodies reinserted in the previous step: their histories are erased at the
+    // rebuild that the reinsertion requests, i.e. in the next step
+    std::vector<std::int64_t> pending;
     for (int s = 0; s < 50000; ++s) {  // 5 time units of discharge
         const std::size_t before = a.discharges().size();
         a.step();
         b.step();
         c.step();
+        // Histories of a reinserted body: after the rebuild that follows its
+        // reinsertion, none of its listed pair or wall contacts holds a history
+        // and none touches (it was put where it touches nobody, at rest).
+        // Measured: 1 of the 21 reinserted bodies still held a tangential spring
+        // from its exit (most leave in free fall), so for that one the check is
+        // not vacuous. Bug it catches: springs carried over to the new place
+        // (the erased-id filter of the rebuild lost, together with a force loop
+        // that keeps the history of a listed pair that does not touch: the
+        // library's zeroes it, which alone would hide the first), a
+        // reinsertion that lands on a neighbour (it would touch and load a
+        // spring). Not caught here: a rebuild not requested after a
+        // reinsertion (the body's stale contacts do not touch either).
+        for (const std::int64_t id : pending) {
+            const BodyContacts now = contacts_of(a, id);
+            BOOST_TEST(now.with_history == 0u, "reinserted body " << id << " carries " << now.with_history
+                                                                  << " histories");
+            BOOST_TEST(now.touching == 0u);
+            ++pending_checked;
+        }
+        pending.clear();
         for (std::size_t e = before; e < a.discharges().size(); ++e) {
             const std::size_t idx = a.index_of(a.discharges()[e].body);
+            // its contacts from the exit place, still listed until the next rebuild
+            if (contacts_of(a, a.discharges()[e].body).with_history > 0) ++had_history;
+            pending.push_back(a.discharges()[e].body);
             // exact: a reinserted body touches nobody (bounding circles apart)
             BOOST_TEST(min_gap(a, idx) > 0.0);
             // speed factor 0: at rest, forces cleared
@@ -79,8 +137,11 @@ BOOST_AUTO_TEST_CASE(reinsertion_never_overlaps_and_is_deterministic) {
         }
         BOOST_TEST_REQUIRE(a.size() == n);
     }
-    BOOST_TEST_MESSAGE(checked << " reinsertions checked");
+    BOOST_TEST_MESSAGE(checked << " reinsertions checked, " << had_history
+                               << " of them with a contact history left from the exit, " << pending_checked
+                               << " checked after the next rebuild");
     BOOST_TEST(checked > 20u);
+    BOOST_TEST(pending_checked + pending.size() == checked);
     // the same seed gives the same discharge, bit for bit; another seed does not
     BOOST_TEST(a.discharges().size() == b.discharges().size());
     bool same = true;
