@@ -19,6 +19,17 @@
 #      bed: body-steps/s (median, min, max), the ratio grainflow / LAMMPS of the
 #      medians and of each repeat's pair of runs.
 # One MPI rank, one thread (OMP_NUM_THREADS=1, no accelerator suffix).
+#
+# It asserts the physics agreement of step 2 and exits with status 3, before
+# any timing, when it is worse than the tolerances:
+#   --ke-tol X   relative difference of the total kinetic energy; default 1e-12
+#                for K <= 1000 check steps, 1e-10 for K <= 10000, and required
+#                beyond (the two codes sum forces in different orders, so the
+#                difference grows with the steps: measured 5.4e-14 (N = 15000)
+#                and 2e-13 (N = 3000) after 1000 steps, 4.6e-11 to 5e-11 (N = 3000)
+#                after 10000; the defaults are 5 and 2 times these)
+#   --y-tol X    relative difference of the mean height; default 2e-15
+#                (measured: equal, and 4e-16 to 5e-16 for N = 3000)
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -29,6 +40,8 @@ steps=1000
 repeats=3
 check_steps=1000
 out=runs/lammps
+ke_tol=
+y_tol=2e-15
 while [[ $# -gt 0 ]]; do
     case $1 in
         --quick) quick=(--quick) ;;
@@ -36,6 +49,8 @@ while [[ $# -gt 0 ]]; do
         --repeats) repeats=$2; shift ;;
         --check-steps) check_steps=$2; shift ;;
         --out) out=$2; shift ;;
+        --ke-tol) ke_tol=$2; shift ;;
+        --y-tol) y_tol=$2; shift ;;
         -h | --help) awk 'NR > 1 && /^#/{sub(/^# ?/, ""); print; next} NR > 1{exit}' "${BASH_SOURCE[0]}"; exit 0 ;;
         -*) echo "compare.sh: unknown option $1" >&2; exit 2 ;;
         *) bench=$(realpath -m "$1") ;;
@@ -80,6 +95,23 @@ n=$(awk '/ atoms$/{print $1; exit}' "$data")
 lammps "$out/check.log" -var steps "$check_steps"
 read -r _ _ l_ket l_ker l_y <<< "$(thermo_last "$out/check.log")"
 read -r g_ket g_ker g_y <<< "$(jq -r '.cases[0].lammps.check | "\(.ke_trans) \(.ke_rot) \(.mean_y)"' "$out/export.json")"
+
+# the physics check: fail before any timing
+if [[ -z $ke_tol ]]; then
+    if ((check_steps <= 1000)); then ke_tol=1e-12
+    elif ((check_steps <= 10000)); then ke_tol=1e-10
+    else echo "compare.sh: --check-steps $check_steps > 10000 needs an explicit --ke-tol" >&2; exit 2; fi
+fi
+ke_diff=$(reldiff "$(calc "$g_ket" "$g_ker" %.17g 'a + b')" "$(calc "$l_ket" "$l_ker" %.17g 'a + b')")
+y_diff=$(reldiff "$g_y" "$l_y")
+verdict=$(awk -v k="$ke_diff" -v kt="$ke_tol" -v y="$y_diff" -v yt="$y_tol" \
+    'BEGIN{print (k + 0 <= kt + 0 && y + 0 <= yt + 0) ? "ok" : "FAIL"}')
+echo "physics check after $check_steps steps: kinetic energy rel. diff $ke_diff (tolerance $ke_tol)," \
+    "mean y $y_diff (tolerance $y_tol): $verdict" | tee "$out/check.txt" >&2
+if [[ $verdict != ok ]]; then
+    echo "compare.sh: FAIL: grainflow and LAMMPS disagree beyond the tolerance (logs in $out/)" >&2
+    exit 3
+fi
 
 # 3. alternating timed runs
 : > "$out/lammps_rates"
