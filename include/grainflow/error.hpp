@@ -35,9 +35,13 @@ namespace detail {
 struct Shortest {
     double v;
 };
+/// Fixed notation between 1e-5 and 1e16 (0.0001, 2000000), scientific outside (1e-09, 1e+30).
 inline std::ostream& operator<<(std::ostream& os, Shortest s) {
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof buf, s.v);
+    char buf[400];  // fixed notation of a double below 1e16 needs at most 17 digits + sign + point + 5 zeros
+    const double a = std::fabs(s.v);
+    const bool fixed = a == 0 || (a >= 1e-5 && a < 1e16);
+    const auto r = fixed ? std::to_chars(buf, buf + sizeof buf, s.v, std::chars_format::fixed)
+                         : std::to_chars(buf, buf + sizeof buf, s.v, std::chars_format::scientific);
     return os.write(buf, r.ptr - buf);
 }
 template <class T>

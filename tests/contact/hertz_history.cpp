@@ -549,6 +549,7 @@ BOOST_AUTO_TEST_CASE(a_run_that_goes_wrong_stops_and_says_where) {
         gf::SimulationDef def;
         def.dt = 0.02;
         def.min_steps_per_contact = 0.1;
+        def.max_initial_overlap = 0.5;  // the discs start pressed together (0.3 of a radius) on purpose
         DiscSim sim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
         std::int64_t steps = 0;
         try {

@@ -52,7 +52,7 @@ BOOST_AUTO_TEST_CASE(overlapping_initial_bodies_are_named_with_the_overlap) {
         b[17].y = b[5].y + 0.3;
         gtest::expect_error([&] { DiscSim({}, {}, {}, box, b); },
                             {"initial bodies 5 and 17 overlap by 1.114213562373", "d, 1.5757359312880",
-                             "of the smaller radius", "max_initial_overlap = 0.10000000000000001"});
+                             "of the smaller radius", "max_initial_overlap = 0.1"});
         // exactly coincident: an error whatever the tolerance (1 is the largest allowed)
         b[17].y = b[5].y;
         gf::SimulationDef def;

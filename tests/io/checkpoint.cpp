@@ -119,7 +119,7 @@ BOOST_AUTO_TEST_CASE(bad_checkpoints_are_rejected) {
     gf::SimulationDef def;
     def.dt = 5e-5;
     DiscSim other_dt(def, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
-    gtest::expect_error([&] { other_dt.load(path); }, {"dt = 0.0001", "dt = 5.0000000000000002e-05"});
+    gtest::expect_error([&] { other_dt.load(path); }, {"dt = 0.0001", "dt = 0.00005"});
     fs::resize_file(path, fs::file_size(path) / 2);
     gtest::expect_error([&] { disc.load(path); }, {"truncated"});
     {
@@ -328,13 +328,13 @@ BOOST_AUTO_TEST_CASE(a_checkpoint_of_another_scene_is_rejected_naming_the_quanti
         law = {};
         law.params.mu = 0.4;
         Sim sim2({}, {}, law, box, b), twin2({}, {}, law, box, b);
-        check(sim2, twin2, {"contact::hertz_history mu = 0.5", "mu = 0.40000000000000002"});
+        check(sim2, twin2, {"contact::hertz_history mu = 0.5", "mu = 0.4"});
     }
     {  // a shape parameter
         gf::shape::Disc disc;
         disc.disc.diameter = 1.0;
         Sim sim({}, disc, {}, box, b), twin({}, disc, {}, box, b);
-        check(sim, twin, {"shape::disc disc mass = 1.570796326794896", "disc mass = 0.78539816339744828"});
+        check(sim, twin, {"shape::disc disc mass = 1.570796326794896", "disc mass = 0.7853981633974483"});
     }
     {  // the boundary's geometry
         const gf::boundary::Box wider({-5, 6, 0, 5});
@@ -349,7 +349,7 @@ BOOST_AUTO_TEST_CASE(a_checkpoint_of_another_scene_is_rejected_naming_the_quanti
         def = {};
         def.skin = 0.2;
         Sim sim2(def, {}, {}, box, b), twin2(def, {}, {}, box, b);
-        check(sim2, twin2, {"skin = 0.29999999999999999", "skin = 0.20000000000000001"});
+        check(sim2, twin2, {"skin = 0.3", "skin = 0.2"});
     }
     fs::remove(path);
 }
