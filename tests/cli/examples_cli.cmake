@@ -28,7 +28,7 @@ function(expect program code stream fragment)
     endif()
 endfunction()
 
-foreach(p SETTLE_BOX LATERAL_ORIFICE TWO_ORIFICES)
+foreach(p SETTLE_BOX LATERAL_ORIFICE TWO_ORIFICES FIT_EVENTS)
     if(NOT EXISTS "${${p}}")
         message(FATAL_ERROR "example program ${p} = '${${p}}' does not exist (build the examples)")
     endif()
@@ -53,8 +53,17 @@ expect(${SETTLE_BOX} 1 stderr "at most three arguments (N, width, seed), got 4" 
 # the silo examples: --key value
 # --time 7.5 is honoured exactly: the last report is at t = 7.5 (a small scene:
 # 200 discs, about 2 s)
+set(events "${CMAKE_CURRENT_BINARY_DIR}/examples_cli_events.csv")
+file(REMOVE "${events}")
 expect(${LATERAL_ORIFICE} 0 stdout "t =   7.5  discharged" ARGS --N 200 --half_width 10 --W 5 --xdb 0 --time 7.5
-       --cache none)
+       --cache none --events "${events}")
+# fit_events refits those events (the same window as the run's own fit: the
+# transient rule gives t = 2 .. 7.5 for a run of 7.5)
+expect(${FIT_EVENTS} 0 stdout "window t = 2.00 .. 7.50" ARGS "${events}" --from 2 --to 7.5)
+expect(${FIT_EVENTS} 1 stderr "cannot open the events file 'no/such.csv'" ARGS no/such.csv)
+expect(${FIT_EVENTS} 1 stderr "is not a discharge-events file" ARGS ${CMAKE_CURRENT_LIST_FILE})
+expect(${FIT_EVENTS} 1 stderr "unknown option --form" ARGS "${events}" --form 2)
+file(REMOVE "${events}")
 foreach(program ${LATERAL_ORIFICE} ${TWO_ORIFICES})
     expect(${program} 0 stdout "options (defaults):" ARGS --help)
     expect(${program} 0 stdout "--time 20" ARGS --help)
