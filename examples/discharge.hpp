@@ -298,6 +298,9 @@ int run(const Scene& sc, Boundary boundary) {
     std::printf("  steady state: first half Q = %.3f +- %.3f, second half %.3f +- %.3f: %.1f sigma apart, %s\n",
                 q.first_half_rate, q.first_half_error, q.second_half_rate, q.second_half_error,
                 q.drift_significance(), q.drift ? "DRIFT (Q is not steady over the window)" : "no drift");
+    if (q.drift)
+        std::printf("  the discharge was not steady: start the fit later (--fit_from), or refit the events written "
+                    "with --events by fit_events FILE.csv --from T\n");
     for (int k = 0; k < sim.boundary().orifice_count() && sim.boundary().orifice_count() > 1; ++k) {
         const auto qo = fr.orifice(sim.time(), k);
         std::printf("  orifice %d: Q = %.3f +- %.3f\n", k, qo.rate, qo.block_error);
