@@ -1,12 +1,14 @@
 #pragma once
 // Small helpers shared by the tests (not part of the library).
 #include <boost/test/unit_test.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <unistd.h>
 #include <string>
 
 #include <grainflow/error.hpp>
+#include <grainflow/state.hpp>
 
 namespace gtest {
 
@@ -44,5 +46,23 @@ struct QuietWarnings {
     QuietWarnings() : old(grainflow::set_warning_handler([](const std::string&) { ++count(); })) {}
     ~QuietWarnings() { grainflow::set_warning_handler(old); }
 };
+
+/// Smallest gap between the circles of body b and every other circle.
+template <class Sim>
+double min_gap(const Sim& sim, std::size_t b) {
+    const grainflow::CircleView c = sim.circles();
+    const auto& B = sim.bodies();
+    double gap = 1e300;
+    for (int k = 0; k < B.n_circles[b]; ++k) {
+        const auto i = static_cast<std::size_t>(B.first_circle[b] + k);
+        for (std::size_t j = 0; j < c.n; ++j) {
+            if (j >= static_cast<std::size_t>(B.first_circle[b]) &&
+                j < static_cast<std::size_t>(B.first_circle[b] + B.n_circles[b]))
+                continue;
+            gap = std::min(gap, std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]) - c.radius[i] - c.radius[j]);
+        }
+    }
+    return gap;
+}
 
 }  // namespace gtest

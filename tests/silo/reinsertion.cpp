@@ -70,22 +70,6 @@ BodyContacts contacts_of(const Sim& sim, std::int64_t id) {
     return r;
 }
 
-/// Smallest gap between the circles of body b and every other circle.
-double min_gap(const Sim& sim, std::size_t b) {
-    const gf::CircleView c = sim.circles();
-    const auto& B = sim.bodies();
-    double gap = 1e300;
-    for (int k = 0; k < B.n_circles[b]; ++k) {
-        const auto i = static_cast<std::size_t>(B.first_circle[b] + k);
-        for (std::size_t j = 0; j < c.n; ++j) {
-            if (j >= static_cast<std::size_t>(B.first_circle[b]) &&
-                j < static_cast<std::size_t>(B.first_circle[b] + B.n_circles[b]))
-                continue;
-            gap = std::min(gap, std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]) - c.radius[i] - c.radius[j]);
-        }
-    }
-    return gap;
-}
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(reinsertion_never_overlaps_and_is_deterministic) {
@@ -127,7 +111,7 @@ BOOST_AUTO_TEST_CASE(reinsertion_never_overlaps_and_is_deterministic) {
             if (contacts_of(a, a.discharges()[e].body).with_history > 0) ++had_history;
             pending.push_back(a.discharges()[e].body);
             // exact: a reinserted body touches nobody (bounding circles apart)
-            BOOST_TEST(min_gap(a, idx) > 0.0);
+            BOOST_TEST(gtest::min_gap(a, idx) > 0.0);
             // speed factor 0: at rest, forces cleared
             BOOST_TEST(a.bodies().vx[idx] == 0.0);
             BOOST_TEST(a.bodies().vy[idx] == 0.0);

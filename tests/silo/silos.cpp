@@ -328,16 +328,7 @@ Discharge discharge(const Shape& shape, const std::string& bed, double wall_heig
             BOOST_TEST(B.vx[b] == 0.0);
             BOOST_TEST(B.vy[b] == 0.0);
             BOOST_TEST(B.omega[b] == 0.0);
-            for (int k = 0; k < B.n_circles[b]; ++k) {
-                const auto i = static_cast<std::size_t>(B.first_circle[b] + k);
-                for (std::size_t j = 0; j < c.n; ++j) {
-                    if (j >= static_cast<std::size_t>(B.first_circle[b]) &&
-                        j < static_cast<std::size_t>(B.first_circle[b] + B.n_circles[b]))
-                        continue;
-                    const double gap = std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]) - c.radius[i] - c.radius[j];
-                    worst_gap = std::min(worst_gap, gap);
-                }
-            }
+            worst_gap = std::min(worst_gap, gtest::min_gap(sim, b));
             ++reinserted;
         }
         for (std::size_t b = 0; b < B.size(); ++b) {
