@@ -602,10 +602,15 @@ private:
                 if (!present_[static_cast<std::size_t>(kj)]) continue;
                 const BodyGeometry& gj = geometry_[static_cast<std::size_t>(kj)];
                 const double m = gi.mass * gj.mass / (gi.mass + gj.mass);
-                const double r = gi.radius[0] * gj.radius[0] / (gi.radius[0] + gj.radius[0]);
-                tc = std::min(tc, law_.contact_time(m, r, speed));
+                for (int ci = 0; ci < gi.n_circles; ++ci)  // every circle of each kind, not the first only
+                    for (int cj = 0; cj < gj.n_circles; ++cj) {
+                        const double ra = gi.radius[static_cast<std::size_t>(ci)];
+                        const double rb = gj.radius[static_cast<std::size_t>(cj)];
+                        tc = std::min(tc, law_.contact_time(m, ra * rb / (ra + rb), speed));
+                    }
             }
-            tc = std::min(tc, law_.contact_time(gi.mass, gi.radius[0], speed));
+            for (int ci = 0; ci < gi.n_circles; ++ci)
+                tc = std::min(tc, law_.contact_time(gi.mass, gi.radius[static_cast<std::size_t>(ci)], speed));
         }
         contact_time_ = tc;
         const double steps = tc / def_.dt;

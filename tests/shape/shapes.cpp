@@ -394,3 +394,47 @@ BOOST_AUTO_TEST_CASE(a_shape_rejects_bodies_of_a_kind_it_does_not_hold) {
         },
         {"body 1 has unknown kind 7"});
 }
+
+namespace {
+/// A user's shape: an asymmetric dumbbell, a circle of radius 0.1 and one of
+/// 0.5 fused at distance 0.6. Hertz contacts are stiffer on larger circles
+/// (t_c ~ (m / sqrt(R))^(2/5)): the second, large circle sets the shortest one.
+struct Lopsided {
+    static constexpr std::string_view name = "lopsided";
+    static constexpr bool one_circle_per_body = false;
+    bool accepts(BodyKind k) const { return k == BodyKind::dumbbell; }
+    BodyGeometry geometry(BodyKind) const {
+        BodyGeometry g;
+        g.n_circles = 2;
+        const double m0 = std::numbers::pi * 0.01, m1 = std::numbers::pi * 0.25;
+        // centre of mass at the origin: offsets -0.6 m1/(m0+m1) and 0.6 m0/(m0+m1)
+        g.offset_x = {-0.6 * m1 / (m0 + m1), 0.6 * m0 / (m0 + m1)};
+        g.radius = {0.1, 0.5};
+        g.mass = m0 + m1;
+        g.inertia = 0.5 * m0 * 0.01 + 0.5 * m1 * 0.25 + m0 * g.offset_x[0] * g.offset_x[0] +
+                    m1 * g.offset_x[1] * g.offset_x[1];
+        g.bounding_radius = std::max(0.1 - g.offset_x[0], 0.5 + g.offset_x[1]);
+        return g;
+    }
+};
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(the_time_step_check_sees_every_circle_of_a_kind) {
+    // The estimate must be the shortest over every circle pair and circle-wall
+    // contact: here the large circles' pair (R_eff = 0.25, m_eff = M/2), which a
+    // check reading only the first circle (0.1) misses. Computed independently
+    // from the law's own formula; equal to round-off (the same expression).
+    using Sim = gf::Simulation<Lopsided, gf::contact::HertzHistory, gf::boundary::Box>;
+    std::vector<BodyInit> b(1);
+    b[0].kind = BodyKind::dumbbell;
+    b[0].y = 2;
+    Sim sim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+    const gf::contact::HertzHistory law;
+    const double v = std::sqrt(2.0 * 5.0), m = Lopsided{}.geometry(BodyKind::dumbbell).mass;
+    const double first_only = std::min(law.contact_time(m / 2, 0.05, v), law.contact_time(m, 0.1, v));
+    const double shortest = std::min({first_only, law.contact_time(m / 2, 0.5 * 0.1 / 0.6, v),
+                                      law.contact_time(m / 2, 0.25, v), law.contact_time(m, 0.5, v)});
+    BOOST_TEST(shortest == law.contact_time(m / 2, 0.25, v));
+    BOOST_TEST(sim.contact_time_estimate() == shortest, boost::test_tools::tolerance(1e-14));
+    BOOST_TEST(sim.contact_time_estimate() < 0.9 * first_only);  // not the first circles' alone
+}
