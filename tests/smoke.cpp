@@ -143,6 +143,11 @@ BOOST_AUTO_TEST_CASE(every_composition_runs) {
     run_one<gf::shape::Dumbbell, gf::contact::HertzHistory>(gf::boundary::BaseOrifices(base), gf::BodyKind::dumbbell);
     run_one<gf::shape::Mixture, gf::contact::HookeHistory>(box, gf::BodyKind::dumbbell);
     run_one<gf::shape::Mixture, LinearSpring>(box, gf::BodyKind::disc);
+    // a hopper whose inclined walls (45 degrees, from x = +-3 at the orifice)
+    // are at x = +-6 at the bodies' height 3: they collide in free space
+    run_one<gf::shape::Mixture, gf::contact::HertzHistory>(
+        gf::boundary::Hopper({.half_width = 10, .wall_height = 20, .width = 6, .half_angle = 45}),
+        gf::BodyKind::dumbbell);
 }
 
 // The README's example, compiled (not run: it is a 15000-body job) so that the

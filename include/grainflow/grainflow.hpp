@@ -2,6 +2,7 @@
 // The one include for users. The project's own tests include the headers they
 // use (compile times); only tests/smoke.cpp includes this one.
 #include "boundary/boundary.hpp"
+#include "boundary/hopper.hpp"
 #include "boundary/silos.hpp"
 #include "contact/contact.hpp"
 #include "contact/hertz_history.hpp"

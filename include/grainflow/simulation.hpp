@@ -342,12 +342,14 @@ public:
     // positions of the skin check, so that save, load and continue gives the
     // same bits as running straight through (PITFALLS.md, LAMMPS #3022, #2424).
     //
-    // File (format 4): "GRAINFL4", the payload's size in bytes (uint64), its
+    // File (format 5): "GRAINFL5", the payload's size in bytes (uint64), its
     // FNV-1a 64 checksum (uint64), the payload. The payload starts with the
     // scene: shape, law and boundary names, history size, the orifices' state,
     // and the named scene parameters (dt, gravity, skin, the shape's geometry
     // per kind, the law's parameters, the container and the wall segments at
-    // the time of saving), then the state. Formats 2 and 3 are not read.
+    // the time of saving), then the state. Format 4 differs only in the wall
+    // contact keys (circle key * 8 + wall id) and is read, its keys converted;
+    // formats 2 and 3 are not read.
 
     void save(const std::string& path) const {
         const std::string payload = write_payload();
@@ -382,7 +384,7 @@ public:
         require(static_cast<bool>(is), "reading checkpoint file '", path, "' failed");
         const std::string_view payload = check_file(file, path);
         Simulation next(*this);
-        Reader r{payload.data(), payload.size(), path};
+        Reader r{payload.data(), payload.size(), path, file[7] - '0'};
         next.read_payload(r);
         require(r.left == 0, "checkpoint '", path, "' is corrupt: ", r.left, " bytes after the state");
         *this = std::move(next);
@@ -568,6 +570,9 @@ private:
                 max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)]);
             max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius);
         }
+        // the silos' escape tolerance follows the largest body present (boundary.hpp, EscapeSlack)
+        if constexpr (requires(Boundary& bd) { bd.set_largest_bounding_radius(1.0); })
+            boundary_.set_largest_bounding_radius(max_bounding_radius_);
         // one circle radius and one body mass over all kinds present: the
         // uniform pair kernel (same formulas, so the same bits as per pair)
         uniform_ = true;
@@ -752,12 +757,11 @@ private:
         layout_circles();
     }
 
-    /// Stable key of a circle-wall contact: circle key * max_wall_ids + wall id
-    /// (wall ids in [0, max_wall_ids), checked with the segments).
-    static std::uint64_t wall_key(std::int64_t circle, int wall_id) {
-        return static_cast<std::uint64_t>(circle) * static_cast<std::uint64_t>(geometry::max_wall_ids) +
-               static_cast<std::uint64_t>(wall_id);
-    }
+    /// Stable key of a circle-wall contact: (circle key << 20) | wall id
+    /// (geometry::wall_key; wall ids in [0, 2^20), checked with the segments).
+    static std::uint64_t wall_key(std::int64_t circle, int wall_id) { return geometry::wall_key(circle, wall_id); }
+    static_assert(2 * max_bodies <= geometry::max_wall_circle_key,
+                  "every circle key (below 2 max_bodies) must fit the wall contact key above the wall id");
 
     void rebuild() {
         check_state();
@@ -798,7 +802,7 @@ private:
         auto wall_erased = [&](std::uint64_t key) {
             return !erased_ids_.empty() &&
                    std::binary_search(erased_ids_.begin(), erased_ids_.end(),
-                                      static_cast<std::int64_t>(key / geometry::max_wall_ids) / 2);
+                                      geometry::wall_key_circle(key) / 2);
         };
         walls_.carry_over_from(old_wall_keys, old_wall_hist, wall_erased);
         erased_ids_.clear();
@@ -1005,15 +1009,17 @@ private:
 
     // ---- checkpoint I/O -------------------------------------------------------------
 
-    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '4'};
+    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '5'};
+    /// Format 4: the same payload with wall contact keys circle key * 8 + wall id.
+    static constexpr char magic_v4_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '4'};
     static constexpr std::size_t header_size_ = 8 + 8 + 8;  // magic, payload size, checksum
 
     /// The payload of a checkpoint file, after checking its header, size and checksum.
     static std::string_view check_file(const std::string& file, const std::string& path) {
         const bool grainflow_file = file.size() >= 8 && file.compare(0, 7, "GRAINFL") == 0;
         require(grainflow_file, "'", path, "' is not a grainflow checkpoint");
-        require(file.compare(0, 8, magic_, 8) == 0, "checkpoint '", path, "' is of format ", file[7],
-                ", which this version (format ", magic_[7],
+        require(file.compare(0, 8, magic_, 8) == 0 || file.compare(0, 8, magic_v4_, 8) == 0, "checkpoint '", path,
+                "' is of format ", file[7], ", which this version (format ", magic_[7],
                 ", with a checksum and the scene's parameters) does not read: delete it (a cached settled bed "
                 "is then made again)");
         require(file.size() >= header_size_, "checkpoint '", path, "' is truncated: ", file.size(),
@@ -1057,6 +1063,7 @@ private:
         const char* p;
         std::size_t left;
         const std::string& path;
+        int format;  ///< 4 or 5
 
         template <class T>
         void get(T& v) {
@@ -1277,6 +1284,10 @@ private:
         set_kind_sizes();
         get_list(r, pairs_);
         get_list(r, walls_);
+        if (r.format == 4) {  // wall keys were circle key * 8 + wall id (wall ids below 8)
+            for (auto& key : walls_.key)
+                key = geometry::wall_key(static_cast<std::int64_t>(key / 8), static_cast<int>(key % 8));
+        }
         r.get_vec(ref_x_);
         r.get_vec(ref_y_);
         r.get_vec(erased_ids_);

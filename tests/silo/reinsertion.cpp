@@ -60,7 +60,7 @@ BodyContacts contacts_of(const Sim& sim, std::int64_t id) {
     const auto& W = sim.wall_list();
     const auto& segs = sim.boundary().segments();
     for (std::size_t k = 0; k < W.size(); ++k) {
-        if (static_cast<std::int64_t>(W.key[k] / 8) / 2 != id) continue;
+        if (gf::geometry::wall_key_circle(W.key[k]) / 2 != id) continue;
         ++r.listed;
         if (W.history[0][k] != 0.0 || W.history[1][k] != 0.0) ++r.with_history;
         const auto i = static_cast<std::size_t>(W.a[k]);

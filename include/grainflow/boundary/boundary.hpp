@@ -7,6 +7,11 @@
 //   orifice_of(x, y)          which orifice a leaving body went through,
 //   escaped(x, y)             whether a circle centre is where no body can legally be
 //                             (the guard against bodies tunnelling through a wall).
+// and, if it has it (optional),
+//   set_largest_bounding_radius(R)   the largest bounding radius of the bodies present,
+//                             given at construction and after every load, from which
+//                             a silo derives the tolerance of escaped() near an
+//                             orifice (EscapeSlack below).
 // A boundary with `has_exits == false` (a closed box) costs nothing after the step.
 #include <concepts>
 #include <string_view>
@@ -21,6 +26,29 @@ struct Rect {
     double x_min = 0, x_max = 0, y_min = 0, y_max = 0;
     double width() const { return x_max - x_min; }
     double height() const { return y_max - y_min; }
+};
+
+/// The tolerance of a silo's escaped() beside an open orifice: how far outside
+/// the orifice (beyond an edge along the wall line, or away from the opening)
+/// a circle centre of a body still passing through it can be. A body not yet
+/// outside has a circle A within its radius r_A of the opening; another circle
+/// B of the body is at most 2 R_b - r_A - r_B from A (every circle lies within
+/// the bounding radius R_b of the body's centre), so B's centre is at most
+/// 2 R_b - r_B < 2 R_b outside. The slack is 2 R_b (R_b the largest bounding
+/// radius present), which leaves the smallest circle radius as margin for an
+/// overlap with the edge and a step's motion: sqrt 2 for the study's discs, 2
+/// for dumbbells (the former fixed value). Before a simulation sets it, R_b = 1.
+class EscapeSlack {
+public:
+    void set_largest_bounding_radius(double r) {
+        require_positive("largest bounding radius (escape tolerance)", r);
+        slack_ = 2 * r;
+    }
+    /// 2 R_b [d]
+    double escape_slack() const { return slack_; }
+
+private:
+    double slack_ = 2.0;
 };
 
 template <class B>

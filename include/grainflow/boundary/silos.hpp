@@ -21,7 +21,7 @@ inline constexpr int base = 0, left = 1, right = 2;
 }
 
 /// Side-wall silo. The study: half_width 50, orifice in the right wall from 3.5 to 3.5 + W.
-class LateralOrifice {
+class LateralOrifice : public EscapeSlack {
 public:
     static constexpr std::string_view name = "lateral_orifice";
     static constexpr bool has_exits = true;
@@ -66,14 +66,15 @@ public:
         return def_.right_wall ? x - r >= def_.half_width : x + r <= -def_.half_width;
     }
     int orifice_of(double, double) const { return 0; }
-    /// A centre beyond a wall line, except in and just below the open orifice
-    /// (a body leaving may round the lower edge), or below the base.
+    /// A centre beyond a wall line, except in and below the open orifice (a
+    /// body leaving may round the lower edge) or up to escape_slack() above its
+    /// upper edge (EscapeSlack), or below the base.
     bool escaped(double x, double y) const {
         const double hw = def_.half_width;
         const double side = def_.right_wall ? x : -x;  // > hw: beyond the orifice wall
         if (y < 0 && std::fabs(x) <= hw) return true;
         if (side < -hw) return true;
-        if (side > hw) return !(open_ && y <= def_.bottom + def_.width + 2.0);
+        if (side > hw) return !(open_ && y <= def_.bottom + def_.width + escape_slack());
         return false;
     }
 
@@ -102,7 +103,7 @@ private:
 };
 
 /// Base orifices, given as intervals [x_lo, x_hi] of the base.
-class BaseOrifices {
+class BaseOrifices : public EscapeSlack {
 public:
     static constexpr std::string_view name = "base_orifices";
     static constexpr bool has_exits = true;
@@ -191,15 +192,15 @@ public:
         }
         return best;
     }
-    /// Beyond a side wall, or below the base away from every open orifice
-    /// (a circle half through an orifice may have its centre up to its radius
-    /// outside the interval: 2 d of slack covers every circle here).
+    /// Beyond a side wall, or below the base more than escape_slack() away
+    /// from every open orifice (EscapeSlack: a circle of a body passing through
+    /// an orifice may have its centre outside the interval).
     bool escaped(double x, double y) const {
         if (std::fabs(x) > def_.half_width) return true;
         if (y >= 0) return false;
         if (!open_) return true;
         for (const Interval& o : def_.orifices)
-            if (x >= o.lo - 2.0 && x <= o.hi + 2.0) return false;
+            if (x >= o.lo - escape_slack() && x <= o.hi + escape_slack()) return false;
         return true;
     }
 

@@ -5,16 +5,35 @@
 // an end point the contact is a corner contact and n runs from the end point to
 // the centre (orifice edges are segment ends).
 #include <cmath>
+#include <cstdint>
 #include <string_view>
 
 #include "../error.hpp"
 
 namespace grainflow::geometry {
 
-/// Wall ids lie in [0, max_wall_ids): a circle-wall contact key is
-/// circle key * max_wall_ids + wall id, so a larger (or negative) id would give
-/// the key of another circle's contact.
-inline constexpr int max_wall_ids = 8;
+/// The stable key of a circle-wall contact is one 64-bit word,
+///   (circle key << wall_id_bits) | wall id,
+/// so wall ids lie in [0, max_wall_ids) = [0, 2^20) (checked with the segments:
+/// a larger or negative id would give the key of another circle's contact) and
+/// circle keys below 2^44 (a simulation holds at most 2^30 bodies, whose circle
+/// keys are below 2^31; checked where the keys are made). Keys sort by circle,
+/// then wall: the order of the former circle key * 8 + wall id, so histories
+/// are carried over in the same order as before (checkpoint format 5).
+inline constexpr int wall_id_bits = 20;
+inline constexpr int max_wall_ids = 1 << wall_id_bits;
+inline constexpr std::uint64_t max_wall_circle_key = std::uint64_t{1} << (64 - wall_id_bits);
+
+/// Key of the contact between the circle with stable key `circle_key` (in
+/// [0, max_wall_circle_key)) and the wall with id `wall_id` (in [0, max_wall_ids)).
+constexpr std::uint64_t wall_key(std::int64_t circle_key, int wall_id) {
+    return (static_cast<std::uint64_t>(circle_key) << wall_id_bits) | static_cast<std::uint64_t>(wall_id);
+}
+/// The circle key and the wall id of a wall contact key.
+constexpr std::int64_t wall_key_circle(std::uint64_t key) { return static_cast<std::int64_t>(key >> wall_id_bits); }
+constexpr int wall_key_wall(std::uint64_t key) {
+    return static_cast<int>(key & static_cast<std::uint64_t>(max_wall_ids - 1));
+}
 
 struct Segment {
     double x0 = 0, y0 = 0;  ///< first end [d]
@@ -36,7 +55,7 @@ struct Segment {
         require_finite(detail::cat(what, " y1"), y1);
         require(length() > 0, what, " has zero length at (", x0, ", ", y0, ")");
         require(wall_id >= 0 && wall_id < max_wall_ids, what, " has wall id ", wall_id, ", outside [0, ", max_wall_ids,
-                ") (the id is packed into the wall contact key)");
+                ") (the id fills the low ", wall_id_bits, " bits of the wall contact key)");
     }
 };
 
