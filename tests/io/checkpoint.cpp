@@ -196,7 +196,7 @@ void write_all(const std::string& path, const std::string& bytes) {
     std::ofstream os(path, std::ios::binary);
     os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
-/// The checkpoint header (format 4): magic, payload size, FNV-1a 64 of the payload.
+/// The checkpoint header (formats 4 and 5): magic, payload size, FNV-1a 64 of the payload.
 constexpr std::size_t header = 24;
 void rewrite_checksum(std::string& file) {
     const std::uint64_t sum = gf::detail::fnv1a64(std::string_view(file).substr(header));
@@ -430,5 +430,60 @@ BOOST_AUTO_TEST_CASE(loading_does_not_count_discharges_twice) {
     BOOST_TEST(sim.observer<0>().events().size() == at_save);
     for (std::size_t k = 0; k < at_save; ++k)
         BOOST_TEST(sim.observer<0>().events()[k].body == sim.discharges()[k].body);
+    fs::remove(path);
+}
+
+BOOST_AUTO_TEST_CASE(a_format_4_checkpoint_loads_with_its_wall_keys_converted) {
+    // Format 4 keyed a wall contact circle key * 8 + wall id; format 5 keys it
+    // (circle key << 20) | wall id (geometry::wall_key). A format-4 file is made
+    // here from a format-5 one by rewriting its wall keys the old way; loaded,
+    // it must give the same wall keys and continue bit for bit. Bug it catches:
+    // format-4 keys taken as they are (every wall history dropped at the next
+    // rebuild: the keys and the continued state differ), a wrong conversion.
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
+    double h = 0;
+    const auto bodies = pour(gf::shape::Disc{}, 400, 0.0, 20, h);
+    const gf::boundary::Box box({-10, 10, 0, h + 1});
+    Sim first({}, {}, {}, box, bodies);
+    first.run(17000);  // mid-pour: bodies on the base and the side walls, with wall histories
+    const auto& keys = first.wall_list().key;
+    std::size_t with_history = 0;
+    for (std::size_t k = 0; k < keys.size(); ++k) with_history += first.wall_list().history[0][k] != 0.0;
+    BOOST_TEST_REQUIRE(with_history > 10u);  // the conversion is exercised
+    const std::string path = temp("grainflow_test_v4.ckpt");
+    first.save(path);
+    std::string file = read_all(path);
+    BOOST_TEST_REQUIRE(file.compare(0, 8, "GRAINFL5") == 0);
+    // the wall key column as put_vec writes it: its size, then the keys
+    auto column = [&](auto key_of) {
+        std::string s(8, '\0');
+        const std::uint64_t n = keys.size();
+        std::memcpy(s.data(), &n, 8);
+        for (std::uint64_t k : keys) {
+            const std::uint64_t v = key_of(k);
+            s.append(reinterpret_cast<const char*>(&v), 8);
+        }
+        return s;
+    };
+    const std::string v5 = column([](std::uint64_t k) { return k; });
+    const std::string v4 = column([](std::uint64_t k) {
+        return static_cast<std::uint64_t>(gf::geometry::wall_key_circle(k)) * 8 +
+               static_cast<std::uint64_t>(gf::geometry::wall_key_wall(k));
+    });
+    const std::size_t at = file.find(v5);
+    BOOST_TEST_REQUIRE(at != std::string::npos);
+    BOOST_TEST_REQUIRE(file.find(v5, at + 1) == std::string::npos);
+    BOOST_TEST_REQUIRE(v4 != v5);
+    file.replace(at, v5.size(), v4);
+    file[7] = '4';
+    rewrite_checksum(file);
+    write_all(path, file);
+    Sim resumed({}, {}, {}, box, bodies);
+    resumed.load(path);
+    BOOST_TEST((resumed.wall_list().key == first.wall_list().key));
+    BOOST_TEST(same_state(resumed, first));
+    first.run(13000);
+    resumed.run(13000);
+    BOOST_TEST(same_state(resumed, first));
     fs::remove(path);
 }
