@@ -1,5 +1,5 @@
 #pragma once
-// Shared by the two discharge examples: argument parsing (unknown keys are
+// Shared by the discharge examples: argument parsing (unknown keys are
 // errors), fill-settle-cache, open, discharge, report Q.
 #include <chrono>
 #include <cmath>
@@ -204,6 +204,17 @@ inline Scene scene_from(const Args& a) {
     return sc;
 }
 
+/// The bottom of the fill region: the base, or for a hopper the top of its
+/// inclined walls (fill::place fills a rectangle; below the junction its
+/// corners are outside the hopper).
+template <class Boundary>
+double fill_bottom(const Boundary& b) {
+    if constexpr (requires { b.junction_height(); })
+        return b.junction_height();
+    else
+        return b.container().y_min;
+}
+
 template <class Shape, class Boundary>
 int run(const Scene& sc, Boundary boundary) {
     using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, Boundary, gf::observe::FlowRate>;
@@ -215,10 +226,11 @@ int run(const Scene& sc, Boundary boundary) {
     fill.dumbbell_fraction = sc.xdb;
     fill.seed = sc.seed;
     fill.method = sc.fill;
-    const double h = loose_fill_height(sc);
+    const double h = loose_fill_height(sc), y0 = fill_bottom(boundary);
     const double wall_height = boundary.container().y_max;
-    gf::require(h < wall_height, "the loose fill (height ", h, ") does not fit below the wall top (", wall_height, ")");
-    fill.region = {-sc.half_width, sc.half_width, 0, h};
+    gf::require(y0 + h < wall_height, "the loose fill (from ", y0, " to ", y0 + h, ") does not fit below the wall top (",
+                wall_height, ")");
+    fill.region = {-sc.half_width, sc.half_width, y0, y0 + h};
     const gf::contact::HertzHistory law{};
     const nlohmann::json inputs = bed_inputs(sc, shape, law, boundary, def, fill);
     const std::string bed = sc.cache.empty() ? std::string() : bed_path(sc.cache, inputs);

@@ -32,6 +32,7 @@ if(GRAINFLOW_BUILD_EXAMPLES)
     add_test(NAME examples_cli
              COMMAND ${CMAKE_COMMAND} -DSETTLE_BOX=$<TARGET_FILE:settle_box>
                      -DLATERAL_ORIFICE=$<TARGET_FILE:lateral_orifice> -DTWO_ORIFICES=$<TARGET_FILE:two_orifices>
+                     -DHOPPER=$<TARGET_FILE:hopper>
                      -DFIT_EVENTS=$<TARGET_FILE:fit_events>
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/examples_cli.cmake)
 endif()

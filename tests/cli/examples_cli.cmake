@@ -3,7 +3,7 @@
 # before any work (each case has a 60 s timeout: a program that started a
 # simulation instead would hit it and fail); --help prints the usage (exit 0).
 #
-#   cmake -DSETTLE_BOX=... -DLATERAL_ORIFICE=... -DTWO_ORIFICES=... -P examples_cli.cmake
+#   cmake -DSETTLE_BOX=... -DLATERAL_ORIFICE=... -DTWO_ORIFICES=... -DHOPPER=... -P examples_cli.cmake
 set(failures 0)
 
 # expect(<program> <exit code> <stdout|stderr> <fragment> ARGS <arguments>...)
@@ -28,7 +28,7 @@ function(expect program code stream fragment)
     endif()
 endfunction()
 
-foreach(p SETTLE_BOX LATERAL_ORIFICE TWO_ORIFICES FIT_EVENTS)
+foreach(p SETTLE_BOX LATERAL_ORIFICE TWO_ORIFICES HOPPER FIT_EVENTS)
     if(NOT EXISTS "${${p}}")
         message(FATAL_ERROR "example program ${p} = '${${p}}' does not exist (build the examples)")
     endif()
@@ -64,7 +64,7 @@ expect(${FIT_EVENTS} 1 stderr "cannot open the events file 'no/such.csv'" ARGS n
 expect(${FIT_EVENTS} 1 stderr "is not a discharge-events file" ARGS ${CMAKE_CURRENT_LIST_FILE})
 expect(${FIT_EVENTS} 1 stderr "unknown option --form" ARGS "${events}" --form 2)
 file(REMOVE "${events}")
-foreach(program ${LATERAL_ORIFICE} ${TWO_ORIFICES})
+foreach(program ${LATERAL_ORIFICE} ${TWO_ORIFICES} ${HOPPER})
     expect(${program} 0 stdout "options (defaults):" ARGS --help)
     expect(${program} 0 stdout "--time 20" ARGS --help)
     expect(${program} 1 stderr "option --time must be a finite number, got 'inf'" ARGS --time inf)
@@ -83,6 +83,14 @@ foreach(program ${LATERAL_ORIFICE} ${TWO_ORIFICES})
     expect(${program} 1 stderr "--settle must be > 0, got -1" ARGS --settle -1)
     expect(${program} 1 stderr "X_db must be in [0, 1], got 1.5" ARGS --xdb 1.5)
 endforeach()
+
+# the hopper's own geometry: errors naming the quantity and the value
+expect(${HOPPER} 1 stderr "hopper half_angle (95 degrees from the vertical) must lie in (0, 90) degrees" ARGS
+       --half_angle 95)
+expect(${HOPPER} 1 stderr "hopper half_angle (0 degrees" ARGS --half_angle 0)
+expect(${HOPPER} 1 stderr "hopper orifice width W (60) must be less than the hopper's width 2 half_width (50)" ARGS
+       --W 60)
+expect(${HOPPER} 1 stderr "--N 100 bodies cannot fill the hopper's cone" ARGS --N 100)
 
 if(failures GREATER 0)
     message(FATAL_ERROR "${failures} command-line checks failed")
