@@ -4,6 +4,7 @@
 // ids that collide in the wall contact key, FlowRate windows and events; and
 // the time a numerical_error gives after set_time_step.
 #define BOOST_TEST_MODULE input_checks
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -188,6 +189,53 @@ struct Walls {
 using WallSim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, Walls>;
 }  // namespace
 
+BOOST_AUTO_TEST_CASE(wall_ids_beyond_eight_name_their_own_contacts) {
+    // Ids only name the walls' contacts: the box with wall ids 0, 16, 8, 2^20 - 1
+    // (base, right, top, left) gives the same bits as with 0, 1, 2, 3 (the keys
+    // sort alike). Disc 0 sits in the right corner spinning (springs on the base
+    // and the right wall), disc 1 slides along the base (a spring on the base,
+    // and rebuilds as it moves, which carry the springs over by key). Bug it
+    // catches: a key that does not give back its circle and wall id (the former
+    // circle key * 8 + wall id fails the read-back below: under it disc 0's
+    // contact with the right wall, circle key 0 and id 16, has the key of disc
+    // 1's contact with the base, circle key 2 and id 0), a wall id packed into
+    // too few bits.
+    auto run = [](std::array<int, 4> ids) {
+        Walls w;
+        for (std::size_t k = 0; k < 4; ++k) w.segs[k].wall_id = ids[k];
+        std::vector<BodyInit> b(2);
+        b[0].x = 5 - disc_r;
+        b[0].y = disc_r;
+        b[0].omega = -3;  // clockwise: it rolls into the wall
+        b[1].x = -2;
+        b[1].y = disc_r;
+        b[1].vx = 2;
+        WallSim sim({}, {}, {}, w, b);
+        sim.run(20000);
+        return sim;
+    };
+    const WallSim a = run({0, 1, 2, 3}), b = run({0, 16, 8, gf::geometry::max_wall_ids - 1});
+    BOOST_TEST(a.rebuild_count() > 3);  // the springs were carried over
+    std::size_t springs = 0;
+    for (std::size_t k = 0; k < a.wall_list().size(); ++k) springs += a.wall_list().history[0][k] != 0.0;
+    BOOST_TEST(springs >= 2u);  // disc 0 on two walls at the end, at least
+    for (std::size_t i = 0; i < 2; ++i) {
+        BOOST_TEST(a.bodies().x[i] == b.bodies().x[i]);
+        BOOST_TEST(a.bodies().y[i] == b.bodies().y[i]);
+        BOOST_TEST(a.bodies().vx[i] == b.bodies().vx[i]);
+        BOOST_TEST(a.bodies().omega[i] == b.bodies().omega[i]);
+    }
+    BOOST_TEST((a.wall_list().history[0] == b.wall_list().history[0]));
+    // the keys name circle and wall, and read back
+    for (std::size_t k = 0; k < b.wall_list().size(); ++k) {
+        const auto key = b.wall_list().key[k];
+        const auto seg = static_cast<std::size_t>(b.wall_list().b[k]);
+        BOOST_TEST(gf::geometry::wall_key_wall(key) == b.boundary().segments()[seg].wall_id);
+        BOOST_TEST(gf::geometry::wall_key_circle(key) ==
+                   2 * b.bodies().id[static_cast<std::size_t>(b.wall_list().a[k])]);
+    }
+}
+
 BOOST_AUTO_TEST_CASE(wall_segments_of_zero_length_or_with_colliding_ids_are_rejected) {
     {
         Walls w;
@@ -195,16 +243,17 @@ BOOST_AUTO_TEST_CASE(wall_segments_of_zero_length_or_with_colliding_ids_are_reje
         gtest::expect_error([&] { WallSim({}, {}, {}, w, row(1)); }, {"wall segment 2 has zero length at (1, 5)"});
     }
     {
-        // a wall contact's key is circle key * 8 + wall id: id 8 of circle k
-        // is id 0 of circle k + 1, and a negative id wraps
-        for (int id : {8, -1, 1000}) {
+        // a wall contact's key is (circle key << 20) | wall id: id 2^20 of
+        // circle k would be id 0 of circle k + 1, and a negative id wraps
+        const int max = gf::geometry::max_wall_ids;
+        for (int id : {max, -1, max + 5}) {
             Walls w;
             w.segs[1].wall_id = id;
             gtest::expect_error([&] { WallSim({}, {}, {}, w, row(1)); },
-                                {gf::detail::cat("wall segment 1 has wall id ", id, ", outside [0, 8)")});
+                                {gf::detail::cat("wall segment 1 has wall id ", id, ", outside [0, 1048576)")});
         }
         Walls w;
-        w.segs[1].wall_id = 7;  // the largest that fits
+        w.segs[1].wall_id = max - 1;  // the largest that fits
         WallSim ok({}, {}, {}, w, row(1));
         BOOST_TEST(ok.size() == 1u);
     }
