@@ -19,7 +19,7 @@ grainflow_test(contact contact/hertz_history.cpp)
 grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp)
 grainflow_test(settle settle/settle_box.cpp)
-grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp)
+grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
@@ -32,6 +32,7 @@ if(GRAINFLOW_BUILD_EXAMPLES)
     add_test(NAME examples_cli
              COMMAND ${CMAKE_COMMAND} -DSETTLE_BOX=$<TARGET_FILE:settle_box>
                      -DLATERAL_ORIFICE=$<TARGET_FILE:lateral_orifice> -DTWO_ORIFICES=$<TARGET_FILE:two_orifices>
+                     -DHOPPER=$<TARGET_FILE:hopper>
                      -DFIT_EVENTS=$<TARGET_FILE:fit_events>
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/examples_cli.cmake)
 endif()
