@@ -861,32 +861,20 @@ private:
         }
     }
 
-    /// Circle-wall contacts: the same kinematics and law, the wall at rest with
-    /// R_eff = R_a and m_eff = M_i (LAMMPS fix wall/gran).
+    /// Circle-wall contacts through the same contact kernel as the pairs
+    /// (detail::contact_response), the wall a partner at rest with R_eff = R_a
+    /// and m_eff = M_i (LAMMPS fix wall/gran): phase 1 into the wall list's
+    /// per-contact columns, phase 2 adds them to the circles in list order.
     void wall_forces(const CircleView& c, double dt) {
-        const auto& segs = boundary_.segments();
-        for (std::size_t k = 0; k < walls_.size(); ++k) {
-            const auto i = static_cast<std::size_t>(walls_.a[k]);
-            const geometry::ClosestPoint q =
-                geometry::closest_point(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]);
-            const double rx = c.x[i] - q.x, ry = c.y[i] - q.y;
-            const double rsq = rx * rx + ry * ry;
-            const double ra = c.radius[i];
-            if (!(rsq < ra * ra)) {
-                for (auto& col : walls_.history) col[k] = 0.0;
-                continue;
-            }
-            const double dist = std::sqrt(rsq);
-            const contact::Kinematics kin =
-                contact::kinematics(rx, ry, dist, ra - dist, ra, c.mass[i], c.vx[i], c.vy[i], ra * c.omega[i]);
-            std::array<double, history_size> h;
-            for (std::size_t p = 0; p < static_cast<std::size_t>(history_size); ++p) h[p] = walls_.history[p][k];
-            const contact::Force f = law_.force(kin, dt, h);
-            for (std::size_t p = 0; p < static_cast<std::size_t>(history_size); ++p) walls_.history[p][k] = h[p];
-            c.fx[i] += f.fn * kin.nx + f.ftx;
-            c.fy[i] += f.fn * kin.ny + f.fty;
-            c.torque[i] += -ra * (kin.nx * f.fty - kin.ny * f.ftx);
-        }
+        std::array<double*, history_size> hist{};
+        for (int q = 0; q < history_size; ++q)
+            hist[static_cast<std::size_t>(q)] = walls_.history[static_cast<std::size_t>(q)].data();
+        const std::size_t nw = walls_.size();
+        detail::wall_kernel(law_, dt, nw, walls_.a.data(), walls_.b.data(), boundary_.segments().data(), c.x, c.y,
+                            c.vx, c.vy, c.omega, c.radius, c.mass, walls_.out_fx.data(), walls_.out_fy.data(),
+                            walls_.out_nxft.data(), hist);
+        detail::scatter_wall_forces(nw, walls_.a.data(), walls_.out_fx.data(), walls_.out_fy.data(),
+                                    walls_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
     }
 
     /// Body force = sum of its circles' forces; body torque = sum of the

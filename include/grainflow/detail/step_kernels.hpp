@@ -11,6 +11,7 @@
 #include <cstddef>
 
 #include "../contact/contact.hpp"
+#include "../geometry/segment.hpp"
 #include "../state.hpp"
 
 namespace grainflow {
@@ -135,9 +136,41 @@ template <class Count>
 // them. The uniform R_eff and m_eff are computed with the same formulas as the
 // per-pair ones, so both forms give the same bits.
 
+/// The one contact kernel: the response of contact k of a list, whatever its
+/// partner (a circle, or a wall: a partner at rest, of radius 0 and infinite
+/// mass, at the segment's closest point). Given the separation r = c_a -
+/// c_partner, the sum of the radii rs, R_eff, m_eff, the relative velocity of
+/// the centres and the rolling term R_a w_a + R_b w_b, it tests the overlap,
+/// fills the kinematics, calls the law and writes the contact's outputs: the
+/// force on `a` (ofx, ofy), n x F_t (onxft; the torques are -R times it) and
+/// the new history. A contact that does not touch gets zero force and zero
+/// history. Branch-free (selects only), so that the loops around it vectorise;
+/// always inlined into them, where the restrict information of the loop holds.
+template <class Law, std::size_t H>
+[[gnu::always_inline]] inline void contact_response(const Law& law, double dt, std::size_t k, double rx, double ry,
+                                                    double rs, double re, double me, double dvx, double dvy,
+                                                    double rolling, double* __restrict ofx, double* __restrict ofy,
+                                                    double* __restrict onxft, const std::array<double*, H>& hist) {
+    const double rsq = rx * rx + ry * ry;
+    const bool touching = rsq < rs * rs;
+    const double dist = touching ? std::sqrt(rsq) : rs;
+    const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, re, me, dvx, dvy, rolling);
+    std::array<double, H> h;
+    for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
+    const contact::Force f = law.force(kin, dt, h);
+    const double fx = f.fn * kin.nx + f.ftx;
+    const double fy = f.fn * kin.ny + f.fty;
+    const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
+    ofx[k] = touching ? fx : 0.0;
+    ofy[k] = touching ? fy : 0.0;
+    onxft[k] = touching ? nxft : 0.0;
+    for (std::size_t q = 0; q < H; ++q) hist[q][k] = touching ? h[q] : 0.0;
+}
+
 /// Phase 1 of the pair loop as a free function: every argument a separate
 /// restrict pointer, so that the compiler sees no aliasing with the simulation
 /// object and vectorises it (gathers of the circle columns, AVX2/AVX-512).
+/// The partner is circle Bi[k]; the response is contact_response.
 template <bool Uniform, class Law, std::size_t H>
 [[gnu::noinline]] void pair_kernel(const Law& law_in, double dt, std::size_t np, const index_t* __restrict A,
                                    const index_t* __restrict Bi, const double* __restrict r_eff,
@@ -149,8 +182,6 @@ template <bool Uniform, class Law, std::size_t H>
     const Law law = law_in;
     for (std::size_t k = 0; k < np; ++k) {
         const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
-        const double rx = x[i] - x[j], ry = y[i] - y[j];
-        const double rsq = rx * rx + ry * ry;
         double ra, rb, re, me;
         if constexpr (Uniform) {
             ra = rb = r_u;
@@ -162,21 +193,44 @@ template <bool Uniform, class Law, std::size_t H>
             re = r_eff[k];
             me = m_eff[k];
         }
-        const double rs = ra + rb;
-        const bool touching = rsq < rs * rs;
-        const double dist = touching ? std::sqrt(rsq) : rs;
-        const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, re, me, vx[i] - vx[j],
-                                                            vy[i] - vy[j], ra * w[i] + rb * w[j]);
-        std::array<double, H> h;
-        for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
-        const contact::Force f = law.force(kin, dt, h);
-        const double fx = f.fn * kin.nx + f.ftx;
-        const double fy = f.fn * kin.ny + f.fty;
-        const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
-        ofx[k] = touching ? fx : 0.0;
-        ofy[k] = touching ? fy : 0.0;
-        onxft[k] = touching ? nxft : 0.0;
-        for (std::size_t q = 0; q < H; ++q) hist[q][k] = touching ? h[q] : 0.0;
+        contact_response(law, dt, k, x[i] - x[j], y[i] - y[j], ra + rb, re, me, vx[i] - vx[j], vy[i] - vy[j],
+                         ra * w[i] + rb * w[j], ofx, ofy, onxft, hist);
+    }
+}
+
+/// Phase 1 of the wall loop: the same response, the partner of circle A[k]
+/// being the closest point of segment S[k] (at rest, radius 0 in the sum of
+/// radii and the rolling term, R_eff = R_a, m_eff = M_i: LAMMPS fix wall/gran).
+template <class Law, std::size_t H>
+[[gnu::noinline]] void wall_kernel(const Law& law_in, double dt, std::size_t nw, const index_t* __restrict A,
+                                   const index_t* __restrict S, const geometry::Segment* __restrict segs,
+                                   const double* __restrict x, const double* __restrict y,
+                                   const double* __restrict vx, const double* __restrict vy,
+                                   const double* __restrict w, const double* __restrict rad,
+                                   const double* __restrict mass, double* __restrict ofx, double* __restrict ofy,
+                                   double* __restrict onxft, std::array<double*, H> hist) {
+    const Law law = law_in;
+    for (std::size_t k = 0; k < nw; ++k) {
+        const auto i = static_cast<std::size_t>(A[k]);
+        const geometry::ClosestPoint q = geometry::closest_point(segs[static_cast<std::size_t>(S[k])], x[i], y[i]);
+        const double ra = rad[i];
+        contact_response(law, dt, k, x[i] - q.x, y[i] - q.y, ra, ra, mass[i], vx[i], vy[i], ra * w[i], ofx, ofy,
+                         onxft, hist);
+    }
+}
+
+/// Phase 2 of the wall loop: adds every wall contact's force and torque -R n x F_t
+/// to its circle, in list order.
+[[gnu::noinline]] inline void scatter_wall_forces(std::size_t nw, const index_t* __restrict A,
+                                                  const double* __restrict ofx, const double* __restrict ofy,
+                                                  const double* __restrict onxft, const double* __restrict rad,
+                                                  double* __restrict fx, double* __restrict fy,
+                                                  double* __restrict tq) {
+    for (std::size_t k = 0; k < nw; ++k) {
+        const auto i = static_cast<std::size_t>(A[k]);
+        fx[i] += ofx[k];
+        fy[i] += ofy[k];
+        tq[i] -= rad[i] * onxft[k];
     }
 }
 
