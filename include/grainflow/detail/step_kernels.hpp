@@ -145,12 +145,12 @@ template <class Count>
 /// force on `a` (ofx, ofy), n x F_t (onxft; the torques are -R times it) and
 /// the new history. A contact that does not touch gets zero force and zero
 /// history. Branch-free (selects only), so that the loops around it vectorise;
-/// always inlined into them, where the restrict information of the loop holds.
+/// always inlined into them (its own pointers are not restrict: the loop's are).
 template <class Law, std::size_t H>
 [[gnu::always_inline]] inline void contact_response(const Law& law, double dt, std::size_t k, double rx, double ry,
                                                     double rs, double re, double me, double dvx, double dvy,
-                                                    double rolling, double* __restrict ofx, double* __restrict ofy,
-                                                    double* __restrict onxft, const std::array<double*, H>& hist) {
+                                                    double rolling, double* ofx, double* ofy, double* onxft,
+                                                    const std::array<double*, H>& hist) {
     const double rsq = rx * rx + ry * ry;
     const bool touching = rsq < rs * rs;
     const double dist = touching ? std::sqrt(rsq) : rs;
