@@ -10,8 +10,10 @@
 //   4. forces: the pair loop (two phases: compute every contact into per-contact
 //      arrays, then scatter), then the wall contacts, with the same kernel;
 //   5. circle forces reduced onto bodies (not for shape::Disc); second half kick;
-//   6. boundary after-step: bodies that left are recorded and reinserted on top;
-//   7. observers that are due sample the state.
+//   6. observers that are due sample the state: positions, velocities and
+//      contact records of one instant (the forces were computed at these
+//      positions; nothing has moved since);
+//   7. boundary after-step: bodies that left are recorded and reinserted on top.
 // Forces are computed exactly once per step.
 #include <algorithm>
 #include <array>
@@ -31,6 +33,7 @@
 
 #include "boundary/boundary.hpp"
 #include "contact/contact.hpp"
+#include "contact/records.hpp"
 #include "detail/step_kernels.hpp"
 #include "error.hpp"
 #include "neighbor/verlet_list.hpp"
@@ -145,10 +148,12 @@ public:
                      B.inv_mass.data(), B.inv_inertia.data());
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * dt;
+        // observers before the after-step: reinsertion moves bodies, and what
+        // an observer sees (bodies, contacts()) must be of the force instant
+        sample_observers();
         if constexpr (Boundary::has_exits) {
             if (boundary_.is_open()) discharge_and_reinsert();
         }
-        sample_observers();
     }
 
     void run(std::int64_t steps) {
@@ -192,6 +197,7 @@ public:
         for (std::size_t b = 0; b < bodies_.size(); ++b) top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
         band_bottom_ = top + reinsertion_.gap;
         needs_rebuild_ = true;
+        records_stale_ = true;  // the wall list holds the closed walls' segments until the next step
     }
 
     /// Changes the time step from the next step on (for example a coarser step
@@ -239,6 +245,18 @@ public:
     const neighbor::ContactList<history_size>& pair_list() const { return pairs_; }
     const neighbor::ContactList<history_size>& wall_list() const { return walls_; }
     const std::vector<std::uint64_t>& pair_keys() const { return pairs_.key; }
+    /// The contact records of the last force evaluation, pairs then walls
+    /// (contact/records.hpp, docs/architecture.md): read-only, computed from the
+    /// stored per-contact outputs when read. An observer's sample() sees them
+    /// with the positions and velocities of the same instant. Not available
+    /// between load() or open_orifices() and the next step (no forces yet).
+    ContactView<history_size> contacts() const {
+        require(!records_stale_, "contacts(): no contact forces since load() or open_orifices(); step first");
+        const index_t* body = nullptr;
+        if constexpr (!one_circle) body = circles_.body.data();
+        return ContactView<history_size>({&pairs_, &walls_, circles(), body, &bodies_, ckey_.data(),
+                                          &boundary_.segments()});
+    }
     template <std::size_t I>
     auto& observer() {
         return std::get<I>(observers_);
@@ -386,6 +404,7 @@ public:
         next.read_payload(r);
         require(r.left == 0, "checkpoint '", path, "' is corrupt: ", r.left, " bytes after the state");
         *this = std::move(next);
+        records_stale_ = true;  // the per-contact outputs are not in the file
     }
 
 private:
@@ -821,6 +840,7 @@ private:
         pair_forces(c, history_dt);
         wall_forces(c, history_dt);
         if constexpr (!one_circle) reduce_to_bodies();
+        records_stale_ = false;
     }
 
     /// Phase 1 computes every candidate pair (non-touching ones give zero and
@@ -1334,6 +1354,7 @@ private:
     std::vector<double> ref_x_, ref_y_;
     std::vector<std::int64_t> erased_ids_;  ///< bodies whose histories the next rebuild drops
     bool needs_rebuild_ = true;
+    bool records_stale_ = true;  ///< no force evaluation since load() or open_orifices() (contacts())
 
     double time_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;

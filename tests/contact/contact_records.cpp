@@ -111,4 +111,328 @@ BOOST_AUTO_TEST_CASE(state_hash_is_pinned_for_discs_dumbbells_and_mixtures) {
 }
 // ---- records
 
+namespace {
+
+/// 160 bodies on a lattice in a box 20 wide, fallen and run for 6 time units:
+/// a bed with pair and wall contacts and live histories.
+template <class Shape>
+gf::Simulation<Shape, Law, Box> box_bed(double x_db) {
+    const Shape shape{};
+    const double h = gf::fill::lattice_height(shape, 20, 160, x_db);
+    gf::fill::FillDef fd{.region = {-10, 10, 0, h}, .count = 160, .dumbbell_fraction = x_db, .seed = 11,
+                         .method = gf::fill::Method::lattice};
+    gf::Simulation<Shape, Law, Box> sim(hash_def(), shape, Law{}, Box({-10, 10, 0, h + 10}), gf::fill::place(shape, fd));
+    sim.run(60000);
+    return sim;
+}
+
+/// Circles of a simulation as the test sees them: centre, radius, stable key,
+/// owning body slot; from the bodies and the shape's geometry, not from the
+/// simulation's circle arrays (Disc) or from them (multi-circle shapes, whose
+/// circle positions are the force instant's: the step does not move them after).
+struct TestCircle {
+    double x, y, r;
+    std::int64_t key;
+    std::size_t body;
+};
+template <class Sim>
+std::vector<TestCircle> test_circles(const Sim& sim) {
+    const gf::Bodies& b = sim.bodies();
+    const gf::CircleView c = sim.circles();
+    std::vector<TestCircle> out;
+    for (std::size_t i = 0; i < b.size(); ++i)
+        for (int k = 0; k < b.n_circles[i]; ++k) {
+            const auto ci = static_cast<std::size_t>(b.first_circle[i] + k);
+            out.push_back({c.x[ci], c.y[ci], c.radius[ci], gf::circle_key(b.id[i], k), i});
+        }
+    return out;
+}
+
+using Tensor = std::array<double, 4>;  // xx, xy, yx, yy
+
+void add_outer(Tensor& t, double rx, double ry, double fx, double fy) {
+    t[0] += rx * fx;
+    t[1] += rx * fy;
+    t[2] += ry * fx;
+    t[3] += ry * fy;
+}
+
+/// The virial sum r_ab (x) F_ab over the records, r_ab = branch_b - branch_a
+/// (the centre of mass of a's body relative to b's, or to the wall's closest point).
+template <class View>
+Tensor record_virial(const View& v, std::size_t& touching) {
+    Tensor t{};
+    touching = 0;
+    for (std::size_t k = 0; k < v.size(); ++k) {
+        const gf::ContactRecord r = v[k];
+        if (!r.touching) continue;
+        ++touching;
+        add_outer(t, r.branch_bx - r.branch_ax, r.branch_by - r.branch_ay, r.fx, r.fy);
+    }
+    return t;
+}
+
+/// The same virial the old way: every touching pair of circles of different
+/// bodies found by brute force, every touching circle-wall contact found from
+/// the segments, each force recomputed with the law from the force instant's
+/// positions and velocities and the history before the step (from `pre`, the
+/// simulation one step earlier), r_ab from the bodies' centres of mass.
+template <class Sim>
+Tensor old_virial(const Sim& pre, const Sim& post, std::size_t& touching) {
+    const double dt = post.def().dt, half = 0.5 * dt, g = post.def().gravity;
+    const Law& law = post.law();
+    const gf::Bodies& B = post.bodies();
+    const gf::Bodies& P = pre.bodies();
+    // velocities at the force instant: the first half kick of the step, from pre
+    std::vector<double> vx(B.size()), vy(B.size()), w(B.size());
+    for (std::size_t i = 0; i < B.size(); ++i) {
+        const std::size_t p = pre.index_of(B.id[i]);
+        vx[i] = P.vx[p] + half * (P.fx[p] * P.inv_mass[p]);
+        vy[i] = P.vy[p] + half * (P.fy[p] * P.inv_mass[p] - g);
+        w[i] = P.omega[p] + half * (P.torque[p] * P.inv_inertia[p]);
+    }
+    // histories before the step, by key
+    std::map<gf::ContactKey, std::array<double, Law::history_size>> hist;
+    const auto pv = pre.contacts();
+    for (std::size_t k = 0; k < pv.size(); ++k) hist[pv.key(k)] = pv.history(k);
+    auto history_of = [&](const gf::ContactKey& key) {
+        const auto it = hist.find(key);
+        return it == hist.end() ? std::array<double, Law::history_size>{} : it->second;
+    };
+    const std::vector<TestCircle> cs = test_circles(post);
+    auto velocity = [&](const TestCircle& c, double& cvx, double& cvy) {
+        const double rx = c.x - B.x[c.body], ry = c.y - B.y[c.body];
+        cvx = vx[c.body] - w[c.body] * ry;
+        cvy = vy[c.body] + w[c.body] * rx;
+    };
+    Tensor t{};
+    touching = 0;
+    for (std::size_t p = 0; p < cs.size(); ++p)
+        for (std::size_t q = p + 1; q < cs.size(); ++q) {
+            if (cs[p].body == cs[q].body) continue;
+            const TestCircle& a = cs[p].key < cs[q].key ? cs[p] : cs[q];
+            const TestCircle& b = cs[p].key < cs[q].key ? cs[q] : cs[p];
+            const double rx = a.x - b.x, ry = a.y - b.y, dist = std::hypot(rx, ry);
+            if (dist >= a.r + b.r) continue;
+            ++touching;
+            double avx, avy, bvx, bvy;
+            velocity(a, avx, avy);
+            velocity(b, bvx, bvy);
+            const double ma = B.mass[a.body], mb = B.mass[b.body];
+            const gf::contact::Kinematics kin =
+                gf::contact::kinematics(rx, ry, dist, a.r + b.r - dist, a.r * b.r / (a.r + b.r), ma * mb / (ma + mb),
+                                        avx - bvx, avy - bvy, a.r * w[a.body] + b.r * w[b.body]);
+            auto h = history_of({a.key, b.key, false});
+            const gf::contact::Force f = law.force(kin, dt, h);
+            add_outer(t, B.x[a.body] - B.x[b.body], B.y[a.body] - B.y[b.body], f.fn * kin.nx + f.ftx,
+                      f.fn * kin.ny + f.fty);
+        }
+    for (const TestCircle& a : cs)
+        for (const gf::geometry::Segment& s : post.boundary().segments()) {
+            const gf::geometry::ClosestPoint q = gf::geometry::closest_point(s, a.x, a.y);
+            const double rx = a.x - q.x, ry = a.y - q.y, dist = std::hypot(rx, ry);
+            if (dist >= a.r) continue;
+            ++touching;
+            double avx, avy;
+            velocity(a, avx, avy);
+            const gf::contact::Kinematics kin = gf::contact::kinematics(rx, ry, dist, a.r - dist, a.r, B.mass[a.body],
+                                                                        avx, avy, a.r * w[a.body]);
+            auto h = history_of({a.key, s.wall_id, true});
+            const gf::contact::Force f = law.force(kin, dt, h);
+            add_outer(t, B.x[a.body] - q.x, B.y[a.body] - q.y, f.fn * kin.nx + f.ftx, f.fn * kin.ny + f.fty);
+        }
+    return t;
+}
+
+template <class Shape>
+void check_virial(double x_db) {
+    auto sim = box_bed<Shape>(x_db);
+    const auto pre = sim;
+    sim.step();
+    std::size_t n_rec = 0, n_old = 0;
+    const Tensor rec = record_virial(sim.contacts(), n_rec);
+    const Tensor old = old_virial(pre, sim, n_old);
+    double scale = 0, worst = 0;
+    for (int q = 0; q < 4; ++q) scale = std::max(scale, std::fabs(old[static_cast<std::size_t>(q)]));
+    for (int q = 0; q < 4; ++q)
+        worst = std::max(worst, std::fabs(rec[static_cast<std::size_t>(q)] - old[static_cast<std::size_t>(q)]));
+    BOOST_TEST_MESSAGE("shape::" << Shape::name << ": " << n_rec << " touching records, virial xx " << rec[0]
+                                 << " xy " << rec[1] << " yx " << rec[2] << " yy " << rec[3]
+                                 << ", largest difference to the old way " << worst << " (" << worst / scale
+                                 << " of the largest component)");
+    BOOST_TEST(n_rec == n_old);
+    BOOST_TEST(n_rec > 100u);
+    BOOST_TEST(worst <= 1e-9 * scale);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(virial_of_the_records_equals_the_virial_of_recomputed_forces) {
+    check_virial<gf::shape::Disc>(0.0);
+    check_virial<gf::shape::Mixture>(0.5);
+    check_virial<gf::shape::Dumbbell>(1.0);
+}
+
+BOOST_AUTO_TEST_CASE(a_wall_record_for_every_touching_wall_contact) {
+    auto check = [](const auto& sim) {
+        // from the geometry: every circle against every segment
+        std::vector<gf::ContactKey> geo;
+        for (const TestCircle& a : test_circles(sim))
+            for (const gf::geometry::Segment& s : sim.boundary().segments())
+                if (gf::geometry::distance2(s, a.x, a.y) < a.r * a.r) geo.push_back({a.key, s.wall_id, true});
+        std::vector<gf::ContactKey> rec;
+        const auto v = sim.contacts();
+        for (std::size_t k = 0; k < v.size(); ++k) {
+            const gf::ContactRecord r = v[k];
+            BOOST_TEST(r.key.wall == v.is_wall(k));
+            if (!r.key.wall || !r.touching) continue;
+            rec.push_back(r.key);
+            BOOST_TEST(r.fn != 0);
+            BOOST_TEST(r.body_b == -1);
+            // the wall side's branch vector runs from the wall's closest point to
+            // the contact point, mid-overlap: -overlap/2 along n
+            BOOST_TEST(std::fabs(r.branch_bx * r.nx + r.branch_by * r.ny + 0.5 * r.overlap) < 1e-12);
+        }
+        std::sort(geo.begin(), geo.end());
+        std::sort(rec.begin(), rec.end());
+        BOOST_TEST_MESSAGE(geo.size() << " touching wall contacts from the geometry, " << rec.size() << " records");
+        BOOST_TEST(geo.size() > 10u);
+        BOOST_TEST(rec == geo);
+    };
+    check(box_bed<gf::shape::Disc>(0.0));
+    check(box_bed<gf::shape::Mixture>(0.5));
+}
+
+BOOST_AUTO_TEST_CASE(records_keep_their_keys_and_forces_across_a_rebuild) {
+    // tol: Disc, bit for bit (the same inputs per contact); multi-circle shapes
+    // re-synchronise the body axes with theta at a rebuild (cos, sin instead of
+    // the incremental rotation), which moves their circles by round-off
+    auto check = [](auto sim, double tol) {
+        auto rebuilt = sim;
+        const std::int64_t r0 = sim.rebuild_count();
+        sim.step();
+        rebuilt.request_rebuild();
+        rebuilt.step();
+        BOOST_TEST(sim.rebuild_count() == r0);  // the reference did not rebuild
+        BOOST_TEST(rebuilt.rebuild_count() == r0 + 1);
+        using Snapshot = std::map<gf::ContactKey, std::array<double, 5>>;  // fx, fy, ft, history
+        auto touching = [](const auto& s) {
+            Snapshot m;
+            const auto v = s.contacts();
+            for (std::size_t k = 0; k < v.size(); ++k) {
+                const gf::ContactRecord r = v[k];
+                const auto h = v.history(k);
+                if (r.touching) m[r.key] = {r.fx, r.fy, r.ft, h[0], h[1]};
+            }
+            return m;
+        };
+        const Snapshot a = touching(sim), b = touching(rebuilt);
+        BOOST_TEST_MESSAGE(a.size() << " touching records before and " << b.size() << " after the rebuild");
+        BOOST_TEST(a.size() > 100u);
+        BOOST_TEST(a.size() == b.size());
+        double fmax = 0, hmax = 0;
+        for (const auto& [key, value] : a) {
+            fmax = std::max({fmax, std::fabs(value[0]), std::fabs(value[1])});
+            hmax = std::max({hmax, std::fabs(value[3]), std::fabs(value[4])});
+        }
+        std::size_t same = 0;
+        for (const auto& [key, value] : a) {
+            const auto it = b.find(key);
+            if (it == b.end()) continue;
+            bool close = true;
+            for (std::size_t q = 0; q < 5; ++q)
+                close = close && std::fabs(it->second[q] - value[q]) <= tol * (q < 3 ? fmax : hmax);
+            same += close ? 1 : 0;
+        }
+        BOOST_TEST(same == a.size());
+    };
+    check(box_bed<gf::shape::Disc>(0.0), 0.0);
+    check(box_bed<gf::shape::Mixture>(0.5), 1e-9);
+}
+
+namespace {
+/// Samples every step: the body forces must be the sums of the records' forces
+/// (records and bodies of one instant), and the bodies it sees outside the
+/// silo are the ones discharged right after (the after-step follows the sample).
+struct InstantCheck {
+    std::int64_t sample_every() const { return 1; }
+    std::vector<std::int64_t> outside;  ///< bodies outside at the last sample
+    std::size_t samples = 0, discharged = 0, seen_outside = 0;
+    double worst = 0;  ///< largest |body force - sum of its records' forces| / largest force
+
+    template <class Sim>
+    void sample(const Sim& sim) {
+        ++samples;
+        const gf::Bodies& b = sim.bodies();
+        std::vector<double> fx(b.size(), 0.0), fy(b.size(), 0.0);
+        std::map<std::int64_t, std::size_t> slot;
+        for (std::size_t i = 0; i < b.size(); ++i) slot[b.id[i]] = i;
+        const auto v = sim.contacts();
+        double scale = 0;
+        for (std::size_t k = 0; k < v.size(); ++k) {
+            const gf::ContactRecord r = v[k];
+            fx[slot[r.body_a]] += r.fx;
+            fy[slot[r.body_a]] += r.fy;
+            if (!r.key.wall) {
+                fx[slot[r.body_b]] -= r.fx;
+                fy[slot[r.body_b]] -= r.fy;
+            }
+            scale = std::max(scale, std::hypot(r.fx, r.fy));
+        }
+        for (std::size_t i = 0; i < b.size(); ++i)
+            worst = std::max(worst, std::hypot(fx[i] - b.fx[i], fy[i] - b.fy[i]) / std::max(scale, 1e-300));
+        outside.clear();
+        const gf::CircleView c = sim.circles();
+        for (std::size_t i = 0; i < b.size(); ++i) {
+            bool all = true;
+            for (int k = 0; k < b.n_circles[i]; ++k) {
+                const auto ci = static_cast<std::size_t>(b.first_circle[i] + k);
+                all = all && sim.boundary().circle_outside(c.x[ci], c.y[ci], c.radius[ci]);
+            }
+            if (all) outside.push_back(b.id[i]);
+        }
+    }
+    void on_discharge(const gf::DischargeEvent& e) {
+        ++discharged;
+        if (std::find(outside.begin(), outside.end(), e.body) != outside.end()) ++seen_outside;
+    }
+};
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(observers_see_records_and_bodies_of_one_instant) {
+    auto check = [](auto shape, double x_db) {
+        using Shape = decltype(shape);
+        const double h = gf::fill::lattice_height(shape, 16, 160, x_db);
+        gf::fill::FillDef fd{.region = {-8, 8, 0, h}, .count = 160, .dumbbell_fraction = x_db, .seed = 3,
+                             .method = gf::fill::Method::lattice};
+        gf::Simulation<Shape, Law, Base, InstantCheck> sim(hash_def(), shape, Law{},
+                                                           Base(Base::two_orifices(3.5, 0, 8, h + 10)),
+                                                           gf::fill::place(shape, fd), InstantCheck{});
+        sim.run(6000);
+        sim.open_orifices();
+        sim.run(30000);
+        const InstantCheck& o = sim.template observer<InstantCheck>();
+        BOOST_TEST_MESSAGE("shape::" << Shape::name << ": " << o.samples << " samples, " << o.discharged
+                                     << " discharged, all seen outside at the sample before: "
+                                     << (o.seen_outside == o.discharged) << "; largest force mismatch " << o.worst);
+        BOOST_TEST(o.discharged > 5u);
+        BOOST_TEST(o.seen_outside == o.discharged);
+        BOOST_TEST(o.worst < 1e-12);
+    };
+    check(gf::shape::Disc{}, 0.0);
+    check(gf::shape::Mixture{}, 0.5);
+}
+
+BOOST_AUTO_TEST_CASE(records_are_refused_before_the_first_step_after_an_opening) {
+    const double h = gf::fill::lattice_height(gf::shape::Disc{}, 16, 40, 0.0);
+    gf::fill::FillDef fd{.region = {-8, 8, 0, h}, .count = 40, .seed = 3, .method = gf::fill::Method::lattice};
+    gf::Simulation<gf::shape::Disc, Law, Base> sim(hash_def(), {}, Law{}, Base(Base::two_orifices(3.5, 0, 8, h + 10)),
+                                                   gf::fill::place(gf::shape::Disc{}, fd));
+    BOOST_TEST(sim.contacts().size() > 0u);  // after construction: the initial forces
+    sim.open_orifices();
+    gtest::expect_error([&] { (void)sim.contacts(); }, {"contacts()", "step first"});
+    sim.step();
+    BOOST_TEST(sim.contacts().size() > 0u);
+}
+
 BOOST_AUTO_TEST_SUITE_END()
