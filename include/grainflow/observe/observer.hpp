@@ -5,7 +5,9 @@
 //
 //   void on_discharge(const DischargeEvent&)   each body that left through an orifice
 //   std::int64_t sample_every() const          steps between samples (> 0, checked at construction)
-//   template <class Sim> void sample(const Sim&)  after the step, every sample_every steps
+//   template <class Sim> void sample(const Sim&)  after the step, every sample_every steps,
+//                                               before discharge and reinsertion: one instant
+//                                               (positions, velocities, sim.contacts())
 // Simulation::load() resets each observer to its state at construction (a
 // copy) and replays the checkpoint's discharge events into it.
 #include <cstdint>
