@@ -146,25 +146,38 @@ template <class Count>
 /// the new history. A contact that does not touch gets zero force and zero
 /// history. Branch-free (selects only), so that the loops around it vectorise;
 /// always inlined into them (its own pointers are not restrict: the loop's are).
+/// What one contact gives: the force on `a`, n x F_t (the torques are -R
+/// times it), and whether it touches (a contact that does not gets zeros).
+struct ContactOut {
+    double fx, fy, nxft;
+    bool touching;
+};
 template <class Law, std::size_t H>
-[[gnu::always_inline]] inline void contact_response(const Law& law, double dt, std::size_t k, double rx, double ry,
-                                                    double rs, double re, double me, double dvx, double dvy,
-                                                    double rolling, double* ofx, double* ofy, double* onxft,
-                                                    const std::array<double*, H>& hist) {
+[[gnu::always_inline]] inline ContactOut contact_response(const Law& law, double dt, double rx, double ry, double rs,
+                                                          double re, double me, double dvx, double dvy,
+                                                          double rolling, std::array<double, H>& h) {
     const double rsq = rx * rx + ry * ry;
     const bool touching = rsq < rs * rs;
     const double dist = touching ? std::sqrt(rsq) : rs;
     const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, re, me, dvx, dvy, rolling);
-    std::array<double, H> h;
-    for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
     const contact::Force f = law.force(kin, dt, h);
     const double fx = f.fn * kin.nx + f.ftx;
     const double fy = f.fn * kin.ny + f.fty;
     const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
-    ofx[k] = touching ? fx : 0.0;
-    ofy[k] = touching ? fy : 0.0;
-    onxft[k] = touching ? nxft : 0.0;
-    for (std::size_t q = 0; q < H; ++q) hist[q][k] = touching ? h[q] : 0.0;
+    return {touching ? fx : 0.0, touching ? fy : 0.0, touching ? nxft : 0.0, touching};
+}
+
+/// The loads and stores around contact_response, in the loop of each kernel
+/// (no restrict of its own: with restrict on an inlined function's parameters
+/// GCC 12 gives up vectorising the loop, measured at 2x the time a pair).
+template <class Law, std::size_t H>
+[[gnu::always_inline]] inline void store_response(const ContactOut& o, const std::array<double, H>& h, std::size_t k,
+                                                  double* ofx, double* ofy, double* onxft,
+                                                  const std::array<double*, H>& hist) {
+    ofx[k] = o.fx;
+    ofy[k] = o.fy;
+    onxft[k] = o.nxft;
+    for (std::size_t q = 0; q < H; ++q) hist[q][k] = o.touching ? h[q] : 0.0;
 }
 
 /// Phase 1 of the pair loop as a free function: every argument a separate
@@ -182,6 +195,7 @@ template <bool Uniform, class Law, std::size_t H>
     const Law law = law_in;
     for (std::size_t k = 0; k < np; ++k) {
         const auto i = static_cast<std::size_t>(A[k]), j = static_cast<std::size_t>(Bi[k]);
+        const double rx = x[i] - x[j], ry = y[i] - y[j];
         double ra, rb, re, me;
         if constexpr (Uniform) {
             ra = rb = r_u;
@@ -193,8 +207,11 @@ template <bool Uniform, class Law, std::size_t H>
             re = r_eff[k];
             me = m_eff[k];
         }
-        contact_response(law, dt, k, x[i] - x[j], y[i] - y[j], ra + rb, re, me, vx[i] - vx[j], vy[i] - vy[j],
-                         ra * w[i] + rb * w[j], ofx, ofy, onxft, hist);
+        std::array<double, H> h;
+        for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];
+        const ContactOut o = contact_response(law, dt, rx, ry, ra + rb, re, me, vx[i] - vx[j], vy[i] - vy[j],
+                                              ra * w[i] + rb * w[j], h);
+        store_response<Law, H>(o, h, k, ofx, ofy, onxft, hist);
     }
 }
 
@@ -214,8 +231,11 @@ template <class Law, std::size_t H>
         const auto i = static_cast<std::size_t>(A[k]);
         const geometry::ClosestPoint q = geometry::closest_point(segs[static_cast<std::size_t>(S[k])], x[i], y[i]);
         const double ra = rad[i];
-        contact_response(law, dt, k, x[i] - q.x, y[i] - q.y, ra, ra, mass[i], vx[i], vy[i], ra * w[i], ofx, ofy,
-                         onxft, hist);
+        std::array<double, H> h;
+        for (std::size_t p = 0; p < H; ++p) h[p] = hist[p][k];
+        const ContactOut o =
+            contact_response(law, dt, x[i] - q.x, y[i] - q.y, ra, ra, mass[i], vx[i], vy[i], ra * w[i], h);
+        store_response<Law, H>(o, h, k, ofx, ofy, onxft, hist);
     }
 }
 
