@@ -10,8 +10,10 @@
 //   4. forces: the pair loop (two phases: compute every contact into per-contact
 //      arrays, then scatter), then the wall contacts, with the same kernel;
 //   5. circle forces reduced onto bodies (not for shape::Disc); second half kick;
-//   6. boundary after-step: bodies that left are recorded and reinserted on top;
-//   7. observers that are due sample the state.
+//   6. observers that are due sample the state: positions, velocities and
+//      contact records of one instant (the forces were computed at these
+//      positions; nothing has moved since);
+//   7. boundary after-step: bodies that left are recorded and reinserted on top.
 // Forces are computed exactly once per step.
 #include <algorithm>
 #include <array>
@@ -31,6 +33,7 @@
 
 #include "boundary/boundary.hpp"
 #include "contact/contact.hpp"
+#include "contact/records.hpp"
 #include "detail/step_kernels.hpp"
 #include "error.hpp"
 #include "neighbor/verlet_list.hpp"
@@ -145,10 +148,12 @@ public:
                      B.inv_mass.data(), B.inv_inertia.data());
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * dt;
+        // observers before the after-step: reinsertion moves bodies, and what
+        // an observer sees (bodies, contacts()) must be of the force instant
+        sample_observers();
         if constexpr (Boundary::has_exits) {
             if (boundary_.is_open()) discharge_and_reinsert();
         }
-        sample_observers();
     }
 
     void run(std::int64_t steps) {
@@ -192,6 +197,7 @@ public:
         for (std::size_t b = 0; b < bodies_.size(); ++b) top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
         band_bottom_ = top + reinsertion_.gap;
         needs_rebuild_ = true;
+        records_stale_ = true;  // the wall list holds the closed walls' segments until the next step
     }
 
     /// Changes the time step from the next step on (for example a coarser step
@@ -239,6 +245,18 @@ public:
     const neighbor::ContactList<history_size>& pair_list() const { return pairs_; }
     const neighbor::ContactList<history_size>& wall_list() const { return walls_; }
     const std::vector<std::uint64_t>& pair_keys() const { return pairs_.key; }
+    /// The contact records of the last force evaluation, pairs then walls
+    /// (contact/records.hpp, docs/architecture.md): read-only, computed from the
+    /// stored per-contact outputs when read. An observer's sample() sees them
+    /// with the positions and velocities of the same instant. Not available
+    /// between load() or open_orifices() and the next step (no forces yet).
+    ContactView<history_size> contacts() const {
+        require(!records_stale_, "contacts(): no contact forces since load() or open_orifices(); step first");
+        const index_t* body = nullptr;
+        if constexpr (!one_circle) body = circles_.body.data();
+        return ContactView<history_size>({&pairs_, &walls_, circles(), body, &bodies_, ckey_.data(),
+                                          &boundary_.segments()});
+    }
     template <std::size_t I>
     auto& observer() {
         return std::get<I>(observers_);
@@ -388,6 +406,7 @@ public:
         next.read_payload(r);
         require(r.left == 0, "checkpoint '", path, "' is corrupt: ", r.left, " bytes after the state");
         *this = std::move(next);
+        records_stale_ = true;  // the per-contact outputs are not in the file
     }
 
 private:
@@ -830,6 +849,7 @@ private:
         pair_forces(c, history_dt);
         wall_forces(c, history_dt);
         if constexpr (!one_circle) reduce_to_bodies();
+        records_stale_ = false;
     }
 
     /// Phase 1 computes every candidate pair (non-touching ones give zero and
@@ -870,32 +890,20 @@ private:
         }
     }
 
-    /// Circle-wall contacts: the same kinematics and law, the wall at rest with
-    /// R_eff = R_a and m_eff = M_i (LAMMPS fix wall/gran).
+    /// Circle-wall contacts through the same contact kernel as the pairs
+    /// (detail::contact_response), the wall a partner at rest with R_eff = R_a
+    /// and m_eff = M_i (LAMMPS fix wall/gran): phase 1 into the wall list's
+    /// per-contact columns, phase 2 adds them to the circles in list order.
     void wall_forces(const CircleView& c, double dt) {
-        const auto& segs = boundary_.segments();
-        for (std::size_t k = 0; k < walls_.size(); ++k) {
-            const auto i = static_cast<std::size_t>(walls_.a[k]);
-            const geometry::ClosestPoint q =
-                geometry::closest_point(segs[static_cast<std::size_t>(walls_.b[k])], c.x[i], c.y[i]);
-            const double rx = c.x[i] - q.x, ry = c.y[i] - q.y;
-            const double rsq = rx * rx + ry * ry;
-            const double ra = c.radius[i];
-            if (!(rsq < ra * ra)) {
-                for (auto& col : walls_.history) col[k] = 0.0;
-                continue;
-            }
-            const double dist = std::sqrt(rsq);
-            const contact::Kinematics kin =
-                contact::kinematics(rx, ry, dist, ra - dist, ra, c.mass[i], c.vx[i], c.vy[i], ra * c.omega[i]);
-            std::array<double, history_size> h;
-            for (std::size_t p = 0; p < static_cast<std::size_t>(history_size); ++p) h[p] = walls_.history[p][k];
-            const contact::Force f = law_.force(kin, dt, h);
-            for (std::size_t p = 0; p < static_cast<std::size_t>(history_size); ++p) walls_.history[p][k] = h[p];
-            c.fx[i] += f.fn * kin.nx + f.ftx;
-            c.fy[i] += f.fn * kin.ny + f.fty;
-            c.torque[i] += -ra * (kin.nx * f.fty - kin.ny * f.ftx);
-        }
+        std::array<double*, history_size> hist{};
+        for (int q = 0; q < history_size; ++q)
+            hist[static_cast<std::size_t>(q)] = walls_.history[static_cast<std::size_t>(q)].data();
+        const std::size_t nw = walls_.size();
+        detail::wall_kernel(law_, dt, nw, walls_.a.data(), walls_.b.data(), boundary_.segments().data(), c.x, c.y,
+                            c.vx, c.vy, c.omega, c.radius, c.mass, walls_.out_fx.data(), walls_.out_fy.data(),
+                            walls_.out_nxft.data(), hist);
+        detail::scatter_wall_forces(nw, walls_.a.data(), walls_.out_fx.data(), walls_.out_fy.data(),
+                                    walls_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
     }
 
     /// Body force = sum of its circles' forces; body torque = sum of the
@@ -1362,6 +1370,7 @@ private:
     std::vector<double> ref_x_, ref_y_;
     std::vector<std::int64_t> erased_ids_;  ///< bodies whose histories the next rebuild drops
     bool needs_rebuild_ = true;
+    bool records_stale_ = true;  ///< no force evaluation since load() or open_orifices() (contacts())
 
     double time_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;
