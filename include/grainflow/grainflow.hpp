@@ -13,6 +13,7 @@
 #include "observe/flow_rate.hpp"
 #include "observe/observer.hpp"
 #include "random.hpp"
+#include "reinsertion.hpp"
 #include "shape/shape.hpp"
 #include "simulation.hpp"
 #include "state.hpp"

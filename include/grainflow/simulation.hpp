@@ -39,6 +39,7 @@
 #include "neighbor/verlet_list.hpp"
 #include "observe/observer.hpp"
 #include "random.hpp"
+#include "reinsertion.hpp"
 #include "shape/shape.hpp"
 #include "state.hpp"
 
@@ -79,17 +80,6 @@ struct SimulationDef {
     double max_initial_overlap = 0.1;
 };
 
-/// Reinsertion on top (the study's periodic boundary in y).
-struct ReinsertionDef {
-    /// Reinserted velocity = speed_factor * exit velocity (the study's "reduced
-    /// velocities" without a value; 0: at rest).
-    double speed_factor = 0.0;
-    /// The band starts `gap` above the top of the highest body at the moment the
-    /// orifices open (the settled bed) and stays there [d].
-    double gap = 2.0;
-    double band_height = 4.0;      ///< height of the band [d]
-    int attempts_per_level = 200;  ///< random tries before the band is raised one body size
-};
 
 template <shape::ShapePolicy Shape, contact::ContactLaw Law, boundary::BoundaryPolicy Boundary, class... Observers>
 class Simulation {
@@ -115,7 +105,7 @@ public:
           boundary_(std::move(boundary)),
           observers_(std::move(observers)...),
           initial_observers_(observers_),
-          rng_(def.seed) {
+          reinserter_(def.seed) {
         validate_def();
         law_.validate();
         validate_observers();
@@ -193,9 +183,7 @@ public:
         step_ = 0;
         time_origin_ = 0;
         step_origin_ = 0;
-        double top = boundary_.container().y_min;
-        for (std::size_t b = 0; b < bodies_.size(); ++b) top = std::max(top, bodies_.y[b] + bodies_.radius[b]);
-        band_bottom_ = top + reinsertion_.gap;
+        reinserter_.fix_band(bodies_, boundary_.container());
         needs_rebuild_ = true;
         records_stale_ = true;  // the wall list holds the closed walls' segments until the next step
     }
@@ -219,13 +207,8 @@ public:
         step_origin_ = step_;
     }
 
-    void set_reinsertion(const ReinsertionDef& r) {
-        require_non_negative("reinsertion speed_factor", r.speed_factor);
-        require_non_negative("reinsertion gap", r.gap);
-        require_positive("reinsertion band_height", r.band_height);
-        require(r.attempts_per_level > 0, "reinsertion attempts_per_level must be > 0, got ", r.attempts_per_level);
-        reinsertion_ = r;
-    }
+    /// Reinsertion parameters (reinsertion.hpp), checked.
+    void set_reinsertion(const ReinsertionDef& r) { reinserter_.set_def(r); }
 
     // ---- reading the state ----------------------------------------------------
 
@@ -241,7 +224,7 @@ public:
     std::int64_t step_count() const { return step_; }
     std::int64_t rebuild_count() const { return rebuilds_; }
     const std::vector<DischargeEvent>& discharges() const { return discharges_; }
-    double reinsertion_band_bottom() const { return band_bottom_; }
+    double reinsertion_band_bottom() const { return reinserter_.band_bottom(); }
     const neighbor::ContactList<history_size>& pair_list() const { return pairs_; }
     const neighbor::ContactList<history_size>& wall_list() const { return walls_; }
     const std::vector<std::uint64_t>& pair_keys() const { return pairs_.key; }
@@ -952,7 +935,7 @@ private:
             e.vy = bodies_.vy[b];
             discharges_.push_back(e);
             std::apply([&](auto&... obs) { (notify_discharge(obs, e), ...); }, observers_);
-            reinsert(b);
+            reinserter_.place(bodies_, ux_, uy_, b, boundary_.container(), step_);
             erased_ids_.push_back(bodies_.id[b]);
         }
         std::sort(erased_ids_.begin(), erased_ids_.end());
@@ -963,51 +946,6 @@ private:
     template <class O>
     static void notify_discharge(O& o, const DischargeEvent& e) {
         if constexpr (observe::HasDischargeHook<O>) o.on_discharge(e);
-    }
-
-    /// Puts body b at a random free position in the band on top, random
-    /// orientation, velocity scaled by speed_factor, forces cleared. Free means:
-    /// its bounding circle overlaps no other body's bounding circle.
-    void reinsert(std::size_t b) {
-        const boundary::Rect box = boundary_.container();
-        const double rb = bodies_.radius[b];
-        const double x_lo = box.x_min + rb, x_hi = box.x_max - rb;
-        require(x_hi > x_lo, "container is too narrow to reinsert a body of radius ", rb);
-        double y_lo = band_bottom_ + rb;
-        const double band = reinsertion_.band_height;
-        for (int level = 0;; ++level) {
-            for (int attempt = 0; attempt < reinsertion_.attempts_per_level; ++attempt) {
-                const double px = rng_.uniform(x_lo, x_hi);
-                const double py = y_lo + rng_.uniform() * band;
-                if (is_free(b, px, py, rb)) {
-                    const double f = reinsertion_.speed_factor;
-                    bodies_.x[b] = px;
-                    bodies_.y[b] = py;
-                    bodies_.theta[b] = rng_.angle();
-                    ux_[b] = std::cos(bodies_.theta[b]);
-                    uy_[b] = std::sin(bodies_.theta[b]);
-                    bodies_.vx[b] *= f;
-                    bodies_.vy[b] *= f;
-                    bodies_.omega[b] *= f;
-                    bodies_.fx[b] = bodies_.fy[b] = bodies_.torque[b] = 0.0;
-                    return;
-                }
-            }
-            y_lo += band;  // band full here: try one band higher
-            if (level > 1000)
-                throw numerical_error(detail::cat("could not reinsert body ", bodies_.id[b], " at step ", step_,
-                                                  ": no free place found up to y = ", y_lo));
-        }
-    }
-
-    bool is_free(std::size_t self, double px, double py, double rb) const {
-        const Bodies& B = bodies_;
-        for (std::size_t o = 0; o < B.size(); ++o) {
-            if (o == self) continue;
-            const double dx = B.x[o] - px, dy = B.y[o] - py, rr = B.radius[o] + rb;
-            if (dx * dx + dy * dy < rr * rr) return false;
-        }
-        return true;
     }
 
     void sample_observers() {
@@ -1196,8 +1134,8 @@ private:
         put(os, time_origin_);
         put(os, step_origin_);
         put(os, rebuilds_);
-        put(os, rng_.state());
-        put(os, band_bottom_);
+        put(os, reinserter_.rng().state());
+        put(os, reinserter_.band_bottom());
         put(os, static_cast<std::uint8_t>(needs_rebuild_));
         Bodies& B = const_cast<Bodies&>(bodies_);
         for (auto* col : B.doubles()) put_vec(os, *col);
@@ -1262,9 +1200,11 @@ private:
                 "checkpoint '", path, "' has an invalid clock: t = ", time_, ", step ", step_);
         std::array<std::uint64_t, 4> rs{};
         r.get(rs);
-        rng_.set_state(rs);
-        r.get(band_bottom_);
-        require(std::isfinite(band_bottom_), "checkpoint '", path, "' has reinsertion band bottom ", band_bottom_);
+        reinserter_.rng().set_state(rs);
+        double band_bottom = 0;
+        r.get(band_bottom);
+        require(std::isfinite(band_bottom), "checkpoint '", path, "' has reinsertion band bottom ", band_bottom);
+        reinserter_.set_band_bottom(band_bottom);
         r.get(rebuild);
         Bodies& B = bodies_;
         for (auto* col : B.doubles()) r.get_vec(*col);
@@ -1349,8 +1289,7 @@ private:
     Boundary boundary_;
     std::tuple<Observers...> observers_;
     std::tuple<Observers...> initial_observers_;  ///< as constructed: load() resets to them
-    ReinsertionDef reinsertion_{};
-    Random rng_;
+    Reinserter reinserter_;  ///< reinsertion on top: its parameters, stream and band
 
     std::array<BodyGeometry, 2> geometry_{};
     bool uniform_ = false;  ///< one circle radius and one body mass in the scene (set_kind_sizes)
@@ -1376,7 +1315,6 @@ private:
     std::int64_t step_ = 0, rebuilds_ = 0;
     double time_origin_ = 0;        ///< time at the last change of dt (or the opening)
     std::int64_t step_origin_ = 0;  ///< step count then
-    double band_bottom_ = 0;
     std::vector<std::size_t> exits_;
     std::vector<DischargeEvent> discharges_;
 };
