@@ -93,12 +93,6 @@ inline double loose_fill_height(const Scene& sc) {
                : gf::fill::lattice_height(m, 2 * sc.half_width, sc.n, sc.xdb);
 }
 
-/// 64-bit FNV-1a of a string (names a cached bed by its inputs).
-inline std::uint64_t fnv1a(const std::string& text) {
-    std::uint64_t h = 0xcbf29ce484222325ULL;
-    for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
-    return h;
-}
 
 /// Every input a settled bed depends on: the shape's bodies (every kind's
 /// circles, mass and inertia), the law and its parameters, the closed silo
@@ -126,6 +120,7 @@ nlohmann::json bed_inputs(const Scene& sc, const Shape& shape, const Law& law, c
     for (const auto& w : closed.segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1, w.wall_id});
     const auto box = closed.container();
     return {{"bed_format", 1},
+            {"checkpoint_format", std::string(1, gf::io::magic[7])},  // a new format: a new bed, not an error
             {"shape", {{"name", Shape::name}, {"kinds", kinds}}},
             {"law",
              {{"name", Law::name},
@@ -152,7 +147,7 @@ nlohmann::json bed_inputs(const Scene& sc, const Shape& shape, const Law& law, c
 /// with the inputs beside it in a .json of the same name.
 inline std::string bed_path(const std::string& dir, const nlohmann::json& inputs) {
     char hash[17];
-    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(fnv1a(inputs.dump())));
+    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(gf::io::fnv1a64(inputs.dump())));
     const auto& f = inputs.at("fill");
     return (std::filesystem::path(dir) /
             gf::detail::cat(inputs.at("silo").at("name").get<std::string>(), "_N", f.at("N").get<std::size_t>(),

@@ -36,6 +36,7 @@
 #include "contact/records.hpp"
 #include "detail/step_kernels.hpp"
 #include "error.hpp"
+#include "io/checkpoint.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "observe/observer.hpp"
 #include "random.hpp"
@@ -45,18 +46,6 @@
 
 namespace grainflow {
 
-namespace detail {
-/// FNV-1a 64-bit hash (the checkpoint checksum: any changed byte changes it
-/// but with probability 2^-64).
-inline std::uint64_t fnv1a64(std::string_view bytes) {
-    std::uint64_t h = 14695981039346656037ull;
-    for (const char c : bytes) {
-        h ^= static_cast<unsigned char>(c);
-        h *= 1099511628211ull;
-    }
-    return h;
-}
-}  // namespace detail
 
 /// Run parameters shared by every scene. Defaults: the study's (Table 1).
 struct SimulationDef {
@@ -356,9 +345,9 @@ public:
         const std::string payload = write_payload();
         std::ofstream os(path, std::ios::binary);
         require(static_cast<bool>(os), "cannot open checkpoint file '", path, "' for writing");
-        os.write(magic_, sizeof magic_);
-        put(os, static_cast<std::uint64_t>(payload.size()));
-        put(os, detail::fnv1a64(payload));
+        os.write(io::magic, sizeof io::magic);
+        io::put(os, static_cast<std::uint64_t>(payload.size()));
+        io::put(os, io::fnv1a64(payload));
         os.write(payload.data(), static_cast<std::streamsize>(payload.size()));
         require(static_cast<bool>(os), "writing checkpoint file '", path, "' failed");
     }
@@ -383,9 +372,9 @@ public:
         is.seekg(0);
         is.read(file.data(), static_cast<std::streamsize>(file.size()));
         require(static_cast<bool>(is), "reading checkpoint file '", path, "' failed");
-        const std::string_view payload = check_file(file, path);
+        const std::string_view payload = io::check_file(file, path);
         Simulation next(*this);
-        Reader r{payload.data(), payload.size(), path, file[7] - '0'};
+        io::Reader r{payload.data(), payload.size(), path, file[7] - '0'};
         next.read_payload(r);
         require(r.left == 0, "checkpoint '", path, "' is corrupt: ", r.left, " bytes after the state");
         *this = std::move(next);
@@ -960,115 +949,6 @@ private:
 
     // ---- checkpoint I/O -------------------------------------------------------------
 
-    static constexpr char magic_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '5'};
-    /// Format 4: the same payload with wall contact keys circle key * 8 + wall id.
-    static constexpr char magic_v4_[8] = {'G', 'R', 'A', 'I', 'N', 'F', 'L', '4'};
-    static constexpr std::size_t header_size_ = 8 + 8 + 8;  // magic, payload size, checksum
-
-    /// The payload of a checkpoint file, after checking its header, size and checksum.
-    static std::string_view check_file(const std::string& file, const std::string& path) {
-        const bool grainflow_file = file.size() >= 8 && file.compare(0, 7, "GRAINFL") == 0;
-        require(grainflow_file, "'", path, "' is not a grainflow checkpoint");
-        require(file.compare(0, 8, magic_, 8) == 0 || file.compare(0, 8, magic_v4_, 8) == 0, "checkpoint '", path,
-                "' is of format ", file[7], ", which this version (format ", magic_[7],
-                ", with a checksum and the scene's parameters) does not read: delete it (a cached settled bed "
-                "is then made again)");
-        require(file.size() >= header_size_, "checkpoint '", path, "' is truncated: ", file.size(),
-                " bytes, shorter than its header");
-        std::uint64_t n = 0, sum = 0;
-        std::memcpy(&n, file.data() + 8, sizeof n);
-        std::memcpy(&sum, file.data() + 16, sizeof sum);
-        const std::uint64_t have = file.size() - header_size_;
-        require(n <= have, "checkpoint '", path, "' is truncated: its header announces ", n,
-                " bytes of content, the file holds ", have);
-        require(n == have, "checkpoint '", path, "' is corrupt: its header announces ", n,
-                " bytes of content, the file holds ", have);
-        const std::string_view payload(file.data() + header_size_, n);
-        const std::uint64_t actual = detail::fnv1a64(payload);
-        require(actual == sum, "checkpoint '", path, "' is corrupt: the checksum of its content is ", actual,
-                ", its header says ", sum);
-        return payload;
-    }
-
-    template <class T>
-    static void put(std::ostream& os, const T& v) {
-        os.write(reinterpret_cast<const char*>(&v), sizeof(T));
-    }
-    template <class T>
-    static void put(std::string& os, const T& v) {
-        os.append(reinterpret_cast<const char*>(&v), sizeof(T));
-    }
-    template <class T>
-    static void put_vec(std::string& os, const std::vector<T>& v) {
-        put(os, static_cast<std::uint64_t>(v.size()));
-        if (!v.empty()) os.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-    }
-    static void put_str(std::string& os, std::string_view s) {
-        put(os, static_cast<std::uint64_t>(s.size()));
-        os.append(s.data(), s.size());
-    }
-
-    /// Reads the payload from memory; every size is bounded by the bytes left
-    /// before anything is allocated, so a corrupt size is an error, not bad_alloc.
-    struct Reader {
-        const char* p;
-        std::size_t left;
-        const std::string& path;
-        int format;  ///< 4 or 5
-
-        template <class T>
-        void get(T& v) {
-            require(left >= sizeof(T), "checkpoint '", path, "' is corrupt: it ends inside a value");
-            std::memcpy(&v, p, sizeof(T));
-            p += sizeof(T);
-            left -= sizeof(T);
-        }
-        template <class T>
-        void get_vec(std::vector<T>& v) {
-            std::uint64_t n = 0;
-            get(n);
-            require(n <= left / sizeof(T), "checkpoint '", path, "' is corrupt: an array of ", n, " entries of ",
-                    sizeof(T), " bytes, with ", left, " bytes left");
-            v.resize(static_cast<std::size_t>(n));
-            if (n) std::memcpy(v.data(), p, static_cast<std::size_t>(n) * sizeof(T));
-            p += n * sizeof(T);
-            left -= static_cast<std::size_t>(n) * sizeof(T);
-        }
-        std::string get_str() {
-            std::uint64_t n = 0;
-            get(n);
-            require(n <= left && n < 4096, "checkpoint '", path, "' is corrupt: a name of ", n, " bytes, with ", left,
-                    " bytes left");
-            std::string s(p, static_cast<std::size_t>(n));
-            p += n;
-            left -= static_cast<std::size_t>(n);
-            return s;
-        }
-    };
-
-    template <int H>
-    static void put_list(std::string& os, const neighbor::ContactList<H>& l) {
-        put_vec(os, l.a);
-        put_vec(os, l.b);
-        put_vec(os, l.key);
-        for (const auto& col : l.history) put_vec(os, col);
-    }
-    template <int H>
-    static void get_list(Reader& r, neighbor::ContactList<H>& l) {
-        r.get_vec(l.a);
-        r.get_vec(l.b);
-        r.get_vec(l.key);
-        for (auto& col : l.history) r.get_vec(col);
-        const std::size_t n = l.a.size();
-        require(l.b.size() == n && l.key.size() == n, "checkpoint '", r.path, "' has an inconsistent contact list");
-        for (const auto& col : l.history) {
-            require(col.size() == n, "checkpoint '", r.path, "' has an inconsistent contact history");
-            for (double h : col)
-                require(std::isfinite(h), "checkpoint '", r.path, "' has a non-finite contact history");
-        }
-        l.reset_scratch();
-    }
-
     /// What a checkpoint must agree on with the simulation that loads it, by
     /// name: the run parameters the state depends on, the shape's geometry of
     /// every kind it accepts, the law's parameters (laws that list them with
@@ -1118,43 +998,43 @@ private:
 
     std::string write_payload() const {
         std::string os;
-        put_str(os, Shape::name);
-        put_str(os, Law::name);
-        put_str(os, Boundary::name);
-        put(os, history_size);
-        put(os, static_cast<std::uint8_t>(boundary_.is_open()));
+        io::put_str(os, Shape::name);
+        io::put_str(os, Law::name);
+        io::put_str(os, Boundary::name);
+        io::put(os, history_size);
+        io::put(os, static_cast<std::uint8_t>(boundary_.is_open()));
         const auto params = scene_parameters(boundary_);
-        put(os, static_cast<std::uint64_t>(params.size()));
+        io::put(os, static_cast<std::uint64_t>(params.size()));
         for (const auto& [name, value] : params) {
-            put_str(os, name);
-            put(os, value);
+            io::put_str(os, name);
+            io::put(os, value);
         }
-        put(os, time_);
-        put(os, step_);
-        put(os, time_origin_);
-        put(os, step_origin_);
-        put(os, rebuilds_);
-        put(os, reinserter_.rng().state());
-        put(os, reinserter_.band_bottom());
-        put(os, static_cast<std::uint8_t>(needs_rebuild_));
+        io::put(os, time_);
+        io::put(os, step_);
+        io::put(os, time_origin_);
+        io::put(os, step_origin_);
+        io::put(os, rebuilds_);
+        io::put(os, reinserter_.rng().state());
+        io::put(os, reinserter_.band_bottom());
+        io::put(os, static_cast<std::uint8_t>(needs_rebuild_));
         Bodies& B = const_cast<Bodies&>(bodies_);
-        for (auto* col : B.doubles()) put_vec(os, *col);
-        put_vec(os, B.kind);
-        put_vec(os, B.id);
-        put_vec(os, ux_);
-        put_vec(os, uy_);
-        put_list(os, pairs_);
-        put_list(os, walls_);
-        put_vec(os, ref_x_);
-        put_vec(os, ref_y_);
-        put_vec(os, erased_ids_);
-        put_vec(os, discharges_);
+        for (auto* col : B.doubles()) io::put_vec(os, *col);
+        io::put_vec(os, B.kind);
+        io::put_vec(os, B.id);
+        io::put_vec(os, ux_);
+        io::put_vec(os, uy_);
+        io::put_list(os, pairs_);
+        io::put_list(os, walls_);
+        io::put_vec(os, ref_x_);
+        io::put_vec(os, ref_y_);
+        io::put_vec(os, erased_ids_);
+        io::put_vec(os, discharges_);
         return os;
     }
 
     /// Reads a payload into this object, a copy of the simulation being
     /// loaded (load() commits it only if everything here passes).
-    void read_payload(Reader& r) {
+    void read_payload(io::Reader& r) {
         const std::string& path = r.path;
         const std::string s = r.get_str(), l = r.get_str(), bd = r.get_str();
         require(s == Shape::name, "checkpoint '", path, "' holds shape '", s, "', this simulation uses '", Shape::name,
@@ -1235,8 +1115,8 @@ private:
         B.n_circles.resize(n);
         layout_circles();
         set_kind_sizes();
-        get_list(r, pairs_);
-        get_list(r, walls_);
+        io::get_list(r, pairs_);
+        io::get_list(r, walls_);
         if (r.format == 4) {  // wall keys were circle key * 8 + wall id (wall ids below 8)
             for (auto& key : walls_.key)
                 key = geometry::wall_key(static_cast<std::int64_t>(key / 8), static_cast<int>(key % 8));

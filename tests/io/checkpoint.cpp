@@ -199,7 +199,7 @@ void write_all(const std::string& path, const std::string& bytes) {
 /// The checkpoint header (formats 4 and 5): magic, payload size, FNV-1a 64 of the payload.
 constexpr std::size_t header = 24;
 void rewrite_checksum(std::string& file) {
-    const std::uint64_t sum = gf::detail::fnv1a64(std::string_view(file).substr(header));
+    const std::uint64_t sum = gf::io::fnv1a64(std::string_view(file).substr(header));
     std::memcpy(file.data() + 16, &sum, sizeof sum);
 }
 
