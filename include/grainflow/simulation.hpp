@@ -535,6 +535,12 @@ private:
                         "body ", b, " (", to_string(s.kind), " at x = ", s.x, ", y = ", s.y,
                         ") is outside the container [", box.x_min, ", ", box.x_max, "] x [", box.y_min, ", ", box.y_max,
                         "]");
+                // boundaries whose walls are not the container's sides (the hopper's
+                // inclined walls) say whether a point is inside them
+                if constexpr (requires(const Boundary bd) { bd.inside(0.0, 0.0); })
+                    require(boundary_.inside(cx, cy), "body ", b, " (", to_string(s.kind), " at x = ", s.x,
+                            ", y = ", s.y, ") has a circle centred at (", cx, ", ", cy, ") outside the walls of ",
+                            Boundary::name);
             }
         }
         sync_axes();

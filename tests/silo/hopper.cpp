@@ -130,6 +130,17 @@ BOOST_AUTO_TEST_CASE(hopper_bad_geometry_is_rejected) {
     std::vector<gf::BodyInit> one(1);
     one[0].y = 20;
     gtest::expect_error([&] { Sim({}, {}, {}, Hopper{d}, one); }, {"hopper orifice width W (1.3", "1.414"});
+    // a body under an inclined wall (inside the container rectangle, outside the
+    // walls) is an input error at construction, not an "escaped" guard later:
+    // W = 4, half-angle 30: the right wall passes x = 2 + y tan 30 = 3.15 at y = 2
+    d.width = 4;
+    one[0].x = 8;
+    one[0].y = 2;
+    gtest::expect_error([&] { Sim({}, {}, {}, Hopper{d}, one); },
+                        {"body 0 (disc at x = 8, y = 2)", "outside the walls of hopper"});
+    one[0].x = 2;  // inside: x = 2 < 3.15 (the circle overlaps the wall, as a resting body may not; the
+    one[0].y = 3;  // centre test is the check, x = 2 < 2 + 3 tan 30 = 3.73)
+    BOOST_CHECK_NO_THROW(Sim({}, {}, {}, Hopper{d}, one));
 }
 
 namespace {
