@@ -17,6 +17,7 @@
 #include <grainflow/observe/flow_rate.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "discharge_audit.hpp"
 #include "support.hpp"
 
 namespace gf = grainflow;
@@ -338,63 +339,27 @@ HopperRun hopper_discharge(const Shape& shape, double W, double xdb, double dura
     const auto kinds0 = kind_counts();
     double mass0 = 0;
     for (double m : sim.bodies().mass) mass0 += m;
-    std::vector<std::array<double, 2>> prev_y(n, {1e300, 1e300});  // by body id, circle number
-    std::vector<int> crossed(n, 0);
-    const double band_height = 4.0;  // ReinsertionDef's default
     HopperRun run;
+    // reinserted bodies in the vertical part of the hopper: inside the walls
+    gtest::DischargeAudit audit(hw, W, o.hj);
+    audit.start(sim);
     const auto steps = static_cast<std::int64_t>(duration / sim.def().dt);
     for (std::int64_t s = 0; s < steps; ++s) {
         const std::size_t before = sim.discharges().size();
         sim.step();
+        audit.after_step(sim, before);
         const gf::Bodies& B = sim.bodies();
-        const gf::CircleView c = sim.circles();
-        for (std::size_t e = before; e < sim.discharges().size(); ++e) {
-            const auto& ev = sim.discharges()[e];
-            const std::size_t b = sim.index_of(ev.body);
-            const auto id = static_cast<std::size_t>(ev.body);
-            BOOST_TEST(crossed[id] == B.n_circles[b], "body " << ev.body << " left without crossing the orifice");
-            crossed[id] = 0;
-            BOOST_TEST(ev.orifice == 0);
-            const double r = B.radius[b];
-            BOOST_TEST(B.y[b] >= bottom + r);
-            const auto level = static_cast<int>(std::floor((B.y[b] - bottom - r) / band_height));
-            BOOST_TEST(level <= 2, "body " << ev.body << " reinserted at y = " << B.y[b] << ", band " << level);
-            run.raised += level > 0;
-            BOOST_TEST(std::fabs(B.x[b]) <= hw - r);
-            BOOST_TEST(B.y[b] - r > o.hj);  // in the vertical part: inside the walls
-            BOOST_TEST(B.vx[b] == 0.0);
-            BOOST_TEST(B.vy[b] == 0.0);
-            BOOST_TEST(B.omega[b] == 0.0);
-            const auto first = static_cast<std::size_t>(B.first_circle[b]),
-                       last = first + static_cast<std::size_t>(B.n_circles[b]);
-            for (std::size_t i = first; i < last; ++i)
-                for (std::size_t j = 0; j < c.n; ++j)
-                    if (j < first || j >= last)
-                        run.worst_gap = std::min(run.worst_gap, std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]) -
-                                                                    c.radius[i] - c.radius[j]);
-            ++run.reinserted;
-        }
-        for (std::size_t b = 0; b < B.size(); ++b) {
-            const auto id = static_cast<std::size_t>(B.id[b]);
-            for (int k = 0; k < B.n_circles[b]; ++k) {
-                const auto i = static_cast<std::size_t>(B.first_circle[b] + k);
-                double& py = prev_y[id][static_cast<std::size_t>(k)];
-                if (py > 0 && c.y[i] <= 0) {
-                    // the overlap its circle would have with the nearer orifice edge
-                    run.worst_crossing_overlap =
-                        std::max(run.worst_crossing_overlap, c.radius[i] - (0.5 * W - std::fabs(c.x[i])));
-                    ++crossed[id];
-                    ++run.crossings;
-                }
-                py = c.y[i];
-            }
-        }
         if ((s + 1) % 1000 == 0) BOOST_TEST_REQUIRE(B.size() == n);
     }
     BOOST_TEST((kind_counts() == kinds0));
     double mass = 0;
     for (double m : sim.bodies().mass) mass += m;
     BOOST_TEST(std::fabs(mass - mass0) <= 1e-12 * mass0);  // the same masses summed in another order
+    run.reinserted = audit.reinserted;
+    run.raised = audit.raised;
+    run.crossings = audit.crossings;
+    run.worst_gap = audit.worst_gap;
+    run.worst_crossing_overlap = audit.worst_crossing_overlap;
     run.q = sim.template observer<0>().total(sim.time());
     run.events = sim.discharges().size();
     BOOST_TEST(run.reinserted == run.events);

@@ -14,6 +14,7 @@
 #include <grainflow/observe/flow_rate.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "discharge_audit.hpp"
 #include "support.hpp"
 
 namespace gf = grainflow;
@@ -298,54 +299,14 @@ Discharge discharge(const Shape& shape, const std::string& bed, double wall_heig
         return k;
     };
     const auto kinds0 = kind_counts();
-    std::int64_t max_id = 0;
-    for (auto id : sim.bodies().id) max_id = std::max(max_id, id);
-    // previous centre height of circle k of the body with id i; how many of its
-    // circles crossed the base line since it was last put in the silo
-    std::vector<std::array<double, 2>> prev_y(static_cast<std::size_t>(max_id + 1), {1e300, 1e300});
-    std::vector<int> crossed(static_cast<std::size_t>(max_id + 1), 0);
-    const double band_height = 4.0;  // ReinsertionDef's default
-    double worst_crossing_overlap = -1e300, worst_gap = 1e300;
-    std::size_t crossings = 0, reinserted = 0, raised = 0;
+    gtest::DischargeAudit audit(half_width, width);
+    audit.start(sim);
     for (std::int64_t s = 0; s < steps; ++s) {
         const std::size_t before = sim.discharges().size();
         sim.step();
+        audit.after_step(sim, before);
         const gf::Bodies& B = sim.bodies();
         const gf::CircleView c = sim.circles();
-        // reinserted bodies first (their circles jumped from below the base to the top)
-        for (std::size_t e = before; e < sim.discharges().size(); ++e) {
-            const auto& ev = sim.discharges()[e];
-            const std::size_t b = sim.index_of(ev.body);
-            const auto id = static_cast<std::size_t>(ev.body);
-            BOOST_TEST(crossed[id] == B.n_circles[b], "body " << ev.body << " left without crossing the base line");
-            crossed[id] = 0;
-            const double r = B.radius[b], bottom = sim.reinsertion_band_bottom();
-            BOOST_TEST(B.y[b] >= bottom + r);
-            const auto level = static_cast<int>(std::floor((B.y[b] - bottom - r) / band_height));
-            BOOST_TEST(level <= 2, "body " << ev.body << " reinserted at y = " << B.y[b] << ", band " << level);
-            raised += level > 0;
-            BOOST_TEST(std::fabs(B.x[b]) <= half_width - r);
-            BOOST_TEST(B.vx[b] == 0.0);
-            BOOST_TEST(B.vy[b] == 0.0);
-            BOOST_TEST(B.omega[b] == 0.0);
-            worst_gap = std::min(worst_gap, gtest::min_gap(sim, b));
-            ++reinserted;
-        }
-        for (std::size_t b = 0; b < B.size(); ++b) {
-            const auto id = static_cast<std::size_t>(B.id[b]);
-            for (int k = 0; k < B.n_circles[b]; ++k) {
-                const auto i = static_cast<std::size_t>(B.first_circle[b] + k);
-                double& py = prev_y[id][static_cast<std::size_t>(k)];
-                if (py > 0 && c.y[i] <= 0) {
-                    // overlap its circle would have with the nearer base segment end
-                    const double overlap = c.radius[i] - (0.5 * width - std::fabs(c.x[i]));
-                    worst_crossing_overlap = std::max(worst_crossing_overlap, overlap);
-                    ++crossed[id];
-                    ++crossings;
-                }
-                py = c.y[i];
-            }
-        }
         if ((s + 1) % 500 != 0) continue;
         BOOST_TEST_REQUIRE(B.size() == n);
         for (std::size_t i = 0; i < c.n; ++i) {
@@ -354,20 +315,20 @@ Discharge discharge(const Shape& shape, const std::string& bed, double wall_heig
             if (std::fabs(c.x[i]) > 0.5 * width + c.radius[i]) BOOST_TEST(c.y[i] > 0.9 * c.radius[i]);
         }
     }
-    BOOST_TEST_MESSAGE("opening " << width << ": " << reinserted << " reinsertions (" << raised
+    BOOST_TEST_MESSAGE("opening " << width << ": " << audit.reinserted << " reinsertions (" << audit.raised
                                   << " above the first band), smallest gap of a reinserted body "
-                                  << worst_gap << "; " << crossings
+                                  << audit.worst_gap << "; " << audit.crossings
                                   << " circles crossed the base line, largest overlap with an edge then "
-                                  << worst_crossing_overlap);
-    BOOST_TEST(reinserted > 50u);  // the checks above ran (measured: 97 discs, 253 dumbbells)
-    BOOST_TEST(reinserted == sim.discharges().size());
-    BOOST_TEST(worst_gap > 0.0);
+                                  << audit.worst_crossing_overlap);
+    BOOST_TEST(audit.reinserted > 50u);  // the checks above ran (measured: 97 discs, 253 dumbbells)
+    BOOST_TEST(audit.reinserted == sim.discharges().size());
+    BOOST_TEST(audit.worst_gap > 0.0);
     // measured: no circle touched an edge as its centre crossed the base line
     // (largest "overlap" -8e-4 for discs, -0.016 for dumbbells). Bound 0.01:
     // a circle sliding past an edge under the weight of 50 bodies would press
     // on it by the Hertz overlap (50 M g / (K_n sqrt R))^(2/3) = 1.3e-3, and an
     // orifice cut 0.01 narrower than W fails it
-    BOOST_TEST(worst_crossing_overlap < 0.01);
+    BOOST_TEST(audit.worst_crossing_overlap < 0.01);
     BOOST_TEST((kind_counts() == kinds0));
     return {sim.template observer<0>().total(sim.time()), sim.discharges().size()};
 }
