@@ -17,7 +17,7 @@ endfunction()
 
 grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp)
 grainflow_test(neighbor neighbor/verlet_list.cpp)
-grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp)
+grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp)

@@ -68,6 +68,46 @@ inline constexpr double default_area_fraction = 0.34;
 /// (state.hpp), and at about 1 KB a body 2^30 bodies is already a terabyte.
 inline constexpr std::size_t max_bodies = std::size_t{1} << 30;
 
+/// Body sizes of a polydisperse fill (one-circle shapes, such as shape::Disc):
+/// each body's scale s, its diameter relative to the shape's, is drawn
+/// independently (BodyInit::scale). The usual cure for the crystallisation of
+/// mono-disperse discs in 2D.
+struct SizeDistribution {
+    enum class Kind { mono, uniform, gaussian };
+    Kind kind = Kind::mono;
+    double spread = 0;  ///< uniform: s in [1 - spread, 1 + spread]; gaussian: the standard deviation of s
+    double cutoff = 2;  ///< gaussian: s truncated to 1 +- cutoff spread (redrawn beyond)
+
+    bool mono() const { return kind == Kind::mono || spread == 0; }
+    double max_scale() const { return mono() ? 1.0 : 1 + (kind == Kind::uniform ? spread : cutoff * spread); }
+    /// E[s^2] (the mean body area is the shape's times this).
+    double mean_square() const {
+        if (mono()) return 1.0;
+        if (kind == Kind::uniform) return 1 + spread * spread / 3;
+        // truncated normal: variance sigma^2 (1 - 2 c phi(c) / (2 Phi(c) - 1))
+        const double c = cutoff, phi = std::exp(-0.5 * c * c) / std::sqrt(2 * std::numbers::pi);
+        return 1 + spread * spread * (1 - 2 * c * phi / std::erf(c / std::numbers::sqrt2));
+    }
+    void validate() const {
+        require(std::isfinite(spread) && spread >= 0, "size distribution spread must be >= 0, got ", spread);
+        require(std::isfinite(cutoff) && cutoff > 0, "size distribution cutoff must be > 0, got ", cutoff);
+        require(mono() || 1 - (kind == Kind::uniform ? spread : cutoff * spread) >= 0.1,
+                "size distribution: the smallest scale 1 - ", kind == Kind::uniform ? "spread" : "cutoff x spread",
+                " = ", 1 - (kind == Kind::uniform ? spread : cutoff * spread), " must be >= 0.1");
+        require(max_scale() <= 10, "size distribution: the largest scale ", max_scale(), " must be <= 10");
+    }
+    /// One scale from the stream (uniform: one draw; gaussian: Box-Muller, redrawn beyond the cut-off).
+    double draw(Random& rng) const {
+        if (mono()) return 1.0;
+        if (kind == Kind::uniform) return 1 + spread * (2 * rng.uniform() - 1);
+        for (;;) {
+            const double u1 = 1 - rng.uniform(), u2 = rng.uniform();
+            const double z = std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
+            if (std::fabs(z) <= cutoff) return 1 + spread * z;
+        }
+    }
+};
+
 struct FillDef {
     boundary::Rect region{};       ///< where the bodies go [d]
     std::size_t count = 0;         ///< N
@@ -77,6 +117,7 @@ struct FillDef {
     double gap = 0.05;                 ///< lattice: spacing = 2 r_b (1 + gap); the jitter lives in the gap
     double clearance = 0.0;            ///< random: least surface distance between circles of two bodies [d]
     std::size_t max_attempts = 100000; ///< random: trials for one body before the fill gives up
+    SizeDistribution sizes{};          ///< random, one-circle shapes: polydisperse bodies
 };
 
 namespace detail {
@@ -128,6 +169,20 @@ double mean_body_area(const Shape& shape, double dumbbell_fraction) {
     if (dumbbell_fraction > 0) a += dumbbell_fraction * body_area(shape.geometry(BodyKind::dumbbell));
     if (dumbbell_fraction < 1) a += (1 - dumbbell_fraction) * body_area(shape.geometry(BodyKind::disc));
     return a;
+}
+
+/// A kind's geometry at a body's scale s: offsets and radii times s (s = 1: the same bits).
+inline BodyGeometry scaled(BodyGeometry g, double s) {
+    for (int c = 0; c < g.n_circles; ++c) {
+        const auto cc = static_cast<std::size_t>(c);
+        g.offset_x[cc] *= s;
+        g.offset_y[cc] *= s;
+        g.radius[cc] *= s;
+    }
+    g.bounding_radius *= s;
+    g.mass *= s * s;
+    g.inertia *= (s * s) * (s * s);
+    return g;
 }
 
 /// Circle centres of a body placed at (x, y, theta).
@@ -204,6 +259,7 @@ std::vector<BodyInit> place_lattice(const Shape& shape, const FillDef& def) {
     const auto [n_disc, n_db] = detail::kind_counts(shape, def);
     detail::check_region(def.region);
     require_in_range("fill gap", def.gap, 1e-6, 10.0);
+    require(def.sizes.mono(), "the lattice fill places bodies of one size: use Method::random for a size distribution");
     double rb = 0;
     if (n_db) rb = std::max(rb, shape.geometry(BodyKind::dumbbell).bounding_radius);
     if (n_disc) rb = std::max(rb, shape.geometry(BodyKind::disc).bounding_radius);
@@ -254,14 +310,16 @@ std::vector<BodyInit> place_lattice(const Shape& shape, const FillDef& def) {
 /// fraction phi (Method::random): N * mean body area / (width * phi).
 template <class Shape>
 double region_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction,
-                     double area_fraction = default_area_fraction) {
+                     double area_fraction = default_area_fraction, const SizeDistribution& sizes = {}) {
+    sizes.validate();
     require_positive("fill width", width);
     require(count > 0, "fill count N must be > 0");
     require_in_range("dumbbell fraction X_db", dumbbell_fraction, 0.0, 1.0);
     require(std::isfinite(area_fraction) && area_fraction > 0 && area_fraction <= max_area_fraction,
             "loose fill area fraction must be in (0, ", max_area_fraction,
             "] (random placement jams beyond it), got ", area_fraction);
-    return static_cast<double>(count) * detail::mean_body_area(shape, dumbbell_fraction) / (width * area_fraction);
+    return static_cast<double>(count) * detail::mean_body_area(shape, dumbbell_fraction) * sizes.mean_square() /
+           (width * area_fraction);
 }
 
 /// Random sequential placement (Method::random; see the file comment).
@@ -272,12 +330,22 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
     require(std::isfinite(def.clearance) && def.clearance >= 0 && def.clearance < 1.0,
             "fill clearance must be in [0, 1) d, got ", def.clearance);
     require(def.max_attempts >= 1, "fill max_attempts must be >= 1, got ", def.max_attempts);
+    def.sizes.validate();
+    require(def.sizes.mono() || Shape::one_circle_per_body, "a size distribution needs a one-circle shape (such as "
+            "shape::Disc); shape::", Shape::name, " has bodies of several circles");
     const boundary::Rect& R = def.region;
-    const double xdb = static_cast<double>(n_db) / static_cast<double>(def.count);
-    const double area = static_cast<double>(def.count) * detail::mean_body_area(shape, xdb);
+    Random rng(def.seed);
+    const std::vector<BodyKind> kinds = detail::shuffled_kinds(def.count, n_db, rng);
+    std::vector<double> scale(def.count, 1.0);  // drawn after the kinds (a mono fill draws none)
+    if (!def.sizes.mono())
+        for (double& sc : scale) sc = def.sizes.draw(rng);
+    double area = 0;
+    for (std::size_t i = 0; i < def.count; ++i)
+        area += detail::body_area(shape.geometry(kinds[i])) * (scale[i] * scale[i]);
     const double phi = area / (R.width() * R.height());
     auto needed = [&] { return R.y_min + area / (R.width() * default_area_fraction); };
-    require(phi <= max_area_fraction, "cannot place N = ", def.count, " bodies at random in the region [", R.x_min,
+    // (a region from region_height at the limit itself passes: round-off)
+    require(phi <= max_area_fraction * (1 + 1e-9), "cannot place N = ", def.count, " bodies at random in the region [", R.x_min,
             ", ", R.x_max, "] x [", R.y_min, ", ", R.y_max, "]: that is an area fraction of ", phi,
             ", above the ", max_area_fraction, " that random sequential placement can reach (it jams near 0.547 for "
             "discs); raise the region's top to about y = ", needed(), " (area fraction ", default_area_fraction, ")");
@@ -291,14 +359,12 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
         const BodyGeometry& g = geo[static_cast<std::size_t>(k)];
         for (int c = 0; c < g.n_circles; ++c) {
             require_positive(grainflow::detail::cat(to_string(kind), " circle radius"), g.radius[static_cast<std::size_t>(c)]);
-            r_max = std::max(r_max, g.radius[static_cast<std::size_t>(c)]);
+            r_max = std::max(r_max, g.radius[static_cast<std::size_t>(c)] * def.sizes.max_scale());
         }
-        require(2 * g.bounding_radius < std::min(R.width(), R.height()), "a ", to_string(kind),
-                " (bounding radius ", g.bounding_radius, ") does not fit in the fill region");
+        require(2 * g.bounding_radius * def.sizes.max_scale() < std::min(R.width(), R.height()), "a ",
+                to_string(kind), " (bounding radius ", g.bounding_radius * def.sizes.max_scale(),
+                ") does not fit in the fill region");
     }
-
-    Random rng(def.seed);
-    const std::vector<BodyKind> kinds = detail::shuffled_kinds(def.count, n_db, rng);
     // cells as large as the largest contact distance: a trial circle meets only
     // circles of the 3 x 3 cells around its own
     detail::CellGrid grid(R, 2 * r_max + def.clearance);
@@ -313,7 +379,7 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
     out.reserve(def.count);
     double placed_area = 0;
     for (std::size_t i = 0; i < def.count; ++i) {
-        const BodyGeometry& g = geo[static_cast<std::size_t>(kinds[i])];
+        const BodyGeometry g = detail::scaled(geo[static_cast<std::size_t>(kinds[i])], scale[i]);
         bool done = false;
         for (std::size_t attempt = 0; attempt < def.max_attempts && !done; ++attempt) {
             const double x = rng.uniform(R.x_min, R.x_max), y = rng.uniform(R.y_min, R.y_max);
@@ -344,6 +410,7 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
             b.x = x;
             b.y = y;
             b.theta = theta;
+            b.scale = scale[i];
             out.push_back(b);
             placed_area += detail::body_area(g);
             done = true;
@@ -415,7 +482,7 @@ inline double disc_area_below(double y, double r, double h) {
 template <class Shape>
 BedStats bed_stats(const Shape& shape, std::span<const double> x, std::span<const double> y,
                    std::span<const double> theta, std::span<const std::int8_t> kind, const boundary::Rect& box,
-                   std::span<const geometry::Segment> walls = {}) {
+                   std::span<const geometry::Segment> walls = {}, std::span<const double> scale = {}) {
     BedStats s;
     const std::size_t n = x.size();
     require(y.size() == n && theta.size() == n && kind.size() == n, "bed_stats: the position arrays differ in size");
@@ -426,8 +493,11 @@ BedStats bed_stats(const Shape& shape, std::span<const double> x, std::span<cons
     std::vector<double> cx, cy, cr;
     std::vector<std::size_t> owner;
     double r_max = 0;
+    require(scale.empty() || scale.size() == n, "bed_stats: the scale array differs in size");
     for (std::size_t b = 0; b < n; ++b)
-        detail::for_each_circle(geo[static_cast<std::size_t>(kind[b])], x[b], y[b], theta[b],
+        detail::for_each_circle(scale.empty() ? geo[static_cast<std::size_t>(kind[b])]
+                                              : detail::scaled(geo[static_cast<std::size_t>(kind[b])], scale[b]),
+                                x[b], y[b], theta[b],
                                 [&](double px, double py, double r) {
                                     cx.push_back(px);
                                     cy.push_back(py);
@@ -510,9 +580,16 @@ BedStats bed_stats(const Shape& shape, std::span<const double> x, std::span<cons
 template <class Sim>
 BedStats bed_stats(const Sim& sim) {
     const Bodies& B = sim.bodies();
+    // each body's scale from its size: radius / its kind's (1 but for polydisperse bodies)
+    std::vector<double> scale(B.size());
+    for (std::size_t b = 0; b < B.size(); ++b) {
+        const BodyGeometry g = sim.shape().geometry(static_cast<BodyKind>(B.kind[b]));
+        scale[b] = B.radius[b] / (Sim::one_circle ? g.radius[0] : g.bounding_radius);
+    }
     return bed_stats(sim.shape(), std::span<const double>(B.x), std::span<const double>(B.y),
                      std::span<const double>(B.theta), std::span<const std::int8_t>(B.kind),
-                     sim.boundary().container(), std::span<const geometry::Segment>(sim.boundary().segments()));
+                     sim.boundary().container(), std::span<const geometry::Segment>(sim.boundary().segments()),
+                     std::span<const double>(scale));
 }
 
 }  // namespace grainflow::fill

@@ -488,6 +488,10 @@ private:
             require_finite(q("vx"), s.vx);
             require_finite(q("vy"), s.vy);
             require_finite(q("omega"), s.omega);
+            require_in_range(q("scale"), s.scale, 0.1, 10.0);
+            require(one_circle || s.scale == 1.0, "body ", b, " has scale ", s.scale, ", but shape::", Shape::name,
+                    " has bodies of several circles: scales other than 1 (polydisperse bodies) need a one-circle "
+                    "shape such as shape::Disc");
         }
         // geometry tables per kind, validated once
         for (int k = 0; k < 2; ++k) {
@@ -516,11 +520,13 @@ private:
             bodies_.vx[b] = s.vx;
             bodies_.vy[b] = s.vy;
             bodies_.omega[b] = s.omega;
-            bodies_.mass[b] = g.mass;
-            bodies_.inv_mass[b] = 1.0 / g.mass;
-            bodies_.inertia[b] = g.inertia;
-            bodies_.inv_inertia[b] = 1.0 / g.inertia;
-            bodies_.radius[b] = one_circle ? g.radius[0] : g.bounding_radius;
+            // scale 1 multiplies by 1: the bits of an unscaled body are its kind's
+            const double sc = s.scale, mass = g.mass * (sc * sc), inertia = g.inertia * ((sc * sc) * (sc * sc));
+            bodies_.mass[b] = mass;
+            bodies_.inv_mass[b] = 1.0 / mass;
+            bodies_.inertia[b] = inertia;
+            bodies_.inv_inertia[b] = 1.0 / inertia;
+            bodies_.radius[b] = (one_circle ? g.radius[0] : g.bounding_radius) * sc;
             bodies_.kind[b] = static_cast<std::int8_t>(s.kind);
             bodies_.id[b] = static_cast<std::int64_t>(b);
             // every circle must lie inside the container (overlapping a wall by
@@ -530,7 +536,7 @@ private:
                 const auto cc = static_cast<std::size_t>(c);
                 const double cx = s.x + ct * g.offset_x[cc] - st * g.offset_y[cc];
                 const double cy = s.y + st * g.offset_x[cc] + ct * g.offset_y[cc];
-                const double r = 0.9 * g.radius[cc];  // a resting body overlaps a wall slightly
+                const double r = 0.9 * g.radius[cc] * s.scale;  // a resting body overlaps a wall slightly
                 require(cx - r >= box.x_min && cx + r <= box.x_max && cy - r >= box.y_min && cy + r <= box.y_max,
                         "body ", b, " (", to_string(s.kind), " at x = ", s.x, ", y = ", s.y,
                         ") is outside the container [", box.x_min, ", ", box.x_max, "] x [", box.y_min, ", ", box.y_max,
@@ -557,22 +563,38 @@ private:
         const std::size_t n = bodies_.size();
         for (int k = 0; k < 2; ++k) present_[static_cast<std::size_t>(k)] = n == 0;
         for (std::size_t b = 0; b < n; ++b) present_[static_cast<std::size_t>(bodies_.kind[b])] = true;
+        // the range of body scales per kind (polydisperse discs; 1 and 1 otherwise)
+        // and whether every body has exactly its kind's size and mass
+        scaled_ = false;
+        for (int k = 0; k < 2; ++k) scale_min_[static_cast<std::size_t>(k)] = scale_max_[static_cast<std::size_t>(k)] = 1.0;
+        std::array<bool, 2> seen{};
+        for (std::size_t b = 0; b < n; ++b) {
+            const auto k = static_cast<std::size_t>(bodies_.kind[b]);
+            const BodyGeometry& g = geometry_[k];
+            const double base = one_circle ? g.radius[0] : g.bounding_radius;
+            scaled_ = scaled_ || bodies_.radius[b] != base || bodies_.mass[b] != g.mass;
+            const double sc = bodies_.radius[b] / base;
+            scale_min_[k] = seen[k] ? std::min(scale_min_[k], sc) : sc;
+            scale_max_[k] = seen[k] ? std::max(scale_max_[k], sc) : sc;
+            seen[k] = true;
+        }
         max_circle_radius_ = max_bounding_radius_ = 0;
         for (int k = 0; k < 2; ++k) {
             auto& p = present_[static_cast<std::size_t>(k)];
             p = p && shape_.accepts(static_cast<BodyKind>(k));
             if (!p) continue;
             const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
+            const double smax = scale_max_[static_cast<std::size_t>(k)];
             for (int c = 0; c < g.n_circles; ++c)
-                max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)]);
-            max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius);
+                max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)] * smax);
+            max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius * smax);
         }
         // the silos' escape tolerance follows the largest body present (boundary.hpp, EscapeSlack)
         if constexpr (requires(Boundary& bd) { bd.set_largest_bounding_radius(1.0); })
             boundary_.set_largest_bounding_radius(max_bounding_radius_);
         // one circle radius and one body mass over all kinds present: the
         // uniform pair kernel (same formulas, so the same bits as per pair)
-        uniform_ = true;
+        uniform_ = !scaled_;  // bodies of their own sizes: R_eff and m_eff per pair
         double r = -1, m = -1;
         for (int k = 0; k < 2; ++k) {
             if (!present_[static_cast<std::size_t>(k)]) continue;
@@ -603,16 +625,23 @@ private:
             for (int kj = 0; kj < 2; ++kj) {
                 if (!present_[static_cast<std::size_t>(kj)]) continue;
                 const BodyGeometry& gj = geometry_[static_cast<std::size_t>(kj)];
-                const double m = gi.mass * gj.mass / (gi.mass + gj.mass);
-                for (int ci = 0; ci < gi.n_circles; ++ci)  // every circle of each kind, not the first only
-                    for (int cj = 0; cj < gj.n_circles; ++cj) {
-                        const double ra = gi.radius[static_cast<std::size_t>(ci)];
-                        const double rb = gj.radius[static_cast<std::size_t>(cj)];
-                        tc = std::min(tc, law_.contact_time(m, ra * rb / (ra + rb), speed));
+                // every circle of each kind (not the first only), at the smallest and
+                // largest body scale of each kind present (polydisperse discs)
+                for (double si : {scale_min_[static_cast<std::size_t>(ki)], scale_max_[static_cast<std::size_t>(ki)]})
+                    for (double sj : {scale_min_[static_cast<std::size_t>(kj)], scale_max_[static_cast<std::size_t>(kj)]}) {
+                        const double mi = gi.mass * (si * si), mj = gj.mass * (sj * sj), m = mi * mj / (mi + mj);
+                        for (int ci = 0; ci < gi.n_circles; ++ci)
+                            for (int cj = 0; cj < gj.n_circles; ++cj) {
+                                const double ra = gi.radius[static_cast<std::size_t>(ci)] * si;
+                                const double rb = gj.radius[static_cast<std::size_t>(cj)] * sj;
+                                tc = std::min(tc, law_.contact_time(m, ra * rb / (ra + rb), speed));
+                            }
                     }
             }
-            for (int ci = 0; ci < gi.n_circles; ++ci)
-                tc = std::min(tc, law_.contact_time(gi.mass, gi.radius[static_cast<std::size_t>(ci)], speed));
+            for (double si : {scale_min_[static_cast<std::size_t>(ki)], scale_max_[static_cast<std::size_t>(ki)]})
+                for (int ci = 0; ci < gi.n_circles; ++ci)
+                    tc = std::min(tc, law_.contact_time(gi.mass * (si * si),
+                                                        gi.radius[static_cast<std::size_t>(ci)] * si, speed));
         }
         contact_time_ = tc;
         const double steps = tc / def_.dt;
@@ -1111,9 +1140,14 @@ private:
                     "checkpoint '", path, "' has body ids that are not 0..", n - 1, " each once");
             seen[static_cast<std::size_t>(B.id[b])] = true;
             const BodyGeometry& g = geometry_[static_cast<std::size_t>(B.kind[b])];
-            require(B.mass[b] == g.mass && B.inertia[b] == g.inertia &&
-                        B.radius[b] == (one_circle ? g.radius[0] : g.bounding_radius),
-                    "checkpoint '", path, "' has body ", B.id[b], " with a mass or size not of its kind");
+            // a body is its kind's geometry at some scale s (1 but for polydisperse
+            // one-circle bodies): radius base s, mass M s^2, inertia I s^4
+            const double base = one_circle ? g.radius[0] : g.bounding_radius, sc = B.radius[b] / base;
+            const bool of_kind = std::isfinite(sc) && sc >= 0.1 * (1 - 1e-12) && sc <= 10 * (1 + 1e-12) &&
+                                 (one_circle || sc == 1.0) &&
+                                 std::fabs(B.mass[b] - g.mass * (sc * sc)) <= 1e-12 * B.mass[b] &&
+                                 std::fabs(B.inertia[b] - g.inertia * ((sc * sc) * (sc * sc))) <= 1e-12 * B.inertia[b];
+            require(of_kind, "checkpoint '", path, "' has body ", B.id[b], " with a mass or size not of its kind");
         }
         for (auto* col : B.doubles())
             for (double v : *col) require(std::isfinite(v), "checkpoint '", path, "' has a non-finite body value");
@@ -1182,6 +1216,8 @@ private:
     double uniform_r_ = 0, uniform_r_eff_ = 0, uniform_m_eff_ = 0;
     std::array<bool, 2> present_{};  ///< kinds the scene holds (set_kind_sizes: construction and load)
     double max_circle_radius_ = 0, max_bounding_radius_ = 0, contact_time_ = 0;
+    std::array<double, 2> scale_min_{1.0, 1.0}, scale_max_{1.0, 1.0};  ///< body scales present, per kind
+    bool scaled_ = false;  ///< some body is not of its kind's size (polydisperse): no uniform kernel
 
     Bodies bodies_;
     std::vector<double> ux_, uy_;     ///< body axes (cos theta, sin theta)

@@ -21,6 +21,10 @@ struct BodyInit {
     double theta = 0;       ///< orientation [rad]; a dumbbell's axis is (cos, sin)
     double vx = 0, vy = 0;  ///< [sqrt(g d)]
     double omega = 0;       ///< [1/sqrt(d/g)]
+    /// Linear size relative to the kind's geometry (polydisperse discs): radius
+    /// x scale, mass x scale^2, inertia x scale^4. One-circle shapes only; 1 for
+    /// every other shape. In [0.1, 10].
+    double scale = 1.0;
 };
 
 struct Bodies {

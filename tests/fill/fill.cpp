@@ -186,6 +186,14 @@ BOOST_AUTO_TEST_CASE(a_region_random_placement_cannot_fill_is_an_error_saying_ho
         BOOST_TEST(msg.find("area fraction of 0.785") != std::string::npos, msg);
         BOOST_TEST(number_after(msg, "top to about y = ") == need, boost::test_tools::tolerance(1e-5));
     }
+    // a region from region_height at the limit itself is accepted (its area
+    // fraction is 0.5 to round-off) and fills: 300 discs
+    {
+        gf::fill::FillDef at;
+        at.count = 300;
+        at.region = {-10, 10, 0, gf::fill::region_height(gf::shape::Disc{}, 20, 300, 0.0, 0.5)};
+        BOOST_TEST(gf::fill::place(gf::shape::Disc{}, at).size() == 300u);
+    }
     // below the limit, but with too few trials: jammed, with the body and the same advice
     def.region.y_max = 5 + 1000 * std::numbers::pi / 2 / (20 * 0.48);
     def.max_attempts = 1;
