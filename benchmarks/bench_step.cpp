@@ -11,6 +11,9 @@
 //              bed-mix-0    shape::Mixture, X_db = 0   (the Mixture path's own cost)
 //              bed-mix-0.5  shape::Mixture, X_db = 0.5
 //              bed-mix-1    shape::Mixture, X_db = 1
+//   poly     settled beds from the random fill (area fraction 0.45), lateral silo closed:
+//              bed-disc-random  shape::Disc, equal discs (the uniform kernel)
+//              bed-poly-0.1     shape::Disc, diameters uniform in 1 +- 0.1 (the general kernel)
 //   lateral  steady lateral discharge, N = 15000, W = 25, after a warm-up of T
 //            time units from the opening:
 //              lateral-disc-0  shape::Disc,    X_db = 0
@@ -106,7 +109,7 @@ struct Options {
 void usage(std::FILE* f) {
     std::fprintf(f,
                  "usage: bench_step [options]\n"
-                 "  --case LIST      comma-separated case ids or groups (bed, lateral, two, all); default all\n"
+                 "  --case LIST      comma-separated case ids or groups (bed, poly, lateral, two, all); default all\n"
                  "  --list           list the cases and exit\n"
                  "  --repeats R      timed repeats per case (default 5; --quick: 3)\n"
                  "  --steps S        steps per repeat (default 1000; --quick: 300)\n"
@@ -252,7 +255,7 @@ void settle(Sim& sim, const Options& o, Clock::time_point t0) {
 /// filled, settled and cached.
 template <class Shape, class Boundary>
 std::unique_ptr<gf::Simulation<Shape, Law, Boundary>> settled_bed(std::size_t n, double x_db, const Options& o,
-                                                                  FillInfo& info) {
+                                                                  FillInfo& info, double random_spread = -1) {
     using Sim = gf::Simulation<Shape, Law, Boundary>;
     using S = Silo<Boundary>;
     const Shape shape{};
@@ -263,6 +266,13 @@ std::unique_ptr<gf::Simulation<Shape, Law, Boundary>> settled_bed(std::size_t n,
     fd.method = gf::fill::Method::lattice;  // the benchmark's beds: compact, quick to settle, cached
     const double hw = S::half_width();
     info.fill_height = gf::fill::lattice_height(shape, 2 * hw, n, x_db, fd.gap);
+    std::string fill_tag = "_gap" + num(fd.gap);
+    if (random_spread >= 0) {  // a random fill at area fraction 0.45, sizes uniform in 1 +- spread
+        fd.method = gf::fill::Method::random;
+        if (random_spread > 0) fd.sizes = {.kind = gf::fill::SizeDistribution::Kind::uniform, .spread = random_spread};
+        info.fill_height = gf::fill::region_height(shape, 2 * hw, n, x_db, 0.45, fd.sizes);
+        fill_tag = "_random0.45_spread" + num(random_spread);
+    }
     info.wall_height = std::max(S::default_wall_height(), std::ceil(info.fill_height) + 10.0);
     info.threshold = o.threshold;
     fd.region = {-hw, hw, 0.0, info.fill_height};
@@ -272,8 +282,8 @@ std::unique_ptr<gf::Simulation<Shape, Law, Boundary>> settled_bed(std::size_t n,
     def.skin = o.skin;
 
     const std::string tag = S::closed_tag(info.wall_height) + "_" + std::string(Shape::name) + "_N" +
-                            std::to_string(n) + "_x" + num(x_db) + "_seed" + std::to_string(o.seed) + "_gap" +
-                            num(fd.gap) + "_dt" + num(o.dt) + "_ke" + num(o.threshold);
+                            std::to_string(n) + "_x" + num(x_db) + "_seed" + std::to_string(o.seed) + fill_tag +
+                            "_dt" + num(o.dt) + "_ke" + num(o.threshold);
     info.checkpoint = (o.cache / (tag + ".ckpt")).string();
     const std::string meta = (o.cache / (tag + ".json")).string();
 
@@ -557,6 +567,7 @@ struct CaseSpec {
     std::function<Result(const CaseSpec&, const Options&)> run;
     std::size_t n = 0;
     double x_db = 0;
+    double random_spread = -1;  ///< >= 0: a random fill (of discs with sizes 1 +- spread) instead of the lattice
 };
 
 template <class Shape, class Boundary>
@@ -568,11 +579,11 @@ Result run_case(const CaseSpec& cs, const Options& o) {
     r.shape = Shape::name;
     r.silo = Silo<Boundary>::name;
     r.x_db = cs.x_db;
-    r.discharge = cs.group != "bed";
+    r.discharge = cs.group != "bed" && cs.group != "poly";  // the random beds are closed beds too
     std::printf("\n[%s] shape::%s, N = %zu, X_db = %g, %s%s\n", cs.id.c_str(), r.shape.c_str(), cs.n, cs.x_db,
                 Silo<Boundary>::describe().c_str(), r.discharge ? " (open)" : " (closed)");
     std::fflush(stdout);
-    std::unique_ptr<Sim> sim = settled_bed<Shape, Boundary>(cs.n, cs.x_db, o, r.fill);
+    std::unique_ptr<Sim> sim = settled_bed<Shape, Boundary>(cs.n, cs.x_db, o, r.fill, cs.random_spread);
     print_bed(r.fill);
     if constexpr (Shape::one_circle_per_body) {
         if (!o.export_dir.empty() && cs.id.rfind("bed-disc-", 0) == 0) r.lammps = export_lammps(*sim, cs.id, o);
@@ -607,6 +618,9 @@ std::vector<CaseSpec> all_cases(bool quick) {
         {"bed-mix-0", "bed", run_case<Mixture, Lateral>, n_lat, 0.0},
         {"bed-mix-0.5", "bed", run_case<Mixture, Lateral>, n_lat, 0.5},
         {"bed-mix-1", "bed", run_case<Mixture, Lateral>, n_lat, 1.0},
+        // random fills: equal discs, and polydisperse ones (10 % spread, the general kernel)
+        {"bed-disc-random", "poly", run_case<Disc, Lateral>, n_lat, 0.0, 0.0},
+        {"bed-poly-0.1", "poly", run_case<Disc, Lateral>, n_lat, 0.0, 0.1},
         {"lateral-disc-0", "lateral", run_case<Disc, Lateral>, n_lat, 0.0},
         {"lateral-mix-0.5", "lateral", run_case<Mixture, Lateral>, n_lat, 0.5},
         {"two-mix-0.5", "two", run_case<Mixture, TwoOrifices>, n_two, 0.5},
