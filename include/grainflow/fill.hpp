@@ -339,17 +339,6 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
     std::vector<double> scale(def.count, 1.0);  // drawn after the kinds (a mono fill draws none)
     if (!def.sizes.mono())
         for (double& sc : scale) sc = def.sizes.draw(rng);
-    double area = 0;
-    for (std::size_t i = 0; i < def.count; ++i)
-        area += detail::body_area(shape.geometry(kinds[i])) * (scale[i] * scale[i]);
-    const double phi = area / (R.width() * R.height());
-    auto needed = [&] { return R.y_min + area / (R.width() * default_area_fraction); };
-    // (a region from region_height at the limit itself passes: round-off)
-    require(phi <= max_area_fraction * (1 + 1e-9), "cannot place N = ", def.count, " bodies at random in the region [", R.x_min,
-            ", ", R.x_max, "] x [", R.y_min, ", ", R.y_max, "]: that is an area fraction of ", phi,
-            ", above the ", max_area_fraction, " that random sequential placement can reach (it jams near 0.547 for "
-            "discs); raise the region's top to about y = ", needed(), " (area fraction ", default_area_fraction, ")");
-
     std::array<BodyGeometry, 2> geo{};
     double r_max = 0;
     for (int k = 0; k < 2; ++k) {
@@ -365,6 +354,17 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
                 to_string(kind), " (bounding radius ", g.bounding_radius * def.sizes.max_scale(),
                 ") does not fit in the fill region");
     }
+    double area = 0;
+    for (std::size_t i = 0; i < def.count; ++i)
+        area += detail::body_area(geo[static_cast<std::size_t>(kinds[i])]) * (scale[i] * scale[i]);
+    const double phi = area / (R.width() * R.height());
+    auto needed = [&] { return R.y_min + area / (R.width() * default_area_fraction); };
+    // (a region from region_height at the limit itself passes: round-off)
+    require(phi <= max_area_fraction * (1 + 1e-9), "cannot place N = ", def.count, " bodies at random in the region [", R.x_min,
+            ", ", R.x_max, "] x [", R.y_min, ", ", R.y_max, "]: that is an area fraction of ", phi,
+            ", above the ", max_area_fraction, " that random sequential placement can reach (it jams near 0.547 for "
+            "discs); raise the region's top to about y = ", needed(), " (area fraction ", default_area_fraction, ")");
+
     // cells as large as the largest contact distance: a trial circle meets only
     // circles of the 3 x 3 cells around its own
     detail::CellGrid grid(R, 2 * r_max + def.clearance);
@@ -581,11 +581,14 @@ template <class Sim>
 BedStats bed_stats(const Sim& sim) {
     const Bodies& B = sim.bodies();
     // each body's scale from its size: radius / its kind's (1 but for polydisperse bodies)
+    std::array<double, 2> base{1.0, 1.0};  // a body's radius at scale 1, per kind
+    for (int k = 0; k < 2; ++k)
+        if (sim.shape().accepts(static_cast<BodyKind>(k))) {
+            const BodyGeometry g = sim.shape().geometry(static_cast<BodyKind>(k));
+            base[static_cast<std::size_t>(k)] = Sim::one_circle ? g.radius[0] : g.bounding_radius;
+        }
     std::vector<double> scale(B.size());
-    for (std::size_t b = 0; b < B.size(); ++b) {
-        const BodyGeometry g = sim.shape().geometry(static_cast<BodyKind>(B.kind[b]));
-        scale[b] = B.radius[b] / (Sim::one_circle ? g.radius[0] : g.bounding_radius);
-    }
+    for (std::size_t b = 0; b < B.size(); ++b) scale[b] = B.radius[b] / base[static_cast<std::size_t>(B.kind[b])];
     return bed_stats(sim.shape(), std::span<const double>(B.x), std::span<const double>(B.y),
                      std::span<const double>(B.theta), std::span<const std::int8_t>(B.kind),
                      sim.boundary().container(), std::span<const geometry::Segment>(sim.boundary().segments()),

@@ -526,7 +526,7 @@ private:
             bodies_.inv_mass[b] = 1.0 / mass;
             bodies_.inertia[b] = inertia;
             bodies_.inv_inertia[b] = 1.0 / inertia;
-            bodies_.radius[b] = (one_circle ? g.radius[0] : g.bounding_radius) * sc;
+            bodies_.radius[b] = base_radius(g) * sc;
             bodies_.kind[b] = static_cast<std::int8_t>(s.kind);
             bodies_.id[b] = static_cast<std::int64_t>(b);
             // every circle must lie inside the container (overlapping a wall by
@@ -559,6 +559,10 @@ private:
     /// scene): a Mixture holding only discs then sorts and lists exactly as
     /// shape::Disc does, bit for bit. Called after the bodies are set or loaded;
     /// reinsertion keeps the kinds.
+    /// The radius column of a body of this kind at scale 1: its circle (one-circle
+    /// shapes) or its bounding radius. A body of scale s has s times it.
+    static double base_radius(const BodyGeometry& g) { return one_circle ? g.radius[0] : g.bounding_radius; }
+
     void set_kind_sizes() {
         const std::size_t n = bodies_.size();
         for (int k = 0; k < 2; ++k) present_[static_cast<std::size_t>(k)] = n == 0;
@@ -571,7 +575,7 @@ private:
         for (std::size_t b = 0; b < n; ++b) {
             const auto k = static_cast<std::size_t>(bodies_.kind[b]);
             const BodyGeometry& g = geometry_[k];
-            const double base = one_circle ? g.radius[0] : g.bounding_radius;
+            const double base = base_radius(g);
             scaled_ = scaled_ || bodies_.radius[b] != base || bodies_.mass[b] != g.mass;
             const double sc = bodies_.radius[b] / base;
             scale_min_[k] = seen[k] ? std::min(scale_min_[k], sc) : sc;
@@ -1142,7 +1146,7 @@ private:
             const BodyGeometry& g = geometry_[static_cast<std::size_t>(B.kind[b])];
             // a body is its kind's geometry at some scale s (1 but for polydisperse
             // one-circle bodies): radius base s, mass M s^2, inertia I s^4
-            const double base = one_circle ? g.radius[0] : g.bounding_radius, sc = B.radius[b] / base;
+            const double base = base_radius(g), sc = B.radius[b] / base;
             const bool of_kind = std::isfinite(sc) && sc >= 0.1 * (1 - 1e-12) && sc <= 10 * (1 + 1e-12) &&
                                  (one_circle || sc == 1.0) &&
                                  std::fabs(B.mass[b] - g.mass * (sc * sc)) <= 1e-12 * B.mass[b] &&
