@@ -208,6 +208,15 @@ public:
     const Bodies& bodies() const { return bodies_; }
     /// The circles the force loops see (for shape::Disc: the bodies themselves).
     CircleView circles() const { return const_cast<Simulation*>(this)->circle_view(); }
+    /// Dense index of the body circle c belongs to (c itself for shape::Disc).
+    /// Circle velocities in circles() are the body's; a circle centre moves at
+    /// v + omega x (centre - body centre of mass).
+    std::size_t body_of_circle(std::size_t c) const {
+        if constexpr (one_circle)
+            return c;
+        else
+            return static_cast<std::size_t>(circles_.body[c]);
+    }
     std::size_t size() const { return bodies_.size(); }
     double time() const { return time_; }
     std::int64_t step_count() const { return step_; }
