@@ -209,8 +209,8 @@ public:
     /// The circles the force loops see (for shape::Disc: the bodies themselves).
     CircleView circles() const { return const_cast<Simulation*>(this)->circle_view(); }
     /// Dense index of the body circle c belongs to (c itself for shape::Disc).
-    /// Circle velocities in circles() are the body's; a circle centre moves at
-    /// v + omega x (centre - body centre of mass).
+    /// circles() gives each circle centre's own velocity, v + omega x (centre -
+    /// body centre of mass), and the body's spin.
     std::size_t body_of_circle(std::size_t c) const {
         if constexpr (one_circle)
             return c;

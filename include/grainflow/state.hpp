@@ -54,8 +54,9 @@ struct Bodies {
 };
 
 /// Circles of multi-circle bodies (unused, and empty, in shape::Disc scenes).
-/// Velocities and spins are copies of the body's, refreshed after each drift,
-/// so that the pair loop reads one contiguous record per circle.
+/// Velocities are the circle centres' own (v + omega x offset), spins the
+/// body's, refreshed after each drift, so that the pair loop reads one
+/// contiguous record per circle.
 struct Circles {
     std::vector<double> x, y, vx, vy, omega, radius, mass;  ///< mass: the body's (for m_eff)
     std::vector<double> off_x, off_y;                       ///< centre in the body frame
