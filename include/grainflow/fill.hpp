@@ -28,9 +28,11 @@
 //    0.884 and psi6 near 1 in the study's lateral silo, docs/physics.md), which
 //    changes the flow rate: it is not the study's initial state.
 //
-// Both place exactly round(X_db N) dumbbells, the kinds shuffled at random, and
-// draw everything from one seeded grainflow::Random: the same seed gives the
-// same bodies on every platform.
+// Both place exactly round(X_db N) dumbbells (or, for a shape of other kinds,
+// FillDef::kinds: round(f_k N) bodies of each listed kind but the last, which
+// takes the rest), the kinds shuffled at random, and draw everything from one
+// seeded grainflow::Random: the same seed gives the same bodies on every
+// platform.
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -64,9 +66,15 @@ inline Method method_from_string(std::string_view name) {
 inline constexpr double max_area_fraction = 0.5;
 /// The loose area fraction of the study-like fill (N = 15000 in 100 x 700).
 inline constexpr double default_area_fraction = 0.34;
-/// The most bodies a fill places: circle keys (2 id + k) must fit in 32 bits
-/// (state.hpp), and at about 1 KB a body 2^30 bodies is already a terabyte.
+/// The most bodies a fill places: the most a simulation holds (32-bit circle
+/// indices; Simulation::max_bodies, fewer for bodies of more than 2 circles).
 inline constexpr std::size_t max_bodies = std::size_t{1} << 30;
+
+/// A share of the bodies of a fill, by kind: a number fraction in [0, 1].
+struct KindShare {
+    BodyKind kind = BodyKind::disc;
+    double fraction = 1.0;
+};
 
 /// Body sizes of a polydisperse fill (one-circle shapes, such as shape::Disc):
 /// each body's scale s, its diameter relative to the shape's, is drawn
@@ -111,7 +119,11 @@ struct SizeDistribution {
 struct FillDef {
     boundary::Rect region{};       ///< where the bodies go [d]
     std::size_t count = 0;         ///< N
-    double dumbbell_fraction = 0;  ///< X_db, by number, in [0, 1]
+    double dumbbell_fraction = 0;  ///< X_db, by number, in [0, 1] (when `kinds` is empty)
+    /// The bodies by kind, number fractions summing to 1, for shapes of other
+    /// kinds than the disc and the dumbbell (a trimer, a user's kinds). Empty:
+    /// X_db dumbbells and the rest discs.
+    std::vector<KindShare> kinds{};
     std::uint64_t seed = 1;
     Method method = Method::random;
     double gap = 0.05;                 ///< lattice: spacing = 2 r_b (1 + gap); the jitter lives in the gap
@@ -122,20 +134,57 @@ struct FillDef {
 
 namespace detail {
 
-/// The kinds a fill asks for, checked against the shape.
+/// The shares of a fill's kinds, checked: FillDef::kinds, or X_db dumbbells
+/// then discs. Kinds distinct and in [0, max_kinds), fractions in [0, 1]
+/// summing to 1 (to 1e-9).
+inline std::vector<KindShare> shares(std::span<const KindShare> kinds, double dumbbell_fraction) {
+    if (kinds.empty()) {
+        require_in_range("dumbbell fraction X_db", dumbbell_fraction, 0.0, 1.0);
+        return {{BodyKind::dumbbell, dumbbell_fraction}, {BodyKind::disc, 1 - dumbbell_fraction}};
+    }
+    double sum = 0;
+    for (std::size_t i = 0; i < kinds.size(); ++i) {
+        const int k = static_cast<int>(kinds[i].kind);
+        require(k >= 0 && k < max_kinds, "fill kinds[", i, "] has kind ", k, ", outside [0, ", max_kinds, ")");
+        require_in_range(grainflow::detail::cat("fill kinds[", i, "] fraction"), kinds[i].fraction, 0.0, 1.0);
+        for (std::size_t j = 0; j < i; ++j)
+            require(kinds[j].kind != kinds[i].kind, "fill kinds[", j, "] and kinds[", i, "] are both kind ", k);
+        sum += kinds[i].fraction;
+    }
+    require(std::fabs(sum - 1) <= 1e-9, "fill kinds: the fractions sum to ", sum, ", not 1");
+    return {kinds.begin(), kinds.end()};
+}
+
+/// Bodies of each kind: round(f N) of each share but the last, which takes the rest.
+struct KindCount {
+    BodyKind kind;
+    std::size_t count;
+};
+
+/// The kinds a fill asks for, checked against the shape, in fill order.
 template <class Shape>
-std::pair<std::size_t, std::size_t> kind_counts(const Shape& shape, const FillDef& def) {
-    require_in_range("dumbbell fraction X_db", def.dumbbell_fraction, 0.0, 1.0);
+std::vector<KindCount> kind_counts(const Shape& shape, const FillDef& def) {
+    const std::vector<KindShare> sh = shares(def.kinds, def.dumbbell_fraction);
     require(def.count > 0, "fill count N must be > 0");
     require(def.count <= max_bodies, "fill count N = ", def.count, " is above the library's limit of ", max_bodies,
             " bodies");
-    const auto n_db = static_cast<std::size_t>(std::llround(def.dumbbell_fraction * static_cast<double>(def.count)));
-    const std::size_t n_disc = def.count - n_db;
-    require(n_db == 0 || shape.accepts(BodyKind::dumbbell), "X_db = ", def.dumbbell_fraction, " asks for ", n_db,
-            " dumbbells, but shape::", Shape::name, " holds none");
-    require(n_disc == 0 || shape.accepts(BodyKind::disc), "X_db = ", def.dumbbell_fraction, " asks for ", n_disc,
-            " discs, but shape::", Shape::name, " holds none");
-    return {n_disc, n_db};
+    std::vector<KindCount> out;
+    std::size_t left = def.count;
+    for (std::size_t i = 0; i < sh.size(); ++i) {
+        std::size_t n = left;
+        if (i + 1 < sh.size()) {
+            n = static_cast<std::size_t>(std::llround(sh[i].fraction * static_cast<double>(def.count)));
+            require(n <= left, "fill kinds: the shares ask for more than N = ", def.count, " bodies");
+        }
+        left -= n;
+        const std::string what = def.kinds.empty()
+                                     ? grainflow::detail::cat("X_db = ", def.dumbbell_fraction)
+                                     : grainflow::detail::cat("fill kinds[", i, "] (fraction ", sh[i].fraction, ")");
+        require(n == 0 || shape.accepts(sh[i].kind), what, " asks for ", n, ' ', shape::kind_name(shape, sh[i].kind),
+                def.kinds.empty() ? "s" : " bodies", ", but shape::", Shape::name, " holds none");
+        out.push_back({sh[i].kind, n});
+    }
+    return out;
 }
 
 inline void check_region(const boundary::Rect& r) {
@@ -147,12 +196,22 @@ inline void check_region(const boundary::Rect& r) {
             r.y_max, "] is empty");
 }
 
-/// The kinds of N bodies, n_db of them dumbbells, shuffled (Fisher-Yates on the raw stream).
-inline std::vector<BodyKind> shuffled_kinds(std::size_t count, std::size_t n_db, Random& rng) {
-    std::vector<BodyKind> kinds(count, BodyKind::disc);
-    std::fill(kinds.begin(), kinds.begin() + static_cast<std::ptrdiff_t>(n_db), BodyKind::dumbbell);
-    for (std::size_t i = count; i > 1; --i) std::swap(kinds[i - 1], kinds[rng.below(i)]);
+/// The kinds of N bodies, laid out in fill order and shuffled (Fisher-Yates on
+/// the raw stream; for X_db: the dumbbells first, then the discs).
+inline std::vector<BodyKind> shuffled_kinds(std::span<const KindCount> counts, Random& rng) {
+    std::vector<BodyKind> kinds;
+    for (const KindCount& kc : counts) kinds.insert(kinds.end(), kc.count, kc.kind);
+    for (std::size_t i = kinds.size(); i > 1; --i) std::swap(kinds[i - 1], kinds[rng.below(i)]);
     return kinds;
+}
+
+/// The largest bounding radius of the kinds a fill places.
+template <class Shape>
+double largest_bounding_radius(const Shape& shape, std::span<const KindCount> counts) {
+    double rb = 0;
+    for (const KindCount& kc : counts)
+        if (kc.count) rb = std::max(rb, shape.geometry(kc.kind).bounding_radius);
+    return rb;
 }
 
 /// Area of a body: the sum of its circles' areas (its circles do not overlap:
@@ -164,10 +223,10 @@ inline double body_area(const BodyGeometry& g) {
 }
 
 template <class Shape>
-double mean_body_area(const Shape& shape, double dumbbell_fraction) {
+double mean_body_area(const Shape& shape, std::span<const KindShare> shares) {
     double a = 0;
-    if (dumbbell_fraction > 0) a += dumbbell_fraction * body_area(shape.geometry(BodyKind::dumbbell));
-    if (dumbbell_fraction < 1) a += (1 - dumbbell_fraction) * body_area(shape.geometry(BodyKind::disc));
+    for (const KindShare& s : shares)
+        if (s.fraction > 0) a += s.fraction * body_area(shape.geometry(s.kind));
     return a;
 }
 
@@ -256,13 +315,11 @@ inline Lattice lattice_for(const boundary::Rect& region, double bounding_radius,
 /// Bodies on a jittered hexagonal lattice (Method::lattice; see the file comment).
 template <class Shape>
 std::vector<BodyInit> place_lattice(const Shape& shape, const FillDef& def) {
-    const auto [n_disc, n_db] = detail::kind_counts(shape, def);
+    const std::vector<detail::KindCount> counts = detail::kind_counts(shape, def);
     detail::check_region(def.region);
     require_in_range("fill gap", def.gap, 1e-6, 10.0);
     require(def.sizes.mono(), "the lattice fill places bodies of one size: use Method::random for a size distribution");
-    double rb = 0;
-    if (n_db) rb = std::max(rb, shape.geometry(BodyKind::dumbbell).bounding_radius);
-    if (n_disc) rb = std::max(rb, shape.geometry(BodyKind::disc).bounding_radius);
+    const double rb = detail::largest_bounding_radius(shape, counts);
     const Lattice lat = lattice_for(def.region, rb, def.gap);
     require(def.count <= lat.capacity(), "cannot place N = ", def.count, " bodies on a lattice in the region [",
             def.region.x_min, ", ", def.region.x_max, "] x [", def.region.y_min, ", ", def.region.y_max, "]: at most ",
@@ -272,7 +329,7 @@ std::vector<BodyInit> place_lattice(const Shape& shape, const FillDef& def) {
                 std::ceil(static_cast<double>(def.count) / std::max(1, lat.columns)) * lat.row_height);
 
     Random rng(def.seed);
-    const std::vector<BodyKind> kinds = detail::shuffled_kinds(def.count, n_db, rng);
+    const std::vector<BodyKind> kinds = detail::shuffled_kinds(counts, rng);
 
     // sites: full rows from the bottom, the last row at random sites
     const auto cols = static_cast<std::size_t>(lat.columns);
@@ -308,24 +365,34 @@ std::vector<BodyInit> place_lattice(const Shape& shape, const FillDef& def) {
 
 /// Height of a region of the given width that holds N bodies at a loose area
 /// fraction phi (Method::random): N * mean body area / (width * phi).
+/// `kinds`: the fill's kind shares (FillDef::kinds).
 template <class Shape>
-double region_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction,
+double region_height(const Shape& shape, double width, std::size_t count, std::span<const KindShare> kinds,
                      double area_fraction = default_area_fraction, const SizeDistribution& sizes = {}) {
     sizes.validate();
     require_positive("fill width", width);
     require(count > 0, "fill count N must be > 0");
-    require_in_range("dumbbell fraction X_db", dumbbell_fraction, 0.0, 1.0);
+    require(!kinds.empty(), "region_height: no kinds given");
+    const std::vector<KindShare> sh = detail::shares(kinds, 0.0);
     require(std::isfinite(area_fraction) && area_fraction > 0 && area_fraction <= max_area_fraction,
             "loose fill area fraction must be in (0, ", max_area_fraction,
             "] (random placement jams beyond it), got ", area_fraction);
-    return static_cast<double>(count) * detail::mean_body_area(shape, dumbbell_fraction) * sizes.mean_square() /
+    return static_cast<double>(count) * detail::mean_body_area(shape, sh) * sizes.mean_square() /
            (width * area_fraction);
+}
+
+/// The same for X_db dumbbells and the rest discs.
+template <class Shape>
+double region_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction,
+                     double area_fraction = default_area_fraction, const SizeDistribution& sizes = {}) {
+    const std::vector<KindShare> sh = detail::shares({}, dumbbell_fraction);
+    return region_height(shape, width, count, std::span<const KindShare>(sh), area_fraction, sizes);
 }
 
 /// Random sequential placement (Method::random; see the file comment).
 template <class Shape>
 std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
-    const auto [n_disc, n_db] = detail::kind_counts(shape, def);
+    const std::vector<detail::KindCount> counts = detail::kind_counts(shape, def);
     detail::check_region(def.region);
     require(std::isfinite(def.clearance) && def.clearance >= 0 && def.clearance < 1.0,
             "fill clearance must be in [0, 1) d, got ", def.clearance);
@@ -335,24 +402,28 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
             "shape::Disc); shape::", Shape::name, " has bodies of several circles");
     const boundary::Rect& R = def.region;
     Random rng(def.seed);
-    const std::vector<BodyKind> kinds = detail::shuffled_kinds(def.count, n_db, rng);
+    const std::vector<BodyKind> kinds = detail::shuffled_kinds(counts, rng);
     std::vector<double> scale(def.count, 1.0);  // drawn after the kinds (a mono fill draws none)
     if (!def.sizes.mono())
         for (double& sc : scale) sc = def.sizes.draw(rng);
-    std::array<BodyGeometry, 2> geo{};
+    std::array<BodyGeometry, max_kinds> geo{};
     double r_max = 0;
-    for (int k = 0; k < 2; ++k) {
-        const auto kind = static_cast<BodyKind>(k);
-        if ((kind == BodyKind::disc ? n_disc : n_db) == 0) continue;
-        geo[static_cast<std::size_t>(k)] = shape.geometry(kind);
-        const BodyGeometry& g = geo[static_cast<std::size_t>(k)];
+    std::size_t n_circles = 0;
+    for (const detail::KindCount& kc : counts) {
+        if (kc.count == 0) continue;
+        const auto k = static_cast<std::size_t>(static_cast<int>(kc.kind));
+        geo[k] = shape.geometry(kc.kind);
+        const BodyGeometry& g = geo[k];
+        const std::string name = shape::kind_name(shape, kc.kind);
+        require(g.n_circles >= 1 && g.n_circles <= BodyGeometry::max_circles, "a ", name, " has ", g.n_circles,
+                " circles");
         for (int c = 0; c < g.n_circles; ++c) {
-            require_positive(grainflow::detail::cat(to_string(kind), " circle radius"), g.radius[static_cast<std::size_t>(c)]);
+            require_positive(grainflow::detail::cat(name, " circle radius"), g.radius[static_cast<std::size_t>(c)]);
             r_max = std::max(r_max, g.radius[static_cast<std::size_t>(c)] * def.sizes.max_scale());
         }
-        require(2 * g.bounding_radius * def.sizes.max_scale() < std::min(R.width(), R.height()), "a ",
-                to_string(kind), " (bounding radius ", g.bounding_radius * def.sizes.max_scale(),
-                ") does not fit in the fill region");
+        require(2 * g.bounding_radius * def.sizes.max_scale() < std::min(R.width(), R.height()), "a ", name,
+                " (bounding radius ", g.bounding_radius * def.sizes.max_scale(), ") does not fit in the fill region");
+        n_circles += kc.count * static_cast<std::size_t>(g.n_circles);
     }
     double area = 0;
     for (std::size_t i = 0; i < def.count; ++i)
@@ -369,8 +440,6 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
     // circles of the 3 x 3 cells around its own
     detail::CellGrid grid(R, 2 * r_max + def.clearance);
     std::vector<double> cx, cy, cr;
-    const std::size_t n_circles = n_disc * static_cast<std::size_t>(geo[0].n_circles) +
-                                  n_db * static_cast<std::size_t>(geo[1].n_circles);
     cx.reserve(n_circles);
     cy.reserve(n_circles);
     cr.reserve(n_circles);
@@ -415,7 +484,7 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
             placed_area += detail::body_area(g);
             done = true;
         }
-        require(done, "random placement jammed: body ", i, " of N = ", def.count, " (a ", to_string(kinds[i]),
+        require(done, "random placement jammed: body ", i, " of N = ", def.count, " (a ", shape::kind_name(shape, kinds[i]),
                 ") found no place in ", def.max_attempts, " trials, at area fraction ",
                 placed_area / (R.width() * R.height()), " in the region [", R.x_min, ", ", R.x_max, "] x [", R.y_min,
                 ", ", R.y_max, "]; raise the region's top to about y = ", needed(), " (area fraction ",
@@ -431,20 +500,29 @@ std::vector<BodyInit> place(const Shape& shape, const FillDef& def) {
 }
 
 /// Height of the lattice fill (Method::lattice) for N bodies across a width.
+/// `kinds`: the fill's kind shares (FillDef::kinds).
 template <class Shape>
-double lattice_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction,
+double lattice_height(const Shape& shape, double width, std::size_t count, std::span<const KindShare> kinds,
                       double gap = 0.05) {
     require_positive("fill width", width);
     require(count > 0, "fill count N must be > 0");
-    require_in_range("dumbbell fraction X_db", dumbbell_fraction, 0.0, 1.0);
+    require(!kinds.empty(), "lattice_height: no kinds given");
     require_in_range("fill gap", gap, 1e-6, 10.0);
     double rb = 0;
-    if (dumbbell_fraction > 0) rb = std::max(rb, shape.geometry(BodyKind::dumbbell).bounding_radius);
-    if (dumbbell_fraction < 1) rb = std::max(rb, shape.geometry(BodyKind::disc).bounding_radius);
+    for (const KindShare& s : detail::shares(kinds, 0.0))
+        if (s.fraction > 0) rb = std::max(rb, shape.geometry(s.kind).bounding_radius);
     const Lattice lat = lattice_for({0, width, 0, 1e300}, rb, gap);
     require(lat.columns > 0, "a lattice row of spacing ", lat.spacing, " does not fit in the width ", width);
     const double rows = std::ceil(static_cast<double>(count) / lat.columns);
     return lat.spacing + (rows - 1) * lat.row_height + 1e-9;
+}
+
+/// The same for X_db dumbbells and the rest discs.
+template <class Shape>
+double lattice_height(const Shape& shape, double width, std::size_t count, double dumbbell_fraction,
+                      double gap = 0.05) {
+    const std::vector<KindShare> sh = detail::shares({}, dumbbell_fraction);
+    return lattice_height(shape, width, count, std::span<const KindShare>(sh), gap);
 }
 
 /// Bed statistics of a settled state.
@@ -487,9 +565,12 @@ BedStats bed_stats(const Shape& shape, std::span<const double> x, std::span<cons
     const std::size_t n = x.size();
     require(y.size() == n && theta.size() == n && kind.size() == n, "bed_stats: the position arrays differ in size");
     if (n == 0) return s;
-    std::array<BodyGeometry, 2> geo{};
-    for (int k = 0; k < 2; ++k)
+    std::array<BodyGeometry, max_kinds> geo{};
+    for (int k = 0; k < max_kinds; ++k)
         if (shape.accepts(static_cast<BodyKind>(k))) geo[static_cast<std::size_t>(k)] = shape.geometry(static_cast<BodyKind>(k));
+    for (std::size_t b = 0; b < n; ++b)
+        require(kind[b] >= 0 && kind[b] < max_kinds && shape.accepts(static_cast<BodyKind>(kind[b])), "bed_stats: body ",
+                b, " has kind ", static_cast<int>(kind[b]), ", which shape::", Shape::name, " does not hold");
     std::vector<double> cx, cy, cr;
     std::vector<std::size_t> owner;
     double r_max = 0;
@@ -581,8 +662,9 @@ template <class Sim>
 BedStats bed_stats(const Sim& sim) {
     const Bodies& B = sim.bodies();
     // each body's scale from its size: radius / its kind's (1 but for polydisperse bodies)
-    std::array<double, 2> base{1.0, 1.0};  // a body's radius at scale 1, per kind
-    for (int k = 0; k < 2; ++k)
+    std::array<double, max_kinds> base{};  // a body's radius at scale 1, per kind
+    base.fill(1.0);
+    for (int k = 0; k < max_kinds; ++k)
         if (sim.shape().accepts(static_cast<BodyKind>(k))) {
             const BodyGeometry g = sim.shape().geometry(static_cast<BodyKind>(k));
             base[static_cast<std::size_t>(k)] = Sim::one_circle ? g.radius[0] : g.bounding_radius;

@@ -70,7 +70,10 @@ struct SimulationDef {
 };
 
 
-template <shape::ShapePolicy Shape, contact::ContactLaw Law, boundary::BoundaryPolicy Boundary, class... Observers>
+// The policies are checked by static_asserts in the class (not by constraints
+// on the parameters), so that a policy that lacks something fails with a
+// message that says what it lacks.
+template <class Shape, class Law, class Boundary, class... Observers>
 class Simulation {
     static_assert(shape::check_shape<Shape>());
     static_assert(contact::check_contact_law<Law>());
@@ -79,9 +82,11 @@ class Simulation {
 public:
     static constexpr int history_size = Law::history_size;
     static constexpr bool one_circle = Shape::one_circle_per_body;
-    /// Most bodies a scene holds: 2^30, so that the circles (at most two a body)
-    /// have int32 indices and keys below 2^31 (a pair key packs two in 64 bits).
+    /// Most bodies a scene holds: 2^30, so that the circles have int32 indices;
+    /// and bodies x circle_key_stride() at most 2^32, so that circle keys fit
+    /// the 32-bit halves of a pair key (2^28 bodies of 9 to 16 circles).
     static constexpr std::size_t max_bodies = std::size_t{1} << 30;
+    static constexpr std::size_t max_circle_keys = std::size_t{1} << 32;
     using shape_type = Shape;
     using law_type = Law;
     using boundary_type = Boundary;
@@ -318,6 +323,11 @@ public:
     /// time of the scene at the check's impact speed [sqrt(d/g)].
     double contact_time_estimate() const { return contact_time_; }
     double max_circle_radius() const { return max_circle_radius_; }
+    /// Circle keys are body id * circle_key_stride() + circle number (state.hpp):
+    /// 2 for the study's shapes, more for a shape with a kind of 3+ circles.
+    int circle_key_stride() const { return key_stride_; }
+    /// The stable id of the body a circle key belongs to.
+    std::int64_t body_of_key(std::int64_t circle_key) const { return circle_key / key_stride_; }
 
     /// History of the contact between the circles with stable keys ka and kb
     /// (zeros when the pair is not listed), in the sense of the circle with the
@@ -462,7 +472,7 @@ private:
             return bodies_.id[one_circle ? ci : static_cast<std::size_t>(circles_.body[ci])];
         };
         auto circle = [&](std::size_t ci) {
-            return detail::cat("circle ", ckey_[ci] - 2 * body_of(ci), " of body ", body_of(ci), " (radius ",
+            return detail::cat("circle ", ckey_[ci] - key_stride_ * body_of(ci), " of body ", body_of(ci), " (radius ",
                                c.radius[ci], ", centre (", c.x[ci], ", ", c.y[ci], "))");
         };
         const double dx = c.x[i] - c.x[j], dy = c.y[i] - c.y[j];
@@ -480,16 +490,15 @@ private:
     void add_bodies(std::span<const BodyInit> init) {
         require(!init.empty(), "a simulation needs at least one body");
         const std::size_t n = init.size();
-        // circle indices are int32 and circle keys (2 id + k) fill 32 bits of a pair key
-        require(n <= max_bodies, "a simulation holds at most ", max_bodies,
-                " bodies (32-bit circle indices and pair keys), got ", n);
+        // circle indices are int32 (checked again with the circles' count below)
+        require(n <= max_bodies, "a simulation holds at most ", max_bodies, " bodies (32-bit circle indices), got ", n);
         const boundary::Rect box = boundary_.container();
         for (std::size_t b = 0; b < n; ++b) {
             const BodyInit& s = init[b];
             auto q = [&](const char* what) { return detail::cat("body ", b, ' ', what); };
-            require(s.kind == BodyKind::disc || s.kind == BodyKind::dumbbell, "body ", b, " has unknown kind ",
-                    static_cast<int>(s.kind));
-            require(shape_.accepts(s.kind), "body ", b, " is a ", to_string(s.kind), ", which shape::", Shape::name,
+            require(static_cast<int>(s.kind) >= 0 && static_cast<int>(s.kind) < max_kinds, "body ", b,
+                    " has kind ", static_cast<int>(s.kind), ", outside [0, ", max_kinds, ")");
+            require(shape_.accepts(s.kind), "body ", b, " is a ", kind_name(s.kind), ", which shape::", Shape::name,
                     " does not hold");
             require_finite(q("x"), s.x);
             require_finite(q("y"), s.y);
@@ -502,27 +511,22 @@ private:
                     " has bodies of several circles: scales other than 1 (polydisperse bodies) need a one-circle "
                     "shape such as shape::Disc");
         }
-        // geometry tables per kind, validated once
-        for (int k = 0; k < 2; ++k) {
-            const auto kind = static_cast<BodyKind>(k);
-            if (!shape_.accepts(kind)) continue;
-            geometry_[static_cast<std::size_t>(k)] = shape_.geometry(kind);
-            const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
-            require_positive(detail::cat(to_string(kind), " mass"), g.mass);
-            require_positive(detail::cat(to_string(kind), " moment of inertia"), g.inertia);
-            for (int c = 0; c < g.n_circles; ++c)
-                require_positive(detail::cat(to_string(kind), " circle radius"), g.radius[static_cast<std::size_t>(c)]);
-        }
-        if constexpr (one_circle) {
-            require(geometry_[0].n_circles == 1 && geometry_[0].offset_x[0] == 0 && geometry_[0].offset_y[0] == 0,
-                    "shape::", Shape::name, " claims one_circle_per_body but its circle is not one centred circle");
+        set_geometry();
+        {
+            std::size_t nc = 0;
+            for (const BodyInit& s : init) nc += static_cast<std::size_t>(geometry_[kind_index(s.kind)].n_circles);
+            require(nc <= static_cast<std::size_t>(std::numeric_limits<index_t>::max()) &&
+                        n * static_cast<std::size_t>(key_stride_) <= max_circle_keys,
+                    "a simulation holds at most 2^31 circles and 2^32 / ", key_stride_,
+                    " bodies of shape::", Shape::name, " (32-bit circle indices and keys); got ", n, " bodies of ", nc,
+                    " circles");
         }
         bodies_.resize(n);
         ux_.resize(n);
         uy_.resize(n);
         for (std::size_t b = 0; b < n; ++b) {
             const BodyInit& s = init[b];
-            const BodyGeometry& g = geometry_[static_cast<std::size_t>(s.kind)];
+            const BodyGeometry& g = geometry_[kind_index(s.kind)];
             bodies_.x[b] = s.x;
             bodies_.y[b] = s.y;
             bodies_.theta[b] = s.theta;
@@ -547,13 +551,13 @@ private:
                 const double cy = s.y + st * g.offset_x[cc] + ct * g.offset_y[cc];
                 const double r = 0.9 * g.radius[cc] * s.scale;  // a resting body overlaps a wall slightly
                 require(cx - r >= box.x_min && cx + r <= box.x_max && cy - r >= box.y_min && cy + r <= box.y_max,
-                        "body ", b, " (", to_string(s.kind), " at x = ", s.x, ", y = ", s.y,
+                        "body ", b, " (", kind_name(s.kind), " at x = ", s.x, ", y = ", s.y,
                         ") is outside the container [", box.x_min, ", ", box.x_max, "] x [", box.y_min, ", ", box.y_max,
                         "]");
                 // boundaries whose walls are not the container's sides (the hopper's
                 // inclined walls) say whether a point is inside them
                 if constexpr (requires(const Boundary bd) { bd.inside(0.0, 0.0); })
-                    require(boundary_.inside(cx, cy), "body ", b, " (", to_string(s.kind), " at x = ", s.x,
+                    require(boundary_.inside(cx, cy), "body ", b, " (", kind_name(s.kind), " at x = ", s.x,
                             ", y = ", s.y, ") has a circle centred at (", cx, ", ", cy, ") outside the walls of ",
                             Boundary::name);
             }
@@ -561,6 +565,63 @@ private:
         sync_axes();
         layout_circles();
         set_kind_sizes();
+    }
+
+    static std::size_t kind_index(BodyKind k) { return static_cast<std::size_t>(static_cast<int>(k)); }
+    std::string kind_name(BodyKind k) const { return shape::kind_name(shape_, k); }
+
+    /// The geometry of every kind the shape accepts, asked once and checked:
+    /// 1 to BodyGeometry::max_circles circles of positive radius, positive mass
+    /// and inertia, the origin at the circles' centroid (the centre of mass of a
+    /// uniform body: a shape whose body frame is not centred would turn about
+    /// the wrong point), and a bounding radius that holds every circle (the
+    /// neighbour grid and the escape checks rely on it). Sets the key stride.
+    void set_geometry() {
+        int most = 1;
+        bool any = false;
+        for (int k = 0; k < max_kinds; ++k) {
+            const auto kind = static_cast<BodyKind>(k);
+            if (!shape_.accepts(kind)) continue;
+            any = true;
+            geometry_[static_cast<std::size_t>(k)] = shape_.geometry(kind);
+            const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
+            const std::string n = detail::cat("shape::", Shape::name, ' ', kind_name(kind));
+            require(g.n_circles >= 1 && g.n_circles <= BodyGeometry::max_circles, n, " has ", g.n_circles,
+                    " circles; a body has 1 to ", BodyGeometry::max_circles);
+            require_positive(detail::cat(n, " mass"), g.mass);
+            require_positive(detail::cat(n, " moment of inertia"), g.inertia);
+            require_positive(detail::cat(n, " bounding radius"), g.bounding_radius);
+            double area = 0, cx = 0, cy = 0, reach = 0;
+            for (int c = 0; c < g.n_circles; ++c) {
+                const auto cc = static_cast<std::size_t>(c);
+                require_positive(detail::cat(n, " circle ", c, " radius"), g.radius[cc]);
+                require_finite(detail::cat(n, " circle ", c, " offset x"), g.offset_x[cc]);
+                require_finite(detail::cat(n, " circle ", c, " offset y"), g.offset_y[cc]);
+                const double a = g.radius[cc] * g.radius[cc];
+                area += a;
+                cx += a * g.offset_x[cc];
+                cy += a * g.offset_y[cc];
+                reach = std::max(reach, std::hypot(g.offset_x[cc], g.offset_y[cc]) + g.radius[cc]);
+            }
+            require(std::hypot(cx, cy) / area <= 1e-9 * g.bounding_radius, n, " has its circles' centroid at (",
+                    cx / area, ", ", cy / area,
+                    ") in its body frame, not at the origin: the origin must be the centre of mass "
+                    "(shape::rigid_geometry centres the circles)");
+            require(g.bounding_radius >= reach * (1 - 1e-12), n, " has bounding radius ", g.bounding_radius,
+                    ", but its circles reach ", reach, " from its centre");
+            most = std::max(most, g.n_circles);
+        }
+        require(any, "shape::", Shape::name, " accepts no kind in [0, ", max_kinds, ")");
+        if constexpr (one_circle) {
+            for (int k = 0; k < max_kinds; ++k) {
+                if (!shape_.accepts(static_cast<BodyKind>(k))) continue;
+                const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
+                require(g.n_circles == 1 && g.offset_x[0] == 0 && g.offset_y[0] == 0, "shape::", Shape::name,
+                        " claims one_circle_per_body but its ", kind_name(static_cast<BodyKind>(k)),
+                        " is not one centred circle");
+            }
+        }
+        key_stride_ = circle_key_stride_for(most);
     }
 
     /// The sizes that set the grid (largest circle and body) and the time-step
@@ -574,13 +635,13 @@ private:
 
     void set_kind_sizes() {
         const std::size_t n = bodies_.size();
-        for (int k = 0; k < 2; ++k) present_[static_cast<std::size_t>(k)] = n == 0;
+        for (int k = 0; k < max_kinds; ++k) present_[static_cast<std::size_t>(k)] = n == 0;
         for (std::size_t b = 0; b < n; ++b) present_[static_cast<std::size_t>(bodies_.kind[b])] = true;
         // the range of body scales per kind (polydisperse discs; 1 and 1 otherwise)
         // and whether every body has exactly its kind's size and mass
         scaled_ = false;
-        for (int k = 0; k < 2; ++k) scale_min_[static_cast<std::size_t>(k)] = scale_max_[static_cast<std::size_t>(k)] = 1.0;
-        std::array<bool, 2> seen{};
+        for (int k = 0; k < max_kinds; ++k) scale_min_[static_cast<std::size_t>(k)] = scale_max_[static_cast<std::size_t>(k)] = 1.0;
+        std::array<bool, max_kinds> seen{};
         for (std::size_t b = 0; b < n; ++b) {
             const auto k = static_cast<std::size_t>(bodies_.kind[b]);
             const BodyGeometry& g = geometry_[k];
@@ -592,12 +653,14 @@ private:
             seen[k] = true;
         }
         max_circle_radius_ = max_bounding_radius_ = 0;
-        for (int k = 0; k < 2; ++k) {
+        max_circles_present_ = 1;
+        for (int k = 0; k < max_kinds; ++k) {
             auto& p = present_[static_cast<std::size_t>(k)];
             p = p && shape_.accepts(static_cast<BodyKind>(k));
             if (!p) continue;
             const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
             const double smax = scale_max_[static_cast<std::size_t>(k)];
+            max_circles_present_ = std::max(max_circles_present_, g.n_circles);
             for (int c = 0; c < g.n_circles; ++c)
                 max_circle_radius_ = std::max(max_circle_radius_, g.radius[static_cast<std::size_t>(c)] * smax);
             max_bounding_radius_ = std::max(max_bounding_radius_, g.bounding_radius * smax);
@@ -609,7 +672,7 @@ private:
         // uniform pair kernel (same formulas, so the same bits as per pair)
         uniform_ = !scaled_;  // bodies of their own sizes: R_eff and m_eff per pair
         double r = -1, m = -1;
-        for (int k = 0; k < 2; ++k) {
+        for (int k = 0; k < max_kinds; ++k) {
             if (!present_[static_cast<std::size_t>(k)]) continue;
             const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
             for (int c = 0; c < g.n_circles; ++c) {
@@ -632,10 +695,10 @@ private:
             def_.impact_speed > 0 ? def_.impact_speed : std::sqrt(2.0 * std::max(def_.gravity, 1e-300) * box.height());
         const double speed = std::max(v, 1e-3);
         double tc = std::numeric_limits<double>::infinity();
-        for (int ki = 0; ki < 2; ++ki) {
+        for (int ki = 0; ki < max_kinds; ++ki) {
             if (!present_[static_cast<std::size_t>(ki)]) continue;
             const BodyGeometry& gi = geometry_[static_cast<std::size_t>(ki)];
-            for (int kj = 0; kj < 2; ++kj) {
+            for (int kj = 0; kj < max_kinds; ++kj) {
                 if (!present_[static_cast<std::size_t>(kj)]) continue;
                 const BodyGeometry& gj = geometry_[static_cast<std::size_t>(kj)];
                 // every circle of each kind (not the first only), at the smallest and
@@ -680,7 +743,7 @@ private:
         }
         if constexpr (one_circle) {
             ckey_.resize(n);
-            for (std::size_t b = 0; b < n; ++b) ckey_[b] = circle_key(B.id[b], 0);
+            for (std::size_t b = 0; b < n; ++b) ckey_[b] = circle_key(B.id[b], 0, key_stride_);
         } else {
             circles_.resize(nc);
             ckey_.resize(nc);
@@ -694,7 +757,7 @@ private:
                     circles_.radius[c] = g.radius[kk];
                     circles_.mass[c] = B.mass[b];
                     circles_.body[c] = static_cast<index_t>(b);
-                    circles_.key[c] = circle_key(B.id[b], k);
+                    circles_.key[c] = circle_key(B.id[b], k, key_stride_);
                     ckey_[c] = circles_.key[c];
                 }
             }
@@ -804,8 +867,8 @@ private:
     /// Stable key of a circle-wall contact: (circle key << 20) | wall id
     /// (geometry::wall_key; wall ids in [0, 2^20), checked with the segments).
     static std::uint64_t wall_key(std::int64_t circle, int wall_id) { return geometry::wall_key(circle, wall_id); }
-    static_assert(2 * max_bodies <= geometry::max_wall_circle_key,
-                  "every circle key (below 2 max_bodies) must fit the wall contact key above the wall id");
+    static_assert(max_circle_keys <= geometry::max_wall_circle_key,
+                  "every circle key (below 2^32) must fit the wall contact key above the wall id");
 
     void rebuild() {
         check_state();
@@ -826,8 +889,8 @@ private:
                               def_.skin);
         auto erased = [&](std::uint64_t key) {
             if (erased_ids_.empty()) return false;
-            const auto lo = static_cast<std::int64_t>(key >> 32) / 2,
-                       hi = static_cast<std::int64_t>(key & 0xffffffffu) / 2;
+            const auto lo = static_cast<std::int64_t>(key >> 32) / key_stride_,
+                       hi = static_cast<std::int64_t>(key & 0xffffffffu) / key_stride_;
             return std::binary_search(erased_ids_.begin(), erased_ids_.end(), lo) ||
                    std::binary_search(erased_ids_.begin(), erased_ids_.end(), hi);
         };
@@ -846,7 +909,7 @@ private:
         auto wall_erased = [&](std::uint64_t key) {
             return !erased_ids_.empty() &&
                    std::binary_search(erased_ids_.begin(), erased_ids_.end(),
-                                      geometry::wall_key_circle(key) / 2);
+                                      geometry::wall_key_circle(key) / key_stride_);
         };
         walls_.carry_over_from(old_wall_keys, old_wall_hist, wall_erased);
         erased_ids_.clear();
@@ -932,9 +995,14 @@ private:
         if constexpr (!one_circle) {
             Bodies& B = bodies_;
             const Circles& C = circles_;
-            detail::reduce_to_bodies(B.size(), B.first_circle.data(), B.n_circles.data(), B.x.data(), B.y.data(),
-                                     C.x.data(), C.y.data(), C.fx.data(), C.fy.data(), C.torque.data(), B.fx.data(),
-                                     B.fy.data(), B.torque.data());
+            if (max_circles_present_ <= 2)  // the study's shapes: the branch-free, vectorised kernel
+                detail::reduce_to_bodies(B.size(), B.first_circle.data(), B.n_circles.data(), B.x.data(), B.y.data(),
+                                         C.x.data(), C.y.data(), C.fx.data(), C.fy.data(), C.torque.data(),
+                                         B.fx.data(), B.fy.data(), B.torque.data());
+            else
+                detail::reduce_to_bodies_any(B.size(), B.first_circle.data(), B.n_circles.data(), B.x.data(),
+                                             B.y.data(), C.x.data(), C.y.data(), C.fx.data(), C.fy.data(),
+                                             C.torque.data(), B.fx.data(), B.fy.data(), B.torque.data());
         }
     }
 
@@ -1006,11 +1074,11 @@ private:
         p.emplace_back("dt", def_.dt);
         p.emplace_back("gravity", def_.gravity);
         p.emplace_back("skin", def_.skin);
-        for (int k = 0; k < 2; ++k) {
+        for (int k = 0; k < max_kinds; ++k) {
             const auto kind = static_cast<BodyKind>(k);
             if (!shape_.accepts(kind)) continue;
             const BodyGeometry& g = geometry_[static_cast<std::size_t>(k)];
-            const std::string n = detail::cat("shape::", Shape::name, ' ', to_string(kind), ' ');
+            const std::string n = detail::cat("shape::", Shape::name, ' ', kind_name(kind), ' ');
             p.emplace_back(n + "mass", g.mass);
             p.emplace_back(n + "moment of inertia", g.inertia);
             p.emplace_back(n + "bounding radius", g.bounding_radius);
@@ -1147,7 +1215,7 @@ private:
                 "' has inconsistent body arrays");
         std::vector<bool> seen(n, false);
         for (std::size_t b = 0; b < n; ++b) {
-            require(B.kind[b] >= 0 && B.kind[b] <= 1 && shape_.accepts(static_cast<BodyKind>(B.kind[b])),
+            require(B.kind[b] >= 0 && B.kind[b] < max_kinds && shape_.accepts(static_cast<BodyKind>(B.kind[b])),
                     "checkpoint '", path, "' holds a body kind that shape::", Shape::name, " does not hold");
             require(B.id[b] >= 0 && static_cast<std::size_t>(B.id[b]) < n && !seen[static_cast<std::size_t>(B.id[b])],
                     "checkpoint '", path, "' has body ids that are not 0..", n - 1, " each once");
@@ -1203,7 +1271,7 @@ private:
         require(std::is_sorted(erased_ids_.begin(), erased_ids_.end()), "checkpoint '", path,
                 "' has unsorted erased ids");
         for (const DischargeEvent& e : discharges_)
-            require(std::isfinite(e.time) && std::isfinite(e.mass) && (e.kind == 0 || e.kind == 1), "checkpoint '",
+            require(std::isfinite(e.time) && std::isfinite(e.mass) && (e.kind >= 0 && e.kind < max_kinds), "checkpoint '",
                     path, "' has an invalid discharge event (t = ", e.time, ")");
         check_time_step();
         // observers as constructed, then the checkpoint's events: none counted twice
@@ -1224,12 +1292,14 @@ private:
     std::tuple<Observers...> initial_observers_;  ///< as constructed: load() resets to them
     Reinserter reinserter_;  ///< reinsertion on top: its parameters, stream and band
 
-    std::array<BodyGeometry, 2> geometry_{};
+    std::array<BodyGeometry, max_kinds> geometry_{};  ///< per kind the shape accepts (set_geometry)
+    int key_stride_ = 2;                              ///< circle key = body id * stride + circle (set_geometry)
+    int max_circles_present_ = 1;                     ///< most circles of a body present (set_kind_sizes)
     bool uniform_ = false;  ///< one circle radius and one body mass in the scene (set_kind_sizes)
     double uniform_r_ = 0, uniform_r_eff_ = 0, uniform_m_eff_ = 0;
-    std::array<bool, 2> present_{};  ///< kinds the scene holds (set_kind_sizes: construction and load)
+    std::array<bool, max_kinds> present_{};  ///< kinds the scene holds (set_kind_sizes: construction and load)
     double max_circle_radius_ = 0, max_bounding_radius_ = 0, contact_time_ = 0;
-    std::array<double, 2> scale_min_{1.0, 1.0}, scale_max_{1.0, 1.0};  ///< body scales present, per kind
+    std::array<double, max_kinds> scale_min_{}, scale_max_{};  ///< body scales present, per kind
     bool scaled_ = false;  ///< some body is not of its kind's size (polydisperse): no uniform kernel
 
     Bodies bodies_;

@@ -62,7 +62,7 @@ struct Circles {
     std::vector<double> off_x, off_y;                       ///< centre in the body frame
     std::vector<double> fx, fy, torque;                     ///< torque about the circle centre
     std::vector<index_t> body;
-    std::vector<std::int64_t> key;  ///< stable: body id * 2 + circle number
+    std::vector<std::int64_t> key;  ///< stable: body id * stride + circle number (circle_key)
 
     std::size_t size() const { return x.size(); }
     void resize(std::size_t n) {
@@ -88,8 +88,18 @@ struct CircleView {
     std::size_t n;
 };
 
-/// Stable key of a circle: body id * 2 + circle number (at most two circles a body).
-inline std::int64_t circle_key(std::int64_t body_id, int k) { return body_id * 2 + k; }
+/// Stable key of a circle: body id * stride + circle number. The stride is a
+/// power of two >= the most circles a body of the scene has (2 for the study's
+/// shapes: Simulation::circle_key_stride()); keys sort by body, then circle.
+inline std::int64_t circle_key(std::int64_t body_id, int k, int stride = 2) { return body_id * stride + k; }
+
+/// The key stride for bodies of at most `max_circles` circles: the smallest
+/// power of two that is >= 2 and >= max_circles.
+constexpr int circle_key_stride_for(int max_circles) {
+    int s = 2;
+    while (s < max_circles) s *= 2;
+    return s;
+}
 
 /// Stable key of a circle pair (order-independent).
 inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {

@@ -387,12 +387,24 @@ BOOST_AUTO_TEST_CASE(a_shape_rejects_bodies_of_a_kind_it_does_not_hold) {
             DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
         },
         {"body 1 is a disc", "shape::dumbbell does not hold"});
-    b[1].kind = static_cast<BodyKind>(7);  // not a kind at all
+    b[1].kind = static_cast<BodyKind>(7);  // a user's kind, which this shape does not hold
     gtest::expect_error(
         [&] {
             DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
         },
-        {"body 1 has unknown kind 7"});
+        {"body 1 is a kind 7", "shape::dumbbell does not hold"});
+    b[1].kind = static_cast<BodyKind>(8);  // not a kind at all (kinds are 0 .. max_kinds - 1)
+    gtest::expect_error(
+        [&] {
+            DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"body 1 has kind 8, outside [0, 8)"});
+    b[1].kind = static_cast<BodyKind>(-1);
+    gtest::expect_error(
+        [&] {
+            DumbbellSim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+        },
+        {"body 1 has kind -1, outside [0, 8)"});
 }
 
 namespace {

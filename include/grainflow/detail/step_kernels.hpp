@@ -97,6 +97,30 @@ template <class Count>
     }
 }
 
+/// The same for bodies of any number of circles (a shape with a kind of three
+/// or more): the sums in circle order, ((0 + f_0) + f_1) + ..., so that a body
+/// of one or two circles gets the bits of reduce_to_bodies.
+template <class Count>
+[[gnu::noinline]] void reduce_to_bodies_any(std::size_t nb, const index_t* __restrict first,
+                                            const Count* __restrict ncirc, const double* __restrict bx,
+                                            const double* __restrict by, const double* __restrict cx,
+                                            const double* __restrict cy, const double* __restrict cfx,
+                                            const double* __restrict cfy, const double* __restrict ctq,
+                                            double* __restrict fx, double* __restrict fy, double* __restrict tq) {
+    for (std::size_t b = 0; b < nb; ++b) {
+        const auto c0 = static_cast<std::size_t>(first[b]), ce = c0 + static_cast<std::size_t>(ncirc[b]);
+        double sx = 0.0, sy = 0.0, st = 0.0;
+        for (std::size_t c = c0; c < ce; ++c) {
+            sx += cfx[c];
+            sy += cfy[c];
+            st += ctq[c] + ((cx[c] - bx[b]) * cfy[c] - (cy[c] - by[b]) * cfx[c]);
+        }
+        fx[b] = sx;
+        fy[b] = sy;
+        tq[b] = st;
+    }
+}
+
 /// Velocity Verlet, first half: v += a dt/2 (gravity -g along y), then x += v dt.
 /// The kick is repeated here rather than calling kick() and a drift, on
 /// purpose: one pass over the body arrays instead of two.

@@ -6,24 +6,48 @@
 //   shape::Dumbbell  every body is two touching circles;
 //   shape::Mixture   discs and dumbbells in one scene, the kind stored per body.
 //
+// A shape is data a policy supplies: for each kind it accepts, a BodyGeometry
+// (a rigid set of up to 16 circles in the body frame, with the body's mass,
+// moment of inertia and bounding radius). A user shape is a struct with the
+// four members of ShapePolicy (and an optional kind_name); kinds 0 and 1 are
+// the disc and the dumbbell by convention, a user's own kinds are BodyKind{2}
+// .. BodyKind{7}. shape::rigid_geometry() makes a geometry from circles, with
+// the centre of mass, mass, inertia and bounding radius computed exactly
+// (examples/trimer.cpp, tests/shape/user_shape.cpp).
+//
 // PHYSICS.md section 2. Reduced units: length d (the diameter of one circle of a
 // dumbbell), areal density rho, so mass = rho * area. All default bodies have the
 // area pi/2: a disc of diameter sqrt(2), or a dumbbell of two touching circles of
 // diameter 1 with centres at +-1/2 along the body's axis.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <concepts>
+#include <cstdint>
 #include <numbers>
+#include <span>
+#include <string>
 #include <string_view>
 
 #include "../error.hpp"
 
 namespace grainflow {
 
-/// The kind of a body, stored per body (an int8 column) in every scene.
+/// The kind of a body, stored per body (an int8 column) in every scene. The
+/// named values are the study's; a user shape uses any value in [0, max_kinds)
+/// (BodyKind{2} for a trimer, say) and names it with kind_name().
 enum class BodyKind : std::int8_t { disc = 0, dumbbell = 1 };
 
-inline std::string_view to_string(BodyKind k) { return k == BodyKind::disc ? "disc" : "dumbbell"; }
+/// Kinds a scene may hold: BodyKind{0} .. BodyKind{max_kinds - 1}.
+inline constexpr int max_kinds = 8;
+
+/// "disc", "dumbbell", or "kind N" for a user's kind N.
+inline std::string_view to_string(BodyKind k) {
+    static constexpr std::array<std::string_view, max_kinds> names{"disc",   "dumbbell", "kind 2", "kind 3",
+                                                                   "kind 4", "kind 5",   "kind 6", "kind 7"};
+    const int i = static_cast<int>(k);
+    return i >= 0 && i < max_kinds ? names[static_cast<std::size_t>(i)] : std::string_view("(invalid kind)");
+}
 /// Parses "disc" or "dumbbell"; any other name is an error that lists the known ones.
 inline BodyKind body_kind_from_string(std::string_view name) {
     if (name == "disc") return BodyKind::disc;
@@ -31,9 +55,13 @@ inline BodyKind body_kind_from_string(std::string_view name) {
     throw error(detail::cat("unknown body kind '", name, "' (known: disc, dumbbell)"));
 }
 
-/// Rigid geometry and mass properties of one kind of body, in its body frame.
+/// Rigid geometry and mass properties of one kind of body, in its body frame,
+/// whose origin is the centre of mass.
 struct BodyGeometry {
-    static constexpr int max_circles = 2;
+    /// Circles a body may have. Circle keys are body id * stride + circle
+    /// number, the stride the smallest power of two >= 2 holding the most
+    /// circles of a kind the shape accepts (2 for the study's shapes).
+    static constexpr int max_circles = 16;
     int n_circles = 1;
     std::array<double, max_circles> offset_x{};  ///< circle centres in the body frame [d]
     std::array<double, max_circles> offset_y{};
@@ -86,6 +114,58 @@ inline BodyGeometry dumbbell_geometry(const DumbbellDef& def) {
     return g;
 }
 
+/// A circle of a rigid body, in any frame (rigid_geometry moves it to the centre of mass).
+struct Circle {
+    double x = 0, y = 0;  ///< centre [d]
+    double radius = 0;    ///< [d]
+};
+
+/// The geometry of a rigid body of uniform areal density made of `circles`
+/// that do not overlap (they may touch): the circles are shifted so that the
+/// origin is the centre of mass, the mass is density x the sum of the circle
+/// areas and the inertia the sum of m r^2/2 + m |c|^2 (exact for touching or
+/// separate circles; overlapping circles would count the lens twice, and are an
+/// error). Between 1 and BodyGeometry::max_circles circles; a bounding radius
+/// max |c| + r.
+inline BodyGeometry rigid_geometry(std::span<const Circle> circles, double density = 1.0) {
+    require(!circles.empty() && circles.size() <= static_cast<std::size_t>(BodyGeometry::max_circles),
+            "rigid_geometry: a body has 1 to ", BodyGeometry::max_circles, " circles, got ", circles.size());
+    require_positive("rigid_geometry density", density);
+    double area = 0, cx = 0, cy = 0;
+    for (std::size_t i = 0; i < circles.size(); ++i) {
+        const Circle& c = circles[i];
+        require_finite(detail::cat("rigid_geometry circle ", i, " x"), c.x);
+        require_finite(detail::cat("rigid_geometry circle ", i, " y"), c.y);
+        require_positive(detail::cat("rigid_geometry circle ", i, " radius"), c.radius);
+        const double a = std::numbers::pi * c.radius * c.radius;
+        area += a;
+        cx += a * c.x;
+        cy += a * c.y;
+    }
+    cx /= area;
+    cy /= area;
+    for (std::size_t i = 0; i < circles.size(); ++i)
+        for (std::size_t j = i + 1; j < circles.size(); ++j) {
+            const double d = std::hypot(circles[i].x - circles[j].x, circles[i].y - circles[j].y);
+            const double rs = circles[i].radius + circles[j].radius;
+            require(d >= rs * (1 - 1e-12), "rigid_geometry: circles ", i, " and ", j, " overlap (centre distance ", d,
+                    ", radii sum ", rs, "): the sum of circle areas would count their lens twice");
+        }
+    BodyGeometry g;
+    g.n_circles = static_cast<int>(circles.size());
+    for (std::size_t i = 0; i < circles.size(); ++i) {
+        const Circle& c = circles[i];
+        const double ox = c.x - cx, oy = c.y - cy, m = density * std::numbers::pi * c.radius * c.radius;
+        g.offset_x[i] = ox;
+        g.offset_y[i] = oy;
+        g.radius[i] = c.radius;
+        g.mass += m;
+        g.inertia += 0.5 * m * c.radius * c.radius + m * (ox * ox + oy * oy);
+        g.bounding_radius = std::max(g.bounding_radius, std::hypot(ox, oy) + c.radius);
+    }
+    return g;
+}
+
 /// One circle per body: the simulation aliases the circle view onto the body
 /// arrays and skips the circle update and the force reduction altogether.
 struct Disc {
@@ -117,7 +197,11 @@ struct Mixture {
     }
 };
 
-/// What a shape policy must provide.
+/// What a shape policy must provide. `accepts(k)` says whether the shape holds
+/// kind k (the simulation asks for every k in [0, max_kinds)); `geometry(k)`
+/// gives a kind's circles and mass properties (asked once, at construction);
+/// `one_circle_per_body` promises that every kind is one circle centred on the
+/// body (the zero-overhead path: no circle arrays, no reduction).
 template <class S>
 concept ShapePolicy = requires(const S s, BodyKind k) {
     { S::name } -> std::convertible_to<std::string_view>;
@@ -125,6 +209,16 @@ concept ShapePolicy = requires(const S s, BodyKind k) {
     { s.accepts(k) } -> std::same_as<bool>;
     { s.geometry(k) } -> std::same_as<BodyGeometry>;
 };
+
+/// The name of kind k in messages and outputs: the shape's kind_name(k) if it
+/// has one, else to_string(k) ("disc", "dumbbell", "kind N").
+template <class S>
+std::string kind_name(const S& s, BodyKind k) {
+    if constexpr (requires { { s.kind_name(k) } -> std::convertible_to<std::string_view>; })
+        return std::string(s.kind_name(k));
+    else
+        return std::string(to_string(k));
+}
 
 /// static_assert helper that says what a candidate shape lacks.
 template <class S>
