@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <span>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -64,6 +65,7 @@ public:
         return static_cast<std::size_t>(x);
     }
     const std::string& str(const std::string& k) const { return values_.at(k); }
+    bool has(const std::string& k) const { return values_.count(k) == 1; }
 
 private:
     std::map<std::string, std::string> values_;
@@ -82,16 +84,27 @@ struct Scene {
     std::uint64_t seed = 1;
     std::string cache;   ///< directory of settled beds ("" = none)
     std::string events;  ///< CSV file of the discharge events ("" = none)
+    /// The bodies by kind for a shape of other kinds (examples/trimer.cpp);
+    /// empty: X_db dumbbells and the rest discs.
+    std::vector<gf::fill::KindShare> kinds;
 };
 
 /// Height of the loose fill across the silo: the region of the random fill at
 /// `fill_phi`, or the lattice's exact height.
-inline double loose_fill_height(const Scene& sc) {
-    const gf::shape::Mixture m;  // both kinds: the disc and dumbbell of the study
+template <class Shape>
+double loose_fill_height(const Shape& shape, const Scene& sc) {
+    if (!sc.kinds.empty()) {
+        const std::span<const gf::fill::KindShare> k(sc.kinds);
+        return sc.fill == gf::fill::Method::random
+                   ? gf::fill::region_height(shape, 2 * sc.half_width, sc.n, k, sc.fill_phi)
+                   : gf::fill::lattice_height(shape, 2 * sc.half_width, sc.n, k);
+    }
     return sc.fill == gf::fill::Method::random
-               ? gf::fill::region_height(m, 2 * sc.half_width, sc.n, sc.xdb, sc.fill_phi)
-               : gf::fill::lattice_height(m, 2 * sc.half_width, sc.n, sc.xdb);
+               ? gf::fill::region_height(shape, 2 * sc.half_width, sc.n, sc.xdb, sc.fill_phi)
+               : gf::fill::lattice_height(shape, 2 * sc.half_width, sc.n, sc.xdb);
 }
+/// The same for the study's discs and dumbbells.
+inline double loose_fill_height(const Scene& sc) { return loose_fill_height(gf::shape::Mixture{}, sc); }
 
 
 /// Every input a settled bed depends on: the shape's bodies (every kind's
@@ -104,7 +117,7 @@ nlohmann::json bed_inputs(const Scene& sc, const Shape& shape, const Law& law, c
                           const gf::SimulationDef& def, const gf::fill::FillDef& fill) {
     using nlohmann::json;
     json kinds = json::array();
-    for (int k = 0; k < 2; ++k) {
+    for (int k = 0; k < gf::max_kinds; ++k) {
         const auto kind = static_cast<gf::BodyKind>(k);
         if (!shape.accepts(kind)) continue;
         const gf::BodyGeometry g = shape.geometry(kind);
@@ -113,13 +126,14 @@ nlohmann::json bed_inputs(const Scene& sc, const Shape& shape, const Law& law, c
             const auto cc = static_cast<std::size_t>(c);
             circles.push_back({g.offset_x[cc], g.offset_y[cc], g.radius[cc]});
         }
-        kinds.push_back({{"kind", gf::to_string(kind)}, {"circles", circles}, {"mass", g.mass}, {"inertia", g.inertia}});
+        kinds.push_back(
+            {{"kind", gf::shape::kind_name(shape, kind)}, {"circles", circles}, {"mass", g.mass}, {"inertia", g.inertia}});
     }
     const auto& p = law.params;
     json walls = json::array();
     for (const auto& w : closed.segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1, w.wall_id});
     const auto box = closed.container();
-    return {{"bed_format", 1},
+    nlohmann::json result = {{"bed_format", 1},
             {"checkpoint_format", std::string(1, gf::io::magic[7])},  // a new format: a new bed, not an error
             {"shape", {{"name", Shape::name}, {"kinds", kinds}}},
             {"law",
@@ -141,6 +155,13 @@ nlohmann::json bed_inputs(const Scene& sc, const Shape& shape, const Law& law, c
               {"clearance", fill.method == gf::fill::Method::random ? fill.clearance : 0.0}}},
             {"settle", {{"threshold", sc.settle_threshold}, {"fill_dt", sc.fill_dt}}},
             {"run", {{"dt", def.dt}, {"gravity", def.gravity}, {"skin", def.skin}, {"sort_bodies", def.sort_bodies}}}};
+    // (only when given: the study's beds keep the names they had)
+    if (!fill.kinds.empty()) {
+        json shares = json::array();
+        for (const auto& k : fill.kinds) shares.push_back({gf::shape::kind_name(shape, k.kind), k.fraction});
+        result["fill"]["kinds"] = shares;
+    }
+    return result;
 }
 
 /// The cached bed for these inputs: `<dir>/<silo>_N<N>_xdb<X>_<fill>_seed<s>_<hash>.ckpt`,
@@ -157,13 +178,15 @@ inline std::string bed_path(const std::string& dir, const nlohmann::json& inputs
 }
 
 /// Every discharge event as a CSV row (Python: pandas.read_csv; ParaView opens it too).
-inline void write_events(const std::string& path, const std::vector<gf::DischargeEvent>& events) {
+template <class Shape>
+void write_events(const std::string& path, const std::vector<gf::DischargeEvent>& events, const Shape& shape) {
     std::ofstream os(path);
     gf::require(static_cast<bool>(os), "cannot open the events file '", path, "' for writing");
     os << "time,body,kind,mass,orifice,x,y,vx,vy\n";
     os.precision(17);
     for (const auto& e : events)
-        os << e.time << ',' << e.body << ',' << gf::to_string(static_cast<gf::BodyKind>(e.kind)) << ',' << e.mass << ','
+        os << e.time << ',' << e.body << ',' << gf::shape::kind_name(shape, static_cast<gf::BodyKind>(e.kind)) << ','
+           << e.mass << ','
            << e.orifice << ',' << e.x << ',' << e.y << ',' << e.vx << ',' << e.vy << '\n';
     gf::require(static_cast<bool>(os), "writing the events file '", path, "' failed");
 }
@@ -174,7 +197,7 @@ inline Scene scene_from(const Args& a) {
     // 1e7 bodies take 0.3 s a step (31 ns a body-step, README): far beyond the
     // study's 33750, and below the library's limit of 2^30
     sc.n = a.count("N", 1e7, " (10 million bodies take 0.3 s a step; the study's largest bed is 33750)");
-    sc.xdb = a.num("xdb");
+    sc.xdb = a.has("xdb") ? a.num("xdb") : 0.0;  // (programs of other kinds have no --xdb)
     sc.half_width = a.num("half_width");
     sc.duration = a.num("time");
     sc.settle_threshold = a.num("settle");
@@ -211,17 +234,17 @@ double fill_bottom(const Boundary& b) {
 }
 
 template <class Shape, class Boundary>
-int run(const Scene& sc, Boundary boundary) {
+int run(const Scene& sc, Boundary boundary, Shape shape = {}) {
     using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, Boundary, gf::observe::FlowRate>;
-    Shape shape;
     gf::SimulationDef def;
     def.seed = sc.seed;
     gf::fill::FillDef fill;
     fill.count = sc.n;
     fill.dumbbell_fraction = sc.xdb;
+    fill.kinds = sc.kinds;
     fill.seed = sc.seed;
     fill.method = sc.fill;
-    const double h = loose_fill_height(sc), y0 = fill_bottom(boundary);
+    const double h = loose_fill_height(shape, sc), y0 = fill_bottom(boundary);
     const double wall_height = boundary.container().y_max;
     gf::require(y0 + h < wall_height, "the loose fill (from ", y0, " to ", y0 + h, ") does not fit below the wall top (",
                 wall_height, ")");
@@ -254,7 +277,13 @@ int run(const Scene& sc, Boundary boundary) {
         sim.load(bed);
         std::printf("loaded the settled bed %s\n", bed.c_str());
     } else {
-        std::printf("filling: %zu bodies (X_db = %.2f), %s placement in a region %.1f high ...\n", sc.n, sc.xdb,
+        std::string mix = gf::detail::cat("X_db = ", sc.xdb);
+        if (!sc.kinds.empty()) {
+            mix.clear();
+            for (const auto& k : sc.kinds)
+                mix += gf::detail::cat(mix.empty() ? "" : ", ", k.fraction, ' ', gf::shape::kind_name(shape, k.kind));
+        }
+        std::printf("filling: %zu bodies (%s), %s placement in a region %.1f high ...\n", sc.n, mix.c_str(),
                     std::string(gf::fill::to_string(sc.fill)).c_str(), h);
         std::fflush(stdout);
         // the fall at the coarser fill step to 10x the threshold, then the bed
@@ -312,12 +341,14 @@ int run(const Scene& sc, Boundary boundary) {
         const auto qo = fr.orifice(sim.time(), k);
         std::printf("  orifice %d: Q = %.3f +- %.3f\n", k, qo.rate, qo.block_error);
     }
-    for (int kind = 0; kind < 2; ++kind) {
+    for (int kind = 0; kind < gf::max_kinds; ++kind) {
         const auto qk = fr.kind(sim.time(), static_cast<std::int8_t>(kind));
-        if (qk.events) std::printf("  %ss: Q = %.3f +- %.3f\n", kind ? "dumbbell" : "disc", qk.rate, qk.block_error);
+        if (qk.events)
+            std::printf("  %ss: Q = %.3f +- %.3f\n",
+                        gf::shape::kind_name(shape, static_cast<gf::BodyKind>(kind)).c_str(), qk.rate, qk.block_error);
     }
     if (!sc.events.empty()) {
-        write_events(sc.events, sim.discharges());
+        write_events(sc.events, sim.discharges(), shape);
         std::printf("wrote %zu discharge events to %s\n", sim.discharges().size(), sc.events.c_str());
     }
     std::printf("discharge: %.1f s wall per unit of simulated time, %.3g body-steps/s\n", wall / sc.duration,

@@ -25,6 +25,14 @@ grainflow_test(fill fill/fill.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
+# a user's test of a user's shape (examples/trimer_shape.hpp), its own module
+grainflow_test(user_shape shape/user_shape.cpp)
+
+# A shape policy that lacks a member fails to compile, with a message naming it.
+add_test(NAME shape_compile_fail
+         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
+                 -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/compile/bad_shape.cpp -DOUT=${CMAKE_CURRENT_BINARY_DIR}/compile
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/compile_fail.cmake)
 
 # The examples' command lines: bad arguments are clear errors before any work,
 # --help works. Runs the built example programs (a CMake script, not Boost.Test).
@@ -33,7 +41,7 @@ if(GRAINFLOW_BUILD_EXAMPLES)
              COMMAND ${CMAKE_COMMAND} -DSETTLE_BOX=$<TARGET_FILE:settle_box>
                      -DLATERAL_ORIFICE=$<TARGET_FILE:lateral_orifice> -DTWO_ORIFICES=$<TARGET_FILE:two_orifices>
                      -DHOPPER=$<TARGET_FILE:hopper>
-                     -DFIT_EVENTS=$<TARGET_FILE:fit_events>
+                     -DFIT_EVENTS=$<TARGET_FILE:fit_events> -DTRIMER=$<TARGET_FILE:trimer>
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/examples_cli.cmake)
 endif()
 

@@ -484,11 +484,14 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
             placed_area += detail::body_area(g);
             done = true;
         }
+        // (a body with gaps between its circles, a ring, jams below the usual
+        // fraction: then the advice is a region 1.25 times the jammed one)
+        const double reached = placed_area / (R.width() * R.height());
+        const double advise = std::min(default_area_fraction, 0.8 * phi);
         require(done, "random placement jammed: body ", i, " of N = ", def.count, " (a ", shape::kind_name(shape, kinds[i]),
-                ") found no place in ", def.max_attempts, " trials, at area fraction ",
-                placed_area / (R.width() * R.height()), " in the region [", R.x_min, ", ", R.x_max, "] x [", R.y_min,
-                ", ", R.y_max, "]; raise the region's top to about y = ", needed(), " (area fraction ",
-                default_area_fraction, ")");
+                ") found no place in ", def.max_attempts, " trials, at area fraction ", reached, " in the region [",
+                R.x_min, ", ", R.x_max, "] x [", R.y_min, ", ", R.y_max, "]; raise the region's top to about y = ",
+                R.y_min + area / (R.width() * advise), " (area fraction ", advise, ")");
     }
     return out;
 }

@@ -3,7 +3,8 @@
 # before any work (each case has a 60 s timeout: a program that started a
 # simulation instead would hit it and fail); --help prints the usage (exit 0).
 #
-#   cmake -DSETTLE_BOX=... -DLATERAL_ORIFICE=... -DTWO_ORIFICES=... -DHOPPER=... -P examples_cli.cmake
+#   cmake -DSETTLE_BOX=... -DLATERAL_ORIFICE=... -DTWO_ORIFICES=... -DHOPPER=... -DFIT_EVENTS=... -DTRIMER=...
+#         -P examples_cli.cmake
 set(failures 0)
 
 # expect(<program> <exit code> <stdout|stderr> <fragment> ARGS <arguments>...)
@@ -28,7 +29,7 @@ function(expect program code stream fragment)
     endif()
 endfunction()
 
-foreach(p SETTLE_BOX LATERAL_ORIFICE TWO_ORIFICES HOPPER FIT_EVENTS)
+foreach(p SETTLE_BOX LATERAL_ORIFICE TWO_ORIFICES HOPPER FIT_EVENTS TRIMER)
     if(NOT EXISTS "${${p}}")
         message(FATAL_ERROR "example program ${p} = '${${p}}' does not exist (build the examples)")
     endif()
@@ -91,6 +92,13 @@ expect(${HOPPER} 1 stderr "hopper half_angle (0 degrees" ARGS --half_angle 0)
 expect(${HOPPER} 1 stderr "hopper orifice width W (60) must be less than the hopper's width 2 half_width (50)" ARGS
        --W 60)
 expect(${HOPPER} 1 stderr "--N 100 bodies cannot fill the hopper's cone" ARGS --N 100)
+
+# trimer: a user-defined shape; its own options, and --xdb is not one of them
+expect(${TRIMER} 0 stdout "--bend 180" ARGS --help)
+expect(${TRIMER} 1 stderr "trimer bend [degrees] must be in [60, 180], got 50" ARGS --bend 50)
+expect(${TRIMER} 1 stderr "--xtr must be in [0, 1], got 1.5" ARGS --xtr 1.5)
+expect(${TRIMER} 1 stderr "unknown option --xdb" ARGS --xdb 0.5)
+expect(${TRIMER} 1 stderr "option --time must be a finite number, got 'nan'" ARGS --time nan)
 
 if(failures GREATER 0)
     message(FATAL_ERROR "${failures} command-line checks failed")

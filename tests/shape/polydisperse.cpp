@@ -2,7 +2,8 @@
 // placed by the random fill from a size distribution. Mass and inertia against
 // the area integrals, a free collision of unequal discs against the
 // conservation laws, the time-step check against the smallest disc, a bitwise
-// checkpoint resume, and bad sizes rejected.
+// checkpoint resume, a settled bed whose walls carry its weight, and bad sizes
+// rejected.
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <grainflow/fill.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "shape/weight_balance.hpp"
 #include "support.hpp"
 
 namespace gf = grainflow;
@@ -206,6 +208,34 @@ BOOST_AUTO_TEST_CASE(a_polydisperse_bed_resumes_bitwise_from_a_checkpoint) {
         same += a.bodies().x[i] == b.bodies().x[i] && a.bodies().vy[i] == b.bodies().vy[i] &&
                 a.bodies().radius[i] == b.bodies().radius[i];
     BOOST_TEST(same == 300u);
+}
+
+BOOST_AUTO_TEST_CASE(a_settled_polydisperse_bed_rests_on_its_walls) {
+    // 200 discs of a Gaussian spread of 0.1 (cut at 2 sigma), poured at random
+    // (loose fraction 0.42) into a box 14 wide and settled to 1e-9 M g d per
+    // body. As for the trimer bed (tests/shape/user_shape.cpp): the wall
+    // records' sum is the bodies' to round-off; the mean contact force is the
+    // weight plus the bed's momentum change over the window to round-off; and
+    // the walls carry the weight to what is left of the settling (measured
+    // below 1e-4 relative; checked at 1e-4 as there). Bug it catches: a wall
+    // record that misses a contact or its force, a scaled disc's mass not the
+    // one its contacts see.
+    gf::shape::Disc shape;
+    gf::fill::FillDef f;
+    f.count = 200;
+    f.sizes = {.kind = Dist::Kind::gaussian, .spread = 0.1, .cutoff = 2};
+    const double h = gf::fill::region_height(shape, 14, f.count, 0.0, 0.42, f.sizes);
+    f.region = {-7, 7, 0, h};
+    const auto bodies = gf::fill::place(shape, f);
+    DiscSim sim({}, shape, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
+    const gtest::WeightBalance w = gtest::settle_and_weigh(sim, 1e-9);
+    BOOST_TEST_MESSAGE("polydisperse bed: weight " << w.weight << ", walls " << w.wall_fy << ", bodies " << w.body_fy
+                                                   << ", weight + dP/T " << w.from_momentum << ", " << w.wall_records
+                                                   << " wall contacts, KE/body " << w.ke_per_body);
+    BOOST_TEST(w.wall_records > 10u);
+    BOOST_TEST(std::fabs(w.wall_fy - w.body_fy) < 1e-11 * w.weight);
+    BOOST_TEST(std::fabs(w.body_fy_trapezoid - w.from_momentum) < 1e-11 * w.weight);
+    BOOST_TEST(gtest::rel(w.wall_fy, w.weight) < 1e-4);
 }
 
 BOOST_AUTO_TEST_CASE(bad_sizes_are_rejected_naming_the_value) {

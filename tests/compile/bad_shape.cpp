@@ -1,0 +1,33 @@
+// Shapes that lack something, compiled by compile_fail.cmake, one CASE at a
+// time: each must fail to compile with the message of shape::check_shape that
+// names what is missing. CASE 0 is a complete shape and must compile (so that
+// the failures are the shapes' and not the harness's).
+#include <string_view>
+
+#include <grainflow/boundary/boundary.hpp>
+#include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/simulation.hpp>
+
+namespace gf = grainflow;
+
+struct Shape {
+#if CASE != 1
+    static constexpr std::string_view name = "user";
+#endif
+#if CASE != 2
+    static constexpr bool one_circle_per_body = true;
+#endif
+#if CASE == 3
+    int accepts(gf::BodyKind) const { return 1; }  // not bool
+#else
+    bool accepts(gf::BodyKind k) const { return k == gf::BodyKind::disc; }
+#endif
+#if CASE != 4
+    gf::BodyGeometry geometry(gf::BodyKind) const { return gf::shape::disc_geometry({}); }
+#endif
+};
+
+int main() {
+    using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, gf::boundary::Box>;
+    return sizeof(Sim) > 0 ? 0 : 1;
+}
