@@ -35,12 +35,14 @@
 #include <cmath>
 #include <complex>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <span>
 #include <string_view>
 #include <vector>
 
 #include "boundary/boundary.hpp"
+#include "geometry/clip.hpp"
 #include "geometry/segment.hpp"
 #include "error.hpp"
 #include "random.hpp"
@@ -462,14 +464,6 @@ struct BedStats {
     std::size_t rattlers = 0;  ///< bodies in the band that touch no other body (left out of psi6)
 };
 
-namespace detail {
-/// Area of the disc (centre y, radius r) below the line y = h.
-inline double disc_area_below(double y, double r, double h) {
-    const double u = std::clamp((h - y) / r, -1.0, 1.0);
-    return r * r * (u * std::sqrt(1 - u * u) + std::asin(u) + 0.5 * std::numbers::pi);
-}
-}  // namespace detail
-
 /// Bed statistics from body positions (x, y, theta, kind) in a container whose
 /// base is at box.y_min. Contacts are circle pairs of two bodies closer than the
 /// sum of their radii (overlap > 0, the simulation's contact test); a body's
@@ -515,9 +509,10 @@ BedStats bed_stats(const Shape& shape, std::span<const double> x, std::span<cons
     if (!(hi > lo)) return s;
 
     double area = 0;
+    constexpr double inf = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < cx.size(); ++i)
         if (cy[i] + cr[i] > lo && cy[i] - cr[i] < hi)
-            area += detail::disc_area_below(cy[i], cr[i], hi) - detail::disc_area_below(cy[i], cr[i], lo);
+            area += geometry::circle_rect_area(cx[i], cy[i], cr[i], -inf, inf, lo, hi);  // the band: no x bounds
     s.area_fraction = area / (box.width() * (hi - lo));
 
     // contact neighbours of the band's bodies, from a cell grid over the circles
