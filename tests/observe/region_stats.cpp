@@ -377,11 +377,11 @@ BOOST_AUTO_TEST_CASE(json_read_back_equals_the_results) {
     def.impact_speed = 3;
     gf::Simulation<gf::shape::Disc, Law, Box, obs::RegionStats> sim(
         def, {}, Law{}, Box({0, 30, 0, 30}), l.bodies,
-        obs::RegionStats({.regions = {region("bed", 0, 30, 0, 10), prof}, .sample_every = 200}));
-    sim.run(4000);
+        obs::RegionStats({.regions = {region("bed", 0, 30, 0, 3), prof}, .sample_every = 500}));
+    sim.run(20000);  // the bed lands (t = 2): contacts, a changing cut at y = 3
     const obs::RegionStats& s = sim.observer<0>();
     const nlohmann::json j = nlohmann::json::parse(s.json().dump(2));
-    BOOST_TEST(j["samples"].get<std::int64_t>() == 20);
+    BOOST_TEST(j["samples"].get<std::int64_t>() == 40);
     BOOST_REQUIRE(j["regions"].size() == 2u);
     for (std::size_t k = 0; k < 2; ++k) {
         const obs::RegionResult r = s.result(k);
@@ -417,6 +417,9 @@ BOOST_AUTO_TEST_CASE(json_read_back_equals_the_results) {
     BOOST_TEST(bed.area_fraction.value > 0.1);
     BOOST_TEST(bed.area_fraction.value < 0.91);  // below the hexagonal packing's pi / sqrt(12)
     BOOST_TEST(bed.temperature.value > 0.0);
+    BOOST_TEST(bed.area_fraction.error > 0.0);
+    BOOST_TEST(bed.coordination.value > 0.0);
+    BOOST_TEST(bed.wall_coordination.value > 0.0);
     BOOST_TEST(s.result("low").profile.bins[1].normalised == 3.0);  // bin [8, 12]: (10 - origin 4) / scale 2
 }
 
