@@ -165,6 +165,40 @@ BOOST_AUTO_TEST_CASE(kinds_select_the_bodies_and_the_flow_director_uses_all) {
     BOOST_TEST(j["director"].get<std::string>() == "flow");
 }
 
+BOOST_AUTO_TEST_CASE(per_sample_and_time_averaged_directors) {
+    gtest::QuietWarnings quiet;
+    // dumbbells at 0.3 rad; one sample moving along +x, the next along +y at
+    // half the speed. Per-sample director (flow): S = cos 0.6 then
+    // cos(0.6 - pi) = -cos 0.6, mean 0, per-sample spread cos 0.6 (error
+    // sqrt(2) cos 0.6 / sqrt(2)). Time-averaged (mean_flow): the pooled mean
+    // velocity is (1, 0.5)/2, psi = atan(1/2), S = cos 2(0.3 - psi) in both
+    // samples (error 0). A sign slip in the sin 2theta term gives cos 2(0.3 + psi).
+    auto dumbbells = [](int) { return BodyKind::dumbbell; };
+    auto tilted = [](int) { return 0.3; };
+    Sim<gf::shape::Dumbbell> sx(no_gravity(), {}, Law{}, Box({0, 60, 0, 60}), grid(5, 1.0, 0.0, tilted, dumbbells));
+    Sim<gf::shape::Dumbbell> sy(no_gravity(), {}, Law{}, Box({0, 60, 0, 60}), grid(5, 0.0, 0.5, tilted, dumbbells));
+    obs::OrderParameter flow({.regions = {whole()}, .sample_every = 1});
+    obs::OrderParameter mean({.regions = {whole()}, .sample_every = 1, .director = obs::Director::mean_flow});
+    for (auto* o : {&flow, &mean}) {
+        o->sample(sx);
+        o->sample(sy);
+    }
+    const double psi = std::atan(0.5);
+    // 1e-14 (absolute for the zero): rounding of 25-term sums of O(1) values
+    BOOST_TEST(std::fabs(flow.result(0).order.value) < 1e-14);
+    BOOST_TEST(flow.result(0).order.error == std::cos(0.6), boost::test_tools::tolerance(1e-13));
+    BOOST_TEST(mean.result(0).order.value == std::cos(2 * (0.3 - psi)), boost::test_tools::tolerance(1e-13));
+    BOOST_TEST(mean.result(0).order.error < 1e-7);  // sqrt of a rounding-level variance
+    BOOST_TEST(mean.result(0).flow_angle == psi, boost::test_tools::tolerance(1e-14));
+    BOOST_TEST(mean.result(0).has_director);
+    // a run at rest has no mean flow: no director, S reported as 0
+    Sim<gf::shape::Dumbbell> rest(no_gravity(), {}, Law{}, Box({0, 60, 0, 60}), grid(3, 0.0, 0.0, tilted, dumbbells));
+    obs::OrderParameter none({.regions = {whole()}, .sample_every = 1, .director = obs::Director::mean_flow});
+    none.sample(rest);
+    BOOST_TEST(!none.result(0).has_director);
+    BOOST_TEST(none.result(0).order.value == 0.0);
+}
+
 BOOST_AUTO_TEST_CASE(bad_input_is_rejected_at_construction) {
     auto make = [](obs::OrderParameterDef def) { return [def] { obs::OrderParameter o(def); }; };
     gtest::expect_error(make({}), {"OrderParameter", "at least one region"});

@@ -18,8 +18,14 @@
 // velocity of every body (of any kind) centred in the region at that sample; an
 // instantaneous director, so that a flow that turns is followed. A sample
 // whose mean speed there is below `min_flow_speed` has no direction: it is
-// skipped for that region (and counted). Director::fixed: the fixed axis at
-// `axis_angle` from +x (0: horizontal, the study's reference for the
+// skipped for that region (and counted). Director::mean_flow: one director
+// for the run, the direction of the time-averaged velocity (the mean over
+// every (body, sample) pair centred in the region, in the samples with a
+// counted body); exact without storing the
+// samples, since cos 2(phi - psi) = cos 2phi cos 2psi + sin 2phi sin 2psi: the
+// sums of cos 2phi and sin 2phi (and of their per-sample means' products, for
+// the error) are kept and psi applied at the end. Director::fixed: the fixed
+// axis at `axis_angle` from +x (0: horizontal, the study's reference for the
 // orientation itself).
 //
 // Averages: S is the mean of cos 2 theta over every (body, sample) pair used;
@@ -45,9 +51,11 @@
 
 namespace grainflow::observe {
 
-enum class Director { flow, fixed };
+enum class Director { flow, mean_flow, fixed };
 
-inline std::string_view to_string(Director d) { return d == Director::flow ? "flow" : "fixed"; }
+inline std::string_view to_string(Director d) {
+    return d == Director::flow ? "flow" : d == Director::mean_flow ? "mean_flow" : "fixed";
+}
 
 struct OrderParameterDef {
     std::vector<Region> regions;
@@ -55,7 +63,7 @@ struct OrderParameterDef {
     std::vector<int> kinds{static_cast<int>(BodyKind::dumbbell)};  ///< body kinds counted, each in [0, 127]
     Director director = Director::flow;
     double axis_angle = 0;          ///< Director::fixed: the director's angle from +x [rad]
-    double min_flow_speed = 1e-6;   ///< Director::flow: slower mean flow has no direction [sqrt(g d)]
+    double min_flow_speed = 1e-6;   ///< flow, mean_flow: a slower mean flow has no direction [sqrt(g d)]
 };
 
 struct OrderResult {
@@ -65,9 +73,11 @@ struct OrderResult {
     std::int64_t used_samples = 0;          ///< samples with a director and a counted body in the region
     std::int64_t skipped_samples = 0;       ///< Director::flow: samples with bodies but no flow direction
     double body_samples = 0;                ///< (body, sample) pairs counted in S
+    bool has_director = false;              ///< false: no sample used, or (mean_flow) no mean flow; S is then 0
     Estimate order;                         ///< S [1]
     double mean_cos2 = 0;                   ///< <cos^2 theta> = (S + 1) / 2
-    double flow_angle = 0;                  ///< direction of the summed per-sample mean velocities [rad] (flow director)
+    double flow_angle = 0;                  ///< the director's angle [rad]: fixed, the run's mean flow (mean_flow),
+                                            ///< or the direction of the mean velocity over the samples used (flow)
 };
 
 inline nlohmann::json to_json(const OrderResult& r) {
@@ -77,6 +87,7 @@ inline nlohmann::json to_json(const OrderResult& r) {
             {"used_samples", r.used_samples},
             {"skipped_samples", r.skipped_samples},
             {"body_samples", r.body_samples},
+            {"has_director", r.has_director},
             {"order_parameter", detail::estimate_json(r.order, "1")},
             {"mean_cos2", r.mean_cos2},
             {"flow_angle", {{"value", r.flow_angle}, {"unit", "rad"}}}};
@@ -109,43 +120,55 @@ public:
         for (std::size_t r = 0; r < def_.regions.size(); ++r) {
             const Region& R = def_.regions[r];
             Accumulator& A = acc_[r];
-            double ex = std::cos(def_.axis_angle), ey = std::sin(def_.axis_angle);
-            if (def_.director == Director::flow) {
-                double vx = 0, vy = 0, m = 0;
-                for (std::size_t b = 0; b < n; ++b)
-                    if (R.contains(B.x[b], B.y[b])) {
-                        vx += B.vx[b];
-                        vy += B.vy[b];
-                        m += 1;
-                    }
-                if (m == 0) continue;
-                vx /= m;
-                vy /= m;
-                const double v = std::hypot(vx, vy);
+            double vx = 0, vy = 0, m = 0;  // velocity sum of every body centred in the region
+            for (std::size_t b = 0; b < n; ++b)
+                if (R.contains(B.x[b], B.y[b])) {
+                    vx += B.vx[b];
+                    vy += B.vy[b];
+                    m += 1;
+                }
+            if (m == 0) continue;
+            // the director of this sample: fixed, this sample's flow, or the
+            // run's mean flow (applied at the end: the axis angles are kept as
+            // sums of cos 2phi and sin 2phi, measured from +x)
+            double ex = 1, ey = 0;
+            if (def_.director == Director::fixed) {
+                ex = std::cos(def_.axis_angle);
+                ey = std::sin(def_.axis_angle);
+            } else if (def_.director == Director::flow) {
+                const double v = std::hypot(vx, vy) / m;
                 if (!(v > def_.min_flow_speed)) {
                     ++A.skipped;
                     continue;
                 }
-                ex = vx / v;
-                ey = vy / v;
-                A.flow_x += vx;
-                A.flow_y += vy;
+                ex = vx / m / v;
+                ey = vy / m / v;
             }
-            double sum = 0, count = 0;
+            double c2 = 0, s2 = 0, count = 0;  // sums of cos 2(phi - psi), sin 2(phi - psi)
             for (std::size_t b = 0; b < n; ++b) {
                 if (!counted_[static_cast<std::size_t>(static_cast<std::uint8_t>(B.kind[b]))] ||
                     !R.contains(B.x[b], B.y[b]))
                     continue;
-                const double c = std::cos(B.theta[b]) * ex + std::sin(B.theta[b]) * ey;  // cos theta
-                sum += 2 * c * c - 1;
+                const double ax = std::cos(B.theta[b]), ay = std::sin(B.theta[b]);
+                const double c = ax * ex + ay * ey, s = ay * ex - ax * ey;  // cos, sin of (axis angle - director angle)
+                c2 += c * c - s * s;
+                s2 += 2 * c * s;
                 count += 1;
             }
             if (count == 0) continue;
             A.used += 1;
             A.n += count;
-            A.sum += sum;
-            A.s += sum / count;
-            A.s2 += (sum / count) * (sum / count);
+            A.m += m;
+            A.vx += vx;
+            A.vy += vy;
+            A.c2 += c2;
+            A.s2 += s2;
+            const double a = c2 / count, bb = s2 / count;  // this sample's means
+            A.a += a;
+            A.b += bb;
+            A.aa += a * a;
+            A.bb += bb * bb;
+            A.ab += a * bb;
         }
     }
 
@@ -163,9 +186,26 @@ public:
         out.used_samples = A.used;
         out.skipped_samples = A.skipped;
         out.body_samples = A.n;
-        if (A.n > 0) out.order = {A.sum / A.n, detail::standard_error(static_cast<double>(A.used), A.s, A.s2)};
+        // the director applied now: angle psi from the one the sums were taken
+        // against (+x for mean_flow; the director itself otherwise: psi = 0),
+        // cos 2(theta - psi) = cos 2theta cos 2psi + sin 2theta sin 2psi
+        double cp = 1, sp = 0;
+        out.has_director = A.n > 0;
+        if (def_.director == Director::fixed) out.flow_angle = def_.axis_angle;
+        if (def_.director == Director::flow) out.flow_angle = std::atan2(A.vy, A.vx);
+        if (def_.director == Director::mean_flow && A.n > 0) {
+            // the mean velocity over the (body, sample) pairs of the samples used
+            out.flow_angle = std::atan2(A.vy, A.vx);
+            out.has_director = std::hypot(A.vx, A.vy) / A.m > def_.min_flow_speed;
+            cp = std::cos(2 * out.flow_angle);
+            sp = std::sin(2 * out.flow_angle);
+        }
+        if (out.has_director) {
+            const double k = static_cast<double>(A.used);
+            const double sum = cp * A.a + sp * A.b, sum2 = cp * cp * A.aa + 2 * cp * sp * A.ab + sp * sp * A.bb;
+            out.order = {(cp * A.c2 + sp * A.s2) / A.n, detail::standard_error(k, sum, sum2)};
+        }
         out.mean_cos2 = 0.5 * (out.order.value + 1);
-        out.flow_angle = def_.director == Director::flow ? std::atan2(A.flow_y, A.flow_x) : def_.axis_angle;
         return out;
     }
     OrderResult result(const std::string& name) const {
@@ -195,9 +235,10 @@ public:
 private:
     struct Accumulator {
         std::int64_t used = 0, skipped = 0;
-        double n = 0, sum = 0;             // (body, sample) pairs, sum of cos 2 theta
-        double s = 0, s2 = 0;              // per-sample S: sum, sum of squares
-        double flow_x = 0, flow_y = 0;     // summed per-sample mean velocities
+        double n = 0;                        // (body, sample) pairs counted
+        double m = 0, vx = 0, vy = 0;        // all bodies centred in the region in the samples used: count, velocity sums
+        double c2 = 0, s2 = 0;               // sums of cos 2 theta, sin 2 theta (theta against the sample's director)
+        double a = 0, b = 0, aa = 0, bb = 0, ab = 0;  // per-sample means of those: sums and products
     };
 
     OrderParameterDef def_;
