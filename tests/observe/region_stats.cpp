@@ -18,6 +18,7 @@
 #include <grainflow/boundary/boundary.hpp>
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/fill.hpp>
 #include <grainflow/geometry/clip.hpp>
 #include <grainflow/observe/region_stats.hpp>
 #include <grainflow/simulation.hpp>
@@ -421,6 +422,43 @@ BOOST_AUTO_TEST_CASE(json_read_back_equals_the_results) {
     BOOST_TEST(bed.coordination.value > 0.0);
     BOOST_TEST(bed.wall_coordination.value > 0.0);
     BOOST_TEST(s.result("low").profile.bins[1].normalised == 3.0);  // bin [8, 12]: (10 - origin 4) / scale 2
+}
+
+// ---- in a discharge ---------------------------------------------------------------------------
+
+BOOST_AUTO_TEST_CASE(study_regions_in_a_small_side_wall_discharge) {
+    gtest::QuietWarnings quiet;
+    // a narrow side-wall silo (half width 25, W = 16: region A exists) with 600
+    // discs and dumbbells, fallen for 3 time units, then 3 time units of
+    // discharge with reinsertion (the observer sees reinserted bodies' ids
+    // again). Not a reference: checks that the regions sit where the flow is.
+    using Lat = gf::boundary::LateralOrifice;
+    const Lat silo({.half_width = 25, .wall_height = 200, .width = 16, .bottom = 3.5});
+    const gf::shape::Mixture shape{};
+    const double h = gf::fill::lattice_height(shape, 50, 600, 0.5);
+    const gf::fill::FillDef fd{.region = {-25, 25, 0, h}, .count = 600, .dumbbell_fraction = 0.5, .seed = 5,
+                               .method = gf::fill::Method::lattice};
+    std::vector<obs::Region> regions = obs::study_regions(silo);
+    regions.pop_back();  // C (60 < y < 70) is above this bed
+    gf::Simulation<gf::shape::Mixture, Law, Lat, obs::RegionStats> sim(
+        gf::SimulationDef{}, shape, Law{}, silo, gf::fill::place(shape, fd),
+        obs::RegionStats({.regions = regions, .sample_every = 100}));
+    sim.run(30000);
+    sim.open_orifices();
+    sim.observer<0>() = obs::RegionStats({.regions = regions, .sample_every = 100});
+    sim.run(30000);
+    const obs::RegionResult r1 = sim.observer<0>().result("R1");
+    BOOST_TEST_MESSAGE("discharge: " << sim.discharges().size() << " bodies out; R1 phi " << r1.area_fraction.value
+                                     << ", T_g " << r1.temperature.value << ", V (" << r1.vx.value << ", "
+                                     << r1.vy.value << "), z " << r1.coordination.value);
+    BOOST_TEST(sim.discharges().size() > 0u);
+    BOOST_TEST(r1.samples == 300);
+    BOOST_TEST(r1.mean_bodies > 1.0);
+    // beside the orifice the flow goes out through it: +x, several sigma
+    BOOST_TEST(r1.vx.value > 3 * r1.vx.error);
+    BOOST_TEST(r1.area_fraction.value > 0.1);
+    BOOST_TEST(r1.area_fraction.value < 0.91);
+    BOOST_TEST(r1.temperature.value > 0.0);
 }
 
 // ---- bad input ------------------------------------------------------------------------------
