@@ -258,6 +258,11 @@ BOOST_AUTO_TEST_CASE(temperature_is_zero_for_a_rigid_translation) {
     BOOST_TEST(std::fabs(s.result("part").temperature.value) < 1e-25);
     BOOST_TEST(bed.vx.value == 0.3, boost::test_tools::tolerance(1e-14));  // mean velocity: rounding only
     BOOST_TEST(bed.vy.value == -0.7, boost::test_tools::tolerance(1e-14));
+    // equal per-sample values have no spread: exactly 0 (a one-pass variance
+    // of unshifted values leaves sqrt(rounding) ~ 1e-9 here)
+    BOOST_TEST(bed.vx.error == 0.0);
+    BOOST_TEST(bed.speed.error == 0.0);
+    BOOST_TEST(bed.area_fraction.error == 0.0);  // bodies far inside "bed": the same area every sample
     BOOST_TEST(bed.speed.value == std::hypot(0.3, 0.7), boost::test_tools::tolerance(1e-14));
     BOOST_TEST(bed.max_speed == std::hypot(0.3, 0.7), boost::test_tools::tolerance(1e-14));
     BOOST_TEST(bed.coordination.value == 0.0);

@@ -102,7 +102,8 @@ struct RegionResult {
 };
 
 namespace detail {
-/// Standard error of the mean of k values with sum s and sum of squares s2.
+/// Standard error of the mean of k values with sum s and sum of squares s2
+/// (the values may be shifted by any constant first: the spread does not change).
 inline double standard_error(double k, double s, double s2) {
     if (k < 2) return 0.0;
     const double m = s / k;
@@ -253,7 +254,11 @@ public:
             for (std::size_t k = 0; k < nb; ++k) {
                 if (bin_n_[k] == 0) continue;
                 Bin& bin = A.bins[k];
-                const double mx = bin_vx_[k] / bin_n_[k], my = bin_vy_[k] / bin_n_[k];
+                if (bin.samples == 0) {  // the shift of the per-sample means (see Series in result())
+                    bin.kx = bin_vx_[k] / bin_n_[k];
+                    bin.ky = bin_vy_[k] / bin_n_[k];
+                }
+                const double mx = bin_vx_[k] / bin_n_[k] - bin.kx, my = bin_vy_[k] / bin_n_[k] - bin.ky;
                 bin.n += bin_n_[k];
                 bin.vx += bin_vx_[k];
                 bin.vy += bin_vy_[k];
@@ -285,12 +290,15 @@ public:
         out.body_samples = t.bodies;
         out.mean_bodies = samples_ ? t.bodies / static_cast<double>(samples_) : 0.0;
         // per-sample values: k samples, their sum and sum of squares
+        // (shifted by the first value: equal values give an error of exactly 0,
+        // and a large mean does not cancel in s2 - k m^2)
         struct Series {
-            double k = 0, s = 0, s2 = 0;
+            double k = 0, s = 0, s2 = 0, shift = 0;
             void add(double v) {
+                if (k == 0) shift = v;
                 k += 1;
-                s += v;
-                s2 += v * v;
+                s += v - shift;
+                s2 += (v - shift) * (v - shift);
             }
         } phi, temp, z, zw, vx, vy, sp;
         const double area = R.area();
@@ -408,7 +416,8 @@ private:
     };
     struct Bin {
         double n = 0, vx = 0, vy = 0;                         // (body, sample) pairs, their velocity sums
-        double samples = 0, mx = 0, mx2 = 0, my = 0, my2 = 0;  // per-sample bin means
+        double samples = 0, mx = 0, mx2 = 0, my = 0, my2 = 0;  // per-sample bin means, minus the first (kx, ky)
+        double kx = 0, ky = 0;
     };
     struct Accumulator {
         bool shifted = false;
