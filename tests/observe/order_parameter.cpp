@@ -199,6 +199,22 @@ BOOST_AUTO_TEST_CASE(per_sample_and_time_averaged_directors) {
     BOOST_TEST(none.result(0).order.value == 0.0);
 }
 
+BOOST_AUTO_TEST_CASE(nematic_director_is_the_order_tensors_axis) {
+    gtest::QuietWarnings quiet;
+    // at rest (no flow needed): 3/4 of the axes at 0.7 rad (a third of those
+    // turned by pi, the same axis), 1/4 across: Q's axis is 0.7, S = 3/4 - 1/4 = 1/2.
+    // 1e-13: sums of 36 unit vectors; a director from the flow would be undefined
+    // here, and S = <cos^2> (no -1) would give 3/4
+    Sim<gf::shape::Dumbbell> sim(no_gravity(), {}, Law{}, Box({0, 60, 0, 60}),
+                                 grid(
+                                     6, 0.0, 0.0, [](int k) { return 0.7 + (k % 4 == 3 ? 0.5 * pi : (k % 4) * pi); },
+                                     [](int) { return BodyKind::dumbbell; }));
+    obs::OrderParameter q({.regions = {whole()}, .sample_every = 1, .director = obs::Director::nematic});
+    q.sample(sim);
+    BOOST_TEST(q.result(0).order.value == 0.5, boost::test_tools::tolerance(1e-13));
+    BOOST_TEST(q.result(0).flow_angle == 0.7, boost::test_tools::tolerance(1e-13));
+}
+
 BOOST_AUTO_TEST_CASE(bad_input_is_rejected_at_construction) {
     auto make = [](obs::OrderParameterDef def) { return [def] { obs::OrderParameter o(def); }; };
     gtest::expect_error(make({}), {"OrderParameter", "at least one region"});

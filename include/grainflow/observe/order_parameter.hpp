@@ -26,7 +26,12 @@
 // sums of cos 2phi and sin 2phi (and of their per-sample means' products, for
 // the error) are kept and psi applied at the end. Director::fixed: the fixed
 // axis at `axis_angle` from +x (0: horizontal, the study's reference for the
-// orientation itself).
+// orientation itself). Director::nematic: not the flow but the bodies' own
+// mean axis, the principal axis of the 2D order tensor Q = <2 a a^T - 1> of
+// the sample; then S = |<exp(2 i phi)>| (Q's larger eigenvalue), which does
+// not need a flow, and is >= 0 by construction: for N random axes its mean is
+// about sqrt(pi / (4 N)), not 0 (the usual nematic order parameter, for
+// comparison with other work; the study's is the flow one).
 //
 // Averages: S is the mean of cos 2 theta over every (body, sample) pair used;
 // its error the standard error of the per-sample S over the samples used (as
@@ -51,10 +56,16 @@
 
 namespace grainflow::observe {
 
-enum class Director { flow, mean_flow, fixed };
+enum class Director { flow, mean_flow, fixed, nematic };
 
 inline std::string_view to_string(Director d) {
-    return d == Director::flow ? "flow" : d == Director::mean_flow ? "mean_flow" : "fixed";
+    switch (d) {
+        case Director::flow: return "flow";
+        case Director::mean_flow: return "mean_flow";
+        case Director::fixed: return "fixed";
+        case Director::nematic: return "nematic";
+    }
+    return "?";
 }
 
 struct OrderParameterDef {
@@ -164,6 +175,10 @@ public:
             A.c2 += c2;
             A.s2 += s2;
             const double a = c2 / count, bb = s2 / count;  // this sample's means
+            const double q = std::hypot(a, bb);             // this sample's nematic S (Director::nematic)
+            A.q_sum += count * q;
+            A.q += q;
+            A.qq += q * q;
             A.a += a;
             A.b += bb;
             A.aa += a * a;
@@ -200,7 +215,12 @@ public:
             cp = std::cos(2 * out.flow_angle);
             sp = std::sin(2 * out.flow_angle);
         }
-        if (out.has_director) {
+        if (def_.director == Director::nematic) {
+            // each sample against its own principal axis; the angle reported: the pooled Q's
+            out.flow_angle = 0.5 * std::atan2(A.s2, A.c2);
+            if (A.n > 0)
+                out.order = {A.q_sum / A.n, detail::standard_error(static_cast<double>(A.used), A.q, A.qq)};
+        } else if (out.has_director) {
             const double k = static_cast<double>(A.used);
             const double sum = cp * A.a + sp * A.b, sum2 = cp * cp * A.aa + 2 * cp * sp * A.ab + sp * sp * A.bb;
             out.order = {(cp * A.c2 + sp * A.s2) / A.n, detail::standard_error(k, sum, sum2)};
@@ -239,6 +259,7 @@ private:
         double m = 0, vx = 0, vy = 0;        // all bodies centred in the region in the samples used: count, velocity sums
         double c2 = 0, s2 = 0;               // sums of cos 2 theta, sin 2 theta (theta against the sample's director)
         double a = 0, b = 0, aa = 0, bb = 0, ab = 0;  // per-sample means of those: sums and products
+        double q_sum = 0, q = 0, qq = 0;  // per-sample nematic S: weighted by the bodies, sum, sum of squares
     };
 
     OrderParameterDef def_;
