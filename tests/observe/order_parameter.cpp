@@ -221,7 +221,8 @@ BOOST_AUTO_TEST_CASE(bad_input_is_rejected_at_construction) {
     gtest::expect_error(make({.regions = {whole(), whole()}}), {"duplicate region name 'all'"});
     gtest::expect_error(make({.regions = {whole()}, .sample_every = 0}), {"OrderParameter sample_every", "got 0"});
     gtest::expect_error(make({.regions = {whole()}, .kinds = {}}), {"kinds", "at least one"});
-    gtest::expect_error(make({.regions = {whole()}, .kinds = {1, 300}}), {"kind", "[0, 127]", "300"});
+    gtest::expect_error(make({.regions = {whole()}, .kinds = {1, 300}}), {"kind", "[0, 8)", "300"});
+    gtest::expect_error(make({.regions = {whole()}, .kinds = {8}}), {"OrderParameter kind must be in [0, 8), got 8"});
     gtest::expect_error(make({.regions = {whole()}, .axis_angle = std::nan("")}), {"axis_angle", "nan"});
     gtest::expect_error(make({.regions = {whole()}, .min_flow_speed = -1}), {"min_flow_speed", "-1"});
     obs::Region bad = whole("x");

@@ -71,7 +71,7 @@ inline std::string_view to_string(Director d) {
 struct OrderParameterDef {
     std::vector<Region> regions;
     std::int64_t sample_every = 100;                               ///< steps between samples, > 0
-    std::vector<int> kinds{static_cast<int>(BodyKind::dumbbell)};  ///< body kinds counted, each in [0, 127]
+    std::vector<int> kinds{static_cast<int>(BodyKind::dumbbell)};  ///< body kinds counted, each in [0, max_kinds)
     Director director = Director::flow;
     double axis_angle = 0;          ///< Director::fixed: the director's angle from +x [rad]
     double min_flow_speed = 1e-6;   ///< flow, mean_flow: a slower mean flow has no direction [sqrt(g d)]
@@ -111,7 +111,7 @@ public:
         validate_sample_every("OrderParameter", def_.sample_every);
         require(!def_.kinds.empty(), "OrderParameter kinds: give at least one body kind");
         for (int k : def_.kinds) {
-            require(k >= 0 && k <= 127, "OrderParameter kind must be in [0, 127], got ", k);
+            require(k >= 0 && k < max_kinds, "OrderParameter kind must be in [0, ", max_kinds, "), got ", k);
             counted_[static_cast<std::size_t>(k)] = true;
         }
         require_finite("OrderParameter axis_angle", def_.axis_angle);
