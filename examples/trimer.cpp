@@ -4,7 +4,7 @@
 // and settles (or loads the cached bed), opens the orifice, discharges with
 // reinsertion on top and prints the mass flow rate, in total and per kind.
 //
-//   trimer [--N 3000] [--W 12] [--xtr 0.5] [--bend 180] [--half_width 20] [--time 20]
+//   trimer [--N 3000] [--W 20] [--xtr 0.5] [--bend 180] [--half_width 20] [--time 20]
 //          [--seed 1] [--settle 1e-4] [--fill_dt 2e-4] [--fill random|lattice]
 //          [--fill_phi 0.34] [--fit_from -1] [--events FILE.csv] [--cache runs/beds]
 //
@@ -17,7 +17,7 @@ int main(int argc, char** argv) try {
     namespace gf = grainflow;
     const example::Args a(argc, argv,
                           {{"N", "3000"},
-                           {"W", "12"},
+                           {"W", "20"},
                            {"xtr", "0.5"},
                            {"bend", "180"},
                            {"time", "20"},
