@@ -206,6 +206,14 @@ BOOST_AUTO_TEST_CASE(mixture_kinds_are_the_disc_and_dumbbell_geometries) {
     BOOST_TEST(!disc.accepts(BodyKind::dumbbell));
     BOOST_TEST(dumbbell.accepts(BodyKind::dumbbell));
     BOOST_TEST(!dumbbell.accepts(BodyKind::disc));
+    // the study's shapes hold no user kind (2..7): a Mixture that accepted them
+    // would take a kind-2 body for a dumbbell, and list six more kinds' geometry
+    // in its checkpoints (no cached bed of it would load)
+    for (int k = 2; k < gf::max_kinds; ++k) {
+        BOOST_TEST(!mix.accepts(BodyKind{static_cast<std::int8_t>(k)}), "kind " << k);
+        BOOST_TEST(!disc.accepts(BodyKind{static_cast<std::int8_t>(k)}), "kind " << k);
+        BOOST_TEST(!dumbbell.accepts(BodyKind{static_cast<std::int8_t>(k)}), "kind " << k);
+    }
     // The mixture's kinds against the values of PHYSICS.md section 2 written
     // out here (not against shape::Disc and shape::Dumbbell, which call the same
     // functions and would agree with a wrong mixture as well): a disc of

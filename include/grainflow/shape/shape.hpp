@@ -191,7 +191,7 @@ struct Mixture {
     static constexpr bool one_circle_per_body = false;
     DiscDef disc{};
     DumbbellDef dumbbell{};
-    bool accepts(BodyKind) const { return true; }
+    bool accepts(BodyKind k) const { return k == BodyKind::disc || k == BodyKind::dumbbell; }
     BodyGeometry geometry(BodyKind k) const {
         return k == BodyKind::disc ? disc_geometry(disc) : dumbbell_geometry(dumbbell);
     }
