@@ -1,0 +1,199 @@
+#pragma once
+// The coarse-graining kernel and the exact line integral of it along a
+// straight leg (PHYSICS.md section 6; docs/physics.md, "Coarse-graining").
+//
+// Kernel: W(r) = exp(-|r|^2 / w^2) / (pi w^2 (1 - exp(-c^2))) for |r| < c w,
+// 0 beyond; c = 3 (the study's cut at 3w), the factor 1 / (1 - exp(-c^2))
+// makes it integrate to 1 exactly over the plane.
+//
+// Line integral of the *cut* kernel along a leg from a to a + l, without the
+// normalisation (times norm() to get the kernel's):
+//   J(u, l) = int_0^1 e(u - s l) ds,  e(r) = exp(-|r|^2/w^2) if |r| < c w, else 0,
+// u = r_p - a. In units of w, with t the coordinate along the leg measured from
+// the foot of the perpendicular from r_p (distance d from the line):
+//   J = (w / L) int_{t_lo}^{t_hi} exp(-(d^2 + t^2)) dt,
+// t_lo = -u_par, t_hi = L - u_par (u_par = u . l/L), each clipped to
+// +-sqrt(c^2 - d^2), where the leg leaves the kernel's disc. PHYSICS.md's
+// closed form is the same integral before the clipping:
+//   exp(-d^2) (sqrt(pi)/2) [erf(t_hi) - erf(t_lo)].
+// How it is evaluated, so that it is accurate to 1e-14 or so relative (1e-8 is
+// the requirement) at every length and place:
+//   - erf(t_hi) - erf(t_lo) cancels when both are near 1 or near -1, so the
+//     difference is written with the scaled complementary error function
+//     erfcx(x) = exp(x^2) erfc(x), and exp(-(d^2 + t^2)) = the (unnormalised)
+//     kernel at the interval's ends, E_lo and E_hi:
+//       both t >= 0:  (sqrt(pi)/2) [E_lo erfcx(t_lo) - E_hi erfcx(t_hi)]
+//       both t <= 0:  (sqrt(pi)/2) [E_hi erfcx(-t_hi) - E_lo erfcx(-t_lo)]
+//       t_lo < 0 < t_hi: (sqrt(pi)/2) [2 exp(-d^2) - E_lo erfcx(-t_lo) - E_hi erfcx(t_hi)]
+//     The cancellation left is a factor of about 1 / (Lambda max(1, |t|)),
+//     Lambda = t_hi - t_lo: at most ~10 where this form is used;
+//   - where Lambda max(1, |t|) < 0.1 (short legs, legs that graze the cut
+//     circle) a 4-point Gauss-Legendre rule on [t_lo, t_hi] replaces it: its
+//     error is below 1e-11 relative there, and it has no cancellation at all;
+//   - a leg shorter than 1e-8 w is a point at its midpoint (error ~ (L/w)^2).
+// The ends' exponentials E_lo, E_hi are the kernel at the leg's end points (or
+// exp(-c^2) at a clipped end): the observer takes them from per-leg separable
+// tables (exp(-dx^2/w^2) exp(-dy^2/w^2)), so an evaluation costs two erfcx
+// (a table of Taylor polynomials, below) and, for a point beside the leg, one
+// exp. The observer and the tests call the same `leg_interval` below.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+namespace grainflow::observe::cg {
+
+// ---- erfcx -------------------------------------------------------------------------
+
+namespace detail {
+/// Taylor polynomials of erfcx about the centres of 128 intervals of width
+/// 1/16 covering [0, 8): degree 8, remainder below (1/32)^9 / 9! max|erfcx^(9)|
+/// ~ 1e-17. Coefficients from the recurrence of y = erfcx: y' = 2 x y -
+/// 2/sqrt(pi), y^(n+1) = 2 x y^(n) + 2 n y^(n-1), started from std::erfc(x)
+/// exp(x^2) at the centre (x^2 exact: centres are multiples of 1/32).
+struct ErfcxTable {
+    static constexpr int intervals = 128;
+    static constexpr int degree = 8;
+    static constexpr double inv_width = 16.0;
+    static constexpr double x_max = intervals / inv_width;  // 8
+    std::array<std::array<double, degree + 1>, intervals> c{};
+    ErfcxTable() {
+        for (int k = 0; k < intervals; ++k) {
+            const double xc = (k + 0.5) / inv_width;
+            std::array<double, degree + 1> y{};
+            y[0] = std::erfc(xc) * std::exp(xc * xc);
+            y[1] = 2 * xc * y[0] - 2 / std::sqrt(std::numbers::pi);
+            for (int n = 1; n < degree; ++n) y[n + 1] = 2 * xc * y[n] + 2 * n * y[n - 1];
+            double fact = 1;
+            for (int n = 0; n <= degree; ++n) {
+                if (n > 0) fact *= n;
+                c[k][n] = y[n] / fact;
+            }
+        }
+    }
+};
+inline const ErfcxTable& erfcx_table() {
+    static const ErfcxTable t;
+    return t;
+}
+}  // namespace detail
+
+/// erfcx(x) = exp(x^2) erfc(x) for x >= 0, to about 1e-15 relative: the table
+/// below 8, Laplace's continued fraction (60 terms, evaluated backwards) above.
+inline double erfcx(double x) {
+    using T = detail::ErfcxTable;
+    if (x < T::x_max) {
+        const auto& tab = detail::erfcx_table();
+        const int k = static_cast<int>(x * T::inv_width);
+        const double z = x - (k + 0.5) / T::inv_width;
+        const auto& c = tab.c[static_cast<std::size_t>(k)];
+        double r = c[T::degree];
+        for (int n = T::degree - 1; n >= 0; --n) r = r * z + c[static_cast<std::size_t>(n)];
+        return r;
+    }
+    // erfc(x) = exp(-x^2)/sqrt(pi) * 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + ...))))
+    double f = x;
+    for (int k = 60; k >= 1; --k) f = x + 0.5 * k / f;
+    return 1.0 / (std::sqrt(std::numbers::pi) * f);
+}
+
+// ---- the kernel ------------------------------------------------------------------------
+
+/// The Gaussian kernel of PHYSICS.md section 6: width w, cut at c w.
+struct Kernel {
+    double w = 1.414;  ///< width [d]
+    double cut = 3.0;  ///< cut-off radius in units of w
+    /// 1 / (pi w^2 (1 - exp(-c^2))): the cut kernel integrates to 1 [1/d^2].
+    double norm() const { return 1.0 / (std::numbers::pi * w * w * (1.0 - std::exp(-cut * cut))); }
+    double support() const { return cut * w; }  ///< [d]
+    /// W(r) at r = (dx, dy).
+    double operator()(double dx, double dy) const {
+        const double q = (dx * dx + dy * dy) / (w * w);
+        return q < cut * cut ? norm() * std::exp(-q) : 0.0;
+    }
+};
+
+/// Legs shorter than this (in units of w) are points at their midpoint.
+inline constexpr double point_leg = 1e-8;
+/// Interval lengths (in units of w) below which the Gauss rule replaces the erfcx form.
+inline constexpr double short_interval = 0.1;
+
+/// int_{t_lo}^{t_lo + len} exp(-(d2 + t^2)) dt for len >= 0, given the ends'
+/// exponentials e_lo = exp(-(d2 + t_lo^2)), e_hi = exp(-(d2 + t_hi^2)) (the
+/// caller's, from tables or computed). The length is passed, not t_hi: for a
+/// short leg far from the point, t_hi - t_lo would lose the length's digits
+/// (|t| ~ 3 against len ~ 1e-8 leaves 8 of them). See the file comment.
+inline double leg_interval(double d2, double t_lo, double len, double e_lo, double e_hi) {
+    constexpr double half_sqrt_pi = 0.88622692545275801365;  // sqrt(pi)/2
+    const double t_hi = t_lo + len;
+    // the integrand varies across the interval by about len * max(1, |t|) in
+    // its exponent: the measure of both the Gauss rule's error and the erfcx
+    // form's cancellation
+    if (len * std::max(1.0, std::fabs(t_lo + 0.5 * len)) < short_interval) {
+        // 4-point Gauss-Legendre on [t_lo, t_hi]
+        constexpr double x1 = 0.33998104358485626480, x2 = 0.86113631159405257522;
+        constexpr double w1 = 0.65214515486254614263, w2 = 0.34785484513745385737;
+        const double m = 0.5 * (t_lo + t_hi), h = 0.5 * len;
+        const double a = m - h * x2, b = m - h * x1, c = m + h * x1, e = m + h * x2;
+        return h * (w2 * (std::exp(-(d2 + a * a)) + std::exp(-(d2 + e * e))) +
+                    w1 * (std::exp(-(d2 + b * b)) + std::exp(-(d2 + c * c))));
+    }
+    if (t_lo >= 0) return half_sqrt_pi * (e_lo * erfcx(t_lo) - e_hi * erfcx(t_hi));
+    if (t_hi <= 0) return half_sqrt_pi * (e_hi * erfcx(-t_hi) - e_lo * erfcx(-t_lo));
+    return half_sqrt_pi * (2.0 * std::exp(-d2) - e_lo * erfcx(-t_lo) - e_hi * erfcx(t_hi));
+}
+
+/// A leg with an end outside the cut circle (|r|^2 >= c2 at that end, ra2 at
+/// t = -par, rb2 at t = len - par): the interval clipped to +-sqrt(c2 - d2),
+/// exp(-c2) at a clipped end; 0 if nothing is left. Needs d2 < c2.
+inline double clipped_leg(double d2, double par, double len, double ra2, double rb2, double c2, double e_a,
+                          double e_b) {
+    const double half = std::sqrt(c2 - d2), e_cut = std::exp(-c2);
+    double t_lo = -par, t_hi = len - par, e_lo = e_a, e_hi = e_b;
+    const bool cut_lo = ra2 >= c2 && t_lo < -half, cut_hi = rb2 >= c2 && t_hi > half;
+    if (cut_lo) t_lo = -half, e_lo = e_cut;
+    if (cut_hi) t_hi = half, e_hi = e_cut;
+    if (!(t_hi > t_lo)) return 0.0;
+    const double l = cut_lo && cut_hi ? 2 * half : cut_lo || cut_hi ? t_hi - t_lo : len;
+    return leg_interval(d2, t_lo, l, e_lo, e_hi);
+}
+
+/// int_0^1 exp(-|u - s l|^2 / w^2) ds: PHYSICS.md's closed form (no cut-off).
+/// u = r_p - a, l = b - a [d].
+inline double segment_integral(double ux, double uy, double lx, double ly, double w) {
+    const double iw = 1.0 / w;
+    ux *= iw, uy *= iw, lx *= iw, ly *= iw;  // units of w
+    const double len = std::sqrt(lx * lx + ly * ly);
+    if (len < point_leg) {
+        const double mx = ux - 0.5 * lx, my = uy - 0.5 * ly;
+        return std::exp(-(mx * mx + my * my));
+    }
+    const double hx = lx / len, hy = ly / len;
+    const double par = ux * hx + uy * hy, perp = ux * hy - uy * hx;
+    const double d2 = perp * perp;
+    const double vx = ux - lx, vy = uy - ly;
+    const double e_lo = std::exp(-(ux * ux + uy * uy)), e_hi = std::exp(-(vx * vx + vy * vy));
+    return leg_interval(d2, -par, len, e_lo, e_hi) / len;
+}
+
+/// int_0^1 e(u - s l) ds with the kernel cut at |r| < cut w (the unnormalised
+/// cut kernel; times Kernel::norm() for the kernel's line integral).
+inline double segment_integral_cut(double ux, double uy, double lx, double ly, double w, double cut) {
+    const double iw = 1.0 / w, c2 = cut * cut;
+    ux *= iw, uy *= iw, lx *= iw, ly *= iw;
+    const double len = std::sqrt(lx * lx + ly * ly);
+    if (len < point_leg) {
+        const double mx = ux - 0.5 * lx, my = uy - 0.5 * ly, q = mx * mx + my * my;
+        return q < c2 ? std::exp(-q) : 0.0;
+    }
+    const double hx = lx / len, hy = ly / len;
+    const double par = ux * hx + uy * hy, perp = ux * hy - uy * hx;
+    const double d2 = perp * perp;
+    if (d2 >= c2) return 0.0;
+    const double vx = ux - lx, vy = uy - ly;
+    const double ra2 = ux * ux + uy * uy, rb2 = vx * vx + vy * vy;
+    if (ra2 < c2 && rb2 < c2) return leg_interval(d2, -par, len, std::exp(-ra2), std::exp(-rb2)) / len;
+    return clipped_leg(d2, par, len, ra2, rb2, c2, std::exp(-ra2), std::exp(-rb2)) / len;
+}
+
+}  // namespace grainflow::observe::cg
