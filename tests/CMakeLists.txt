@@ -21,6 +21,7 @@ grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisp
 grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp)
+grainflow_test(coarse_grain observe/coarse_grain.cpp)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
 grainflow_test(input_checks input/input_checks.cpp)

@@ -106,6 +106,18 @@ struct Kernel {
     /// 1 / (pi w^2 (1 - exp(-c^2))): the cut kernel integrates to 1 [1/d^2].
     double norm() const { return 1.0 / (std::numbers::pi * w * w * (1.0 - std::exp(-cut * cut))); }
     double support() const { return cut * w; }  ///< [d]
+    /// The gradient the observer uses: the kernel's analytic gradient inside
+    /// the cut, -2 r/w^2 W(r), divided by 1 - eps, eps = c^2 exp(-c^2) / (1 -
+    /// exp(-c^2)) (1.1e-3 at c = 3). The cut kernel's true gradient also has a
+    /// ring of strength W(c w) on the cut circle, which no sum over points can
+    /// hold; without it the second moment of -r (x) grad W is (1 - eps) times
+    /// the identity, not the identity, so a linear velocity field v = G r would
+    /// come out as (1 - eps) G. With the factor the estimate is exact for every
+    /// linear field of a continuum (tested on simple shear).
+    double gradient_factor() const {
+        const double e = std::exp(-cut * cut);
+        return 1.0 / (1.0 - cut * cut * e / (1.0 - e));
+    }
     /// W(r) at r = (dx, dy).
     double operator()(double dx, double dy) const {
         const double q = (dx * dx + dy * dy) / (w * w);

@@ -1,0 +1,604 @@
+#pragma once
+// observe::CoarseGrain: time-averaged continuum fields on a regular grid,
+// accumulated during the run (PHYSICS.md section 6; docs/physics.md,
+// "Coarse-graining"; docs/architecture.md, "Coarse-graining observer").
+//
+// Per frame, at every grid point r_p, with W the cut Gaussian (cg_kernel.hpp),
+// A_a = pi R_a^2 the area of circle a, v_a its centre's own velocity, w_a its
+// body's spin:
+//   phi = sum A_a W,  p = sum A_a v_a W,  v = p / phi,
+//   Omega = sum A_a w_a W / phi,  Omega_fl = sum A_a (w_a - Omega)^2 W / phi,
+//   T_g = sum A_a |v_a - v|^2 W / (2 phi),
+//   sigma_k = -sum A_a (v_a - v) (x) (v_a - v) W      (kinetic stress),
+//   sigma   = -sum_legs f (x) l J(r_p; leg)            (contact stress),
+// J the exact line integral of W along the leg. Legs of a pair contact (force
+// f on the body of circle a, branch vectors from the records): for bodies of
+// several circles two legs, from b's body centre of mass to the contact point
+// and on to a's (l = the leg's vector, pointing towards a's body, so that
+// f (x) l > 0 for a repulsive contact); for one-circle bodies the two legs are
+// collinear and are one, b's centre to a's (the study's formula). A wall
+// contact: one leg from the contact point to the body's centre of mass.
+// Gradients from the analytic gradient of the kernel: grad W(r_p - c) =
+// -2 (r_p - c)/w^2 W (times Kernel::gradient_factor(), 1 + 1.1e-3, which
+// makes it exact for linear fields: cg_kernel.hpp), so grad phi and grad p are
+// sums like phi's, and
+//   grad v = (grad p - v (x) grad phi) / phi,  (grad v)_ab = d v_a / d x_b.
+// Derived: P = -tr(sigma)/2, |tau| = sqrt(((s_xx - s_yy)/2)^2 + s_xy^2) with
+// s_xy the symmetric part (s_xy + s_yx)/2; D = sym(grad v); shear rate
+// gamma_dot = 2 sqrt(((D_xx - D_yy)/2)^2 + D_xy^2) (= gamma for v_x = gamma y);
+// inertial number I = gamma_dot d / sqrt(P / rho), d the mean circle diameter,
+// rho = 1.
+//
+// Averages: phi, sigma, P and |tau| over all frames; the ratios (v, speed,
+// Omega, Omega_fl, T_g, sigma_k, grad v) over the frames where the point's phi
+// >= phi_min; mu_frames = |tau|/P and I_frames over the frames where also
+// P > 0. From the averaged fields: mu = |tau(<sigma>)| / <P>, shear_rate from
+// <grad v>, inertial_number from it and <P>. Points with no valid frame hold 0
+// (frames_valid says how many frames each point has).
+//
+// Layout (docs/architecture.md): a gather by grid rows. Phase 1, per circle
+// and per leg (independent): the grid rows and columns within reach, and the
+// separable exponentials exp(-dx^2/w^2) of the columns. Then a list of the
+// circles and legs reaching each row (counting sort, in circle and leg order).
+// Phase 2, per grid row: the row's points summed over its list in that order.
+// Each row is written by one worker only and each point's sum has a fixed
+// order, so the fields will not depend on the number of threads that split the
+// rows (today one).
+#include <Eigen/Core>
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <span>
+#include <utility>
+#include <string>
+#include <vector>
+
+#include "../contact/records.hpp"
+#include "../error.hpp"
+#include "../state.hpp"
+#include "cg_kernel.hpp"
+#include "field_set.hpp"
+
+namespace grainflow::observe {
+
+struct CoarseGrainDef {
+    // the grid: points x0, x0 + h, ... up to x1 (and y); the study's lateral grid
+    double x0 = -38.5, x1 = 48.5;  ///< [d]
+    double y0 = 1.5, y1 = 148.5;   ///< [d]
+    double spacing = 1.0;          ///< h [d]
+    double width = 1.414;          ///< kernel width w [d] (PHYSICS.md section 6)
+    double cut = 3.0;              ///< kernel cut-off radius in units of w
+    std::int64_t sample_every = 100;  ///< steps between frames (100 x dt 1e-4 = the study's 0.01)
+    /// A frame's point enters the ratio fields only where its phi >= phi_min
+    /// (a point reached only by the kernel's tail of one grain has no flow
+    /// to speak of). In [0, 1).
+    double phi_min = 0.05;
+    bool contact_stress = true;  ///< false: no contact stress (and no P, tau, mu, I): the cheaper fields only
+    // the mu(I) table (mu_of_i): points of the averaged fields with
+    double flow_phi_min = 0.5;    ///< <phi> >= this ...
+    double flow_shear_min = 0.0;  ///< ... and shear_rate > this [1/sqrt(d/g)], <P> > 0
+    double log10_i_min = -4, log10_i_max = 0;  ///< bins in log10 I
+    int i_bins = 16;
+
+    /// The study's grids (PHYSICS.md section 6).
+    static CoarseGrainDef lateral_study() { return {}; }
+    static CoarseGrainDef two_orifice_study() {
+        CoarseGrainDef d;
+        d.x0 = -68.5;
+        d.x1 = 68.5;
+        return d;
+    }
+};
+
+/// One bin of the mu(I) table.
+struct MuIBin {
+    double log10_i_lo = 0, log10_i_hi = 0;
+    std::size_t points = 0;  ///< grid points in the bin
+    double i_mean = 0;       ///< mean I of those points
+    double mu_mean = 0, mu_std = 0;
+};
+
+/// One straight leg of a contact's branch path and the contact's force: it
+/// adds -f (x) l J(r_p) to the contact stress (J: the kernel's line integral
+/// from a to a + l).
+struct StressLeg {
+    double ax = 0, ay = 0;  ///< start [d]
+    double lx = 0, ly = 0;  ///< leg vector [d]
+    double fx = 0, fy = 0;  ///< force [rho d^2 g]
+};
+
+/// The legs of one contact record (see the file comment); `one_leg`: the two
+/// legs of a pair are collinear (one-circle bodies) and are joined.
+template <class Out>
+void append_legs(const ContactRecord& r, bool one_leg, Out& out) {
+    if (!r.touching) return;
+    if (r.key.wall) {  // contact point -> a's centre of mass
+        out.push_back({r.px, r.py, -r.branch_ax, -r.branch_ay, r.fx, r.fy});
+        return;
+    }
+    const double bx = r.px - r.branch_bx, by = r.py - r.branch_by;  // b's centre of mass
+    if (one_leg) {
+        out.push_back({bx, by, r.branch_bx - r.branch_ax, r.branch_by - r.branch_ay, r.fx, r.fy});
+    } else {
+        out.push_back({bx, by, r.branch_bx, r.branch_by, r.fx, r.fy});      // b's centre -> contact point
+        out.push_back({r.px, r.py, -r.branch_ax, -r.branch_ay, r.fx, r.fy});  // contact point -> a's centre
+    }
+}
+
+class CoarseGrain {
+public:
+    explicit CoarseGrain(const CoarseGrainDef& def = {}) : def_(def) {
+        require_finite("CoarseGrain x0", def.x0);
+        require_finite("CoarseGrain x1", def.x1);
+        require_finite("CoarseGrain y0", def.y0);
+        require_finite("CoarseGrain y1", def.y1);
+        require_positive("CoarseGrain grid spacing", def.spacing);
+        require(def.x1 > def.x0, "CoarseGrain x1 (", def.x1, ") must be > x0 (", def.x0, ")");
+        require(def.y1 > def.y0, "CoarseGrain y1 (", def.y1, ") must be > y0 (", def.y0, ")");
+        require_positive("CoarseGrain kernel width w", def.width);
+        require_positive("CoarseGrain kernel cut-off (in units of w)", def.cut);
+        require(def.cut <= 6, "CoarseGrain kernel cut-off must be <= 6 w (the kernel is exp(-36) there), got ",
+                def.cut);
+        require(def.sample_every > 0, "CoarseGrain sample_every must be > 0, got ", def.sample_every);
+        require_in_range("CoarseGrain phi_min", def.phi_min, 0.0, 0.999);
+        require_in_range("CoarseGrain flow_phi_min", def.flow_phi_min, 0.0, 1.0);
+        require_non_negative("CoarseGrain flow_shear_min", def.flow_shear_min);
+        require_finite("CoarseGrain log10_i_min", def.log10_i_min);
+        require_finite("CoarseGrain log10_i_max", def.log10_i_max);
+        require(def.log10_i_max > def.log10_i_min, "CoarseGrain log10_i_max (", def.log10_i_max,
+                ") must be > log10_i_min (", def.log10_i_min, ")");
+        require(def.i_bins > 0 && def.i_bins <= 10000, "CoarseGrain i_bins must be in [1, 10000], got ", def.i_bins);
+        const double nxd = std::floor((def.x1 - def.x0) / def.spacing * (1 + 1e-12)) + 1;
+        const double nyd = std::floor((def.y1 - def.y0) / def.spacing * (1 + 1e-12)) + 1;
+        require(nxd * nyd <= 1e8, "CoarseGrain grid of ", nxd, " x ", nyd, " points is too large (at most 1e8)");
+        grid_ = {def.x0, def.y0, def.spacing, static_cast<int>(nxd), static_cast<int>(nyd)};
+        kernel_ = {def.width, def.cut};
+        const auto np = static_cast<Eigen::Index>(grid_.size());
+        frame_.setZero(np, n_frame);
+        acc_.setZero(np, n_acc);
+    }
+
+    std::int64_t sample_every() const { return def_.sample_every; }
+    const CoarseGrainDef& def() const { return def_; }
+    const Grid& grid() const { return grid_; }
+    const cg::Kernel& kernel() const { return kernel_; }
+    std::size_t frames() const { return frames_; }
+    /// Mean circle diameter over the frames' circles [d] (the d of I).
+    double mean_diameter() const { return diameter_count_ > 0 ? diameter_sum_ / diameter_count_ : 0.0; }
+
+    /// One frame of a simulation: its circles, and its contact records' legs.
+    template <class Sim>
+    void sample(const Sim& sim) {
+        legs_.clear();
+        if (def_.contact_stress) {
+            const auto view = sim.contacts();
+            for (std::size_t k = 0; k < view.size(); ++k) append_legs(view[k], Sim::one_circle, legs_);
+        }
+        sample_frame(sim.circles(), legs_);
+    }
+
+    /// One frame from circles and stress legs directly (hand-built scenes).
+    void sample_frame(const CircleView& c, std::span<const StressLeg> legs) {
+        frame_.setZero();
+        double dsum = 0;
+        for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
+        const double d = c.n > 0 ? dsum / static_cast<double>(c.n) : 0.0;
+        diameter_sum_ += dsum;
+        diameter_count_ += static_cast<double>(c.n);
+        add_circles(c);
+        if (def_.contact_stress) add_legs(legs);
+        end_frame(d);
+    }
+
+    /// The time-averaged fields (see the file comment for which average each is).
+    FieldSet fields() const;
+
+    /// mu against I from the averaged fields, binned in log10 I: points with
+    /// <phi> >= flow_phi_min, shear_rate > flow_shear_min, <P> > 0.
+    std::vector<MuIBin> mu_of_i() const;
+
+    /// Forgets every frame.
+    void clear() {
+        acc_.setZero();
+        frames_ = 0;
+        diameter_sum_ = diameter_count_ = 0;
+    }
+
+private:
+    // per-frame sums, one column each
+    enum FrameSum : int {
+        f_phi, f_phi_x, f_phi_y,      // phi, grad phi
+        f_px, f_py,                   // momentum (area-weighted velocity)
+        f_px_x, f_px_y, f_py_x, f_py_y,  // grad p: d p_x / dx, d p_x / dy, ...
+        f_om, f_om2,                  // sum A w W, sum A w^2 W
+        f_vxx, f_vxy, f_vyy,          // sum A v v W
+        f_sxx, f_sxy, f_syx, f_syy,   // contact stress
+        n_frame
+    };
+    // time accumulators, one column each
+    enum Acc : int {
+        a_phi, a_sxx, a_sxy, a_syx, a_syy, a_p, a_tau,  // every frame
+        a_valid, a_vx, a_vy, a_speed, a_om, a_omfl, a_tg, a_kxx, a_kxy, a_kyy, a_gxx, a_gxy, a_gyx, a_gyy,
+        a_shear_frames,
+        a_mu_valid, a_mu, a_i,  // frames with phi >= phi_min and P > 0
+        n_acc
+    };
+
+    struct CircleItem {
+        double cx, cy, wa;      // centre; area x kernel norm
+        double vx, vy, om;
+        int i0, ni;             // first column, columns
+        std::size_t ex;         // offset into ex_ (ni values each of ex, gx)
+    };
+    struct LegItem {
+        double ax, ay;          // start, in units of w
+        double lx, ly, hx, hy;  // leg vector, its unit vector (units of w)
+        double len;             // |l| / w
+        double cxx, cxy, cyx, cyy;  // -f (x) l norm / len (point legs: / 1)
+        bool point;
+        int i0, ni;
+        std::size_t ex;         // offset into ex_ (ni values each of ux, exp(-ux^2), exp(-vx^2))
+    };
+
+    void columns_of(double xlo, double xhi, int& i0, int& ni) const {
+        const double r = kernel_.support();
+        const double a = std::ceil((xlo - r - grid_.x0) / grid_.h), b = std::floor((xhi + r - grid_.x0) / grid_.h);
+        const double lo = std::max(a, 0.0), hi = std::min(b, static_cast<double>(grid_.nx - 1));
+        i0 = static_cast<int>(lo);
+        ni = hi >= lo ? static_cast<int>(hi - lo) + 1 : 0;
+    }
+    void rows_of(double ylo, double yhi, int& j0, int& j1) const {
+        const double r = kernel_.support();
+        const double a = std::ceil((ylo - r - grid_.y0) / grid_.h), b = std::floor((yhi + r - grid_.y0) / grid_.h);
+        j0 = static_cast<int>(std::max(a, 0.0));
+        j1 = static_cast<int>(std::min(b, static_cast<double>(grid_.ny - 1)));
+    }
+
+    /// Counting sort of items into the rows they reach: row_start_ (ny + 1), row_items_.
+    template <class Range>
+    void build_rows(std::size_t n, Range range_of) {
+        row_start_.assign(static_cast<std::size_t>(grid_.ny) + 1, 0);
+        for (std::size_t k = 0; k < n; ++k) {
+            const auto [j0, j1] = range_of(k);
+            for (int j = j0; j <= j1; ++j) ++row_start_[static_cast<std::size_t>(j) + 1];
+        }
+        for (std::size_t j = 0; j < static_cast<std::size_t>(grid_.ny); ++j) row_start_[j + 1] += row_start_[j];
+        row_items_.resize(row_start_.back());
+        fill_.assign(row_start_.begin(), row_start_.end() - 1);
+        for (std::size_t k = 0; k < n; ++k) {
+            const auto [j0, j1] = range_of(k);
+            for (int j = j0; j <= j1; ++j) row_items_[fill_[static_cast<std::size_t>(j)]++] = static_cast<std::uint32_t>(k);
+        }
+    }
+
+    void add_circles(const CircleView& c) {
+        const double iw2 = 1.0 / (kernel_.w * kernel_.w), norm = kernel_.norm();
+        const double gw = 2 * iw2 * kernel_.gradient_factor();  // grad W = -gw (r_p - c) W
+        // phase 1: per circle (independent)
+        circles_.clear();
+        ex_.clear();
+        item_rows_.clear();
+        for (std::size_t k = 0; k < c.n; ++k) {
+            CircleItem it{c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, c.vx[k], c.vy[k],
+                          c.omega[k], 0, 0, ex_.size()};
+            columns_of(it.cx, it.cx, it.i0, it.ni);
+            int j0, j1;
+            rows_of(it.cy, it.cy, j0, j1);
+            if (it.ni == 0 || j1 < j0) continue;
+            for (int q = 0; q < it.ni; ++q) {
+                const double dx = grid_.x(it.i0 + q) - it.cx, q2 = dx * dx * iw2;
+                ex_.push_back(std::exp(-q2));
+                ex_.push_back(-gw * dx);
+                ex_.push_back(q2);
+            }
+            circles_.push_back(it);
+            item_rows_.emplace_back(j0, j1);
+        }
+        build_rows(circles_.size(), [&](std::size_t k) { return item_rows_[k]; });
+        // phase 2: per grid row (each row written by one worker, in list order)
+        const double c2 = kernel_.cut * kernel_.cut;
+        const auto np = static_cast<std::size_t>(frame_.rows());
+        double* F = frame_.data();
+        for (int j = 0; j < grid_.ny; ++j) {
+            const double yj = grid_.y(j);
+            const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx);
+            for (std::size_t e = row_start_[static_cast<std::size_t>(j)]; e < row_start_[static_cast<std::size_t>(j) + 1];
+                 ++e) {
+                const CircleItem& it = circles_[row_items_[e]];
+                const double dy = yj - it.cy, qy = dy * dy * iw2;
+                if (qy >= c2) continue;
+                const double ey = std::exp(-qy) * it.wa, gy = -gw * dy;
+                const double* x = ex_.data() + it.ex;
+                const double vx = it.vx, vy = it.vy, om = it.om;
+                for (int q = 0; q < it.ni; ++q, x += 3) {
+                    if (x[2] + qy >= c2) continue;
+                    const std::size_t p = row + static_cast<std::size_t>(it.i0 + q);
+                    const double w = x[0] * ey, wx = x[1] * w, wy = gy * w;
+                    F[f_phi * np + p] += w;
+                    F[f_phi_x * np + p] += wx;
+                    F[f_phi_y * np + p] += wy;
+                    F[f_px * np + p] += vx * w;
+                    F[f_py * np + p] += vy * w;
+                    F[f_px_x * np + p] += vx * wx;
+                    F[f_px_y * np + p] += vx * wy;
+                    F[f_py_x * np + p] += vy * wx;
+                    F[f_py_y * np + p] += vy * wy;
+                    F[f_om * np + p] += om * w;
+                    F[f_om2 * np + p] += om * om * w;
+                    F[f_vxx * np + p] += vx * vx * w;
+                    F[f_vxy * np + p] += vx * vy * w;
+                    F[f_vyy * np + p] += vy * vy * w;
+                }
+            }
+        }
+    }
+
+    void add_legs(std::span<const StressLeg> legs) {
+        const double iw = 1.0 / kernel_.w, norm = kernel_.norm(), c2 = kernel_.cut * kernel_.cut;
+        legs_items_.clear();
+        ex_.clear();
+        item_rows_.clear();
+        for (const StressLeg& g : legs) {
+            LegItem it{};
+            it.ax = g.ax * iw;
+            it.ay = g.ay * iw;
+            it.lx = g.lx * iw;
+            it.ly = g.ly * iw;
+            it.len = std::sqrt(it.lx * it.lx + it.ly * it.ly);
+            it.point = it.len < cg::point_leg;
+            const double s = -norm / (it.point ? 1.0 : it.len);
+            it.cxx = s * g.fx * g.lx;
+            it.cxy = s * g.fx * g.ly;
+            it.cyx = s * g.fy * g.lx;
+            it.cyy = s * g.fy * g.ly;
+            if (it.point) {  // a point at the midpoint
+                it.ax += 0.5 * it.lx;
+                it.ay += 0.5 * it.ly;
+                it.lx = it.ly = 0;
+            } else {
+                it.hx = it.lx / it.len;
+                it.hy = it.ly / it.len;
+            }
+            const double xa = g.ax + (it.point ? 0.5 * g.lx : 0.0), ya = g.ay + (it.point ? 0.5 * g.ly : 0.0);
+            const double xb = xa + (it.point ? 0.0 : g.lx), yb = ya + (it.point ? 0.0 : g.ly);
+            columns_of(std::min(xa, xb), std::max(xa, xb), it.i0, it.ni);
+            int j0, j1;
+            rows_of(std::min(ya, yb), std::max(ya, yb), j0, j1);
+            if (it.ni == 0 || j1 < j0) continue;
+            it.ex = ex_.size();
+            for (int q = 0; q < it.ni; ++q) {
+                const double ux = grid_.x(it.i0 + q) * iw - it.ax, vx = ux - it.lx;
+                ex_.push_back(ux);
+                ex_.push_back(std::exp(-ux * ux));
+                ex_.push_back(std::exp(-vx * vx));
+            }
+            legs_items_.push_back(it);
+            item_rows_.emplace_back(j0, j1);
+        }
+        build_rows(legs_items_.size(), [&](std::size_t k) { return item_rows_[k]; });
+        const auto np = static_cast<std::size_t>(frame_.rows());
+        double* F = frame_.data();
+        for (int j = 0; j < grid_.ny; ++j) {
+            const double yj = grid_.y(j) * iw;
+            const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx);
+            for (std::size_t e = row_start_[static_cast<std::size_t>(j)]; e < row_start_[static_cast<std::size_t>(j) + 1];
+                 ++e) {
+                const LegItem& it = legs_items_[row_items_[e]];
+                const double uy = yj - it.ay, vy = uy - it.ly;
+                const double* x = ex_.data() + it.ex;
+                if (it.point) {
+                    for (int q = 0; q < it.ni; ++q, x += 3) {
+                        const double r2 = x[0] * x[0] + uy * uy;
+                        if (r2 >= c2) continue;
+                        add_stress(F, np, row + static_cast<std::size_t>(it.i0 + q), it, std::exp(-r2));
+                    }
+                    continue;
+                }
+                const double ea_y = std::exp(-uy * uy), eb_y = std::exp(-vy * vy);
+                for (int q = 0; q < it.ni; ++q, x += 3) {
+                    const double ux = x[0], vx = ux - it.lx;
+                    const double perp = ux * it.hy - uy * it.hx, d2 = perp * perp;
+                    if (d2 >= c2) continue;
+                    const double par = ux * it.hx + uy * it.hy;
+                    const double ra2 = ux * ux + uy * uy, rb2 = vx * vx + vy * vy;
+                    const double ea = x[1] * ea_y, eb = x[2] * eb_y;
+                    const double v = (ra2 < c2 && rb2 < c2) ? cg::leg_interval(d2, -par, it.len, ea, eb)
+                                                             : cg::clipped_leg(d2, par, it.len, ra2, rb2, c2, ea, eb);
+                    if (v != 0) add_stress(F, np, row + static_cast<std::size_t>(it.i0 + q), it, v);
+                }
+            }
+        }
+    }
+
+    static void add_stress(double* F, std::size_t np, std::size_t p, const LegItem& it, double v) {
+        F[f_sxx * np + p] += it.cxx * v;
+        F[f_sxy * np + p] += it.cxy * v;
+        F[f_syx * np + p] += it.cyx * v;
+        F[f_syy * np + p] += it.cyy * v;
+    }
+
+    static double shear_of(const Eigen::Matrix2d& s) {
+        const double a = 0.5 * (s(0, 0) - s(1, 1)), b = 0.5 * (s(0, 1) + s(1, 0));
+        return std::sqrt(a * a + b * b);
+    }
+
+    void end_frame(double d) {
+        const Eigen::Index np = frame_.rows();
+        const auto F = [&](int q, Eigen::Index p) { return frame_(p, q); };
+        for (Eigen::Index p = 0; p < np; ++p) {
+            const double phi = F(f_phi, p);
+            Eigen::Matrix2d s;
+            s << F(f_sxx, p), F(f_sxy, p), F(f_syx, p), F(f_syy, p);
+            const double pressure = -0.5 * s.trace(), tau = shear_of(s);
+            auto a = acc_.row(p);
+            a(a_phi) += phi;
+            a(a_sxx) += s(0, 0);
+            a(a_sxy) += s(0, 1);
+            a(a_syx) += s(1, 0);
+            a(a_syy) += s(1, 1);
+            a(a_p) += pressure;
+            a(a_tau) += tau;
+            if (!(phi >= def_.phi_min) || phi <= 0) continue;
+            const double inv = 1.0 / phi;
+            const Eigen::Vector2d v(F(f_px, p) * inv, F(f_py, p) * inv);
+            const Eigen::Vector2d gphi(F(f_phi_x, p), F(f_phi_y, p));
+            Eigen::Matrix2d gp, svv;
+            gp << F(f_px_x, p), F(f_px_y, p), F(f_py_x, p), F(f_py_y, p);
+            svv << F(f_vxx, p), F(f_vxy, p), F(f_vxy, p), F(f_vyy, p);
+            const Eigen::Matrix2d grad = (gp - v * gphi.transpose()) * inv;  // (grad v)_ab = d v_a / d x_b
+            const Eigen::Matrix2d kin = -(svv - phi * v * v.transpose());
+            const double om = F(f_om, p) * inv;
+            a(a_valid) += 1;
+            a(a_vx) += v.x();
+            a(a_vy) += v.y();
+            a(a_speed) += v.norm();
+            a(a_om) += om;
+            a(a_omfl) += std::max(0.0, F(f_om2, p) * inv - om * om);
+            a(a_tg) += std::max(0.0, 0.5 * (svv.trace() * inv - v.squaredNorm()));
+            a(a_kxx) += kin(0, 0);
+            a(a_kxy) += kin(0, 1);
+            a(a_kyy) += kin(1, 1);
+            a(a_gxx) += grad(0, 0);
+            a(a_gxy) += grad(0, 1);
+            a(a_gyx) += grad(1, 0);
+            a(a_gyy) += grad(1, 1);
+            const double shear = shear_rate_of(grad);
+            a(a_shear_frames) += shear;
+            if (def_.contact_stress && pressure > 0) {
+                a(a_mu_valid) += 1;
+                a(a_mu) += tau / pressure;
+                a(a_i) += shear * d / std::sqrt(pressure);
+            }
+        }
+        ++frames_;
+    }
+
+public:
+    /// gamma_dot = 2 sqrt(((D_xx - D_yy)/2)^2 + D_xy^2), D = sym(grad v): twice
+    /// the largest shear strain rate, = gamma for v_x = gamma y.
+    static double shear_rate_of(const Eigen::Matrix2d& grad) {
+        const Eigen::Matrix2d D = 0.5 * (grad + grad.transpose());
+        const double a = 0.5 * (D(0, 0) - D(1, 1)), b = D(0, 1);
+        return 2 * std::sqrt(a * a + b * b);
+    }
+
+private:
+    CoarseGrainDef def_;
+    Grid grid_;
+    cg::Kernel kernel_;
+    Eigen::ArrayXXd frame_;  ///< (points, n_frame): this frame's sums
+    Eigen::ArrayXXd acc_;    ///< (points, n_acc): sums over frames
+    std::size_t frames_ = 0;
+    double diameter_sum_ = 0, diameter_count_ = 0;
+    // per-frame scratch (kept for its capacity)
+    std::vector<StressLeg> legs_;
+    std::vector<CircleItem> circles_;
+    std::vector<LegItem> legs_items_;
+    std::vector<double> ex_;
+    std::vector<std::pair<int, int>> item_rows_;
+    std::vector<std::size_t> row_start_, fill_;
+    std::vector<std::uint32_t> row_items_;
+};
+
+inline FieldSet CoarseGrain::fields() const {
+    FieldSet fs;
+    fs.grid = grid_;
+    fs.frames = frames_;
+    const int nx = grid_.nx, ny = grid_.ny;
+    const Eigen::Index np = acc_.rows();
+    auto grid_of = [&](const Eigen::ArrayXd& col) {
+        return Eigen::ArrayXXd(Eigen::Map<const Eigen::ArrayXXd>(col.data(), nx, ny));
+    };
+    const double nf = frames_ > 0 ? static_cast<double>(frames_) : 1.0;
+    const Eigen::ArrayXd valid = acc_.col(a_valid), mu_valid = acc_.col(a_mu_valid);
+    auto all = [&](int q) { return grid_of(acc_.col(q) / nf); };
+    auto over = [&](int q, const Eigen::ArrayXd& n) {
+        return grid_of((n > 0).select(acc_.col(q) / n.max(1.0), 0.0));
+    };
+    auto add = [&](std::string name, std::string unit, std::vector<Eigen::ArrayXXd> c) {
+        fs.fields.push_back({std::move(name), std::move(unit), std::move(c)});
+    };
+    add("phi", "1", {all(a_phi)});
+    add("velocity", "sqrt(g d)", {over(a_vx, valid), over(a_vy, valid)});
+    add("speed", "sqrt(g d)", {over(a_speed, valid)});
+    add("omega", "1/sqrt(d/g)", {over(a_om, valid)});
+    add("omega_fluct", "g/d", {over(a_omfl, valid)});
+    add("granular_temperature", "g d", {over(a_tg, valid)});
+    add("kinetic_stress_xx", "rho g d", {over(a_kxx, valid)});
+    add("kinetic_stress_xy", "rho g d", {over(a_kxy, valid)});
+    add("kinetic_stress_yy", "rho g d", {over(a_kyy, valid)});
+    add("grad_v_xx", "1/sqrt(d/g)", {over(a_gxx, valid)});
+    add("grad_v_xy", "1/sqrt(d/g)", {over(a_gxy, valid)});
+    add("grad_v_yx", "1/sqrt(d/g)", {over(a_gyx, valid)});
+    add("grad_v_yy", "1/sqrt(d/g)", {over(a_gyy, valid)});
+    // shear rate of the averaged gradient, and the frames' mean shear rate
+    Eigen::ArrayXd shear(np), inertial(np), mu(np);
+    const double d = mean_diameter();
+    for (Eigen::Index p = 0; p < np; ++p) {
+        Eigen::Matrix2d g = Eigen::Matrix2d::Zero();
+        if (valid(p) > 0) g << acc_(p, a_gxx), acc_(p, a_gxy), acc_(p, a_gyx), acc_(p, a_gyy);
+        g /= std::max(valid(p), 1.0);
+        shear(p) = shear_rate_of(g);
+        Eigen::Matrix2d s;
+        s << acc_(p, a_sxx), acc_(p, a_sxy), acc_(p, a_syx), acc_(p, a_syy);
+        s /= nf;
+        const double pressure = -0.5 * s.trace();
+        mu(p) = pressure > 0 ? shear_of(s) / pressure : 0.0;
+        inertial(p) = pressure > 0 ? shear(p) * d / std::sqrt(pressure) : 0.0;
+    }
+    add("shear_rate", "1/sqrt(d/g)", {grid_of(shear)});
+    add("shear_rate_frames", "1/sqrt(d/g)", {over(a_shear_frames, valid)});
+    if (def_.contact_stress) {
+        add("stress_xx", "rho g d", {all(a_sxx)});
+        add("stress_xy", "rho g d", {all(a_sxy)});
+        add("stress_yx", "rho g d", {all(a_syx)});
+        add("stress_yy", "rho g d", {all(a_syy)});
+        add("pressure", "rho g d", {all(a_p)});
+        add("shear_stress", "rho g d", {all(a_tau)});
+        add("mu", "1", {grid_of(mu)});
+        add("mu_frames", "1", {over(a_mu, mu_valid)});
+        add("inertial_number", "1", {grid_of(inertial)});
+        add("inertial_number_frames", "1", {over(a_i, mu_valid)});
+    }
+    add("frames_valid", "frames", {grid_of(valid)});
+    return fs;
+}
+
+inline std::vector<MuIBin> CoarseGrain::mu_of_i() const {
+    require(def_.contact_stress, "CoarseGrain::mu_of_i needs the contact stress (contact_stress = false)");
+    const FieldSet fs = fields();
+    const Eigen::ArrayXXd &phi = fs("phi"), &shear = fs("shear_rate"), &pressure = fs("pressure"),
+                          &mu = fs("mu"), &inertial = fs("inertial_number");
+    const int nb = def_.i_bins;
+    const double lo = def_.log10_i_min, width = (def_.log10_i_max - def_.log10_i_min) / nb;
+    std::vector<MuIBin> bins(static_cast<std::size_t>(nb));
+    std::vector<double> s_mu(bins.size(), 0.0), s_mu2(bins.size(), 0.0), s_i(bins.size(), 0.0);
+    for (std::size_t b = 0; b < bins.size(); ++b) {
+        bins[b].log10_i_lo = lo + width * static_cast<double>(b);
+        bins[b].log10_i_hi = lo + width * static_cast<double>(b + 1);
+    }
+    for (Eigen::Index p = 0; p < phi.size(); ++p) {
+        if (!(phi(p) >= def_.flow_phi_min && shear(p) > def_.flow_shear_min && pressure(p) > 0 && inertial(p) > 0))
+            continue;
+        const double k = std::floor((std::log10(inertial(p)) - lo) / width);
+        if (!(k >= 0 && k < nb)) continue;
+        const auto b = static_cast<std::size_t>(k);
+        ++bins[b].points;
+        s_mu[b] += mu(p);
+        s_mu2[b] += mu(p) * mu(p);
+        s_i[b] += inertial(p);
+    }
+    for (std::size_t b = 0; b < bins.size(); ++b) {
+        const double n = static_cast<double>(bins[b].points);
+        if (n == 0) continue;
+        bins[b].mu_mean = s_mu[b] / n;
+        bins[b].i_mean = s_i[b] / n;
+        bins[b].mu_std = n > 1 ? std::sqrt(std::max(0.0, (s_mu2[b] - n * bins[b].mu_mean * bins[b].mu_mean) / (n - 1)))
+                               : 0.0;
+    }
+    return bins;
+}
+
+}  // namespace grainflow::observe
