@@ -2,3 +2,8 @@
 # (benchmarks/README.md). Settled beds are cached under build/bench-cache.
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE grainflow::grainflow nlohmann_json::nlohmann_json grainflow_project_options)
+
+# bench_observers: the cost of observe::CoarseGrain per frame and per simulated
+# time unit against the step's (docs/performance.md, "Coarse-graining").
+add_executable(bench_observers bench_observers.cpp)
+target_link_libraries(bench_observers PRIVATE grainflow::grainflow grainflow_project_options)

@@ -97,6 +97,57 @@ inline double erfcx(double x) {
     return 1.0 / (std::sqrt(std::numbers::pi) * f);
 }
 
+// ---- erf on [-6, 6] -------------------------------------------------------------------
+
+namespace detail {
+/// Taylor polynomials of erf about the centres of 192 intervals of width 1/32
+/// covering [0, 6): degree 7, remainder below (1/64)^8 / 8! max|erf^(8)| ~ 1e-16
+/// (absolute). Coefficients from erf^(n+1)(x) = (2/sqrt(pi)) (-1)^n H_n(x)
+/// exp(-x^2), H_n the Hermite polynomials (H_{n+1} = 2x H_n - 2n H_{n-1}).
+struct ErfTable {
+    static constexpr int intervals = 192;
+    static constexpr int degree = 7;
+    static constexpr double inv_width = 32.0;
+    static constexpr double x_max = intervals / inv_width;  // 6
+    std::array<std::array<double, degree + 1>, intervals> c{};
+    ErfTable() {
+        for (int k = 0; k < intervals; ++k) {
+            const double xc = (k + 0.5) / inv_width;
+            const double g = 2 / std::sqrt(std::numbers::pi) * std::exp(-xc * xc);
+            std::array<double, degree + 1> h{};  // H_0 .. H_degree at xc
+            h[0] = 1;
+            h[1] = 2 * xc;
+            for (int n = 1; n < degree; ++n) h[n + 1] = 2 * xc * h[n] - 2 * n * h[n - 1];
+            c[k][0] = std::erf(xc);
+            double fact = 1;
+            for (int n = 1; n <= degree; ++n) {
+                fact *= n;
+                c[k][n] = ((n - 1) % 2 ? -1.0 : 1.0) * h[n - 1] * g / fact;
+            }
+        }
+    }
+};
+inline const ErfTable& erf_table() {
+    static const ErfTable t;
+    return t;
+}
+}  // namespace detail
+
+/// erf(x) from the table `t` (erf_table()), to about 2e-16 absolute: Taylor
+/// polynomials for |x| < 6 (Estrin's scheme: a short dependency chain), +-1
+/// beyond (erfc(6) = 2e-17). Branch-free, so that the observer's inner loop
+/// vectorises (the coefficients become gathers).
+inline double erf_from(const detail::ErfTable& t, double x) {
+    using T = detail::ErfTable;
+    const double a = std::min(std::fabs(x), T::x_max);
+    const int k = std::min(static_cast<int>(a * T::inv_width), T::intervals - 1);
+    const double z = a - (k + 0.5) / T::inv_width, z2 = z * z, z4 = z2 * z2;
+    const double* c = t.c[0].data() + static_cast<std::size_t>(k) * (T::degree + 1);
+    const double r = ((c[0] + c[1] * z) + z2 * (c[2] + c[3] * z)) + z4 * ((c[4] + c[5] * z) + z2 * (c[6] + c[7] * z));
+    return std::copysign(a < T::x_max ? r : 1.0, x);
+}
+inline double erf_fast(double x) { return erf_from(detail::erf_table(), x); }
+
 // ---- the kernel ------------------------------------------------------------------------
 
 /// The Gaussian kernel of PHYSICS.md section 6: width w, cut at c w.
@@ -155,21 +206,6 @@ inline double leg_interval(double d2, double t_lo, double len, double e_lo, doub
     return half_sqrt_pi * (2.0 * std::exp(-d2) - e_lo * erfcx(-t_lo) - e_hi * erfcx(t_hi));
 }
 
-/// A leg with an end outside the cut circle (|r|^2 >= c2 at that end, ra2 at
-/// t = -par, rb2 at t = len - par): the interval clipped to +-sqrt(c2 - d2),
-/// exp(-c2) at a clipped end; 0 if nothing is left. Needs d2 < c2.
-inline double clipped_leg(double d2, double par, double len, double ra2, double rb2, double c2, double e_a,
-                          double e_b) {
-    const double half = std::sqrt(c2 - d2), e_cut = std::exp(-c2);
-    double t_lo = -par, t_hi = len - par, e_lo = e_a, e_hi = e_b;
-    const bool cut_lo = ra2 >= c2 && t_lo < -half, cut_hi = rb2 >= c2 && t_hi > half;
-    if (cut_lo) t_lo = -half, e_lo = e_cut;
-    if (cut_hi) t_hi = half, e_hi = e_cut;
-    if (!(t_hi > t_lo)) return 0.0;
-    const double l = cut_lo && cut_hi ? 2 * half : cut_lo || cut_hi ? t_hi - t_lo : len;
-    return leg_interval(d2, t_lo, l, e_lo, e_hi);
-}
-
 /// int_0^1 exp(-|u - s l|^2 / w^2) ds: PHYSICS.md's closed form (no cut-off).
 /// u = r_p - a, l = b - a [d].
 inline double segment_integral(double ux, double uy, double lx, double ly, double w) {
@@ -188,6 +224,39 @@ inline double segment_integral(double ux, double uy, double lx, double ly, doubl
     return leg_interval(d2, -par, len, e_lo, e_hi) / len;
 }
 
+/// int_{t_lo}^{t_lo + len} exp(-(d2 + t^2)) dt inside the cut circle (|t| <=
+/// c <= 6, d2 < c^2), given e_d2 = exp(-d2): the plain erf difference, whose
+/// cancellation costs at most a factor 1/(1.4e-4 len) there (|t| <= 3 keeps
+/// erf(t) - erf(t') from being smaller): with erf_fast's 2e-16, a relative
+/// error below 2e-11 for len >= 0.1; shorter intervals take the Gauss rule.
+/// The observer's inner loop and segment_integral_cut both use it.
+inline double cut_interval(double t_lo, double len, double e_d2) {
+    constexpr double half_sqrt_pi = 0.88622692545275801365;  // sqrt(pi)/2
+    if (len < short_interval) {
+        constexpr double x1 = 0.33998104358485626480, x2 = 0.86113631159405257522;
+        constexpr double w1 = 0.65214515486254614263, w2 = 0.34785484513745385737;
+        const double h = 0.5 * len, m = t_lo + h;
+        const double a = m - h * x2, b = m - h * x1, c = m + h * x1, e = m + h * x2;
+        return h * e_d2 * (w2 * (std::exp(-a * a) + std::exp(-e * e)) + w1 * (std::exp(-b * b) + std::exp(-c * c)));
+    }
+    return half_sqrt_pi * e_d2 * (erf_fast(t_lo + len) - erf_fast(t_lo));
+}
+
+/// The part of a leg inside the cut circle, in the units of w: the leg runs
+/// over t in [-par, len - par] (t along the leg from the foot of the
+/// perpendicular), the circle over |t| < half = sqrt(c2 - d2). Returns the
+/// clipped interval's start and length (length <= 0: nothing inside).
+struct Clipped {
+    double t_lo, len;
+};
+inline Clipped clip_leg(double d2, double par, double len, double c2) {
+    const double half = std::sqrt(c2 - d2);
+    const double lo = -par, hi = len - par;
+    if (lo >= -half && hi <= half) return {lo, len};  // inside: keep the exact length
+    const double a = std::max(lo, -half), b = std::min(hi, half);
+    return {a, b - a};
+}
+
 /// int_0^1 e(u - s l) ds with the kernel cut at |r| < cut w (the unnormalised
 /// cut kernel; times Kernel::norm() for the kernel's line integral).
 inline double segment_integral_cut(double ux, double uy, double lx, double ly, double w, double cut) {
@@ -202,10 +271,8 @@ inline double segment_integral_cut(double ux, double uy, double lx, double ly, d
     const double par = ux * hx + uy * hy, perp = ux * hy - uy * hx;
     const double d2 = perp * perp;
     if (d2 >= c2) return 0.0;
-    const double vx = ux - lx, vy = uy - ly;
-    const double ra2 = ux * ux + uy * uy, rb2 = vx * vx + vy * vy;
-    if (ra2 < c2 && rb2 < c2) return leg_interval(d2, -par, len, std::exp(-ra2), std::exp(-rb2)) / len;
-    return clipped_leg(d2, par, len, ra2, rb2, c2, std::exp(-ra2), std::exp(-rb2)) / len;
+    const Clipped c = clip_leg(d2, par, len, c2);
+    return c.len > 0 ? cut_interval(c.t_lo, c.len, std::exp(-d2)) / len : 0.0;
 }
 
 }  // namespace grainflow::observe::cg

@@ -156,7 +156,8 @@ public:
         grid_ = {def.x0, def.y0, def.spacing, static_cast<int>(nxd), static_cast<int>(nyd)};
         kernel_ = {def.width, def.cut};
         const auto np = static_cast<Eigen::Index>(grid_.size());
-        frame_.setZero(np, n_frame);
+        frame_.setZero(n_frame, np);
+        stress_.setZero(n_stress, np);
         acc_.setZero(np, n_acc);
     }
 
@@ -182,6 +183,7 @@ public:
     /// One frame from circles and stress legs directly (hand-built scenes).
     void sample_frame(const CircleView& c, std::span<const StressLeg> legs) {
         frame_.setZero();
+        stress_.setZero();
         double dsum = 0;
         for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
         const double d = c.n > 0 ? dsum / static_cast<double>(c.n) : 0.0;
@@ -208,15 +210,17 @@ public:
 
 private:
     // per-frame sums, one column each
+    // per-frame sums of a point, interleaved: frame_(q, p), point p's sums contiguous
     enum FrameSum : int {
-        f_phi, f_phi_x, f_phi_y,      // phi, grad phi
-        f_px, f_py,                   // momentum (area-weighted velocity)
+        f_phi, f_phi_x, f_phi_y,         // phi, grad phi
+        f_px, f_py,                      // momentum (area-weighted velocity)
         f_px_x, f_px_y, f_py_x, f_py_y,  // grad p: d p_x / dx, d p_x / dy, ...
-        f_om, f_om2,                  // sum A w W, sum A w^2 W
-        f_vxx, f_vxy, f_vyy,          // sum A v v W
-        f_sxx, f_sxy, f_syx, f_syy,   // contact stress
-        n_frame
+        f_om, f_om2,                     // sum A w W, sum A w^2 W
+        f_vxx, f_vxy, f_vyy,             // sum A v v W
+        n_frame = 16                     // (two unused: 16 doubles, two 512-bit vectors)
     };
+    // contact stress, interleaved the same way: stress_(q, p)
+    enum StressSum : int { s_xx, s_xy, s_yx, s_yy, n_stress };
     // time accumulators, one column each
     enum Acc : int {
         a_phi, a_sxx, a_sxy, a_syx, a_syy, a_p, a_tau,  // every frame
@@ -239,7 +243,7 @@ private:
         double cxx, cxy, cyx, cyy;  // -f (x) l norm / len (point legs: / 1)
         bool point;
         int i0, ni;
-        std::size_t ex;         // offset into ex_ (ni values each of ux, exp(-ux^2), exp(-vx^2))
+        std::size_t ex;         // offset into ex_ (ni values: the columns' x - a_x, units of w)
     };
 
     void columns_of(double xlo, double xhi, int& i0, int& ni) const {
@@ -299,7 +303,6 @@ private:
         build_rows(circles_.size(), [&](std::size_t k) { return item_rows_[k]; });
         // phase 2: per grid row (each row written by one worker, in list order)
         const double c2 = kernel_.cut * kernel_.cut;
-        const auto np = static_cast<std::size_t>(frame_.rows());
         double* F = frame_.data();
         for (int j = 0; j < grid_.ny; ++j) {
             const double yj = grid_.y(j);
@@ -310,26 +313,17 @@ private:
                 const double dy = yj - it.cy, qy = dy * dy * iw2;
                 if (qy >= c2) continue;
                 const double ey = std::exp(-qy) * it.wa, gy = -gw * dy;
-                const double* x = ex_.data() + it.ex;
                 const double vx = it.vx, vy = it.vy, om = it.om;
+                // a point's 16 sums: w * A + (w g_x) * B (g_x the column's gradient factor)
+                alignas(64) const double A[n_frame] = {1, 0, gy, vx, vy, 0, vx * gy, 0, vy * gy, om, om * om,
+                                                       vx * vx, vx * vy, vy * vy, 0, 0};
+                alignas(64) const double B[n_frame] = {0, 1, 0, 0, 0, vx, 0, vy, 0, 0, 0, 0, 0, 0, 0, 0};
+                const double* x = ex_.data() + it.ex;
                 for (int q = 0; q < it.ni; ++q, x += 3) {
                     if (x[2] + qy >= c2) continue;
-                    const std::size_t p = row + static_cast<std::size_t>(it.i0 + q);
-                    const double w = x[0] * ey, wx = x[1] * w, wy = gy * w;
-                    F[f_phi * np + p] += w;
-                    F[f_phi_x * np + p] += wx;
-                    F[f_phi_y * np + p] += wy;
-                    F[f_px * np + p] += vx * w;
-                    F[f_py * np + p] += vy * w;
-                    F[f_px_x * np + p] += vx * wx;
-                    F[f_px_y * np + p] += vx * wy;
-                    F[f_py_x * np + p] += vy * wx;
-                    F[f_py_y * np + p] += vy * wy;
-                    F[f_om * np + p] += om * w;
-                    F[f_om2 * np + p] += om * om * w;
-                    F[f_vxx * np + p] += vx * vx * w;
-                    F[f_vxy * np + p] += vx * vy * w;
-                    F[f_vyy * np + p] += vy * vy * w;
+                    double* Fp = F + (row + static_cast<std::size_t>(it.i0 + q)) * n_frame;
+                    const double w = x[0] * ey, wx = x[1] * w;
+                    for (int k = 0; k < n_frame; ++k) Fp[k] += w * A[k] + wx * B[k];
                 }
             }
         }
@@ -369,54 +363,98 @@ private:
             if (it.ni == 0 || j1 < j0) continue;
             it.ex = ex_.size();
             for (int q = 0; q < it.ni; ++q) {
-                const double ux = grid_.x(it.i0 + q) * iw - it.ax, vx = ux - it.lx;
-                ex_.push_back(ux);
-                ex_.push_back(std::exp(-ux * ux));
-                ex_.push_back(std::exp(-vx * vx));
+                ex_.push_back(grid_.x(it.i0 + q) * iw - it.ax);
             }
             legs_items_.push_back(it);
             item_rows_.emplace_back(j0, j1);
         }
         build_rows(legs_items_.size(), [&](std::size_t k) { return item_rows_[k]; });
-        const auto np = static_cast<std::size_t>(frame_.rows());
-        double* F = frame_.data();
+        const double dcol = grid_.h * iw;  // a column's step in units of w
+        const double cut = kernel_.cut;
+        constexpr double half_sqrt_pi = 0.88622692545275801365;
+        const auto& erf = cg::detail::erf_table();
+        std::size_t widest = 0;
+        for (const LegItem& it : legs_items_) widest = std::max(widest, static_cast<std::size_t>(it.ni));
+        g_.resize(widest);
+        v_.resize(widest);
+        short_.resize(widest);
+        unsigned char* shrt = short_.data();
+        double* S = stress_.data();
         for (int j = 0; j < grid_.ny; ++j) {
             const double yj = grid_.y(j) * iw;
             const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx);
             for (std::size_t e = row_start_[static_cast<std::size_t>(j)]; e < row_start_[static_cast<std::size_t>(j) + 1];
                  ++e) {
                 const LegItem& it = legs_items_[row_items_[e]];
-                const double uy = yj - it.ay, vy = uy - it.ly;
+                const double uy = yj - it.ay;
                 const double* x = ex_.data() + it.ex;
+                double* Sp = S + (row + static_cast<std::size_t>(it.i0)) * n_stress;
                 if (it.point) {
-                    for (int q = 0; q < it.ni; ++q, x += 3) {
+                    for (int q = 0; q < it.ni; ++q, ++x, Sp += n_stress) {
                         const double r2 = x[0] * x[0] + uy * uy;
-                        if (r2 >= c2) continue;
-                        add_stress(F, np, row + static_cast<std::size_t>(it.i0 + q), it, std::exp(-r2));
+                        if (r2 < c2) add_stress(Sp, it, std::exp(-r2));
                     }
                     continue;
                 }
-                const double ea_y = std::exp(-uy * uy), eb_y = std::exp(-vy * vy);
-                for (int q = 0; q < it.ni; ++q, x += 3) {
-                    const double ux = x[0], vx = ux - it.lx;
-                    const double perp = ux * it.hy - uy * it.hx, d2 = perp * perp;
-                    if (d2 >= c2) continue;
-                    const double par = ux * it.hx + uy * it.hy;
-                    const double ra2 = ux * ux + uy * uy, rb2 = vx * vx + vy * vy;
-                    const double ea = x[1] * ea_y, eb = x[2] * eb_y;
-                    const double v = (ra2 < c2 && rb2 < c2) ? cg::leg_interval(d2, -par, it.len, ea, eb)
-                                                             : cg::clipped_leg(d2, par, it.len, ra2, rb2, c2, ea, eb);
-                    if (v != 0) add_stress(F, np, row + static_cast<std::size_t>(it.i0 + q), it, v);
+                // the columns inside the strip |perp| < c around the leg's line
+                // (perp = ux hy - uy hx is linear in ux): the rest are 0
+                int q0 = 0, ni = it.ni;
+                if (std::fabs(it.hy) > 1e-12) {
+                    const double a = (uy * it.hx - cut) / it.hy, b = (uy * it.hx + cut) / it.hy;
+                    const double lo = std::min(a, b), hi = std::max(a, b);  // ux range
+                    q0 = std::max(0, static_cast<int>(std::floor((lo - x[0]) / dcol)));
+                    ni = std::min(it.ni, static_cast<int>(std::ceil((hi - x[0]) / dcol)) + 1);
+                    if (ni <= q0) continue;
+                    x += q0;
+                    Sp += static_cast<std::size_t>(q0) * n_stress;
+                    ni -= q0;
+                } else if (std::fabs(uy * it.hx) >= cut) {
+                    continue;
+                }
+                // exp(-perp^2) along the row by a Gaussian recurrence (perp is
+                // linear in the column): g_k+1 = g_k r_k, r_k+1 = r_k q; a few
+                // ulp over a row's dozen columns
+                {
+                    const double p0 = x[0] * it.hy - uy * it.hx, dp = dcol * it.hy;
+                    double g = std::exp(-p0 * p0), r = std::exp(-(2 * p0 * dp + dp * dp));
+                    const double rq = std::exp(-2 * dp * dp);
+                    for (int q = 0; q < ni; ++q, g *= r, r *= rq) g_[static_cast<std::size_t>(q)] = g;
+                }
+                // the row's values, branch-free (vectorised): cg::clip_leg and
+                // cg::cut_interval's erf form, written out; 0 outside the cut
+                const double hx = it.hx, hy = it.hy, len = it.len;
+                double* v = v_.data();
+                const double* gq = g_.data();
+                for (int q = 0; q < ni; ++q) {
+                    const double ux = x[q];
+                    const double perp = ux * hy - uy * hx, d2 = perp * perp;
+                    const double par = ux * hx + uy * hy;
+                    const double half = std::sqrt(std::max(c2 - d2, 0.0));
+                    const double lo = std::max(-par, -half), hi = std::min(len - par, half);
+                    const double val = half_sqrt_pi * gq[q] * (cg::erf_from(erf, hi) - cg::erf_from(erf, lo));
+                    const bool inside = d2 < c2, wide = hi - lo >= cg::short_interval;
+                    v[q] = (inside & wide) ? val : 0.0;
+                    shrt[q] = static_cast<unsigned char>(inside & !wide & (hi > lo));
+                }
+                for (int q = 0; q < ni; ++q, Sp += n_stress) {
+                    double val = v[q];
+                    if (shrt[q]) {  // a short interval (a leg grazing the cut circle): the Gauss rule
+                        const double ux = x[q];
+                        const double perp = ux * hy - uy * hx, d2 = perp * perp;
+                        const cg::Clipped cl = cg::clip_leg(d2, ux * hx + uy * hy, len, c2);
+                        val = cl.len > 0 ? cg::cut_interval(cl.t_lo, cl.len, gq[q]) : 0.0;
+                    }
+                    if (val != 0) add_stress(Sp, it, val);
                 }
             }
         }
     }
 
-    static void add_stress(double* F, std::size_t np, std::size_t p, const LegItem& it, double v) {
-        F[f_sxx * np + p] += it.cxx * v;
-        F[f_sxy * np + p] += it.cxy * v;
-        F[f_syx * np + p] += it.cyx * v;
-        F[f_syy * np + p] += it.cyy * v;
+    static void add_stress(double* Sp, const LegItem& it, double v) {
+        Sp[s_xx] += it.cxx * v;
+        Sp[s_xy] += it.cxy * v;
+        Sp[s_yx] += it.cyx * v;
+        Sp[s_yy] += it.cyy * v;
     }
 
     static double shear_of(const Eigen::Matrix2d& s) {
@@ -425,12 +463,12 @@ private:
     }
 
     void end_frame(double d) {
-        const Eigen::Index np = frame_.rows();
-        const auto F = [&](int q, Eigen::Index p) { return frame_(p, q); };
+        const Eigen::Index np = frame_.cols();
+        const auto F = [&](int q, Eigen::Index p) { return frame_(q, p); };
         for (Eigen::Index p = 0; p < np; ++p) {
             const double phi = F(f_phi, p);
             Eigen::Matrix2d s;
-            s << F(f_sxx, p), F(f_sxy, p), F(f_syx, p), F(f_syy, p);
+            s << stress_(s_xx, p), stress_(s_xy, p), stress_(s_yx, p), stress_(s_yy, p);
             const double pressure = -0.5 * s.trace(), tau = shear_of(s);
             auto a = acc_.row(p);
             a(a_phi) += phi;
@@ -488,7 +526,8 @@ private:
     CoarseGrainDef def_;
     Grid grid_;
     cg::Kernel kernel_;
-    Eigen::ArrayXXd frame_;  ///< (points, n_frame): this frame's sums
+    Eigen::ArrayXXd frame_;   ///< (n_frame, points): this frame's sums over circles
+    Eigen::ArrayXXd stress_;  ///< (n_stress, points): this frame's contact stress
     Eigen::ArrayXXd acc_;    ///< (points, n_acc): sums over frames
     std::size_t frames_ = 0;
     double diameter_sum_ = 0, diameter_count_ = 0;
@@ -500,6 +539,8 @@ private:
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
+    std::vector<double> g_, v_;          // a row's exp(-perp^2) and values (add_legs)
+    std::vector<unsigned char> short_;   // a row's short intervals (add_legs)
 };
 
 inline FieldSet CoarseGrain::fields() const {

@@ -1,0 +1,265 @@
+// bench_observers: the cost of observe::CoarseGrain against the step's.
+//
+//   bench_observers [--shape disc|mix|all] [--frames F] [--rounds R] [--steps S]
+//                   [--n N] [--cache DIR] [--threshold E] [--discharge T]
+//
+// The bed: N = 15000 bodies (shape::Disc, X_db = 0; or shape::Mixture, X_db =
+// 0.5) in the lateral silo (LateralOrifice's default Def: walls x = +-50),
+// filled on the lattice and settled as bench_step does (the same cache file
+// names, so the two share beds: build/bench-cache), threshold E (default 1e-4
+// M g d). With --discharge T > 0 the orifice is opened and T time units are
+// run before timing (a flowing bed; not cached).
+//
+// 1. One frame: CoarseGrain with the study's lateral grid (-38.5..48.5 x
+//    1.5..148.5, spacing 1, w = 1.414) samples the same state F times (default
+//    21): median, min, max in ms; the same without the contact stress.
+// 2. The step with and without observers, measured in the same run: R rounds
+//    (default 5), each timing S steps (default 2000) of three copies of the
+//    bed, in turn: no observer; CoarseGrain that never samples
+//    (sample_every = 2^62); CoarseGrain sampling every 100 steps (0.01 time
+//    units at dt = 1e-4, the study's). Medians per body-step, and the cost of
+//    the coarse-graining per simulated time unit relative to the step's.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <grainflow/boundary/silos.hpp>
+#include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/fill.hpp>
+#include <grainflow/observe/coarse_grain.hpp>
+#include <grainflow/simulation.hpp>
+
+namespace gf = grainflow;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using Law = gf::contact::HertzHistory;
+using Lateral = gf::boundary::LateralOrifice;
+using gf::observe::CoarseGrain;
+
+namespace {
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string num(double v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+}
+
+struct Options {
+    std::string shape = "all";
+    int frames = 21, rounds = 5;
+    std::int64_t steps = 2000;
+    std::size_t n = 15000;
+    fs::path cache = "build/bench-cache";
+    double threshold = 1e-4;
+    double discharge = 0;
+    double dt = 1e-4;
+    std::uint64_t seed = 1;
+};
+
+struct Stat {
+    double median = 0, min = 0, max = 0;
+};
+Stat stat_of(std::vector<double> v) {
+    Stat s;
+    if (v.empty()) return s;
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size() / 2;
+    s.median = v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+    s.min = v.front();
+    s.max = v.back();
+    return s;
+}
+
+gf::SimulationDef sim_def(const Options& o) {
+    gf::SimulationDef def;
+    def.dt = o.dt;
+    def.seed = o.seed;
+    return def;
+}
+
+/// The settled bed's checkpoint (bench_step's name for the same bed), made if missing.
+template <class Shape>
+std::string settled_bed(double x_db, const Options& o) {
+    using Sim = gf::Simulation<Shape, Law, Lateral>;
+    const Shape shape{};
+    gf::fill::FillDef fd;
+    fd.count = o.n;
+    fd.dumbbell_fraction = x_db;
+    fd.seed = o.seed;
+    fd.method = gf::fill::Method::lattice;
+    const double hw = Lateral::Def{}.half_width;
+    const double fill_height = gf::fill::lattice_height(shape, 2 * hw, o.n, x_db, fd.gap);
+    const double wall_height = std::max(Lateral::Def{}.wall_height, std::ceil(fill_height) + 10.0);
+    fd.region = {-hw, hw, 0.0, fill_height};
+    const std::string tag = "lateral_hw" + num(hw) + "_wh" + num(wall_height) + "_" + std::string(Shape::name) +
+                            "_N" + std::to_string(o.n) + "_x" + num(x_db) + "_seed" + std::to_string(o.seed) +
+                            "_gap" + num(fd.gap) + "_dt" + num(o.dt) + "_ke" + num(o.threshold);
+    const std::string path = (o.cache / (tag + ".ckpt")).string();
+    if (fs::exists(path)) return path;
+    std::printf("  filling and settling %zu bodies (shape::%s, X_db = %g) to KE/body %g M g d ...\n", o.n,
+                std::string(Shape::name).c_str(), x_db, o.threshold);
+    std::fflush(stdout);
+    const auto t0 = Clock::now();
+    Lateral::Def ld;
+    ld.wall_height = wall_height;
+    Sim sim(sim_def(o), shape, Law{}, Lateral(ld), gf::fill::place(shape, fd));
+    for (;;) {
+        try {
+            sim.run_until_settled(o.threshold, 5.0, 1000, sim.time() < 1 ? 1.0 : 0.0);
+            break;
+        } catch (const gf::numerical_error&) {
+            throw;
+        } catch (const gf::error&) {
+            std::printf("    t = %.0f, KE/body %.3e (%.0f s)\n", sim.time(), sim.kinetic_energy_per_body(),
+                        seconds_since(t0));
+            std::fflush(stdout);
+            if (sim.time() > 400) throw;
+        }
+    }
+    fs::create_directories(o.cache);
+    sim.save(path);
+    std::printf("  settled in %.0f s (t = %.1f), saved to %s\n", seconds_since(t0), sim.time(), path.c_str());
+    return path;
+}
+
+template <class Shape>
+void run_case(const char* id, double x_db, const Options& o) {
+    std::printf("\n== %s: %zu bodies, shape::%s, X_db = %g\n", id, o.n, std::string(Shape::name).c_str(), x_db);
+    const std::string path = settled_bed<Shape>(x_db, o);
+    using Bare = gf::Simulation<Shape, Law, Lateral>;
+    using WithCg = gf::Simulation<Shape, Law, Lateral, CoarseGrain>;
+    // the wall height is part of the checkpoint's scene: read it back from the name's rule
+    const Shape shape{};
+    const double hw = Lateral::Def{}.half_width;
+    const double fill_height = gf::fill::lattice_height(shape, 2 * hw, o.n, x_db, 0.05);
+    Lateral::Def ld;
+    ld.wall_height = std::max(Lateral::Def{}.wall_height, std::ceil(fill_height) + 10.0);
+    std::vector<gf::BodyInit> one(1);
+    one[0].y = 10;
+    gf::observe::CoarseGrainDef every_def = gf::observe::CoarseGrainDef::lateral_study();
+    every_def.sample_every = 100;
+    gf::observe::CoarseGrainDef never_def = every_def;
+    never_def.sample_every = std::int64_t{1} << 62;
+    auto bare = std::make_unique<Bare>(sim_def(o), shape, Law{}, Lateral(ld), one);
+    auto idle = std::make_unique<WithCg>(sim_def(o), shape, Law{}, Lateral(ld), one, CoarseGrain(never_def));
+    auto busy = std::make_unique<WithCg>(sim_def(o), shape, Law{}, Lateral(ld), one, CoarseGrain(every_def));
+    bare->load(path);
+    idle->load(path);
+    busy->load(path);
+    bare->run(1);  // the contact records need a force evaluation after load()
+    idle->run(1);
+    busy->run(1);
+    if (o.discharge > 0) {
+        std::printf("  opening the orifice and running %g time units of discharge (x3 copies)\n", o.discharge);
+        std::fflush(stdout);
+        const auto steps = static_cast<std::int64_t>(o.discharge / o.dt);
+        bare->open_orifices();
+        bare->run(steps);
+        idle->open_orifices();
+        idle->run(steps);
+        busy->open_orifices();
+        busy->run(steps);
+    }
+    const auto [np, nw] = bare->contact_counts();
+    std::size_t in_grid = 0;
+    const gf::CircleView cv = bare->circles();
+    for (std::size_t k = 0; k < cv.n; ++k)
+        in_grid += (cv.x[k] > -38.5 - 4.242 && cv.x[k] < 48.5 + 4.242 && cv.y[k] > 1.5 - 4.242 &&
+                    cv.y[k] < 148.5 + 4.242)
+                       ? 1
+                       : 0;
+    std::printf("  %zu circles (%zu within the kernel's reach of the grid), %zu touching pairs, %zu wall contacts\n",
+                cv.n, in_grid, np, nw);
+
+    // 1. one frame
+    for (bool stress : {true, false}) {
+        gf::observe::CoarseGrainDef d = gf::observe::CoarseGrainDef::lateral_study();
+        d.contact_stress = stress;
+        CoarseGrain c(d);
+        c.sample(*bare);  // warm the scratch buffers
+        std::vector<double> ms;
+        for (int k = 0; k < o.frames; ++k) {
+            const auto t0 = Clock::now();
+            c.sample(*bare);
+            ms.push_back(1e3 * seconds_since(t0));
+        }
+        const Stat s = stat_of(ms);
+        std::printf("  one frame, grid %d x %d%s: %.2f ms median [%.2f, %.2f] over %d frames\n", c.grid().nx,
+                    c.grid().ny, stress ? ", all fields" : ", no contact stress", s.median, s.min, s.max, o.frames);
+    }
+
+    // 2. steps: bare, idle observer, observer every 100 steps; in turn
+    std::vector<double> t_bare, t_idle, t_busy;
+    bare->run(100);
+    idle->run(100);
+    busy->run(100);
+    for (int r = 0; r < o.rounds; ++r) {
+        auto time = [&](auto& sim, std::vector<double>& out) {
+            const auto t0 = Clock::now();
+            sim->run(o.steps);
+            out.push_back(1e9 * seconds_since(t0) / (static_cast<double>(o.steps) * static_cast<double>(o.n)));
+        };
+        time(bare, t_bare);
+        time(idle, t_idle);
+        time(busy, t_busy);
+    }
+    const Stat b = stat_of(t_bare), i = stat_of(t_idle), s = stat_of(t_busy);
+    std::printf("  %d rounds x %lld steps, ns per body-step, median [min, max]:\n", o.rounds,
+                static_cast<long long>(o.steps));
+    std::printf("    no observer                    %.2f [%.2f, %.2f]\n", b.median, b.min, b.max);
+    std::printf("    CoarseGrain, never sampling    %.2f [%.2f, %.2f]  (%+.1f %%)\n", i.median, i.min, i.max,
+                100 * (i.median / b.median - 1));
+    std::printf("    CoarseGrain, every 100 steps   %.2f [%.2f, %.2f]  (%+.1f %%)\n", s.median, s.min, s.max,
+                100 * (s.median / b.median - 1));
+    const double step_per_unit = b.median * 1e-9 * static_cast<double>(o.n) / o.dt;       // s per time unit
+    const double cg_per_unit = (s.median - b.median) * 1e-9 * static_cast<double>(o.n) / o.dt;
+    std::printf("  per simulated time unit: the step %.2f s, the coarse-graining (100 frames) %.3f s = %.1f %% of "
+                "the step (%.2f ms per frame); frames taken %zu\n",
+                step_per_unit, cg_per_unit, 100 * cg_per_unit / step_per_unit, 1e3 * cg_per_unit / 100,
+                busy->template observer<CoarseGrain>().frames());
+    std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    Options o;
+    for (int k = 1; k < argc; ++k) {
+        const std::string a = argv[k];
+        auto value = [&]() -> std::string {
+            if (k + 1 >= argc) throw gf::error("option " + a + " needs a value");
+            return argv[++k];
+        };
+        if (a == "--shape") o.shape = value();
+        else if (a == "--frames") o.frames = std::stoi(value());
+        else if (a == "--rounds") o.rounds = std::stoi(value());
+        else if (a == "--steps") o.steps = std::stoll(value());
+        else if (a == "--n") o.n = static_cast<std::size_t>(std::stoull(value()));
+        else if (a == "--cache") o.cache = value();
+        else if (a == "--threshold") o.threshold = std::stod(value());
+        else if (a == "--discharge") o.discharge = std::stod(value());
+        else if (a == "--help" || a == "-h") {
+            std::printf("usage: bench_observers [--shape disc|mix|all] [--frames F] [--rounds R] [--steps S] [--n N]\n"
+                        "                       [--cache DIR] [--threshold E] [--discharge T]\n");
+            return 0;
+        } else
+            throw gf::error("unknown option '" + a + "' (--help lists them)");
+    }
+    gf::require(o.frames > 0 && o.rounds > 0 && o.steps > 0 && o.n > 0, "--frames, --rounds, --steps, --n must be > 0");
+    gf::require(o.shape == "disc" || o.shape == "mix" || o.shape == "all", "--shape must be disc, mix or all, got '",
+                o.shape, "'");
+    if (o.shape != "mix") run_case<gf::shape::Disc>("bed-disc-0", 0.0, o);
+    if (o.shape != "disc") run_case<gf::shape::Mixture>("bed-mix-0.5", 0.5, o);
+    return 0;
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_observers: %s\n", e.what());
+    return 1;
+}
