@@ -23,6 +23,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -45,6 +46,15 @@ using gf::observe::CoarseGrain;
 namespace {
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// CPU time of this thread [s]: the machine is shared (2 cores, other jobs),
+/// so the figures are CPU time, which a busy neighbour inflates far less
+/// than wall time; both are printed for the frames.
+double cpu_seconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 std::string num(double v) {
     std::ostringstream os;
@@ -185,15 +195,18 @@ void run_case(const char* id, double x_db, const Options& o) {
         d.contact_stress = stress;
         CoarseGrain c(d);
         c.sample(*bare);  // warm the scratch buffers
-        std::vector<double> ms;
+        std::vector<double> ms, wall;
         for (int k = 0; k < o.frames; ++k) {
             const auto t0 = Clock::now();
+            const double c0 = cpu_seconds();
             c.sample(*bare);
-            ms.push_back(1e3 * seconds_since(t0));
+            ms.push_back(1e3 * (cpu_seconds() - c0));
+            wall.push_back(1e3 * seconds_since(t0));
         }
-        const Stat s = stat_of(ms);
-        std::printf("  one frame, grid %d x %d%s: %.2f ms median [%.2f, %.2f] over %d frames\n", c.grid().nx,
-                    c.grid().ny, stress ? ", all fields" : ", no contact stress", s.median, s.min, s.max, o.frames);
+        const Stat s = stat_of(ms), sw = stat_of(wall);
+        std::printf("  one frame, grid %d x %d%s: %.2f ms CPU median [%.2f, %.2f] over %d frames (wall %.2f [%.2f, %.2f])\n",
+                    c.grid().nx, c.grid().ny, stress ? ", all fields" : ", no contact stress", s.median, s.min, s.max,
+                    o.frames, sw.median, sw.min, sw.max);
     }
 
     // 2. steps: bare, idle observer, observer every 100 steps; in turn
@@ -203,16 +216,16 @@ void run_case(const char* id, double x_db, const Options& o) {
     busy->run(100);
     for (int r = 0; r < o.rounds; ++r) {
         auto time = [&](auto& sim, std::vector<double>& out) {
-            const auto t0 = Clock::now();
+            const double c0 = cpu_seconds();
             sim->run(o.steps);
-            out.push_back(1e9 * seconds_since(t0) / (static_cast<double>(o.steps) * static_cast<double>(o.n)));
+            out.push_back(1e9 * (cpu_seconds() - c0) / (static_cast<double>(o.steps) * static_cast<double>(o.n)));
         };
         time(bare, t_bare);
         time(idle, t_idle);
         time(busy, t_busy);
     }
     const Stat b = stat_of(t_bare), i = stat_of(t_idle), s = stat_of(t_busy);
-    std::printf("  %d rounds x %lld steps, ns per body-step, median [min, max]:\n", o.rounds,
+    std::printf("  %d rounds x %lld steps, CPU ns per body-step, median [min, max]:\n", o.rounds,
                 static_cast<long long>(o.steps));
     std::printf("    no observer                    %.2f [%.2f, %.2f]\n", b.median, b.min, b.max);
     std::printf("    CoarseGrain, never sampling    %.2f [%.2f, %.2f]  (%+.1f %%)\n", i.median, i.min, i.max,

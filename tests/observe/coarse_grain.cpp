@@ -230,7 +230,7 @@ BOOST_AUTO_TEST_CASE(bad_input_is_refused_at_construction) {
 
 // ---- the kernel and its line integral ----------------------------------------------------------------
 
-BOOST_AUTO_TEST_CASE(erfcx_matches_the_library_erfc) {
+BOOST_AUTO_TEST_CASE(erfcx_and_erf_match_the_library) {
     // tol 1e-13: the reference erfc(x) exp(x^2) itself carries ~x^2 ulp from
     // rounding x^2 (1e-14 at x = 10); a wrong Taylor coefficient or interval
     // index would be off by far more (the table's step is 1/16)
@@ -241,6 +241,14 @@ BOOST_AUTO_TEST_CASE(erfcx_matches_the_library_erfc) {
     }
     BOOST_TEST_MESSAGE("erfcx: worst relative error on [0, 10) " << worst);
     BOOST_TEST(worst < 1e-13);
+    // erf_fast, the cut kernel's: tol 1e-15 absolute (its tables' remainders
+    // are ~1e-17, std::erf's rounding 1e-16): a wrong Hermite coefficient or
+    // interval index is off by 1e-6 or more
+    double worst_erf = 0;
+    for (double x = -7; x < 7; x += 1.0 / 1024 + 1e-7)
+        worst_erf = std::max(worst_erf, std::fabs(cg::erf_fast(x) - std::erf(x)));
+    BOOST_TEST_MESSAGE("erf_fast: worst absolute error on [-7, 7) " << worst_erf);
+    BOOST_TEST(worst_erf < 1e-15);
 }
 
 BOOST_AUTO_TEST_CASE(line_integral_matches_brute_force_quadrature) {

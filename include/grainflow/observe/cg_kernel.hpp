@@ -133,18 +133,72 @@ inline const ErfTable& erf_table() {
 }
 }  // namespace detail
 
-/// erf(x) from the table `t` (erf_table()), to about 2e-16 absolute: Taylor
-/// polynomials for |x| < 6 (Estrin's scheme: a short dependency chain), +-1
-/// beyond (erfc(6) = 2e-17). Branch-free, so that the observer's inner loop
-/// vectorises (the coefficients become gathers).
+namespace detail {
+/// erf on [0, 3] in 16 intervals of width 3/16, degree-12 Taylor polynomials
+/// about their centres (remainder below 1.128 max|H_12 e^-x^2| (3/32)^13 / 13!
+/// ~ 1e-17), stored coefficient-major: c[j][k], coefficient j of interval k,
+/// so that a vector of 16 doubles holds one coefficient of every interval
+/// (the observer's AVX-512 loop looks them up with a permute, not a gather).
+struct ErfTable16 {
+    static constexpr int intervals = 16;
+    static constexpr int degree = 12;
+    static constexpr double width = 3.0 / 16;
+    static constexpr double inv_width = 16.0 / 3;
+    static constexpr double x_max = 3.0;
+    alignas(64) std::array<std::array<double, intervals>, degree + 1> c{};
+    ErfTable16() {
+        for (int k = 0; k < intervals; ++k) {
+            const double xc = (static_cast<double>(k) + 0.5) * width;
+            const double g = 2 / std::sqrt(std::numbers::pi) * std::exp(-xc * xc);
+            std::array<double, degree + 1> h{};
+            h[0] = 1;
+            h[1] = 2 * xc;
+            for (int n = 1; n < degree; ++n) h[n + 1] = 2 * xc * h[n] - 2 * n * h[n - 1];
+            c[0][static_cast<std::size_t>(k)] = std::erf(xc);
+            double fact = 1;
+            for (int n = 1; n <= degree; ++n) {
+                fact *= n;
+                c[static_cast<std::size_t>(n)][static_cast<std::size_t>(k)] =
+                    ((n - 1) % 2 ? -1.0 : 1.0) * h[static_cast<std::size_t>(n - 1)] * g / fact;
+            }
+        }
+    }
+};
+inline const ErfTable16& erf_table16() {
+    static const ErfTable16 t;
+    return t;
+}
+/// The degree-12 polynomial in Estrin's order; the AVX-512 loop repeats these
+/// operations lane by lane, so both give the same bits.
+template <class C>
+inline double erf16_poly(const C& c, std::size_t k, double z) {
+    const double z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+    const double p01 = c[0][k] + c[1][k] * z, p23 = c[2][k] + c[3][k] * z, p45 = c[4][k] + c[5][k] * z;
+    const double p67 = c[6][k] + c[7][k] * z, p89 = c[8][k] + c[9][k] * z, pab = c[10][k] + c[11][k] * z;
+    const double q0 = p01 + z2 * p23, q1 = p45 + z2 * p67, q2 = p89 + z2 * pab;
+    return (q0 + z4 * q1) + z8 * (q2 + z4 * c[12][k]);
+}
+}  // namespace detail
+
+/// erf(x), to about 2e-16 absolute, branch-light: the 16-interval table for
+/// |x| <= 3 (every argument inside the study's cut circle), the 192-interval
+/// degree-7 table (Estrin) for 3 < |x| < 6, +-1 beyond (erfc(6) = 2e-17).
 inline double erf_from(const detail::ErfTable& t, double x) {
+    const double a = std::fabs(x);
+    if (a <= detail::ErfTable16::x_max) {
+        using U = detail::ErfTable16;
+        const auto& u = detail::erf_table16();
+        const double kd = std::min(std::trunc(a * U::inv_width), static_cast<double>(U::intervals - 1));
+        const double z = a - (kd + 0.5) * U::width;
+        return std::copysign(detail::erf16_poly(u.c, static_cast<std::size_t>(kd), z), x);
+    }
     using T = detail::ErfTable;
-    const double a = std::min(std::fabs(x), T::x_max);
-    const int k = std::min(static_cast<int>(a * T::inv_width), T::intervals - 1);
-    const double z = a - (k + 0.5) / T::inv_width, z2 = z * z, z4 = z2 * z2;
+    const double b = std::min(a, T::x_max);
+    const int k = std::min(static_cast<int>(b * T::inv_width), T::intervals - 1);
+    const double z = b - (k + 0.5) / T::inv_width, z2 = z * z, z4 = z2 * z2;
     const double* c = t.c[0].data() + static_cast<std::size_t>(k) * (T::degree + 1);
     const double r = ((c[0] + c[1] * z) + z2 * (c[2] + c[3] * z)) + z4 * ((c[4] + c[5] * z) + z2 * (c[6] + c[7] * z));
-    return std::copysign(a < T::x_max ? r : 1.0, x);
+    return std::copysign(b < T::x_max ? r : 1.0, x);
 }
 inline double erf_fast(double x) { return erf_from(detail::erf_table(), x); }
 

@@ -46,6 +46,9 @@
 // rows (today one).
 #include <Eigen/Core>
 #include <Eigen/Dense>
+#if defined(__AVX512F__) && !defined(GRAINFLOW_NO_AVX512)
+#include <immintrin.h>
+#endif
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -127,6 +130,91 @@ void append_legs(const ContactRecord& r, bool one_leg, Out& out) {
     }
 }
 
+namespace detail {
+#if defined(__AVX512F__) && !defined(GRAINFLOW_NO_AVX512)
+#define GRAINFLOW_CG_AVX512 1
+// GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics
+// (the _mm512_undefined_pd() they pass as the masked-off source): a false positive
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+/// CoarseGrain's row loop for a leg (see add_legs), 8 columns at a time: the
+/// same operations as the scalar loop, lane by lane and in the same order
+/// (no FMA: the project compiles with -ffp-contract=off), so the same bits;
+/// erf from the 16-interval table by permutes; the last lanes masked.
+/// Returns the columns done (all). Needs |t| <= 3.
+inline int leg_row_avx512(int ni, const double* x, const double* gq, double uy, double hx, double hy, double len,
+                          double c2, double* v, unsigned char* shrt) {
+    using U = cg::detail::ErfTable16;
+    const auto& tab = cg::detail::erf_table16();
+    __m512d lo_c[U::degree + 1], hi_c[U::degree + 1];
+    for (int j = 0; j <= U::degree; ++j) {
+        lo_c[j] = _mm512_load_pd(tab.c[static_cast<std::size_t>(j)].data());
+        hi_c[j] = _mm512_load_pd(tab.c[static_cast<std::size_t>(j)].data() + 8);
+    }
+    const __m512d vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy), vuy = _mm512_set1_pd(uy);
+    const __m512d uyhx = _mm512_mul_pd(vuy, vhx), uyhy = _mm512_mul_pd(vuy, vhy);
+    const __m512d vlen = _mm512_set1_pd(len), vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
+    const __m512d inv_w = _mm512_set1_pd(U::inv_width), width = _mm512_set1_pd(U::width);
+    const __m512d top = _mm512_set1_pd(U::intervals - 1), half_pt = _mm512_set1_pd(0.5);
+    const __m512d shortv = _mm512_set1_pd(cg::short_interval);
+    const __m512d hsp = _mm512_set1_pd(0.88622692545275801365);
+    const __m512d sign = _mm512_set1_pd(-0.0);
+    auto erf8 = [&](__m512d t) {
+        const __m512d a = _mm512_andnot_pd(sign, t);
+        // (operands of min/max swapped: _mm512_min_pd(b, a) is std::min(a, b), ties and zeros included)
+        const __m512d kd = _mm512_min_pd(top, _mm512_roundscale_pd(_mm512_mul_pd(a, inv_w), _MM_FROUND_TO_ZERO));
+        const __m512i k = _mm512_cvtepi32_epi64(_mm512_cvttpd_epi32(kd));
+        const __m512d z = _mm512_sub_pd(a, _mm512_mul_pd(_mm512_add_pd(kd, half_pt), width));
+        auto c = [&](int j) { return _mm512_permutex2var_pd(lo_c[j], k, hi_c[j]); };
+        const __m512d z2 = _mm512_mul_pd(z, z), z4 = _mm512_mul_pd(z2, z2), z8 = _mm512_mul_pd(z4, z4);
+        const __m512d p01 = _mm512_add_pd(c(0), _mm512_mul_pd(c(1), z));
+        const __m512d p23 = _mm512_add_pd(c(2), _mm512_mul_pd(c(3), z));
+        const __m512d p45 = _mm512_add_pd(c(4), _mm512_mul_pd(c(5), z));
+        const __m512d p67 = _mm512_add_pd(c(6), _mm512_mul_pd(c(7), z));
+        const __m512d p89 = _mm512_add_pd(c(8), _mm512_mul_pd(c(9), z));
+        const __m512d pab = _mm512_add_pd(c(10), _mm512_mul_pd(c(11), z));
+        const __m512d q0 = _mm512_add_pd(p01, _mm512_mul_pd(z2, p23));
+        const __m512d q1 = _mm512_add_pd(p45, _mm512_mul_pd(z2, p67));
+        const __m512d q2 = _mm512_add_pd(p89, _mm512_mul_pd(z2, pab));
+        const __m512d r = _mm512_add_pd(_mm512_add_pd(q0, _mm512_mul_pd(z4, q1)),
+                                        _mm512_mul_pd(z8, _mm512_add_pd(q2, _mm512_mul_pd(z4, c(12)))));
+        // copysign(r, t)
+        return _mm512_or_pd(_mm512_andnot_pd(sign, r), _mm512_and_pd(sign, t));
+    };
+    int q = 0;
+    for (; q < ni; q += 8) {
+        // the last columns masked: lanes past the row are neither read nor written
+        const __mmask8 lanes = ni - q >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (ni - q)) - 1u);
+        const __m512d ux = _mm512_maskz_loadu_pd(lanes, x + q);
+        const __m512d perp = _mm512_sub_pd(_mm512_mul_pd(ux, vhy), uyhx);
+        const __m512d d2 = _mm512_mul_pd(perp, perp);
+        const __m512d par = _mm512_add_pd(_mm512_mul_pd(ux, vhx), uyhy);
+        const __m512d half = _mm512_sqrt_pd(_mm512_max_pd(zero, _mm512_sub_pd(vc2, d2)));
+        const __m512d npar = _mm512_xor_pd(par, sign), nhalf = _mm512_xor_pd(half, sign);  // -par, -half
+        const __m512d lo = _mm512_max_pd(nhalf, npar);
+        const __m512d hi = _mm512_min_pd(half, _mm512_sub_pd(vlen, par));
+        const __m512d val =
+            _mm512_mul_pd(_mm512_mul_pd(hsp, _mm512_maskz_loadu_pd(lanes, gq + q)), _mm512_sub_pd(erf8(hi), erf8(lo)));
+        const __mmask8 inside = _mm512_cmp_pd_mask(d2, vc2, _CMP_LT_OQ);
+        const __m512d width_lh = _mm512_sub_pd(hi, lo);
+        const __mmask8 wide = _mm512_cmp_pd_mask(width_lh, shortv, _CMP_GE_OQ);
+        const __mmask8 nonempty = _mm512_cmp_pd_mask(hi, lo, _CMP_GT_OQ);
+        _mm512_mask_storeu_pd(v + q, lanes, _mm512_maskz_mov_pd(static_cast<__mmask8>(inside & wide), val));
+        const unsigned m = static_cast<unsigned>(inside & static_cast<__mmask8>(~wide) & nonempty);
+        for (int b = 0; b < 8 && q + b < ni; ++b) shrt[q + b] = static_cast<unsigned char>((m >> b) & 1u);
+    }
+    return ni;
+}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#else
+#define GRAINFLOW_CG_AVX512 0
+#endif
+}  // namespace detail
+
 class CoarseGrain {
 public:
     explicit CoarseGrain(const CoarseGrainDef& def = {}) : def_(def) {
@@ -158,7 +246,7 @@ public:
         const auto np = static_cast<Eigen::Index>(grid_.size());
         frame_.setZero(n_frame, np);
         stress_.setZero(n_stress, np);
-        acc_.setZero(np, n_acc);
+        acc_.setZero(n_acc, np);
     }
 
     std::int64_t sample_every() const { return def_.sample_every; }
@@ -242,6 +330,8 @@ private:
         double len;             // |l| / w
         double cxx, cxy, cyx, cyy;  // -f (x) l norm / len (point legs: / 1)
         bool point;
+        double rq;              // exp(-2 (h hy / w)^2): the Gaussian recurrence's ratio along a row
+        double inv_hy;          // 1 / hy (the strip of columns)
         int i0, ni;
         std::size_t ex;         // offset into ex_ (ni values: the columns' x - a_x, units of w)
     };
@@ -354,6 +444,9 @@ private:
             } else {
                 it.hx = it.lx / it.len;
                 it.hy = it.ly / it.len;
+                const double dp = grid_.h * iw * it.hy;
+                it.rq = std::exp(-2 * dp * dp);
+                it.inv_hy = it.hy != 0 ? 1.0 / it.hy : 0.0;
             }
             const double xa = g.ax + (it.point ? 0.5 * g.lx : 0.0), ya = g.ay + (it.point ? 0.5 * g.ly : 0.0);
             const double xb = xa + (it.point ? 0.0 : g.lx), yb = ya + (it.point ? 0.0 : g.ly);
@@ -370,7 +463,7 @@ private:
         }
         build_rows(legs_items_.size(), [&](std::size_t k) { return item_rows_[k]; });
         const double dcol = grid_.h * iw;  // a column's step in units of w
-        const double cut = kernel_.cut;
+        const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
         constexpr double half_sqrt_pi = 0.88622692545275801365;
         const auto& erf = cg::detail::erf_table();
         std::size_t widest = 0;
@@ -379,6 +472,8 @@ private:
         v_.resize(widest);
         short_.resize(widest);
         unsigned char* shrt = short_.data();
+        // the AVX-512 row loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
+        [[maybe_unused]] const bool vector_ok = kernel_.cut <= cg::detail::ErfTable16::x_max;
         double* S = stress_.data();
         for (int j = 0; j < grid_.ny; ++j) {
             const double yj = grid_.y(j) * iw;
@@ -400,10 +495,10 @@ private:
                 // (perp = ux hy - uy hx is linear in ux): the rest are 0
                 int q0 = 0, ni = it.ni;
                 if (std::fabs(it.hy) > 1e-12) {
-                    const double a = (uy * it.hx - cut) / it.hy, b = (uy * it.hx + cut) / it.hy;
+                    const double a = (uy * it.hx - cut) * it.inv_hy, b = (uy * it.hx + cut) * it.inv_hy;
                     const double lo = std::min(a, b), hi = std::max(a, b);  // ux range
-                    q0 = std::max(0, static_cast<int>(std::floor((lo - x[0]) / dcol)));
-                    ni = std::min(it.ni, static_cast<int>(std::ceil((hi - x[0]) / dcol)) + 1);
+                    q0 = std::max(0, static_cast<int>(std::floor((lo - x[0]) * inv_dcol)));
+                    ni = std::min(it.ni, static_cast<int>(std::ceil((hi - x[0]) * inv_dcol)) + 1);
                     if (ni <= q0) continue;
                     x += q0;
                     Sp += static_cast<std::size_t>(q0) * n_stress;
@@ -417,7 +512,7 @@ private:
                 {
                     const double p0 = x[0] * it.hy - uy * it.hx, dp = dcol * it.hy;
                     double g = std::exp(-p0 * p0), r = std::exp(-(2 * p0 * dp + dp * dp));
-                    const double rq = std::exp(-2 * dp * dp);
+                    const double rq = it.rq;
                     for (int q = 0; q < ni; ++q, g *= r, r *= rq) g_[static_cast<std::size_t>(q)] = g;
                 }
                 // the row's values, branch-free (vectorised): cg::clip_leg and
@@ -425,7 +520,11 @@ private:
                 const double hx = it.hx, hy = it.hy, len = it.len;
                 double* v = v_.data();
                 const double* gq = g_.data();
-                for (int q = 0; q < ni; ++q) {
+                int q_done = 0;
+#if GRAINFLOW_CG_AVX512
+                if (vector_ok) q_done = detail::leg_row_avx512(ni, x, gq, uy, hx, hy, len, c2, v, shrt);
+#endif
+                for (int q = q_done; q < ni; ++q) {
                     const double ux = x[q];
                     const double perp = ux * hy - uy * hx, d2 = perp * perp;
                     const double par = ux * hx + uy * hy;
@@ -470,7 +569,7 @@ private:
             Eigen::Matrix2d s;
             s << stress_(s_xx, p), stress_(s_xy, p), stress_(s_yx, p), stress_(s_yy, p);
             const double pressure = -0.5 * s.trace(), tau = shear_of(s);
-            auto a = acc_.row(p);
+            auto a = acc_.col(p);  // this point's accumulators, contiguous
             a(a_phi) += phi;
             a(a_sxx) += s(0, 0);
             a(a_sxy) += s(0, 1);
@@ -528,7 +627,7 @@ private:
     cg::Kernel kernel_;
     Eigen::ArrayXXd frame_;   ///< (n_frame, points): this frame's sums over circles
     Eigen::ArrayXXd stress_;  ///< (n_stress, points): this frame's contact stress
-    Eigen::ArrayXXd acc_;    ///< (points, n_acc): sums over frames
+    Eigen::ArrayXXd acc_;    ///< (n_acc, points): sums over frames
     std::size_t frames_ = 0;
     double diameter_sum_ = 0, diameter_count_ = 0;
     // per-frame scratch (kept for its capacity)
@@ -548,15 +647,16 @@ inline FieldSet CoarseGrain::fields() const {
     fs.grid = grid_;
     fs.frames = frames_;
     const int nx = grid_.nx, ny = grid_.ny;
-    const Eigen::Index np = acc_.rows();
+    const Eigen::Index np = acc_.cols();
+    auto series = [&](int q) -> Eigen::ArrayXd { return acc_.row(q).transpose(); };
     auto grid_of = [&](const Eigen::ArrayXd& col) {
         return Eigen::ArrayXXd(Eigen::Map<const Eigen::ArrayXXd>(col.data(), nx, ny));
     };
     const double nf = frames_ > 0 ? static_cast<double>(frames_) : 1.0;
-    const Eigen::ArrayXd valid = acc_.col(a_valid), mu_valid = acc_.col(a_mu_valid);
-    auto all = [&](int q) { return grid_of(acc_.col(q) / nf); };
+    const Eigen::ArrayXd valid = series(a_valid), mu_valid = series(a_mu_valid);
+    auto all = [&](int q) { return grid_of(series(q) / nf); };
     auto over = [&](int q, const Eigen::ArrayXd& n) {
-        return grid_of((n > 0).select(acc_.col(q) / n.max(1.0), 0.0));
+        return grid_of((n > 0).select(series(q) / n.max(1.0), 0.0));
     };
     auto add = [&](std::string name, std::string unit, std::vector<Eigen::ArrayXXd> c) {
         fs.fields.push_back({std::move(name), std::move(unit), std::move(c)});
@@ -579,11 +679,11 @@ inline FieldSet CoarseGrain::fields() const {
     const double d = mean_diameter();
     for (Eigen::Index p = 0; p < np; ++p) {
         Eigen::Matrix2d g = Eigen::Matrix2d::Zero();
-        if (valid(p) > 0) g << acc_(p, a_gxx), acc_(p, a_gxy), acc_(p, a_gyx), acc_(p, a_gyy);
+        if (valid(p) > 0) g << acc_(a_gxx, p), acc_(a_gxy, p), acc_(a_gyx, p), acc_(a_gyy, p);
         g /= std::max(valid(p), 1.0);
         shear(p) = shear_rate_of(g);
         Eigen::Matrix2d s;
-        s << acc_(p, a_sxx), acc_(p, a_sxy), acc_(p, a_syx), acc_(p, a_syy);
+        s << acc_(a_sxx, p), acc_(a_sxy, p), acc_(a_syx, p), acc_(a_syy, p);
         s /= nf;
         const double pressure = -0.5 * s.trace();
         mu(p) = pressure > 0 ? shear_of(s) / pressure : 0.0;
