@@ -332,6 +332,7 @@ private:
         bool point;
         double rq;              // exp(-2 (h hy / w)^2): the Gaussian recurrence's ratio along a row
         double inv_hy;          // 1 / hy (the strip of columns)
+        double row_t, row_v;    // row-to-row ratios of the recurrences: exp(-2 e^2), exp(-2 e dp), e = -h hx / w
         int i0, ni;
         std::size_t ex;         // offset into ex_ (ni values: the columns' x - a_x, units of w)
     };
@@ -447,6 +448,9 @@ private:
                 const double dp = grid_.h * iw * it.hy;
                 it.rq = std::exp(-2 * dp * dp);
                 it.inv_hy = it.hy != 0 ? 1.0 / it.hy : 0.0;
+                const double de = -grid_.h * iw * it.hx;
+                it.row_t = std::exp(-2 * de * de);
+                it.row_v = std::exp(-2 * de * dp);
             }
             const double xa = g.ax + (it.point ? 0.5 * g.lx : 0.0), ya = g.ay + (it.point ? 0.5 * g.ly : 0.0);
             const double xb = xa + (it.point ? 0.0 : g.lx), yb = ya + (it.point ? 0.0 : g.ly);
@@ -462,6 +466,7 @@ private:
             item_rows_.emplace_back(j0, j1);
         }
         build_rows(legs_items_.size(), [&](std::size_t k) { return item_rows_[k]; });
+        leg_rows_.assign(legs_items_.size(), LegRows{});
         const double dcol = grid_.h * iw;  // a column's step in units of w
         const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
         constexpr double half_sqrt_pi = 0.88622692545275801365;
@@ -491,6 +496,23 @@ private:
                     }
                     continue;
                 }
+                // exp(-perp^2) at the row's first column, by Gaussian
+                // recurrences from row to row (perp is linear in the row too),
+                // restarted with exp at the leg's first row and at every row
+                // that is a multiple of 8: a worker that owns whole blocks of 8
+                // rows gets the same bits whatever the split
+                LegRows& st = leg_rows_[row_items_[e]];
+                if (st.row + 1 != j || j % 8 == 0) {
+                    const double p0 = x[0] * it.hy - uy * it.hx, dp = dcol * it.hy, de = -dcol * it.hx;
+                    st.g = std::exp(-p0 * p0);
+                    st.s = std::exp(-(2 * p0 * de + de * de));
+                    st.r = std::exp(-(2 * p0 * dp + dp * dp));
+                } else {
+                    st.g *= st.s;
+                    st.s *= it.row_t;
+                    st.r *= it.row_v;
+                }
+                st.row = j;
                 // the columns inside the strip |perp| < c around the leg's line
                 // (perp = ux hy - uy hx is linear in ux): the rest are 0
                 int q0 = 0, ni = it.ni;
@@ -500,26 +522,23 @@ private:
                     q0 = std::max(0, static_cast<int>(std::floor((lo - x[0]) * inv_dcol)));
                     ni = std::min(it.ni, static_cast<int>(std::ceil((hi - x[0]) * inv_dcol)) + 1);
                     if (ni <= q0) continue;
-                    x += q0;
-                    Sp += static_cast<std::size_t>(q0) * n_stress;
-                    ni -= q0;
                 } else if (std::fabs(uy * it.hx) >= cut) {
                     continue;
                 }
-                // exp(-perp^2) along the row by a Gaussian recurrence (perp is
-                // linear in the column): g_k+1 = g_k r_k, r_k+1 = r_k q; a few
-                // ulp over a row's dozen columns
+                // exp(-perp^2) along the row (Gaussian recurrence over the columns)
                 {
-                    const double p0 = x[0] * it.hy - uy * it.hx, dp = dcol * it.hy;
-                    double g = std::exp(-p0 * p0), r = std::exp(-(2 * p0 * dp + dp * dp));
+                    double g = st.g, r = st.r;
                     const double rq = it.rq;
                     for (int q = 0; q < ni; ++q, g *= r, r *= rq) g_[static_cast<std::size_t>(q)] = g;
                 }
+                x += q0;
+                Sp += static_cast<std::size_t>(q0) * n_stress;
+                const double* gq = g_.data() + q0;
+                ni -= q0;
                 // the row's values, branch-free (vectorised): cg::clip_leg and
                 // cg::cut_interval's erf form, written out; 0 outside the cut
                 const double hx = it.hx, hy = it.hy, len = it.len;
                 double* v = v_.data();
-                const double* gq = g_.data();
                 int q_done = 0;
 #if GRAINFLOW_CG_AVX512
                 if (vector_ok) q_done = detail::leg_row_avx512(ni, x, gq, uy, hx, hy, len, c2, v, shrt);
@@ -535,15 +554,22 @@ private:
                     v[q] = (inside & wide) ? val : 0.0;
                     shrt[q] = static_cast<unsigned char>(inside & !wide & (hi > lo));
                 }
+                // short intervals (a leg grazing the cut circle): the Gauss rule
+                for (int q = 0; q < ni; ++q) {
+                    if (!shrt[q]) continue;
+                    const double ux = x[q];
+                    const double perp = ux * hy - uy * hx, d2 = perp * perp;
+                    const cg::Clipped cl = cg::clip_leg(d2, ux * hx + uy * hy, len, c2);
+                    v[q] = cl.len > 0 ? cg::cut_interval(cl.t_lo, cl.len, gq[q]) : 0.0;
+                }
+                // branch-free: points outside add 0
+                const double cxx = it.cxx, cxy = it.cxy, cyx = it.cyx, cyy = it.cyy;
                 for (int q = 0; q < ni; ++q, Sp += n_stress) {
-                    double val = v[q];
-                    if (shrt[q]) {  // a short interval (a leg grazing the cut circle): the Gauss rule
-                        const double ux = x[q];
-                        const double perp = ux * hy - uy * hx, d2 = perp * perp;
-                        const cg::Clipped cl = cg::clip_leg(d2, ux * hx + uy * hy, len, c2);
-                        val = cl.len > 0 ? cg::cut_interval(cl.t_lo, cl.len, gq[q]) : 0.0;
-                    }
-                    if (val != 0) add_stress(Sp, it, val);
+                    const double val = v[q];
+                    Sp[s_xx] += cxx * val;
+                    Sp[s_xy] += cxy * val;
+                    Sp[s_yx] += cyx * val;
+                    Sp[s_yy] += cyy * val;
                 }
             }
         }
@@ -639,6 +665,11 @@ private:
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
     std::vector<double> g_, v_;          // a row's exp(-perp^2) and values (add_legs)
+    struct LegRows {
+        int row = -2;             // the last row of this leg done
+        double g = 0, s = 0, r = 0;  // exp(-perp^2) at its first column, its row ratio, its column ratio
+    };
+    std::vector<LegRows> leg_rows_;  // the recurrences' state per leg (add_legs)
     std::vector<unsigned char> short_;   // a row's short intervals (add_legs)
 };
 
