@@ -697,6 +697,31 @@ BOOST_AUTO_TEST_CASE(simple_shear_velocity_gradient_and_inertial_number) {
     BOOST_TEST(gtest::rel(c2.mean_diameter(), 0.016) < 1e-10);  // a sum of 5e5 diameters: rounding
     BOOST_TEST(gtest::rel(f2("inertial_number")(2, 2), rate * c2.mean_diameter() / std::sqrt(P)) < 1e-14);
     BOOST_TEST(gtest::rel(f2("inertial_number")(2, 2), gamma * 0.016 / std::sqrt(3.2)) < 1e-4);
+    // The mu(I) table: legs along x only give sigma = diag(-3.2, 0), so P =
+    // 1.6, |tau| = 1.6, mu = 1, and I = gamma d / sqrt(P) = 4.68e-3 at every
+    // point: all 25 points (phi = 0.907 > 0.5, shear rate > 0) in the bin of
+    // log10 I = -2.33, [-2.5, -2.25). tol 1e-4 (the grid sum, as P above):
+    // catches a wrong bin, mu taken from the wrong stress, points not counted.
+    CoarseGrain c3(d2);
+    std::vector<StressLeg> xlegs;
+    for (double x = -8; x <= 8; x += 0.25)
+        for (double y = -8; y <= 8; y += 0.25) xlegs.push_back({x - 0.1, y, 0.2, 0.0, 1.0, 0.0});
+    c3.sample_frame(cs.view(), xlegs);
+    const auto table = c3.mu_of_i();
+    const double i_expected = gamma * 0.016 / std::sqrt(1.6);
+    std::size_t counted = 0;
+    for (const auto& bin : table) {
+        counted += bin.points;
+        if (bin.points == 0) continue;
+        BOOST_TEST_MESSAGE("mu(I) bin [" << bin.log10_i_lo << ", " << bin.log10_i_hi << "): " << bin.points
+                                         << " points, I " << bin.i_mean << ", mu " << bin.mu_mean << " +- " << bin.mu_std);
+        BOOST_TEST(bin.log10_i_lo <= std::log10(i_expected));
+        BOOST_TEST(bin.log10_i_hi > std::log10(i_expected));
+        BOOST_TEST(gtest::rel(bin.mu_mean, 1.0) < 1e-4);
+        BOOST_TEST(gtest::rel(bin.i_mean, i_expected) < 1e-4);
+    }
+    BOOST_TEST(table.size() == 16u);
+    BOOST_TEST(counted == c3.grid().size());
 }
 
 // ---- writers -------------------------------------------------------------------------------------------------
