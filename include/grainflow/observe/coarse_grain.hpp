@@ -139,13 +139,14 @@ namespace detail {
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
-/// CoarseGrain's row loop for a leg (see add_legs), 8 columns at a time: the
+/// CoarseGrain's loop over a leg's points in a band of rows (see add_legs;
+/// the point's x and y relative to the leg, in units of w, per lane), 8 at a time: the
 /// same operations as the scalar loop, lane by lane and in the same order
 /// (no FMA: the project compiles with -ffp-contract=off), so the same bits;
 /// erf from the 16-interval table by permutes; the last lanes masked.
 /// Returns the columns done (all). Needs |t| <= 3.
-inline int leg_row_avx512(int ni, const double* x, const double* gq, double uy, double hx, double hy, double len,
-                          double c2, double* v, unsigned char* shrt) {
+inline int leg_row_avx512(int ni, const double* x, const double* uy, const double* gq, double hx, double hy,
+                          double len, double c2, double* v, unsigned char* shrt) {
     using U = cg::detail::ErfTable16;
     const auto& tab = cg::detail::erf_table16();
     __m512d lo_c[U::degree + 1], hi_c[U::degree + 1];
@@ -153,8 +154,7 @@ inline int leg_row_avx512(int ni, const double* x, const double* gq, double uy, 
         lo_c[j] = _mm512_load_pd(tab.c[static_cast<std::size_t>(j)].data());
         hi_c[j] = _mm512_load_pd(tab.c[static_cast<std::size_t>(j)].data() + 8);
     }
-    const __m512d vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy), vuy = _mm512_set1_pd(uy);
-    const __m512d uyhx = _mm512_mul_pd(vuy, vhx), uyhy = _mm512_mul_pd(vuy, vhy);
+    const __m512d vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy);
     const __m512d vlen = _mm512_set1_pd(len), vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
     const __m512d inv_w = _mm512_set1_pd(U::inv_width), width = _mm512_set1_pd(U::width);
     const __m512d top = _mm512_set1_pd(U::intervals - 1), half_pt = _mm512_set1_pd(0.5);
@@ -188,6 +188,8 @@ inline int leg_row_avx512(int ni, const double* x, const double* gq, double uy, 
         // the last columns masked: lanes past the row are neither read nor written
         const __mmask8 lanes = ni - q >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (ni - q)) - 1u);
         const __m512d ux = _mm512_maskz_loadu_pd(lanes, x + q);
+        const __m512d vuy = _mm512_maskz_loadu_pd(lanes, uy + q);
+        const __m512d uyhx = _mm512_mul_pd(vuy, vhx), uyhy = _mm512_mul_pd(vuy, vhy);
         const __m512d perp = _mm512_sub_pd(_mm512_mul_pd(ux, vhy), uyhx);
         const __m512d d2 = _mm512_mul_pd(perp, perp);
         const __m512d par = _mm512_add_pd(_mm512_mul_pd(ux, vhx), uyhy);
@@ -354,12 +356,17 @@ private:
     /// Counting sort of items into the rows they reach: row_start_ (ny + 1), row_items_.
     template <class Range>
     void build_rows(std::size_t n, Range range_of) {
-        row_start_.assign(static_cast<std::size_t>(grid_.ny) + 1, 0);
+        build_lists(n, grid_.ny, range_of);
+    }
+    /// The same into `nrows` lists (rows or bands of rows).
+    template <class Range>
+    void build_lists(std::size_t n, int nrows, Range range_of) {
+        row_start_.assign(static_cast<std::size_t>(nrows) + 1, 0);
         for (std::size_t k = 0; k < n; ++k) {
             const auto [j0, j1] = range_of(k);
             for (int j = j0; j <= j1; ++j) ++row_start_[static_cast<std::size_t>(j) + 1];
         }
-        for (std::size_t j = 0; j < static_cast<std::size_t>(grid_.ny); ++j) row_start_[j + 1] += row_start_[j];
+        for (std::size_t j = 0; j < static_cast<std::size_t>(nrows); ++j) row_start_[j + 1] += row_start_[j];
         row_items_.resize(row_start_.back());
         fill_.assign(row_start_.begin(), row_start_.end() - 1);
         for (std::size_t k = 0; k < n; ++k) {
@@ -465,86 +472,104 @@ private:
             legs_items_.push_back(it);
             item_rows_.emplace_back(j0, j1);
         }
-        build_rows(legs_items_.size(), [&](std::size_t k) { return item_rows_[k]; });
-        leg_rows_.assign(legs_items_.size(), LegRows{});
+        // phase 2 by bands of 8 grid rows (each band written by one worker):
+        // a leg's points over the band's rows are one stream of lanes
+        constexpr int band = 8;
+        const int nbands = (grid_.ny + band - 1) / band;
+        build_lists(legs_items_.size(), nbands, [&](std::size_t k) {
+            return std::pair<int, int>(item_rows_[k].first / band, item_rows_[k].second / band);
+        });
         const double dcol = grid_.h * iw;  // a column's step in units of w
         const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
         constexpr double half_sqrt_pi = 0.88622692545275801365;
         const auto& erf = cg::detail::erf_table();
         std::size_t widest = 0;
         for (const LegItem& it : legs_items_) widest = std::max(widest, static_cast<std::size_t>(it.ni));
-        g_.resize(widest);
-        v_.resize(widest);
-        short_.resize(widest);
+        const std::size_t lanes = widest * band;
+        for (auto* b : {&v_, &lane_x_, &lane_uy_, &lane_g_}) b->resize(lanes);
+        lane_p_.resize(lanes);
+        short_.resize(lanes);
         unsigned char* shrt = short_.data();
-        // the AVX-512 row loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
+        // the AVX-512 loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
         [[maybe_unused]] const bool vector_ok = kernel_.cut <= cg::detail::ErfTable16::x_max;
         double* S = stress_.data();
-        for (int j = 0; j < grid_.ny; ++j) {
-            const double yj = grid_.y(j) * iw;
-            const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx);
-            for (std::size_t e = row_start_[static_cast<std::size_t>(j)]; e < row_start_[static_cast<std::size_t>(j) + 1];
-                 ++e) {
-                const LegItem& it = legs_items_[row_items_[e]];
-                const double uy = yj - it.ay;
+        for (int bnd = 0; bnd < nbands; ++bnd) {
+            for (std::size_t e = row_start_[static_cast<std::size_t>(bnd)];
+                 e < row_start_[static_cast<std::size_t>(bnd) + 1]; ++e) {
+                const std::uint32_t k = row_items_[e];
+                const LegItem& it = legs_items_[k];
+                const int j_lo = std::max(item_rows_[k].first, bnd * band);
+                const int j_hi = std::min(item_rows_[k].second, bnd * band + band - 1);
                 const double* x = ex_.data() + it.ex;
-                double* Sp = S + (row + static_cast<std::size_t>(it.i0)) * n_stress;
                 if (it.point) {
-                    for (int q = 0; q < it.ni; ++q, ++x, Sp += n_stress) {
-                        const double r2 = x[0] * x[0] + uy * uy;
-                        if (r2 < c2) add_stress(Sp, it, std::exp(-r2));
+                    for (int j = j_lo; j <= j_hi; ++j) {
+                        const double uy = grid_.y(j) * iw - it.ay;
+                        double* Sp = S + (static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx) +
+                                          static_cast<std::size_t>(it.i0)) * n_stress;
+                        for (int q = 0; q < it.ni; ++q, Sp += n_stress) {
+                            const double r2 = x[q] * x[q] + uy * uy;
+                            if (r2 < c2) add_stress(Sp, it, std::exp(-r2));
+                        }
                     }
                     continue;
                 }
-                // exp(-perp^2) at the row's first column, by Gaussian
-                // recurrences from row to row (perp is linear in the row too),
-                // restarted with exp at the leg's first row and at every row
-                // that is a multiple of 8: a worker that owns whole blocks of 8
-                // rows gets the same bits whatever the split
-                LegRows& st = leg_rows_[row_items_[e]];
-                if (st.row + 1 != j || j % 8 == 0) {
-                    const double p0 = x[0] * it.hy - uy * it.hx, dp = dcol * it.hy, de = -dcol * it.hx;
-                    st.g = std::exp(-p0 * p0);
-                    st.s = std::exp(-(2 * p0 * de + de * de));
-                    st.r = std::exp(-(2 * p0 * dp + dp * dp));
-                } else {
-                    st.g *= st.s;
-                    st.s *= it.row_t;
-                    st.r *= it.row_v;
-                }
-                st.row = j;
-                // the columns inside the strip |perp| < c around the leg's line
-                // (perp = ux hy - uy hx is linear in ux): the rest are 0
-                int q0 = 0, ni = it.ni;
-                if (std::fabs(it.hy) > 1e-12) {
-                    const double a = (uy * it.hx - cut) * it.inv_hy, b = (uy * it.hx + cut) * it.inv_hy;
-                    const double lo = std::min(a, b), hi = std::max(a, b);  // ux range
-                    q0 = std::max(0, static_cast<int>(std::floor((lo - x[0]) * inv_dcol)));
-                    ni = std::min(it.ni, static_cast<int>(std::ceil((hi - x[0]) * inv_dcol)) + 1);
-                    if (ni <= q0) continue;
-                } else if (std::fabs(uy * it.hx) >= cut) {
-                    continue;
-                }
-                // exp(-perp^2) along the row (Gaussian recurrence over the columns)
-                {
-                    double g = st.g, r = st.r;
+                // gather the leg's points in the band: per row, the columns
+                // inside the strip |perp| < c around the leg's line (perp =
+                // ux hy - uy hx is linear in ux; the rest are 0), with
+                // exp(-perp^2) by Gaussian recurrences along the row and from
+                // row to row, restarted with exp at the band's (or the leg's)
+                // first row: a worker owning whole bands gets the same bits
+                // whatever the split
+                std::size_t n = 0;
+                double G = 0, Sr = 0, R = 0;
+                for (int j = j_lo; j <= j_hi; ++j) {
+                    const double uy = grid_.y(j) * iw - it.ay;
+                    if (j == j_lo) {
+                        const double p0 = x[0] * it.hy - uy * it.hx, dp = dcol * it.hy, de = -dcol * it.hx;
+                        G = std::exp(-p0 * p0);
+                        Sr = std::exp(-(2 * p0 * de + de * de));
+                        R = std::exp(-(2 * p0 * dp + dp * dp));
+                    } else {
+                        G *= Sr;
+                        Sr *= it.row_t;
+                        R *= it.row_v;
+                    }
+                    int q0 = 0, ni = it.ni;
+                    if (std::fabs(it.hy) > 1e-12) {
+                        const double a = (uy * it.hx - cut) * it.inv_hy, b = (uy * it.hx + cut) * it.inv_hy;
+                        const double lo = std::min(a, b), hi = std::max(a, b);  // ux range
+                        q0 = std::max(0, static_cast<int>(std::floor((lo - x[0]) * inv_dcol)));
+                        ni = std::min(it.ni, static_cast<int>(std::ceil((hi - x[0]) * inv_dcol)) + 1);
+                        if (ni <= q0) continue;
+                    } else if (std::fabs(uy * it.hx) >= cut) {
+                        continue;
+                    }
+                    const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx) +
+                                            static_cast<std::size_t>(it.i0);
+                    double g = G, r = R;
                     const double rq = it.rq;
-                    for (int q = 0; q < ni; ++q, g *= r, r *= rq) g_[static_cast<std::size_t>(q)] = g;
+                    for (int q = 0; q < ni; ++q, g *= r, r *= rq) {
+                        if (q < q0) continue;
+                        lane_x_[n] = x[q];
+                        lane_uy_[n] = uy;
+                        lane_g_[n] = g;
+                        lane_p_[n] = row + static_cast<std::size_t>(q);
+                        ++n;
+                    }
                 }
-                x += q0;
-                Sp += static_cast<std::size_t>(q0) * n_stress;
-                const double* gq = g_.data() + q0;
-                ni -= q0;
-                // the row's values, branch-free (vectorised): cg::clip_leg and
-                // cg::cut_interval's erf form, written out; 0 outside the cut
+                if (n == 0) continue;
+                // the values, branch-free: cg::clip_leg and cg::cut_interval's
+                // erf form, written out; 0 outside the cut
                 const double hx = it.hx, hy = it.hy, len = it.len;
+                const double *lx = lane_x_.data(), *luy = lane_uy_.data(), *gq = lane_g_.data();
                 double* v = v_.data();
+                const int nl = static_cast<int>(n);
                 int q_done = 0;
 #if GRAINFLOW_CG_AVX512
-                if (vector_ok) q_done = detail::leg_row_avx512(ni, x, gq, uy, hx, hy, len, c2, v, shrt);
+                if (vector_ok) q_done = detail::leg_row_avx512(nl, lx, luy, gq, hx, hy, len, c2, v, shrt);
 #endif
-                for (int q = q_done; q < ni; ++q) {
-                    const double ux = x[q];
+                for (int q = q_done; q < nl; ++q) {
+                    const double ux = lx[q], uy = luy[q];
                     const double perp = ux * hy - uy * hx, d2 = perp * perp;
                     const double par = ux * hx + uy * hy;
                     const double half = std::sqrt(std::max(c2 - d2, 0.0));
@@ -555,16 +580,17 @@ private:
                     shrt[q] = static_cast<unsigned char>(inside & !wide & (hi > lo));
                 }
                 // short intervals (a leg grazing the cut circle): the Gauss rule
-                for (int q = 0; q < ni; ++q) {
+                for (int q = 0; q < nl; ++q) {
                     if (!shrt[q]) continue;
-                    const double ux = x[q];
+                    const double ux = lx[q], uy = luy[q];
                     const double perp = ux * hy - uy * hx, d2 = perp * perp;
                     const cg::Clipped cl = cg::clip_leg(d2, ux * hx + uy * hy, len, c2);
                     v[q] = cl.len > 0 ? cg::cut_interval(cl.t_lo, cl.len, gq[q]) : 0.0;
                 }
                 // branch-free: points outside add 0
                 const double cxx = it.cxx, cxy = it.cxy, cyx = it.cyx, cyy = it.cyy;
-                for (int q = 0; q < ni; ++q, Sp += n_stress) {
+                for (std::size_t q = 0; q < n; ++q) {
+                    double* Sp = S + lane_p_[q] * n_stress;
                     const double val = v[q];
                     Sp[s_xx] += cxx * val;
                     Sp[s_xy] += cxy * val;
@@ -664,12 +690,9 @@ private:
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
-    std::vector<double> g_, v_;          // a row's exp(-perp^2) and values (add_legs)
-    struct LegRows {
-        int row = -2;             // the last row of this leg done
-        double g = 0, s = 0, r = 0;  // exp(-perp^2) at its first column, its row ratio, its column ratio
-    };
-    std::vector<LegRows> leg_rows_;  // the recurrences' state per leg (add_legs)
+    std::vector<double> v_;              // scratch of add_legs: values per lane
+    std::vector<double> lane_x_, lane_uy_, lane_g_;  // a leg's points in a band (add_legs)
+    std::vector<std::size_t> lane_p_;
     std::vector<unsigned char> short_;   // a row's short intervals (add_legs)
 };
 
