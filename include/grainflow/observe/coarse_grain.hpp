@@ -324,7 +324,9 @@ private:
         double cx, cy, wa;      // centre; area x kernel norm
         double vx, vy, om;
         int i0, ni;             // first column, columns
-        std::size_t ex;         // offset into ex_ (ni values each of ex, gx)
+        std::size_t ex;         // offset into ex_ (ni values each of ex, gx, qx)
+        int j0;                 // first row
+        std::size_t ey;         // offset into ey_ (one value per row from j0: exp(-dy^2/w^2))
     };
     struct LegItem {
         double ax, ay;          // start, in units of w
@@ -381,19 +383,32 @@ private:
         // phase 1: per circle (independent)
         circles_.clear();
         ex_.clear();
+        ey_.clear();
         item_rows_.clear();
+        const double step_ratio = std::exp(-2 * grid_.h * grid_.h * iw2);  // of the recurrences
         for (std::size_t k = 0; k < c.n; ++k) {
             CircleItem it{c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, c.vx[k], c.vy[k],
-                          c.omega[k], 0, 0, ex_.size()};
+                          c.omega[k], 0, 0, ex_.size(), 0, ey_.size()};
             columns_of(it.cx, it.cx, it.i0, it.ni);
             int j0, j1;
             rows_of(it.cy, it.cy, j0, j1);
             if (it.ni == 0 || j1 < j0) continue;
-            for (int q = 0; q < it.ni; ++q) {
-                const double dx = grid_.x(it.i0 + q) - it.cx, q2 = dx * dx * iw2;
-                ex_.push_back(std::exp(-q2));
-                ex_.push_back(-gw * dx);
-                ex_.push_back(q2);
+            it.j0 = j0;
+            // exp(-dx^2/w^2) over the columns and exp(-dy^2/w^2) over the rows
+            // by Gaussian recurrences (dx, dy step by h): two exp each
+            {
+                const double dx0 = grid_.x(it.i0) - it.cx;
+                double e = std::exp(-dx0 * dx0 * iw2), r = std::exp(-(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2);
+                for (int q = 0; q < it.ni; ++q, e *= r, r *= step_ratio) {
+                    const double dx = grid_.x(it.i0 + q) - it.cx;
+                    ex_.push_back(e);
+                    ex_.push_back(-gw * dx);
+                    ex_.push_back(dx * dx * iw2);
+                }
+                const double dy0 = grid_.y(j0) - it.cy;
+                e = std::exp(-dy0 * dy0 * iw2);
+                r = std::exp(-(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2);
+                for (int j = j0; j <= j1; ++j, e *= r, r *= step_ratio) ey_.push_back(e);
             }
             circles_.push_back(it);
             item_rows_.emplace_back(j0, j1);
@@ -410,7 +425,7 @@ private:
                 const CircleItem& it = circles_[row_items_[e]];
                 const double dy = yj - it.cy, qy = dy * dy * iw2;
                 if (qy >= c2) continue;
-                const double ey = std::exp(-qy) * it.wa, gy = -gw * dy;
+                const double ey = ey_[it.ey + static_cast<std::size_t>(j - it.j0)] * it.wa, gy = -gw * dy;
                 const double vx = it.vx, vy = it.vy, om = it.om;
                 // a point's 16 sums: w * A + (w g_x) * B (g_x the column's gradient factor)
                 alignas(64) const double A[n_frame] = {1, 0, gy, vx, vy, 0, vx * gy, 0, vy * gy, om, om * om,
@@ -686,7 +701,7 @@ private:
     std::vector<StressLeg> legs_;
     std::vector<CircleItem> circles_;
     std::vector<LegItem> legs_items_;
-    std::vector<double> ex_;
+    std::vector<double> ex_, ey_;
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
