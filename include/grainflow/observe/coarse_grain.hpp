@@ -38,12 +38,13 @@
 //
 // Layout (docs/architecture.md): a gather by grid rows. Phase 1, per circle
 // and per leg (independent): the grid rows and columns within reach, and the
-// separable exponentials exp(-dx^2/w^2) of the columns. Then a list of the
-// circles and legs reaching each row (counting sort, in circle and leg order).
-// Phase 2, per grid row: the row's points summed over its list in that order.
-// Each row is written by one worker only and each point's sum has a fixed
-// order, so the fields will not depend on the number of threads that split the
-// rows (today one).
+// separable exponentials of the columns and rows. Then a list of the circles
+// reaching each row, and of the legs reaching each band of 8 rows (counting
+// sort, in circle and leg order). Phase 2, per grid row (circles) and per
+// band (legs): the points summed over the list in that order. Each row or
+// band is written by one worker only and each point's sum has a fixed order,
+// so the fields will not depend on the number of threads that split the rows
+// and bands (today one).
 #include <Eigen/Core>
 #include <Eigen/Dense>
 #if defined(__AVX512F__) && !defined(GRAINFLOW_NO_AVX512)
