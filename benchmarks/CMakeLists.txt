@@ -2,3 +2,8 @@
 # (benchmarks/README.md). Settled beds are cached under build/bench-cache.
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE grainflow::grainflow nlohmann_json::nlohmann_json grainflow_project_options)
+
+# work_precision: error against run time over a sweep of time steps (issue 17;
+# benchmarks/README.md). CSV under runs/work_precision by default.
+add_executable(work_precision work_precision.cpp)
+target_link_libraries(work_precision PRIVATE grainflow::grainflow nlohmann_json::nlohmann_json grainflow_project_options)
