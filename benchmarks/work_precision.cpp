@@ -147,7 +147,7 @@ struct Options {
     std::size_t bed_n = 1500;
     double bed_half_width = 20, settle = 1e-6;
     std::size_t discharge_n = 2500;
-    double half_width = 20, W = 12, duration = 12;
+    double half_width = 20, W = 12, duration = 15;
     std::uint64_t seed = 1;
     std::string out, cache;
     bool quick = false;
@@ -559,6 +559,17 @@ void add_rows(std::vector<Row>& rows, const std::string& scene, const std::vecto
     }
 }
 
+/// The twin of the dt = 1e-4 run: dt = 1e-4 (1 + 1e-6), whose systematic
+/// effect is 1e-6 of the step's; what differs between the two is the growth of
+/// a perturbation in a many-body system (chaos), not a time-step error: the
+/// floor below which the sweep's differences mean nothing. Its rows' reference
+/// is the dt = 1e-4 run.
+constexpr double twin_factor = 1 + 1e-6;
+void add_twin_rows(std::vector<Row>& rows, const std::string& scene, const Run& twin, const Run& base) {
+    if (base.status != "ok") return;
+    add_rows(rows, scene, {twin_factor * base_dt}, {twin}, base, {"twin"});
+}
+
 void print_rows(const std::vector<Row>& rows, std::size_t from) {
     std::printf("%-22s %-24s %8s %10s %-9s %14s %14s %10s %9s %8s\n", "case", "quantity", "factor", "dt", "status",
                 "value", "reference", "rel_err", "wall_s", "tc/dt");
@@ -602,7 +613,7 @@ int main(int argc, char** argv) try {
             {"discharge_n", "2500"},
             {"half_width", "20"},
             {"W", "12"},
-            {"time", "12"},
+            {"time", "15"},
             {"seed", "1"},
             {"out", "runs/work_precision"},
             {"cache", "(the --out directory)"}},
@@ -739,6 +750,10 @@ int main(int argc, char** argv) try {
         std::vector<std::string> st(runs.size(), "ok");
         st[iref] = "reference";
         add_rows(rows, "bed", dts, runs, runs[iref], st);
+        for (std::size_t k = 0; k < dts.size(); ++k)
+            if (dts[k] == base_dt)
+                add_twin_rows(rows, "bed", guarded([&] { return settled_bed(o, twin_factor * base_dt, bodies, box); }),
+                              runs[k]);
         print_rows(rows, from);
     }
 
@@ -763,11 +778,16 @@ int main(int argc, char** argv) try {
         std::vector<std::string> st(runs.size(), "ok");
         st[iref] = "reference";
         add_rows(rows, "discharge", dts, runs, runs[iref], st);
+        for (std::size_t k = 0; k < dts.size(); ++k)
+            if (dts[k] == base_dt)
+                add_twin_rows(rows, "discharge", guarded([&] { return lateral_discharge(o, s, twin_factor * base_dt); }),
+                              runs[k]);
         print_rows(rows, from);
         for (const Row& r : rows)
-            if (r.scene == "discharge" && r.quantity == "Q" && r.status == "ok") {
+            if (r.scene == "discharge" && r.quantity == "Q" && (r.status == "ok" || r.status == "twin")) {
                 const double sigma = std::hypot(r.stat_error, r.ref_stat_error);
-                std::printf("  Q at dt = %g: |Q - Q_ref| = %.3f, %.2f combined block errors (%.3f)\n", r.dt,
+                std::printf("  Q at dt = %.7g%s: |Q - Q_ref| = %.3f, %.2f combined block errors (%.3f)\n", r.dt,
+                            r.status == "twin" ? " (twin, against dt = 1e-4)" : "",
                             std::fabs(r.value - r.reference), std::fabs(r.value - r.reference) / sigma, sigma);
             }
     }
@@ -794,7 +814,32 @@ int main(int argc, char** argv) try {
         }
         gf::require(static_cast<bool>(os), "writing '", sl, "' failed");
     }
-    std::printf("\nwrote %s and %s (%.0f s in all)\n", csv.c_str(), sl.c_str(), seconds_since(t_all));
+    // the settings of the run beside the tables
+    const std::string js = (std::filesystem::path(o.out) / "run.json").string();
+    {
+        nlohmann::json j;
+        j["program"] = "work_precision";
+        j["cpu"] = cpu_model();
+        j["compiler"] = __VERSION__;
+        j["quick"] = o.quick;
+        j["factors"] = o.factors;
+        j["cases"] = std::vector<std::string>(o.cases.begin(), o.cases.end());
+        j["collisions"] = {{"ref_dt", o.ref_dt},
+                           {"ref_check_dt", o.ref_check_dt},
+                           {"impact_speed", o.impact_speed},
+                           {"phases", o.phases},
+                           {"gamma_n", o.collision_law.params.gamma_n},
+                           {"gamma_t", o.collision_law.params.gamma_t}};
+        j["bed"] = {{"N", o.bed_n}, {"half_width", o.bed_half_width}, {"settle", o.settle}};
+        j["discharge"] = {{"N", o.discharge_n}, {"half_width", o.half_width}, {"W", o.W}, {"time", o.duration},
+                          {"seed", o.seed}};
+        j["min_steps_per_contact"] = o.min_steps;
+        j["wall_seconds"] = seconds_since(t_all);
+        std::ofstream os(js);
+        os << j.dump(1) << '\n';
+        gf::require(static_cast<bool>(os), "writing '", js, "' failed");
+    }
+    std::printf("\nwrote %s, %s and %s (%.0f s in all)\n", csv.c_str(), sl.c_str(), js.c_str(), seconds_since(t_all));
     return 0;
 } catch (const std::exception& e) {
     std::fprintf(stderr, "work_precision: %s\n", e.what());
