@@ -7,8 +7,9 @@ quantity), each point labelled with its dt factor (dt = factor x 1e-4).
 
 Needs matplotlib (Debian: python3-matplotlib). Rows with status "ok" and an
 error > 0 are drawn; the reference, the reference check and the twin rows are
-not (a dashed horizontal line per quantity marks the twin's difference, the
-chaotic floor of the bed and the discharge, where there is one).
+not; a dashed horizontal line per quantity marks the relative spread of the
+dt = 1e-4 run and its twins (status twin_spread), the chaotic floor of the
+bed and the discharge, where there is one.
 """
 import argparse
 import csv
@@ -55,7 +56,7 @@ def main():
         if wanted and key not in wanted:
             continue
         err, wall = number(r["rel_error"]), number(r["wall_s"])
-        if r["status"] == "twin" and err > 0:
+        if r["status"] == "twin_spread" and err > 0:
             twins[key] = err
         if r["status"] != "ok" or not (err > 0) or not (wall > 0):
             continue
@@ -76,7 +77,7 @@ def main():
     ax.set_yscale("log")
     ax.set_xlabel("wall-clock time of the run [s]")
     ax.set_ylabel("relative error against the reference")
-    ax.set_title("grainflow work-precision (labels: dt / 1e-4; dashed: twin run at dt = 1e-4 (1 + 1e-6))",
+    ax.set_title("grainflow work-precision (labels: dt / 1e-4; dashed: spread of the dt = 1e-4 twins)",
                  fontsize=9)
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7, ncol=2)

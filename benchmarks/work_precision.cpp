@@ -9,8 +9,9 @@
 //               (restitution, contact duration), an oblique one (normal
 //               restitution, rebound spin) and a dumbbell falling at an angle
 //               onto the base of a Box (restitution, rebound spin); reference
-//               dt = --ref_dt (1e-6), its convergence shown by --ref_check_dt
-//               (5e-7) against it;
+//               dt = --ref_dt (1e-7), its convergence shown by --ref_check_dt
+//               (2e-7) against it; each dt at --phases phases of the first
+//               touch within a step, the mean over them;
 //   bed         a settled bed of discs (lattice fill in a Box), settled at each
 //               dt from the same initial state: base pressure, bed height;
 //               reference: the smallest dt of the sweep;
@@ -21,8 +22,10 @@
 // A factor whose dt the library rejects (the constructor or set_time_step
 // throws: fewer than min_steps_per_contact / 4 steps per contact) is a row with
 // status "rejected"; a run that fails its guard checks (numerical_error) is a
-// row with status "unstable". Output: <out>/work_precision.csv (one row per
-// case, quantity and dt) and <out>/slopes.csv (log-log order of each error).
+// row with status "unstable". The bed and the discharge add a "twin" run at
+// dt = 1e-4 (1 + 1e-6), the chaotic floor of their differences. Output:
+// <out>/work_precision.csv (one row per case, quantity and dt),
+// <out>/slopes.csv (log-log order of each error) and <out>/run.json.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -143,6 +146,8 @@ struct Options {
     double min_steps = 20;
     double impact_speed = 1;
     int phases = 8;
+    int twins = 3;      ///< runs at dt = 1e-4 (1 + j 1e-6) for the bed and the discharge
+    int ref_twins = 0;  ///< the same at the smallest dt (the reference)
     gf::contact::HertzHistory collision_law{};  ///< the study's parameters, or --gamma_n / --gamma_t
     std::size_t bed_n = 1500;
     double bed_half_width = 20, settle = 1e-6;
@@ -559,15 +564,41 @@ void add_rows(std::vector<Row>& rows, const std::string& scene, const std::vecto
     }
 }
 
-/// The twin of the dt = 1e-4 run: dt = 1e-4 (1 + 1e-6), whose systematic
-/// effect is 1e-6 of the step's; what differs between the two is the growth of
-/// a perturbation in a many-body system (chaos), not a time-step error: the
-/// floor below which the sweep's differences mean nothing. Its rows' reference
-/// is the dt = 1e-4 run.
-constexpr double twin_factor = 1 + 1e-6;
-void add_twin_rows(std::vector<Row>& rows, const std::string& scene, const Run& twin, const Run& base) {
+/// The twins of the dt = 1e-4 run: dt = 1e-4 (1 + j 1e-6), j = 1 .. --twins,
+/// whose systematic effect is a millionth of the step's; what differs between
+/// them is the growth of a perturbation in a many-body system (chaos), not a
+/// time-step error: the floor below which the sweep's differences mean
+/// nothing. A twin's rows have the dt = 1e-4 run as reference; a
+/// "twin_spread" row per quantity gives the sample standard deviation of the
+/// dt = 1e-4 run and its twins (value), their mean (reference) and the ratio
+/// (rel_error).
+/// (--ref_twins: the same at the reference, the smallest dt.)
+double twin_dt(double dt, int j) { return dt * (1 + 1e-6 * j); }
+void add_twin_rows(std::vector<Row>& rows, const std::string& scene, const std::vector<Run>& twins, const Run& base,
+                   double dt) {
     if (base.status != "ok") return;
-    add_rows(rows, scene, {twin_factor * base_dt}, {twin}, base, {"twin"});
+    for (std::size_t j = 0; j < twins.size(); ++j)
+        add_rows(rows, scene, {twin_dt(dt, static_cast<int>(j) + 1)}, {twins[j]}, base, {"twin"});
+    for (const auto& [name, v0] : base.q) {
+        std::vector<double> v = {v0};
+        for (const Run& t : twins)
+            if (t.status == "ok") v.push_back(t.q.at(name));
+        if (v.size() < 2) continue;
+        double m = 0, var = 0;
+        for (double x : v) m += x / static_cast<double>(v.size());
+        for (double x : v) var += (x - m) * (x - m) / static_cast<double>(v.size() - 1);
+        Row row;
+        row.scene = scene;
+        row.quantity = name;
+        row.factor = dt / base_dt;
+        row.dt = dt;
+        row.status = "twin_spread";
+        row.value = std::sqrt(var);
+        row.reference = m;
+        row.rel_error = std::sqrt(var) / std::fabs(m);
+        row.note = gf::detail::cat("standard deviation of ", v.size(), " runs: dt = ", dt, " and its twins");
+        rows.push_back(row);
+    }
 }
 
 void print_rows(const std::vector<Row>& rows, std::size_t from) {
@@ -605,6 +636,8 @@ int main(int argc, char** argv) try {
             {"min_steps", "20"},
             {"impact_speed", "1"},
             {"phases", "8"},
+            {"twins", "3"},
+            {"ref_twins", "0"},
             {"gamma_n", "1000"},
             {"gamma_t", "1000"},
             {"bed_n", "1500"},
@@ -630,6 +663,7 @@ int main(int argc, char** argv) try {
         a.set_default("discharge_n", "800");
         a.set_default("half_width", "12");
         a.set_default("time", "6");
+        a.set_default("twins", "1");
     }
     o.factors = a.list("factors");
     std::sort(o.factors.begin(), o.factors.end());
@@ -652,6 +686,8 @@ int main(int argc, char** argv) try {
                 ") must be below the smallest dt of the sweep (", o.factors.front() * base_dt, ")");
     o.min_steps = a.positive("min_steps");
     o.phases = static_cast<int>(a.count("phases", 1000));
+    o.twins = a.given("twins") && a.str("twins") == "0" ? 0 : static_cast<int>(a.count("twins", 100));
+    o.ref_twins = a.str("ref_twins") == "0" ? 0 : static_cast<int>(a.count("ref_twins", 100));
     // the collisions' damping (the diagnostic of the order of the errors:
     // without damping no force depends on the half-step velocity but the
     // tangential spring's increment)
@@ -751,9 +787,16 @@ int main(int argc, char** argv) try {
         st[iref] = "reference";
         add_rows(rows, "bed", dts, runs, runs[iref], st);
         for (std::size_t k = 0; k < dts.size(); ++k)
-            if (dts[k] == base_dt)
-                add_twin_rows(rows, "bed", guarded([&] { return settled_bed(o, twin_factor * base_dt, bodies, box); }),
-                              runs[k]);
+            if ((dts[k] == base_dt || k == iref) && runs[k].status == "ok") {
+                std::vector<Run> twins;
+                for (int j = 1; j <= (k == iref ? o.ref_twins : o.twins); ++j) {
+                    twins.push_back(guarded([&] { return settled_bed(o, twin_dt(dts[k], j), bodies, box); }));
+                    std::printf("  twin dt = %.7g: %s, %.1f s wall\n", twin_dt(dts[k], j),
+                                twins.back().status.c_str(), twins.back().wall);
+                    std::fflush(stdout);
+                }
+                add_twin_rows(rows, "bed", twins, runs[k], dts[k]);
+            }
         print_rows(rows, from);
     }
 
@@ -779,19 +822,32 @@ int main(int argc, char** argv) try {
         st[iref] = "reference";
         add_rows(rows, "discharge", dts, runs, runs[iref], st);
         for (std::size_t k = 0; k < dts.size(); ++k)
-            if (dts[k] == base_dt)
-                add_twin_rows(rows, "discharge", guarded([&] { return lateral_discharge(o, s, twin_factor * base_dt); }),
-                              runs[k]);
+            if ((dts[k] == base_dt || k == iref) && runs[k].status == "ok") {
+                std::vector<Run> twins;
+                for (int j = 1; j <= (k == iref ? o.ref_twins : o.twins); ++j) {
+                    twins.push_back(guarded([&] { return lateral_discharge(o, s, twin_dt(dts[k], j)); }));
+                    const Run& r = twins.back();
+                    std::printf("  twin dt = %.7g: %s, Q = %.3f +- %.3f, %.1f s wall\n", twin_dt(dts[k], j),
+                                r.status.c_str(),
+                                r.q.count("Q") ? r.q.at("Q") : NAN, r.err.count("Q") ? r.err.at("Q") : NAN, r.wall);
+                    std::fflush(stdout);
+                }
+                add_twin_rows(rows, "discharge", twins, runs[k], dts[k]);
+            }
         print_rows(rows, from);
         for (const Row& r : rows)
             if (r.scene == "discharge" && r.quantity == "Q" && (r.status == "ok" || r.status == "twin")) {
                 const double sigma = std::hypot(r.stat_error, r.ref_stat_error);
                 std::printf("  Q at dt = %.7g%s: |Q - Q_ref| = %.3f, %.2f combined block errors (%.3f)\n", r.dt,
-                            r.status == "twin" ? " (twin, against dt = 1e-4)" : "",
+                            r.status == "twin" ? " (twin, against its untwinned run)" : "",
                             std::fabs(r.value - r.reference), std::fabs(r.value - r.reference) / sigma, sigma);
             }
     }
 
+    for (const Row& r : rows)
+        if (r.status == "twin_spread")
+            std::printf("  %-10s %-24s at dt = %-8g mean %.6g, standard deviation %.3g (%.3g relative), %s\n",
+                        r.scene.c_str(), r.quantity.c_str(), r.dt, r.reference, r.value, r.rel_error, r.note.c_str());
     const std::string csv = (std::filesystem::path(o.out) / "work_precision.csv").string();
     write_csv(csv, rows);
     // log-log order of each error
@@ -834,6 +890,8 @@ int main(int argc, char** argv) try {
         j["discharge"] = {{"N", o.discharge_n}, {"half_width", o.half_width}, {"W", o.W}, {"time", o.duration},
                           {"seed", o.seed}};
         j["min_steps_per_contact"] = o.min_steps;
+        j["twins"] = o.twins;
+        j["ref_twins"] = o.ref_twins;
         j["wall_seconds"] = seconds_since(t_all);
         std::ofstream os(js);
         os << j.dump(1) << '\n';
