@@ -148,6 +148,7 @@ struct Options {
     int phases = 8;
     int twins = 3;      ///< runs at dt = 1e-4 (1 + j 1e-6) for the bed and the discharge
     int ref_twins = 0;  ///< the same at the smallest dt (the reference)
+    bool twin_all = false;  ///< --twin_all: --twins twins at every dt of the sweep
     gf::contact::HertzHistory collision_law{};  ///< the study's parameters, or --gamma_n / --gamma_t
     std::size_t bed_n = 1500;
     double bed_half_width = 20, settle = 1e-6;
@@ -650,9 +651,10 @@ int main(int argc, char** argv) try {
             {"seed", "1"},
             {"out", "runs/work_precision"},
             {"cache", "(the --out directory)"}},
-           {"quick"}, usage);
+           {"quick", "twin_all"}, usage);
     Options o;
     o.quick = a.flag("quick");
+    o.twin_all = a.flag("twin_all");
     if (o.quick) {
         a.set_default("factors", "0.5,1,2,4,8,16");
         a.set_default("ref_dt", "1e-6");
@@ -787,7 +789,7 @@ int main(int argc, char** argv) try {
         st[iref] = "reference";
         add_rows(rows, "bed", dts, runs, runs[iref], st);
         for (std::size_t k = 0; k < dts.size(); ++k)
-            if ((dts[k] == base_dt || k == iref) && runs[k].status == "ok") {
+            if ((dts[k] == base_dt || k == iref || o.twin_all) && runs[k].status == "ok") {
                 std::vector<Run> twins;
                 for (int j = 1; j <= (k == iref ? o.ref_twins : o.twins); ++j) {
                     twins.push_back(guarded([&] { return settled_bed(o, twin_dt(dts[k], j), bodies, box); }));
@@ -822,7 +824,7 @@ int main(int argc, char** argv) try {
         st[iref] = "reference";
         add_rows(rows, "discharge", dts, runs, runs[iref], st);
         for (std::size_t k = 0; k < dts.size(); ++k)
-            if ((dts[k] == base_dt || k == iref) && runs[k].status == "ok") {
+            if ((dts[k] == base_dt || k == iref || o.twin_all) && runs[k].status == "ok") {
                 std::vector<Run> twins;
                 for (int j = 1; j <= (k == iref ? o.ref_twins : o.twins); ++j) {
                     twins.push_back(guarded([&] { return lateral_discharge(o, s, twin_dt(dts[k], j)); }));
@@ -892,6 +894,7 @@ int main(int argc, char** argv) try {
         j["min_steps_per_contact"] = o.min_steps;
         j["twins"] = o.twins;
         j["ref_twins"] = o.ref_twins;
+        j["twin_all"] = o.twin_all;
         j["wall_seconds"] = seconds_since(t_all);
         std::ofstream os(js);
         os << j.dump(1) << '\n';
