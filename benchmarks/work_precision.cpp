@@ -334,12 +334,15 @@ Run disc_collision(const Options& o, double dt, double angle, double shift) {
     r.tc = sim.contact_time_estimate();
     const auto t0 = clk::now();
     std::int64_t first = -1, last = -1;
-    double nx0 = 0, ny0 = 0, vn_before = 0;
+    double vn_before = 0;
     const auto after_steps = static_cast<std::int64_t>(std::llround(0.02 / dt));
-    const std::size_t i0 = sim.index_of(0), i1 = sim.index_of(1);
+    // (by id at each use: a rebuild's spatial sort may reorder the bodies)
+    std::size_t i0 = sim.index_of(0), i1 = sim.index_of(1);
     for (std::int64_t s = 1;; ++s) {
         // relative velocity and normal before the step (for the first touching step)
         const gf::Bodies& B = sim.bodies();
+        i0 = sim.index_of(0);
+        i1 = sim.index_of(1);
         const double dx = B.x[i1] - B.x[i0], dy = B.y[i1] - B.y[i0], L = std::hypot(dx, dy);
         const double vrx = B.vx[i1] - B.vx[i0], vry = B.vy[i1] - B.vy[i0];
         sim.step();
@@ -347,9 +350,7 @@ Run disc_collision(const Options& o, double dt, double angle, double shift) {
         if (touching) {
             if (first < 0) {
                 first = s;
-                nx0 = dx / L;
-                ny0 = dy / L;
-                vn_before = vrx * nx0 + vry * ny0;
+                vn_before = (vrx * dx + vry * dy) / L;  // along the line of centres before the first touching step
             }
             last = s;
         }
@@ -359,11 +360,11 @@ Run disc_collision(const Options& o, double dt, double angle, double shift) {
     r.wall = seconds_since(t0);
     r.sim_time = sim.time();
     const gf::Bodies& B = sim.bodies();
+    i0 = sim.index_of(0);
+    i1 = sim.index_of(1);
     const double dx = B.x[i1] - B.x[i0], dy = B.y[i1] - B.y[i0], L = std::hypot(dx, dy);
     const double nx = dx / L, ny = dy / L;
     const double vn_after = (B.vx[i1] - B.vx[i0]) * nx + (B.vy[i1] - B.vy[i0]) * ny;
-    (void)nx0;
-    (void)ny0;
     r.q["restitution"] = -vn_after / vn_before;
     // touching at the steps first..last: the duration to +-dt
     r.q["contact_time"] = static_cast<double>(last - first + 1) * dt;

@@ -57,6 +57,8 @@ Outcome collide(double dt, double angle, double shift, double gamma) {
     b[1].y = -b[0].y;
     b[1].vx = -0.5;
     DiscSim sim(def, {}, law, gf::boundary::Box({-10, 10, -10, 10}), b);
+    // the discs move 0.03 in all, less than half the skin: no rebuild, so no
+    // spatial sort reorders them after construction
     const std::size_t i0 = sim.index_of(0), i1 = sim.index_of(1);
     const auto after = static_cast<std::int64_t>(std::llround(0.02 / dt));
     std::int64_t last = -1;
@@ -73,6 +75,7 @@ Outcome collide(double dt, double angle, double shift, double gamma) {
         if (last >= 0 && s - last >= after) break;
         BOOST_REQUIRE(sim.time() < 1.0);  // the contact lasts about 0.011
     }
+    BOOST_REQUIRE(sim.rebuild_count() == 1);  // the construction's build only (see above)
     const gf::Bodies& B = sim.bodies();
     const double dx = B.x[i1] - B.x[i0], dy = B.y[i1] - B.y[i0], L = std::hypot(dx, dy);
     const double vn_after = ((B.vx[i1] - B.vx[i0]) * dx + (B.vy[i1] - B.vy[i0]) * dy) / L;
