@@ -114,6 +114,13 @@ public:
                     "], got ", values_.at(k));
         return static_cast<std::size_t>(x);
     }
+    /// A whole number in [0, max].
+    int whole(const std::string& k, int max) const {
+        const double x = num(k);
+        gf::require(x >= 0 && x <= max && x == std::floor(x), "option --", k, " must be a whole number in [0, ", max,
+                    "], got ", values_.at(k));
+        return static_cast<int>(x);
+    }
     /// A comma-separated list of positive numbers.
     std::vector<double> list(const std::string& k) const {
         std::vector<double> out;
@@ -689,8 +696,8 @@ int main(int argc, char** argv) try {
                 ") must be below the smallest dt of the sweep (", o.factors.front() * base_dt, ")");
     o.min_steps = a.positive("min_steps");
     o.phases = static_cast<int>(a.count("phases", 1000));
-    o.twins = a.given("twins") && a.str("twins") == "0" ? 0 : static_cast<int>(a.count("twins", 100));
-    o.ref_twins = a.str("ref_twins") == "0" ? 0 : static_cast<int>(a.count("ref_twins", 100));
+    o.twins = a.whole("twins", 100);
+    o.ref_twins = a.whole("ref_twins", 100);
     // the collisions' damping (the diagnostic of the order of the errors:
     // without damping no force depends on the half-step velocity but the
     // tangential spring's increment)
