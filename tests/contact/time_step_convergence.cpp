@@ -126,11 +126,11 @@ BOOST_AUTO_TEST_CASE(restitution_converges_at_first_order_with_the_study_damping
     BOOST_TEST_MESSAGE("restitution error, mean over phases / worst phase: dt = 1e-4 "
                        << e1.mean_error << " / " << e1.worst << ", dt = 5e-5 " << e2.mean_error << " / " << e2.worst);
     // dt = 1e-4 (the study's step, 108 steps per contact): every phase within
-    // 4e-4 (measured worst 1.85e-4, mean 4.0e-5); a factor 2 over the
-    // measurement for other compilers' rounding of the few-ulp sums, and
-    // tight enough that an O(1) change of the integrator's error (such as
-    // damping with the velocity of the previous step, an error of dt instead
-    // of dt/2) fails
+    // 4e-4 (measured worst 1.85e-4, mean 4.0e-5, and 1.9e-4 over 16 phases in
+    // hertz_history.cpp); a factor 2 over the measured worst, so that another
+    // grid of phases or a reordered force sum cannot fail it, while a change
+    // that makes the integrator's error several times larger (the damping
+    // with a velocity a whole step old, say) does
     BOOST_TEST(e1.worst < 4e-4);
     // first order: halving dt halves the mean error (measured ratio 1.65;
     // 2.0 from 5e-5 to 2.5e-5); [1.3, 2.8] holds a first-order error and
