@@ -129,8 +129,7 @@ BOOST_AUTO_TEST_CASE(restitution_converges_at_first_order_with_the_study_damping
     // 4e-4 (measured worst 1.85e-4, mean 4.0e-5, and 1.9e-4 over 16 phases in
     // hertz_history.cpp); a factor 2 over the measured worst, so that another
     // grid of phases or a reordered force sum cannot fail it, while a change
-    // that makes the integrator's error several times larger (the damping
-    // with a velocity a whole step old, say) does
+    // that makes the integrator's error more than twice as large does
     BOOST_TEST(e1.worst < 4e-4);
     // first order: halving dt halves the mean error (measured ratio 1.65;
     // 2.0 from 5e-5 to 2.5e-5); [1.3, 2.8] holds a first-order error and
