@@ -383,7 +383,8 @@ Run disc_collision(const Options& o, double dt, double angle, double shift) {
 /// base, moving toward the base at (0.5, -v) without spin; gravity 0. Runs until
 /// no circle has touched the base for 0.1 time units after the first touch:
 /// the outcome of the first impact (at v = 1 the spin it gives brings the
-/// other circle down to the base about 0.9 time units later, not simulated).
+/// other circle down to the base about 0.9 time units later by an estimate
+/// from the rebound velocity and spin; not simulated).
 Run dumbbell_wall(const Options& o, double dt, double shift) {
     using Sim = gf::Simulation<gf::shape::Dumbbell, gf::contact::HertzHistory, gf::boundary::Box>;
     const double theta = std::numbers::pi / 6, v = o.impact_speed, gap = (0.02 + shift * dt) * v;
