@@ -7,3 +7,8 @@ target_link_libraries(bench_step PRIVATE grainflow::grainflow nlohmann_json::nlo
 # time unit against the step's (docs/performance.md, "Coarse-graining").
 add_executable(bench_observers bench_observers.cpp)
 target_link_libraries(bench_observers PRIVATE grainflow::grainflow grainflow_project_options)
+
+# momentum_balance: the steady momentum balance of the coarse-grained fields of
+# a lateral discharge (docs/accuracy.md, "Momentum balance of the coarse-grained fields").
+add_executable(momentum_balance momentum_balance.cpp)
+target_link_libraries(momentum_balance PRIVATE grainflow::grainflow grainflow_project_options)
