@@ -35,6 +35,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -61,7 +62,8 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 struct Options {
     std::size_t n = 3000;
-    double half_width = 20, W = 13, transient = 3, time = 15, spacing = 1, bulk_phi = 0.7;
+    double half_width = 20, W = 13, transient = 3, time = 20, spacing = 1, bulk_phi = 0.7;
+    double check_spacing = 0;  ///< > 0: also this finer grid, for the finite-difference error
     int blocks = 5;
     std::int64_t every = 100;
     std::uint64_t seed = 1;
@@ -133,6 +135,39 @@ Terms terms_of(const Block& b, double h) {
     return t;
 }
 
+/// One frame into a block: a fresh average of one frame (clear, sample), its fields.
+void add_frame(Block& b, gf::observe::CoarseGrain& cg, const Sim& sim) {
+    cg.clear();
+    cg.sample(sim);
+    const gf::observe::FieldSet fsd = cg.fields();
+    const Arr& phi = fsd("phi");
+    const Arr vx = fsd("velocity", 0), vy = fsd("velocity", 1);
+    const Arr px = phi * vx, py = phi * vy;
+    const Arr vals[n_q] = {phi,
+                           px,
+                           py,
+                           fsd("stress_xx"),
+                           fsd("stress_xy"),
+                           fsd("stress_yx"),
+                           fsd("stress_yy"),
+                           fsd("kinetic_stress_xx"),
+                           fsd("kinetic_stress_xy"),
+                           fsd("kinetic_stress_yy"),
+                           phi * vx * vx,
+                           phi * vx * vy,
+                           phi * vy * vy};
+    for (int q = 0; q < n_q; ++q) b.sum[static_cast<std::size_t>(q)] += vals[q];
+    if (b.frames == 0) {
+        b.p0x = px;
+        b.p0y = py;
+        b.t0 = sim.time();
+    }
+    b.p1x = px;
+    b.p1y = py;
+    b.t1 = sim.time();
+    ++b.frames;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -151,6 +186,7 @@ int main(int argc, char** argv) try {
         else if (a == "--blocks") o.blocks = std::stoi(value());
         else if (a == "--every") o.every = std::stoll(value());
         else if (a == "--spacing") o.spacing = std::stod(value());
+        else if (a == "--check_spacing") o.check_spacing = std::stod(value());
         else if (a == "--bulk_phi") o.bulk_phi = std::stod(value());
         else if (a == "--seed") o.seed = std::stoull(value());
         else if (a == "--cache") o.cache = value();
@@ -204,18 +240,31 @@ int main(int argc, char** argv) try {
     const double t_open_end = sim.time();
     std::printf("opened; transient %.1f time units: %zu discharged\n", o.transient, discharged0);
 
-    // the grid over the silo: cell centres
-    gf::observe::CoarseGrainDef cd;
-    cd.x0 = -o.half_width + 0.5 * o.spacing;
-    cd.x1 = o.half_width - 0.5 * o.spacing;
-    cd.y0 = 0.5 * o.spacing;
-    cd.y1 = std::ceil(h_fill);
-    cd.spacing = o.spacing;
-    cd.sample_every = o.every;
-    cd.phi_min = 1e-9;  // every frame's point with any grain enters p and M
+    // the grid over the silo: points x = -HW + 1/2, -HW + 1/2 + H, ..., y = 1/2, 1/2 + H, ...
+    // (a finer --check_spacing grid holds the same points: the same fields there)
+    auto grid_def = [&](double spacing) {
+        gf::observe::CoarseGrainDef cd;
+        cd.x0 = -o.half_width + 0.5;
+        cd.x1 = o.half_width - 0.5;
+        cd.y0 = 0.5;
+        cd.y1 = std::ceil(h_fill);
+        cd.spacing = spacing;
+        cd.sample_every = o.every;
+        cd.phi_min = 1e-9;  // every frame's point with any grain enters p and M
+        return cd;
+    };
+    const gf::observe::CoarseGrainDef cd = grid_def(o.spacing);
     gf::observe::CoarseGrain cg(cd);
     const gf::observe::Grid grid = cg.grid();
     const Arr zero = Arr::Zero(grid.nx, grid.ny);
+    const bool check = o.check_spacing > 0;
+    gf::observe::CoarseGrain cg_fine(grid_def(check ? o.check_spacing : o.spacing));
+    const gf::observe::Grid grid_fine = cg_fine.grid();
+    const auto ratio = check ? static_cast<int>(std::lround(o.spacing / o.check_spacing)) : 1;
+    gf::require(!check || std::fabs(ratio * o.check_spacing - o.spacing) < 1e-9 * o.spacing,
+                "--check_spacing must divide --spacing");
+    Block fine;  // the whole run on the finer grid
+    if (check) fine.sum.assign(n_q, Arr::Zero(grid_fine.nx, grid_fine.ny));
 
     const auto frames_total = static_cast<std::int64_t>(std::llround(o.time / (def.dt * static_cast<double>(o.every))));
     const std::int64_t per_block = frames_total / o.blocks;
@@ -226,35 +275,8 @@ int main(int argc, char** argv) try {
         b.sum.assign(n_q, zero);
         for (std::int64_t f = 0; f < per_block; ++f) {
             sim.run(o.every);
-            cg.clear();
-            cg.sample(sim);
-            const gf::observe::FieldSet fsd = cg.fields();
-            const Arr& phi = fsd("phi");
-            const Arr vx = fsd("velocity", 0), vy = fsd("velocity", 1);
-            const Arr px = phi * vx, py = phi * vy;
-            const Arr vals[n_q] = {phi,
-                                   px,
-                                   py,
-                                   fsd("stress_xx"),
-                                   fsd("stress_xy"),
-                                   fsd("stress_yx"),
-                                   fsd("stress_yy"),
-                                   fsd("kinetic_stress_xx"),
-                                   fsd("kinetic_stress_xy"),
-                                   fsd("kinetic_stress_yy"),
-                                   phi * vx * vx,
-                                   phi * vx * vy,
-                                   phi * vy * vy};
-            for (int q = 0; q < n_q; ++q) b.sum[static_cast<std::size_t>(q)] += vals[q];
-            if (f == 0) {
-                b.p0x = px;
-                b.p0y = py;
-                b.t0 = sim.time();
-            }
-            b.p1x = px;
-            b.p1y = py;
-            b.t1 = sim.time();
-            ++b.frames;
+            add_frame(b, cg, sim);
+            if (check) add_frame(fine, cg_fine, sim);
         }
         std::printf("  block to t = %.2f: %zu frames, %zu discharged so far (%.0f s wall)\n", sim.time(), b.frames,
                     sim.discharges().size(), seconds_since(t_sample));
@@ -362,6 +384,18 @@ int main(int argc, char** argv) try {
                 bulk_mean(se_mag) / g_mean);
     std::printf("%-55s %12.5f %10.4f\n", "block standard error of R_means per point", bulk_mean(se_mag_means),
                 bulk_mean(se_mag_means) / g_mean);
+    // if R is noise only, R_i / se_i is Student's t with nu = B - 1: <t^2> = nu / (nu - 2), and P(|t| < 2)
+    const double nu = B - 1;
+    const double t_z2 = nu > 2 ? nu / (nu - 2) : INFINITY;
+    double t_p2 = 0;
+    {
+        const double c0 = std::exp(std::lgamma((nu + 1) / 2) - std::lgamma(nu / 2)) / std::sqrt(nu * std::numbers::pi);
+        const int steps = 20000;
+        for (int k = 0; k < steps; ++k) {  // midpoint rule on [-2, 2]
+            const double t = -2 + 4 * (k + 0.5) / steps;
+            t_p2 += c0 * std::pow(1 + t * t / nu, -(nu + 1) / 2) * 4.0 / steps;
+        }
+    }
     // chi^2 per component, and the signed bulk means with their block errors
     for (int variant = 0; variant < 2; ++variant) {
         const Arr(&r)[2] = variant == 0 ? T.res : T.res_means;
@@ -377,10 +411,10 @@ int main(int argc, char** argv) try {
                         within += std::fabs(z) < 2 ? 1 : 0;
                         ++cnt;
                     }
-        std::printf("%s: mean (R_i / se_i)^2 = %.2f over %zu components (1 if within the error); |R_i| < 2 se_i at "
-                    "%.1f %% (95 %% if so)\n",
+        std::printf("%s: mean (R_i / se_i)^2 = %.2f over %zu components; |R_i| < 2 se_i at %.1f %%  (pure noise: "
+                    "R_i / se_i is Student's t with B - 1 = %d degrees of freedom: %.2f and %.1f %%)\n",
                     variant == 0 ? "R" : "R_means", chi2 / static_cast<double>(cnt), cnt,
-                    100.0 * static_cast<double>(within) / static_cast<double>(cnt));
+                    100.0 * static_cast<double>(within) / static_cast<double>(cnt), o.blocks - 1, t_z2, 100 * t_p2);
         for (int c = 0; c < 2; ++c) {
             std::vector<double> bm;
             for (const auto& tb : TB) bm.push_back(bulk_mean(variant == 0 ? tb.res[c] : tb.res_means[c]));
@@ -393,6 +427,32 @@ int main(int argc, char** argv) try {
         }
     }
 
+    // the finite-difference error: the same frames' fields on the finer grid, at the common points
+    Arr rf[2] = {zero, zero}, sf[2] = {zero, zero};
+    if (check) {
+        const Terms F = terms_of(fine, o.check_spacing);
+        for (int c = 0; c < 2; ++c)
+            for (int i = 0; i < grid.nx; ++i)
+                for (int j = 0; j < grid.ny; ++j) {
+                    rf[c](i, j) = F.res[c](ratio * i, ratio * j);
+                    sf[c](i, j) = F.div_s[c](ratio * i, ratio * j);
+                }
+        const Arr dr[2] = {T.res[0] - rf[0], T.res[1] - rf[1]}, ds[2] = {T.div_s[0] - sf[0], T.div_s[1] - sf[1]};
+        std::printf("\nfinite differences, the same %zu frames on a grid of spacing %g (at the %zu common bulk points):\n",
+                    fine.frames, o.check_spacing, nb);
+        std::printf("%-55s %12.5f %10.4f\n", "|R| at the finer spacing", bulk_mean(mag(rf)), bulk_mean(mag(rf)) / g_mean);
+        std::printf("%-55s %12.5f %10.4f\n", "|div sigma(h) - div sigma(h_fine)|", bulk_mean(mag(ds)),
+                    bulk_mean(mag(ds)) / g_mean);
+        std::printf("%-55s %12.5f %10.4f\n", "|R(h) - R(h_fine)| (finite-difference error only)", bulk_mean(mag(dr)),
+                    bulk_mean(mag(dr)) / g_mean);
+        const double q = static_cast<double>(ratio * ratio);
+        std::printf("%-55s %12.5f %10.4f\n", "  Richardson: FD error of R at h ~ q/(q-1) x that", q / (q - 1) * bulk_mean(mag(dr)),
+                    q / (q - 1) * bulk_mean(mag(dr)) / g_mean);
+        for (int c = 0; c < 2; ++c)
+            std::printf("    bulk mean of R_%c at the finer spacing %+.5f (at h %+.5f)\n", c == 0 ? 'x' : 'y',
+                        bulk_mean(rf[c]), bulk_mean(T.res[c]));
+    }
+
     // the CSV
     fs::create_directories(o.out);
     const std::string path = (fs::path(o.out) / "residual.csv").string();
@@ -400,7 +460,7 @@ int main(int argc, char** argv) try {
     gf::require(static_cast<bool>(os), "cannot open ", path);
     os << "x,y,bulk,phi,vx,vy,div_sigma_x,div_sigma_y,rho_g_y,div_M_x,div_M_y,div_phivv_x,div_phivv_y,div_sigmak_x,"
           "div_sigmak_y,div_means_x,div_means_y,dtp_x,dtp_y,R_x,R_y,se_x,se_y,R_means_x,R_means_y,se_means_x,"
-          "se_means_y\n";
+          "se_means_y,R_fine_x,R_fine_y\n";
     os.precision(9);
     const Arr px = all.mean(q_px), py = all.mean(q_py);
     for (int j = 0; j < grid.ny; ++j)
@@ -413,7 +473,8 @@ int main(int argc, char** argv) try {
                << ',' << T.div_k[1](i, j) << ',' << T.div_mm[0](i, j) << ',' << T.div_mm[1](i, j) << ','
                << T.dtp[0](i, j) << ',' << T.dtp[1](i, j) << ',' << T.res[0](i, j) << ',' << T.res[1](i, j) << ','
                << se[0](i, j) << ',' << se[1](i, j) << ',' << T.res_means[0](i, j) << ',' << T.res_means[1](i, j)
-               << ',' << se_means[0](i, j) << ',' << se_means[1](i, j) << '\n';
+               << ',' << se_means[0](i, j) << ',' << se_means[1](i, j) << ',' << rf[0](i, j) << ','
+               << rf[1](i, j) << '\n';
         }
     gf::require(static_cast<bool>(os), "writing ", path, " failed");
     std::printf("\nwrote %s; %.0f s wall in all\n", path.c_str(), seconds_since(t_start));
