@@ -427,6 +427,32 @@ int main(int argc, char** argv) try {
         }
     }
 
+    // per block: the bulk means of R_y, of d_t <p_y> (the block's last frame minus its first, over the
+    // block's time) and of v_y: is the bulk mean of R the plug's acceleration?
+    {
+        std::printf("\nper block, bulk means:        R_x       R_y   d_t p_x   d_t p_y  R_y - d_t p_y   v_y\n");
+        std::vector<double> ry, ryd;
+        for (std::size_t k = 0; k < TB.size(); ++k) {
+            const Block& b = blocks[k];
+            const Arr vy = b.mean(q_py).binaryExpr(b.mean(q_phi), [](double q, double f) { return f > 1e-12 ? q / f : 0.0; });
+            const double r_y = bulk_mean(TB[k].res[1]), d_y = bulk_mean(TB[k].dtp[1]);
+            ry.push_back(r_y);
+            ryd.push_back(r_y - d_y);
+            std::printf("  block %zu (t %5.2f .. %5.2f)  %+8.4f  %+8.4f  %+8.4f  %+8.4f  %+13.4f  %+7.4f\n", k, b.t0, b.t1,
+                        bulk_mean(TB[k].res[0]), r_y, bulk_mean(TB[k].dtp[0]), d_y, r_y - d_y, bulk_mean(vy));
+        }
+        auto mean_se = [&](const std::vector<double>& v) {
+            double m = 0, m2 = 0;
+            for (double x : v) m += x / B;
+            for (double x : v) m2 += (x - m) * (x - m);
+            return std::pair{m, std::sqrt(m2 / (B - 1) / B)};
+        };
+        const auto [m1, e1] = mean_se(ry);
+        const auto [m2, e2] = mean_se(ryd);
+        std::printf("  R_y %+.4f +- %.4f (%+.4f rho g); R_y - d_t p_y %+.4f +- %.4f (%+.4f rho g)\n", m1, e1,
+                    m1 / g_mean, m2, e2, m2 / g_mean);
+    }
+
     // the finite-difference error: the same frames' fields on the finer grid, at the common points
     Arr rf[2] = {zero, zero}, sf[2] = {zero, zero};
     if (check) {

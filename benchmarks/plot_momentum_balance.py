@@ -6,6 +6,7 @@ fields": an SVG (standard library only) from momentum_balance's residual.csv.
 
 Per grid row y, over the row's bulk points: the means of d_j sigma_yj (contact),
 rho g = phi, R_y at the grid spacing and at the finer --check_spacing grid,
+R_y - d_t p_y (the run's change of momentum, last frame minus first over the run),
 and the root mean squares of |R| at both spacings and of the block standard
 error of R.
 """
@@ -37,6 +38,7 @@ series = [
     ("rho g = phi", "#2ca02c", "6,3", lambda y: mean(y, lambda p: -p["rho_g_y"])),
     ("R_y, h = 1", "#d62728", "", lambda y: mean(y, lambda p: p["R_y"])),
     ("R_y, h = 0.5 (same frames)", "#ff7f0e", "", lambda y: mean(y, lambda p: p["R_fine_y"])),
+    ("R_y - d_t p_y, h = 1", "#9467bd", "", lambda y: mean(y, lambda p: p["R_y"] - p["dtp_y"])),
     ("rms |R|, h = 1", "#d62728", "2,2", lambda y: rms(y, lambda p: math.hypot(p["R_x"], p["R_y"]))),
     ("rms |R|, h = 0.5", "#ff7f0e", "2,2", lambda y: rms(y, lambda p: math.hypot(p["R_fine_x"], p["R_fine_y"]))),
     ("rms block s.e. of R, h = 1", "#7f7f7f", "2,2", lambda y: rms(y, lambda p: math.hypot(p["se_x"], p["se_y"]))),
