@@ -3,8 +3,11 @@
 // coarse-grained fields").
 //
 //   momentum_balance [--n N] [--half_width HW] [--W W] [--transient T0] [--time T]
-//                    [--blocks B] [--every S] [--spacing H] [--bulk_phi PHI]
-//                    [--seed S] [--cache DIR] [--out DIR]
+//                    [--blocks B] [--every S] [--spacing H] [--check_spacing H2]
+//                    [--bulk_phi PHI] [--seed S] [--cache DIR] [--out DIR]
+//
+// Defaults: N 3000, HW 20, W 13, T0 3, T 20, B 5, S 100, H 1, H2 0 (none),
+// PHI 0.7, seed 1, cache build/bench-cache, out runs/momentum_balance.
 //
 // Discs (shape::Disc, d = sqrt 2, areal density 1, so rho = phi) in a
 // LateralOrifice silo (walls x = +-HW, orifice of width W in the right wall
@@ -26,7 +29,17 @@
 // from the orifice's centre, than 3w + 2 d below the free surface (the
 // highest <phi> >= 0.5 of the column), and <phi> >= --bulk_phi (0.7).
 // Statistical error: the residual per block; its block standard error per
-// point and of the bulk means.
+// point and of the bulk means (and, for pure noise, the Student's t reference
+// of R_i / se_i). Per block, the bulk means of R and of d_t <p> (the block's
+// last frame's p minus its first, over the block's time): the balance with
+// the acceleration kept. With --check_spacing H2 (H / H2 whole), the same
+// frames are also coarse-grained on a grid of spacing H2 that holds every
+// point of the first: R(H) - R(H2) at the common points is finite-difference
+// error only (the fields there are the same numbers).
+// Output: DIR/residual.csv, one row per grid point (x fastest): x, y, bulk,
+// phi, v, each term's two components, R, its block s.e., R_means and its
+// s.e., R at H2 (0 without --check_spacing); benchmarks/plot_momentum_balance.py
+// draws docs/momentum_balance.svg from it.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -368,7 +381,7 @@ int main(int argc, char** argv) try {
                         {"|d_t <p>| (first to last frame)", &T.dtp},
                         {"|R| = |div(sigma + sigma_k) + rho g - div <phi v v>|", &T.res},
                         {"|R_means| (flux phi_bar v_bar v_bar, no sigma_k)", &T.res_means}};
-    std::printf("\nsteady lateral discharge: N = %zu discs, half_width %g, W = %g; frames every %lld steps from t = "
+    std::printf("\nlateral discharge: N = %zu discs, half_width %g, W = %g; frames every %lld steps from t = "
                 "%.2f to %.2f (%zu frames, %d blocks); discharge rate %.1f bodies per time unit\n",
                 o.n, o.half_width, o.W, static_cast<long long>(o.every), all.t0, all.t1, all.frames, o.blocks, rate);
     std::printf("grid %d x %d, spacing %g, w = %g; bulk: %zu points, mean phi %.3f\n", grid.nx, grid.ny, h, w, nb,
