@@ -12,3 +12,8 @@ target_link_libraries(bench_observers PRIVATE grainflow::grainflow grainflow_pro
 # benchmarks/README.md). CSV under runs/work_precision by default.
 add_executable(work_precision work_precision.cpp)
 target_link_libraries(work_precision PRIVATE grainflow::grainflow nlohmann_json::nlohmann_json grainflow_project_options)
+
+# momentum_balance: the steady momentum balance of the coarse-grained fields of
+# a lateral discharge (docs/accuracy.md, "Momentum balance of the coarse-grained fields").
+add_executable(momentum_balance momentum_balance.cpp)
+target_link_libraries(momentum_balance PRIVATE grainflow::grainflow grainflow_project_options)
