@@ -889,8 +889,8 @@ private:
                               def_.skin);
         auto erased = [&](std::uint64_t key) {
             if (erased_ids_.empty()) return false;
-            const auto lo = static_cast<std::int64_t>(key >> 32) / key_stride_,
-                       hi = static_cast<std::int64_t>(key & 0xffffffffu) / key_stride_;
+            const std::int64_t lo = body_of_key(static_cast<std::int64_t>(key >> 32)),
+                               hi = body_of_key(static_cast<std::int64_t>(key & 0xffffffffu));
             return std::binary_search(erased_ids_.begin(), erased_ids_.end(), lo) ||
                    std::binary_search(erased_ids_.begin(), erased_ids_.end(), hi);
         };
@@ -909,7 +909,7 @@ private:
         auto wall_erased = [&](std::uint64_t key) {
             return !erased_ids_.empty() &&
                    std::binary_search(erased_ids_.begin(), erased_ids_.end(),
-                                      geometry::wall_key_circle(key) / key_stride_);
+                                      body_of_key(geometry::wall_key_circle(key)));
         };
         walls_.carry_over_from(old_wall_keys, old_wall_hist, wall_erased);
         erased_ids_.clear();
