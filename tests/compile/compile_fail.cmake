@@ -1,5 +1,8 @@
 # A shape that lacks a member fails to compile with a message that names it
 # (shape::check_shape's static_asserts), and a complete one compiles.
+# Bug it catches: a check_shape requirement dropped or reworded (a shape that
+# lacks the member compiles, or fails with the compiler's generic message), or
+# a constraint on Simulation's parameters that fires before the static_asserts.
 #   cmake -DCXX=<compiler> -DINCLUDE=<include dir> -DSRC=bad_shape.cpp -DOUT=<dir> -P compile_fail.cmake
 set(cases
     "1|needs `static constexpr std::string_view name`"

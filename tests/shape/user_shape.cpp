@@ -82,6 +82,9 @@ BOOST_AUTO_TEST_CASE(trimer_mass_centre_and_inertia_are_the_area_integrals) {
     // density 1: mass = area = 3 pi r^2; the midpoint rule's error on a curved
     // boundary is O(h^1.5) in the area (measured 2e-5 relative at h = 1e-3 for
     // the unit disc); 2e-4 is a factor 10 above. The centre: 1e-4 of a diameter.
+    // Bug it catches: rigid_geometry not moving the circles to the centre of
+    // mass, a parallel-axis term missing or counted about the wrong point, a
+    // bend angle applied as the half-angle.
     for (double bend : {180.0, 120.0, 60.0}) {  // straight, bent, the ends touching
         user::TrimerDef def;
         def.bend = bend;
@@ -105,6 +108,8 @@ BOOST_AUTO_TEST_CASE(trimer_mass_centre_and_inertia_are_the_area_integrals) {
 BOOST_AUTO_TEST_CASE(trimer_geometry_out_of_range_is_an_error_naming_the_value) {
     user::TrimerDef def;
     def.bend = 50;  // the end circles would overlap
+    // Bug it catches: a bend below 60 degrees (end circles overlapping, the
+    // mass counted twice in their lens) or overlapping circles accepted silently.
     gtest::expect_error([&] { (void)user::trimer_geometry(def); }, {"trimer bend", "50"});
     const gf::shape::Circle overlapping[2] = {{0, 0, 0.5}, {0.9, 0, 0.5}};
     gtest::expect_error([&] { (void)gf::shape::rigid_geometry(overlapping); },
@@ -141,6 +146,9 @@ BOOST_AUTO_TEST_CASE(a_simulation_refuses_geometry_that_is_not_rigid_body_data) 
                     std::vector<BodyInit>{{.kind = BodyKind{3}, .x = 0, .y = 5}});
         BOOST_TEST(ok.circle_key_stride() == 4);  // 3 circles: keys id * 4 + k
     }
+    // Bug it catches, each case: the geometry check of set_geometry missing or
+    // wrong (an uncentred frame, a bounding radius the cell grid would trust,
+    // reading past the 16 circles of BodyGeometry, a zero inertia dividing).
     // the circles as written, not centred: the body would turn about its end circle
     gf::BodyGeometry shifted = g;
     for (int c = 0; c < 3; ++c) shifted.offset_x[static_cast<std::size_t>(c)] = c;
@@ -161,6 +169,9 @@ BOOST_AUTO_TEST_CASE(trimers_collide_in_free_space_keeping_linear_momentum) {
     // forces are equal and opposite, so P is kept to the rounding of the kicks
     // (~1e-16 of m|v| per step over ~300 steps in contact: ~1e-15; 1e-13 is a
     // factor 100 above). Dissipative contacts: kinetic energy falls.
+    // Bug it catches: a pair force of a 3-circle body added to one side only,
+    // the general reduction dropping or doubling a circle's force, or its
+    // torque not reaching the body (the spin check).
     user::Trimers shape;
     shape.trimer_def.bend = 100;
     std::vector<BodyInit> b(3);
@@ -205,7 +216,9 @@ BOOST_AUTO_TEST_CASE(a_straight_trimer_at_rest_on_the_base_each_circle_carries_a
     // circle's force K_n sqrt(r) delta^1.5 balances M g / 3. Dropped flat from
     // 0.05 and left 20 time units: the bounces and the rocking die out (as for
     // the dumbbell, tests/shape/dumbbell_dynamics.cpp: what is left at t = 20
-    // is round-off, 1e-12 relative); 1e-9 as there.
+    // is round-off, 1e-12 relative); 1e-9 as there. Bug it catches: the
+    // reduction of three circles (reduce_to_bodies_any) losing the middle or
+    // an end circle, or their torques not cancelling (the body would tilt).
     const double M = 3 * pi / 4, r = 0.5, K_n = 2e6;
     const double delta = std::pow(M / 3 / (K_n * std::sqrt(r)), 2.0 / 3.0);
     std::vector<BodyInit> b(1);
@@ -230,7 +243,10 @@ BOOST_AUTO_TEST_CASE(a_settled_bed_of_discs_and_trimers_rests_on_its_walls) {
     // the bodies' sum agree to ~1e-13 of the weight (pair forces cancel up to
     // round-off) and both equal the weight to 1e-5 to 6e-5 (what is left of
     // the settling: the bed's momentum changes by that much over the 0.5 time
-    // units averaged; checked to round-off below); 1e-4 bounds it.
+    // units averaged; checked to round-off below); 1e-4 bounds it. Bug it
+    // catches: a wall record missing a contact or its force for a multi-circle
+    // body, FillDef::kinds miscounting the shares, a trimer's mass not the one
+    // its contacts see.
     user::Trimers shape;
     shape.trimer_def.bend = 120;
     gf::fill::FillDef f;
@@ -279,7 +295,10 @@ struct Ring5 {
 BOOST_AUTO_TEST_CASE(bodies_of_five_circles_resume_bitwise_from_a_checkpoint) {
     // 150 rings dropped on a lattice into a box: save after 15000 steps and run 15000 more;
     // a fresh simulation loads the file and runs the same 15000: every body bit
-    // for bit (the keys id * 8 + k carry every contact history over)
+    // for bit (the keys id * 8 + k carry every contact history over). Bug it
+    // catches: a stride of 2 for 5-circle bodies (keys of two bodies colliding,
+    // histories swapped at a rebuild or a load), the stride not the same after
+    // load, the general reduction path not deterministic.
     using RingSim = gf::Simulation<Ring5, gf::contact::HertzHistory, gf::boundary::Box>;
     gf::fill::FillDef f;
     f.count = 150;
