@@ -7,6 +7,10 @@ include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
+option(GRAINFLOW_OPENMP "Run the library's loops on OpenMP threads (grainflow/parallel.hpp)" ON)
+if(GRAINFLOW_OPENMP)
+    find_package(OpenMP REQUIRED COMPONENTS CXX)
+endif()
 
 # ---- the library: headers only ------------------------------------------------
 add_library(grainflow INTERFACE)
@@ -16,6 +20,9 @@ target_include_directories(grainflow INTERFACE
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(grainflow INTERFACE cxx_std_20)
 target_link_libraries(grainflow INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
+if(GRAINFLOW_OPENMP)
+    target_link_libraries(grainflow INTERFACE OpenMP::OpenMP_CXX)
+endif()
 
 install(TARGETS grainflow EXPORT grainflowTargets)
 install(DIRECTORY include/grainflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -18,6 +18,7 @@
 #include "observe/order_parameter.hpp"
 #include "observe/region.hpp"
 #include "observe/region_stats.hpp"
+#include "parallel.hpp"
 #include "random.hpp"
 #include "reinsertion.hpp"
 #include "shape/shape.hpp"
