@@ -24,6 +24,7 @@
 #include <limits>
 #include <numbers>
 #include <span>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <tuple>
@@ -36,6 +37,7 @@
 #include "contact/records.hpp"
 #include "detail/step_kernels.hpp"
 #include "error.hpp"
+#include "io/atomic_file.hpp"
 #include "io/checkpoint.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "observe/observer.hpp"
@@ -362,13 +364,12 @@ public:
 
     void save(const std::string& path) const {
         const std::string payload = write_payload();
-        std::ofstream os(path, std::ios::binary);
-        require(static_cast<bool>(os), "cannot open checkpoint file '", path, "' for writing");
+        std::ostringstream os(std::ios::binary);
         os.write(io::magic, sizeof io::magic);
         io::put(os, static_cast<std::uint64_t>(payload.size()));
         io::put(os, io::fnv1a64(payload));
         os.write(payload.data(), static_cast<std::streamsize>(payload.size()));
-        require(static_cast<bool>(os), "writing checkpoint file '", path, "' failed");
+        io::write_file_atomic(path, os.str());  // whole or absent: temporary name, then rename
     }
 
     /// Loads a checkpoint written by save() of the same scene, replacing the

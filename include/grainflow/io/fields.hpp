@@ -15,6 +15,7 @@
 #include <string>
 
 #include "../error.hpp"
+#include "atomic_file.hpp"
 #include "../observe/field_set.hpp"
 
 namespace grainflow::io {
@@ -25,13 +26,7 @@ inline void put_number(std::string& s, double v) {
     const auto r = std::to_chars(buf, buf + sizeof buf, v);
     s.append(buf, r.ptr);
 }
-inline void write_text(const std::string& path, const std::string& text) {
-    std::ofstream os(path, std::ios::binary);
-    require(static_cast<bool>(os), "cannot open '", path, "' for writing");
-    os.write(text.data(), static_cast<std::streamsize>(text.size()));
-    os.close();
-    require(static_cast<bool>(os), "writing '", path, "' failed");
-}
+inline void write_text(const std::string& path, const std::string& text) { write_file_atomic(path, text); }
 }  // namespace detail
 
 inline std::string fields_csv(const observe::FieldSet& fs) {
