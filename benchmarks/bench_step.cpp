@@ -66,6 +66,7 @@
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
+#include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
 namespace gf = grainflow;
@@ -102,6 +103,7 @@ struct Options {
     double dt = 1e-4;
     double skin = 0.3;  ///< Verlet skin of the timed runs (a performance knob: the beds are shared)
     std::uint64_t seed = 1;
+    int threads = 0;                ///< --threads: 0 = what OpenMP gives (OMP_NUM_THREADS or the cores)
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
     std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
 };
@@ -121,6 +123,7 @@ void usage(std::FILE* f) {
                  "  --skin S         Verlet skin (default 0.3); the cached beds are used whatever the skin\n"
                  "  --max-settle T   give up settling after T time units (default 400)\n"
                  "  --seed K         fill seed (default 1)\n"
+                 "  --threads N      threads of the step (default: what OpenMP gives, OMP_NUM_THREADS or the cores)\n"
                  "  --json FILE      also write the results as JSON\n"
                  "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file)\n"
                  "  --lammps-check K     with --export-lammps: K steps from the state of that file (no contact\n"
@@ -346,8 +349,10 @@ Stat stat_of(std::vector<double> v) {
 /// Kinetic energy (translational, rotational) and mean centre height of the bodies.
 struct Probe {
     double ke_trans = 0, ke_rot = 0, mean_y = 0;
+    std::uint64_t state_hash = 0;  ///< Simulation::state_hash(): the same bits, whatever the threads
     json to_json() const {
-        return {{"ke", ke_trans + ke_rot}, {"ke_trans", ke_trans}, {"ke_rot", ke_rot}, {"mean_y", mean_y}};
+        return {{"ke", ke_trans + ke_rot}, {"ke_trans", ke_trans}, {"ke_rot", ke_rot}, {"mean_y", mean_y},
+                {"state_hash", state_hash}};
     }
 };
 
@@ -361,12 +366,13 @@ Probe probe(const Sim& sim) {
         p.mean_y += b.y[k];
     }
     p.mean_y /= static_cast<double>(b.size());
+    p.state_hash = sim.state_hash();
     return p;
 }
 
 void print_probe(const char* what, const Probe& p) {
-    std::printf("  %s: KE %.17g (translational %.17g, rotational %.17g), mean y %.17g\n", what, p.ke_trans + p.ke_rot,
-                p.ke_trans, p.ke_rot, p.mean_y);
+    std::printf("  %s: KE %.17g (translational %.17g, rotational %.17g), mean y %.17g, state hash %016llx\n", what,
+                p.ke_trans + p.ke_rot, p.ke_trans, p.ke_rot, p.mean_y, static_cast<unsigned long long>(p.state_hash));
 }
 
 struct Result {
@@ -739,6 +745,9 @@ int main(int argc, char** argv) try {
             o.max_settle = std::stod(value());
         } else if (a == "--seed") {
             o.seed = std::stoull(value());
+        } else if (a == "--threads") {
+            o.threads = std::stoi(value());
+            gf::set_threads(o.threads);
         } else if (a == "--export-lammps") {
             o.export_dir = value();
         } else if (a == "--lammps-check") {
@@ -784,6 +793,7 @@ int main(int argc, char** argv) try {
 #ifndef NDEBUG
     std::printf("WARNING: assertions on (not a Release build): the figures are not representative\n");
 #endif
+    std::printf("threads %d\n", gf::threads());
     std::printf("dt = %g, %d repeats x %lld steps per case, discharge warm-up %g time units%s\n", o.dt, o.repeats,
                 static_cast<long long>(o.steps), o.warmup, o.quick ? ", QUICK (N / 5)" : "");
     std::printf("beds settled to KE/body < %g M g d; checkpoint cache %s\n", o.threshold, o.cache.string().c_str());
@@ -799,7 +809,8 @@ int main(int argc, char** argv) try {
         j["compiler"] = __VERSION__;
         j["options"] = {{"repeats", o.repeats}, {"steps", o.steps},         {"warmup", o.warmup},
                         {"quick", o.quick},     {"threshold", o.threshold}, {"dt", o.dt},
-                        {"seed", o.seed},       {"cache", o.cache.string()}};
+                        {"seed", o.seed},       {"cache", o.cache.string()},
+                        {"threads", gf::threads()}};
         j["cases"] = json::array();
         for (const Result& r : results) j["cases"].push_back(r.to_json());
         std::ofstream os(o.json_path);

@@ -41,6 +41,7 @@
 #include "io/checkpoint.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "observe/observer.hpp"
+#include "parallel.hpp"
 #include "random.hpp"
 #include "reinsertion.hpp"
 #include "shape/shape.hpp"
@@ -122,16 +123,22 @@ public:
         const double dt = def_.dt, g = def_.gravity;
         Bodies& B = bodies_;
         const std::size_t n = B.size();
-        detail::kick_drift(n, dt, g, B.x.data(), B.y.data(), B.theta.data(), B.vx.data(), B.vy.data(), B.omega.data(),
-                           B.fx.data(), B.fy.data(), B.torque.data(), B.inv_mass.data(), B.inv_inertia.data());
+        detail::parallel_ranges(n, [&](std::size_t lo, std::size_t hi) {
+            detail::kick_drift(hi - lo, dt, g, B.x.data() + lo, B.y.data() + lo, B.theta.data() + lo,
+                               B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
+                               B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo,
+                               B.inv_inertia.data() + lo);
+        });
         if constexpr (!one_circle) {
             rotate_axes(dt);
             update_circles();
         }
         if (needs_rebuild_ || moved_beyond_skin()) rebuild();
         compute_forces(dt);
-        detail::kick(n, dt, g, B.vx.data(), B.vy.data(), B.omega.data(), B.fx.data(), B.fy.data(), B.torque.data(),
-                     B.inv_mass.data(), B.inv_inertia.data());
+        detail::parallel_ranges(n, [&](std::size_t lo, std::size_t hi) {
+            detail::kick(hi - lo, dt, g, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
+                         B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
+        });
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * dt;
         // observers before the after-step: reinsertion moves bodies, and what
@@ -361,6 +368,12 @@ public:
     // the time of saving), then the state. Format 4 differs only in the wall
     // contact keys (circle key * 8 + wall id) and is read, its keys converted;
     // formats 2 and 3 are not read.
+
+    /// FNV-1a 64 hash of the whole state as save() writes it (bodies, circles,
+    /// contact lists with their histories, clock, events, generator): equal
+    /// hashes mean equal checkpoints. For determinism checks (1 vs N threads,
+    /// resumed vs uninterrupted runs).
+    std::uint64_t state_hash() const { return io::fnv1a64(write_payload()); }
 
     void save(const std::string& path) const {
         const std::string payload = write_payload();
@@ -794,17 +807,23 @@ private:
     /// the per-step cost free of libm calls; the axes are re-synchronised with
     /// theta at every rebuild.
     void rotate_axes(double dt) {
-        const bool large = detail::rotate_axes(bodies_.size(), dt, bodies_.omega.data(), ux_.data(), uy_.data());
-        if (large) sync_axes();
+        const long large = detail::parallel_count(bodies_.size(), [&](std::size_t lo, std::size_t hi) -> long {
+            return detail::rotate_axes(hi - lo, dt, bodies_.omega.data() + lo, ux_.data() + lo, uy_.data() + lo) ? 1
+                                                                                                                  : 0;
+        });
+        if (large != 0) sync_axes();
     }
 
     void update_circles() {
         if constexpr (!one_circle) {
             const Bodies& B = bodies_;
             Circles& C = circles_;
-            detail::place_circles(C.size(), C.body.data(), C.off_x.data(), C.off_y.data(), ux_.data(), uy_.data(),
-                                  B.x.data(), B.y.data(), B.vx.data(), B.vy.data(), B.omega.data(), C.x.data(),
-                                  C.y.data(), C.vx.data(), C.vy.data(), C.omega.data());
+            detail::parallel_ranges(C.size(), [&](std::size_t lo, std::size_t hi) {
+                detail::place_circles(hi - lo, C.body.data() + lo, C.off_x.data() + lo, C.off_y.data() + lo,
+                                      ux_.data(), uy_.data(), B.x.data(), B.y.data(), B.vx.data(), B.vy.data(),
+                                      B.omega.data(), C.x.data() + lo, C.y.data() + lo, C.vx.data() + lo,
+                                      C.vy.data() + lo, C.omega.data() + lo);
+            });
         }
     }
 
@@ -813,7 +832,12 @@ private:
     bool moved_beyond_skin() const {
         const CircleView c = circles();
         const double lim = 0.25 * def_.skin * def_.skin;
-        return detail::any_moved_beyond(c.n, lim, c.x, c.y, ref_x_.data(), ref_y_.data());  // NaN: true
+        return detail::parallel_count(c.n, [&](std::size_t lo, std::size_t hi) -> long {
+                   return detail::any_moved_beyond(hi - lo, lim, c.x + lo, c.y + lo, ref_x_.data() + lo,
+                                                   ref_y_.data() + lo)
+                              ? 1
+                              : 0;
+               }) != 0;  // NaN: true
     }
 
     /// The time at the end of the step in progress (the guard runs inside
@@ -914,6 +938,7 @@ private:
         };
         walls_.carry_over_from(old_wall_keys, old_wall_hist, wall_erased);
         erased_ids_.clear();
+        plan_.ranges = 0;  // the thread split of the scatter is made for a list: made again at the next forces
 
         ref_x_.assign(c.x, c.x + c.n);
         ref_y_.assign(c.y, c.y + c.n);
@@ -927,9 +952,11 @@ private:
     /// which the laws advance the contact histories (dt in a step, 0 at setup).
     void compute_forces(double history_dt) {
         const CircleView c = circle_view();
-        std::fill(c.fx, c.fx + c.n, 0.0);
-        std::fill(c.fy, c.fy + c.n, 0.0);
-        std::fill(c.torque, c.torque + c.n, 0.0);
+        detail::parallel_ranges(c.n, [&](std::size_t lo, std::size_t hi) {
+            std::fill(c.fx + lo, c.fx + hi, 0.0);
+            std::fill(c.fy + lo, c.fy + hi, 0.0);
+            std::fill(c.torque + lo, c.torque + hi, 0.0);
+        });
         pair_forces(c, history_dt);
         wall_forces(c, history_dt);
         if constexpr (!one_circle) reduce_to_bodies();
@@ -938,28 +965,94 @@ private:
 
     /// Phase 1 computes every candidate pair (non-touching ones give zero and
     /// lose their history) into per-pair arrays with no branch, so that it
-    /// vectorises; phase 2 adds them to the circles (Newton's third law).
+    /// vectorises; phase 2 adds them to the circles (Newton's third law) in
+    /// list order. On T threads the list is cut into T ranges
+    /// (neighbor::ScatterPlan): a thread computes its range and scatters it onto
+    /// the circles it owns; the sides of pairs whose circle an earlier range
+    /// owns are added after the join, in list order. Each circle then receives
+    /// its terms in the serial order: the same bits on any number of threads.
     // Memory per pair, phase 1: 2 indices + 2 history in, 4 outputs + 2 history
     // out, and 2 x 7 gathered circle doubles.
     void pair_forces(const CircleView& c, double dt) {
+        const std::size_t np = pairs_.size();
+        const int T = detail::threads_for(np);
+        if (T > 1 && (plan_.ranges != T || plan_.pairs != np))
+            plan_.build(T, c.n, np, pairs_.a.data(), pairs_.b.data(),
+                        [&](int r) { return r == T ? np : detail::split_range(np, r, T).first; });
+        detail::parallel_for_each_range(T, [&](int r) {
+            const std::size_t lo = T > 1 ? plan_.bound[static_cast<std::size_t>(r)] : 0,
+                              hi = T > 1 ? plan_.bound[static_cast<std::size_t>(r) + 1] : np;
+            pair_kernel_range(c, dt, lo, hi);
+            if (T == 1) {
+                scatter_range(c, lo, hi);
+                return;
+            }
+            // the fast scatter between the range's special pairs, the owned sides of each special pair
+            std::size_t from = lo;
+            for (std::size_t s = plan_.special_start[static_cast<std::size_t>(r)];
+                 s < plan_.special_start[static_cast<std::size_t>(r) + 1]; ++s) {
+                const auto k = static_cast<std::size_t>(plan_.special_k[s]);
+                scatter_range(c, from, k);
+                const unsigned char d = plan_.special_defer[s];
+                if ((d & neighbor::ScatterPlan::defer_a) == 0) scatter_side(c, k, 0);
+                if ((d & neighbor::ScatterPlan::defer_b) == 0) scatter_side(c, k, 1);
+                from = k + 1;
+            }
+            scatter_range(c, from, hi);
+        });
+        if (T > 1)  // the deferred sides, in list order
+            for (std::size_t s = 0; s < plan_.special_k.size(); ++s) {
+                const auto k = static_cast<std::size_t>(plan_.special_k[s]);
+                const unsigned char d = plan_.special_defer[s];
+                if ((d & neighbor::ScatterPlan::defer_a) != 0) scatter_side(c, k, 0);
+                if ((d & neighbor::ScatterPlan::defer_b) != 0) scatter_side(c, k, 1);
+            }
+    }
+
+    /// Phase 1 on pairs [lo, hi): each pair writes only its own outputs and history.
+    void pair_kernel_range(const CircleView& c, double dt, std::size_t lo, std::size_t hi) {
+        if (lo >= hi) return;
         std::array<double*, history_size> hist{};
         for (int q = 0; q < history_size; ++q)
-            hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data();
-        const std::size_t np = pairs_.size();
-        const index_t* A = pairs_.a.data();
-        const index_t* Bi = pairs_.b.data();
-        double* ofx = pairs_.out_fx.data();
-        double* ofy = pairs_.out_fy.data();
-        double* onx = pairs_.out_nxft.data();
-        if (uniform_) {
-            detail::pair_kernel<true>(law_, dt, np, A, Bi, nullptr, nullptr, c.x, c.y, c.vx, c.vy, c.omega, nullptr,
-                                      uniform_r_, uniform_r_eff_, uniform_m_eff_, ofx, ofy, onx, hist);
-            detail::scatter_pair_forces<true>(np, A, Bi, ofx, ofy, onx, nullptr, uniform_r_, c.fx, c.fy, c.torque);
-        } else {
-            detail::pair_kernel<false>(law_, dt, np, A, Bi, pairs_.r_eff.data(), pairs_.m_eff.data(), c.x, c.y, c.vx,
-                                       c.vy, c.omega, c.radius, 0.0, 0.0, 0.0, ofx, ofy, onx, hist);
-            detail::scatter_pair_forces<false>(np, A, Bi, ofx, ofy, onx, c.radius, 0.0, c.fx, c.fy, c.torque);
-        }
+            hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data() + lo;
+        const index_t* A = pairs_.a.data() + lo;
+        const index_t* Bi = pairs_.b.data() + lo;
+        double* ofx = pairs_.out_fx.data() + lo;
+        double* ofy = pairs_.out_fy.data() + lo;
+        double* onx = pairs_.out_nxft.data() + lo;
+        if (uniform_)
+            detail::pair_kernel<true>(law_, dt, hi - lo, A, Bi, nullptr, nullptr, c.x, c.y, c.vx, c.vy, c.omega,
+                                      nullptr, uniform_r_, uniform_r_eff_, uniform_m_eff_, ofx, ofy, onx, hist);
+        else
+            detail::pair_kernel<false>(law_, dt, hi - lo, A, Bi, pairs_.r_eff.data() + lo, pairs_.m_eff.data() + lo,
+                                       c.x, c.y, c.vx, c.vy, c.omega, c.radius, 0.0, 0.0, 0.0, ofx, ofy, onx, hist);
+    }
+
+    /// Phase 2 on pairs [lo, hi), both sides.
+    void scatter_range(const CircleView& c, std::size_t lo, std::size_t hi) {
+        if (lo >= hi) return;
+        const index_t* A = pairs_.a.data() + lo;
+        const index_t* Bi = pairs_.b.data() + lo;
+        const double* ofx = pairs_.out_fx.data() + lo;
+        const double* ofy = pairs_.out_fy.data() + lo;
+        const double* onx = pairs_.out_nxft.data() + lo;
+        if (uniform_)
+            detail::scatter_pair_forces<true>(hi - lo, A, Bi, ofx, ofy, onx, nullptr, uniform_r_, c.fx, c.fy,
+                                              c.torque);
+        else
+            detail::scatter_pair_forces<false>(hi - lo, A, Bi, ofx, ofy, onx, c.radius, 0.0, c.fx, c.fy, c.torque);
+    }
+
+    /// Phase 2 for one side of pair k (0: a, 1: b).
+    void scatter_side(const CircleView& c, std::size_t k, int side) {
+        if (uniform_)
+            detail::scatter_pair_side<true>(k, side, pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
+                                            pairs_.out_fy.data(), pairs_.out_nxft.data(), nullptr, uniform_r_, c.fx,
+                                            c.fy, c.torque);
+        else
+            detail::scatter_pair_side<false>(k, side, pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
+                                             pairs_.out_fy.data(), pairs_.out_nxft.data(), c.radius, 0.0, c.fx, c.fy,
+                                             c.torque);
     }
 
     /// R_eff and m_eff of every listed pair (after a rebuild or a load).
@@ -996,14 +1089,19 @@ private:
         if constexpr (!one_circle) {
             Bodies& B = bodies_;
             const Circles& C = circles_;
-            if (max_circles_present_ <= 2)  // the study's shapes: the branch-free, vectorised kernel
-                detail::reduce_to_bodies(B.size(), B.first_circle.data(), B.n_circles.data(), B.x.data(), B.y.data(),
-                                         C.x.data(), C.y.data(), C.fx.data(), C.fy.data(), C.torque.data(),
-                                         B.fx.data(), B.fy.data(), B.torque.data());
-            else
-                detail::reduce_to_bodies_any(B.size(), B.first_circle.data(), B.n_circles.data(), B.x.data(),
-                                             B.y.data(), C.x.data(), C.y.data(), C.fx.data(), C.fy.data(),
-                                             C.torque.data(), B.fx.data(), B.fy.data(), B.torque.data());
+            const bool two = max_circles_present_ <= 2;  // the study's shapes: the branch-free, vectorised kernel
+            detail::parallel_ranges(B.size(), [&](std::size_t lo, std::size_t hi) {
+                if (two)
+                    detail::reduce_to_bodies(hi - lo, B.first_circle.data() + lo, B.n_circles.data() + lo,
+                                             B.x.data() + lo, B.y.data() + lo, C.x.data(), C.y.data(), C.fx.data(),
+                                             C.fy.data(), C.torque.data(), B.fx.data() + lo, B.fy.data() + lo,
+                                             B.torque.data() + lo);
+                else
+                    detail::reduce_to_bodies_any(hi - lo, B.first_circle.data() + lo, B.n_circles.data() + lo,
+                                                 B.x.data() + lo, B.y.data() + lo, C.x.data(), C.y.data(),
+                                                 C.fx.data(), C.fy.data(), C.torque.data(), B.fx.data() + lo,
+                                                 B.fy.data() + lo, B.torque.data() + lo);
+            });
         }
     }
 
@@ -1100,6 +1198,7 @@ private:
 
     neighbor::CellGrid grid_;
     neighbor::ContactList<history_size> pairs_, walls_;
+    neighbor::ScatterPlan plan_;  ///< the thread split of the pair scatter (made again after a rebuild or load)
     std::vector<std::uint64_t> old_keys_;
     std::array<std::vector<double>, history_size> old_hist_;
     std::vector<double> ref_x_, ref_y_;

@@ -301,6 +301,24 @@ template <bool Uniform>
     }
 }
 
+/// One side of pair k's scatter: the force on `a` (side 0) or its opposite on
+/// `b` (side 1), and the torque -R n x F_t; the same operations as
+/// scatter_pair_forces does for that circle.
+template <bool Uniform>
+inline void scatter_pair_side(std::size_t k, int side, const index_t* A, const index_t* Bi, const double* ofx,
+                              const double* ofy, const double* onxft, const double* rad, double r_u, double* fx,
+                              double* fy, double* tq) {
+    const auto i = static_cast<std::size_t>(side == 0 ? A[k] : Bi[k]);
+    if (side == 0) {
+        fx[i] += ofx[k];
+        fy[i] += ofy[k];
+    } else {
+        fx[i] -= ofx[k];
+        fy[i] -= ofy[k];
+    }
+    tq[i] -= (Uniform ? r_u : rad[i]) * onxft[k];
+}
+
 }  // namespace detail
 
 }  // namespace grainflow

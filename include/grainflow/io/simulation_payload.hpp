@@ -223,6 +223,7 @@ void Simulation<Shape, Law, Boundary, Observers...>::read_payload(io::Reader& r)
                 (needs_rebuild_ || (seg < segs.size() && walls_.key[k] == wall_key(ckey_[a], segs[seg].wall_id))),
             "checkpoint '", path, "' has a wall contact out of range");
     }
+    plan_.ranges = 0;  // the scatter's thread split is made for the loaded list at the next forces
     require(std::is_sorted(erased_ids_.begin(), erased_ids_.end()), "checkpoint '", path,
             "' has unsorted erased ids");
     for (const DischargeEvent& e : discharges_)
