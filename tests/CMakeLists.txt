@@ -29,6 +29,7 @@ grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
 grainflow_test(user_shape shape/user_shape.cpp)
+grainflow_test(threads parallel/threads.cpp)
 
 # A shape policy that lacks a member fails to compile, with a message naming it.
 add_test(NAME shape_compile_fail

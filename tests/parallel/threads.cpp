@@ -1,0 +1,168 @@
+#define BOOST_TEST_MODULE threads
+// Threads give the same bits as one thread (docs/architecture.md, "Threads").
+//
+// The library splits a loop only when each thread gets at least
+// detail::min_per_thread elements (2048); these scenes are small, so the tests
+// lower it to 8 and every loop of the step, the pair scatter included, runs
+// split, with cuts inside the pair list that straddle many circles.
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include <grainflow/boundary/silos.hpp>
+#include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/fill.hpp>
+#include <grainflow/observe/flow_rate.hpp>
+#include <grainflow/parallel.hpp>
+#include <grainflow/simulation.hpp>
+
+#include "support.hpp"
+
+namespace gf = grainflow;
+
+namespace {
+
+/// Splits small loops for the lifetime of the object.
+struct SplitSmallLoops {
+    std::size_t old = gf::detail::min_per_thread;
+    SplitSmallLoops() { gf::detail::min_per_thread = 8; }
+    ~SplitSmallLoops() {
+        gf::detail::min_per_thread = old;
+        gf::set_threads(1);
+    }
+};
+
+struct Outcome {
+    std::uint64_t hash = 0;
+    std::size_t discharged = 0;
+    std::int64_t rebuilds = 0;
+};
+
+/// A discharge of `n` bodies through two base orifices (W = 4, L = 2), open
+/// from the start: the fill falls onto the base and out, the bodies that leave
+/// are reinserted on top, and the lists are rebuilt as they go; on `threads`
+/// threads.
+template <class Shape>
+Outcome discharge(const Shape& shape, std::size_t n, double x_db, double spread, int threads) {
+    gf::set_threads(threads);
+    using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, gf::boundary::BaseOrifices, gf::observe::FlowRate>;
+    gf::fill::FillDef fill;
+    fill.count = n;
+    fill.dumbbell_fraction = x_db;
+    const double width = 14;
+    double h = 0;
+    if (spread > 0) {  // sizes need the random fill
+        fill.method = gf::fill::Method::random;
+        fill.sizes.kind = gf::fill::SizeDistribution::Kind::uniform;
+        fill.sizes.spread = spread;
+        h = gf::fill::region_height(shape, width, n, x_db, 0.4, fill.sizes);
+    } else {
+        fill.method = gf::fill::Method::lattice;
+        h = gf::fill::lattice_height(shape, width, n, x_db);
+    }
+    fill.region = {-0.5 * width, 0.5 * width, 0.6, 0.6 + h};
+    Sim sim({}, shape, {}, gf::boundary::BaseOrifices(gf::boundary::BaseOrifices::two_orifices(4, 2, 0.5 * width, h + 8)),
+            gf::fill::place(shape, fill), gf::observe::FlowRate{});
+    sim.open_orifices();
+    sim.run(25000);
+    return {sim.state_hash(), sim.discharges().size(), sim.rebuild_count()};
+}
+
+template <class F>
+void same_on_1_2_4_threads(F run, std::uint64_t pinned, const char* what) {
+    SplitSmallLoops split;
+    const Outcome one = run(1);
+    // the scene must exercise what it claims: bodies left and were reinserted
+    // (3 is what 2.5 time units give: the first fall through the base takes
+    // 1.5), and the lists were rebuilt (ScatterPlan made again) many times
+    BOOST_TEST(one.discharged >= 3u, what << ": " << one.discharged << " discharged");
+    BOOST_TEST(one.rebuilds > 10, what << ": " << one.rebuilds << " rebuilds");
+    for (int t : {2, 4}) {
+        const Outcome o = run(t);
+        BOOST_TEST(o.hash == one.hash, what << ": state hash on " << t << " threads " << std::hex << o.hash
+                                            << " != " << one.hash << " on 1");
+        BOOST_TEST(o.discharged == one.discharged);
+    }
+    // Pinned like Box2D's determinism test: any change of the bits of the step
+    // (summation order, a kernel, the fill, the checkpoint payload) changes the
+    // hash. A deliberate change updates the value here and says why in its commit.
+    BOOST_TEST(one.hash == pinned, what << ": state hash " << std::hex << one.hash << ", pinned " << pinned);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_mixture_discharge_has_the_same_bits_on_1_2_and_4_threads) {
+    // the Mixture path: axes, circle placement, force reduction to bodies
+    if (!gf::has_threads) BOOST_TEST_MESSAGE("compiled without OpenMP: only one thread is checked");
+    same_on_1_2_4_threads([](int t) { return discharge(gf::shape::Mixture{}, 200, 0.5, 0.0, t); },
+                          0x99b2f6506cb4f737ull, "mixture X_db = 0.5");
+}
+
+BOOST_AUTO_TEST_CASE(a_polydisperse_disc_discharge_has_the_same_bits_on_1_2_and_4_threads) {
+    // the general pair kernel (radii per circle, R_eff and m_eff per pair)
+    same_on_1_2_4_threads([](int t) { return discharge(gf::shape::Disc{}, 200, 0.0, 0.1, t); },
+                          0xfb50cdd2af56c5bcull,
+                          "polydisperse discs");
+}
+
+BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_order) {
+    // ScatterPlan alone, on a random list with long-range pairs (every range
+    // touches every part of the circle array, unlike a spatially sorted list):
+    // owned sides inside the ranges plus deferred sides after them must give
+    // the serial scatter's bits for any number of ranges
+    std::mt19937_64 rng(7);
+    const std::size_t n = 300, np = 2000;
+    std::vector<gf::index_t> a(np), b(np);
+    std::vector<double> ofx(np), ofy(np), onx(np), rad(n);
+    std::uniform_int_distribution<int> circle(0, static_cast<int>(n) - 1);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (std::size_t k = 0; k < np; ++k) {
+        a[k] = circle(rng);
+        do b[k] = circle(rng);
+        while (b[k] == a[k]);
+        ofx[k] = u(rng) * 1e3;  // magnitudes far apart: a changed order changes the rounding
+        ofy[k] = u(rng) * 1e-3;
+        onx[k] = u(rng);
+    }
+    for (double& r : rad) r = 0.5 + 0.1 * u(rng);
+    std::vector<double> fx(n, 0.0), fy(n, 0.0), tq(n, 0.0);
+    gf::detail::scatter_pair_forces<false>(np, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(), rad.data(),
+                                           0.0, fx.data(), fy.data(), tq.data());
+    for (int T : {2, 3, 7}) {
+        gf::neighbor::ScatterPlan plan;
+        plan.build(T, n, np, a.data(), b.data(),
+                   [&](int r) { return r == T ? np : gf::detail::split_range(np, r, T).first; });
+        BOOST_TEST(plan.special_k.size() > 0u);  // long-range pairs: many deferred sides
+        std::vector<double> gx(n, 0.0), gy(n, 0.0), gt(n, 0.0);
+        auto side = [&](std::size_t k, int s) {
+            gf::detail::scatter_pair_side<false>(k, s, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(),
+                                                 rad.data(), 0.0, gx.data(), gy.data(), gt.data());
+        };
+        // ranges in reverse order: the owned sides do not depend on which range runs first
+        for (int r = T - 1; r >= 0; --r) {
+            const auto ru = static_cast<std::size_t>(r);
+            std::size_t s = plan.special_start[ru];
+            for (std::size_t k = plan.bound[ru]; k < plan.bound[ru + 1]; ++k) {
+                unsigned char d = 0;
+                if (s < plan.special_start[ru + 1] && static_cast<std::size_t>(plan.special_k[s]) == k)
+                    d = plan.special_defer[s++];
+                if ((d & gf::neighbor::ScatterPlan::defer_a) == 0) side(k, 0);
+                if ((d & gf::neighbor::ScatterPlan::defer_b) == 0) side(k, 1);
+            }
+        }
+        for (std::size_t s = 0; s < plan.special_k.size(); ++s) {
+            const auto k = static_cast<std::size_t>(plan.special_k[s]);
+            if ((plan.special_defer[s] & gf::neighbor::ScatterPlan::defer_a) != 0) side(k, 0);
+            if ((plan.special_defer[s] & gf::neighbor::ScatterPlan::defer_b) != 0) side(k, 1);
+        }
+        BOOST_TEST(gx == fx, T << " ranges: fx differs from the serial scatter");
+        BOOST_TEST(gy == fy, T << " ranges: fy differs");
+        BOOST_TEST(gt == tq, T << " ranges: torque differs");
+    }
+}
+
+BOOST_AUTO_TEST_CASE(asking_for_threads_is_checked) {
+    gtest::expect_error([] { gf::set_threads(0); }, {"threads must be >= 1, got 0"});
+    gf::set_threads(1);
+    BOOST_TEST(gf::threads() == 1);
+}
