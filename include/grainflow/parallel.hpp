@@ -64,14 +64,16 @@ inline std::pair<std::size_t, std::size_t> split_range(std::size_t n, int t, int
 }
 
 /// The threads a loop of n elements is split over: OpenMP's maximum, but at
-/// least min_per_thread elements each (1 without OpenMP, or inside a parallel region).
-inline int threads_for(std::size_t n) {
+/// least `grain` elements each (1 without OpenMP, or inside a parallel region).
+/// Loops over heavy elements (grid rows of the coarse-graining) pass a small grain.
+inline int threads_for(std::size_t n, std::size_t grain = min_per_thread) {
 #if defined(_OPENMP)
     if (omp_in_parallel()) return 1;
     return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()),
-                                                   std::max<std::size_t>(1, n / min_per_thread)));
+                                                   std::max<std::size_t>(1, n / std::max<std::size_t>(grain, 1))));
 #else
     (void)n;
+    (void)grain;
     return 1;
 #endif
 }
@@ -99,8 +101,8 @@ void parallel_for_each_range(int T, F&& f) {
 /// own): then the result is the same bits for any number of threads, because
 /// each element is computed by the same instructions whatever the split.
 template <class F>
-void parallel_ranges(std::size_t n, F&& f) {
-    const int T = threads_for(n);
+void parallel_ranges(std::size_t n, F&& f, std::size_t grain = min_per_thread) {
+    const int T = threads_for(n, grain);
     parallel_for_each_range(T, [&](int r) {
         const auto [lo, hi] = split_range(n, r, T);
         if (lo < hi) f(lo, hi);

@@ -12,6 +12,7 @@
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
+#include <grainflow/observe/coarse_grain.hpp>
 #include <grainflow/observe/flow_rate.hpp>
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
@@ -36,7 +37,21 @@ struct Outcome {
     std::uint64_t hash = 0;
     std::size_t discharged = 0;
     std::int64_t rebuilds = 0;
+    gf::observe::FieldSet fields;  ///< coarse-grained over the last steps
 };
+
+/// A fine grid (spacing 0.25, 160 x 60 points) over the silo, so that grid
+/// rows (8 a thread at least) and bands of 8 rows split on 2 and 4 threads.
+gf::observe::CoarseGrainDef fine_grid(double half_width, double height) {
+    gf::observe::CoarseGrainDef d;
+    d.x0 = -half_width;
+    d.x1 = half_width;
+    d.y0 = 0;
+    d.y1 = height;
+    d.spacing = 0.25;
+    d.sample_every = 500;
+    return d;
+}
 
 /// A discharge of `n` bodies through two base orifices (W = 4, L = 2), open
 /// from the start: the fill falls onto the base and out, the bodies that leave
@@ -45,7 +60,8 @@ struct Outcome {
 template <class Shape>
 Outcome discharge(const Shape& shape, std::size_t n, double x_db, double spread, int threads) {
     gf::set_threads(threads);
-    using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, gf::boundary::BaseOrifices, gf::observe::FlowRate>;
+    using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, gf::boundary::BaseOrifices, gf::observe::FlowRate,
+                               gf::observe::CoarseGrain>;
     gf::fill::FillDef fill;
     fill.count = n;
     fill.dumbbell_fraction = x_db;
@@ -62,10 +78,12 @@ Outcome discharge(const Shape& shape, std::size_t n, double x_db, double spread,
     }
     fill.region = {-0.5 * width, 0.5 * width, 0.6, 0.6 + h};
     Sim sim({}, shape, {}, gf::boundary::BaseOrifices(gf::boundary::BaseOrifices::two_orifices(4, 2, 0.5 * width, h + 8)),
-            gf::fill::place(shape, fill), gf::observe::FlowRate{});
+            gf::fill::place(shape, fill), gf::observe::FlowRate{},
+            gf::observe::CoarseGrain(fine_grid(0.5 * width, 40)));
     sim.open_orifices();
     sim.run(25000);
-    return {sim.state_hash(), sim.discharges().size(), sim.rebuild_count()};
+    return {sim.state_hash(), sim.discharges().size(), sim.rebuild_count(),
+            sim.template observer<gf::observe::CoarseGrain>().fields()};
 }
 
 template <class F>
@@ -82,7 +100,19 @@ void same_on_1_2_4_threads(F run, std::uint64_t pinned, const char* what) {
         BOOST_TEST(o.hash == one.hash, what << ": state hash on " << t << " threads " << std::hex << o.hash
                                             << " != " << one.hash << " on 1");
         BOOST_TEST(o.discharged == one.discharged);
+        // the coarse-grained fields (circles by rows, stress legs by bands,
+        // the per-point frame sums) bit for bit
+        BOOST_REQUIRE(o.fields.fields.size() == one.fields.fields.size());
+        for (std::size_t f = 0; f < one.fields.fields.size(); ++f)
+            for (std::size_t q = 0; q < one.fields.fields[f].components.size(); ++q) {
+                const auto& a = one.fields.fields[f].components[q];
+                const auto& b = o.fields.fields[f].components[q];
+                // NaN marks points with no frame: compare them as equal
+                BOOST_TEST(((a == b) || (a.isNaN() && b.isNaN())).all(),
+                           what << ": field " << one.fields.fields[f].name << " differs on " << t << " threads");
+            }
     }
+    BOOST_TEST(one.fields.frames == 50u);  // 25000 steps / 500
     // Pinned like Box2D's determinism test: any change of the bits of the step
     // (summation order, a kernel, the fill, the checkpoint payload) changes the
     // hash. A deliberate change updates the value here and says why in its commit.

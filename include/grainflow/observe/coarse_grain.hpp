@@ -61,6 +61,7 @@
 
 #include "../contact/records.hpp"
 #include "../error.hpp"
+#include "../parallel.hpp"
 #include "../state.hpp"
 #include "cg_kernel.hpp"
 #include "field_set.hpp"
@@ -415,10 +416,12 @@ private:
             item_rows_.emplace_back(j0, j1);
         }
         build_rows(circles_.size(), [&](std::size_t k) { return item_rows_[k]; });
-        // phase 2: per grid row (each row written by one worker, in list order)
+        // phase 2: per grid row (each row written by one thread, in list order:
+        // the same bits on any number of threads)
         const double c2 = kernel_.cut * kernel_.cut;
         double* F = frame_.data();
-        for (int j = 0; j < grid_.ny; ++j) {
+        grainflow::detail::parallel_ranges(static_cast<std::size_t>(grid_.ny), [&](std::size_t jlo, std::size_t jhi) {
+        for (int j = static_cast<int>(jlo); j < static_cast<int>(jhi); ++j) {
             const double yj = grid_.y(j);
             const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx);
             for (std::size_t e = row_start_[static_cast<std::size_t>(j)]; e < row_start_[static_cast<std::size_t>(j) + 1];
@@ -441,6 +444,7 @@ private:
                 }
             }
         }
+        }, rows_per_thread);
     }
 
     void add_legs(std::span<const StressLeg> legs) {
@@ -502,14 +506,22 @@ private:
         std::size_t widest = 0;
         for (const LegItem& it : legs_items_) widest = std::max(widest, static_cast<std::size_t>(it.ni));
         const std::size_t lanes = widest * band;
-        for (auto* b : {&v_, &lane_x_, &lane_uy_, &lane_g_}) b->resize(lanes);
-        lane_p_.resize(lanes);
-        short_.resize(lanes);
-        unsigned char* shrt = short_.data();
         // the AVX-512 loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
         [[maybe_unused]] const bool vector_ok = kernel_.cut <= cg::detail::ErfTable16::x_max;
         double* S = stress_.data();
-        for (int bnd = 0; bnd < nbands; ++bnd) {
+        // bands split between threads, each with its own lane scratch; a band's
+        // points are written by one thread, in list order
+        const auto nb = static_cast<std::size_t>(nbands);
+        const int T = grainflow::detail::threads_for(nb, 1);
+        if (lanes_.size() < static_cast<std::size_t>(T)) lanes_.resize(static_cast<std::size_t>(T));
+        grainflow::detail::parallel_for_each_range(T, [&](int part) {
+        Lanes& L = lanes_[static_cast<std::size_t>(part)];
+        for (auto* b : {&L.v, &L.x, &L.uy, &L.g}) b->resize(lanes);
+        L.p.resize(lanes);
+        L.shrt.resize(lanes);
+        unsigned char* shrt = L.shrt.data();
+        const auto [blo, bhi] = grainflow::detail::split_range(nb, part, T);
+        for (int bnd = static_cast<int>(blo); bnd < static_cast<int>(bhi); ++bnd) {
             for (std::size_t e = row_start_[static_cast<std::size_t>(bnd)];
                  e < row_start_[static_cast<std::size_t>(bnd) + 1]; ++e) {
                 const std::uint32_t k = row_items_[e];
@@ -566,10 +578,10 @@ private:
                     const double rq = it.rq;
                     for (int q = 0; q < ni; ++q, g *= r, r *= rq) {
                         if (q < q0) continue;
-                        lane_x_[n] = x[q];
-                        lane_uy_[n] = uy;
-                        lane_g_[n] = g;
-                        lane_p_[n] = row + static_cast<std::size_t>(q);
+                        L.x[n] = x[q];
+                        L.uy[n] = uy;
+                        L.g[n] = g;
+                        L.p[n] = row + static_cast<std::size_t>(q);
                         ++n;
                     }
                 }
@@ -577,8 +589,8 @@ private:
                 // the values, branch-free: cg::clip_leg and cg::cut_interval's
                 // erf form, written out; 0 outside the cut
                 const double hx = it.hx, hy = it.hy, len = it.len;
-                const double *lx = lane_x_.data(), *luy = lane_uy_.data(), *gq = lane_g_.data();
-                double* v = v_.data();
+                const double *lx = L.x.data(), *luy = L.uy.data(), *gq = L.g.data();
+                double* v = L.v.data();
                 const int nl = static_cast<int>(n);
                 int q_done = 0;
 #if GRAINFLOW_CG_AVX512
@@ -606,7 +618,7 @@ private:
                 // branch-free: points outside add 0
                 const double cxx = it.cxx, cxy = it.cxy, cyx = it.cyx, cyy = it.cyy;
                 for (std::size_t q = 0; q < n; ++q) {
-                    double* Sp = S + lane_p_[q] * n_stress;
+                    double* Sp = S + L.p[q] * n_stress;
                     const double val = v[q];
                     Sp[s_xx] += cxx * val;
                     Sp[s_xy] += cxy * val;
@@ -615,6 +627,7 @@ private:
                 }
             }
         }
+        });
     }
 
     static void add_stress(double* Sp, const LegItem& it, double v) {
@@ -630,9 +643,11 @@ private:
     }
 
     void end_frame(double d) {
-        const Eigen::Index np = frame_.cols();
+        const auto np = static_cast<std::size_t>(frame_.cols());
         const auto F = [&](int q, Eigen::Index p) { return frame_(q, p); };
-        for (Eigen::Index p = 0; p < np; ++p) {
+        // per point (each point's accumulators written by one thread)
+        grainflow::detail::parallel_ranges(np, [&](std::size_t plo, std::size_t phi_) {
+        for (auto p = static_cast<Eigen::Index>(plo); p < static_cast<Eigen::Index>(phi_); ++p) {
             const double phi = F(f_phi, p);
             Eigen::Matrix2d s;
             s << stress_(s_xx, p), stress_(s_xy, p), stress_(s_yx, p), stress_(s_yy, p);
@@ -677,6 +692,7 @@ private:
                 a(a_i) += shear * d / std::sqrt(pressure);
             }
         }
+        });
         ++frames_;
     }
 
@@ -706,10 +722,16 @@ private:
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
-    std::vector<double> v_;              // scratch of add_legs: values per lane
-    std::vector<double> lane_x_, lane_uy_, lane_g_;  // a leg's points in a band (add_legs)
-    std::vector<std::size_t> lane_p_;
-    std::vector<unsigned char> short_;   // a row's short intervals (add_legs)
+    /// A thread's scratch of add_legs: a leg's points in a band (values, x,
+    /// y, kernel factor, grid point) and their short intervals.
+    struct Lanes {
+        std::vector<double> v, x, uy, g;
+        std::vector<std::size_t> p;
+        std::vector<unsigned char> shrt;
+    };
+    std::vector<Lanes> lanes_;  // one per thread
+    /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
+    static constexpr std::size_t rows_per_thread = 8;
 };
 
 inline FieldSet CoarseGrain::fields() const {
