@@ -34,6 +34,7 @@
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
 #include <grainflow/observe/coarse_grain.hpp>
+#include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
 namespace gf = grainflow;
@@ -48,9 +49,14 @@ namespace {
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// CPU time of this thread [s]: the machine is shared (2 cores, other jobs),
-/// so the figures are CPU time, which a busy neighbour inflates far less
-/// than wall time; both are printed for the frames.
+/// so on one thread the figures are CPU time, which a busy neighbour inflates
+/// far less than wall time; both are printed for the frames. On more threads
+/// (--threads N > 1) the main thread's CPU time misses the others' work: the
+/// figures are wall time then.
+bool wall_clock_figures = false;
 double cpu_seconds() {
+    if (wall_clock_figures)
+        return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
     timespec t{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
@@ -72,6 +78,7 @@ struct Options {
     double discharge = 0;
     double dt = 1e-4;
     std::uint64_t seed = 1;
+    int threads = 1;
 };
 
 struct Stat {
@@ -259,9 +266,11 @@ int main(int argc, char** argv) try {
         else if (a == "--cache") o.cache = value();
         else if (a == "--threshold") o.threshold = std::stod(value());
         else if (a == "--discharge") o.discharge = std::stod(value());
+        else if (a == "--threads") o.threads = std::stoi(value());
         else if (a == "--help" || a == "-h") {
             std::printf("usage: bench_observers [--shape disc|mix|all] [--frames F] [--rounds R] [--steps S] [--n N]\n"
-                        "                       [--cache DIR] [--threshold E] [--discharge T]\n");
+                        "                       [--cache DIR] [--threshold E] [--discharge T] [--threads N]\n"
+                        "  --threads N: threads of the step and the coarse-graining (default 1; N > 1: wall-clock figures)\n");
             return 0;
         } else
             throw gf::error("unknown option '" + a + "' (--help lists them)");
@@ -269,6 +278,9 @@ int main(int argc, char** argv) try {
     gf::require(o.frames > 0 && o.rounds > 0 && o.steps > 0 && o.n > 0, "--frames, --rounds, --steps, --n must be > 0");
     gf::require(o.shape == "disc" || o.shape == "mix" || o.shape == "all", "--shape must be disc, mix or all, got '",
                 o.shape, "'");
+    gf::set_threads(o.threads);
+    wall_clock_figures = o.threads > 1;
+    std::printf("threads %d (%s figures)\n", gf::threads(), wall_clock_figures ? "wall-clock" : "CPU-time");
     if (o.shape != "mix") run_case<gf::shape::Disc>("bed-disc-0", 0.0, o);
     if (o.shape != "disc") run_case<gf::shape::Mixture>("bed-mix-0.5", 0.5, o);
     return 0;
