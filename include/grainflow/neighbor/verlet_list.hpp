@@ -151,8 +151,8 @@ struct ContactList {
 /// earlier range is "deferred", and all deferred sides are added after the
 /// threads join, range after range, in list order: after every earlier
 /// range's contributions, before no later one. Pairs come in cell order over
-/// spatially sorted circles, so only circles near a cut are deferred: 0.4 %
-/// of the sides of the 15000-disc bed on 2 ranges.
+/// spatially sorted circles, so only circles near a cut are deferred: 0.31 %
+/// of the pair sides of the settled 15000-disc bed on 2 ranges (bench_step).
 struct ScatterPlan {
     int ranges = 0;          ///< the split this plan was made for (0: none yet)
     std::size_t pairs = 0;   ///< the list length it was made for
