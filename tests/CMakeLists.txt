@@ -13,6 +13,10 @@ function(grainflow_test name)
     target_compile_definitions(test_${name} PRIVATE BOOST_TEST_DYN_LINK)
     target_include_directories(test_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     add_test(NAME ${name} COMMAND test_${name} --log_level=test_suite --report_level=short)
+    # CTest runs two tests at a time on the 2-core machines: one thread each,
+    # or four threads would share two cores and wait on each other at every
+    # parallel loop (tests/parallel sets its own threads and runs alone)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 endfunction()
 
 grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp contact/time_step_convergence.cpp)
@@ -29,7 +33,9 @@ grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
 grainflow_test(user_shape shape/user_shape.cpp)
+# 1, 2 and 4 threads must give the same bits; alone, so that its threads have the cores
 grainflow_test(threads parallel/threads.cpp)
+set_tests_properties(threads PROPERTIES RUN_SERIAL TRUE)
 
 # A shape policy that lacks a member fails to compile, with a message naming it.
 add_test(NAME shape_compile_fail
@@ -46,6 +52,7 @@ if(GRAINFLOW_BUILD_EXAMPLES)
                      -DHOPPER=$<TARGET_FILE:hopper>
                      -DFIT_EVENTS=$<TARGET_FILE:fit_events> -DTRIMER=$<TARGET_FILE:trimer>
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/examples_cli.cmake)
+    set_tests_properties(examples_cli PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
