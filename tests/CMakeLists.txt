@@ -25,6 +25,7 @@ grainflow_test(coarse_grain observe/coarse_grain.cpp)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
+grainflow_test(dump io/dump.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
