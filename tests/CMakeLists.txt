@@ -52,3 +52,20 @@ endif()
 # 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
 # that the debug test preset can leave them out (CMakePresets.json).
 set_tests_properties(settle silo PROPERTIES LABELS slow)
+
+# The figures script (scripts/plot_run.py) on a tiny run folder that
+# make_tiny_run writes: each PNG is checked for what it shows (pixel
+# statistics, tests/scripts/check_figures.py), and a missing or empty run
+# folder is a clear error. Needs Debian's python3-matplotlib, which serves
+# Debian's /usr/bin/python3 (preferred over a python3 first on PATH); without
+# it the test fails with a message saying to install it.
+add_executable(make_tiny_run scripts/make_tiny_run.cpp)
+target_link_libraries(make_tiny_run PRIVATE grainflow::grainflow grainflow_project_options)
+find_program(GRAINFLOW_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(GRAINFLOW_PYTHON3 python3)
+add_test(NAME plot_run
+         COMMAND ${CMAKE_COMMAND} -DPYTHON=${GRAINFLOW_PYTHON3} -DFIXTURE=$<TARGET_FILE:make_tiny_run>
+                 -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_run.py
+                 -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_figures.py
+                 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/plot_run
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_run.cmake)
