@@ -8,6 +8,7 @@
 #include "contact/hertz_history.hpp"
 #include "error.hpp"
 #include "fill.hpp"
+#include "io/dump.hpp"
 #include "io/fields.hpp"
 #include "geometry/clip.hpp"
 #include "geometry/segment.hpp"

@@ -140,9 +140,30 @@ void check_frame(const Sim& sim, const Frame& f, std::int64_t timestep) {
         BOOST_TEST(to_double(r[cy]) == c.y[i]);
         BOOST_TEST(to_double(r[cz]) == 0.0);
         BOOST_TEST(to_double(r[cr]) == c.radius[i]);
-        BOOST_TEST(to_double(r[cvx]) == c.vx[i]);
-        BOOST_TEST(to_double(r[cvy]) == c.vy[i]);
-        BOOST_TEST(to_double(r[cw]) == c.omega[i]);
+        // the circle centre's velocity from the body's end-of-step state, the
+        // same expression (bug: the body's v for every circle, ignoring the spin)
+        const double rx = c.x[i] - B.x[b], ry = c.y[i] - B.y[b];
+        const double vx = to_double(r[cvx]), vy = to_double(r[cvy]);
+        BOOST_TEST(vx == B.vx[b] - B.omega[b] * ry);
+        BOOST_TEST(vy == B.vy[b] + B.omega[b] * rx);
+        BOOST_TEST(to_double(r[cw]) == B.omega[b]);
+        if constexpr (!Sim::one_circle) {
+            // and it is the circle velocity that the step's forces saw,
+            // advanced by the second half kick of velocity Verlet, dt/2 (F/m -
+            // g y, tau/I): undoing the kick gives the stored circle value to
+            // rounding (1e-12 for velocities of order 1, a few roundings of
+            // 1e-16 each; bug: circles mixed up, the spin's sign flipped, the
+            // offset from the wrong centre, all of order |w| |r| ~ 0.01 or more)
+            const double half = 0.5 * sim.def().dt;
+            const double vxh = B.vx[b] - half * B.fx[b] * B.inv_mass[b];
+            const double vyh = B.vy[b] - half * (B.fy[b] * B.inv_mass[b] - sim.def().gravity);
+            const double wh = B.omega[b] - half * B.torque[b] * B.inv_inertia[b];
+            BOOST_TEST(std::fabs(vxh - wh * ry - c.vx[i]) < 1e-12);
+            BOOST_TEST(std::fabs(vyh + wh * rx - c.vy[i]) < 1e-12);
+        } else {  // a disc scene's circles are its bodies: exactly them
+            BOOST_TEST(vx == c.vx[i]);
+            BOOST_TEST(vy == c.vy[i]);
+        }
         BOOST_TEST(to_double(r[cth]) == B.theta[b]);
         BOOST_TEST(to_double(r[csp]) == std::hypot(B.vx[b], B.vy[b]));
         // mol and type are the body's id and kind + 1 (bug: the dense index,

@@ -21,13 +21,18 @@
 //   type    body kind + 1 (1 disc, 2 dumbbell, 3.. a user's kinds)
 //   x y z   circle centre [d], z = 0
 //   radius  circle radius [d]
-//   vx vy   the circle centre's own velocity [sqrt(g d)] (v + omega x offset)
+//   vx vy   the circle centre's own velocity [sqrt(g d)], v + omega x (centre -
+//           body centre of mass), from the body's end-of-step v and omega
 //   omegaz  the body's spin [1/sqrt(d/g)]
 //   theta   the body's orientation angle [rad] (as integrated, not wrapped)
 //   speed   the body's centre-of-mass speed |v| [sqrt(g d)] (one colour per body)
 // The box is the silo's container joined with the bounding box of its wall
 // segments ("ff": not periodic, so atoms beyond it, bodies passing through an
 // orifice, are legal); z is a slab -0.5..0.5 ("pp") for a 2D scene.
+// The velocities are the bodies' at the end of the step, for every shape: the
+// circle arrays of multi-circle shapes (circles()) hold the velocities of the
+// force evaluation, half a kick (dt F / 2m) behind, while a disc-only scene's
+// circles are its bodies; the dump gives the same state either way.
 // Numbers are in their shortest form that reads back to the same double.
 // The file is written to "<path>.partial" and renamed (atomic_file.hpp).
 #include <algorithm>
@@ -98,11 +103,12 @@ std::string lammps_dump(const Sim& sim, std::int64_t timestep) {
         s += " 0 ";
         num(c.radius[i]);
         s += ' ';
-        num(c.vx[i]);
+        const double rx = c.x[i] - B.x[b], ry = c.y[i] - B.y[b];  // 0 for a one-circle body
+        num(B.vx[b] - B.omega[b] * ry);
         s += ' ';
-        num(c.vy[i]);
+        num(B.vy[b] + B.omega[b] * rx);
         s += ' ';
-        num(c.omega[i]);
+        num(B.omega[b]);
         s += ' ';
         num(B.theta[b]);
         s += ' ';
