@@ -298,9 +298,13 @@ def plot_snapshot(run, out, dpi, summary, scene):
     save(fig, out, "snapshot.png")
 
 
+# the curves of each kind's discharged mass: not C0 (the total) nor C1 (the fit)
+KIND_COLOURS = ["C2", "C4", "C5", "C6", "C8", "C9", "C3"]
+
+
 def plot_discharge(run, out, dpi, summary):
     p = os.path.join(run, "discharge.csv")
-    t = m = None
+    t = m = kinds = dm = None
     source = ""
     table = read_csv(p)
     if table is not None:
@@ -310,7 +314,10 @@ def plot_discharge(run, out, dpi, summary):
         if t is None or m is None:
             raise RunError("%s: needs columns 'time' and 'mass' (has %s)" % (p, ", ".join(header)))
         order = np.argsort(t, kind="stable")
-        t, m = t[order], np.cumsum(m[order])
+        plain = [strip_unit(h).lower() for h in header]
+        kinds = np.array([r[plain.index("kind")] for r in rows])[order] if "kind" in plain else None
+        t, dm = t[order], m[order]
+        m = np.cumsum(dm)
         source = "discharge.csv (%d events)" % len(t)
     else:
         ts = os.path.join(run, "timeseries.csv")
@@ -327,8 +334,13 @@ def plot_discharge(run, out, dpi, summary):
         source = "timeseries.csv"
     fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=dpi, layout="constrained")
     if len(t):
-        ax.step(np.concatenate([[0.0], t]), np.concatenate([[0.0], m]), where="post", lw=1.2,
+        ax.step(np.concatenate([[0.0], t]), np.concatenate([[0.0], m]), where="post", lw=1.2, color="C0",
                 label="discharged mass (%s)" % source)
+        if kinds is not None and len(set(kinds)) > 1:  # each kind's share (a mixture)
+            for k, name in enumerate(sorted(set(kinds))):
+                sel = kinds == name
+                ax.step(np.concatenate([[0.0], t[sel]]), np.concatenate([[0.0], np.cumsum(dm[sel])]), where="post",
+                        lw=0.8, color=KIND_COLOURS[k % len(KIND_COLOURS)], label="%ss" % name)
     else:
         ax.text(0.5, 0.5, "no body discharged", transform=ax.transAxes, ha="center")
     q = flow_rate(summary)
@@ -343,19 +355,22 @@ def plot_discharge(run, out, dpi, summary):
         if drift:
             title += " (DRIFT: not steady over the window)"
         if t0 is not None and t1 is not None and len(t):
-            inside = (t >= t0) & (t <= t1)
-            # the least-squares intercept for the given slope: the line through
-            # the mean of the events in the window
-            c = float(np.mean(m[inside] - rate * t[inside])) if inside.any() else float(m[0] - rate * t[0])
+            # the intercept of observe::FlowRate's fit: least squares on M(t)
+            # sampled at 400 times across the window (M counts the events at
+            # or before each time), for which Q is the slope
+            tk = np.linspace(t0, t1, 400)
+            mk = np.concatenate([[0.0], m])[np.searchsorted(t, tk, side="right")]
+            c = float(np.mean(mk) - rate * np.mean(tk))
             tt = np.array([t0, t1])
-            ax.plot(tt, c + rate * tt, "r-", lw=2, alpha=0.8, label="fit: Q over t = %.3g .. %.3g" % (t0, t1))
-            ax.axvspan(t0, t1, color="r", alpha=0.06)
+            ax.plot(tt, c + rate * tt, "-", color="C1", lw=2, label="fit: Q over t = %.3g .. %.3g" % (t0, t1))
+            ax.axvspan(t0, t1, color="C1", alpha=0.08)
     else:
         note("discharge.png: no Q in summary.json, no fitted line")
     ax.set_xlabel("t [sqrt(d/g)]")
     ax.set_ylabel("discharged mass [M]")
     ax.set_title(title)
-    ax.legend(loc="upper left", fontsize="small")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", fontsize="small")
     ax.grid(alpha=0.3)
     save(fig, out, "discharge.png")
 
@@ -471,9 +486,10 @@ def plot_fields(run, out, dpi):
             keep = np.ones_like(vx, dtype=bool) if valid is None else valid > 0
             U = np.where(keep, vx, np.nan)[sel]
             V = np.where(keep, vy, np.nan)[sel]
-            ax.quiver(X[sel], Y[sel], U, V, color="w", angles="xy", scale_units="xy",
-                      scale=np.nanmax(np.hypot(U, V)) / (s * h) if np.isfinite(np.nanmax(np.hypot(U, V)))
-                      and np.nanmax(np.hypot(U, V)) > 0 else None, width=0.003)
+            vmax = np.nanmax(np.hypot(U, V)) if np.isfinite(U).any() else 0.0
+            if vmax > 0:  # the longest arrow as long as the spacing of the arrows
+                ax.quiver(X[sel], Y[sel], U, V, color="w", angles="xy", scale_units="xy", scale=vmax / (s * h),
+                          width=0.003)
         ax.set_aspect("equal")
         ax.set_ylim(extent[2], top)
         ax.set_xlabel("x [d]")

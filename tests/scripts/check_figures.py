@@ -121,11 +121,12 @@ def main(run):
               "snapshot: coloured fraction / circles' area fraction = %.3f / %.3f = %.2f, in (0.4, 1.3)"
               % (frac, covered, frac / covered))
 
-    # discharge.png: the staircase (C0 blue) rising, and the red fit line
+    # discharge.png: the staircase (C0 blue) rising, and the fit line (C1
+    # orange; the kinds' curves use neither colour)
     img = load(os.path.join(fig, "discharge.png"))
     if img is not None:
         blue = near(img, (0.122, 0.467, 0.706))
-        red = near(img, (1.0, 0.2, 0.2), 0.25) & (img[..., 1] < 0.5)
+        fit = near(img, (1.0, 0.498, 0.055))
         # the curve runs across the axes (~600 px wide, 1.2 px line, plus the
         # steps' risers): thousands of pixels; the legend's sample alone is ~30
         check(blue.sum() > 500, "discharge: %d pixels of the mass curve (> 500)" % blue.sum())
@@ -133,8 +134,8 @@ def main(run):
         # height (~85 % of the image); a flat or missing curve spans ~0
         check(rows_spanned(blue) > 0.5, "discharge: the curve spans %.2f of the height (> 0.5)" % rows_spanned(blue))
         # the fit line over the window t = 2..6 of 0..6 rises across most of it
-        check(red.sum() > 300, "discharge: %d pixels of the fit line (> 300)" % red.sum())
-        check(rows_spanned(red) > 0.4, "discharge: the fit line spans %.2f of the height (> 0.4)" % rows_spanned(red))
+        check(fit.sum() > 300, "discharge: %d pixels of the fit line (> 300)" % fit.sum())
+        check(rows_spanned(fit) > 0.4, "discharge: the fit line spans %.2f of the height (> 0.4)" % rows_spanned(fit))
 
     # timeseries.png: four panels of C0 lines
     img = load(os.path.join(fig, "timeseries.png"))
