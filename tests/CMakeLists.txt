@@ -50,8 +50,11 @@ endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
 # 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
-# that the debug test preset can leave them out (CMakePresets.json).
-set_tests_properties(settle silo PROPERTIES LABELS slow)
+# that the debug test preset can leave them out (CMakePresets.json). So is
+# plot_run: 22 s in Release, but its fixture's 140000 steps take 1 min of CPU
+# under the sanitizers (2.5 min wall on the shared 2-core VM), for a test
+# whose subject is the Python script.
+set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
 
 # The figures script (scripts/plot_run.py) on a tiny run folder that
 # make_tiny_run writes: each PNG is checked for what it shows (pixel
