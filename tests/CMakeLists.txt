@@ -48,14 +48,6 @@ if(GRAINFLOW_BUILD_EXAMPLES)
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/examples_cli.cmake)
 endif()
 
-# The two tests that run long scenes (a 2000-disc pour, silo discharges) take
-# 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
-# that the debug test preset can leave them out (CMakePresets.json). So is
-# plot_run: 22 s in Release, but its fixture's 140000 steps take 1 min of CPU
-# under the sanitizers (2.5 min wall on the shared 2-core VM), for a test
-# whose subject is the Python script.
-set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
-
 # The figures script (scripts/plot_run.py) on a tiny run folder that
 # make_tiny_run writes: each PNG is checked for what it shows (pixel
 # statistics, tests/scripts/check_figures.py), and a missing or empty run
@@ -72,3 +64,11 @@ add_test(NAME plot_run
                  -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_figures.py
                  -DOUT=${CMAKE_CURRENT_BINARY_DIR}/plot_run
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_run.cmake)
+
+# The two tests that run long scenes (a 2000-disc pour, silo discharges) take
+# 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
+# that the debug test preset can leave them out (CMakePresets.json). So is
+# plot_run: 22 s in Release, but its fixture's 140000 steps take 1 min of CPU
+# under the sanitizers (2.5 min wall on the shared 2-core VM), for a test
+# whose subject is the Python script.
+set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
