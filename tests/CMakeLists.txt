@@ -29,6 +29,7 @@ grainflow_test(coarse_grain observe/coarse_grain.cpp)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
+grainflow_test(dump io/dump.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
@@ -55,7 +56,27 @@ if(GRAINFLOW_BUILD_EXAMPLES)
     set_tests_properties(examples_cli PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
+# The figures script (scripts/plot_run.py) on a tiny run folder that
+# make_tiny_run writes: each PNG is checked for what it shows (pixel
+# statistics, tests/scripts/check_figures.py), and a missing or empty run
+# folder is a clear error. Needs Debian's python3-matplotlib, which serves
+# Debian's /usr/bin/python3 (preferred over a python3 first on PATH); without
+# it the test fails with a message saying to install it.
+add_executable(make_tiny_run scripts/make_tiny_run.cpp)
+target_link_libraries(make_tiny_run PRIVATE grainflow::grainflow grainflow_project_options)
+find_program(GRAINFLOW_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(GRAINFLOW_PYTHON3 python3)
+add_test(NAME plot_run
+         COMMAND ${CMAKE_COMMAND} -DPYTHON=${GRAINFLOW_PYTHON3} -DFIXTURE=$<TARGET_FILE:make_tiny_run>
+                 -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/plot_run.py
+                 -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_figures.py
+                 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/plot_run
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_run.cmake)
+
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
 # 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
-# that the debug test preset can leave them out (CMakePresets.json).
-set_tests_properties(settle silo PROPERTIES LABELS slow)
+# that the debug test preset can leave them out (CMakePresets.json). So is
+# plot_run: 22 s in Release, but its fixture's 140000 steps take 1 min of CPU
+# under the sanitizers (2.5 min wall on the shared 2-core VM), for a test
+# whose subject is the Python script.
+set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
