@@ -12,9 +12,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <grainflow/bed.hpp>
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
+#include <grainflow/io/events.hpp>
 #include <grainflow/observe/flow_rate.hpp>
 #include <grainflow/simulation.hpp>
 
@@ -107,88 +109,10 @@ double loose_fill_height(const Shape& shape, const Scene& sc) {
 inline double loose_fill_height(const Scene& sc) { return loose_fill_height(gf::shape::Mixture{}, sc); }
 
 
-/// Every input a settled bed depends on: the shape's bodies (every kind's
-/// circles, mass and inertia), the law and its parameters, the closed silo
-/// (its name, container and wall segments, which do not depend on the orifice
-/// widths: one bed serves a sweep over W or L), the fill, the settling rule
-/// and the run parameters. Two beds with equal inputs are the same bits.
-template <class Shape, class Law, class Boundary>
-nlohmann::json bed_inputs(const Scene& sc, const Shape& shape, const Law& law, const Boundary& closed,
-                          const gf::SimulationDef& def, const gf::fill::FillDef& fill) {
-    using nlohmann::json;
-    json kinds = json::array();
-    for (int k = 0; k < gf::max_kinds; ++k) {
-        const auto kind = static_cast<gf::BodyKind>(k);
-        if (!shape.accepts(kind)) continue;
-        const gf::BodyGeometry g = shape.geometry(kind);
-        json circles = json::array();
-        for (int c = 0; c < g.n_circles; ++c) {
-            const auto cc = static_cast<std::size_t>(c);
-            circles.push_back({g.offset_x[cc], g.offset_y[cc], g.radius[cc]});
-        }
-        kinds.push_back(
-            {{"kind", gf::shape::kind_name(shape, kind)}, {"circles", circles}, {"mass", g.mass}, {"inertia", g.inertia}});
-    }
-    const auto& p = law.params;
-    json walls = json::array();
-    for (const auto& w : closed.segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1, w.wall_id});
-    const auto box = closed.container();
-    nlohmann::json result = {{"bed_format", 1},
-            {"checkpoint_format", std::string(1, gf::io::magic[7])},  // a new format: a new bed, not an error
-            {"shape", {{"name", Shape::name}, {"kinds", kinds}}},
-            {"law",
-             {{"name", Law::name},
-              {"k_n", p.k_n},
-              {"k_t", p.k_t},
-              {"gamma_n", p.gamma_n},
-              {"gamma_t", p.gamma_t},
-              {"mu", p.mu},
-              {"limit_damping", p.limit_damping}}},
-            {"silo", {{"name", Boundary::name}, {"container", {box.x_min, box.x_max, box.y_min, box.y_max}}, {"walls", walls}}},
-            {"fill",
-             {{"method", gf::fill::to_string(fill.method)},
-              {"region", {fill.region.x_min, fill.region.x_max, fill.region.y_min, fill.region.y_max}},
-              {"N", fill.count},
-              {"X_db", fill.dumbbell_fraction},
-              {"seed", fill.seed},
-              {"gap", fill.method == gf::fill::Method::lattice ? fill.gap : 0.0},
-              {"clearance", fill.method == gf::fill::Method::random ? fill.clearance : 0.0}}},
-            {"settle", {{"threshold", sc.settle_threshold}, {"fill_dt", sc.fill_dt}}},
-            {"run", {{"dt", def.dt}, {"gravity", def.gravity}, {"skin", def.skin}, {"sort_bodies", def.sort_bodies}}}};
-    // (only when given: the study's beds keep the names they had)
-    if (!fill.kinds.empty()) {
-        json shares = json::array();
-        for (const auto& k : fill.kinds) shares.push_back({gf::shape::kind_name(shape, k.kind), k.fraction});
-        result["fill"]["kinds"] = shares;
-    }
-    return result;
-}
-
-/// The cached bed for these inputs: `<dir>/<silo>_N<N>_xdb<X>_<fill>_seed<s>_<hash>.ckpt`,
-/// with the inputs beside it in a .json of the same name.
-inline std::string bed_path(const std::string& dir, const nlohmann::json& inputs) {
-    char hash[17];
-    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(gf::io::fnv1a64(inputs.dump())));
-    const auto& f = inputs.at("fill");
-    return (std::filesystem::path(dir) /
-            gf::detail::cat(inputs.at("silo").at("name").get<std::string>(), "_N", f.at("N").get<std::size_t>(),
-                            "_xdb", f.at("X_db").get<double>(), '_', f.at("method").get<std::string>(), "_seed",
-                            f.at("seed").get<std::uint64_t>(), '_', hash, ".ckpt"))
-        .string();
-}
-
-/// Every discharge event as a CSV row (Python: pandas.read_csv; ParaView opens it too).
+/// Every discharge event as a CSV row (io/events.hpp).
 template <class Shape>
 void write_events(const std::string& path, const std::vector<gf::DischargeEvent>& events, const Shape& shape) {
-    std::ofstream os(path);
-    gf::require(static_cast<bool>(os), "cannot open the events file '", path, "' for writing");
-    os << "time,body,kind,mass,orifice,x,y,vx,vy\n";
-    os.precision(17);
-    for (const auto& e : events)
-        os << e.time << ',' << e.body << ',' << gf::shape::kind_name(shape, static_cast<gf::BodyKind>(e.kind)) << ','
-           << e.mass << ','
-           << e.orifice << ',' << e.x << ',' << e.y << ',' << e.vx << ',' << e.vy << '\n';
-    gf::require(static_cast<bool>(os), "writing the events file '", path, "' failed");
+    gf::io::write_events_csv(path, events, shape);
 }
 
 /// The options both silo examples share, checked.
@@ -250,21 +174,15 @@ int run(const Scene& sc, Boundary boundary, Shape shape = {}) {
                 wall_height, ")");
     fill.region = {-sc.half_width, sc.half_width, y0, y0 + h};
     const gf::contact::HertzHistory law{};
-    const nlohmann::json inputs = bed_inputs(sc, shape, law, boundary, def, fill);
-    const std::string bed = sc.cache.empty() ? std::string() : bed_path(sc.cache, inputs);
-    const std::string bed_json = bed.empty() ? std::string() : bed.substr(0, bed.size() - 5) + ".json";
-    bool cached = !bed.empty() && std::filesystem::exists(bed);
-    if (cached) {
-        // the name is a hash of the inputs: check them in full beside it
-        std::ifstream js(bed_json);
-        nlohmann::json saved;
-        if (js) saved = nlohmann::json::parse(js, nullptr, false);
-        if (saved != inputs) {
-            std::printf("the cached bed %s has no matching inputs file %s: filling anew\n", bed.c_str(),
-                        bed_json.c_str());
-            cached = false;
-        }
-    }
+    gf::bed::SettleDef settle;
+    settle.threshold = sc.settle_threshold;
+    settle.fill_dt = sc.fill_dt;
+    const nlohmann::json inputs = gf::bed::inputs(settle, shape, law, boundary, def, fill);
+    const std::string bed = sc.cache.empty() ? std::string() : gf::bed::path(sc.cache, inputs);
+    const bool cached = gf::bed::cached(bed, inputs);
+    if (!cached && !bed.empty() && std::filesystem::exists(bed))
+        std::printf("the cached bed %s has no matching inputs file %s: filling anew\n", bed.c_str(),
+                    gf::bed::inputs_path(bed).c_str());
     // placed even when the bed is loaded: the checkpoint replaces it (placing takes milliseconds)
     const auto bodies = gf::fill::place(shape, fill);
     gf::observe::FlowRateDef frd;
@@ -288,23 +206,14 @@ int run(const Scene& sc, Boundary boundary, Shape shape = {}) {
         std::fflush(stdout);
         // the fall at the coarser fill step to 10x the threshold, then the bed
         // relaxed at the production step to the threshold (PHYSICS.md section 4)
-        std::int64_t steps = 0;
-        if (sc.fill_dt != def.dt) {
-            sim.set_time_step(sc.fill_dt);
-            steps += sim.run_until_settled(10 * sc.settle_threshold, 400.0, 2500);
-            std::printf("  fall at dt = %.1e: t = %.1f, %.0f s wall\n", sc.fill_dt, sim.time(), seconds());
-            sim.set_time_step(def.dt);
-        }
-        steps += sim.run_until_settled(sc.settle_threshold, 400.0, 5000, 0.0);
+        gf::bed::Settler<Sim> settler(sim, settle);
+        while (!settler.done()) settler.advance();
         std::printf("settled in %lld steps (t = %.1f, %.0f s wall): kinetic energy per body below %.0e M g d\n",
-                    static_cast<long long>(steps), sim.time(), seconds(), sc.settle_threshold);
+                    static_cast<long long>(settler.steps()), sim.time(), seconds(), sc.settle_threshold);
         if (!bed.empty()) {
-            std::filesystem::create_directories(sc.cache);
-            sim.save(bed);
-            std::ofstream js(bed_json);
-            js << inputs.dump(1) << '\n';
-            gf::require(static_cast<bool>(js), "writing the bed's inputs file '", bed_json, "' failed");
-            std::printf("saved the settled bed to %s (its inputs in %s)\n", bed.c_str(), bed_json.c_str());
+            gf::bed::save(sim, bed, inputs);
+            std::printf("saved the settled bed to %s (its inputs in %s)\n", bed.c_str(),
+                        gf::bed::inputs_path(bed).c_str());
         }
     }
     const auto stats = gf::fill::bed_stats(sim);

@@ -249,6 +249,10 @@ public:
     auto& observer() {
         return std::get<I>(observers_);
     }
+    template <std::size_t I>
+    const auto& observer() const {
+        return std::get<I>(observers_);
+    }
     template <class O>
     O& observer() {
         return std::get<O>(observers_);

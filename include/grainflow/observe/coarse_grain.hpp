@@ -292,6 +292,38 @@ public:
     /// <phi> >= flow_phi_min, shear_rate > flow_shear_min, <P> > 0.
     std::vector<MuIBin> mu_of_i() const;
 
+    /// The accumulated sums (frames, the time sums of every point, the
+    /// diameter sums), for a checkpoint (io/state_stream.hpp): restore_state on
+    /// an observer of the same grid continues them bit for bit. The per-frame
+    /// sums are not saved (a frame starts from zero).
+    template <class Writer>
+    void save_state(Writer& w) const {
+        w.put(static_cast<std::uint64_t>(frames_));
+        w.put(diameter_sum_);
+        w.put(diameter_count_);
+        w.put(static_cast<std::uint64_t>(acc_.rows()));
+        w.put(static_cast<std::uint64_t>(acc_.cols()));
+        w.put_vec(std::vector<double>(acc_.data(), acc_.data() + acc_.size()));
+    }
+    template <class Reader>
+    void restore_state(Reader& r) {
+        std::uint64_t frames = 0, rows = 0, cols = 0;
+        r.get(frames);
+        r.get(diameter_sum_);
+        r.get(diameter_count_);
+        r.get(rows);
+        r.get(cols);
+        require(rows == static_cast<std::uint64_t>(acc_.rows()) && cols == static_cast<std::uint64_t>(acc_.cols()),
+                "checkpoint '", r.path, "': CoarseGrain state of ", rows, " x ", cols, " sums, this grid has ",
+                acc_.rows(), " x ", acc_.cols());
+        std::vector<double> v;
+        r.get_vec(v);
+        require(v.size() == static_cast<std::size_t>(acc_.size()), "checkpoint '", r.path,
+                "': CoarseGrain state is inconsistent");
+        std::copy(v.begin(), v.end(), acc_.data());
+        frames_ = static_cast<std::size_t>(frames);
+    }
+
     /// Forgets every frame.
     void clear() {
         acc_.setZero();

@@ -252,6 +252,21 @@ public:
                 {"regions", regions}};
     }
 
+    /// The accumulated sums, for a checkpoint (io/state_stream.hpp); see RegionStats::save_state.
+    template <class Writer>
+    void save_state(Writer& w) const {
+        w.put(samples_);
+        w.put_vec(acc_);
+    }
+    template <class Reader>
+    void restore_state(Reader& r) {
+        const std::size_t n = acc_.size();
+        r.get(samples_);
+        r.get_vec(acc_);
+        require(acc_.size() == n, "checkpoint '", r.path, "': OrderParameter state of ", acc_.size(),
+                " regions, this run has ", n);
+    }
+
 private:
     struct Accumulator {
         std::int64_t used = 0, skipped = 0;

@@ -384,6 +384,44 @@ public:
                 {"regions", regions}};
     }
 
+    /// The accumulated sums (not the definition), for a checkpoint
+    /// (io/state_stream.hpp): restore_state on an observer of the same
+    /// definition continues them bit for bit. Scratch is not saved.
+    template <class Writer>
+    void save_state(Writer& w) const {
+        w.put(samples_);
+        w.put(static_cast<std::uint64_t>(acc_.size()));
+        for (const Accumulator& a : acc_) {
+            w.put(a.shifted);
+            w.put(a.kx);
+            w.put(a.ky);
+            w.put(a.kw);
+            w.put(a.max_speed);
+            w.put_vec(a.samples);
+            w.put_vec(a.bins);
+        }
+    }
+    template <class Reader>
+    void restore_state(Reader& r) {
+        r.get(samples_);
+        std::uint64_t n = 0;
+        r.get(n);
+        require(n == acc_.size(), "checkpoint '", r.path, "': RegionStats state of ", n, " regions, this run has ",
+                acc_.size());
+        for (Accumulator& a : acc_) {
+            const std::size_t bins = a.bins.size();
+            r.get(a.shifted);
+            r.get(a.kx);
+            r.get(a.ky);
+            r.get(a.kw);
+            r.get(a.max_speed);
+            r.get_vec(a.samples);
+            r.get_vec(a.bins);
+            require(a.bins.size() == bins, "checkpoint '", r.path, "': RegionStats profile of ", a.bins.size(),
+                    " bins, this run has ", bins);
+        }
+    }
+
 private:
     /// One sample's sums over the bodies centred in a region; velocities u are
     /// minus the region's shift (the first sample's mean).

@@ -1,0 +1,94 @@
+// grainflow: silo discharges from a JSON scene (docs/scenes.md).
+//
+//   grainflow run SCENE.json --out DIR [--threads N]   fill, settle, discharge; outputs in DIR
+//   grainflow resume DIR [--threads N]                 continue DIR from its checkpoint
+//   grainflow validate SCENE.json                      check a scene, print it with its defaults
+//
+// Exit status: 0 done; 1 a failure during the run; 2 a bad scene or command
+// line (nothing is written); 130 or 143 stopped by SIGINT or SIGTERM after
+// writing a checkpoint and every output so far (`grainflow resume DIR`).
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "run.hpp"
+
+namespace {
+
+extern "C" void on_signal(int signo) { app::stop_signal = signo; }
+
+/// The silo's compiled Simulation types (run_lateral.cpp, run_base_orifices.cpp, run_hopper.cpp).
+int dispatch(const app::Request& q) {
+    switch (q.scene.geometry.silo) {
+        case grainflow::scene::Silo::lateral: return app::run_lateral(q);
+        case grainflow::scene::Silo::base_orifices: return app::run_base_orifices(q);
+        case grainflow::scene::Silo::hopper: return app::run_hopper(q);
+    }
+    return app::exit_failure;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    namespace fs = std::filesystem;
+    CLI::App cli{"grainflow: silo discharges of discs and dumbbells from a JSON scene (docs/scenes.md)"};
+    cli.require_subcommand(1);
+    std::string scene_path, out, dir;
+    int threads = 0;
+    auto* run = cli.add_subcommand("run", "fill, settle and discharge a scene; write its outputs into --out");
+    run->add_option("scene", scene_path, "the scene file (JSON)")->required();
+    run->add_option("--out", out, "the run folder (new or empty)")->required();
+    run->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
+    auto* resume = cli.add_subcommand("resume", "continue a run folder from its checkpoint");
+    resume->add_option("dir", dir, "the run folder")->required();
+    resume->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
+    auto* validate = cli.add_subcommand("validate", "check a scene; print it with every default filled in");
+    validate->add_option("scene", scene_path, "the scene file (JSON)")->required();
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int rc = cli.exit(e);  // prints the help or the error
+        return rc == 0 ? app::exit_ok : app::exit_usage;
+    }
+
+    app::Request q;
+    try {
+        if (*resume) {
+            q.dir = dir;
+            q.resume = true;
+            scene_path = (fs::path(dir) / "scene.json").string();
+            if (!fs::is_directory(dir))
+                throw grainflow::scene::SceneError("resume: '" + dir + "' is not a run folder");
+        }
+        q.scene = grainflow::scene::read_file(scene_path);
+        if (*validate) {
+            std::printf("%s\n", q.scene.echo.dump(2).c_str());
+            std::fprintf(stderr, "grainflow: %s is a valid scene\n", scene_path.c_str());
+            return app::exit_ok;
+        }
+        if (*run) {
+            q.dir = out;
+            if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
+                throw grainflow::scene::SceneError("--out '" + out + "' exists and is not an empty folder: " +
+                                                   "continue it with `grainflow resume " + out +
+                                                   "`, or choose another --out");
+        }
+        if (threads > 0) q.scene.threads = threads;
+        grainflow::set_threads(q.scene.threads);
+    } catch (const grainflow::error& e) {
+        std::fprintf(stderr, "grainflow: %s\n", e.what());
+        return app::exit_usage;
+    }
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    try {
+        return dispatch(q);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "\ngrainflow: %s\n", e.what());
+        return app::exit_failure;
+    }
+}

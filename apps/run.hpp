@@ -1,0 +1,575 @@
+#pragma once
+// The `grainflow` program's run of one scene, for one compiled Simulation
+// type (shape x silo x observer set): fill and settle (or load the cached
+// bed), open, discharge, and the run folder (docs/scenes.md, "The run
+// folder"):
+//
+//   scene.json       the scene with every default filled in
+//   summary.json     Q with its errors and drift flag (total, per orifice, per
+//                    kind), every observer's results, run time, version
+//   discharge.csv    one row per discharge event (io/events.hpp)
+//   timeseries.csv   t, discharged bodies and mass, kinetic energy per body, running Q
+//   fields.csv/.vti  coarse-grained fields (with observers.coarse_grain)
+//   dumps/           LAMMPS-style snapshots (outputs.dump_every)
+//   checkpoint.ckpt  the simulation (Simulation::save), and checkpoint.state:
+//                    what the program adds (observer sums, time series,
+//                    wall time), tied to the .ckpt by its hash
+//
+// Every file is written whole or not at all (io::write_file_atomic).
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstring>
+#include <csignal>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <grainflow/bed.hpp>
+#include <grainflow/boundary/hopper.hpp>
+#include <grainflow/boundary/silos.hpp>
+#include <grainflow/contact/hertz_history.hpp>
+#include <grainflow/fill.hpp>
+#include <grainflow/io/atomic_file.hpp>
+#include <grainflow/io/events.hpp>
+#include <grainflow/io/fields.hpp>
+#include <grainflow/io/state_stream.hpp>
+#include <grainflow/observe/coarse_grain.hpp>
+#include <grainflow/observe/flow_rate.hpp>
+#include <grainflow/observe/order_parameter.hpp>
+#include <grainflow/observe/region_stats.hpp>
+#include <grainflow/parallel.hpp>
+#include <grainflow/scene.hpp>
+#include <grainflow/simulation.hpp>
+
+#if __has_include(<grainflow/io/dump.hpp>)
+#include <grainflow/io/dump.hpp>
+#define GRAINFLOW_APP_HAS_DUMP 1
+#endif
+
+#include "progress.hpp"
+
+#ifndef GRAINFLOW_VERSION
+#define GRAINFLOW_VERSION "unknown"
+#endif
+#ifndef GRAINFLOW_GIT_HASH
+#define GRAINFLOW_GIT_HASH "unknown"
+#endif
+
+namespace app {
+namespace gf = grainflow;
+namespace fs = std::filesystem;
+
+/// Exit statuses (docs/scenes.md): 0 done, 1 a failure during the run, 2 a bad
+/// scene or command line (nothing written), 128 + signal when stopped by
+/// SIGINT (130) or SIGTERM (143) after writing a checkpoint.
+inline constexpr int exit_ok = 0, exit_failure = 1, exit_usage = 2;
+
+/// The signal that asked the run to stop (0: none); set by the handler,
+/// read between chunks of steps.
+inline volatile std::sig_atomic_t stop_signal = 0;
+
+struct Request {
+    gf::scene::Scene scene;
+    std::string dir;      ///< the run folder
+    bool resume = false;  ///< continue DIR/checkpoint.ckpt (or start over if there is none)
+};
+
+/// An observer that samples only once the orifices are open and `from`
+/// steps of the discharge have passed (not while the bed settles, not in the
+/// transient), or never when it holds none.
+template <class O>
+class Gated {
+public:
+    Gated() = default;
+    Gated(O o, std::int64_t from) : o_(std::move(o)), from_(from) {}
+    std::int64_t sample_every() const { return o_ ? o_->sample_every() : std::numeric_limits<std::int64_t>::max(); }
+    template <class Sim>
+    void sample(const Sim& sim) {
+        if (o_ && sim.boundary().is_open() && sim.step_count() >= from_) o_->sample(sim);
+    }
+    O* get() { return o_ ? &*o_ : nullptr; }
+    const O* get() const { return o_ ? &*o_ : nullptr; }
+
+private:
+    std::optional<O> o_;
+    std::int64_t from_ = 0;
+};
+
+inline nlohmann::json to_json(const gf::observe::FlowFit& f) {
+    return {{"Q", f.rate},
+            {"block_error", f.block_error},
+            {"standard_error", f.standard_error},
+            {"t_begin", f.t_begin},
+            {"t_end", f.t_end},
+            {"events", f.events},
+            {"first_half", {{"Q", f.first_half_rate}, {"block_error", f.first_half_error}}},
+            {"second_half", {{"Q", f.second_half_rate}, {"block_error", f.second_half_error}}},
+            {"drift_significance", f.drift_significance()},
+            {"drift_sigmas", f.drift_sigmas},
+            {"drift", f.drift}};
+}
+
+/// The step count after `s` that is a multiple of `every` (every > 0).
+inline std::int64_t next_multiple(std::int64_t s, std::int64_t every) { return (s / every + 1) * every; }
+
+inline std::string read_bytes(const std::string& path) {
+    std::ifstream is(path, std::ios::binary);
+    gf::require(static_cast<bool>(is), "cannot open '", path, "'");
+    std::ostringstream ss;
+    ss << is.rdbuf();
+    return ss.str();
+}
+
+template <class Boundary>
+Boundary make_boundary(const gf::scene::Scene& sc) {
+    if constexpr (std::is_same_v<Boundary, gf::boundary::LateralOrifice>)
+        return Boundary(gf::scene::lateral_def(sc.geometry));
+    else if constexpr (std::is_same_v<Boundary, gf::boundary::BaseOrifices>)
+        return Boundary(gf::scene::base_def(sc.geometry));
+    else
+        return Boundary(gf::scene::hopper_def(sc.geometry));
+}
+
+template <class Shape, class Boundary, bool CoarseGraining>
+class Run {
+    using Law = gf::contact::HertzHistory;
+    using RS = Gated<gf::observe::RegionStats>;
+    using OP = Gated<gf::observe::OrderParameter>;
+    using CG = Gated<gf::observe::CoarseGrain>;
+    template <class... Extra>
+    using SimWith = gf::Simulation<Shape, Law, Boundary, gf::observe::FlowRate, RS, OP, Extra...>;
+    using Sim = std::conditional_t<CoarseGraining, SimWith<CG>, SimWith<>>;
+
+public:
+    /// Builds the simulation: every check of the library's (placement,
+    /// time step, overlaps) happens here, before anything is written.
+    explicit Run(const Request& q) : q_(q), sc_(q.scene), dir_(q.dir) {
+        gf::SimulationDef def;
+        def.dt = sc_.dt;
+        def.seed = sc_.particles.seed;
+        def_ = def;
+        fill_ = gf::scene::fill_def(sc_);
+        Law law;
+        law.params = sc_.law;
+        const auto bodies = gf::fill::place(Shape{}, fill_);  // the checkpoint or the bed replaces them
+        gf::observe::FlowRateDef frd;
+        frd.t_begin = sc_.phases.fit_from;
+        frd.blocks = sc_.phases.fit_blocks;
+        frd.drift_sigmas = sc_.phases.drift_sigmas;
+        const auto& ob = sc_.observers;
+        RS rs;
+        if (ob.region_stats.enabled)
+            rs = RS(gf::observe::RegionStats({ob.region_stats.regions, sc_.steps(ob.region_stats.sample_every)}),
+                    sc_.steps(ob.region_stats.from));
+        OP op;
+        if (ob.order_parameter.enabled) {
+            gf::observe::OrderParameterDef d;
+            d.regions = ob.order_parameter.regions;
+            d.sample_every = sc_.steps(ob.order_parameter.sample_every);
+            d.director = ob.director;
+            op = OP(gf::observe::OrderParameter(d), sc_.steps(ob.order_parameter.from));
+        }
+        if constexpr (CoarseGraining)
+            sim_.emplace(def, Shape{}, law, make_boundary<Boundary>(sc_), bodies, gf::observe::FlowRate(frd), rs, op,
+                         CG(gf::observe::CoarseGrain(ob.cg), sc_.steps(ob.cg_from)));
+        else
+            sim_.emplace(def, Shape{}, law, make_boundary<Boundary>(sc_), bodies, gf::observe::FlowRate(frd), rs, op);
+        sim_->set_reinsertion(sc_.phases.reinsertion);
+        settle_.threshold = sc_.phases.settle_threshold;
+        settle_.fill_dt = sc_.phases.fill_dt;
+        settle_.max_time = sc_.phases.settle_max_time;
+        total_ = sc_.steps(sc_.phases.discharge_time);
+    }
+
+    int execute() {
+        Sim& sim = *sim_;
+        if (q_.resume && fs::exists(path("checkpoint.state"))) {
+            load_checkpoint();
+            if (finished_) {
+                progress_.note("grainflow: " + dir_ + " is complete (t = " + std::to_string(sim.time()) +
+                               "); its outputs are written again");
+                write_outputs(true);
+                return exit_ok;
+            }
+            progress_.note(gf::detail::cat("grainflow: resuming ", dir_, " at t = ", sim.time(), " (step ",
+                                           sim.step_count(), " of ", total_, ")"));
+        } else {
+            if (q_.resume)
+                progress_.note("grainflow: " + dir_ + " has no checkpoint: starting from the fill");
+            fs::create_directories(dir_);
+            gf::io::write_file_atomic(path("scene.json"), sc_.echo.dump(2) + "\n");
+            if (const int rc = settle(); rc != exit_ok) return rc;
+            sim.open_orifices();  // t = 0 of the discharge
+            at_step();            // the settled bed: time series row, dump, checkpoint
+        }
+        return discharge();
+    }
+
+private:
+    std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+
+    // ---- fill and settle --------------------------------------------------------------
+
+    int settle() {
+        Sim& sim = *sim_;
+        const nlohmann::json inputs = gf::bed::inputs(settle_, Shape{}, sim.law(), sim.boundary(), def_, fill_);
+        const std::string cache = sc_.phases.cache;
+        const std::string bed = cache.empty() ? std::string() : gf::bed::path(cache, inputs);
+        if (gf::bed::cached(bed, inputs)) {
+            sim.load(bed);
+            progress_.note("grainflow: loaded the settled bed " + bed);
+            return exit_ok;
+        }
+        progress_.note(gf::detail::cat("grainflow: ", sc_.particles.N, " bodies placed (", gf::fill::to_string(fill_.method),
+                                       ", region ", fill_.region.y_max - fill_.region.y_min, " high); settling"));
+        gf::bed::Settler<Sim> settler(sim, settle_);
+        const std::int64_t cap = chunk_cap();
+        const auto t0 = std::chrono::steady_clock::now();
+        while (!settler.done()) {
+            settler.advance(cap);
+            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            Status s;
+            s.phase = settler.stage() == gf::bed::Settler<Sim>::Stage::fall ? "settle (fall)" : "settle (relax)";
+            s.time = sim.time();
+            s.rate = wall > 0 ? static_cast<double>(settler.steps()) * static_cast<double>(sim.size()) / wall : 0;
+            s.detail = "KE/body " + Progress::fmt("%.2e", sim.kinetic_energy_per_body()) + " -> " +
+                       Progress::fmt("%.0e", settler.target());
+            progress_.update(s);
+            if (stop_signal) {
+                progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal),
+                                               " while settling (t = ", sim.time(), "); `grainflow resume ", dir_,
+                                               "` starts again from the fill"));
+                return 128 + stop_signal;
+            }
+        }
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const auto st = gf::fill::bed_stats(sim);
+        progress_.note(gf::detail::cat("grainflow: settled in ", settler.steps(), " steps (t = ", sim.time(), ", ",
+                                       static_cast<long>(wall), " s): bed ", st.height, " high, bulk area fraction ",
+                                       st.area_fraction));
+        if (!bed.empty()) {
+            gf::bed::save(sim, bed, inputs);
+            progress_.note("grainflow: saved the settled bed to " + bed);
+        }
+        return exit_ok;
+    }
+
+    /// Steps between two looks at the signal flag and the progress line: about
+    /// 2e7 body-steps (a fraction of a second at the library's speed).
+    std::int64_t chunk_cap() const {
+        return std::max<std::int64_t>(1, 20000000 / static_cast<std::int64_t>(std::max<std::size_t>(1, sim_->size())));
+    }
+
+    // ---- discharge ------------------------------------------------------------------
+
+    int discharge() {
+        Sim& sim = *sim_;
+        const std::int64_t ts = sc_.steps(sc_.outputs.timeseries_every);
+        const std::int64_t ck = sc_.outputs.checkpoint_every > 0 ? sc_.steps(sc_.outputs.checkpoint_every) : 0;
+        const std::int64_t du = sc_.outputs.dump_every > 0 ? sc_.steps(sc_.outputs.dump_every) : 0;
+        const std::int64_t cap = chunk_cap();
+        while (sim.step_count() < total_) {
+            const std::int64_t s = sim.step_count();
+            std::int64_t next = std::min({total_, next_multiple(s, ts), s + cap});
+            if (ck) next = std::min(next, next_multiple(s, ck));
+            if (du) next = std::min(next, next_multiple(s, du));
+            const auto t0 = std::chrono::steady_clock::now();
+            sim.run(next - s);
+            wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            body_steps_ += static_cast<double>(next - s) * static_cast<double>(sim.size());
+            if (sim.step_count() < total_) at_step();
+            show();
+            if (stop_signal) {
+                save_checkpoint();
+                write_outputs(false);
+                progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal),
+                                               " at t = ", sim.time(), "; checkpoint and outputs written: `grainflow resume ",
+                                               dir_, "` continues"));
+                return 128 + stop_signal;
+            }
+        }
+        finished_ = true;
+        timeseries_row();
+        if (du && total_ % du == 0) dump();
+        save_checkpoint();
+        write_outputs(true);
+        progress_.end_line();
+        summary_note();
+        return exit_ok;
+    }
+
+    /// What happens at a step of the schedule (multiples of each interval,
+    /// from step 0 of the discharge): a time series row, a dump, a checkpoint.
+    void at_step() {
+        const std::int64_t s = sim_->step_count();
+        if (s % sc_.steps(sc_.outputs.timeseries_every) == 0) timeseries_row();
+        if (sc_.outputs.dump_every > 0 && s % sc_.steps(sc_.outputs.dump_every) == 0) dump();
+        if (sc_.outputs.checkpoint_every > 0 && s % sc_.steps(sc_.outputs.checkpoint_every) == 0) {
+            save_checkpoint();
+            write_outputs(false);
+        }
+    }
+
+    double discharged_mass() const {
+        double m = 0;
+        for (const auto& e : sim_->discharges()) m += e.mass;
+        return m;
+    }
+
+    /// Q fitted over the window at the current time, if the window is open yet.
+    std::optional<gf::observe::FlowFit> fit_total() const {
+        const auto& fr = sim_->template observer<0>();
+        const auto [t0, t1] = fr.window(sim_->time());
+        if (!(t1 > t0)) return std::nullopt;
+        return fr.total(sim_->time());
+    }
+
+    void timeseries_row() {
+        const auto q = fit_total();
+        series_.push_back({sim_->time(), static_cast<double>(sim_->discharges().size()), discharged_mass(),
+                           sim_->kinetic_energy_per_body(), q ? q->rate : std::numeric_limits<double>::quiet_NaN()});
+    }
+
+    void dump() {
+#ifdef GRAINFLOW_APP_HAS_DUMP
+        fs::create_directories(path("dumps"));
+        const std::int64_t s = sim_->step_count();
+        gf::io::write_lammps_dump(path("dumps/dump." + std::to_string(s) + ".lammpstrj"), *sim_, s);
+#else
+        // the LAMMPS dump writer (grainflow/io/dump.hpp) is not in this build
+        if (!dump_warned_) progress_.note("grainflow: outputs.dump_every is set but this build has no dump writer");
+        dump_warned_ = true;
+#endif
+    }
+
+    void show() {
+        Status s;
+        s.phase = "discharge";
+        s.time = sim_->time();
+        s.fraction = static_cast<double>(sim_->step_count()) / static_cast<double>(total_);
+        s.rate = wall_ > 0 ? body_steps_ / wall_ : 0;
+        s.discharged = sim_->discharges().size();
+        if (!series_.empty()) s.q = series_.back()[4];
+        progress_.update(s);
+    }
+
+    void summary_note() {
+        const auto q = fit_total();
+        std::string m = gf::detail::cat("grainflow: done, t = ", sim_->time(), ", ", sim_->discharges().size(),
+                                        " bodies discharged");
+        if (q)
+            m += gf::detail::cat("; Q = ", q->rate, " +- ", q->block_error, " (block error), ",
+                                 q->drift ? "DRIFT: not steady over the window" : "no drift");
+        progress_.note(m + "\ngrainflow: results in " + dir_ + " (summary.json, discharge.csv, timeseries.csv" +
+                       (CoarseGraining && sc_.outputs.fields ? ", fields.csv, fields.vti" : "") + ")");
+    }
+
+    // ---- outputs ------------------------------------------------------------------
+
+    void write_outputs(bool complete) {
+        Sim& sim = *sim_;
+        if (sc_.outputs.discharge_csv)
+            gf::io::write_events_csv(path("discharge.csv"), sim.discharges(), sim.shape());
+        std::string ts = "t,discharged_bodies,discharged_mass,kinetic_energy_per_body,running_Q\n";
+        for (const auto& r : series_) {
+            for (std::size_t k = 0; k < r.size(); ++k) {
+                if (k) ts += ',';
+                if (!std::isnan(r[k])) gf::io::detail::put_number(ts, r[k]);
+            }
+            ts += '\n';
+        }
+        gf::io::write_file_atomic(path("timeseries.csv"), ts);
+        if constexpr (CoarseGraining) {
+            const auto* cg = sim.template observer<3>().get();
+            if (sc_.outputs.fields && cg && cg->frames() > 0) {
+                const auto f = cg->fields();
+                gf::io::write_fields_csv(path("fields.csv"), f);
+                gf::io::write_fields_vti(path("fields.vti"), f);
+            }
+        }
+        gf::io::write_file_atomic(path("summary.json"), summary(complete).dump(2) + "\n");
+    }
+
+    nlohmann::json summary(bool complete) const {
+        const Sim& sim = *sim_;
+        using nlohmann::json;
+        json out;
+        out["grainflow"] = {{"version", GRAINFLOW_VERSION}, {"git", GRAINFLOW_GIT_HASH}};
+        out["complete"] = complete;
+        out["simulation"] = {{"shape", Shape::name},
+                             {"law", Law::name},
+                             {"silo", Boundary::name},
+                             {"coarse_grain", CoarseGraining},
+                             {"bodies", sim.size()}};
+        out["time"] = sim.time();
+        out["steps"] = sim.step_count();
+        out["discharged"] = {{"bodies", sim.discharges().size()}, {"mass", discharged_mass()}};
+        // Q: total, per orifice, per kind (null before the fit window opens)
+        const auto& fr = sim.template observer<0>();
+        json q;
+        const auto total = fit_total();
+        q["total"] = total ? to_json(*total) : json(nullptr);
+        q["orifices"] = json::array();
+        q["kinds"] = json::object();
+        if (total) {
+            for (int k = 0; k < sim.boundary().orifice_count(); ++k)
+                q["orifices"].push_back(to_json(fr.orifice(sim.time(), k)));
+            for (int k = 0; k < gf::max_kinds; ++k) {
+                const auto kind = static_cast<gf::BodyKind>(k);
+                if (!sim.shape().accepts(kind)) continue;
+                q["kinds"][std::string(gf::shape::kind_name(sim.shape(), kind))] =
+                    to_json(fr.kind(sim.time(), static_cast<std::int8_t>(k)));
+            }
+        }
+        out["flow_rate"] = q;
+        json obs = json::object();
+        if (const auto* rs = sim.template observer<1>().get()) obs["region_stats"] = rs->json();
+        if (const auto* op = sim.template observer<2>().get()) obs["order_parameter"] = op->json();
+        if constexpr (CoarseGraining) {
+            if (const auto* cg = sim.template observer<3>().get()) {
+                json mu = json::array();
+                if (cg->def().contact_stress && cg->frames() > 0)
+                    for (const auto& b : cg->mu_of_i())
+                        mu.push_back({{"log10_I_lo", b.log10_i_lo}, {"log10_I_hi", b.log10_i_hi}, {"points", b.points},
+                                      {"I_mean", b.i_mean}, {"mu_mean", b.mu_mean}, {"mu_std", b.mu_std}});
+                const auto& g = cg->grid();
+                obs["coarse_grain"] = {{"observer", "coarse_grain"}, {"frames", cg->frames()},
+                                       {"sample_every", cg->sample_every()},
+                                       {"grid", {{"x0", g.x0}, {"y0", g.y0}, {"spacing", g.h}, {"nx", g.nx}, {"ny", g.ny}}},
+                                       {"mean_diameter", cg->mean_diameter()}, {"mu_of_I", mu},
+                                       {"files", sc_.outputs.fields ? json{"fields.csv", "fields.vti"} : json::array()}};
+            }
+        }
+        out["observers"] = obs;
+        out["performance"] = {{"discharge_wall_seconds", wall_},
+                              {"body_steps", body_steps_},
+                              {"body_steps_per_second", wall_ > 0 ? body_steps_ / wall_ : 0.0},
+                              {"threads", gf::threads()}};
+        out["scene"] = sc_.echo;
+        return out;
+    }
+
+    // ---- checkpoints ------------------------------------------------------------------
+    // checkpoint.ckpt: Simulation::save. checkpoint.state: the program's own
+    // state, with the hash of the .ckpt it belongs to. Written as .ckpt.next,
+    // then .state, then .next renamed to .ckpt: a stop between the last two
+    // leaves a .state whose hash is the .next's, which resume recognises.
+
+    static constexpr char state_magic[8] = {'G', 'F', 'R', 'U', 'N', '0', '0', '1'};
+
+    std::uint64_t scene_hash() const { return gf::io::fnv1a64(sc_.echo.dump()); }
+
+    void save_checkpoint() {
+        const Sim& sim = *sim_;
+        const std::string ckpt = path("checkpoint.ckpt"), next = ckpt + ".next";
+        sim.save(next);
+        gf::io::StateWriter w;
+        w.put(scene_hash());
+        w.put(gf::io::fnv1a64(read_bytes(next)));
+        w.put(sim.step_count());
+        w.put(static_cast<std::uint8_t>(finished_));
+        w.put(wall_);
+        w.put(body_steps_);
+        w.put_vec(series_);
+        if (const auto* rs = sim.template observer<1>().get()) rs->save_state(w);
+        if (const auto* op = sim.template observer<2>().get()) op->save_state(w);
+        if constexpr (CoarseGraining)
+            if (const auto* cg = sim.template observer<3>().get()) cg->save_state(w);
+        std::string file(state_magic, sizeof state_magic);
+        gf::io::put(file, static_cast<std::uint64_t>(w.bytes.size()));
+        gf::io::put(file, gf::io::fnv1a64(w.bytes));
+        file += w.bytes;
+        gf::io::write_file_atomic(path("checkpoint.state"), file);
+        fs::rename(next, ckpt);
+    }
+
+    void load_checkpoint() {
+        Sim& sim = *sim_;
+        const std::string sp = path("checkpoint.state"), ckpt = path("checkpoint.ckpt"), next = ckpt + ".next";
+        const std::string file = read_bytes(sp);
+        gf::require(file.size() >= 24 && file.compare(0, 8, state_magic, 8) == 0, "'", sp,
+                    "' is not a grainflow run state");
+        std::uint64_t n = 0, sum = 0;
+        std::memcpy(&n, file.data() + 8, 8);
+        std::memcpy(&sum, file.data() + 16, 8);
+        gf::require(n == file.size() - 24 && gf::io::fnv1a64(std::string_view(file).substr(24)) == sum, "'", sp,
+                    "' is truncated or corrupt");
+        gf::io::Reader r{file.data() + 24, static_cast<std::size_t>(n), sp, 5};
+        std::uint64_t scene = 0, hash = 0;
+        r.get(scene);
+        gf::require(scene == scene_hash(), "'", sp, "' belongs to another scene than ", path("scene.json"));
+        r.get(hash);
+        // the .ckpt the state belongs to: checkpoint.ckpt, or a .next not yet renamed
+        if (fs::exists(next) && gf::io::fnv1a64(read_bytes(next)) == hash) fs::rename(next, ckpt);
+        gf::require(fs::exists(ckpt) && gf::io::fnv1a64(read_bytes(ckpt)) == hash, "'", ckpt,
+                    "' is missing or not the checkpoint that '", sp, "' belongs to");
+        sim.load(ckpt);
+        std::int64_t step = 0;
+        std::uint8_t finished = 0;
+        r.get(step);
+        gf::require(step == sim.step_count(), "'", sp, "' is of step ", step, ", the checkpoint of step ",
+                    sim.step_count());
+        r.get(finished);
+        finished_ = finished != 0;
+        r.get(wall_);
+        r.get(body_steps_);
+        r.get_vec(series_);
+        if (auto* rs = sim.template observer<1>().get()) rs->restore_state(r);
+        if (auto* op = sim.template observer<2>().get()) op->restore_state(r);
+        if constexpr (CoarseGraining)
+            if (auto* cg = sim.template observer<3>().get()) cg->restore_state(r);
+        gf::require(r.left == 0, "'", sp, "' has ", r.left, " bytes after the state");
+    }
+
+    const Request& q_;
+    const gf::scene::Scene& sc_;
+    std::string dir_;
+    gf::SimulationDef def_;
+    gf::fill::FillDef fill_;
+    gf::bed::SettleDef settle_;
+    std::optional<Sim> sim_;
+    std::int64_t total_ = 0;
+    bool finished_ = false;
+    double wall_ = 0, body_steps_ = 0;
+    std::vector<std::array<double, 5>> series_;
+    Progress progress_;
+    bool dump_warned_ = false;
+};
+
+/// Builds the run (a bad scene the library finds: exit status 2, nothing
+/// written), then executes it.
+template <class R>
+int drive(const Request& q) {
+    std::optional<R> r;
+    try {
+        r.emplace(q);
+    } catch (const gf::error& e) {
+        std::fprintf(stderr, "grainflow: invalid scene: %s\n", e.what());
+        return exit_usage;
+    }
+    return r->execute();
+}
+
+/// The Simulation type of a scene in this silo: discs only or the mixture,
+/// with or without the coarse-graining observer.
+template <class Boundary>
+int run_silo(const Request& q) {
+    const bool discs = gf::scene::discs_only(q.scene), cg = q.scene.observers.coarse_grain;
+    if (discs)
+        return cg ? drive<Run<gf::shape::Disc, Boundary, true>>(q) : drive<Run<gf::shape::Disc, Boundary, false>>(q);
+    return cg ? drive<Run<gf::shape::Mixture, Boundary, true>>(q) : drive<Run<gf::shape::Mixture, Boundary, false>>(q);
+}
+
+int run_lateral(const Request& q);
+int run_base_orifices(const Request& q);
+int run_hopper(const Request& q);
+
+}  // namespace app
