@@ -27,6 +27,7 @@ grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
+grainflow_test(scene scene/scene.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
 grainflow_test(user_shape shape/user_shape.cpp)
 

@@ -195,8 +195,9 @@ public:
     const std::string& path() const { return path_; }
     std::string at(std::string_view key) const { return path_.empty() ? std::string(key) : path_ + "." + std::string(key); }
 
+    /// "where: what", or "where = value: ..." when `what` starts with the value.
     [[noreturn]] static void fail(const std::string& where, const std::string& what) {
-        throw SceneError(where + ": " + what);
+        throw SceneError(where + (what.rfind("= ", 0) == 0 ? " " : ": ") + what);
     }
 
     /// The value of `key`, or null when absent (the key becomes known).
