@@ -48,6 +48,16 @@ if(GRAINFLOW_BUILD_EXAMPLES)
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/examples_cli.cmake)
 endif()
 
+# The grainflow program end to end (a C++ test that spawns it: exit statuses,
+# outputs, SIGINT/SIGTERM and resume).
+if(GRAINFLOW_BUILD_APPS)
+    grainflow_test(app_run app/app_run.cpp)
+    target_compile_definitions(test_app_run PRIVATE GRAINFLOW_APP="$<TARGET_FILE:grainflow_app>"
+                               GRAINFLOW_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}"
+                               GRAINFLOW_TEST_BINARY="${CMAKE_CURRENT_BINARY_DIR}")
+    add_dependencies(test_app_run grainflow_app)
+endif()
+
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
 # 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
 # that the debug test preset can leave them out (CMakePresets.json).

@@ -703,7 +703,8 @@ inline Scene read(const std::string& text, const std::string& source = "scene") 
     try {
         j = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
-        // nlohmann gives the byte after the error's last byte read (from 1)
+        // nlohmann gives the byte count read when the error was found: the
+        // last character of the rejected token (from 1)
         const auto [line, col] = line_column(text, e.byte > 0 ? e.byte - 1 : 0);
         std::string what = e.what();
         const auto cut = what.find("syntax error");
