@@ -368,10 +368,6 @@ inline std::pair<std::size_t, std::size_t> line_column(const std::string& text, 
     return {line, col};
 }
 
-inline const char* silo_name(Silo s) {
-    return s == Silo::lateral ? "lateral" : s == Silo::base_orifices ? "base_orifices" : "hopper";
-}
-
 }  // namespace detail
 
 // ---- the silo and the fill of a scene ---------------------------------------------
