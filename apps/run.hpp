@@ -369,7 +369,9 @@ private:
             m += gf::detail::cat("; Q = ", q->rate, " +- ", q->block_error, " (block error), ",
                                  q->drift ? "DRIFT: not steady over the window" : "no drift");
         progress_.note(m + "\ngrainflow: results in " + dir_ + " (summary.json, discharge.csv, timeseries.csv" +
-                       (CoarseGraining && sc_.outputs.fields ? ", fields.csv, fields.vti" : "") + ")");
+                       (CoarseGraining && sc_.outputs.fields ? ", fields.csv, fields.vti" : "") +
+                       (sc_.outputs.dump_every > 0 ? ", dumps/" : "") + "); figures: python3 scripts/plot_run.py " +
+                       dir_);
     }
 
     // ---- outputs ------------------------------------------------------------------
