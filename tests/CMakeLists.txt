@@ -56,6 +56,8 @@ if(GRAINFLOW_BUILD_APPS)
                                GRAINFLOW_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}"
                                GRAINFLOW_TEST_BINARY="${CMAKE_CURRENT_BINARY_DIR}")
     add_dependencies(test_app_run grainflow_app)
+    # four runs of a 300-body scene: 11 s in Release, many minutes under the sanitizers
+    set_tests_properties(app_run PROPERTIES LABELS slow)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
