@@ -32,6 +32,7 @@ grainflow_test(checkpoint io/checkpoint.cpp)
 grainflow_test(dump io/dump.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
+grainflow_test(scene scene/scene.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
 grainflow_test(user_shape shape/user_shape.cpp)
 # 1, 2 and 4 threads must give the same bits; alone, so that its threads have the cores
@@ -72,6 +73,17 @@ add_test(NAME plot_run
                  -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_figures.py
                  -DOUT=${CMAKE_CURRENT_BINARY_DIR}/plot_run
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_run.cmake)
+# The grainflow program end to end (a C++ test that spawns it: exit statuses,
+# outputs, SIGINT/SIGTERM and resume).
+if(GRAINFLOW_BUILD_APPS)
+    grainflow_test(app_run app/app_run.cpp)
+    target_compile_definitions(test_app_run PRIVATE GRAINFLOW_APP="$<TARGET_FILE:grainflow_app>"
+                               GRAINFLOW_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}"
+                               GRAINFLOW_TEST_BINARY="${CMAKE_CURRENT_BINARY_DIR}")
+    add_dependencies(test_app_run grainflow_app)
+    # four runs of a 300-body scene: 11 s in Release, many minutes under the sanitizers
+    set_tests_properties(app_run PROPERTIES LABELS slow)
+endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
 # 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
