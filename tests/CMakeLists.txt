@@ -29,6 +29,9 @@ grainflow_test(input_checks input/input_checks.cpp)
 grainflow_test(smoke smoke.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
 grainflow_test(user_shape shape/user_shape.cpp)
+# the run's guard driven into each failure, the energy of a closed undamped box,
+# the clog detector (tests/stability/, docs/accuracy.md "Stability")
+grainflow_test(stability stability/guards.cpp)
 
 # A shape policy that lacks a member fails to compile, with a message naming it.
 add_test(NAME shape_compile_fail

@@ -35,6 +35,7 @@
 #include "boundary/boundary.hpp"
 #include "contact/contact.hpp"
 #include "contact/records.hpp"
+#include "detail/guard.hpp"
 #include "detail/step_kernels.hpp"
 #include "error.hpp"
 #include "io/atomic_file.hpp"
@@ -69,6 +70,22 @@ struct SimulationDef {
     /// 2e6, 280 d deep), an impact at 10 sqrt(g d) by 0.03 to 0.05; 0.1 is
     /// also the wall tolerance of the container check. In [0, 1].
     double max_initial_overlap = 0.1;
+    /// Guard (every neighbour-list rebuild, docs/accuracy.md "Stability"): the
+    /// largest overlap of two circles of different bodies, or of a circle and a
+    /// wall, as a fraction of the smaller radius; more stops the run with a
+    /// numerical_error naming the contact. 0.25: three times the deepest
+    /// impact of the study's silo (free fall from its top, 24 sqrt(g d):
+    /// 0.076 disc-disc, 0.088 disc-wall, Hertz) and 25 times a settled bed's.
+    /// The guard uses the larger of this and max_initial_overlap. > 0 (inf: off).
+    double max_overlap = 0.25;
+    /// Guard: the total energy (kinetic + gravitational + the law's normal
+    /// elastic energy, laws with normal_energy) may exceed its value at the
+    /// first guarded rebuild plus what reinsertion added by this fraction of the
+    /// largest kinetic + elastic energy seen at a rebuild; more stops the run
+    /// (energy from nowhere: an unstable step). 0.25: velocity Verlet's energy
+    /// error at the coarsest step the time-step check accepts (5 steps per
+    /// contact) is about 0.1 of a collision's energy. > 0 (inf: off).
+    double energy_tolerance = 0.25;
 };
 
 
@@ -345,7 +362,13 @@ public:
     }
 
     /// Forces a neighbour-list rebuild at the next step (tests, after editing state).
-    void request_rebuild() { needs_rebuild_ = true; }
+    /// The energy guard starts again from the state at that rebuild.
+    void request_rebuild() {
+        needs_rebuild_ = true;
+        energy_guard_.reset();
+    }
+    /// The energy guard's reference (detail/guard.hpp): diagnostics and tests.
+    const detail::EnergyGuard& energy_guard() const { return energy_guard_; }
 
     // ---- checkpoints ----------------------------------------------------------
     // Binary, native endianness, the same build: everything the next step reads,
@@ -399,6 +422,7 @@ public:
         require(r.left == 0, "checkpoint '", path, "' is corrupt: ", r.left, " bytes after the state");
         *this = std::move(next);
         records_stale_ = true;  // the per-contact outputs are not in the file
+        energy_guard_.reset();  // the loaded state's energy is the guard's new reference
     }
 
 private:
@@ -411,6 +435,9 @@ private:
         require_non_negative("impact_speed", def_.impact_speed);
         require_positive("min_steps_per_contact", def_.min_steps_per_contact);
         require_in_range("max_initial_overlap", def_.max_initial_overlap, 0.0, 1.0);
+        require(def_.max_overlap > 0, "max_overlap must be > 0 (inf: no overlap guard), got ", def_.max_overlap);
+        require(def_.energy_tolerance > 0, "energy_tolerance must be > 0 (inf: no energy guard), got ",
+                def_.energy_tolerance);
     }
 
     /// Every observer that samples says how often, with a positive step count
@@ -820,8 +847,9 @@ private:
     /// step()), by the clock of step(): since the last change of dt or the opening.
     double guard_time() const { return time_origin_ + static_cast<double>(step_ + 1 - step_origin_) * def_.dt; }
 
-    /// Guard, run at every rebuild: positions finite and inside the walls.
-    void check_state() const {
+    /// Guard, run at every rebuild: positions finite and inside the walls; then
+    /// overlaps, motion per step and energy (detail/guard_checks.hpp).
+    void check_state() {
         const Bodies& B = bodies_;
         for (std::size_t b = 0; b < B.size(); ++b) {
             const bool finite = std::isfinite(B.x[b]) && std::isfinite(B.y[b]) && std::isfinite(B.vx[b]) &&
@@ -841,7 +869,16 @@ private:
                                                   "): circle at x = ", c.x[i], ", y = ", c.y[i], ", body velocity (",
                                                   B.vx[b], ", ", B.vy[b], ")"));
             }
+        guard_overlaps();
+        guard_motion();
+        guard_energy();
     }
+    // the guard's further checks and what they need (detail/guard_checks.hpp)
+    void guard_overlaps() const;
+    void guard_motion() const;
+    void guard_energy();
+    double body_energy(std::size_t b) const;
+    std::string stability_hint(double overlap, double r_eff, double m_eff) const;
 
     void spatial_sort() {
         Bodies& B = bodies_;
@@ -1041,7 +1078,9 @@ private:
             e.vy = bodies_.vy[b];
             discharges_.push_back(e);
             std::apply([&](auto&... obs) { (notify_discharge(obs, e), ...); }, observers_);
+            const double e_exit = body_energy(b);
             reinserter_.place(bodies_, ux_, uy_, b, boundary_.container(), step_);
+            energy_guard_.gain += body_energy(b) - e_exit;  // the energy guard's only source
             erased_ids_.push_back(bodies_.id[b]);
         }
         std::sort(erased_ids_.begin(), erased_ids_.end());
@@ -1113,9 +1152,12 @@ private:
     std::int64_t step_origin_ = 0;  ///< step count then
     std::vector<std::size_t> exits_;
     std::vector<DischargeEvent> discharges_;
+    detail::EnergyGuard energy_guard_;  ///< the guard's energy reference (not in checkpoints: load() resets it)
 };
 
 }  // namespace grainflow
 
 // the out-of-class definitions of the checkpoint payload (one concept, one file)
 #include "io/simulation_payload.hpp"
+// the guard's checks and messages
+#include "detail/guard_checks.hpp"

@@ -124,6 +124,13 @@ struct HertzHistory {
         return 0.4 * params.k_n * std::sqrt(r_eff) * overlap * overlap * std::sqrt(overlap);
     }
 
+    /// Energy of the tangential spring at overlap delta: (1/2) K_t h |xi|^2, h =
+    /// sqrt(R delta) (the spring's stiffness at this overlap; h changes with
+    /// delta, so this is the stored energy of the moment, not a potential).
+    double tangential_energy(double overlap, double r_eff, const std::array<double, 2>& xi) const {
+        return 0.5 * params.k_t * std::sqrt(r_eff * overlap) * (xi[0] * xi[0] + xi[1] * xi[1]);
+    }
+
     /// Head-on contact duration with damping neglected:
     /// t_c = 3.218 (m_eff / (K_n sqrt(R_eff)))^(2/5) v^(-1/5).
     double contact_time(double m_eff, double r_eff, double impact_speed) const {
@@ -145,6 +152,10 @@ struct HookeHistory {
     }
 
     double normal_energy(double overlap, double /*r_eff*/) const { return 0.5 * params.k_n * overlap * overlap; }
+    /// Energy of the tangential spring: (1/2) K_t |xi|^2.
+    double tangential_energy(double /*overlap*/, double /*r_eff*/, const std::array<double, 2>& xi) const {
+        return 0.5 * params.k_t * (xi[0] * xi[0] + xi[1] * xi[1]);
+    }
 
     /// Damped linear oscillator half period, independent of the impact speed:
     /// pi / sqrt(K_n/m_eff - (gamma_n/2)^2) (the undamped one if overdamped).

@@ -1,0 +1,223 @@
+#pragma once
+// The guard's checks beyond a finite state and no escape (Simulation::check_state
+// in simulation.hpp), run at every neighbour-list rebuild, and their messages
+// (docs/accuracy.md, "Stability"). Each throws grainflow::numerical_error that
+// names the body (or the two bodies of a contact), the step, the time, the
+// quantity, its value and its limit, and what to change. Included at the end
+// of simulation.hpp: these are member definitions of its class template.
+//
+//   overlap  the deepest listed contact, as a fraction of the smaller radius,
+//            against max(max_overlap, max_initial_overlap);
+//   motion   the largest distance a body's point moves in one step, dt (|v| +
+//            |w| R_b), against half the Verlet skin (beyond it the lists are
+//            rebuilt every step and a body passes a neighbour within a step);
+//   energy   kinetic + gravitational + the law's elastic energy (normal, and
+//            tangential for laws that give it), against its value at the first
+//            guarded rebuild plus what reinsertion added, with a tolerance of
+//            energy_tolerance times the largest kinetic + elastic energy seen.
+//
+// The energy is evaluated mid-step (positions at t + dt, velocities at the half
+// step): the velocities are brought to t + dt with the forces of t, v + a dt/2,
+// an O(dt^2) error in v (the exact value needs the forces of t + dt, computed
+// after the rebuild).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "../simulation.hpp"  // (included from its end: a no-op then)
+
+namespace grainflow {
+
+template <class Shape, class Law, class Boundary, class... Observers>
+std::string Simulation<Shape, Law, Boundary, Observers...>::stability_hint(double overlap, double r_eff,
+                                                                            double m_eff) const {
+    // the law's normal stiffness at this overlap, dF/d(delta), at rest (no damping, no history change)
+    contact::Kinematics k;
+    k.nx = 1;
+    k.r_eff = r_eff;
+    k.m_eff = m_eff;
+    std::array<double, history_size> h0{}, h1{};
+    k.overlap = overlap;
+    const double f0 = law_.force(k, 0.0, h0).fn;
+    const double dd = 1e-6 * overlap;
+    k.overlap = overlap + dd;
+    const double stiffness = dd > 0 ? (law_.force(k, 0.0, h1).fn - f0) / dd : 0.0;
+    const double per_contact = contact_time_ / def_.dt;
+    std::string s = detail::cat("dt = ", def_.dt, " resolves the shortest estimated contact (t_c = ", contact_time_,
+                                ") with ", per_contact, " steps");
+    if (stiffness > 0 && std::isfinite(stiffness)) {
+        const double limit = 2 * std::sqrt(m_eff / stiffness);
+        s += detail::cat("; at this overlap the contact's stiffness dF/d(delta) = ", stiffness,
+                         " (m_eff = ", m_eff, ") sets velocity Verlet's stability limit dt < 2 sqrt(m_eff / k) = ",
+                         limit, ", and dt is ", def_.dt / limit, " of it");
+    }
+    s += detail::cat(": if dt is too large for k_n, reduce dt below t_c / min_steps_per_contact = ",
+                     contact_time_ / def_.min_steps_per_contact,
+                     "; if the contacts are too soft for the load (a static overlap), raise k_n");
+    return s;
+}
+
+template <class Shape, class Law, class Boundary, class... Observers>
+void Simulation<Shape, Law, Boundary, Observers...>::guard_overlaps() const {
+    const double lim = std::max(def_.max_overlap, def_.max_initial_overlap);
+    if (!(lim < std::numeric_limits<double>::infinity())) return;
+    const CircleView c = circles();
+    std::size_t wp = 0, ww = 0;
+    const double op =
+        detail::max_pair_overlap(pairs_.size(), pairs_.a.data(), pairs_.b.data(), c.x, c.y, c.radius, wp);
+    // the wall list refers to the segments of its build: after open_orifices()
+    // or load() it is stale until this rebuild (records_stale_)
+    const double ow = records_stale_ ? 0.0
+                                     : detail::max_wall_overlap(walls_.size(), walls_.a.data(), walls_.b.data(),
+                                                                boundary_.segments().data(), c.x, c.y, c.radius, ww);
+    if (op <= lim && ow <= lim) return;
+    auto body_of = [&](std::size_t ci) { return one_circle ? ci : static_cast<std::size_t>(circles_.body[ci]); };
+    const Bodies& B = bodies_;
+    const std::string where = detail::cat(" in step ", step_ + 1, " (t = ", guard_time(), ")");
+    if (op >= ow) {
+        const auto i = static_cast<std::size_t>(pairs_.a[wp]), j = static_cast<std::size_t>(pairs_.b[wp]);
+        const double dx = c.x[i] - c.x[j], dy = c.y[i] - c.y[j], dist = std::sqrt(dx * dx + dy * dy);
+        const double overlap = c.radius[i] + c.radius[j] - dist;
+        const double vn = ((c.vx[i] - c.vx[j]) * dx + (c.vy[i] - c.vy[j]) * dy) / dist;
+        const double r_eff = c.radius[i] * c.radius[j] / (c.radius[i] + c.radius[j]);
+        const double m_eff = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
+        throw numerical_error(detail::cat(
+            "bodies ", B.id[body_of(i)], " and ", B.id[body_of(j)], " overlap by ", overlap, " d", where, ": ", op,
+            " of the smaller circle radius, more than max_overlap = ", lim, " (circles of radius ", c.radius[i], " and ",
+            c.radius[j], " at (", c.x[i], ", ", c.y[i], ") and (", c.x[j], ", ", c.y[j],
+            "), normal relative velocity ", vn, "); ", stability_hint(overlap, r_eff, m_eff)));
+    }
+    const auto i = static_cast<std::size_t>(walls_.a[ww]);
+    const auto& seg = boundary_.segments()[static_cast<std::size_t>(walls_.b[ww])];
+    const double overlap = c.radius[i] - std::sqrt(geometry::distance2(seg, c.x[i], c.y[i]));
+    throw numerical_error(detail::cat("body ", B.id[body_of(i)], " overlaps wall ", seg.wall_id, " of ",
+                                      Boundary::name, " by ", overlap, " d", where, ": ", ow,
+                                      " of its circle's radius, more than max_overlap = ", lim, " (circle of radius ",
+                                      c.radius[i], " at (", c.x[i], ", ", c.y[i], "), velocity (", c.vx[i], ", ",
+                                      c.vy[i], ")); ", stability_hint(overlap, c.radius[i], c.mass[i])));
+}
+
+template <class Shape, class Law, class Boundary, class... Observers>
+void Simulation<Shape, Law, Boundary, Observers...>::guard_motion() const {
+    const Bodies& B = bodies_;
+    std::size_t w = 0;
+    const double s =
+        detail::max_step_motion(B.size(), def_.dt, B.vx.data(), B.vy.data(), B.omega.data(), B.radius.data(), w);
+    const double lim = 0.5 * def_.skin;
+    if (s <= lim) return;
+    const double speed = std::hypot(B.vx[w], B.vy[w]);
+    const double fall = std::sqrt(2 * def_.gravity * boundary_.container().height());
+    throw numerical_error(detail::cat(
+        "body ", B.id[w], " moves ", s, " d in one step", " in step ", step_ + 1, " (t = ", guard_time(),
+        "): dt (|v| + |omega| R_b) with velocity (", B.vx[w], ", ", B.vy[w], "), speed ", speed, ", omega = ",
+        B.omega[w], ", R_b = ", B.radius[w], ", more than half the Verlet skin (", lim,
+        "): it would pass through a neighbour within a few steps. The free-fall speed from the top of the container "
+        "is ",
+        fall, "; a body this fast was accelerated by an unstable contact: dt = ", def_.dt,
+        " resolves the shortest estimated contact (t_c = ", contact_time_, ") with ", contact_time_ / def_.dt,
+        " steps; reduce dt below t_c / min_steps_per_contact = ", contact_time_ / def_.min_steps_per_contact));
+}
+
+template <class Shape, class Law, class Boundary, class... Observers>
+double Simulation<Shape, Law, Boundary, Observers...>::body_energy(std::size_t b) const {
+    const Bodies& B = bodies_;
+    return 0.5 * B.mass[b] * (B.vx[b] * B.vx[b] + B.vy[b] * B.vy[b]) + 0.5 * B.inertia[b] * B.omega[b] * B.omega[b] +
+           B.mass[b] * def_.gravity * B.y[b];
+}
+
+template <class Shape, class Law, class Boundary, class... Observers>
+void Simulation<Shape, Law, Boundary, Observers...>::guard_energy() {
+    if constexpr (requires(const Law l) { l.normal_energy(1.0, 1.0); }) {
+        // the kinetic estimate needs the forces of the step's start (none since
+        // construction's first rebuild, a load or the opening: no check then)
+        if (records_stale_ || !(def_.energy_tolerance < std::numeric_limits<double>::infinity())) return;
+        const Bodies& B = bodies_;
+        const std::size_t n = B.size();
+        const double h = 0.5 * def_.dt, g = def_.gravity;
+        double kinetic = 0, potential = 0, potential_abs = 0, k_max = -1;
+        std::size_t k_body = 0;
+        for (std::size_t b = 0; b < n; ++b) {
+            const double vx = B.vx[b] + h * B.fx[b] * B.inv_mass[b];
+            const double vy = B.vy[b] + h * (B.fy[b] * B.inv_mass[b] - g);
+            const double w = B.omega[b] + h * B.torque[b] * B.inv_inertia[b];
+            const double e = 0.5 * B.mass[b] * (vx * vx + vy * vy) + 0.5 * B.inertia[b] * w * w;
+            kinetic += e;
+            if (e > k_max) {
+                k_max = e;
+                k_body = b;
+            }
+            potential += B.mass[b] * g * B.y[b];
+            potential_abs += std::fabs(B.mass[b] * g * B.y[b]);
+        }
+        const CircleView c = circles();
+        double elastic = 0, deepest = 0, deepest_r = 0, deepest_m = 0;  // the deepest pair: the hint's stiffness
+        auto tangential = [&](const neighbor::ContactList<history_size>& list, std::size_t k, double d, double r) {
+            if constexpr (requires(const Law l, const std::array<double, history_size>& xi) {
+                              l.tangential_energy(1.0, 1.0, xi);
+                          }) {
+                std::array<double, history_size> xi{};
+                for (int q = 0; q < history_size; ++q)
+                    xi[static_cast<std::size_t>(q)] = list.history[static_cast<std::size_t>(q)][k];
+                return law_.tangential_energy(d, r, xi);
+            } else {
+                return 0.0;
+            }
+        };
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
+            const double d = c.radius[i] + c.radius[j] - std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]);
+            if (!(d > 0)) continue;
+            const double r = c.radius[i] * c.radius[j] / (c.radius[i] + c.radius[j]);
+            elastic += law_.normal_energy(d, r) + tangential(pairs_, k, d, r);
+            if (d > deepest) {
+                deepest = d;
+                deepest_r = r;
+                deepest_m = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
+            }
+        }
+        const auto& segs = boundary_.segments();
+        for (std::size_t k = 0; k < walls_.size(); ++k) {
+            const auto i = static_cast<std::size_t>(walls_.a[k]);
+            const double d = c.radius[i] - std::sqrt(geometry::distance2(segs[static_cast<std::size_t>(walls_.b[k])],
+                                                                         c.x[i], c.y[i]));
+            if (!(d > 0)) continue;
+            elastic += law_.normal_energy(d, c.radius[i]) + tangential(walls_, k, d, c.radius[i]);
+        }
+        const double total = kinetic + potential + elastic, active = kinetic + elastic;
+        detail::EnergyGuard& eg = energy_guard_;
+        if (!eg.valid) {
+            eg.valid = true;
+            eg.reference = total;
+            eg.gain = 0;
+            eg.scale = active;
+            eg.ref_step = step_ + 1;
+            eg.ref_time = guard_time();
+            return;
+        }
+        const double allowed_above = eg.reference + eg.gain;
+        const double excess = total - allowed_above;
+        // round-off of the sums: 1e-12 of the largest terms
+        const double allowed = def_.energy_tolerance * eg.scale + 1e-12 * (potential_abs + active);
+        if (!(excess > allowed)) {
+            eg.scale = std::max(eg.scale, active);
+            return;
+        }
+        const std::size_t b = k_body;
+        throw numerical_error(detail::cat(
+            "the total energy grew without a source in step ", step_ + 1, " (t = ", guard_time(), "): ", total,
+            " (kinetic ", kinetic, ", elastic ", elastic, ", gravitational ", potential, ") against ", eg.reference,
+            " at step ", eg.ref_step, " (t = ", eg.ref_time, ")",
+            eg.gain != 0 ? detail::cat(" plus ", eg.gain, " added by reinsertion since") : std::string(),
+            "; the excess ", excess, " is ",
+            excess / std::max(eg.scale, 1e-300), " of the largest kinetic + elastic energy seen (", eg.scale,
+            "), more than energy_tolerance = ", def_.energy_tolerance, ". The body of the largest kinetic energy is body ", B.id[b],
+            " (kinetic energy ", k_max, ", velocity (", B.vx[b], ", ", B.vy[b], "), omega = ", B.omega[b],
+            ", at (", B.x[b], ", ", B.y[b], ")). The time step is probably too large for the contact stiffness",
+            deepest > 0 ? detail::cat(" (the deepest contact overlaps by ", deepest, " d): ",
+                                      stability_hint(deepest, deepest_r, deepest_m))
+                        : detail::cat(": ", stability_hint(0.0, 1.0, 1.0))));
+    }
+}
+
+}  // namespace grainflow
