@@ -31,7 +31,7 @@ grainflow_test(smoke smoke.cpp)
 grainflow_test(user_shape shape/user_shape.cpp)
 # the run's guard driven into each failure, the energy of a closed undamped box,
 # the clog detector (tests/stability/, docs/accuracy.md "Stability")
-grainflow_test(stability stability/guards.cpp)
+grainflow_test(stability stability/guards.cpp stability/energy.cpp stability/clog.cpp)
 
 # A shape policy that lacks a member fails to compile, with a message naming it.
 add_test(NAME shape_compile_fail
