@@ -54,3 +54,9 @@ endif()
 # 1.5 min in Release and far longer under the sanitizers: labelled `slow`, so
 # that the debug test preset can leave them out (CMakePresets.json).
 set_tests_properties(settle silo PROPERTIES LABELS slow)
+
+# Hard scenes with the guard on (high and zero friction, all dumbbells, a column
+# 130 d deep, bodies dropped from high up): settles and discharges, slow under
+# the sanitizers.
+grainflow_test(stability_scenes stability/hard_scenes.cpp)
+set_tests_properties(stability_scenes PROPERTIES LABELS slow)
