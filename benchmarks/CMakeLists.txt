@@ -17,3 +17,7 @@ target_link_libraries(work_precision PRIVATE grainflow::grainflow nlohmann_json:
 # a lateral discharge (docs/accuracy.md, "Momentum balance of the coarse-grained fields").
 add_executable(momentum_balance momentum_balance.cpp)
 target_link_libraries(momentum_balance PRIVATE grainflow::grainflow grainflow_project_options)
+
+# guard_cost: the run's guard (overlap and energy checks at rebuilds) on and off
+add_executable(guard_cost guard_cost.cpp)
+target_link_libraries(guard_cost PRIVATE grainflow::grainflow grainflow_project_options)

@@ -60,3 +60,8 @@ set_tests_properties(settle silo PROPERTIES LABELS slow)
 # the sanitizers.
 grainflow_test(stability_scenes stability/hard_scenes.cpp)
 set_tests_properties(stability_scenes PROPERTIES LABELS slow)
+
+# 10^6 steps of a settled bed and of a discharge: label `long`, left out of the
+# release and debug test presets (CMakePresets.json); `ctest --preset long` runs it.
+grainflow_test(stability_long stability/long_run.cpp)
+set_tests_properties(stability_long PROPERTIES LABELS long)
