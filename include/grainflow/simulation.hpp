@@ -78,13 +78,14 @@ struct SimulationDef {
     /// 0.076 disc-disc, 0.088 disc-wall, Hertz) and 25 times a settled bed's.
     /// The guard uses the larger of this and max_initial_overlap. > 0 (inf: off).
     double max_overlap = 0.25;
-    /// Guard: the total energy (kinetic + gravitational + the law's normal
-    /// elastic energy, laws with normal_energy) may exceed its value at the
-    /// first guarded rebuild plus what reinsertion added by this fraction of the
-    /// largest kinetic + elastic energy seen at a rebuild; more stops the run
-    /// (energy from nowhere: an unstable step). 0.25: velocity Verlet's energy
-    /// error at the coarsest step the time-step check accepts (5 steps per
-    /// contact) is about 0.1 of a collision's energy. > 0 (inf: off).
+    /// Guard: the total energy (kinetic + gravitational + the law's elastic
+    /// energy, laws with normal_energy), checked at the end of every step with
+    /// a rebuild, may exceed the lowest value it had at such a check plus what
+    /// reinsertion added since by this fraction of the kinetic + elastic
+    /// energy in play; more stops the run (energy from nowhere: an unstable
+    /// step). 0.25: velocity Verlet's energy error at the coarsest step the
+    /// time-step check accepts (5 steps per contact) is about 0.1 of a
+    /// collision's energy. > 0 (inf: off).
     double energy_tolerance = 0.25;
 };
 
@@ -151,6 +152,7 @@ public:
                      B.inv_mass.data(), B.inv_inertia.data());
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * dt;
+        if (energy_check_due_) guard_energy();  // after a rebuild: at the step's end, where x, v and F agree
         // observers before the after-step: reinsertion moves bodies, and what
         // an observer sees (bodies, contacts()) must be of the force instant
         sample_observers();
@@ -871,7 +873,7 @@ private:
             }
         guard_overlaps();
         guard_motion();
-        guard_energy();
+        energy_check_due_ = true;  // at the end of this step (guard_energy)
     }
     // the guard's further checks and what they need (detail/guard_checks.hpp)
     void guard_overlaps() const;
@@ -1153,6 +1155,7 @@ private:
     std::vector<std::size_t> exits_;
     std::vector<DischargeEvent> discharges_;
     detail::EnergyGuard energy_guard_;  ///< the guard's energy reference (not in checkpoints: load() resets it)
+    bool energy_check_due_ = false;     ///< a rebuild ran in this step: check the energy at its end
 };
 
 }  // namespace grainflow

@@ -71,7 +71,7 @@ BOOST_AUTO_TEST_CASE(too_large_a_step_stops_with_the_cause) {
                                         << msg.substr(0, 160));
             BOOST_TEST_REQUIRE(!msg.empty(), "k_n = " << k_n << ", f = " << f << ": the unstable run did not stop");
             BOOST_TEST(t < 10.0);  // caught while it blows up (at 2.3 and 1.4 time units, measured), not at the end
-            for (const char* frag : {" in step ", " (t = ", "dt = ", "reduce dt below t_c / min_steps_per_contact = "})
+            for (const char* frag : {" in step ", " (t = ", "dt = ", "reduce dt below t_c / max(5, min_steps_per_contact) = "})
                 BOOST_TEST(msg.find(frag) != std::string::npos, "'" << msg << "' lacks '" << frag << "'");
             // it names a body or two
             BOOST_TEST((msg.find("body ") != std::string::npos || msg.find("bodies ") != std::string::npos), msg);

@@ -17,17 +17,17 @@
 
 namespace grainflow::detail {
 
-/// The energy reference of the guard: the total energy (kinetic + potential +
-/// the law's normal elastic energy) at the first guarded rebuild, what
-/// reinsertion has added since (a body moved to the top gains m g dy and its
-/// kinetic energy changes), and the largest kinetic + elastic energy seen at a
-/// rebuild (the scale of the tolerance). Reset by load() and request_rebuild()
-/// (a state edited from outside has no energy history).
+/// The energy reference of the guard: the lowest total energy (kinetic +
+/// potential + the law's elastic energy) seen at a check, what reinsertion has
+/// added since (a body moved to the top gains m g dy and its kinetic energy
+/// changes), and the kinetic + elastic energy at that check (the scale of the
+/// tolerance). Reset by load() and request_rebuild() (a state edited from
+/// outside has no energy history).
 struct EnergyGuard {
     bool valid = false;
-    double reference = 0;   ///< total energy at ref_step
+    double reference = 0;   ///< the lowest total energy at a check, at ref_step
     double gain = 0;        ///< energy added by reinsertion since ref_step
-    double scale = 0;       ///< largest kinetic + elastic energy at a rebuild since ref_step
+    double scale = 0;       ///< kinetic + elastic energy at ref_step
     std::int64_t ref_step = 0;
     double ref_time = 0;
     void reset() { *this = EnergyGuard{}; }

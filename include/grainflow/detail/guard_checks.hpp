@@ -12,14 +12,12 @@
 //            |w| R_b), against half the Verlet skin (beyond it the lists are
 //            rebuilt every step and a body passes a neighbour within a step);
 //   energy   kinetic + gravitational + the law's elastic energy (normal, and
-//            tangential for laws that give it), against its value at the first
-//            guarded rebuild plus what reinsertion added, with a tolerance of
-//            energy_tolerance times the largest kinetic + elastic energy seen.
-//
-// The energy is evaluated mid-step (positions at t + dt, velocities at the half
-// step): the velocities are brought to t + dt with the forces of t, v + a dt/2,
-// an O(dt^2) error in v (the exact value needs the forces of t + dt, computed
-// after the rebuild).
+//            tangential for laws that give it), at the end of a step with a
+//            rebuild (where positions, velocities and forces are of one
+//            instant), against the lowest value seen at such a check plus what
+//            reinsertion added since, with a tolerance of energy_tolerance
+//            times the kinetic + elastic energy in play (at that lowest point
+//            or now, the larger).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -52,8 +50,9 @@ std::string Simulation<Shape, Law, Boundary, Observers...>::stability_hint(doubl
                          " (m_eff = ", m_eff, ") sets velocity Verlet's stability limit dt < 2 sqrt(m_eff / k) = ",
                          limit, ", and dt is ", def_.dt / limit, " of it");
     }
-    s += detail::cat(": if dt is too large for k_n, reduce dt below t_c / min_steps_per_contact = ",
-                     contact_time_ / def_.min_steps_per_contact,
+    // 5 steps per contact: the runs of docs/accuracy.md go unstable at 2 to 2.5
+    s += detail::cat(": if dt is too large for k_n, reduce dt below t_c / max(5, min_steps_per_contact) = ",
+                     contact_time_ / std::max(5.0, def_.min_steps_per_contact),
                      "; if the contacts are too soft for the load (a static overlap), raise k_n");
     return s;
 }
@@ -116,7 +115,8 @@ void Simulation<Shape, Law, Boundary, Observers...>::guard_motion() const {
         "is ",
         fall, "; a body this fast was accelerated by an unstable contact: dt = ", def_.dt,
         " resolves the shortest estimated contact (t_c = ", contact_time_, ") with ", contact_time_ / def_.dt,
-        " steps; reduce dt below t_c / min_steps_per_contact = ", contact_time_ / def_.min_steps_per_contact));
+        " steps; reduce dt below t_c / max(5, min_steps_per_contact) = ",
+        contact_time_ / std::max(5.0, def_.min_steps_per_contact)));
 }
 
 template <class Shape, class Law, class Boundary, class... Observers>
@@ -128,27 +128,24 @@ double Simulation<Shape, Law, Boundary, Observers...>::body_energy(std::size_t b
 
 template <class Shape, class Law, class Boundary, class... Observers>
 void Simulation<Shape, Law, Boundary, Observers...>::guard_energy() {
+    energy_check_due_ = false;
     if constexpr (requires(const Law l) { l.normal_energy(1.0, 1.0); }) {
-        // the kinetic estimate needs the forces of the step's start (none since
-        // construction's first rebuild, a load or the opening: no check then)
-        if (records_stale_ || !(def_.energy_tolerance < std::numeric_limits<double>::infinity())) return;
+        if (!(def_.energy_tolerance < std::numeric_limits<double>::infinity())) return;
         const Bodies& B = bodies_;
         const std::size_t n = B.size();
-        const double h = 0.5 * def_.dt, g = def_.gravity;
         double kinetic = 0, potential = 0, potential_abs = 0, k_max = -1;
         std::size_t k_body = 0;
         for (std::size_t b = 0; b < n; ++b) {
-            const double vx = B.vx[b] + h * B.fx[b] * B.inv_mass[b];
-            const double vy = B.vy[b] + h * (B.fy[b] * B.inv_mass[b] - g);
-            const double w = B.omega[b] + h * B.torque[b] * B.inv_inertia[b];
-            const double e = 0.5 * B.mass[b] * (vx * vx + vy * vy) + 0.5 * B.inertia[b] * w * w;
+            const double e = 0.5 * B.mass[b] * (B.vx[b] * B.vx[b] + B.vy[b] * B.vy[b]) +
+                             0.5 * B.inertia[b] * B.omega[b] * B.omega[b];
             kinetic += e;
             if (e > k_max) {
                 k_max = e;
                 k_body = b;
             }
-            potential += B.mass[b] * g * B.y[b];
-            potential_abs += std::fabs(B.mass[b] * g * B.y[b]);
+            const double p = B.mass[b] * def_.gravity * B.y[b];
+            potential += p;
+            potential_abs += std::fabs(p);
         }
         const CircleView c = circles();
         double elastic = 0, deepest = 0, deepest_r = 0, deepest_m = 0;  // the deepest pair: the hint's stiffness
@@ -186,34 +183,35 @@ void Simulation<Shape, Law, Boundary, Observers...>::guard_energy() {
         }
         const double total = kinetic + potential + elastic, active = kinetic + elastic;
         detail::EnergyGuard& eg = energy_guard_;
-        if (!eg.valid) {
+        // the reference is the lowest energy seen (plus what reinsertion added
+        // since): energy cannot grow between any two checks without a source,
+        // so the tightest bound is from the lowest point, and the dissipation of
+        // a long run does not hide a later blow-up
+        if (!eg.valid || total <= eg.reference + eg.gain) {
             eg.valid = true;
             eg.reference = total;
             eg.gain = 0;
             eg.scale = active;
-            eg.ref_step = step_ + 1;
-            eg.ref_time = guard_time();
+            eg.ref_step = step_;
+            eg.ref_time = time_;
             return;
         }
-        const double allowed_above = eg.reference + eg.gain;
-        const double excess = total - allowed_above;
-        // round-off of the sums: 1e-12 of the largest terms
-        const double allowed = def_.energy_tolerance * eg.scale + 1e-12 * (potential_abs + active);
-        if (!(excess > allowed)) {
-            eg.scale = std::max(eg.scale, active);
-            return;
-        }
+        const double excess = total - (eg.reference + eg.gain);
+        // Verlet's error scales with the energy in play, then or now; round-off: 1e-12 of the largest terms
+        const double scale = std::max(eg.scale, active);
+        const double allowed = def_.energy_tolerance * scale + 1e-12 * (potential_abs + active);
+        if (!(excess > allowed)) return;
         const std::size_t b = k_body;
         throw numerical_error(detail::cat(
-            "the total energy grew without a source in step ", step_ + 1, " (t = ", guard_time(), "): ", total,
-            " (kinetic ", kinetic, ", elastic ", elastic, ", gravitational ", potential, ") against ", eg.reference,
-            " at step ", eg.ref_step, " (t = ", eg.ref_time, ")",
+            "the total energy grew without a source in step ", step_, " (t = ", time_, "): ", total, " (kinetic ",
+            kinetic, ", elastic ", elastic, ", gravitational ", potential, ") against ", eg.reference, " at step ",
+            eg.ref_step, " (t = ", eg.ref_time, ")",
             eg.gain != 0 ? detail::cat(" plus ", eg.gain, " added by reinsertion since") : std::string(),
-            "; the excess ", excess, " is ",
-            excess / std::max(eg.scale, 1e-300), " of the largest kinetic + elastic energy seen (", eg.scale,
-            "), more than energy_tolerance = ", def_.energy_tolerance, ". The body of the largest kinetic energy is body ", B.id[b],
-            " (kinetic energy ", k_max, ", velocity (", B.vx[b], ", ", B.vy[b], "), omega = ", B.omega[b],
-            ", at (", B.x[b], ", ", B.y[b], ")). The time step is probably too large for the contact stiffness",
+            "; the excess ", excess, " is ", excess / std::max(scale, 1e-300),
+            " of the kinetic + elastic energy in play (", scale, "), more than energy_tolerance = ",
+            def_.energy_tolerance, ". The body of the largest kinetic energy is body ", B.id[b], " (kinetic energy ",
+            k_max, ", velocity (", B.vx[b], ", ", B.vy[b], "), omega = ", B.omega[b], ", at (", B.x[b], ", ", B.y[b],
+            ")). The time step is probably too large for the contact stiffness",
             deepest > 0 ? detail::cat(" (the deepest contact overlaps by ", deepest, " d): ",
                                       stability_hint(deepest, deepest_r, deepest_m))
                         : detail::cat(": ", stability_hint(0.0, 1.0, 1.0))));
