@@ -8,8 +8,11 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <string>
+
+#include <grainflow/guarded_run.hpp>
 
 #include "scenes.hpp"
 #include "support.hpp"
@@ -225,4 +228,44 @@ BOOST_AUTO_TEST_CASE(guard_settings_are_checked) {
               std::vector<gf::BodyInit>{{.x = 0, .y = 5, .vx = 3}});
     pump.run(25000);  // 2.5 time units, one impact (at 1.43)
     BOOST_TEST(pump.kinetic_energy() > 0.5 * std::numbers::pi / 2 * 9 * 1.2);  // it did gain energy
+}
+
+// Opt-in: run_keeping_last_good saves the state after every chunk; when the
+// guard fires, the message says where the last good state is, and that file
+// loads and runs on at a stable step (the use: rerun from before the blow-up
+// with a smaller dt). The bug: a file that holds the failed state, or none.
+BOOST_AUTO_TEST_CASE(last_good_state_is_kept_on_request) {
+    gtest::QuietWarnings quiet;
+    gf::SimulationDef def;
+    def.min_steps_per_contact = 0.01;
+    def.dt = 1e-5;
+    const auto bodies = disc_fill(150, 8, 40);
+    const gf::boundary::Box box(gf::boundary::Rect{-8, 8, 0, 60});
+    DiscBox sim(def, {}, {}, box, bodies);
+    const double tc = sim.contact_time_estimate();
+    sim.set_time_step(0.6 * tc);  // unstable (too_large_a_step_stops_with_the_cause)
+    const std::string path = gtest::temp_path("grainflow_last_good.ckpt");
+    std::string msg;
+    try {
+        gf::run_keeping_last_good(sim, 100000, 100, path);
+    } catch (const gf::numerical_error& e) {
+        msg = e.what();
+    }
+    BOOST_TEST_REQUIRE(!msg.empty());
+    BOOST_TEST(msg.find("; the last good state (step ") != std::string::npos, msg);
+    BOOST_TEST(msg.find(path) != std::string::npos, msg);
+    const std::int64_t failed = sim.step_count();
+    DiscBox again(def, {}, {}, box, bodies);
+    again.set_time_step(0.6 * tc);  // the checkpoint's scene: its dt
+    again.load(path);
+    BOOST_TEST(finite_state(again));
+    BOOST_TEST(again.step_count() <= failed);
+    BOOST_TEST(again.step_count() > failed - 200);  // within two chunks of the failure
+    BOOST_TEST(msg.find("(step " + std::to_string(again.step_count()) + ",") != std::string::npos, msg);
+    again.set_time_step(0.1 * tc);  // a stable step: it runs on from there
+    again.run(20000);
+    BOOST_TEST(finite_state(again));
+    std::filesystem::remove(path);
+    gtest::expect_error([&] { gf::run_keeping_last_good(again, 10, 0, path); },
+                        {"last-good checkpoint interval must be > 0 steps", "got 0"});
 }
