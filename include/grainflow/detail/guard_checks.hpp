@@ -82,7 +82,7 @@ void Simulation<Shape, Law, Boundary, Observers...>::guard_overlaps() const {
         const double r_eff = c.radius[i] * c.radius[j] / (c.radius[i] + c.radius[j]);
         const double m_eff = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
         throw numerical_error(detail::cat(
-            "bodies ", B.id[body_of(i)], " and ", B.id[body_of(j)], " overlap by ", overlap, " d", where, ": ", op,
+            "body ", B.id[body_of(i)], " overlaps body ", B.id[body_of(j)], " by ", overlap, " d", where, ": ", op,
             " of the smaller circle radius, more than max_overlap = ", lim, " (circles of radius ", c.radius[i], " and ",
             c.radius[j], " at (", c.x[i], ", ", c.y[i], ") and (", c.x[j], ", ", c.y[j],
             "), normal relative velocity ", vn, "); ", stability_hint(overlap, r_eff, m_eff)));
@@ -99,6 +99,10 @@ void Simulation<Shape, Law, Boundary, Observers...>::guard_overlaps() const {
 
 template <class Shape, class Law, class Boundary, class... Observers>
 void Simulation<Shape, Law, Boundary, Observers...>::guard_motion() const {
+    // not at construction, nor at the first rebuild after a load or the
+    // opening: the velocities given are the user's (a body thrown at a wall
+    // faster than the lists can follow is stopped by the escape check)
+    if (records_stale_) return;
     const Bodies& B = bodies_;
     std::size_t w = 0;
     const double s =
