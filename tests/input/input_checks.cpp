@@ -334,8 +334,9 @@ BOOST_AUTO_TEST_CASE(numerical_error_time_is_right_after_a_change_of_time_step) 
     std::vector<BodyInit> b(1);
     b[0].y = 2;
     b[0].vx = 1e4;
-    // skin 5: the guard's motion check (at most half the skin per step) lets
-    // the 1 and 2 d per step through, so that the escape is what stops it
+    // skin 5: the guard's motion check (at most the larger of a circle radius
+    // and the skin per step) lets the 1 and 2 d per step through, so that the
+    // escape is what stops it
     DiscSim sim({.skin = 5}, {}, {}, gf::boundary::Box({-10, 1500.5, 0, 5}), b);
     sim.run(1000);
     sim.set_time_step(2e-4);

@@ -163,22 +163,24 @@ BOOST_AUTO_TEST_CASE(too_deep_an_overlap_stops) {
     BOOST_TEST(gtest::rel(deepest, expected) < 0.02);  // undamped: the energy balance, to the step's resolution
 }
 
-// A body given 2000 sqrt(g d) (0.2 d per step at dt = 1e-4, more than half
-// the skin, 0.15) stops the run at the next step, named, with the free-fall
-// speed for comparison. The bug: a body that outruns its neighbour list.
+// A body given 10000 sqrt(g d) (1 d per step at dt = 1e-4, more than the
+// disc's radius, 0.707, the larger of it and the skin) stops the run at the
+// next step, named, with the free-fall speed for comparison; 5000 (0.5 d per
+// step) runs. The bug: a body that runs through its neighbours unnoticed.
 BOOST_AUTO_TEST_CASE(too_fast_a_body_stops) {
     DiscBox sim({.gravity = 0}, {}, {}, gf::boundary::Box(gf::boundary::Rect{-100, 100, 0, 100}),
                 std::vector<gf::BodyInit>{{.x = 0, .y = 50}, {.x = 10, .y = 50}});
     sim.run(10);
-    const_cast<gf::Bodies&>(sim.bodies()).vx[sim.index_of(1)] = 2000;
+    const_cast<gf::Bodies&>(sim.bodies()).vx[sim.index_of(1)] = 10000;
     gtest::expect_error<gf::numerical_error>(
-        [&] { sim.step(); }, {"body 1 moves 0.2", " in step 11 ", "more than half the Verlet skin (0.15)",
+        [&] { sim.step(); }, {"body 1 moves 1 d in one step in step 11 ",
+                              "more than the largest circle radius or the Verlet skin, whichever is larger (0.7071",
                               "free-fall speed from the top of the container is 0"});
-    // 1000 (0.1 d per step) is legal: no error over a step
+    // 5000 (0.5 d per step) is legal: no error over steps with rebuilds (every step)
     DiscBox ok({.gravity = 0}, {}, {}, gf::boundary::Box(gf::boundary::Rect{-100, 100, 0, 100}),
-               std::vector<gf::BodyInit>{{.x = 0, .y = 50, .vx = 1000}});
+               std::vector<gf::BodyInit>{{.x = 0, .y = 50, .vx = 5000}});
     ok.run(5);
-    BOOST_TEST(ok.bodies().x[0] == 0.5, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(ok.bodies().x[0] == 2.5, boost::test_tools::tolerance(1e-12));
 }
 
 // A law that returns energy in each collision (its damping reversed): a disc

@@ -9,8 +9,9 @@
 //   overlap  the deepest listed contact, as a fraction of the smaller radius,
 //            against max(max_overlap, max_initial_overlap);
 //   motion   the largest distance a body's point moves in one step, dt (|v| +
-//            |w| R_b), against half the Verlet skin (beyond it the lists are
-//            rebuilt every step and a body passes a neighbour within a step);
+//            |w| R_b), against the largest circle radius or the skin, the
+//            larger (beyond it a body passes through a neighbour within a step
+//            or two);
 //   energy   kinetic + gravitational + the law's elastic energy (normal, and
 //            tangential for laws that give it), at the end of a step with a
 //            rebuild (where positions, velocities and forces are of one
@@ -107,16 +108,19 @@ void Simulation<Shape, Law, Boundary, Observers...>::guard_motion() const {
     std::size_t w = 0;
     const double s =
         detail::max_step_motion(B.size(), def_.dt, B.vx.data(), B.vy.data(), B.omega.data(), B.radius.data(), w);
-    const double lim = 0.5 * def_.skin;
+    // the lists follow any speed (they are rebuilt before the forces whenever a
+    // circle moved skin/2), but a body that moves more than a circle radius in
+    // one step runs through contacts within a step or two
+    const double lim = std::max(def_.skin, max_circle_radius_);
     if (s <= lim) return;
     const double speed = std::hypot(B.vx[w], B.vy[w]);
     const double fall = std::sqrt(2 * def_.gravity * boundary_.container().height());
     throw numerical_error(detail::cat(
         "body ", B.id[w], " moves ", s, " d in one step", " in step ", step_ + 1, " (t = ", guard_time(),
         "): dt (|v| + |omega| R_b) with velocity (", B.vx[w], ", ", B.vy[w], "), speed ", speed, ", omega = ",
-        B.omega[w], ", R_b = ", B.radius[w], ", more than half the Verlet skin (", lim,
-        "): it would pass through a neighbour within a few steps. The free-fall speed from the top of the container "
-        "is ",
+        B.omega[w], ", R_b = ", B.radius[w], ", more than the largest circle radius or the Verlet skin, whichever is "
+        "larger (", lim, "): it would pass through a neighbour within a step or two. The free-fall speed from the top "
+        "of the container is ",
         fall, "; a body this fast was accelerated by an unstable contact: dt = ", def_.dt,
         " resolves the shortest estimated contact (t_c = ", contact_time_, ") with ", contact_time_ / def_.dt,
         " steps; reduce dt below t_c / max(5, min_steps_per_contact) = ",
