@@ -1082,7 +1082,9 @@ private:
             std::apply([&](auto&... obs) { (notify_discharge(obs, e), ...); }, observers_);
             const double e_exit = body_energy(b);
             reinserter_.place(bodies_, ux_, uy_, b, boundary_.container(), step_);
-            energy_guard_.gain += body_energy(b) - e_exit;  // the energy guard's only source
+            const double gain = body_energy(b) - e_exit;  // the energy guard's only source
+            energy_guard_.gain += gain;
+            energy_guard_.total_gain += gain;
             erased_ids_.push_back(bodies_.id[b]);
         }
         std::sort(erased_ids_.begin(), erased_ids_.end());

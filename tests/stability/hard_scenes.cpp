@@ -55,7 +55,7 @@ DischargeResult settle_and_discharge(const Shape& shape, double mu, double x_db)
         r.ke_max = std::max(r.ke_max, sim.kinetic_energy_per_body());
     }
     r.discharged = sim.discharges().size();
-    r.energy_gain = sim.energy_guard().gain;
+    r.energy_gain = sim.energy_guard().total_gain;
     r.n = sim.size();
     for (auto k : sim.bodies().kind) r.dumbbells += k == static_cast<std::int8_t>(gf::BodyKind::dumbbell) ? 1 : 0;
     return r;

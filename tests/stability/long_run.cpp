@@ -84,13 +84,13 @@ BOOST_AUTO_TEST_CASE(discharge_for_a_million_steps) {
     const std::size_t n = sim.size();
     double mass = 0;
     for (double m : sim.bodies().mass) mass += m;
-    const double e0 = total_energy(sim), gain0 = sim.energy_guard().gain;
+    const double e0 = total_energy(sim), gain0 = sim.energy_guard().total_gain;
     const double band_top = sim.reinsertion_band_bottom() + 4;
     double worst = -1e300, ke_max = 0;
     bool inside = true;
     for (int k = 0; k < 1000; ++k) {
         sim.run(1000);
-        const double added = sim.energy_guard().gain - gain0;
+        const double added = sim.energy_guard().total_gain - gain0;
         worst = std::max(worst, total_energy(sim) - e0 - added - 1e-6 * std::fabs(added));
         ke_max = std::max(ke_max, sim.kinetic_energy_per_body());
         for (std::size_t b = 0; b < n; ++b)

@@ -27,6 +27,7 @@ struct EnergyGuard {
     bool valid = false;
     double reference = 0;   ///< the lowest total energy at a check, at ref_step
     double gain = 0;        ///< energy added by reinsertion since ref_step
+    double total_gain = 0;  ///< energy added by reinsertion since the reset (diagnostics)
     double scale = 0;       ///< kinetic + elastic energy at ref_step
     std::int64_t ref_step = 0;
     double ref_time = 0;
