@@ -38,6 +38,9 @@ grainflow_test(user_shape shape/user_shape.cpp)
 # 1, 2 and 4 threads must give the same bits; alone, so that its threads have the cores
 grainflow_test(threads parallel/threads.cpp)
 set_tests_properties(threads PROPERTIES RUN_SERIAL TRUE)
+# the run's guard driven into each failure, the energy of a closed undamped box,
+# the clog detector (tests/stability/, docs/accuracy.md "Stability")
+grainflow_test(stability stability/guards.cpp stability/energy.cpp stability/clog.cpp)
 
 # A shape policy that lacks a member fails to compile, with a message naming it.
 add_test(NAME shape_compile_fail
@@ -92,3 +95,14 @@ endif()
 # under the sanitizers (2.5 min wall on the shared 2-core VM), for a test
 # whose subject is the Python script.
 set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
+
+# Hard scenes with the guard on (high and zero friction, all dumbbells, a column
+# 130 d deep, bodies dropped from high up): settles and discharges, slow under
+# the sanitizers.
+grainflow_test(stability_scenes stability/hard_scenes.cpp)
+set_tests_properties(stability_scenes PROPERTIES LABELS slow)
+
+# 10^6 steps of a settled bed and of a discharge: label `long`, left out of the
+# release and debug test presets (CMakePresets.json); `ctest --preset long` runs it.
+grainflow_test(stability_long stability/long_run.cpp)
+set_tests_properties(stability_long PROPERTIES LABELS long)
