@@ -2,7 +2,7 @@
 //
 //   bench_step [--case LIST] [--repeats R] [--steps S] [--warmup T] [--quick]
 //              [--cache DIR] [--json FILE] [--refill] [--threshold E] [--list]
-//              [--export-lammps DIR [--lammps-check K]]
+//              [--export-lammps DIR [--lammps-check K]] [--threads N]
 //
 // Cases (--case takes a comma-separated list of ids or groups; default: all):
 //   bed      settled beds of N = 15000 in the lateral silo (LateralOrifice's
@@ -66,6 +66,7 @@
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
+#include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
 namespace gf = grainflow;
@@ -104,6 +105,7 @@ struct Options {
     std::uint64_t seed = 1;
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
     std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
+    int threads = 0;                ///< --threads: 0 = what OpenMP gives
 };
 
 void usage(std::FILE* f) {
@@ -122,7 +124,10 @@ void usage(std::FILE* f) {
                  "  --max-settle T   give up settling after T time units (default 400)\n"
                  "  --seed K         fill seed (default 1)\n"
                  "  --json FILE      also write the results as JSON\n"
-                 "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file)\n"
+                 "  --threads N      threads of the library's parallel loops (default: what OpenMP gives)\n"
+                 "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file);\n"
+                 "                       discharge cases: the settled closed bed as DIR/<case>.data (one atom a\n"
+                 "                       circle, molecules) and the open silo's walls as DIR/<case>.scene\n"
                  "  --lammps-check K     with --export-lammps: K steps from the state of that file (no contact\n"
                  "                       history); print its kinetic energy and mean height (benchmarks/lammps)\n");
 }
@@ -380,6 +385,8 @@ struct Result {
     std::vector<double> seconds;  ///< per repeat
     std::int64_t rebuilds = 0;    ///< during the timed repeats
     std::size_t discharged = 0;   ///< bodies that left during the timed repeats
+    std::vector<std::size_t> discharged_per_repeat;  ///< the same, per repeat (flow-rate blocks)
+    int threads = 1;
     double warmup = 0;
     double dt = 0;
     FillInfo fill;
@@ -424,6 +431,7 @@ struct Result {
                   {"rebuilds", rebuilds},
                   {"rebuilds_per_1000_steps",
                    1000.0 * static_cast<double>(rebuilds) / (static_cast<double>(steps) * repeats)},
+                  {"threads", threads},
                   {"fill", fill.to_json()},
                   {"after_timed_steps", after.to_json()}};
         if (!lammps.is_null()) j["lammps"] = lammps;
@@ -431,6 +439,7 @@ struct Result {
             j["warmup_time_units"] = warmup;
             j["seconds_per_time_unit"] = s_per_time_unit.to_json();
             j["discharged"] = discharged;
+            j["discharged_per_repeat"] = discharged_per_repeat;
             j["discharged_per_time_unit"] = static_cast<double>(discharged) / timed_time();
         }
         return j;
@@ -454,10 +463,13 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
     sim.run(std::max<std::int64_t>(1, o.steps / 10));
     const std::int64_t rb0 = sim.rebuild_count();
     const std::size_t d0 = sim.discharges().size();
+    r.threads = gf::threads();
     for (int k = 0; k < o.repeats; ++k) {
+        const std::size_t dk = sim.discharges().size();
         const auto t0 = Clock::now();
         sim.run(o.steps);
         r.seconds.push_back(seconds_since(t0));
+        r.discharged_per_repeat.push_back(sim.discharges().size() - dk);
     }
     r.rebuilds = sim.rebuild_count() - rb0;
     r.discharged = sim.discharges().size() - d0;
@@ -560,6 +572,125 @@ json export_lammps(const Sim& sim, const std::string& id, const Options& o) {
     return j;
 }
 
+/// --export-lammps for the discharge cases (benchmarks/lammps/discharge.sh): the
+/// settled, still closed bed as DIR/<case>.data, one atom per circle (atom_style
+/// sphere, z = 0; type 1 discs, type 2 circles of multi-circle bodies; a
+/// "Molecules" section for `fix property/atom mol`: 0 for a disc, body id + 1
+/// for the circles of a rigid body), and DIR/<case>.scene, the LAMMPS commands
+/// for the walls of the *open* silo (benchmarks/lammps/discharge.in includes it):
+/// a wall segment along a whole side or the whole base is a `fix wall/gran` plane;
+/// the others (the pieces of a wall with an orifice) are blocks `thickness` thick
+/// on the outer side of their segment, a `fix wall/gran/region` each.
+/// Circle velocities are the body's v + omega x offset, circle spins the body's.
+template <class Sim>
+json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o, double thickness = 0.01) {
+    fs::create_directories(o.export_dir);
+    const std::string data = (o.export_dir / (id + ".data")).string();
+    const std::string scene = (o.export_dir / (id + ".scene")).string();
+    const gf::Bodies& b = sim.bodies();
+    const auto box = sim.boundary().container();
+    struct Atom {
+        long long id, mol;
+        int type;
+        double d, rho, x, y, vx, vy, w;
+    };
+    std::vector<Atom> atoms;
+    double top = 0;
+    std::size_t rigid = 0;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+        const gf::BodyGeometry g = sim.shape().geometry(static_cast<gf::BodyKind>(b.kind[k]));
+        double r2 = 0;
+        for (int c = 0; c < g.n_circles; ++c) r2 += g.radius[static_cast<std::size_t>(c)] * g.radius[static_cast<std::size_t>(c)];
+        const double cs = std::cos(b.theta[k]), sn = std::sin(b.theta[k]);
+        rigid += g.n_circles > 1;
+        for (int c = 0; c < g.n_circles; ++c) {
+            const auto cc = static_cast<std::size_t>(c);
+            const double r = g.radius[cc];
+            const double ox = cs * g.offset_x[cc] - sn * g.offset_y[cc], oy = sn * g.offset_x[cc] + cs * g.offset_y[cc];
+            const double m = b.mass[k] * r * r / r2;  // the circle's share of the body's (uniform) areal density
+            atoms.push_back({static_cast<long long>(atoms.size() + 1),
+                             g.n_circles > 1 ? static_cast<long long>(b.id[k] + 1) : 0LL, g.n_circles > 1 ? 2 : 1,
+                             2 * r, lammps_density(m, r), b.x[k] + ox, b.y[k] + oy, b.vx[k] - b.omega[k] * oy,
+                             b.vy[k] + b.omega[k] * ox, b.omega[k]});
+            top = std::max(top, b.y[k] + oy + r);
+        }
+    }
+    std::FILE* f = std::fopen(data.c_str(), "w");
+    if (!f) throw std::runtime_error("cannot write " + data);
+    std::fprintf(f, "LAMMPS data file from grainflow bench_step: %s, %zu bodies (%zu rigid), %zu circles at t = %.17g\n\n",
+                 id.c_str(), b.size(), rigid, atoms.size(), sim.time());
+    std::fprintf(f, "%zu atoms\n2 atom types\n\n", atoms.size());
+    const double margin = 2.0;  // the band of reinsertion is 2 above the bed; the top is shrink-wrapped (fm)
+    std::fprintf(f, "%g %g xlo xhi\n%g %g ylo yhi\n-0.5 0.5 zlo zhi\n\n", box.x_min - margin, box.x_max + margin,
+                 -margin, std::ceil(top) + 20.0);
+    std::fprintf(f, "Atoms # sphere\n\n");
+    for (const Atom& a : atoms)
+        std::fprintf(f, "%lld %d %.17g %.17g %.17g %.17g 0\n", a.id, a.type, a.d, a.rho, a.x, a.y);
+    std::fprintf(f, "\nVelocities\n\n");
+    for (const Atom& a : atoms) std::fprintf(f, "%lld %.17g %.17g 0 0 0 %.17g\n", a.id, a.vx, a.vy, a.w);
+    std::fprintf(f, "\nMolecules\n\n");
+    for (const Atom& a : atoms) std::fprintf(f, "%lld %lld\n", a.id, a.mol);
+    bool ok = std::ferror(f) == 0;
+    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + data + " failed");
+
+    // the walls of the open silo
+    auto open = sim.boundary();
+    open.open();
+    std::vector<double> xplanes;  // whole side walls
+    bool base_plane = false;
+    std::vector<std::string> blocks;
+    const double eps = 1e-12;
+    for (const auto& sg : open.segments()) {
+        char buf[256];
+        if (std::fabs(sg.x0 - sg.x1) < eps) {  // vertical
+            const double lo = std::min(sg.y0, sg.y1), hi = std::max(sg.y0, sg.y1), x = sg.x0;
+            if (lo <= box.y_min + eps && hi >= box.y_max - eps) {
+                xplanes.push_back(x);
+                continue;
+            }
+            const double x0 = x > 0 ? x : x - thickness, x1 = x > 0 ? x + thickness : x;
+            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", x0, x1, lo, hi);
+        } else if (std::fabs(sg.y0 - sg.y1) < eps) {  // horizontal: the base
+            const double lo = std::min(sg.x0, sg.x1), hi = std::max(sg.x0, sg.x1), y = sg.y0;
+            if (lo <= box.x_min + eps && hi >= box.x_max - eps && std::fabs(y - box.y_min) < eps) {
+                base_plane = true;
+                continue;
+            }
+            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", lo, hi, y - thickness, y);
+        } else {
+            throw std::runtime_error("export-lammps: a sloped wall segment has no LAMMPS counterpart here");
+        }
+        blocks.emplace_back(buf);
+    }
+    std::sort(xplanes.begin(), xplanes.end());
+    f = std::fopen(scene.c_str(), "w");
+    if (!f) throw std::runtime_error("cannot write " + scene);
+    std::fprintf(f, "# %s: the walls of the open silo, from grainflow's segments (bench_step --export-lammps)\n",
+                 id.c_str());
+    const char* law = "hertz/history ${kn} ${kt} ${gamman} ${gammat} ${mu} 1";  // discharge.in's variables
+    if (!xplanes.empty())
+        std::fprintf(f, "fix wall_x all wall/gran %s xplane %s %s\n", law,
+                     xplanes.front() < 0 ? num(xplanes.front()).c_str() : "NULL",
+                     xplanes.back() > 0 ? num(xplanes.back()).c_str() : "NULL");
+    if (base_plane) std::fprintf(f, "fix wall_y all wall/gran %s yplane %s NULL\n", law, num(box.y_min).c_str());
+    // one fix a block: fix wall/gran/region on a union of blocks with `side out` gave NaN
+    // forces in the first step with this LAMMPS (2022); each block on its own works
+    for (std::size_t k = 0; k < blocks.size(); ++k) {
+        std::fprintf(f, "region wall_b%zu block %s -0.5 0.5 side out units box\n", k, blocks[k].c_str());
+        std::fprintf(f, "fix wall_r%zu all wall/gran/region %s region wall_b%zu\n", k, law, k);
+    }
+    // what the reinsertion (reinsert.py) needs
+    const bool lateral = std::string(std::decay_t<decltype(open)>::name) == "lateral_orifice";
+    std::fprintf(f, "variable exit_rule equal %d   # 1: centre and every circle beyond x = half_width; 2: below y = 0\n",
+                 lateral ? 1 : 2);
+    std::fprintf(f, "variable half_width equal %.17g\n", box.x_max);
+    std::fprintf(f, "variable wall_thickness equal %.17g\n", thickness);
+    ok = std::ferror(f) == 0;
+    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + scene + " failed");
+    std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), atoms.size(), scene.c_str());
+    return {{"data", data}, {"scene", scene}, {"atoms", atoms.size()}, {"rigid_bodies", rigid}};
+}
+
 // ---- cases -----------------------------------------------------------------------------
 
 struct CaseSpec {
@@ -588,6 +719,7 @@ Result run_case(const CaseSpec& cs, const Options& o) {
     if constexpr (Shape::one_circle_per_body) {
         if (!o.export_dir.empty() && cs.id.rfind("bed-disc-", 0) == 0) r.lammps = export_lammps(*sim, cs.id, o);
     }
+    if (!o.export_dir.empty() && r.discharge) r.lammps = export_lammps_scene(*sim, cs.id, o);
     if (r.discharge) {
         r.warmup = o.warmup;
         const std::string path = r.fill.checkpoint.substr(0, r.fill.checkpoint.size() - 5) + "_open_" +
@@ -741,6 +873,9 @@ int main(int argc, char** argv) try {
             o.seed = std::stoull(value());
         } else if (a == "--export-lammps") {
             o.export_dir = value();
+        } else if (a == "--threads") {
+            o.threads = std::stoi(value());
+            if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1, got " + std::to_string(o.threads));
         } else if (a == "--lammps-check") {
             o.lammps_check = std::stoll(value());
         } else if (a == "--quick") {
@@ -771,6 +906,7 @@ int main(int argc, char** argv) try {
     if (o.lammps_check > 0 && o.export_dir.empty())
         throw std::invalid_argument("--lammps-check needs --export-lammps DIR");
     o.cases = split(case_arg);
+    if (o.threads > 0) gf::set_threads(o.threads);
 
     const std::vector<CaseSpec> all = all_cases(o.quick);
     if (list) {
@@ -780,7 +916,8 @@ int main(int argc, char** argv) try {
     }
     const std::vector<CaseSpec> chosen = select(all, o.cases);
 
-    std::printf("grainflow bench_step: %s, %s\n", cpu_model().c_str(), __VERSION__);
+    std::printf("grainflow bench_step: %s, %s, %d thread%s\n", cpu_model().c_str(), __VERSION__, gf::threads(),
+                gf::threads() == 1 ? "" : "s");
 #ifndef NDEBUG
     std::printf("WARNING: assertions on (not a Release build): the figures are not representative\n");
 #endif
@@ -797,6 +934,7 @@ int main(int argc, char** argv) try {
         j["program"] = "bench_step";
         j["cpu"] = cpu_model();
         j["compiler"] = __VERSION__;
+        j["threads"] = gf::threads();
         j["options"] = {{"repeats", o.repeats}, {"steps", o.steps},         {"warmup", o.warmup},
                         {"quick", o.quick},     {"threshold", o.threshold}, {"dt", o.dt},
                         {"seed", o.seed},       {"cache", o.cache.string()}};

@@ -15,7 +15,8 @@ function(grainflow_test name)
     add_test(NAME ${name} COMMAND test_${name} --log_level=test_suite --report_level=short)
 endfunction()
 
-grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp contact/time_step_convergence.cpp)
+grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp contact/time_step_convergence.cpp
+               contact/hertz_frictionless.cpp)
 grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)

@@ -5,6 +5,7 @@
 #include "boundary/hopper.hpp"
 #include "boundary/silos.hpp"
 #include "contact/contact.hpp"
+#include "contact/hertz.hpp"
 #include "contact/hertz_history.hpp"
 #include "error.hpp"
 #include "fill.hpp"
