@@ -17,3 +17,9 @@ target_link_libraries(work_precision PRIVATE grainflow::grainflow nlohmann_json:
 # a lateral discharge (docs/accuracy.md, "Momentum balance of the coarse-grained fields").
 add_executable(momentum_balance momentum_balance.cpp)
 target_link_libraries(momentum_balance PRIVATE grainflow::grainflow grainflow_project_options)
+
+# bench_skip: disc path against Mixture path, friction on against off (contact::Hertz),
+# observers none / FlowRate / CoarseGrain + RegionStats, and peak memory per body
+# (docs/performance.md, "Skip what a scene does not need").
+add_executable(bench_skip bench_skip.cpp)
+target_link_libraries(bench_skip PRIVATE grainflow::grainflow grainflow_project_options)

@@ -620,7 +620,9 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
     std::fprintf(f, "LAMMPS data file from grainflow bench_step: %s, %zu bodies (%zu rigid), %zu circles at t = %.17g\n\n",
                  id.c_str(), b.size(), rigid, atoms.size(), sim.time());
     std::fprintf(f, "%zu atoms\n2 atom types\n\n", atoms.size());
-    const double margin = 2.0;  // the band of reinsertion is 2 above the bed; the top is shrink-wrapped (fm)
+    // room for bodies that left (reinsert.py moves them every K steps, not at once); the
+    // top is shrink-wrapped in discharge.in (boundary f fm p): the band is above the bed
+    const double margin = 5.0;
     std::fprintf(f, "%g %g xlo xhi\n%g %g ylo yhi\n-0.5 0.5 zlo zhi\n\n", box.x_min - margin, box.x_max + margin,
                  -margin, std::ceil(top) + 20.0);
     std::fprintf(f, "Atoms # sphere\n\n");

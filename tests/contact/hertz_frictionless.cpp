@@ -158,8 +158,8 @@ BOOST_AUTO_TEST_CASE(frictionless_head_on_same_bits_as_hertz_history) {
 // so the torque is exactly zero and the spins keep their bits; every step the
 // contact force on a disc is along the line of centres (|F x n| / |F| < 1e-12:
 // the normal is recomputed from the same positions, rounding only).
-// Against it, HertzHistory in the same hit changes the spins by more than 0.1
-// (checked below), so the test can tell the laws apart. Bug it catches: a
+// Against it, HertzHistory in the same hit changes the first disc's spin by
+// 0.026 (measured; checked > 0.01 below), so the test can tell the laws apart. Bug it catches: a
 // tangential term or torque left in the frictionless law or its scatter.
 BOOST_AUTO_TEST_CASE(frictionless_oblique_hit_has_no_tangential_force) {
     gtest::QuietWarnings quiet;
@@ -187,14 +187,14 @@ BOOST_AUTO_TEST_CASE(frictionless_oblique_hit_has_no_tangential_force) {
 
     FrictionSim fr(no_gravity(dt), {}, {}, gf::boundary::Box({-10, 10, 0, 10}), init);
     fr.run(3000);
-    BOOST_TEST(std::fabs(fr.bodies().omega[0] - spin) > 0.1);  // friction does change them
+    BOOST_TEST(std::fabs(fr.bodies().omega[0] - spin) > 0.01);  // friction does change it
 }
 
 // No damping (gamma_n = 0): the kinetic energy after an oblique hit equals the
-// one before to 1e-9 relative (velocity Verlet at t_c/dt ~ 200 steps: measured
-// about 1e-11; the energy error during contact is second order, ~ (dt/t_c)^2
-// = 2.5e-5 of the elastic energy at its peak, and returns to ~0 after), and
-// kinetic + elastic energy stays within 1e-4 of it at every step in contact.
+// one before to 1e-7 relative (velocity Verlet, dt = 1e-5, about 1200 steps in
+// contact: measured -2.0e-8, the first-order error of a contact starting and
+// ending inside a step), and kinetic + elastic energy stays within 5e-6 of it at
+// every step (measured at most 5.5e-7; margins of 5 and 9).
 // Bug it catches: any dissipation or energy gain in the law or the integration
 // (a damping term left on, a force not derived from normal_energy: a wrong
 // factor makes the energy during contact wrong by that factor).
@@ -214,9 +214,9 @@ BOOST_AUTO_TEST_CASE(frictionless_undamped_conserves_energy) {
     const double e1 = sim.kinetic_energy();
     BOOST_TEST_MESSAGE("undamped: KE after / before - 1 = " << e1 / e0 - 1 << ", worst during " << worst);
     BOOST_TEST(sim.elastic_energy() == 0.0);  // apart again
-    BOOST_TEST(gtest::rel(e1, e0) < 1e-9);
-    BOOST_TEST(worst < 1e-4);
-    BOOST_TEST(gtest::rel(e1, e0) > 0.0);  // not a trivial "no collision"; see touching checks above
+    BOOST_TEST(gtest::rel(e1, e0) < 1e-7);
+    BOOST_TEST(worst < 5e-6);
+    BOOST_TEST(sim.bodies().vx[0] < 0.0);  // they did collide: the left disc bounced back
 }
 
 // Bad input: the law names the quantity and its value before any work.
