@@ -22,9 +22,11 @@
 // body-steps/s over the rounds, and each case's ratio to `disc` per round
 // (median [min, max]): the alternation makes the ratios robust to a busy machine.
 // Memory: each case is also run alone in a child process (this program with
-// --memory-of ID: build, S/10 + S steps, then VmHWM of /proc/self/status), and
-// the peak resident bytes per body are printed, of the whole process and above
-// a child that builds nothing (--memory-of none). --no-memory skips that.
+// --memory-of ID: build, S/10 + S steps), and its peak resident bytes per body
+// are printed (VmHWM of /proc/self/status): of the whole process, loading the
+// checkpoint included, and while stepping (VmHWM reset after the build with
+// /proc/self/clear_refs); a child that builds nothing (--memory-of none) gives
+// the process's own floor. --no-memory skips that.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -240,19 +242,20 @@ std::vector<std::string> split(const std::string& s) {
     return out;
 }
 
-/// Peak resident bytes of a child running `--memory-of id`.
-long child_peak(const std::string& self, const Options& o, const std::string& id) {
+/// Peak resident bytes of a child running `--memory-of id`: the whole run's, and
+/// the peak while stepping (-1 where the kernel could not reset the peak).
+std::pair<long, long> child_peak(const std::string& self, const Options& o, const std::string& id) {
     const std::string cmd = "'" + self + "' --memory-of " + id + " --cache '" + o.cache.string() + "' --steps " +
                             std::to_string(o.steps) + (o.threads > 0 ? " --threads " + std::to_string(o.threads) : "");
     std::FILE* p = popen(cmd.c_str(), "r");
     if (!p) throw std::runtime_error("cannot run " + cmd);
-    long bytes = -1;
+    long bytes = -1, stepping = -1;
     char buf[256];
     while (std::fgets(buf, sizeof buf, p))
-        if (std::sscanf(buf, "peak_resident_bytes %ld", &bytes) == 1) break;
+        if (std::sscanf(buf, "peak_resident_bytes %ld %ld", &bytes, &stepping) == 2) break;
     const int rc = pclose(p);
     if (rc != 0 || bytes < 0) throw std::runtime_error("memory child failed: " + cmd);
-    return bytes;
+    return {bytes, stepping};
 }
 
 }  // namespace
@@ -287,9 +290,17 @@ int main(int argc, char** argv) try {
     const std::int64_t warm = std::max<std::int64_t>(1, o.steps / 10);
 
     if (!o.memory_of.empty()) {  // child: one case alone, its peak memory
-        std::vector<Case> cs = build(o, {o.memory_of});
+        std::vector<Case> cs = build(o, {o.memory_of});  // the bed a fresh case was made from is freed
+        const long load_peak = vm_hwm_bytes();
+        // reset the peak (Linux >= 4.0: "5" to clear_refs), so that the second figure is
+        // the peak while stepping: the case's own memory, without the loading's transients
+        bool reset = false;
+        {
+            std::ofstream cr("/proc/self/clear_refs");
+            reset = static_cast<bool>(cr << "5" << std::flush);
+        }
         for (Case& c : cs) c.run(warm + o.steps);
-        std::printf("peak_resident_bytes %ld\n", vm_hwm_bytes());
+        std::printf("peak_resident_bytes %ld %ld\n", load_peak, reset ? vm_hwm_bytes() : -1L);
         return 0;
     }
 
@@ -306,22 +317,23 @@ int main(int argc, char** argv) try {
             const double t = std::chrono::duration<double>(Clock::now() - t0).count();
             rate[k].push_back(static_cast<double>(cs[k].bodies()) * static_cast<double>(o.steps) / t);
         }
-    std::vector<long> peak(cs.size(), -1);
-    long base = -1;
+    std::vector<std::pair<long, long>> peak(cs.size(), {-1, -1});
+    std::pair<long, long> base{-1, -1};
     if (o.memory) {
         const std::string self = fs::read_symlink("/proc/self/exe").string();
         base = child_peak(self, o, "none");
         for (std::size_t k = 0; k < cs.size(); ++k) peak[k] = child_peak(self, o, cs[k].id);
     }
     const std::size_t ref = 0;  // ratios to the first case (disc by default)
-    std::printf("\n%-11s %6s %6s %6s  %-30s %-24s %10s %10s  %s\n", "case", "N", "pairs", "touch",
-                "body-steps/s median [min,max]", ("per round / " + cs[ref].id).c_str(), "peak B/body",
-                "above base", "what");
+    std::printf("\n%-11s %6s %6s %6s  %-30s %-24s %9s %9s  %s\n", "case", "N", "pairs", "touch",
+                "body-steps/s median [min,max]", ("per round / " + cs[ref].id).c_str(), "B/body", "stepping",
+                "what");
     std::ofstream js;
     if (!o.json_path.empty()) {
         js.open(o.json_path);
         js << "{\"threads\": " << gf::threads() << ", \"rounds\": " << o.rounds << ", \"steps\": " << o.steps
-           << ", \"base_peak_bytes\": " << base << ", \"cases\": [\n";
+           << ", \"base_peak_bytes\": " << base.first << ", \"base_stepping_peak_bytes\": " << base.second
+           << ", \"cases\": [\n";
     }
     for (std::size_t k = 0; k < cs.size(); ++k) {
         const Stat s = stat_of(rate[k]);
@@ -333,25 +345,24 @@ int main(int argc, char** argv) try {
         char a[64], b[64], c[32], d[32];
         std::snprintf(a, sizeof a, "%.3e [%.2e, %.2e]", s.median, s.min, s.max);
         std::snprintf(b, sizeof b, "%.3f [%.3f, %.3f]", q.median, q.min, q.max);
-        if (peak[k] >= 0) {
-            std::snprintf(c, sizeof c, "%.0f", static_cast<double>(peak[k]) / n);
-            std::snprintf(d, sizeof d, "%.0f", static_cast<double>(peak[k] - base) / n);
-        } else {
-            std::snprintf(c, sizeof c, "not measured");
-            std::snprintf(d, sizeof d, "-");
-        }
-        std::printf("%-11s %6zu %6zu %6zu  %-30s %-24s %10s %10s  %s\n", cs[k].id.c_str(), cs[k].bodies(),
+        std::snprintf(c, sizeof c, "-");
+        std::snprintf(d, sizeof d, "-");
+        if (peak[k].first >= 0) std::snprintf(c, sizeof c, "%.0f", static_cast<double>(peak[k].first) / n);
+        if (peak[k].second >= 0) std::snprintf(d, sizeof d, "%.0f", static_cast<double>(peak[k].second) / n);
+        std::printf("%-11s %6zu %6zu %6zu  %-30s %-24s %9s %9s  %s\n", cs[k].id.c_str(), cs[k].bodies(),
                     cs[k].pairs(), cs[k].touching(), a, b, c, d, cs[k].what.c_str());
         if (js)
             js << "  {\"id\": \"" << cs[k].id << "\", \"bodies\": " << cs[k].bodies() << ", \"pairs\": " << cs[k].pairs()
                << ", \"median\": " << s.median << ", \"min\": " << s.min << ", \"max\": " << s.max
                << ", \"ratio_median\": " << q.median << ", \"ratio_min\": " << q.min << ", \"ratio_max\": " << q.max
-               << ", \"peak_bytes\": " << peak[k] << "}" << (k + 1 < cs.size() ? "," : "") << "\n";
+               << ", \"peak_bytes\": " << peak[k].first << ", \"stepping_peak_bytes\": " << peak[k].second
+               << "}" << (k + 1 < cs.size() ? "," : "") << "\n";
     }
     if (js) js << "]}\n";
-    std::printf("(ratios: each round's rate over %s's in the same round; peak: VmHWM of a child running the case "
-                "alone, per body; base: a child that builds nothing, %.1f MB)\n",
-                cs[ref].id.c_str(), static_cast<double>(base) / 1e6);
+    std::printf("(ratios: each round's rate over %s's in the same round. B/body: peak resident bytes (VmHWM) of a\n"
+                " child running the case alone, whole process, loading included; stepping: its peak while stepping\n"
+                " (after resetting VmHWM). A child that builds nothing: %.1f MB, %.1f MB stepping)\n",
+                cs[ref].id.c_str(), static_cast<double>(base.first) / 1e6, static_cast<double>(base.second) / 1e6);
     return 0;
 } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_skip: %s\n", e.what());

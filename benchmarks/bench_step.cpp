@@ -106,6 +106,7 @@ struct Options {
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
     std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
     int threads = 0;                ///< --threads: 0 = what OpenMP gives
+    bool export_warm = false;       ///< --export-warm: discharge cases exported after the warm-up
 };
 
 void usage(std::FILE* f) {
@@ -128,6 +129,8 @@ void usage(std::FILE* f) {
                  "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file);\n"
                  "                       discharge cases: the settled closed bed as DIR/<case>.data (one atom a\n"
                  "                       circle, molecules) and the open silo's walls as DIR/<case>.scene\n"
+                 "  --export-warm        with --export-lammps: discharge cases exported after the warm-up (flowing;\n"
+                 "                       the scene file then holds grainflow's reinsertion band)\n"
                  "  --lammps-check K     with --export-lammps: K steps from the state of that file (no contact\n"
                  "                       history); print its kinetic energy and mean height (benchmarks/lammps)\n");
 }
@@ -637,7 +640,7 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
 
     // the walls of the open silo
     auto open = sim.boundary();
-    open.open();
+    if (!open.is_open()) open.open();
     std::vector<double> xplanes;  // whole side walls
     bool base_plane = false;
     std::vector<std::string> blocks;
@@ -687,6 +690,10 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
                  lateral ? 1 : 2);
     std::fprintf(f, "variable half_width equal %.17g\n", box.x_max);
     std::fprintf(f, "variable wall_thickness equal %.17g\n", thickness);
+    // the band of reinsertion: grainflow's when the state is a flowing discharge (it
+    // was fixed at the opening), else < 0: reinsert.py fixes it at LAMMPS' opening
+    std::fprintf(f, "variable band_bottom equal %.17g\n",
+                 sim.boundary().is_open() ? sim.reinsertion_band_bottom() : -1.0);
     ok = std::ferror(f) == 0;
     if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + scene + " failed");
     std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), atoms.size(), scene.c_str());
@@ -721,7 +728,7 @@ Result run_case(const CaseSpec& cs, const Options& o) {
     if constexpr (Shape::one_circle_per_body) {
         if (!o.export_dir.empty() && cs.id.rfind("bed-disc-", 0) == 0) r.lammps = export_lammps(*sim, cs.id, o);
     }
-    if (!o.export_dir.empty() && r.discharge) r.lammps = export_lammps_scene(*sim, cs.id, o);
+    if (!o.export_dir.empty() && r.discharge && !o.export_warm) r.lammps = export_lammps_scene(*sim, cs.id, o);
     if (r.discharge) {
         r.warmup = o.warmup;
         const std::string path = r.fill.checkpoint.substr(0, r.fill.checkpoint.size() - 5) + "_open_" +
@@ -739,6 +746,7 @@ Result run_case(const CaseSpec& cs, const Options& o) {
                         seconds_since(t0), sim->discharges().size(), path.c_str());
         }
     }
+    if (!o.export_dir.empty() && r.discharge && o.export_warm) r.lammps = export_lammps_scene(*sim, cs.id, o);
     time_steps(*sim, o, r);
     return r;
 }
@@ -878,6 +886,8 @@ int main(int argc, char** argv) try {
         } else if (a == "--threads") {
             o.threads = std::stoi(value());
             if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1, got " + std::to_string(o.threads));
+        } else if (a == "--export-warm") {
+            o.export_warm = true;
         } else if (a == "--lammps-check") {
             o.lammps_check = std::stoll(value());
         } else if (a == "--quick") {

@@ -2,20 +2,25 @@
 # discharge.sh: grainflow against LAMMPS on the study's discharges (benchmarks/README.md).
 #
 #   benchmarks/lammps/discharge.sh [BENCH_STEP] [--scenes LIST] [--procs "1 2"]
-#       [--chunk K] [--warm-chunks W] [--blocks B] [--block-chunks C] [--repeats R]
-#       [--native DIR] [--cache DIR] [--out DIR]
+#       [--from warm|bed] [--warmup T] [--chunk K] [--warm-chunks W] [--blocks B]
+#       [--block-chunks C] [--repeats R] [--native DIR] [--cache DIR] [--out DIR]
 #
 # Scenes (--scenes, comma-separated; default all three):
 #   lateral-disc-0   lateral discharge, N = 15000, W = 25, X_db = 0 (shape::Disc)
 #   lateral-mix-0.5  the same at X_db = 0.5 (shape::Mixture; dumbbells: fix rigid/small)
 #   two-mix-0.5      two base orifices W = 20, L = 10, N = 33750, X_db = 0.5
-# Both codes start from the same settled bed (bench_step's cached checkpoint,
-# exported by `bench_step --export-lammps` as DIR/<scene>.data and its open
-# walls as DIR/<scene>.scene), open the orifice at t = 0 and run a warm-up of
-# W x K steps (default 10 x 200 = 0.2 time units), then B blocks (default 5) of
-# C x K steps (default 2 x 200 = 0.04 time units each): the timed part.
+# Both codes start from the same state, exported by `bench_step --export-lammps`
+# as DIR/<scene>.data with the open silo's walls as DIR/<scene>.scene:
+#   --from warm (default): grainflow's discharge T time units after the opening
+#       of the settled bed (T = --warmup, default 2; bench_step caches it), with
+#       grainflow's reinsertion band. LAMMPS runs W chunks of K steps untimed
+#       (default 2 x 200: it starts with no contact history), grainflow none more.
+#   --from bed: the settled bed itself, as the issue asks for the flow rates:
+#       each code opens it and runs its own warm-up of T (LAMMPS: T / (K dt) chunks).
+# Then B blocks (default 5) of C x K steps (default 5 x 200 = 0.1 time units
+# each): the timed part, and the flow rate's blocks.
 # LAMMPS: discharge.in, reinsertion by reinsert.py between runs of K steps.
-# grainflow: bench_step --case <scene> --warmup (W K dt) --repeats B --steps (C K).
+# grainflow: bench_step --case <scene> --warmup T --repeats B --steps (C K).
 # Each of R rounds (default 1) runs, for each process count P of --procs
 # (default "1 2"): Debian's LAMMPS on P MPI ranks (mpirun -np P; P = 1 without
 # mpirun), grainflow on P threads (--threads P), and the LAMMPS of
@@ -25,8 +30,10 @@
 # Python reinsertion calls are not in it and are printed apart as "+overhead"),
 # the ratios grainflow / LAMMPS, and both flow rates Q (bodies per time unit,
 # mean of the B blocks +- their standard error).
-# The defaults finish in a few minutes on an idle 2-core machine; for figures,
-# e.g. --warm-chunks 50 --blocks 5 --block-chunks 25 (warm-up 1, 5 x 0.5 time units).
+# The defaults finish in a few minutes on an idle 2-core machine (the first run
+# of a scene adds grainflow's warm-up, then cached); for figures, e.g.
+# --blocks 5 --block-chunks 25 --repeats 3 (5 blocks of 0.5 time units), and for
+# the flow rates from the settled bed --from bed --warmup 5 --block-chunks 50.
 # Without `lmp` on PATH it says so and skips LAMMPS. It is a benchmark, not CI.
 set -euo pipefail
 
@@ -36,9 +43,11 @@ bench=$root/build/release/benchmarks/bench_step
 scenes=lateral-disc-0,lateral-mix-0.5,two-mix-0.5
 procs="1 2"
 chunk=200
-warm_chunks=10
+from=warm
+warmup=2
+warm_chunks=
 blocks=5
-block_chunks=2
+block_chunks=5
 repeats=1
 native=/work/lammps-native
 cache=build/bench-cache
@@ -48,6 +57,8 @@ while [[ $# -gt 0 ]]; do
         --scenes) scenes=$2; shift ;;
         --procs) procs=$2; shift ;;
         --chunk) chunk=$2; shift ;;
+        --from) from=$2; shift ;;
+        --warmup) warmup=$2; shift ;;
         --warm-chunks) warm_chunks=$2; shift ;;
         --blocks) blocks=$2; shift ;;
         --block-chunks) block_chunks=$2; shift ;;
@@ -61,6 +72,13 @@ while [[ $# -gt 0 ]]; do
     esac
     shift
 done
+[[ $from == warm || $from == bed ]] || { echo "discharge.sh: --from must be warm or bed, got '$from'" >&2; exit 2; }
+awk -v t="$warmup" 'BEGIN{exit !(t + 0 > 0)}' || { echo "discharge.sh: --warmup must be > 0 time units, got '$warmup'" >&2; exit 2; }
+dt=1e-4
+if [[ -z $warm_chunks ]]; then
+    if [[ $from == warm ]]; then warm_chunks=2
+    else warm_chunks=$(awk -v t="$warmup" -v k="$chunk" -v dt=$dt 'BEGIN{n = t / (k * dt); printf "%d", (n == int(n)) ? n : int(n) + 1}'); fi
+fi
 for v in chunk warm_chunks blocks block_chunks repeats; do
     [[ ${!v} =~ ^[1-9][0-9]*$ ]] || { echo "discharge.sh: --${v//_/-} must be a positive integer, got '${!v}'" >&2; exit 2; }
 done
@@ -77,8 +95,9 @@ has_mpirun=1
 command -v mpirun > /dev/null || has_mpirun=0
 export OMP_NUM_THREADS=1
 mkdir -p "$out"
-dt=1e-4
-warm_time=$(awk -v w="$warm_chunks" -v k="$chunk" -v dt=$dt 'BEGIN{printf "%.10g", w * k * dt}')
+warm_time=$warmup
+export_warm=()
+[[ $from == warm ]] && export_warm=(--export-warm)
 block_steps=$((block_chunks * chunk))
 
 calc() { awk "BEGIN{printf \"%.4g\", $1}"; }
@@ -135,8 +154,8 @@ results=$out/results.txt
 IFS=, read -r -a scene_list <<< "$scenes"
 for s in "${scene_list[@]}"; do
     case $s in lateral-disc-0 | lateral-mix-0.5 | two-mix-0.5) ;; *) echo "discharge.sh: unknown scene '$s'" >&2; exit 2 ;; esac
-    echo "[$s] export and grainflow's warm-up of $warm_time time units (cached in $cache)" >&2
-    "$bench" --case "$s" --cache "$cache" --warmup "$warm_time" --repeats 1 --steps 1 --export-lammps "$out" \
+    echo "[$s] grainflow's warm-up of $warm_time time units (cached in $cache) and the export (--from $from)" >&2
+    "$bench" --case "$s" --cache "$cache" --warmup "$warm_time" --repeats 1 --steps 1 --export-lammps "$out" "${export_warm[@]}" \
         --json "$out/$s.export.json" > "$out/$s.export.log" 2>&1 \
         || { echo "discharge.sh: bench_step failed for $s (see $out/$s.export.log)" >&2; exit 1; }
     for ((r = 1; r <= repeats; ++r)); do
@@ -154,7 +173,12 @@ done
 {
     echo "discharge.sh: $(date -u +%Y-%m-%dT%H:%MZ), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc --all) cores," \
         "load $(cut -d' ' -f1-3 /proc/loadavg)"
-    echo "  warm-up $warm_time time units, then $blocks blocks of $block_steps steps; LAMMPS reinsertion every $chunk steps"
+    if [[ $from == warm ]]; then
+        echo "  from grainflow's discharge $warm_time time units after the opening (LAMMPS: $warm_chunks x $chunk untimed steps more);"
+    else
+        echo "  from the settled bed: each code opens it and warms up for $warm_time time units ($warm_chunks x $chunk steps);"
+    fi
+    echo "  then $blocks blocks of $block_steps steps; LAMMPS reinsertion every $chunk steps"
     echo "  LAMMPS (Debian): ${lmp_debian:-absent}; native: ${lmp_native:-absent}; grainflow: $bench"
     [[ -n $lmp_debian ]] && { grep -h "^discharge-bench: rigid body" "$out"/*.debian.np1.log 2> /dev/null || true; } | sort -u | sed "s/^discharge-bench: /  LAMMPS /"
     printf "\n%-16s %2s %11s %9s %11s %11s %9s %9s  %-18s %-18s %-18s\n" scene P LAMMPS +overhead native grainflow \

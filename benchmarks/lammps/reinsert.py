@@ -60,7 +60,8 @@ def _log(L, line):
 
 
 def init(ptr, logfile):
-    """At the opening: fix the band (gap above the highest circle top), seed the stream."""
+    """At the opening: fix the band (gap above the highest circle top; or the scene
+    file's band_bottom when >= 0, grainflow's), seed the stream."""
     L = lammps(ptr=ptr)
     var = lambda name: float(L.extract_variable(name, None, 0))
     x, v, w, r, mol = _gather(L)
@@ -68,7 +69,8 @@ def init(ptr, logfile):
                   band=var("reinsert_band"), attempts=int(var("reinsert_attempts")),
                   speed=var("reinsert_speed"), rng=np.random.default_rng(int(var("reinsert_seed"))),
                   log=logfile, total=0)
-    _state["bottom"] = float(np.max(x[:, 1] + r)) + _state["gap"]
+    fixed = var("band_bottom")  # >= 0: grainflow's band (a state exported after the opening)
+    _state["bottom"] = fixed if fixed >= 0 else float(np.max(x[:, 1] + r)) + _state["gap"]
     if L.extract_setting("world_rank") == 0:
         with open(logfile, "w") as f:
             f.write("# reinsert.py: band bottom %.17g; step time exits total wall_seconds\n" % _state["bottom"])
