@@ -35,6 +35,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <malloc.h>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -292,6 +293,7 @@ int main(int argc, char** argv) try {
     if (!o.memory_of.empty()) {  // child: one case alone, its peak memory
         std::vector<Case> cs = build(o, {o.memory_of});  // the bed a fresh case was made from is freed
         const long load_peak = vm_hwm_bytes();
+        malloc_trim(0);  // give what was freed (that bed, the loading's buffers) back to the system
         // reset the peak (Linux >= 4.0: "5" to clear_refs), so that the second figure is
         // the peak while stepping: the case's own memory, without the loading's transients
         bool reset = false;

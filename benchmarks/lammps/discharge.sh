@@ -88,8 +88,12 @@ cd "$root"
 command -v jq > /dev/null || { echo "discharge.sh: needs jq" >&2; exit 1; }
 lmp_debian=$(command -v lmp || true)
 [[ -n $lmp_debian ]] || echo "discharge.sh: no lmp on PATH (Debian's lammps package): LAMMPS runs skipped" >&2
+if ! /usr/bin/python3 -c 'import lammps, numpy' 2> /dev/null; then
+    echo "discharge.sh: reinsert.py needs Debian's python3-lammps and python3-numpy: LAMMPS runs skipped" >&2
+    lmp_debian=
+fi
 lmp_native=
-if [[ -x $native/bin/lmp ]]; then lmp_native=$native/bin/lmp
+if [[ -x $native/bin/lmp && -n $lmp_debian ]]; then lmp_native=$native/bin/lmp
 else echo "discharge.sh: no native LAMMPS at $native/bin/lmp (build_native.sh): that column skipped" >&2; fi
 has_mpirun=1
 command -v mpirun > /dev/null || has_mpirun=0
