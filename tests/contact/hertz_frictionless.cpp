@@ -4,6 +4,8 @@
 // (Part of the `contact` test module: BOOST_TEST_MODULE is in hertz_history.cpp.)
 #include <array>
 #include <cmath>
+#include <filesystem>
+#include <string>
 #include <numbers>
 #include <tuple>
 #include <vector>
@@ -227,4 +229,30 @@ BOOST_AUTO_TEST_CASE(frictionless_bad_parameters_are_named) {
     law.params.k_n = 1;
     law.params.gamma_n = -2;
     gtest::expect_error([&] { law.validate(); }, {"hertz gamma_n", "-2"});
+}
+
+// A checkpoint of a law with no history: save, load into a new simulation and
+// continue gives the same bits as running straight on (a collision in progress
+// at the save), and a HertzHistory simulation refuses it, naming the law.
+// Bug it catches: a payload that assumes history columns (history_size 0 writes
+// and reads none) or loses the law's parameters.
+BOOST_AUTO_TEST_CASE(frictionless_checkpoint_round_trip) {
+    const double dt = 1e-5;
+    const auto init = pair_of_discs(1.0, dt, 0.5, 0.3, 1.0);
+    FrictionlessSim straight(no_gravity(dt), {}, {}, gf::boundary::Box({-10, 10, 0, 10}), init);
+    straight.run(300);  // in contact: first touch near step 10, about 1100 steps of contact
+    BOOST_REQUIRE(straight.contact_counts().first == 1u);
+    const std::string path = gtest::temp_path("hertz_frictionless.ckpt");
+    straight.save(path);
+    FrictionlessSim resumed(no_gravity(dt), {}, {}, gf::boundary::Box({-10, 10, 0, 10}), init);
+    resumed.load(path);
+    straight.run(500);
+    resumed.run(500);
+    for (std::size_t k = 0; k < 2; ++k) {
+        BOOST_TEST(resumed.bodies().x[k] == straight.bodies().x[k]);
+        BOOST_TEST(resumed.bodies().vy[k] == straight.bodies().vy[k]);
+    }
+    FrictionSim other(no_gravity(dt), {}, {}, gf::boundary::Box({-10, 10, 0, 10}), init);
+    gtest::expect_error([&] { other.load(path); }, {"hertz"});
+    std::filesystem::remove(path);
 }
