@@ -97,8 +97,8 @@ def reinsert(ptr):
         rng = s["rng"]
         ox, oy = cx.copy(), cy.copy()
         # a body being moved is not an obstacle to itself, nor are other leavers
-        ox[exited] = 1e300
-        oy[exited] = 1e300
+        ox[exited] = 1e150  # far away (1e150: its square is still finite)
+        oy[exited] = 1e150
         for b in exited:
             rbb = rb[b]
             x_lo, x_hi = -hw + rbb, hw - rbb
