@@ -21,3 +21,8 @@ target_link_libraries(momentum_balance PRIVATE grainflow::grainflow grainflow_pr
 # guard_cost: the run's guard (overlap and energy checks at rebuilds) on and off
 add_executable(guard_cost guard_cost.cpp)
 target_link_libraries(guard_cost PRIVATE grainflow::grainflow grainflow_project_options)
+# bench_skip: disc path against Mixture path, friction on against off (contact::Hertz),
+# observers none / FlowRate / CoarseGrain + RegionStats, and peak memory per body
+# (docs/performance.md, "Skip what a scene does not need").
+add_executable(bench_skip bench_skip.cpp)
+target_link_libraries(bench_skip PRIVATE grainflow::grainflow grainflow_project_options)
