@@ -106,7 +106,6 @@ struct Options {
     int threads = 0;                ///< --threads: 0 = what OpenMP gives (OMP_NUM_THREADS or the cores)
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
     std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
-    int threads = 0;                ///< --threads: 0 = what OpenMP gives
     bool export_warm = false;       ///< --export-warm: discharge cases exported after the warm-up
 };
 
@@ -127,7 +126,7 @@ void usage(std::FILE* f) {
                  "  --seed K         fill seed (default 1)\n"
                  "  --threads N      threads of the step (default: what OpenMP gives, OMP_NUM_THREADS or the cores)\n"
                  "  --json FILE      also write the results as JSON\n"
-                 "  --threads N      threads of the library's parallel loops (default: what OpenMP gives)\n"
+
                  "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file);\n"
                  "                       discharge cases: the settled closed bed as DIR/<case>.data (one atom a\n"
                  "                       circle, molecules) and the open silo's walls as DIR/<case>.scene\n"
@@ -898,9 +897,6 @@ int main(int argc, char** argv) try {
             o.max_settle = std::stod(value());
         } else if (a == "--seed") {
             o.seed = std::stoull(value());
-        } else if (a == "--threads") {
-            o.threads = std::stoi(value());
-            gf::set_threads(o.threads);
         } else if (a == "--export-lammps") {
             o.export_dir = value();
         } else if (a == "--threads") {
@@ -953,7 +949,6 @@ int main(int argc, char** argv) try {
 #ifndef NDEBUG
     std::printf("WARNING: assertions on (not a Release build): the figures are not representative\n");
 #endif
-    std::printf("threads %d\n", gf::threads());
     std::printf("dt = %g, %d repeats x %lld steps per case, discharge warm-up %g time units%s\n", o.dt, o.repeats,
                 static_cast<long long>(o.steps), o.warmup, o.quick ? ", QUICK (N / 5)" : "");
     std::printf("beds settled to KE/body < %g M g d; checkpoint cache %s\n", o.threshold, o.cache.string().c_str());
@@ -970,8 +965,7 @@ int main(int argc, char** argv) try {
         j["threads"] = gf::threads();
         j["options"] = {{"repeats", o.repeats}, {"steps", o.steps},         {"warmup", o.warmup},
                         {"quick", o.quick},     {"threshold", o.threshold}, {"dt", o.dt},
-                        {"seed", o.seed},       {"cache", o.cache.string()},
-                        {"threads", gf::threads()}};
+                        {"seed", o.seed},       {"cache", o.cache.string()}};
         j["cases"] = json::array();
         for (const Result& r : results) j["cases"].push_back(r.to_json());
         std::ofstream os(o.json_path);
