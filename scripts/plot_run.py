@@ -110,7 +110,9 @@ def numeric_column(path, header, rows, names):
         if n.lower() in plain:
             k = plain.index(n.lower())
             try:
-                return np.array([float(r[k]) for r in rows], dtype=float)
+                # an empty cell is a value not defined yet (e.g. the running Q
+                # before the fit window opens): NaN, drawn as a gap
+                return np.array([float(r[k]) if r[k].strip() != "" else np.nan for r in rows], dtype=float)
             except ValueError as e:
                 raise RunError("%s: column '%s' is not numeric: %s" % (path, header[k], e))
     return None
@@ -215,10 +217,18 @@ def get_number(d, *keys):
 
 
 def flow_rate(summary):
-    """(Q, error, drift, t_begin, t_end) from summary.json's "Q" (any may be None)."""
-    if not isinstance(summary, dict) or not isinstance(summary.get("Q"), dict):
+    """(Q, error, drift, t_begin, t_end) from summary.json: the grainflow
+    program's "flow_rate": {"total": {"Q", "block_error", "drift", "t_begin",
+    "t_end"}}, or a top-level "Q" object (any may be None)."""
+    if not isinstance(summary, dict):
         return None
-    q = summary["Q"]
+    fr = summary.get("flow_rate")
+    if isinstance(fr, dict) and isinstance(fr.get("total"), dict):
+        q = fr["total"]
+    elif isinstance(summary.get("Q"), dict):
+        q = summary["Q"]
+    else:
+        return None
     rate = get_number(q, "rate", "Q")
     if rate is None:
         return None

@@ -4,7 +4,7 @@
 // program. 200 discs and dumbbells (X_db 0.5) placed at random in a side-wall silo
 // 20 d wide, fallen for 8 time units, then 6 time units of discharge through
 // an orifice of W = 14 (from y = 0.5) in the right wall, with reinsertion on top. Writes
-//   scene.json, summary.json ("Q" and the silo's walls), discharge.csv,
+//   scene.json, summary.json (flow_rate.total.Q as the program writes it, and the silo's walls), discharge.csv,
 //   timeseries.csv, fields.csv and fields.vti (observe::CoarseGrain over the
 //   discharge), dumps/dump.<step>.lammpstrj (at the opening, mid-way, the end).
 //
@@ -60,7 +60,9 @@ int main(int argc, char** argv) try {
                                   sim, sim.step_count());
     };
     dump();
-    std::string ts = "t,discharged,discharged_mass,kinetic_energy,Q\n";
+    // the grainflow program's columns (apps/run.hpp); the running Q is empty
+    // before the fit window opens, as the program writes it
+    std::string ts = "t,discharged_bodies,discharged_mass,kinetic_energy_per_body,running_Q\n";
     auto num = [&ts](double v) { gf::io::detail::put_number(ts, v); };
     double mass = 0;
     std::size_t counted = 0;
@@ -75,7 +77,7 @@ int main(int argc, char** argv) try {
         ts += ',';
         num(sim.kinetic_energy());
         ts += ',';
-        num(mass / sim.time());  // the mean rate since the opening
+        if (sim.time() >= 2.0) num(mass / sim.time());  // the mean rate since the opening, from t = 2
         ts += '\n';
     }
     dump();
@@ -105,15 +107,17 @@ int main(int argc, char** argv) try {
     nlohmann::json walls = nlohmann::json::array();
     for (const auto& w : sim.boundary().segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1, w.wall_id});
     const auto box = sim.boundary().container();
+    // the grainflow program's layout (apps/run.hpp): flow_rate.total.Q
     const nlohmann::json summary = {
-        {"Q",
-         {{"rate", q.rate},
+        {"flow_rate",
+         {{"total",
+         {{"Q", q.rate},
           {"block_error", q.block_error},
           {"standard_error", q.standard_error},
           {"drift", q.drift},
           {"t_begin", q.t_begin},
           {"t_end", q.t_end},
-          {"events", q.events}}},
+          {"events", q.events}}}}},
         {"silo",
          {{"name", Silo::name}, {"container", {box.x_min, box.x_max, box.y_min, box.y_max}}, {"walls", walls}}},
         {"N", n},
