@@ -36,6 +36,8 @@ grainflow_test(smoke smoke.cpp)
 grainflow_test(scene scene/scene.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
 grainflow_test(user_shape shape/user_shape.cpp)
+# a user's test of a user's contact law (examples/linear_dashpot_law.hpp), its own module
+grainflow_test(user_law user_law/linear_dashpot.cpp)
 # 1, 2 and 4 threads must give the same bits; alone, so that its threads have the cores
 grainflow_test(threads parallel/threads.cpp)
 set_tests_properties(threads PROPERTIES RUN_SERIAL TRUE)

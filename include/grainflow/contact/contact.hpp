@@ -53,8 +53,10 @@ inline Kinematics kinematics(double rx, double ry, double dist, double overlap, 
 
 /// What a contact law must provide. `history_size` doubles per contact are kept
 /// in columns parallel to the contact list (0: no columns at all); `force` may
-/// read and update them and is called only for contacts with overlap > 0. The
-/// list erases the history of contacts that are not touching.
+/// read and update them. It is called for every listed candidate, touching or
+/// not (overlap 0 when apart: the loop has no branch, so that it vectorises),
+/// and its result and history are masked to zero for a contact that does not
+/// touch; a law must therefore return finite values at overlap 0.
 template <class L>
 concept ContactLaw = requires(const L law, const Kinematics& k, double dt, std::array<double, L::history_size>& h) {
     { L::name } -> std::convertible_to<std::string_view>;
