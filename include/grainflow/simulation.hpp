@@ -1166,13 +1166,6 @@ private:
     void discharge_and_reinsert() {
         const std::size_t n = bodies_.size();
         exits_.clear();
-        // most steps no body leaves: count the candidates on the threads, list them only if any
-        const long candidates = detail::parallel_count(n, [&](std::size_t lo, std::size_t hi) -> long {
-            long k = 0;
-            for (std::size_t b = lo; b < hi; ++b) k += boundary_.circle_outside(bodies_.x[b], bodies_.y[b], 0.0) ? 1 : 0;
-            return k;
-        });
-        if (candidates == 0) return;
         for (std::size_t b = 0; b < n; ++b)
             if (boundary_.circle_outside(bodies_.x[b], bodies_.y[b], 0.0) && body_outside(b)) exits_.push_back(b);
         if (exits_.empty()) return;
