@@ -498,11 +498,8 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
         const auto& pl = sim.pair_list();
         gf::neighbor::ScatterPlan plan;
         const std::size_t nl = pl.size();
-        plan.build(2, sim.circles().n, nl, pl.a.data(), pl.b.data(),
-                   [&](int q) { return q == 2 ? nl : gf::detail::split_range(nl, q, 2).first; });
-        std::size_t deferred = 0;
-        for (unsigned char d : plan.special_defer)
-            deferred += ((d & gf::neighbor::ScatterPlan::defer_a) != 0) + ((d & gf::neighbor::ScatterPlan::defer_b) != 0);
+        plan.build(2, sim.circles().n, nl, pl.a.data(), pl.b.data());
+        const std::size_t deferred = plan.deferred_sides();
         std::printf("  scatter on 2 threads: %zu of %zu pair sides deferred (%.2f %%)\n", deferred, 2 * nl,
                     nl > 0 ? 100.0 * static_cast<double>(deferred) / static_cast<double>(2 * nl) : 0.0);
     }

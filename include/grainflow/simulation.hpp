@@ -1020,8 +1020,7 @@ private:
         const std::size_t np = pairs_.size();
         const int T = detail::threads_for(np);
         if (T > 1 && (plan_.ranges != T || plan_.pairs != np))
-            plan_.build(T, c.n, np, pairs_.a.data(), pairs_.b.data(),
-                        [&](int r) { return r == T ? np : detail::split_range(np, r, T).first; });
+            plan_.build(T, c.n, np, pairs_.a.data(), pairs_.b.data());
         detail::parallel_for_each_range(T, [&](int r) {
             const std::size_t lo = T > 1 ? plan_.bound[static_cast<std::size_t>(r)] : 0,
                               hi = T > 1 ? plan_.bound[static_cast<std::size_t>(r) + 1] : np;

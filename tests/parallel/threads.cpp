@@ -160,9 +160,8 @@ BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_ord
                                            0.0, fx.data(), fy.data(), tq.data());
     for (int T : {2, 3, 7}) {
         gf::neighbor::ScatterPlan plan;
-        plan.build(T, n, np, a.data(), b.data(),
-                   [&](int r) { return r == T ? np : gf::detail::split_range(np, r, T).first; });
-        BOOST_TEST(plan.special_k.size() > 0u);  // long-range pairs: many deferred sides
+        plan.build(T, n, np, a.data(), b.data());
+        BOOST_TEST(plan.deferred_sides() > 0u);  // long-range pairs: many deferred sides
         std::vector<double> gx(n, 0.0), gy(n, 0.0), gt(n, 0.0);
         auto side = [&](std::size_t k, int s) {
             gf::detail::scatter_pair_side<false>(k, s, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(),

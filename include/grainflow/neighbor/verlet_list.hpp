@@ -14,6 +14,7 @@
 #include <numeric>
 #include <vector>
 
+#include "../parallel.hpp"
 #include "../state.hpp"
 
 namespace grainflow::neighbor {
@@ -164,14 +165,15 @@ struct ScatterPlan {
     /// Bits of special_defer.
     static constexpr unsigned char defer_a = 1, defer_b = 2;
 
-    /// A plan for `T` ranges with the given cuts (bound(r) for r = 0..T).
-    template <class Cut>
-    void build(int T, std::size_t n, std::size_t np, const index_t* a, const index_t* b, Cut cut) {
+    /// A plan for `T` ranges of the list of `np` pairs over `n` circles, cut
+    /// where detail::parallel_ranges cuts (detail::split_range).
+    void build(int T, std::size_t n, std::size_t np, const index_t* a, const index_t* b) {
         ranges = T;
         pairs = np;
         const auto nr = static_cast<std::size_t>(T);
         bound.resize(nr + 1);
-        for (std::size_t r = 0; r <= nr; ++r) bound[r] = cut(static_cast<int>(r));
+        for (std::size_t r = 0; r < nr; ++r) bound[r] = grainflow::detail::split_range(np, static_cast<int>(r), T).first;
+        bound[nr] = np;
         std::vector<int> owner(n, -1);
         special_start.assign(nr + 1, 0);
         special_k.clear();
@@ -193,6 +195,13 @@ struct ScatterPlan {
             }
         }
         special_start[nr] = special_k.size();
+    }
+
+    /// Pair sides added after the join (a pair may have both deferred).
+    std::size_t deferred_sides() const {
+        std::size_t k = 0;
+        for (const unsigned char d : special_defer) k += ((d & defer_a) != 0) + ((d & defer_b) != 0);
+        return k;
     }
 };
 
