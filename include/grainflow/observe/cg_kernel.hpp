@@ -202,6 +202,55 @@ inline double erf_from(const detail::ErfTable& t, double x) {
 }
 inline double erf_fast(double x) { return erf_from(detail::erf_table(), x); }
 
+// ---- exp and the 8-point Gauss-Legendre rule (the observer's interior points) ----------
+
+/// exp(x) for |x| <= 700, to about 2 ulp: x = n ln2 + r (Cody and Waite's split
+/// of ln2, |r| <= ln2/2), Taylor to degree 12 in Horner's order (remainder
+/// (ln2/2)^13 / 13! = 2e-16 relative), times 2^n. The AVX-512 loop of the
+/// observer does the same operations lane by lane (scalef for ldexp), so the
+/// two give the same bits; no FMA (the project compiles with -ffp-contract=off).
+inline double exp_poly(double x) {
+    constexpr double log2e = 1.4426950408889634074, ln2_hi = 6.93147180369123816490e-01,
+                     ln2_lo = 1.90821492927058770002e-10;
+    const double n = std::nearbyint(x * log2e);
+    const double r = (x - n * ln2_hi) - n * ln2_lo;
+    double p = 1.0 / 479001600.0;  // 1/12!
+    constexpr double inv_fact[12] = {1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0,
+                                     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,    1.0 / 24.0,
+                                     1.0 / 6.0,        0.5,             1.0,            1.0};
+    for (double c : inv_fact) p = p * r + c;
+    return std::ldexp(p, static_cast<int>(n));
+}
+
+/// The 8-point Gauss-Legendre rule on [0, 1]: int_0^1 f ds ~ sum_k gl8_w[k]
+/// f(gl8_s[k]). For f = exp(-|u - s l|^2/w^2), a Gaussian along a leg of
+/// length L (units of w), its relative error is below 2e-12 for L <= 1.25 and
+/// 7e-10 at L = 2 (measured against a 30-digit erf: docs/physics.md), so the
+/// observer uses it for legs up to `gl_max_len`, at the points where the whole
+/// leg lies inside the kernel's cut circle (there the cut integral is the
+/// uncut one, and the rule's nodes make it separable: a sum over the 8 nodes
+/// of exp(-dx_k^2) exp(-dy_k^2), from tables per leg).
+inline constexpr double gl8_s[8] = {0.0198550717512318841582, 0.101666761293186630204,  0.237233795041835507091,
+                                    0.40828267875217509753,   0.59171732124782490247,   0.762766204958164492909,
+                                    0.898333238706813369796,  0.980144928248768115842};
+inline constexpr double gl8_w[8] = {0.0506142681451881295763, 0.111190517226687235272, 0.156853322938943643669,
+                                    0.181341891689180991483,  0.181341891689180991483, 0.156853322938943643669,
+                                    0.111190517226687235272,  0.0506142681451881295763};
+/// Legs up to this length (units of w) take the Gauss rule inside the cut
+/// circle; longer ones the erf form everywhere.
+inline constexpr double gl_max_len = 2.0;
+
+/// The rule's value of int_0^1 exp(-|u - s l|^2) ds (u, l in units of w): the
+/// reference of the observer's tables, for the tests.
+inline double segment_integral_gl8(double ux, double uy, double lx, double ly) {
+    double J = 0;
+    for (int k = 0; k < 8; ++k) {
+        const double dx = ux - gl8_s[k] * lx, dy = uy - gl8_s[k] * ly;
+        J += gl8_w[k] * std::exp(-(dx * dx + dy * dy));
+    }
+    return J;
+}
+
 // ---- the kernel ------------------------------------------------------------------------
 
 /// The Gaussian kernel of PHYSICS.md section 6: width w, cut at c w.

@@ -140,6 +140,7 @@ namespace detail {
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 /// CoarseGrain's loop over a leg's points in a band of rows (see add_legs;
 /// the point's x and y relative to the leg, in units of w, per lane), 8 at a time: the
@@ -210,6 +211,147 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, const doubl
         for (int b = 0; b < 8 && q + b < ni; ++b) shrt[q + b] = static_cast<unsigned char>((m >> b) & 1u);
     }
     return ni;
+}
+/// cg::exp_poly lane by lane (the same operations, so the same bits).
+inline __m512d exp8(__m512d x) {
+    const __m512d n = _mm512_roundscale_pd(_mm512_mul_pd(x, _mm512_set1_pd(1.4426950408889634074)),
+                                           _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(n, _mm512_set1_pd(6.93147180369123816490e-01))),
+                                    _mm512_mul_pd(n, _mm512_set1_pd(1.90821492927058770002e-10)));
+    constexpr double inv_fact[12] = {1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0,
+                                     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,    1.0 / 24.0,
+                                     1.0 / 6.0,        0.5,             1.0,            1.0};
+    __m512d p = _mm512_set1_pd(1.0 / 479001600.0);
+    for (double c : inv_fact) p = _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
+    return _mm512_scalef_pd(p, n);
+}
+
+/// The Gauss rule's tables of one leg over one band (see CoarseGrain::leg_tables):
+/// lanes are the 8 nodes; the columns' values are written node-major (G[k *
+/// ni_pad + q]) through an 8 x 8 transpose, the rows' row-major (A[r * 8 + k]).
+inline void gl_tables_avx512(const double* x, int ni, int ni_pad, double uy0, int nrow, double lx, double ly,
+                             double len, double step, double ratio, double* G, double* A, double* T) {
+    const __m512d s = _mm512_loadu_pd(cg::gl8_s);
+    const __m512d wk = _mm512_mul_pd(_mm512_loadu_pd(cg::gl8_w), _mm512_set1_pd(len));
+    const __m512d vstep = _mm512_set1_pd(step), step2 = _mm512_set1_pd(step * step);
+    const __m512d vratio = _mm512_set1_pd(ratio), sign = _mm512_set1_pd(-0.0);
+    auto start = [&](double u0, double l, __m512d& e, __m512d& r) {
+        const __m512d d = _mm512_sub_pd(_mm512_set1_pd(u0), _mm512_mul_pd(s, _mm512_set1_pd(l)));
+        e = exp8(_mm512_xor_pd(_mm512_mul_pd(d, d), sign));
+        r = exp8(_mm512_xor_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_add_pd(d, d), vstep), step2), sign));
+    };
+    __m512d e, r;
+    start(uy0, ly, e, r);
+    for (int q = 0; q < nrow; ++q) {
+        _mm512_storeu_pd(A + 8 * q, _mm512_mul_pd(wk, e));
+        e = _mm512_mul_pd(e, r);
+        r = _mm512_mul_pd(r, vratio);
+    }
+    start(x[0], lx, e, r);
+    for (int q = 0; q < ni; ++q) {
+        _mm512_storeu_pd(T + 8 * q, e);
+        e = _mm512_mul_pd(e, r);
+        r = _mm512_mul_pd(r, vratio);
+    }
+    // transpose 8 x 8 blocks: T[q][k] -> G[k][q] (columns past ni: whatever T
+    // holds; the strip loop masks them)
+    const __m512i lo2 = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13), hi2 = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+    const __m512i lo4 = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11), hi4 = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
+    for (int q0 = 0; q0 < ni; q0 += 8) {
+        __m512d rr[8], t[8], u[8];
+        for (int i = 0; i < 8; ++i) rr[i] = _mm512_loadu_pd(T + 8 * (q0 + i));
+        for (int i = 0; i < 4; ++i) {
+            t[2 * i] = _mm512_unpacklo_pd(rr[2 * i], rr[2 * i + 1]);      // k = 0 2 4 6 of rows 2i, 2i+1
+            t[2 * i + 1] = _mm512_unpackhi_pd(rr[2 * i], rr[2 * i + 1]);  // k = 1 3 5 7
+        }
+        for (int h = 0; h < 2; ++h) {  // rows 0-3, then 4-7
+            u[4 * h + 0] = _mm512_permutex2var_pd(t[4 * h + 0], lo2, t[4 * h + 2]);  // k = 0 | 4
+            u[4 * h + 1] = _mm512_permutex2var_pd(t[4 * h + 0], hi2, t[4 * h + 2]);  // k = 2 | 6
+            u[4 * h + 2] = _mm512_permutex2var_pd(t[4 * h + 1], lo2, t[4 * h + 3]);  // k = 1 | 5
+            u[4 * h + 3] = _mm512_permutex2var_pd(t[4 * h + 1], hi2, t[4 * h + 3]);  // k = 3 | 7
+        }
+        const int kof[4][2] = {{0, 4}, {2, 6}, {1, 5}, {3, 7}};
+        for (int i = 0; i < 4; ++i) {
+            double* g0 = G + static_cast<std::size_t>(kof[i][0]) * static_cast<std::size_t>(ni_pad) + q0;
+            double* g1 = G + static_cast<std::size_t>(kof[i][1]) * static_cast<std::size_t>(ni_pad) + q0;
+            _mm512_storeu_pd(g0, _mm512_permutex2var_pd(u[i], lo4, u[4 + i]));
+            _mm512_storeu_pd(g1, _mm512_permutex2var_pd(u[i], hi4, u[4 + i]));
+        }
+    }
+}
+
+/// One grid row of a leg's strip, columns q0 .. q1 - 1, 8 at a time (see
+/// CoarseGrain::leg_strip_row): interior points get the Gauss rule's value
+/// added to their four stress sums; the other points of the capsule go to the
+/// stream (x, uy, p) for the erf form. Returns the new stream length.
+inline std::size_t leg_strip_row_avx512(const double* x, int q0, int q1, double uy, bool use_gl, double lx, double ly,
+                                        double hx, double hy, double len, double c2, const double* G, int ni_pad,
+                                        const double* Arow, std::size_t row, const double* C, double* S, double* sx,
+                                        double* suy, std::size_t* sp, std::size_t n) {
+    const __m512d vuy = _mm512_set1_pd(uy), vlx = _mm512_set1_pd(lx), vly = _mm512_set1_pd(ly);
+    const __m512d vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy), vlen = _mm512_set1_pd(len);
+    const __m512d vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
+    const __m512d uy2 = _mm512_mul_pd(vuy, vuy), uyb = _mm512_sub_pd(vuy, vly);
+    const __m512d uyb2 = _mm512_mul_pd(uyb, uyb);
+    const __m512d uyhx = _mm512_mul_pd(vuy, vhx), uyhy = _mm512_mul_pd(vuy, vhy);
+    const __m512d vC = _mm512_setr_pd(C[0], C[1], C[2], C[3], C[0], C[1], C[2], C[3]);
+    const __m512i iota = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
+    for (int q = q0; q < q1; q += 8) {
+        const __mmask8 lanes =
+            q1 - q >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (q1 - q)) - 1u);
+        const __m512d ux = _mm512_maskz_loadu_pd(lanes, x + q);
+        const __m512d da = _mm512_add_pd(_mm512_mul_pd(ux, ux), uy2);
+        const __m512d ub = _mm512_sub_pd(ux, vlx);
+        const __m512d db = _mm512_add_pd(_mm512_mul_pd(ub, ub), uyb2);
+        const __mmask8 ina = _mm512_cmp_pd_mask(da, vc2, _CMP_LT_OQ), inb = _mm512_cmp_pd_mask(db, vc2, _CMP_LT_OQ);
+        const __mmask8 interior = use_gl ? static_cast<__mmask8>(ina & inb & lanes) : static_cast<__mmask8>(0);
+        if (interior) {
+            const double* g = G + q;
+            __m512d J = _mm512_mul_pd(_mm512_set1_pd(Arow[0]), _mm512_loadu_pd(g));
+            for (int k = 1; k < 8; ++k)
+                J = _mm512_add_pd(J, _mm512_mul_pd(_mm512_set1_pd(Arow[k]),
+                                                   _mm512_loadu_pd(g + static_cast<std::size_t>(k) *
+                                                                           static_cast<std::size_t>(ni_pad))));
+            double* Sp = S + (row + static_cast<std::size_t>(q)) * 4;
+            for (int m = 0; m < 4; ++m) {
+                const unsigned two = (static_cast<unsigned>(interior) >> (2 * m)) & 3u;
+                if (!two) continue;
+                const __mmask8 mm = static_cast<__mmask8>(((two & 1u) ? 0x0fu : 0u) | ((two & 2u) ? 0xf0u : 0u));
+                const __m512i idx = _mm512_setr_epi64(2 * m, 2 * m, 2 * m, 2 * m, 2 * m + 1, 2 * m + 1, 2 * m + 1,
+                                                      2 * m + 1);
+                const __m512d Jm = _mm512_permutexvar_pd(idx, J);
+                const __m512d old = _mm512_maskz_loadu_pd(mm, Sp + 8 * m);
+                _mm512_mask_storeu_pd(Sp + 8 * m, mm, _mm512_add_pd(old, _mm512_mul_pd(vC, Jm)));
+            }
+        }
+        const __m512d perp = _mm512_sub_pd(_mm512_mul_pd(ux, vhy), uyhx);
+        const __m512d par = _mm512_add_pd(_mm512_mul_pd(ux, vhx), uyhy);
+        const __mmask8 beside = static_cast<__mmask8>(_mm512_cmp_pd_mask(_mm512_mul_pd(perp, perp), vc2, _CMP_LT_OQ) &
+                                                      _mm512_cmp_pd_mask(par, zero, _CMP_GT_OQ) &
+                                                      _mm512_cmp_pd_mask(par, vlen, _CMP_LT_OQ));
+        const __mmask8 band = static_cast<__mmask8>(lanes & ~interior & (ina | inb | beside));
+        if (band) {
+            const int nb = __builtin_popcount(band);
+            _mm512_mask_compressstoreu_pd(sx + n, band, ux);
+            _mm512_mask_compressstoreu_pd(suy + n, band, vuy);
+            const __m512i p = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(row) + q), iota);
+            _mm512_mask_compressstoreu_epi64(sp + n, band, p);
+            n += static_cast<std::size_t>(nb);
+        }
+    }
+    return n;
+}
+
+/// exp(-perp^2) of the stream's points (cg::exp_poly lane by lane).
+inline void stream_gauss_avx512(std::size_t n, const double* x, const double* uy, double hx, double hy, double* g) {
+    const __m512d vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy), sign = _mm512_set1_pd(-0.0);
+    for (std::size_t q = 0; q < n; q += 8) {
+        const __mmask8 lanes =
+            n - q >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (n - q)) - 1u);
+        const __m512d perp = _mm512_sub_pd(_mm512_mul_pd(_mm512_maskz_loadu_pd(lanes, x + q), vhy),
+                                           _mm512_mul_pd(_mm512_maskz_loadu_pd(lanes, uy + q), vhx));
+        _mm512_mask_storeu_pd(g + q, lanes, exp8(_mm512_xor_pd(_mm512_mul_pd(perp, perp), sign)));
+    }
 }
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
@@ -368,11 +510,15 @@ private:
         double len;             // |l| / w
         double cxx, cxy, cyx, cyy;  // -f (x) l norm / len (point legs: / 1)
         bool point;
-        double rq;              // exp(-2 (h hy / w)^2): the Gaussian recurrence's ratio along a row
         double inv_hy;          // 1 / hy (the strip of columns)
-        double row_t, row_v;    // row-to-row ratios of the recurrences: exp(-2 e^2), exp(-2 e dp), e = -h hx / w
         int i0, ni;
         std::size_t ex;         // offset into ex_ (ni values: the columns' x - a_x, units of w)
+    };
+    struct Lanes {
+        std::vector<double> v, x, uy, g;
+        std::vector<double> gx, ay, t;  // the Gauss rule's tables (leg_tables)
+        std::vector<std::size_t> p;
+        std::vector<unsigned char> shrt;
     };
 
     void columns_of(double xlo, double xhi, int& i0, int& ni) const {
@@ -504,12 +650,7 @@ private:
             } else {
                 it.hx = it.lx / it.len;
                 it.hy = it.ly / it.len;
-                const double dp = grid_.h * iw * it.hy;
-                it.rq = std::exp(-2 * dp * dp);
                 it.inv_hy = it.hy != 0 ? 1.0 / it.hy : 0.0;
-                const double de = -grid_.h * iw * it.hx;
-                it.row_t = std::exp(-2 * de * de);
-                it.row_v = std::exp(-2 * de * dp);
             }
             const double xa = g.ax + (it.point ? 0.5 * g.lx : 0.0), ya = g.ay + (it.point ? 0.5 * g.ly : 0.0);
             const double xb = xa + (it.point ? 0.0 : g.lx), yb = ya + (it.point ? 0.0 : g.ly);
@@ -526,13 +667,14 @@ private:
         }
         // phase 2 by bands of 8 grid rows (each band written by one worker):
         // a leg's points over the band's rows are one stream of lanes
-        constexpr int band = 8;
+        constexpr int band = 32;
         const int nbands = (grid_.ny + band - 1) / band;
         build_lists(legs_items_.size(), nbands, [&](std::size_t k) {
             return std::pair<int, int>(item_rows_[k].first / band, item_rows_[k].second / band);
         });
         const double dcol = grid_.h * iw;  // a column's step in units of w
         const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
+        const double gl_ratio = std::exp(-2 * dcol * dcol);  // of leg_tables' recurrences
         constexpr double half_sqrt_pi = 0.88622692545275801365;
         const auto& erf = cg::detail::erf_table();
         std::size_t widest = 0;
@@ -549,6 +691,10 @@ private:
         grainflow::detail::parallel_for_each_range(T, [&](int part) {
         Lanes& L = lanes_[static_cast<std::size_t>(part)];
         for (auto* b : {&L.v, &L.x, &L.uy, &L.g}) b->resize(lanes);
+        const std::size_t widest_pad = (widest + 7) & ~static_cast<std::size_t>(7);
+        L.gx.resize(8 * widest_pad);
+        L.t.resize(8 * widest_pad);
+        L.ay.resize(8 * band);
         L.p.resize(lanes);
         L.shrt.resize(lanes);
         unsigned char* shrt = L.shrt.data();
@@ -573,27 +719,22 @@ private:
                     }
                     continue;
                 }
-                // gather the leg's points in the band: per row, the columns
-                // inside the strip |perp| < c around the leg's line (perp =
-                // ux hy - uy hx is linear in ux; the rest are 0), with
-                // exp(-perp^2) by Gaussian recurrences along the row and from
-                // row to row, restarted with exp at the band's (or the leg's)
-                // first row: a worker owning whole bands gets the same bits
-                // whatever the split
+                // per row, the columns of the strip |perp| < c around the
+                // leg's line (perp = ux hy - uy hx is linear in ux; the rest
+                // are 0). A point whose cut circle holds the whole leg (within
+                // c of both ends: "interior") takes the 8-point Gauss rule,
+                // exact there to 1e-9 (cg::gl8_s) and separable: sum_k A_k(row)
+                // G_k(column), tables per leg and band. The other points of
+                // the capsule (the leg crosses their cut circle) go to a stream
+                // for the erf form. Legs longer than cg::gl_max_len: all stream.
+                const bool use_gl = it.len <= cg::gl_max_len;
+                const int ni_pad = (it.ni + 7) & ~7;
+                const int nrow = j_hi - j_lo + 1;
+                if (use_gl) leg_tables(it, x, j_lo, nrow, ni_pad, gl_ratio, L);
+                const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};
                 std::size_t n = 0;
-                double G = 0, Sr = 0, R = 0;
                 for (int j = j_lo; j <= j_hi; ++j) {
                     const double uy = grid_.y(j) * iw - it.ay;
-                    if (j == j_lo) {
-                        const double p0 = x[0] * it.hy - uy * it.hx, dp = dcol * it.hy, de = -dcol * it.hx;
-                        G = std::exp(-p0 * p0);
-                        Sr = std::exp(-(2 * p0 * de + de * de));
-                        R = std::exp(-(2 * p0 * dp + dp * dp));
-                    } else {
-                        G *= Sr;
-                        Sr *= it.row_t;
-                        R *= it.row_v;
-                    }
                     int q0 = 0, ni = it.ni;
                     if (std::fabs(it.hy) > 1e-12) {
                         const double a = (uy * it.hx - cut) * it.inv_hy, b = (uy * it.hx + cut) * it.inv_hy;
@@ -606,18 +747,25 @@ private:
                     }
                     const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx) +
                                             static_cast<std::size_t>(it.i0);
-                    double g = G, r = R;
-                    const double rq = it.rq;
-                    for (int q = 0; q < ni; ++q, g *= r, r *= rq) {
-                        if (q < q0) continue;
-                        L.x[n] = x[q];
-                        L.uy[n] = uy;
-                        L.g[n] = g;
-                        L.p[n] = row + static_cast<std::size_t>(q);
-                        ++n;
-                    }
+                    const double* Arow = L.ay.data() + 8 * (j - j_lo);
+#if GRAINFLOW_CG_AVX512
+                    n = detail::leg_strip_row_avx512(x, q0, ni, uy, use_gl, it.lx, it.ly, it.hx, it.hy, it.len, c2,
+                                                     L.gx.data(), ni_pad, Arow, row, C, S, L.x.data(), L.uy.data(),
+                                                     L.p.data(), n);
+#else
+                    n = leg_strip_row(x, q0, ni, uy, use_gl, it, c2, L.gx.data(), ni_pad, Arow, row, C, S, L, n);
+#endif
                 }
                 if (n == 0) continue;
+                // exp(-perp^2) of the stream's points
+#if GRAINFLOW_CG_AVX512
+                detail::stream_gauss_avx512(n, L.x.data(), L.uy.data(), it.hx, it.hy, L.g.data());
+#else
+                for (std::size_t q = 0; q < n; ++q) {
+                    const double perp = L.x[q] * it.hy - L.uy[q] * it.hx;
+                    L.g[q] = cg::exp_poly(-(perp * perp));
+                }
+#endif
                 // the values, branch-free: cg::clip_leg and cg::cut_interval's
                 // erf form, written out; 0 outside the cut
                 const double hx = it.hx, hy = it.hy, len = it.len;
@@ -660,6 +808,67 @@ private:
             }
         }
         });
+    }
+
+    /// The Gauss rule's tables of a leg over rows j_lo .. j_lo + nrow - 1:
+    /// L.gx[k * ni_pad + q] = exp(-(x_q - s_k l_x)^2) over the leg's columns,
+    /// L.ay[r * 8 + k] = W_k L exp(-(y_r - s_k l_y)^2) over the rows (units of w,
+    /// relative to the leg's start; s_k, W_k = cg::gl8_s, gl8_w), each by the
+    /// Gaussian recurrence from its first column or row (two exp per node, the
+    /// rest products), started at the band's first row: the same bits whatever
+    /// the split of the bands between threads.
+    void leg_tables(const LegItem& it, const double* x, int j_lo, int nrow, int ni_pad, double ratio, Lanes& L) const {
+        const double step = grid_.h / kernel_.w;  // ratio = exp(-2 step^2), the caller's
+        const double uy0 = grid_.y(j_lo) / kernel_.w - it.ay;
+#if GRAINFLOW_CG_AVX512
+        detail::gl_tables_avx512(x, it.ni, ni_pad, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(), L.ay.data(),
+                                 L.t.data());
+#else
+        for (int k = 0; k < 8; ++k) {
+            auto run = [&](double u0, double l, int m, double* out, std::size_t stride, double scale) {
+                const double d = u0 - cg::gl8_s[k] * l;
+                double e = cg::exp_poly(-(d * d)), r = cg::exp_poly(-((d + d) * step + step * step));
+                for (int q = 0; q < m; ++q, e *= r, r *= ratio)
+                    out[static_cast<std::size_t>(q) * stride] = scale == 0 ? e : scale * e;
+            };
+            run(uy0, it.ly, nrow, L.ay.data() + k, 8, cg::gl8_w[k] * it.len);
+            run(x[0], it.lx, ni_pad, L.gx.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(ni_pad), 1,
+                0);
+        }
+#endif
+    }
+
+    /// One grid row of a leg's strip, columns q0 .. q1 - 1: interior points
+    /// (within c of both ends) get the Gauss rule's value added to their stress
+    /// sums; the rest of the capsule (within c of the leg) is appended to the
+    /// stream L.x, L.uy, L.p for the erf form. Returns the stream's length.
+    /// detail::leg_strip_row_avx512 does the same 8 columns at a time.
+    static std::size_t leg_strip_row(const double* x, int q0, int q1, double uy, bool use_gl, const LegItem& it,
+                                     double c2, const double* G, int ni_pad, const double* Arow, std::size_t row,
+                                     const double* C, double* S, Lanes& L, std::size_t n) {
+        const double uyb = uy - it.ly;
+        for (int q = q0; q < q1; ++q) {
+            const double ux = x[q], ub = ux - it.lx;
+            const double da = ux * ux + uy * uy, db = ub * ub + uyb * uyb;
+            const bool ina = da < c2, inb = db < c2;
+            if (use_gl && ina && inb) {
+                const double* g = G + q;
+                double J = Arow[0] * g[0];
+                for (int k = 1; k < 8; ++k)
+                    J = J + Arow[k] * g[static_cast<std::size_t>(k) * static_cast<std::size_t>(ni_pad)];
+                double* Sp = S + (row + static_cast<std::size_t>(q)) * n_stress;
+                for (int m = 0; m < 4; ++m) Sp[m] = Sp[m] + C[m] * J;
+                continue;
+            }
+            const double perp = ux * it.hy - uy * it.hx, par = ux * it.hx + uy * it.hy;
+            if (ina || inb || (perp * perp < c2 && par > 0 && par < it.len)) {
+                L.x[n] = ux;
+                L.uy[n] = uy;
+                L.p[n] = row + static_cast<std::size_t>(q);
+                ++n;
+            }
+        }
+        return n;
     }
 
     static void add_stress(double* Sp, const LegItem& it, double v) {
@@ -756,11 +965,6 @@ private:
     std::vector<std::uint32_t> row_items_;
     /// A thread's scratch of add_legs: a leg's points in a band (values, x,
     /// y, kernel factor, grid point) and their short intervals.
-    struct Lanes {
-        std::vector<double> v, x, uy, g;
-        std::vector<std::size_t> p;
-        std::vector<unsigned char> shrt;
-    };
     std::vector<Lanes> lanes_;  // one per thread
     /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
