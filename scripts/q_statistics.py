@@ -66,6 +66,8 @@ def autocorrelation(x, kmax):
     m = mean(x)
     d = [v - m for v in x]
     c0 = sum(v * v for v in d) / len(d)
+    if c0 <= 1e-300 * max(1.0, m * m):  # a constant rate: no fluctuation to correlate
+        return [1.0] + [0.0] * kmax
     return [sum(d[i] * d[i + k] for i in range(len(d) - k)) / (len(d) - k) / c0 for k in range(kmax + 1)]
 
 
@@ -111,7 +113,8 @@ def main():
     if tau is None:
         tau = 0.5 + sum(C[1:kmax + 1])
     tau_int = tau * a.bin
-    sigma2_tau = 2 * tau_int * var(rate) * a.bin  # var(rate) is per bin: var of a bin's rate x bin = 'diffusion'
+    # var(Q over T) = var(rate of a bin) 2 tau_int / T, so sigma_inf^2 = 2 tau_int var(rate)
+    sigma2_tau = 2 * tau_int * var(rate)
     # 2. block error against tau
     blocks = []
     tau_b = a.bin

@@ -27,6 +27,10 @@ grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp)
 grainflow_test(coarse_grain observe/coarse_grain.cpp)
+# the same checks on CoarseGrain's scalar loops, the code a CPU without
+# AVX-512 runs (the release build here takes the AVX-512 loops)
+grainflow_test(coarse_grain_scalar observe/coarse_grain.cpp)
+target_compile_definitions(test_coarse_grain_scalar PRIVATE GRAINFLOW_NO_AVX512)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
@@ -79,6 +83,12 @@ add_test(NAME plot_run
                  -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_figures.py
                  -DOUT=${CMAKE_CURRENT_BINARY_DIR}/plot_run
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_run.cmake)
+# The statistics of Q (scripts/q_statistics.py) on a Poisson and a clockwork
+# discharge stream whose block errors, Fano factors and autocorrelation time
+# are known (tests/scripts/check_q_statistics.py); no plotting.
+add_test(NAME q_statistics
+         COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_q_statistics.py ${GRAINFLOW_PYTHON3}
+                 ${PROJECT_SOURCE_DIR}/scripts/q_statistics.py ${CMAKE_CURRENT_BINARY_DIR}/q_statistics)
 # The grainflow program end to end (a C++ test that spawns it: exit statuses,
 # outputs, SIGINT/SIGTERM and resume).
 if(GRAINFLOW_BUILD_APPS)

@@ -298,6 +298,87 @@ BOOST_AUTO_TEST_CASE(line_integral_matches_brute_force_quadrature) {
     BOOST_TEST(worst_cut < 1e-8);
 }
 
+BOOST_AUTO_TEST_CASE(exp_poly_matches_the_library) {
+    // cg::exp_poly (and its AVX-512 twin, lane by lane the same operations)
+    // feeds the Gauss rule's tables and the stream's exp(-perp^2). tol 5e-16
+    // relative (about 2 ulp: Taylor remainder 2e-16, Horner's rounding): a
+    // wrong coefficient or a wrong ln 2 split is off by 1e-12 or more
+    double worst = 0;
+    for (double x = -60; x < 20; x += 1.0 / 512 + 1e-7) worst = std::max(worst, gtest::rel(cg::exp_poly(x), std::exp(x)));
+    BOOST_TEST_MESSAGE("exp_poly: worst relative error on [-60, 20) " << worst);
+    BOOST_TEST(worst < 5e-16);
+}
+
+BOOST_AUTO_TEST_CASE(gauss_rule_is_exact_where_the_leg_is_inside_the_cut) {
+    // The observer replaces the erf form by the 8-point Gauss rule at points
+    // within c w of both ends of a leg no longer than gl_max_len w. There,
+    // against 2000-point Gauss-Legendre: tol 2e-9 relative (the rule's error,
+    // 7e-10 at L = 2 w, 2e-12 at L = 1.25 w; PHYSICS.md asks 1e-8). A wrong
+    // node or weight, or the rule on a longer leg (4e-8 at 2.5 w), fails.
+    const double w = 1.414, c = 3;
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> U(-1, 1);
+    double worst = 0, worst_short = 0;
+    int n = 0;
+    for (int k = 0; k < 4000; ++k) {
+        const double L = cg::gl_max_len * (U(rng) + 1) / 2;  // units of w
+        const double th = std::numbers::pi * U(rng);
+        const double lx = L * std::cos(th), ly = L * std::sin(th);
+        const double ux = c * U(rng), uy = c * U(rng);  // units of w
+        if (ux * ux + uy * uy >= c * c || (ux - lx) * (ux - lx) + (uy - ly) * (uy - ly) >= c * c) continue;
+        const double ref = brute_segment(ux * w, uy * w, lx * w, ly * w, w, 0, 1);
+        const double e = gtest::rel(cg::segment_integral_gl8(ux, uy, lx, ly), ref);
+        worst = std::max(worst, e);
+        if (L <= 1.25) worst_short = std::max(worst_short, e);
+        ++n;
+    }
+    BOOST_TEST_MESSAGE("Gauss rule: " << n << " interior points, worst relative error " << worst
+                                      << " (legs up to 1.25 w: " << worst_short << ")");
+    BOOST_TEST(n > 1000);
+    BOOST_TEST(worst < 2e-9);
+    BOOST_TEST(worst_short < 1e-11);
+}
+
+BOOST_AUTO_TEST_CASE(observer_stress_is_accurate_at_every_point_and_leg_length) {
+    // Each grid point's stress against -f (x) l norm J(r_p), J from
+    // segment_integral_cut (the erf form, checked against quadrature above),
+    // for legs from 0.05 w to 3 w in 12 directions: the observer takes the
+    // Gauss rule inside (legs up to 2 w), the erf form on the rest of the
+    // capsule, from its tables. tol 1e-8 relative per point (the requirement;
+    // the rule's error is below 1e-9): catches a point given the rule whose
+    // cut circle does not hold the leg (the cut then matters: 1e-4 and more),
+    // a point left out at the capsule's edge, tables off by a row or column.
+    const CoarseGrainDef def = grid_def(-9, 9, -9, 9, 1.0);
+    const double w = 1.414;
+    double worst = 0;
+    int points = 0;
+    for (double L : {0.05, 0.3, 0.7071, 1.0, 1.6, 1.99, 2.01, 3.0})
+        for (int d = 0; d < 12; ++d) {
+            const double th = 2 * std::numbers::pi * d / 12 + 0.1;
+            const StressLeg g{0.37 - 0.5 * L * w * std::cos(th), -0.21 - 0.5 * L * w * std::sin(th),
+                              L * w * std::cos(th), L * w * std::sin(th), 1.3, -0.4};
+            CoarseGrain cgr(def);
+            cgr.sample_frame(TestCircles{}.view(), std::span<const StressLeg>(&g, 1));
+            const auto fs = cgr.fields();
+            const double norm = cgr.kernel().norm();
+            for (int j = 0; j < cgr.grid().ny; ++j)
+                for (int i = 0; i < cgr.grid().nx; ++i) {
+                    const double J =
+                        norm * cg::segment_integral_cut(cgr.grid().x(i) - g.ax, cgr.grid().y(j) - g.ay, g.lx, g.ly, w, 3);
+                    const double ref = -g.fx * g.lx * J, got = fs("stress_xx")(i, j);
+                    if (J == 0) {
+                        BOOST_TEST(got == 0.0);
+                        continue;
+                    }
+                    ++points;
+                    worst = std::max(worst, gtest::rel(got, ref));
+                    BOOST_TEST(gtest::rel(fs("stress_yy")(i, j), -g.fy * g.ly * J) < 1e-8);
+                }
+        }
+    BOOST_TEST_MESSAGE("observer stress: " << points << " points in reach, worst relative error " << worst);
+    BOOST_TEST(worst < 1e-8);
+}
+
 BOOST_AUTO_TEST_CASE(observer_stress_is_the_line_integral_at_every_point) {
     // The observer evaluates the same leg_interval with its ends' exponentials
     // from separable tables: each grid point's stress must equal -f (x) l

@@ -39,12 +39,12 @@
 // Layout (docs/architecture.md): a gather by grid rows. Phase 1, per circle
 // and per leg (independent): the grid rows and columns within reach, and the
 // separable exponentials of the columns and rows. Then a list of the circles
-// reaching each row, and of the legs reaching each band of 8 rows (counting
+// reaching each row, and of the legs reaching each band of 32 rows (counting
 // sort, in circle and leg order). Phase 2, per grid row (circles) and per
 // band (legs): the points summed over the list in that order. Each row or
 // band is written by one worker only and each point's sum has a fixed order,
-// so the fields will not depend on the number of threads that split the rows
-// and bands (today one).
+// so the fields do not depend on the number of threads that split the rows
+// and bands.
 #include <Eigen/Core>
 #include <Eigen/Dense>
 #if defined(__AVX512F__) && !defined(GRAINFLOW_NO_AVX512)
@@ -665,8 +665,11 @@ private:
             legs_items_.push_back(it);
             item_rows_.emplace_back(j0, j1);
         }
-        // phase 2 by bands of 8 grid rows (each band written by one worker):
-        // a leg's points over the band's rows are one stream of lanes
+        // phase 2 by bands of 32 grid rows (each band written by one worker):
+        // a leg's Gauss-rule tables are made once per band it reaches, so a
+        // band holds most legs whole (a leg reaches ~10 rows at spacing 1;
+        // bands of 8 took 21.3 ms a disc frame, 16 rows 17.7, 32 rows 16.4,
+        // 64 rows 16.5 in one loaded run), and 148 rows still make 5 bands
         constexpr int band = 32;
         const int nbands = (grid_.ny + band - 1) / band;
         build_lists(legs_items_.size(), nbands, [&](std::size_t k) {
