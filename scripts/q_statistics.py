@@ -11,7 +11,11 @@ and, over the window [--from, end of run]:
   2. the block error of Q against the block length tau: the window cut into
      n = floor(T / tau) blocks, Q_b = mass out in block b / tau, and
      sigma(tau) = std(Q_b) sqrt(tau), which levels off at sigma_inf once tau is
-     well beyond the correlation time (Flyvbjerg and Petersen's plateau);
+     well beyond the correlation time (Flyvbjerg and Petersen's plateau):
+     sigma_inf is its mean over the last three block lengths with >= 16
+     blocks, flagged "converged" when its log-slope there is below 0.1
+     (otherwise a lower bound; sigma at the longest block length with >= 8
+     blocks is then the conservative figure);
   3. the relative error of Q from a run of length T, eps(T) = sigma_inf /
      (Q sqrt(T)), and the run length for a target error (--target, 0.03):
      T = (sigma_inf / (target Q))^2; with the same figure from tau_int,
@@ -129,21 +133,46 @@ def main():
                        "relative_error_of_Q_over_run": s / math.sqrt(T) / Q,
                        "fano": var(c) / mean(c) if mean(c) > 0 else None})
         tau_b = m * a.bin * 2
-    # the plateau: the mean of sigma over the blocks from the first tau above
-    # 5 tau_int with at least 16 blocks
-    plateau = [b for b in blocks if b["tau"] >= 5 * tau_int and b["blocks"] >= 16] or blocks[-2:]
+    # the plateau: the mean of sigma over the last three block lengths with at
+    # least 16 blocks (tau_max / 4 .. tau_max); converged when sigma(tau_max)
+    # and sigma(tau_max / 4) agree within 2 combined standard errors. If sigma
+    # still grows there, the rate has correlations longer than the run can
+    # resolve and sigma_inf (and the run length) is a lower bound.
+    usable = [b for b in blocks if b["blocks"] >= 16] or blocks[:1]
+    plateau = usable[-3:]
     sigma_inf = mean([b["sigma"] for b in plateau])
+    first, last = plateau[0], plateau[-1]
+    # the log-slope of sigma over the plateau: 0 for a plateau, 0.5 for a
+    # drifting rate; converged below 0.1 (a Poisson stream's is 0 +- 0.1)
+    slope = (math.log(last["sigma"] / first["sigma"]) / math.log(last["tau"] / first["tau"])
+             if last["tau"] > first["tau"] and first["sigma"] > 0 and last["sigma"] > 0 else 0.0)
+    converged = slope < 0.1
+    # the conservative figure: sigma at the longest block length with >= 8 blocks
+    longest = ([b for b in blocks if b["blocks"] >= 8] or blocks[-1:])[-1]
+    # the autocorrelation time, summed up to lags of 1, 5, 10, 20 time units
+    # (the rate's C(k) is negative at short lags and has a long positive tail
+    # in a silo, so no single window is right), and the one the block error
+    # implies, sigma_inf^2 / (2 var(rate))
+    tau_at = {}
+    for lag in (1, 5, 10, 20):
+        k = int(round(lag / a.bin))
+        if k <= kmax:
+            tau_at[lag] = a.bin * (0.5 + sum(C[1:k + 1]))
+    tau_block = sigma_inf ** 2 / (2 * var(rate)) if var(rate) > 0 else 0.0
     out = {
         "run": str(run), "window": [t0, t0 + T], "bin": a.bin, "Q": Q, "bodies": sum(count),
         "mass_per_body": mass_per_body,
-        "autocorrelation": {"tau_int": tau_int, "window_bins": K, "C": C[:min(len(C), 51)]},
+        "autocorrelation": {"tau_int": tau_int, "window_bins": K, "tau_int_up_to_lag": tau_at,
+                            "tau_from_block_error": tau_block, "C": C[:min(len(C), 201)]},
         "block_error": blocks,
-        "sigma_inf": sigma_inf, "sigma_inf_from": [b["tau"] for b in plateau],
+        "sigma_inf": sigma_inf, "sigma_inf_from": [b["tau"] for b in plateau], "converged": converged,
+        "plateau_log_slope": slope, "sigma_longest": longest["sigma"], "sigma_longest_tau": longest["tau"],
         "sigma_from_tau_int": math.sqrt(sigma2_tau),
         "relative_error_of_this_run": sigma_inf / math.sqrt(T) / Q,
         "target": a.target,
         "run_length_for_target": (sigma_inf / (a.target * Q)) ** 2,
         "run_length_for_target_from_tau_int": sigma2_tau / (a.target * Q) ** 2,
+        "run_length_for_target_conservative": (longest["sigma"] / (a.target * Q)) ** 2,
         "poisson_run_length_for_target": mass_per_body / (Q * a.target ** 2),
     }
     (run / "q_statistics.json").write_text(json.dumps(out, indent=1))
@@ -152,10 +181,15 @@ def main():
     print("  tau     blocks  sigma(tau)   Fano")
     for b in blocks:
         print(f"  {b['tau']:7.2f} {b['blocks']:6d}  {b['sigma']:8.3f} +- {b['sigma_error']:.3f}  {b['fano']:.3f}")
-    print(f"  sigma_inf = {sigma_inf:.3f} (tau >= {plateau[0]['tau']:g}); from tau_int: {math.sqrt(sigma2_tau):.3f}")
+    print(f"  sigma_inf = {sigma_inf:.3f} (tau {plateau[0]['tau']:g} .. {plateau[-1]['tau']:g}, "
+          f"log-slope {slope:.2f}: {'converged' if converged else 'still growing, a lower bound'}); "
+          f"from tau_int: {math.sqrt(sigma2_tau):.3f}; at tau = {longest['tau']:g}: {longest['sigma']:.3f}")
+    print("  tau_int summed to lag " + ", ".join(f"{k}: {v:.3f}" for k, v in tau_at.items()) +
+          f"; implied by the block error: {tau_block:.3f}")
     print(f"  relative error of Q over this run: {out['relative_error_of_this_run']:.4f}")
     print(f"  run length for {a.target:.0%}: {out['run_length_for_target']:.1f} "
-          f"(from tau_int {out['run_length_for_target_from_tau_int']:.1f}; Poisson {out['poisson_run_length_for_target']:.1f})")
+          f"(from sigma at tau = {longest['tau']:g}: {out['run_length_for_target_conservative']:.1f}; "
+          f"from tau_int {out['run_length_for_target_from_tau_int']:.1f}; Poisson {out['poisson_run_length_for_target']:.1f})")
     if not a.no_plot:
         import matplotlib
         matplotlib.use("Agg")

@@ -6,8 +6,9 @@
      sigma_inf = sqrt(20) = 4.47, the Fano factor is 1 at every tau, the
      rate's autocorrelation time is half a bin, and a 3 % error of Q needs
      T = 20 / (0.03 * 20)^2 = 55.6. Tolerances: 25 % on sigma_inf and the run
-     length (the plateau averages blocks from 5 tau_int up with at least 16
-     blocks each: about 8 % standard error, so 25 % is 3 standard errors); the
+     length (the plateau averages the last three block lengths with at least
+     16 blocks: 31 to 125 blocks, about 8 % standard error, so 25 % is 3
+     standard errors), flagged converged; the
      Fano factor within 3 standard errors of 1 at every tau (the standard error
      of a variance from n blocks is sqrt(2/(n-1))); tau_int within 0.05 of
      0.05 (C(k) of white noise is +-1/sqrt(n), n = 4000 bins); sigma_inf from
@@ -76,6 +77,7 @@ def main():
         check(len(fanos) >= 6 and all(abs(f - 1) < tol for _, f, tol in fanos),
               "poisson: Fano factor within 3 standard errors of 1 at every tau: " +
               ", ".join(f"{tau:g}: {f:.2f} (+-{tol:.2f})" for tau, f, tol in fanos))
+        check(r["converged"] is True, "poisson: sigma(tau) flagged converged")
         st = r["sigma_from_tau_int"]
         check(abs(st - 20 ** 0.5) < 0.25 * 20 ** 0.5, f"poisson: sigma from tau_int = {st:.3f} within 25 % of 4.472")
         ti = r["autocorrelation"]["tau_int"]
