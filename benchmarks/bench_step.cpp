@@ -107,6 +107,7 @@ struct Options {
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
     std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
     bool export_warm = false;       ///< --export-warm: discharge cases exported after the warm-up
+    bool overlaps = false;          ///< --overlaps: the deepest overlaps by height, settled and after the steps
 };
 
 void usage(std::FILE* f) {
@@ -130,6 +131,8 @@ void usage(std::FILE* f) {
                  "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file);\n"
                  "                       discharge cases: the settled closed bed as DIR/<case>.data (one atom a\n"
                  "                       circle, molecules) and the open silo's walls as DIR/<case>.scene\n"
+                 "  --overlaps       the deepest overlaps of the bed by height and at the base, against Hertz's\n"
+                 "                   for the weight (settled, and after the timed steps)\n"
                  "  --export-warm        with --export-lammps: discharge cases exported after the warm-up (flowing;\n"
                  "                       the scene file then holds grainflow's reinsertion band)\n"
                  "  --lammps-check K     with --export-lammps: K steps from the state of that file (no contact\n"
@@ -400,6 +403,7 @@ struct Result {
     Stat body_steps, ns_body_step, ns_circle_step, s_per_time_unit;
     Probe after;  ///< after the timed steps
     json lammps;  ///< --export-lammps: the data file and the check run
+    json overlaps;  ///< --overlaps: settled, and after the timed steps
 
     void derive() {
         std::vector<double> bs, nb, nc, st;
@@ -442,6 +446,7 @@ struct Result {
                   {"fill", fill.to_json()},
                   {"after_timed_steps", after.to_json()}};
         if (!lammps.is_null()) j["lammps"] = lammps;
+        if (!overlaps.is_null()) j["overlaps"] = overlaps;
         if (discharge) {
             j["warmup_time_units"] = warmup;
             j["seconds_per_time_unit"] = s_per_time_unit.to_json();
@@ -713,6 +718,77 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
     return {{"data", data}, {"scene", scene}, {"atoms", atoms.size()}, {"rigid_bodies", rigid}};
 }
 
+// ---- --overlaps --------------------------------------------------------------------------
+
+/// The deepest overlaps of the listed contacts (pairs and walls, as fractions
+/// of the smaller radius) in bands of 50 d of height, and at the base: the
+/// contacts with the horizontal wall segments at the container's bottom, their
+/// mean and deepest overlap against Hertz's static overlap for the mean force
+/// they would carry if the base held the whole weight, (F / (k_n sqrt(r)))^(2/3)
+/// (an upper bound for the mean: the side walls carry part of it, Janssen).
+/// Issue 17's deep bed: where the overlaps of a 400 d deep silo are largest.
+template <class Sim>
+json overlap_report(const Sim& sim, const char* when) {
+    const gf::CircleView c = sim.circles();
+    const auto& P = sim.pair_list();
+    const auto& W = sim.wall_list();
+    const auto& segs = sim.boundary().segments();
+    const auto box = sim.boundary().container();
+    double top = 0;
+    for (std::size_t i = 0; i < c.n; ++i) top = std::max(top, c.y[i] + c.radius[i]);
+    const double band = 50;
+    const auto nb = static_cast<std::size_t>(std::max(1.0, std::ceil((top - box.y_min) / band)));
+    std::vector<double> pair_max(nb, 0.0), wall_max(nb, 0.0);
+    auto band_of = [&](double y) {
+        return std::min(nb - 1, static_cast<std::size_t>(std::max(0.0, (y - box.y_min) / band)));
+    };
+    for (std::size_t k = 0; k < P.size(); ++k) {
+        const auto i = static_cast<std::size_t>(P.a[k]), j = static_cast<std::size_t>(P.b[k]);
+        const double d = c.radius[i] + c.radius[j] - std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]);
+        if (d <= 0) continue;
+        auto& m = pair_max[band_of(0.5 * (c.y[i] + c.y[j]))];
+        m = std::max(m, d / std::min(c.radius[i], c.radius[j]));
+    }
+    std::size_t n_base = 0;
+    double base_sum = 0, base_max = 0, base_r = 0;
+    for (std::size_t k = 0; k < W.size(); ++k) {
+        const auto i = static_cast<std::size_t>(W.a[k]);
+        const auto& sg = segs[static_cast<std::size_t>(W.b[k])];
+        const double d = c.radius[i] - std::sqrt(gf::geometry::distance2(sg, c.x[i], c.y[i]));
+        if (d <= 0) continue;
+        auto& m = wall_max[band_of(c.y[i])];
+        m = std::max(m, d / c.radius[i]);
+        if (sg.y0 == sg.y1 && std::fabs(sg.y0 - box.y_min) < 1e-9) {
+            ++n_base;
+            base_sum += d / c.radius[i];
+            base_max = std::max(base_max, d / c.radius[i]);
+            base_r += c.radius[i];
+        }
+    }
+    double weight = 0;
+    for (double m : sim.bodies().mass) weight += m;  // g = 1
+    const double r_mean = n_base ? base_r / static_cast<double>(n_base) : 0.5;
+    const double f_mean = n_base ? weight / static_cast<double>(n_base) : 0.0;
+    const double hertz = std::pow(f_mean / (sim.law().params.k_n * std::sqrt(r_mean)), 2.0 / 3.0) / r_mean;
+    std::printf("  overlaps (%s), bed top %.1f d; deepest per 50 d band, fraction of the smaller radius:\n", when, top);
+    for (std::size_t b = 0; b < nb; ++b)
+        std::printf("    y %5.0f..%5.0f  pairs %.4f  walls %.4f\n", box.y_min + band * static_cast<double>(b),
+                    box.y_min + band * static_cast<double>(b + 1), pair_max[b], wall_max[b]);
+    std::printf("    base: %zu contacts, mean %.4f, deepest %.4f; Hertz for the whole weight on them %.4f "
+                "(mean force %.1f rho d^2 g)\n",
+                n_base, n_base ? base_sum / static_cast<double>(n_base) : 0.0, base_max, hertz, f_mean);
+    std::fflush(stdout);
+    return {{"bed_top", top},
+            {"band", band},
+            {"pair_max", pair_max},
+            {"wall_max", wall_max},
+            {"base_contacts", n_base},
+            {"base_mean", n_base ? base_sum / static_cast<double>(n_base) : 0.0},
+            {"base_max", base_max},
+            {"hertz_for_weight", hertz},
+            {"weight", weight}};
+}
+
 // ---- cases -----------------------------------------------------------------------------
 
 struct CaseSpec {
@@ -738,6 +814,7 @@ Result run_case(const CaseSpec& cs, const Options& o) {
     std::fflush(stdout);
     std::unique_ptr<Sim> sim = settled_bed<Shape, Boundary>(cs.n, cs.x_db, o, r.fill, cs.random_spread);
     print_bed(r.fill);
+    if (o.overlaps) r.overlaps["settled"] = overlap_report(*sim, "settled, closed");
     if constexpr (Shape::one_circle_per_body) {
         if (!o.export_dir.empty() && cs.id.rfind("bed-disc-", 0) == 0) r.lammps = export_lammps(*sim, cs.id, o);
     }
@@ -761,6 +838,7 @@ Result run_case(const CaseSpec& cs, const Options& o) {
     }
     if (!o.export_dir.empty() && r.discharge && o.export_warm) r.lammps = export_lammps_scene(*sim, cs.id, o);
     time_steps(*sim, o, r);
+    if (o.overlaps) r.overlaps["after_timed_steps"] = overlap_report(*sim, "after the timed steps");
     return r;
 }
 
@@ -901,6 +979,8 @@ int main(int argc, char** argv) try {
             if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1, got " + std::to_string(o.threads));
         } else if (a == "--export-warm") {
             o.export_warm = true;
+        } else if (a == "--overlaps") {
+            o.overlaps = true;
         } else if (a == "--lammps-check") {
             o.lammps_check = std::stoll(value());
         } else if (a == "--quick") {
