@@ -306,12 +306,13 @@ inline std::size_t leg_strip_row_avx512(const double* x, int q0, int q1, double 
         const __mmask8 ina = _mm512_cmp_pd_mask(da, vc2, _CMP_LT_OQ), inb = _mm512_cmp_pd_mask(db, vc2, _CMP_LT_OQ);
         const __mmask8 interior = use_gl ? static_cast<__mmask8>(ina & inb & lanes) : static_cast<__mmask8>(0);
         if (interior) {
+            // masked loads: past column q1 the table's row ends (q0 need not be a multiple of 8)
             const double* g = G + q;
-            __m512d J = _mm512_mul_pd(_mm512_set1_pd(Arow[0]), _mm512_loadu_pd(g));
+            __m512d J = _mm512_mul_pd(_mm512_set1_pd(Arow[0]), _mm512_maskz_loadu_pd(lanes, g));
             for (int k = 1; k < 8; ++k)
                 J = _mm512_add_pd(J, _mm512_mul_pd(_mm512_set1_pd(Arow[k]),
-                                                   _mm512_loadu_pd(g + static_cast<std::size_t>(k) *
-                                                                           static_cast<std::size_t>(ni_pad))));
+                                                   _mm512_maskz_loadu_pd(lanes, g + static_cast<std::size_t>(k) *
+                                                                                        static_cast<std::size_t>(ni_pad))));
             double* Sp = S + (row + static_cast<std::size_t>(q)) * 4;
             for (int m = 0; m < 4; ++m) {
                 const unsigned two = (static_cast<unsigned>(interior) >> (2 * m)) & 3u;
