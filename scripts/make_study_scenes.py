@@ -27,7 +27,10 @@ W_LATERAL = [25, 30, 35, 40, 45]
 L_TWO = [0, 2.5, 5, 10, 20, 40]
 
 # common to both silos: 100 time units of discharge, the fit (and the
-# observers) from the transient rule's 20, snapshots every 5, checkpoints every 10
+# observers) from the transient rule's 20, snapshots every 5, checkpoints every 10.
+# A window of 80 gives Q to about 2 % (discs) and 1.6 % (X_db = 0.5) at W = 25,
+# the slowest lateral orifice; 3 % needs 25 to 54 (discs) and 14 to 22 (mixture):
+# docs/accuracy.md, "Statistical accuracy of Q" (scripts/q_statistics.py)
 PHASES = {"settle": {"threshold": 1e-4, "fill_dt": 2e-4, "cache": "runs/beds"}, "discharge": {"time": 100}}
 OUTPUTS = {"timeseries_every": 0.1, "dump_every": 5, "checkpoint_every": 10}
 
