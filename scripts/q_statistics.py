@@ -199,15 +199,20 @@ def main():
         ax[0].axhline(0, color="k", lw=0.5)
         ax[0].set_xlabel("lag [sqrt(d/g)]")
         ax[0].set_ylabel("C(lag) of the discharge rate")
-        ax[0].set_title(f"tau_int = {tau_int:.2f}")
+        ax[0].set_title("tau_int summed to lag " + ", ".join(f"{k}: {v:.2f}" for k, v in tau_at.items()), fontsize=9)
         ax[1].errorbar([b["tau"] for b in blocks], [b["sigma"] for b in blocks],
                        yerr=[b["sigma_error"] for b in blocks], fmt="o-")
-        ax[1].axhline(sigma_inf, color="C1", ls="--", label=f"sigma_inf = {sigma_inf:.2f}")
+        ax[1].axhline(sigma_inf, color="C1", ls="--",
+                      label=f"sigma_inf = {sigma_inf:.2f}" + ("" if converged else " (still growing: lower bound)"))
+        if not converged:
+            ax[1].axhline(longest["sigma"], color="C3", ls=":", label=f"at tau = {longest['tau']:g}: {longest['sigma']:.2f}")
         ax[1].set_xscale("log")
         ax[1].set_xlabel("block length tau [sqrt(d/g)]")
         ax[1].set_ylabel("std(Q_block) sqrt(tau)")
         ax[1].legend()
-        fig.suptitle(f"{run.name}: Q = {Q:.2f}, {a.target:.0%} needs T = {out['run_length_for_target']:.0f}")
+        need = (f"T = {out['run_length_for_target']:.0f}" if converged else
+                f"T = {out['run_length_for_target']:.0f} to {out['run_length_for_target_conservative']:.0f}")
+        fig.suptitle(f"{run.name}: Q = {Q:.2f}, {a.target:.0%} needs {need}")
         fig.tight_layout()
         (run / "figures").mkdir(exist_ok=True)
         fig.savefig(run / "figures" / "q_statistics.png", dpi=110)

@@ -18,6 +18,7 @@
      Catches a sigma that measures the counts' mean instead of their spread.
   3. A folder without discharge.csv: exit status non-zero and a message
      naming the folder.
+  4. The figure of the Poisson run is written (a PNG above 20 kB).
 
 Usage: check_q_statistics.py PYTHON SCRIPT OUT_DIR
 """
@@ -82,6 +83,14 @@ def main():
         check(abs(st - 20 ** 0.5) < 0.25 * 20 ** 0.5, f"poisson: sigma from tau_int = {st:.3f} within 25 % of 4.472")
         ti = r["autocorrelation"]["tau_int"]
         check(abs(ti - 0.05) < 0.05, f"poisson: tau_int = {ti:.4f} within 0.05 of half a bin (0.05)")
+
+    # the figure: with matplotlib (CI installs python3-matplotlib), a PNG of a
+    # real size (an empty or failed plot is a few kB or absent)
+    p = subprocess.run([python, script, str(out / "poisson")], capture_output=True, text=True)
+    png = out / "poisson" / "figures" / "q_statistics.png"
+    check(p.returncode == 0 and png.is_file() and png.stat().st_size > 20000,
+          f"poisson: figures/q_statistics.png written ({png.stat().st_size if png.is_file() else 0} bytes; "
+          f"exit {p.returncode}{': ' + p.stderr.strip()[-300:] if p.returncode else ''})")
 
     d = out / "clockwork"
     write_run(d, [0.025 + 0.05 * i for i in range(4000)], 200.0)
