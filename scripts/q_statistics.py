@@ -108,15 +108,12 @@ def main():
     # 1. autocorrelation, Sokal's window
     kmax = min(n // 4, int(20.0 / a.bin))
     C = autocorrelation(rate, kmax)
-    K, tau = kmax, None
-    for k in range(1, kmax + 1):
-        t = 0.5 + sum(C[1:k + 1])
-        if k >= 6 * t:
-            K, tau = k, t
-            break
-    if tau is None:
-        tau = 0.5 + sum(C[1:kmax + 1])
-    tau_int = tau * a.bin
+
+    def tau_to(k):  # the integrated autocorrelation time summed to lag k bins, in bins
+        return 0.5 + sum(C[1:k + 1])
+
+    K = next((k for k in range(1, kmax + 1) if k >= 6 * tau_to(k)), kmax)
+    tau_int = tau_to(K) * a.bin
     # var(Q over T) = var(rate of a bin) 2 tau_int / T, so sigma_inf^2 = 2 tau_int var(rate)
     sigma2_tau = 2 * tau_int * var(rate)
     # 2. block error against tau
@@ -134,10 +131,10 @@ def main():
                        "fano": var(c) / mean(c) if mean(c) > 0 else None})
         tau_b = m * a.bin * 2
     # the plateau: the mean of sigma over the last three block lengths with at
-    # least 16 blocks (tau_max / 4 .. tau_max); converged when sigma(tau_max)
-    # and sigma(tau_max / 4) agree within 2 combined standard errors. If sigma
-    # still grows there, the rate has correlations longer than the run can
-    # resolve and sigma_inf (and the run length) is a lower bound.
+    # least 16 blocks (tau_max / 4 .. tau_max); converged when its log-slope
+    # there is small (below). If sigma still grows there, the rate has
+    # correlations longer than the run can resolve and sigma_inf (and the run
+    # length) is a lower bound.
     usable = [b for b in blocks if b["blocks"] >= 16] or blocks[:1]
     plateau = usable[-3:]
     sigma_inf = mean([b["sigma"] for b in plateau])
@@ -157,7 +154,7 @@ def main():
     for lag in (1, 5, 10, 20):
         k = int(round(lag / a.bin))
         if k <= kmax:
-            tau_at[lag] = a.bin * (0.5 + sum(C[1:k + 1]))
+            tau_at[lag] = a.bin * tau_to(k)
     tau_block = sigma_inf ** 2 / (2 * var(rate)) if var(rate) > 0 else 0.0
     out = {
         "run": str(run), "window": [t0, t0 + T], "bin": a.bin, "Q": Q, "bodies": sum(count),

@@ -209,16 +209,23 @@ inline double erf_fast(double x) { return erf_from(detail::erf_table(), x); }
 /// (ln2/2)^13 / 13! = 2e-16 relative), times 2^n. The AVX-512 loop of the
 /// observer does the same operations lane by lane (scalef for ldexp), so the
 /// two give the same bits; no FMA (the project compiles with -ffp-contract=off).
+namespace detail {
+/// exp_poly's constants, shared with the observer's AVX-512 twin (exp8).
+struct ExpPoly {
+    static constexpr double log2e = 1.4426950408889634074, ln2_hi = 6.93147180369123816490e-01,
+                            ln2_lo = 1.90821492927058770002e-10;
+    static constexpr double lead = 1.0 / 479001600.0;  // 1/12!, Horner's start
+    static constexpr double inv_fact[12] = {1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0,
+                                            1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,    1.0 / 24.0,
+                                            1.0 / 6.0,        0.5,             1.0,            1.0};
+};
+}  // namespace detail
 inline double exp_poly(double x) {
-    constexpr double log2e = 1.4426950408889634074, ln2_hi = 6.93147180369123816490e-01,
-                     ln2_lo = 1.90821492927058770002e-10;
-    const double n = std::nearbyint(x * log2e);
-    const double r = (x - n * ln2_hi) - n * ln2_lo;
-    double p = 1.0 / 479001600.0;  // 1/12!
-    constexpr double inv_fact[12] = {1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0,
-                                     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,    1.0 / 24.0,
-                                     1.0 / 6.0,        0.5,             1.0,            1.0};
-    for (double c : inv_fact) p = p * r + c;
+    using E = detail::ExpPoly;
+    const double n = std::nearbyint(x * E::log2e);
+    const double r = (x - n * E::ln2_hi) - n * E::ln2_lo;
+    double p = E::lead;
+    for (double c : E::inv_fact) p = p * r + c;
     return std::ldexp(p, static_cast<int>(n));
 }
 

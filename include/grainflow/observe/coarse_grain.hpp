@@ -214,15 +214,13 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, const doubl
 }
 /// cg::exp_poly lane by lane (the same operations, so the same bits).
 inline __m512d exp8(__m512d x) {
-    const __m512d n = _mm512_roundscale_pd(_mm512_mul_pd(x, _mm512_set1_pd(1.4426950408889634074)),
+    using E = cg::detail::ExpPoly;
+    const __m512d n = _mm512_roundscale_pd(_mm512_mul_pd(x, _mm512_set1_pd(E::log2e)),
                                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-    const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(n, _mm512_set1_pd(6.93147180369123816490e-01))),
-                                    _mm512_mul_pd(n, _mm512_set1_pd(1.90821492927058770002e-10)));
-    constexpr double inv_fact[12] = {1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0,
-                                     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,    1.0 / 24.0,
-                                     1.0 / 6.0,        0.5,             1.0,            1.0};
-    __m512d p = _mm512_set1_pd(1.0 / 479001600.0);
-    for (double c : inv_fact) p = _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
+    const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_hi))),
+                                    _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_lo)));
+    __m512d p = _mm512_set1_pd(E::lead);
+    for (double c : E::inv_fact) p = _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
     return _mm512_scalef_pd(p, n);
 }
 
@@ -515,9 +513,12 @@ private:
         int i0, ni;
         std::size_t ex;         // offset into ex_ (ni values: the columns' x - a_x, units of w)
     };
+    /// A thread's scratch of add_legs: the stream of a leg's rim points in a
+    /// band (values, x, y, exp(-perp^2), grid point, short intervals) and the
+    /// Gauss rule's tables (leg_tables; t is the AVX-512 transpose's).
     struct Lanes {
         std::vector<double> v, x, uy, g;
-        std::vector<double> gx, ay, t;  // the Gauss rule's tables (leg_tables)
+        std::vector<double> gx, ay, t;
         std::vector<std::size_t> p;
         std::vector<unsigned char> shrt;
     };
@@ -734,8 +735,8 @@ private:
                 const bool use_gl = it.len <= cg::gl_max_len;
                 const int ni_pad = (it.ni + 7) & ~7;
                 const int nrow = j_hi - j_lo + 1;
-                if (use_gl) leg_tables(it, x, j_lo, nrow, ni_pad, gl_ratio, L);
-                const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};
+                if (use_gl) leg_tables(it, x, j_lo, nrow, ni_pad, dcol, gl_ratio, L);
+                [[maybe_unused]] const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};  // the AVX-512 loop's
                 std::size_t n = 0;
                 for (int j = j_lo; j <= j_hi; ++j) {
                     const double uy = grid_.y(j) * iw - it.ay;
@@ -757,7 +758,7 @@ private:
                                                      L.gx.data(), ni_pad, Arow, row, C, S, L.x.data(), L.uy.data(),
                                                      L.p.data(), n);
 #else
-                    n = leg_strip_row(x, q0, ni, uy, use_gl, it, c2, L.gx.data(), ni_pad, Arow, row, C, S, L, n);
+                    n = leg_strip_row(x, q0, ni, uy, use_gl, it, c2, L.gx.data(), ni_pad, Arow, row, S, L, n);
 #endif
                 }
                 if (n == 0) continue;
@@ -821,9 +822,10 @@ private:
     /// Gaussian recurrence from its first column or row (two exp per node, the
     /// rest products), started at the band's first row: the same bits whatever
     /// the split of the bands between threads.
-    void leg_tables(const LegItem& it, const double* x, int j_lo, int nrow, int ni_pad, double ratio, Lanes& L) const {
-        const double step = grid_.h / kernel_.w;  // ratio = exp(-2 step^2), the caller's
-        const double uy0 = grid_.y(j_lo) / kernel_.w - it.ay;
+    void leg_tables(const LegItem& it, const double* x, int j_lo, int nrow, int ni_pad, double step, double ratio,
+                    Lanes& L) const {
+        // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): add_legs'
+        const double uy0 = grid_.y(j_lo) * (1.0 / kernel_.w) - it.ay;  // as add_legs' rows
 #if GRAINFLOW_CG_AVX512
         detail::gl_tables_avx512(x, it.ni, ni_pad, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(), L.ay.data(),
                                  L.t.data());
@@ -832,12 +834,11 @@ private:
             auto run = [&](double u0, double l, int m, double* out, std::size_t stride, double scale) {
                 const double d = u0 - cg::gl8_s[k] * l;
                 double e = cg::exp_poly(-(d * d)), r = cg::exp_poly(-((d + d) * step + step * step));
-                for (int q = 0; q < m; ++q, e *= r, r *= ratio)
-                    out[static_cast<std::size_t>(q) * stride] = scale == 0 ? e : scale * e;
+                for (int q = 0; q < m; ++q, e *= r, r *= ratio) out[static_cast<std::size_t>(q) * stride] = scale * e;
             };
             run(uy0, it.ly, nrow, L.ay.data() + k, 8, cg::gl8_w[k] * it.len);
-            run(x[0], it.lx, ni_pad, L.gx.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(ni_pad), 1,
-                0);
+            run(x[0], it.lx, it.ni, L.gx.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(ni_pad), 1,
+                1.0);
         }
 #endif
     }
@@ -849,7 +850,7 @@ private:
     /// detail::leg_strip_row_avx512 does the same 8 columns at a time.
     static std::size_t leg_strip_row(const double* x, int q0, int q1, double uy, bool use_gl, const LegItem& it,
                                      double c2, const double* G, int ni_pad, const double* Arow, std::size_t row,
-                                     const double* C, double* S, Lanes& L, std::size_t n) {
+                                     double* S, Lanes& L, std::size_t n) {
         const double uyb = uy - it.ly;
         for (int q = q0; q < q1; ++q) {
             const double ux = x[q], ub = ux - it.lx;
@@ -860,8 +861,7 @@ private:
                 double J = Arow[0] * g[0];
                 for (int k = 1; k < 8; ++k)
                     J = J + Arow[k] * g[static_cast<std::size_t>(k) * static_cast<std::size_t>(ni_pad)];
-                double* Sp = S + (row + static_cast<std::size_t>(q)) * n_stress;
-                for (int m = 0; m < 4; ++m) Sp[m] = Sp[m] + C[m] * J;
+                add_stress(S + (row + static_cast<std::size_t>(q)) * n_stress, it, J);
                 continue;
             }
             const double perp = ux * it.hy - uy * it.hx, par = ux * it.hx + uy * it.hy;
@@ -967,8 +967,6 @@ private:
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
-    /// A thread's scratch of add_legs: a leg's points in a band (values, x,
-    /// y, kernel factor, grid point) and their short intervals.
     std::vector<Lanes> lanes_;  // one per thread
     /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
