@@ -6,8 +6,14 @@
 // output element is written by one iteration, and every sum is taken in an
 // order that does not depend on the split (docs/architecture.md, "Threads").
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
 #include <cstddef>
+#include <exception>
+#include <thread>
 #include <utility>
+#include <vector>
 
 #include "error.hpp"
 
@@ -54,6 +60,11 @@ namespace detail {
 /// not a constant, so that the tests can split small scenes (set it to 8) and
 /// check the parallel paths' bits against one thread.
 inline std::size_t min_per_thread = 2048;
+
+/// Whether the step moves its cuts by the threads' measured speeds (on by
+/// default; the tests switch it off and on to show that the cuts do not change
+/// the bits).
+inline bool balance_threads = true;
 
 /// The t-th of T contiguous ranges of [0, n), boundaries on multiples of 8
 /// elements (a 64-byte line of doubles), so that no two threads write one line.
@@ -130,6 +141,121 @@ long parallel_count(std::size_t n, F&& count) {
 #endif
     if (n > 0) total = count(std::size_t{0}, n);
     return total;
+}
+
+/// Cuts of [0, n) into w.size() contiguous ranges, range r getting about the
+/// share w[r] / sum(w) (the weights need not be normalised), the cuts on
+/// multiples of 8 elements like split_range's. Equal weights give equal ranges.
+inline void weighted_cuts(std::size_t n, const std::vector<double>& w, std::vector<std::size_t>& cut) {
+    const std::size_t R = w.size();
+    cut.assign(R + 1, 0);
+    double total = 0;
+    for (const double x : w) total += x;
+    double acc = 0;
+    for (std::size_t r = 0; r + 1 < R; ++r) {
+        acc += w[r];
+        const double at = static_cast<double>(n) * acc / total;
+        const auto c = static_cast<std::size_t>(8 * std::llround(at / 8));
+        cut[r + 1] = std::clamp(c, cut[r], n);
+    }
+    cut[R] = n;
+}
+
+/// A barrier for the threads of one OpenMP region, spinning (with the CPU's
+/// pause hint, and yielding after a few thousand rounds so that a descheduled
+/// partner gets its core back). OpenMP's own barrier costs about 2.7 us on the
+/// project's VM, this one about 0.4 us (docs/performance.md, "Threads"): the
+/// step has five of them. The arrival's acq_rel and the release of the new
+/// generation make every write before the barrier visible after it.
+class SpinBarrier {
+public:
+    void wait(int nt) {
+        if (nt <= 1) return;
+        const unsigned g = generation_.load(std::memory_order_acquire);
+        if (arrived_.fetch_add(1, std::memory_order_acq_rel) == nt - 1) {
+            arrived_.store(0, std::memory_order_relaxed);
+            generation_.store(g + 1, std::memory_order_release);
+            return;
+        }
+        for (int spins = 0; generation_.load(std::memory_order_acquire) == g;) {
+            if (++spins < 4096) {
+#if defined(__x86_64__) || defined(__i386__)
+                __builtin_ia32_pause();
+#endif
+            } else {
+                std::this_thread::yield();
+            }
+        }
+    }
+
+private:
+    alignas(64) std::atomic<int> arrived_{0};
+    alignas(64) std::atomic<unsigned> generation_{0};
+};
+
+/// One thread's view of a team working through the phases of a step in one
+/// parallel region (run_team): its number t of nt, the team's barrier, and the
+/// slot for an error of a serial section.
+struct Team {
+    int t = 0, nt = 1;
+    SpinBarrier* barrier = nullptr;
+    std::exception_ptr* error = nullptr;
+    std::atomic<bool>* failed = nullptr;
+
+    bool master() const { return t == 0; }
+    /// Waits until every thread of the team has arrived here.
+    void sync() const {
+        if (nt > 1) barrier->wait(nt);
+    }
+    /// Runs g on thread 0 while the others wait, then syncs (it does not sync
+    /// before: g may follow a sync, or work of thread 0's own). An exception from g
+    /// (the guard's errors are thrown in serial sections) is kept, run_team
+    /// rethrows it after the region, and serial() returns false on every
+    /// thread: the phases then return without doing more.
+    template <class G>
+    bool serial(G&& g) const {
+        if (master()) {
+            try {
+                g();
+            } catch (...) {
+                *error = std::current_exception();
+                failed->store(true, std::memory_order_relaxed);
+            }
+        }
+        sync();
+        return !failed->load(std::memory_order_relaxed);
+    }
+};
+
+/// Calls f(team) on T threads in one OpenMP region (on the calling thread
+/// alone when T == 1 or without OpenMP), then rethrows what a serial section
+/// threw. Between serial sections f must not throw: an exception that leaves
+/// a thread of the region would end the program.
+template <class F>
+void run_team(int T, F&& f) {
+    SpinBarrier barrier;
+    std::exception_ptr error;
+    std::atomic<bool> failed{false};
+#if defined(_OPENMP)
+    if (T > 1) {
+#pragma omp parallel num_threads(T)
+        {
+            const Team team{omp_get_thread_num(), omp_get_num_threads(), &barrier, &error, &failed};
+            f(team);
+        }
+    } else
+#endif
+    {
+        (void)T;
+        const Team team{0, 1, &barrier, &error, &failed};
+        f(team);
+    }
+    if (error) std::rethrow_exception(error);
+}
+
+/// Seconds on a steady clock (the load balance's per-range timings).
+inline double seconds_now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace detail

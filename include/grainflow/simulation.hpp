@@ -138,33 +138,22 @@ public:
     // ---- running -------------------------------------------------------------
 
     void step() {
-        const double dt = def_.dt, g = def_.gravity;
-        Bodies& B = bodies_;
-        const std::size_t n = B.size();
-        detail::parallel_ranges(n, [&](std::size_t lo, std::size_t hi) {
-            detail::kick_drift(hi - lo, dt, g, B.x.data() + lo, B.y.data() + lo, B.theta.data() + lo,
-                               B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
-                               B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo,
-                               B.inv_inertia.data() + lo);
-        });
-        if constexpr (!one_circle) {
-            rotate_axes(dt);
-            update_circles();
-        }
-        if (needs_rebuild_ || moved_beyond_skin()) rebuild();
-        compute_forces(dt);
-        detail::parallel_ranges(n, [&](std::size_t lo, std::size_t hi) {
-            detail::kick(hi - lo, dt, g, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
-                         B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
-        });
+        // T threads when every range gets detail::min_per_thread circles
+        const int T = detail::threads_for(circle_count());
+        if (split_.ranges != T) reset_split(T);
+        detail::run_team(T, [&](const detail::Team& team) { step_phases(team); });
         ++step_;
-        time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * dt;
+        time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * def_.dt;
         if (energy_check_due_) guard_energy();  // after a rebuild: at the step's end, where x, v and F agree
         // observers before the after-step: reinsertion moves bodies, and what
         // an observer sees (bodies, contacts()) must be of the force instant
         sample_observers();
         if constexpr (Boundary::has_exits) {
-            if (boundary_.is_open()) discharge_and_reinsert();
+            if (boundary_.is_open()) {
+                long centres_out = 0;  // bodies whose centre is outside: a superset of those that left
+                for (const auto& t : tally_) centres_out += t.exits;
+                if (centres_out != 0) discharge_and_reinsert();
+            }
         }
     }
 
@@ -834,17 +823,188 @@ private:
         }
     }
 
-    /// Rotates each body's axis by its drift angle a = dt w with Taylor series of
-    /// sin and cos (exact to round-off for |a| < 0.1, far beyond any sane spin
-    /// at the time steps used here; larger angles use std::sin/cos). This keeps
-    /// the per-step cost free of libm calls; the axes are re-synchronised with
-    /// theta at every rebuild.
-    void rotate_axes(double dt) {
-        const long large = detail::parallel_count(bodies_.size(), [&](std::size_t lo, std::size_t hi) -> long {
-            return detail::rotate_axes(hi - lo, dt, bodies_.omega.data() + lo, ux_.data() + lo, uy_.data() + lo) ? 1
-                                                                                                                  : 0;
-        });
-        if (large != 0) sync_axes();
+    // ---- the step's phases -------------------------------------------------------------
+
+    /// The circles the step splits over threads (the bodies for shape::Disc).
+    std::size_t circle_count() const {
+        if constexpr (one_circle)
+            return bodies_.size();
+        else
+            return circles_.size();
+    }
+
+    /// Range r of R of [0, n) by the cuts `cut` (the whole of it when R = 1).
+    static std::pair<std::size_t, std::size_t> part(const std::vector<std::size_t>& cut, std::size_t n, int r,
+                                                    int R) {
+        if (R == 1) return {0, n};
+        return {cut[static_cast<std::size_t>(r)], cut[static_cast<std::size_t>(r) + 1]};
+    }
+
+    /// A new split for T ranges, equal shares (step(), when T changes or after a load).
+    void reset_split(int T) {
+        split_.ranges = T;
+        split_.weight.assign(static_cast<std::size_t>(T), 1.0);
+        tally_.assign(static_cast<std::size_t>(T), RangeTally{});
+        detail::weighted_cuts(bodies_.size(), split_.weight, split_.body);
+        detail::weighted_cuts(circle_count(), split_.weight, split_.circle);
+        plan_.ranges = 0;  // the pair and wall cuts follow in the step's serial section
+    }
+
+    /// The cuts of the pair list (with its ScatterPlan), the wall list, the bodies
+    /// and the circles, by the ranges' shares. The shares follow the speeds the
+    /// ranges' threads showed in the force phase since the last cut: a range's
+    /// share is moved halfway to its speed's share, within [1/2, 3/2] of an
+    /// equal share. The cores of a machine need not be equally fast (the
+    /// project's VM: 26 %, docs/performance.md "Threads"); the cuts do not
+    /// change the bits.
+    void make_split() {
+        const int R = split_.ranges;
+        const auto Rs = static_cast<std::size_t>(R);
+        bool timed = true;
+        double speed_sum = 0;
+        for (const RangeTally& t : tally_) {
+            timed = timed && t.time > 0 && t.work >= 20.0 * (1 + static_cast<double>(pairs_.size()) / R);
+            speed_sum += t.time > 0 ? t.work / t.time : 0;
+        }
+        if (timed && detail::balance_threads) {
+            const double old_sum = split_weight_sum();
+            double w_sum = 0;
+            for (std::size_t r = 0; r < Rs; ++r) {
+                const double share = tally_[r].work / tally_[r].time / speed_sum;
+                split_.weight[r] = std::clamp(0.5 * split_.weight[r] / old_sum + 0.5 * share, 0.5 / R,
+                                              1.5 / R);
+                w_sum += split_.weight[r];
+            }
+            for (double& w : split_.weight) w /= w_sum;
+        }
+        if (!detail::balance_threads) split_.weight.assign(Rs, 1.0);
+        if (timed)  // else the timings go on accumulating (rebuilds every few steps: reinsertion)
+            for (RangeTally& t : tally_) t.time = t.work = 0;
+        detail::weighted_cuts(bodies_.size(), split_.weight, split_.body);
+        detail::weighted_cuts(circle_count(), split_.weight, split_.circle);
+        detail::weighted_cuts(walls_.size(), split_.weight, split_.wall);
+        std::vector<std::size_t>& pc = split_.pair;
+        detail::weighted_cuts(pairs_.size(), split_.weight, pc);
+        plan_.build(pc, circle_count(), pairs_.a.data(), pairs_.b.data());
+    }
+    double split_weight_sum() const {
+        double w = 0;
+        for (const double x : split_.weight) w += x;
+        return w;
+    }
+
+    /// One step on the team's threads (the caller's alone on one thread), in
+    /// phases that each thread runs on its ranges, with a barrier between
+    /// them; serial work (a rebuild, the deferred scatter sides, the wall
+    /// scatter) runs on thread 0 in between. What a phase reads of another
+    /// range's elements was written before the barrier that precedes it.
+    void step_phases(const detail::Team& team) {
+        const int R = split_.ranges;
+        const double dt = def_.dt, g = def_.gravity;
+        const double lim = 0.25 * def_.skin * def_.skin;
+        // read before the first barrier: the serial section changes them
+        const bool must_rebuild = needs_rebuild_;
+        const bool plan_stale = R > 1 && (plan_.ranges != R || plan_.pairs != pairs_.size());
+
+        // A: half kick and drift of the bodies; the axes rotated by the drift
+        // angle (Taylor series of sin and cos, exact to round-off for |dt w| <
+        // 0.1; larger angles: the axes from theta, with libm); for discs the
+        // skin check and the forces zeroed
+        for (int r = team.t; r < R; r += team.nt) {
+            Bodies& B = bodies_;
+            const auto [lo, hi] = part(split_.body, B.size(), r, R);
+            RangeTally& tl = tally_[static_cast<std::size_t>(r)];
+            detail::kick_drift(hi - lo, dt, g, B.x.data() + lo, B.y.data() + lo, B.theta.data() + lo,
+                               B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
+                               B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo,
+                               B.inv_inertia.data() + lo);
+            if constexpr (one_circle) {
+                tl.moved = detail::any_moved_beyond(hi - lo, lim, B.x.data() + lo, B.y.data() + lo,
+                                                    ref_x_.data() + lo, ref_y_.data() + lo);  // NaN: true
+                zero_forces(lo, hi);
+            } else {
+                tl.large = detail::rotate_axes(hi - lo, dt, B.omega.data() + lo, ux_.data() + lo, uy_.data() + lo);
+            }
+        }
+        if constexpr (!one_circle) {
+            team.sync();
+            bool large = false;
+            for (const RangeTally& t : tally_) large = large || t.large;
+            if (large && !team.serial([&] { sync_axes(); })) return;
+            // B: circles placed from their bodies, the skin check, the forces zeroed
+            for (int r = team.t; r < R; r += team.nt) {
+                const Bodies& B = bodies_;
+                Circles& C = circles_;
+                const auto [lo, hi] = part(split_.circle, C.size(), r, R);
+                detail::place_circles(hi - lo, C.body.data() + lo, C.off_x.data() + lo, C.off_y.data() + lo,
+                                      ux_.data(), uy_.data(), B.x.data(), B.y.data(), B.vx.data(), B.vy.data(),
+                                      B.omega.data(), C.x.data() + lo, C.y.data() + lo, C.vx.data() + lo,
+                                      C.vy.data() + lo, C.omega.data() + lo);
+                tally_[static_cast<std::size_t>(r)].moved = detail::any_moved_beyond(
+                    hi - lo, lim, C.x.data() + lo, C.y.data() + lo, ref_x_.data() + lo, ref_y_.data() + lo);
+                zero_forces(lo, hi);
+            }
+        }
+        team.sync();
+        bool moved = false;
+        for (const RangeTally& t : tally_) moved = moved || t.moved;
+        const bool rebuild_now = must_rebuild || moved;
+        if ((rebuild_now || plan_stale) && !team.serial([&] {
+                if (rebuild_now) {
+                    rebuild();
+                    zero_forces(0, circle_count());  // the rebuild reorders the circles
+                }
+                if (R > 1) make_split();
+            }))
+            return;
+
+        // C: the pair kernel and the owned sides of the scatter, the wall kernel
+        const CircleView c = circle_view();
+        for (int r = team.t; r < R; r += team.nt) {
+            const double t0 = R > 1 ? detail::seconds_now() : 0.0;
+            const auto [plo, phi] = part(split_.pair, pairs_.size(), r, R);
+            const auto [wlo, whi] = part(split_.wall, walls_.size(), r, R);
+            pair_range(c, dt, r, R, plo, phi);
+            wall_kernel_range(c, dt, wlo, whi);
+            if (R > 1) {
+                RangeTally& tl = tally_[static_cast<std::size_t>(r)];
+                tl.time += detail::seconds_now() - t0;
+                tl.work += static_cast<double>((phi - plo) + (whi - wlo));
+            }
+        }
+        // the deferred sides in list order, then the walls' scatter
+        team.sync();
+        if (!team.serial([&] {
+                if (R > 1) scatter_deferred(c);
+                detail::scatter_wall_forces(walls_.size(), walls_.a.data(), walls_.out_fx.data(),
+                                            walls_.out_fy.data(), walls_.out_nxft.data(), c.radius, c.fx, c.fy,
+                                            c.torque);
+                records_stale_ = false;
+            }))
+            return;
+
+        // D: forces reduced to the bodies, the second half kick, the bodies
+        // whose centre is outside counted (discharge_and_reinsert looks closer)
+        for (int r = team.t; r < R; r += team.nt) {
+            Bodies& B = bodies_;
+            const auto [lo, hi] = part(split_.body, B.size(), r, R);
+            if constexpr (!one_circle) reduce_to_bodies(lo, hi);
+            detail::kick(hi - lo, dt, g, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
+                         B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
+            long out = 0;
+            if constexpr (Boundary::has_exits) {
+                if (boundary_.is_open())
+                    for (std::size_t b = lo; b < hi; ++b) out += boundary_.circle_outside(B.x[b], B.y[b], 0.0) ? 1 : 0;
+            }
+            tally_[static_cast<std::size_t>(r)].exits = out;
+        }
+    }
+
+    void zero_forces(std::size_t lo, std::size_t hi) {
+        const CircleView c = circle_view();
+        std::fill(c.fx + lo, c.fx + hi, 0.0);
+        std::fill(c.fy + lo, c.fy + hi, 0.0);
+        std::fill(c.torque + lo, c.torque + hi, 0.0);
     }
 
     void update_circles() {
@@ -861,17 +1021,6 @@ private:
     }
 
     // ---- neighbour lists -----------------------------------------------------------
-
-    bool moved_beyond_skin() const {
-        const CircleView c = circles();
-        const double lim = 0.25 * def_.skin * def_.skin;
-        return detail::parallel_count(c.n, [&](std::size_t lo, std::size_t hi) -> long {
-                   return detail::any_moved_beyond(hi - lo, lim, c.x + lo, c.y + lo, ref_x_.data() + lo,
-                                                   ref_y_.data() + lo)
-                              ? 1
-                              : 0;
-               }) != 0;  // NaN: true
-    }
 
     /// The time at the end of the step in progress (the guard runs inside
     /// step()), by the clock of step(): since the last change of dt or the opening.
@@ -991,64 +1140,58 @@ private:
 
     // ---- forces ----------------------------------------------------------------------
 
-    /// Forces and torques of the current state; `history_dt` is the time over
-    /// which the laws advance the contact histories (dt in a step, 0 at setup).
+    /// Forces and torques of the current state on one thread (setup: the step
+    /// computes them in its phases); `history_dt` is the time over which the
+    /// laws advance the contact histories (dt in a step, 0 at setup).
     void compute_forces(double history_dt) {
         const CircleView c = circle_view();
-        detail::parallel_ranges(c.n, [&](std::size_t lo, std::size_t hi) {
-            std::fill(c.fx + lo, c.fx + hi, 0.0);
-            std::fill(c.fy + lo, c.fy + hi, 0.0);
-            std::fill(c.torque + lo, c.torque + hi, 0.0);
-        });
-        pair_forces(c, history_dt);
-        wall_forces(c, history_dt);
-        if constexpr (!one_circle) reduce_to_bodies();
+        zero_forces(0, c.n);
+        pair_range(c, history_dt, 0, 1, 0, pairs_.size());
+        wall_kernel_range(c, history_dt, 0, walls_.size());
+        detail::scatter_wall_forces(walls_.size(), walls_.a.data(), walls_.out_fx.data(), walls_.out_fy.data(),
+                                    walls_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
+        if constexpr (!one_circle) reduce_to_bodies(0, bodies_.size());
         records_stale_ = false;
     }
 
-    /// Phase 1 computes every candidate pair (non-touching ones give zero and
-    /// lose their history) into per-pair arrays with no branch, so that it
-    /// vectorises; phase 2 adds them to the circles (Newton's third law) in
-    /// list order. On T threads the list is cut into T ranges
-    /// (neighbor::ScatterPlan): a thread computes its range and scatters it onto
-    /// the circles it owns; the sides of pairs whose circle an earlier range
-    /// owns are added after the join, in list order. Each circle then receives
-    /// its terms in the serial order: the same bits on any number of threads.
+    /// Pairs [lo, hi), range r of R. Phase 1 computes every candidate pair
+    /// (non-touching ones give zero and lose their history) into per-pair
+    /// arrays with no branch, so that it vectorises; phase 2 adds them to the
+    /// circles (Newton's third law) in list order. On R > 1 ranges
+    /// (neighbor::ScatterPlan) a range scatters onto the circles it owns; the
+    /// sides of pairs whose circle an earlier range owns are added after the
+    /// ranges (scatter_deferred), in list order. Each circle then receives its
+    /// terms in the serial order: the same bits on any number of threads.
     // Memory per pair, phase 1: 2 indices + 2 history in, 4 outputs + 2 history
     // out, and 2 x 7 gathered circle doubles.
-    void pair_forces(const CircleView& c, double dt) {
-        const std::size_t np = pairs_.size();
-        const int T = detail::threads_for(np);
-        if (T > 1 && (plan_.ranges != T || plan_.pairs != np))
-            plan_.build(T, c.n, np, pairs_.a.data(), pairs_.b.data());
-        detail::parallel_for_each_range(T, [&](int r) {
-            const std::size_t lo = T > 1 ? plan_.bound[static_cast<std::size_t>(r)] : 0,
-                              hi = T > 1 ? plan_.bound[static_cast<std::size_t>(r) + 1] : np;
-            pair_kernel_range(c, dt, lo, hi);
-            if (T == 1) {
-                scatter_range(c, lo, hi);
-                return;
-            }
-            // the fast scatter between the range's special pairs, the owned sides of each special pair
-            std::size_t from = lo;
-            for (std::size_t s = plan_.special_start[static_cast<std::size_t>(r)];
-                 s < plan_.special_start[static_cast<std::size_t>(r) + 1]; ++s) {
-                const auto k = static_cast<std::size_t>(plan_.special_k[s]);
-                scatter_range(c, from, k);
-                const unsigned char d = plan_.special_defer[s];
-                if ((d & neighbor::ScatterPlan::defer_a) == 0) scatter_side(c, k, 0);
-                if ((d & neighbor::ScatterPlan::defer_b) == 0) scatter_side(c, k, 1);
-                from = k + 1;
-            }
-            scatter_range(c, from, hi);
-        });
-        if (T > 1)  // the deferred sides, in list order
-            for (std::size_t s = 0; s < plan_.special_k.size(); ++s) {
-                const auto k = static_cast<std::size_t>(plan_.special_k[s]);
-                const unsigned char d = plan_.special_defer[s];
-                if ((d & neighbor::ScatterPlan::defer_a) != 0) scatter_side(c, k, 0);
-                if ((d & neighbor::ScatterPlan::defer_b) != 0) scatter_side(c, k, 1);
-            }
+    void pair_range(const CircleView& c, double dt, int r, int R, std::size_t lo, std::size_t hi) {
+        pair_kernel_range(c, dt, lo, hi);
+        if (R == 1) {
+            scatter_range(c, lo, hi);
+            return;
+        }
+        // the fast scatter between the range's special pairs, the owned sides of each special pair
+        std::size_t from = lo;
+        for (std::size_t s = plan_.special_start[static_cast<std::size_t>(r)];
+             s < plan_.special_start[static_cast<std::size_t>(r) + 1]; ++s) {
+            const auto k = static_cast<std::size_t>(plan_.special_k[s]);
+            scatter_range(c, from, k);
+            const unsigned char d = plan_.special_defer[s];
+            if ((d & neighbor::ScatterPlan::defer_a) == 0) scatter_side(c, k, 0);
+            if ((d & neighbor::ScatterPlan::defer_b) == 0) scatter_side(c, k, 1);
+            from = k + 1;
+        }
+        scatter_range(c, from, hi);
+    }
+
+    /// The deferred sides of the split scatter, in list order.
+    void scatter_deferred(const CircleView& c) {
+        for (std::size_t s = 0; s < plan_.special_k.size(); ++s) {
+            const auto k = static_cast<std::size_t>(plan_.special_k[s]);
+            const unsigned char d = plan_.special_defer[s];
+            if ((d & neighbor::ScatterPlan::defer_a) != 0) scatter_side(c, k, 0);
+            if ((d & neighbor::ScatterPlan::defer_b) != 0) scatter_side(c, k, 1);
+        }
     }
 
     /// Phase 1 on pairs [lo, hi): each pair writes only its own outputs and history.
@@ -1109,41 +1252,37 @@ private:
         }
     }
 
-    /// Circle-wall contacts through the same contact kernel as the pairs
-    /// (detail::contact_response), the wall a partner at rest with R_eff = R_a
-    /// and m_eff = M_i (LAMMPS fix wall/gran): phase 1 into the wall list's
-    /// per-contact columns, phase 2 adds them to the circles in list order.
-    void wall_forces(const CircleView& c, double dt) {
+    /// Circle-wall contacts [lo, hi) through the same contact kernel as the
+    /// pairs (detail::contact_response), the wall a partner at rest with R_eff
+    /// = R_a and m_eff = M_i (LAMMPS fix wall/gran): phase 1 into the wall
+    /// list's per-contact columns. Phase 2 (detail::scatter_wall_forces) adds
+    /// them to the circles in list order, after the pairs.
+    void wall_kernel_range(const CircleView& c, double dt, std::size_t lo, std::size_t hi) {
+        if (lo >= hi) return;
         std::array<double*, history_size> hist{};
         for (int q = 0; q < history_size; ++q)
-            hist[static_cast<std::size_t>(q)] = walls_.history[static_cast<std::size_t>(q)].data();
-        const std::size_t nw = walls_.size();
-        detail::wall_kernel(law_, dt, nw, walls_.a.data(), walls_.b.data(), boundary_.segments().data(), c.x, c.y,
-                            c.vx, c.vy, c.omega, c.radius, c.mass, walls_.out_fx.data(), walls_.out_fy.data(),
-                            walls_.out_nxft.data(), hist);
-        detail::scatter_wall_forces(nw, walls_.a.data(), walls_.out_fx.data(), walls_.out_fy.data(),
-                                    walls_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
+            hist[static_cast<std::size_t>(q)] = walls_.history[static_cast<std::size_t>(q)].data() + lo;
+        detail::wall_kernel(law_, dt, hi - lo, walls_.a.data() + lo, walls_.b.data() + lo,
+                            boundary_.segments().data(), c.x, c.y, c.vx, c.vy, c.omega, c.radius, c.mass,
+                            walls_.out_fx.data() + lo, walls_.out_fy.data() + lo, walls_.out_nxft.data() + lo, hist);
     }
 
-    /// Body force = sum of its circles' forces; body torque = sum of the
+    /// Bodies [lo, hi): force = sum of its circles' forces; torque = sum of the
     /// circles' own torques plus (c - X) x F of each circle.
-    void reduce_to_bodies() {
+    void reduce_to_bodies(std::size_t lo, std::size_t hi) {
         if constexpr (!one_circle) {
             Bodies& B = bodies_;
             const Circles& C = circles_;
-            const bool two = max_circles_present_ <= 2;  // the study's shapes: the branch-free, vectorised kernel
-            detail::parallel_ranges(B.size(), [&](std::size_t lo, std::size_t hi) {
-                if (two)
-                    detail::reduce_to_bodies(hi - lo, B.first_circle.data() + lo, B.n_circles.data() + lo,
+            if (max_circles_present_ <= 2)  // the study's shapes: the branch-free, vectorised kernel
+                detail::reduce_to_bodies(hi - lo, B.first_circle.data() + lo, B.n_circles.data() + lo,
+                                         B.x.data() + lo, B.y.data() + lo, C.x.data(), C.y.data(), C.fx.data(),
+                                         C.fy.data(), C.torque.data(), B.fx.data() + lo, B.fy.data() + lo,
+                                         B.torque.data() + lo);
+            else
+                detail::reduce_to_bodies_any(hi - lo, B.first_circle.data() + lo, B.n_circles.data() + lo,
                                              B.x.data() + lo, B.y.data() + lo, C.x.data(), C.y.data(), C.fx.data(),
                                              C.fy.data(), C.torque.data(), B.fx.data() + lo, B.fy.data() + lo,
                                              B.torque.data() + lo);
-                else
-                    detail::reduce_to_bodies_any(hi - lo, B.first_circle.data() + lo, B.n_circles.data() + lo,
-                                                 B.x.data() + lo, B.y.data() + lo, C.x.data(), C.y.data(),
-                                                 C.fx.data(), C.fy.data(), C.torque.data(), B.fx.data() + lo,
-                                                 B.fy.data() + lo, B.torque.data() + lo);
-            });
         }
     }
 
@@ -1245,6 +1384,21 @@ private:
     neighbor::CellGrid grid_;
     neighbor::ContactList<history_size> pairs_, walls_;
     neighbor::ScatterPlan plan_;  ///< the thread split of the pair scatter (made again after a rebuild or load)
+    /// The step's thread split: ranges, their shares and the cuts of the body,
+    /// circle, pair and wall arrays (make_split; the pair cuts are also plan_'s).
+    struct Split {
+        int ranges = 0;
+        std::vector<double> weight;
+        std::vector<std::size_t> body, circle, pair, wall;
+    } split_;
+    /// What a range's thread found and measured in a step (one cache line each).
+    struct alignas(64) RangeTally {
+        double time = 0, work = 0;  ///< force phase since the last cut: seconds, pairs + wall contacts
+        bool moved = false;         ///< a circle moved beyond half the skin (or is NaN)
+        bool large = false;         ///< a drift angle above 0.1 (the axes from theta)
+        long exits = 0;             ///< bodies whose centre is outside
+    };
+    std::vector<RangeTally> tally_;
     std::vector<std::uint64_t> old_keys_;
     std::array<std::vector<double>, history_size> old_hist_;
     std::vector<double> ref_x_, ref_y_;

@@ -6,6 +6,8 @@
 // lower it to 8 and every loop of the step, the pair scatter included, runs
 // split, with cuts inside the pair list that straddle many circles.
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <random>
 #include <vector>
 
@@ -95,8 +97,13 @@ void same_on_1_2_4_threads(F run, std::uint64_t pinned, const char* what) {
     // 1.5), and the lists were rebuilt (ScatterPlan made again) many times
     BOOST_TEST(one.discharged >= 3u, what << ": " << one.discharged << " discharged");
     BOOST_TEST(one.rebuilds > 10, what << ": " << one.rebuilds << " rebuilds");
-    for (int t : {2, 4}) {
-        const Outcome o = run(t);
+    for (int t : {2, 4, -2}) {
+        // -2: two threads with the cuts left equal (the load balance off); on
+        // 2 and 4 the cuts follow the threads' measured speeds, so they differ
+        // from run to run: the bits must not
+        gf::detail::balance_threads = t > 0;
+        const Outcome o = run(t > 0 ? t : -t);
+        gf::detail::balance_threads = true;
         BOOST_TEST(o.hash == one.hash, what << ": state hash on " << t << " threads " << std::hex << o.hash
                                             << " != " << one.hash << " on 1");
         BOOST_TEST(o.discharged == one.discharged);
@@ -158,9 +165,22 @@ BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_ord
     std::vector<double> fx(n, 0.0), fy(n, 0.0), tq(n, 0.0);
     gf::detail::scatter_pair_forces<false>(np, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(), rad.data(),
                                            0.0, fx.data(), fy.data(), tq.data());
+    // equal ranges (2, 3, 7 of them), then uneven cuts as the load balance
+    // makes them, with empty ranges and a range of one pair
+    std::vector<std::vector<std::size_t>> cut_sets;
     for (int T : {2, 3, 7}) {
+        std::vector<std::size_t> c;
+        for (int r = 0; r < T; ++r) c.push_back(gf::detail::split_range(np, r, T).first);
+        c.push_back(np);
+        cut_sets.push_back(c);
+    }
+    cut_sets.push_back({0, 88, 1904, np});
+    cut_sets.push_back({0, 0, 1000, 1000, np});
+    cut_sets.push_back({0, 1999, np});
+    for (const auto& cuts : cut_sets) {
+        const int T = static_cast<int>(cuts.size()) - 1;
         gf::neighbor::ScatterPlan plan;
-        plan.build(T, n, np, a.data(), b.data());
+        plan.build(cuts, n, a.data(), b.data());
         BOOST_TEST(plan.deferred_sides() > 0u);  // long-range pairs: many deferred sides
         std::vector<double> gx(n, 0.0), gy(n, 0.0), gt(n, 0.0);
         auto side = [&](std::size_t k, int s) {
@@ -188,6 +208,50 @@ BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_ord
         BOOST_TEST(gy == fy, T << " ranges: fy differs");
         BOOST_TEST(gt == tq, T << " ranges: torque differs");
     }
+}
+
+BOOST_AUTO_TEST_CASE(weighted_cuts_give_each_range_its_share_on_whole_cache_lines) {
+    // 1000 elements, shares 1 : 3: the cut at 250 rounded to a multiple of 8
+    // (8 * round(31.25) = 248); a zero share gives an empty range; the bug
+    // caught: cuts off the line grid (two threads writing one cache line), or
+    // not ascending
+    std::vector<std::size_t> cut;
+    gf::detail::weighted_cuts(1000, {1.0, 3.0}, cut);
+    BOOST_TEST(cut == (std::vector<std::size_t>{0, 248, 1000}), boost::test_tools::per_element());
+    gf::detail::weighted_cuts(1000, {0.5, 0.0, 0.5}, cut);  // 500 / 8 = 62.5 lines: rounded up, to 504
+    BOOST_TEST(cut == (std::vector<std::size_t>{0, 504, 504, 1000}), boost::test_tools::per_element());
+    gf::detail::weighted_cuts(5, {1.0, 1.0}, cut);  // fewer elements than a line: one range takes them
+    BOOST_TEST(cut == (std::vector<std::size_t>{0, 0, 5}), boost::test_tools::per_element());
+}
+
+// An error thrown in a serial section of the threaded step (the guard, at a
+// rebuild, on thread 0) must come out of step() as on one thread, naming the
+// body, with no thread left waiting at a barrier (the test would hang). The
+// bug: an exception leaving an OpenMP region (std::terminate), or a deadlock.
+BOOST_AUTO_TEST_CASE(the_guard_stops_a_threaded_step_with_its_message) {
+    SplitSmallLoops split;
+    gf::set_threads(2);
+    using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
+    gf::fill::FillDef fill;
+    fill.count = 100;
+    fill.method = gf::fill::Method::lattice;
+    fill.region = {-8, 8, 0.6, 0.6 + gf::fill::lattice_height(gf::shape::Disc{}, 16, 100, 0.0)};
+    Sim sim({}, {}, {}, gf::boundary::Box(gf::boundary::Rect{-8, 8, 0, 60}), gf::fill::place(gf::shape::Disc{}, fill));
+    sim.run(2000);
+    const std::size_t b = 37;
+    const std::int64_t id = sim.bodies().id[b];
+    const_cast<gf::Bodies&>(sim.bodies()).vx[b] = std::numeric_limits<double>::quiet_NaN();  // no edit API: a test's hack
+    gtest::expect_error<gf::numerical_error>([&] { sim.step(); },
+                                             {"body " + std::to_string(id) + " has a non-finite state", "vx = nan"});
+    // and run_team itself: the error of thread 0's serial section, on every thread's way out
+    int after = 0;
+    gtest::expect_error([&] {
+        gf::detail::run_team(2, [&](const gf::detail::Team& team) {
+            if (!team.serial([] { throw gf::error("serial section failed"); })) return;
+            ++after;  // not reached by any thread
+        });
+    }, {"serial section failed"});
+    BOOST_TEST(after == 0);
 }
 
 BOOST_AUTO_TEST_CASE(asking_for_threads_is_checked) {

@@ -224,6 +224,7 @@ void Simulation<Shape, Law, Boundary, Observers...>::read_payload(io::Reader& r)
             "checkpoint '", path, "' has a wall contact out of range");
     }
     plan_.ranges = 0;  // the scatter's thread split is made for the loaded list at the next forces
+    split_.ranges = 0;  // and the step's split, from equal shares
     require(std::is_sorted(erased_ids_.begin(), erased_ids_.end()), "checkpoint '", path,
             "' has unsorted erased ids");
     for (const DischargeEvent& e : discharges_)

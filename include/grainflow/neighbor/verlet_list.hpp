@@ -162,19 +162,31 @@ struct ScatterPlan {
     std::vector<index_t> special_k;          ///< pairs with a deferred side, ascending
     std::vector<unsigned char> special_defer;  ///< bit 0: a deferred, bit 1: b deferred
 
+    std::vector<int> owner_;  ///< build()'s scratch: the range owning each circle
+
     /// Bits of special_defer.
     static constexpr unsigned char defer_a = 1, defer_b = 2;
 
     /// A plan for `T` ranges of the list of `np` pairs over `n` circles, cut
     /// where detail::parallel_ranges cuts (detail::split_range).
     void build(int T, std::size_t n, std::size_t np, const index_t* a, const index_t* b) {
-        ranges = T;
-        pairs = np;
-        const auto nr = static_cast<std::size_t>(T);
-        bound.resize(nr + 1);
-        for (std::size_t r = 0; r < nr; ++r) bound[r] = grainflow::detail::split_range(np, static_cast<int>(r), T).first;
-        bound[nr] = np;
-        std::vector<int> owner(n, -1);
+        std::vector<std::size_t> cuts(static_cast<std::size_t>(T) + 1);
+        for (int r = 0; r < T; ++r) cuts[static_cast<std::size_t>(r)] = grainflow::detail::split_range(np, r, T).first;
+        cuts[static_cast<std::size_t>(T)] = np;
+        build(cuts, n, a, b);
+    }
+
+    /// A plan for the ranges [cuts[r], cuts[r + 1]) of the pair list (cuts
+    /// ascending, cuts.front() = 0, cuts.back() = the list's length). Any cuts
+    /// give the serial scatter's bits; the step chooses them by the threads'
+    /// measured speeds (docs/architecture.md, "Threads").
+    void build(const std::vector<std::size_t>& cuts, std::size_t n, const index_t* a, const index_t* b) {
+        const std::size_t nr = cuts.size() - 1;
+        ranges = static_cast<int>(nr);
+        pairs = cuts.back();
+        bound = cuts;
+        owner_.assign(n, -1);
+        std::vector<int>& owner = owner_;
         special_start.assign(nr + 1, 0);
         special_k.clear();
         special_defer.clear();
