@@ -2,7 +2,7 @@
 //
 //   bench_step [--case LIST] [--repeats R] [--steps S] [--warmup T] [--quick]
 //              [--cache DIR] [--json FILE] [--refill] [--threshold E] [--list]
-//              [--export-lammps DIR [--lammps-check K]] [--threads N]
+//              [--export-lammps DIR [--lammps-check K]] [--threads N] [--equal-cuts]
 //
 // Cases (--case takes a comma-separated list of ids or groups; default: all):
 //   bed      settled beds of N = 15000 in the lateral silo (LateralOrifice's
@@ -126,6 +126,7 @@ void usage(std::FILE* f) {
                  "  --max-settle T   give up settling after T time units (default 400)\n"
                  "  --seed K         fill seed (default 1)\n"
                  "  --threads N      threads of the step (default: what OpenMP gives, OMP_NUM_THREADS or the cores)\n"
+                 "  --equal-cuts     the step's thread ranges equal, not by the threads' measured speeds\n"
                  "  --json FILE      also write the results as JSON\n"
 
                  "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file);\n"
@@ -499,6 +500,11 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
                     r.s_per_time_unit.median, r.s_per_time_unit.min, r.s_per_time_unit.max, r.discharged,
                     static_cast<double>(r.discharged) / r.timed_time());
     print_probe("after the timed steps", r.after);
+    if (r.threads > 1) {  // the load balance's cuts (docs/architecture.md, "Threads")
+        std::printf("  thread shares after the timed steps:");
+        for (const double w : sim.thread_shares()) std::printf(" %.3f", w);
+        std::printf("\n");
+    }
     {  // how the pair scatter splits on 2 threads (docs/architecture.md, "Threads")
         const auto& pl = sim.pair_list();
         gf::neighbor::ScatterPlan plan;
@@ -977,6 +983,8 @@ int main(int argc, char** argv) try {
         } else if (a == "--threads") {
             o.threads = std::stoi(value());
             if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1, got " + std::to_string(o.threads));
+        } else if (a == "--equal-cuts") {
+            gf::detail::balance_threads = false;
         } else if (a == "--export-warm") {
             o.export_warm = true;
         } else if (a == "--overlaps") {

@@ -120,29 +120,6 @@ void parallel_ranges(std::size_t n, F&& f, std::size_t grain = min_per_thread) {
     });
 }
 
-/// The number of elements of [0, n) for which count(lo, hi) counts, summed over
-/// the ranges (an integer sum: exact, so the same for any number of threads).
-template <class F>
-long parallel_count(std::size_t n, F&& count) {
-    long total = 0;
-#if defined(_OPENMP)
-    const int T = threads_for(n);
-    if (T > 1) {
-#pragma omp parallel num_threads(T) reduction(+ : total)
-        {
-            const int nt = omp_get_num_threads();
-            for (int r = omp_get_thread_num(); r < T; r += nt) {
-                const auto [lo, hi] = split_range(n, r, T);
-                if (lo < hi) total += count(lo, hi);
-            }
-        }
-        return total;
-    }
-#endif
-    if (n > 0) total = count(std::size_t{0}, n);
-    return total;
-}
-
 /// Cuts of [0, n) into w.size() contiguous ranges, range r getting about the
 /// share w[r] / sum(w) (the weights need not be normalised), the cuts on
 /// multiples of 8 elements like split_range's. Equal weights give equal ranges.

@@ -150,9 +150,9 @@ public:
         sample_observers();
         if constexpr (Boundary::has_exits) {
             if (boundary_.is_open()) {
-                long centres_out = 0;  // bodies whose centre is outside: a superset of those that left
-                for (const auto& t : tally_) centres_out += t.exits;
-                if (centres_out != 0) discharge_and_reinsert();
+                long left = 0;
+                for (const auto& t : tally_) left += t.exits;
+                if (left != 0) discharge_and_reinsert();
             }
         }
     }
@@ -248,6 +248,16 @@ public:
     const neighbor::ContactList<history_size>& pair_list() const { return pairs_; }
     const neighbor::ContactList<history_size>& wall_list() const { return walls_; }
     const std::vector<std::uint64_t>& pair_keys() const { return pairs_.key; }
+    /// The shares of the step's thread ranges (summing to 1), as the load
+    /// balance last set them from the threads' measured speeds; one share of 1
+    /// on one thread (docs/architecture.md, "Threads").
+    std::vector<double> thread_shares() const {
+        std::vector<double> w = split_.weight;
+        double sum = 0;
+        for (const double x : w) sum += x;
+        for (double& x : w) x /= sum;
+        return w;
+    }
     /// The contact records of the last force evaluation, pairs then walls
     /// (contact/records.hpp, docs/architecture.md): read-only, computed from the
     /// stored per-contact outputs when read. An observer's sample() sees them
@@ -984,17 +994,19 @@ private:
             return;
 
         // D: forces reduced to the bodies, the second half kick, the bodies
-        // whose centre is outside counted (discharge_and_reinsert looks closer)
+        // that left the silo counted (discharge_and_reinsert, in a step with
+        // some, finds them again in body order)
         for (int r = team.t; r < R; r += team.nt) {
             Bodies& B = bodies_;
             const auto [lo, hi] = part(split_.body, B.size(), r, R);
             if constexpr (!one_circle) reduce_to_bodies(lo, hi);
             detail::kick(hi - lo, dt, g, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
                          B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
-            long out = 0;
+            long out = 0;  // the bodies that left: discharge_and_reinsert's test
             if constexpr (Boundary::has_exits) {
                 if (boundary_.is_open())
-                    for (std::size_t b = lo; b < hi; ++b) out += boundary_.circle_outside(B.x[b], B.y[b], 0.0) ? 1 : 0;
+                    for (std::size_t b = lo; b < hi; ++b)
+                        out += boundary_.circle_outside(B.x[b], B.y[b], 0.0) && body_outside(b) ? 1 : 0;
             }
             tally_[static_cast<std::size_t>(r)].exits = out;
         }
@@ -1396,7 +1408,7 @@ private:
         double time = 0, work = 0;  ///< force phase since the last cut: seconds, pairs + wall contacts
         bool moved = false;         ///< a circle moved beyond half the skin (or is NaN)
         bool large = false;         ///< a drift angle above 0.1 (the axes from theta)
-        long exits = 0;             ///< bodies whose centre is outside
+        long exits = 0;             ///< bodies that left the silo
     };
     std::vector<RangeTally> tally_;
     std::vector<std::uint64_t> old_keys_;
