@@ -43,7 +43,8 @@ struct Outcome {
 };
 
 /// A fine grid (spacing 0.25, 160 x 60 points) over the silo, so that grid
-/// rows (8 a thread at least) and bands of 8 rows split on 2 and 4 threads.
+/// rows (8 a thread at least) and the stress bands of 32 rows (two, taken by
+/// the threads in turn) split on 2 and 4 threads.
 gf::observe::CoarseGrainDef fine_grid(double half_width, double height) {
     gf::observe::CoarseGrainDef d;
     d.x0 = -half_width;

@@ -51,6 +51,7 @@
 #include <immintrin.h>
 #endif
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -693,6 +694,10 @@ private:
         const auto nb = static_cast<std::size_t>(nbands);
         const int T = grainflow::detail::threads_for(nb, 1);
         if (lanes_.size() < static_cast<std::size_t>(T)) lanes_.resize(static_cast<std::size_t>(T));
+        // a thread takes the next band when it is done with one: the study's
+        // grid has 5 bands, and split_range's cuts on multiples of 8 gave all
+        // of them to one thread; which thread does a band does not change its bits
+        std::atomic<int> next_band{0};
         grainflow::detail::parallel_for_each_range(T, [&](int part) {
         Lanes& L = lanes_[static_cast<std::size_t>(part)];
         for (auto* b : {&L.v, &L.x, &L.uy, &L.g}) b->resize(lanes);
@@ -703,8 +708,8 @@ private:
         L.p.resize(lanes);
         L.shrt.resize(lanes);
         unsigned char* shrt = L.shrt.data();
-        const auto [blo, bhi] = grainflow::detail::split_range(nb, part, T);
-        for (int bnd = static_cast<int>(blo); bnd < static_cast<int>(bhi); ++bnd) {
+        for (int bnd = next_band.fetch_add(1, std::memory_order_relaxed); bnd < nbands;
+             bnd = next_band.fetch_add(1, std::memory_order_relaxed)) {
             for (std::size_t e = row_start_[static_cast<std::size_t>(bnd)];
                  e < row_start_[static_cast<std::size_t>(bnd) + 1]; ++e) {
                 const std::uint32_t k = row_items_[e];
