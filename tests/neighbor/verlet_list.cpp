@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include <grainflow/boundary/boundary.hpp>
@@ -729,5 +730,49 @@ BOOST_AUTO_TEST_CASE(rebuild_exactly_when_a_circle_moved_more_than_half_the_skin
         const int n = check_rebuild_criterion(sim, 20000);
         BOOST_TEST_MESSAGE("spinning dumbbell: " << n << " rebuilds in 20000 steps");
         BOOST_TEST(n == 20000 / 1506);  // 13: rotation counts as displacement
+    }
+}
+
+// ContactList::carry_over_from gives each new contact the history its key had
+// in the old list, zero for a new key or an erased one, on both of its paths:
+// dense keys (the index by the key's high half) and sparse keys (beyond the
+// index's reach: the binary search). Reference: a linear search of the old
+// keys. The bug it catches: a key matched to its neighbour in the index (an
+// off-by-one in the offsets), a key of another circle a with the same low
+// half, or an erased key carried over.
+BOOST_AUTO_TEST_CASE(carry_over_finds_each_key_on_both_paths) {
+    std::mt19937_64 rng(11);
+    for (const std::uint64_t a_range : {std::uint64_t{3000}, std::uint64_t{1} << 31}) {  // dense, sparse
+        std::uniform_int_distribution<std::uint64_t> ka(0, a_range - 1), kb(0, 40);
+        std::vector<std::uint64_t> old_keys;
+        for (int q = 0; q < 4000; ++q) old_keys.push_back((ka(rng) << 32) | kb(rng));
+        std::sort(old_keys.begin(), old_keys.end());
+        old_keys.erase(std::unique(old_keys.begin(), old_keys.end()), old_keys.end());
+        std::array<std::vector<double>, 2> old_hist;
+        for (std::size_t q = 0; q < old_keys.size(); ++q) {
+            old_hist[0].push_back(1.0 + static_cast<double>(q));
+            old_hist[1].push_back(-0.5 - static_cast<double>(q));
+        }
+        gf::neighbor::ContactList<2> list;
+        // half the new keys are old ones (in a shuffled order), half are new
+        std::vector<std::uint64_t> fresh = old_keys;
+        std::shuffle(fresh.begin(), fresh.end(), rng);
+        fresh.resize(fresh.size() / 2);
+        for (int q = 0; q < 2000; ++q) fresh.push_back((ka(rng) << 32) | (41 + kb(rng)));  // low halves the old never had
+        fresh.push_back(old_keys.back() + 1);  // beyond the last old key
+        for (std::size_t q = 0; q < fresh.size(); ++q) list.push(0, 0, fresh[q]);
+        auto erased = [](std::uint64_t k) { return (k & 7) == 3; };
+        list.carry_over_from(old_keys, old_hist, erased);
+        std::size_t carried = 0;
+        for (std::size_t q = 0; q < fresh.size(); ++q) {
+            const auto it = std::find(old_keys.begin(), old_keys.end(), fresh[q]);
+            const bool found = it != old_keys.end() && !erased(fresh[q]);
+            const auto slot = static_cast<std::size_t>(it - old_keys.begin());
+            const double e0 = found ? old_hist[0][slot] : 0.0, e1 = found ? old_hist[1][slot] : 0.0;
+            BOOST_TEST(list.history[0][q] == e0, "key " << fresh[q] << " (keys up to " << a_range << ")");
+            BOOST_TEST(list.history[1][q] == e1);
+            carried += found ? 1 : 0;
+        }
+        BOOST_TEST(carried > old_keys.size() / 3);  // the test holds carried keys, not only zeros
     }
 }

@@ -79,6 +79,10 @@ struct ContactList {
     /// torques are -R_a and -R_b times it).
     std::vector<double> out_fx, out_fy, out_nxft;
 
+    /// carry_over_from's index: where each high half of the old keys starts
+    /// (scratch, kept between rebuilds so that it is not allocated each time).
+    std::vector<std::uint32_t> old_start_;
+
     std::size_t size() const { return a.size(); }
 
     void clear() {
@@ -112,10 +116,36 @@ struct ContactList {
         reset_scratch();
         if constexpr (H > 0) {
             if (old_keys.empty()) return;
+            // The old keys are sorted, so those of one high half (a pair's
+            // circle a; a wall contact's circle, in blocks of 4096 keys) are
+            // consecutive. With dense keys (the usual case: body ids 0 .. N-1)
+            // an array by the high half finds a key's few candidates at once,
+            // instead of a binary search over all old keys for each contact
+            // (which was the rebuild's own hottest loop: 1.8 % of a one-thread
+            // disc step). The same slots, so the same histories.
+            const std::uint64_t top = old_keys.back() >> 32;
+            const bool indexed = top < 8 * (n + old_keys.size()) + 1024 && old_keys.size() < (std::uint64_t{1} << 32);
+            if (indexed) {
+                old_start_.assign(static_cast<std::size_t>(top) + 2, 0);
+                for (const std::uint64_t k : old_keys) ++old_start_[static_cast<std::size_t>(k >> 32) + 1];
+                for (std::size_t q = 1; q < old_start_.size(); ++q) old_start_[q] += old_start_[q - 1];
+            }
             for (std::size_t k = 0; k < n; ++k) {
-                const auto it = std::lower_bound(old_keys.begin(), old_keys.end(), key[k]);
-                if (it == old_keys.end() || *it != key[k] || erased(key[k])) continue;
-                const auto slot = static_cast<std::size_t>(it - old_keys.begin());
+                std::size_t slot = old_keys.size();
+                if (indexed) {
+                    const std::uint64_t hi = key[k] >> 32;
+                    if (hi > top) continue;
+                    for (std::size_t q = old_start_[static_cast<std::size_t>(hi)];
+                         q < old_start_[static_cast<std::size_t>(hi) + 1]; ++q)
+                        if (old_keys[q] == key[k]) {
+                            slot = q;
+                            break;
+                        }
+                } else {
+                    const auto it = std::lower_bound(old_keys.begin(), old_keys.end(), key[k]);
+                    if (it != old_keys.end() && *it == key[k]) slot = static_cast<std::size_t>(it - old_keys.begin());
+                }
+                if (slot == old_keys.size() || erased(key[k])) continue;
                 for (int h = 0; h < H; ++h) history[h][k] = old_hist[h][slot];
             }
         }
