@@ -14,6 +14,26 @@
 #include "../geometry/segment.hpp"
 #include "../state.hpp"
 
+// Loops kept scalar on purpose (GRAINFLOW_SCALAR_LOOP): where each element
+// gathers a few values through an index and does little arithmetic with them,
+// AMD's vector gathers cost more than scalar loads. Measured on the project's
+// VM (AMD EPYC, AVX-512; bench_step --case lateral-mix-0.5,two-mix-0.5
+// --threads 1, pinned to one vCPU, 4 alternating rounds, 2026-12-21):
+// place_circles and reduce_to_bodies scalar step the X_db = 0.5 discharges
+// 1.02 to 1.06 (lateral) and 1.02 to 1.05 (two orifices) times faster than
+// vectorised, with the same bits; the pair kernel scalar is 1.8 times slower
+// (it has the arithmetic to pay for its gathers).
+#if defined(__clang__)
+#define GRAINFLOW_SCALAR_LOOP
+#define GRAINFLOW_SCALAR_LOOP_PRAGMA _Pragma("clang loop vectorize(disable)")
+#elif defined(__GNUC__)
+#define GRAINFLOW_SCALAR_LOOP gnu::optimize("no-tree-vectorize"),
+#define GRAINFLOW_SCALAR_LOOP_PRAGMA
+#else
+#define GRAINFLOW_SCALAR_LOOP
+#define GRAINFLOW_SCALAR_LOOP_PRAGMA
+#endif
+
 namespace grainflow {
 
 namespace detail {
@@ -41,14 +61,15 @@ namespace detail {
 }
 
 /// Circle centres and velocities from their bodies: c = X + R(theta) o,
-/// v_c = V + w perp(c - X).
-[[gnu::noinline]] inline void place_circles(std::size_t nc, const index_t* __restrict body, const double* __restrict ox,
+/// v_c = V + w perp(c - X). Scalar (see GRAINFLOW_SCALAR_LOOP above).
+[[GRAINFLOW_SCALAR_LOOP gnu::noinline]] inline void place_circles(std::size_t nc, const index_t* __restrict body, const double* __restrict ox,
                                             const double* __restrict oy, const double* __restrict ux,
                                             const double* __restrict uy, const double* __restrict bx,
                                             const double* __restrict by, const double* __restrict bvx,
                                             const double* __restrict bvy, const double* __restrict bw,
                                             double* __restrict cx, double* __restrict cy, double* __restrict cvx,
                                             double* __restrict cvy, double* __restrict cw) {
+    GRAINFLOW_SCALAR_LOOP_PRAGMA
     for (std::size_t c = 0; c < nc; ++c) {
         const auto b = static_cast<std::size_t>(body[c]);
         const double rx = ux[b] * ox[c] - uy[b] * oy[c];
@@ -76,14 +97,16 @@ namespace detail {
 
 /// Body force = sum of its (one or two) circles' forces; body torque = the
 /// circles' torques plus (c - X) x F of each. Branch-free: a one-circle body
-/// reads its circle twice and masks the second read.
+/// reads its circle twice and masks the second read. Scalar (see
+/// GRAINFLOW_SCALAR_LOOP above).
 template <class Count>
-[[gnu::noinline]] void reduce_to_bodies(std::size_t nb, const index_t* __restrict first, const Count* __restrict ncirc,
+[[GRAINFLOW_SCALAR_LOOP gnu::noinline]] void reduce_to_bodies(std::size_t nb, const index_t* __restrict first, const Count* __restrict ncirc,
                                         const double* __restrict bx, const double* __restrict by,
                                         const double* __restrict cx, const double* __restrict cy,
                                         const double* __restrict cfx, const double* __restrict cfy,
                                         const double* __restrict ctq, double* __restrict fx, double* __restrict fy,
                                         double* __restrict tq) {
+    GRAINFLOW_SCALAR_LOOP_PRAGMA
     for (std::size_t b = 0; b < nb; ++b) {
         const index_t c0 = first[b];
         const index_t extra = static_cast<index_t>(ncirc[b]) - 1;  // 0 or 1
