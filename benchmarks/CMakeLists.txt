@@ -26,3 +26,8 @@ target_link_libraries(guard_cost PRIVATE grainflow::grainflow grainflow_project_
 # (docs/performance.md, "Skip what a scene does not need").
 add_executable(bench_skip bench_skip.cpp)
 target_link_libraries(bench_skip PRIVATE grainflow::grainflow grainflow_project_options)
+
+# barrier_cost: a fork-join, OpenMP's barrier and the step's spin barrier on 2
+# threads (docs/performance.md, "Threads")
+add_executable(barrier_cost barrier_cost.cpp)
+target_link_libraries(barrier_cost PRIVATE grainflow::grainflow grainflow_project_options)
