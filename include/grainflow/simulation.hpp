@@ -253,8 +253,7 @@ public:
     /// on one thread (docs/architecture.md, "Threads").
     std::vector<double> thread_shares() const {
         std::vector<double> w = split_.weight;
-        double sum = 0;
-        for (const double x : w) sum += x;
+        const double sum = split_weight_sum();
         for (double& x : w) x /= sum;
         return w;
     }
@@ -943,13 +942,9 @@ private:
             if (large && !team.serial([&] { sync_axes(); })) return;
             // B: circles placed from their bodies, the skin check, the forces zeroed
             for (int r = team.t; r < R; r += team.nt) {
-                const Bodies& B = bodies_;
                 Circles& C = circles_;
                 const auto [lo, hi] = part(split_.circle, C.size(), r, R);
-                detail::place_circles(hi - lo, C.body.data() + lo, C.off_x.data() + lo, C.off_y.data() + lo,
-                                      ux_.data(), uy_.data(), B.x.data(), B.y.data(), B.vx.data(), B.vy.data(),
-                                      B.omega.data(), C.x.data() + lo, C.y.data() + lo, C.vx.data() + lo,
-                                      C.vy.data() + lo, C.omega.data() + lo);
+                place_circles(lo, hi);
                 tally_[static_cast<std::size_t>(r)].moved = detail::any_moved_beyond(
                     hi - lo, lim, C.x.data() + lo, C.y.data() + lo, ref_x_.data() + lo, ref_y_.data() + lo);
                 zero_forces(lo, hi);
@@ -986,9 +981,7 @@ private:
         team.sync();
         if (!team.serial([&] {
                 if (R > 1) scatter_deferred(c);
-                detail::scatter_wall_forces(walls_.size(), walls_.a.data(), walls_.out_fx.data(),
-                                            walls_.out_fy.data(), walls_.out_nxft.data(), c.radius, c.fx, c.fy,
-                                            c.torque);
+                scatter_walls(c);
                 records_stale_ = false;
             }))
             return;
@@ -1006,7 +999,7 @@ private:
             if constexpr (Boundary::has_exits) {
                 if (boundary_.is_open())
                     for (std::size_t b = lo; b < hi; ++b)
-                        out += boundary_.circle_outside(B.x[b], B.y[b], 0.0) && body_outside(b) ? 1 : 0;
+                        out += body_left(b) ? 1 : 0;
             }
             tally_[static_cast<std::size_t>(r)].exits = out;
         }
@@ -1019,17 +1012,19 @@ private:
         std::fill(c.torque + lo, c.torque + hi, 0.0);
     }
 
+    /// Circles [lo, hi) placed from their bodies (multi-circle shapes).
+    void place_circles(std::size_t lo, std::size_t hi) {
+        const Bodies& B = bodies_;
+        Circles& C = circles_;
+        detail::place_circles(hi - lo, C.body.data() + lo, C.off_x.data() + lo, C.off_y.data() + lo, ux_.data(),
+                              uy_.data(), B.x.data(), B.y.data(), B.vx.data(), B.vy.data(), B.omega.data(),
+                              C.x.data() + lo, C.y.data() + lo, C.vx.data() + lo, C.vy.data() + lo,
+                              C.omega.data() + lo);
+    }
+
     void update_circles() {
-        if constexpr (!one_circle) {
-            const Bodies& B = bodies_;
-            Circles& C = circles_;
-            detail::parallel_ranges(C.size(), [&](std::size_t lo, std::size_t hi) {
-                detail::place_circles(hi - lo, C.body.data() + lo, C.off_x.data() + lo, C.off_y.data() + lo,
-                                      ux_.data(), uy_.data(), B.x.data(), B.y.data(), B.vx.data(), B.vy.data(),
-                                      B.omega.data(), C.x.data() + lo, C.y.data() + lo, C.vx.data() + lo,
-                                      C.vy.data() + lo, C.omega.data() + lo);
-            });
-        }
+        if constexpr (!one_circle)
+            detail::parallel_ranges(circles_.size(), [&](std::size_t lo, std::size_t hi) { place_circles(lo, hi); });
     }
 
     // ---- neighbour lists -----------------------------------------------------------
@@ -1160,8 +1155,7 @@ private:
         zero_forces(0, c.n);
         pair_range(c, history_dt, 0, 1, 0, pairs_.size());
         wall_kernel_range(c, history_dt, 0, walls_.size());
-        detail::scatter_wall_forces(walls_.size(), walls_.a.data(), walls_.out_fx.data(), walls_.out_fy.data(),
-                                    walls_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
+        scatter_walls(c);
         if constexpr (!one_circle) reduce_to_bodies(0, bodies_.size());
         records_stale_ = false;
     }
@@ -1279,13 +1273,19 @@ private:
                             walls_.out_fx.data() + lo, walls_.out_fy.data() + lo, walls_.out_nxft.data() + lo, hist);
     }
 
+    /// Phase 2 of the wall loop: every wall contact added to its circle, in list order.
+    void scatter_walls(const CircleView& c) {
+        detail::scatter_wall_forces(walls_.size(), walls_.a.data(), walls_.out_fx.data(), walls_.out_fy.data(),
+                                    walls_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
+    }
+
     /// Bodies [lo, hi): force = sum of its circles' forces; torque = sum of the
     /// circles' own torques plus (c - X) x F of each circle.
     void reduce_to_bodies(std::size_t lo, std::size_t hi) {
         if constexpr (!one_circle) {
             Bodies& B = bodies_;
             const Circles& C = circles_;
-            if (max_circles_present_ <= 2)  // the study's shapes: the branch-free, vectorised kernel
+            if (max_circles_present_ <= 2)  // the study's shapes: the branch-free kernel
                 detail::reduce_to_bodies(hi - lo, B.first_circle.data() + lo, B.n_circles.data() + lo,
                                          B.x.data() + lo, B.y.data() + lo, C.x.data(), C.y.data(), C.fx.data(),
                                          C.fy.data(), C.torque.data(), B.fx.data() + lo, B.fy.data() + lo,
@@ -1299,6 +1299,12 @@ private:
     }
 
     // ---- discharge and reinsertion -------------------------------------------------
+
+    /// Whether body b has left the silo (its centre outside, then each circle):
+    /// the test of the step's exit count and of discharge_and_reinsert.
+    bool body_left(std::size_t b) const {
+        return boundary_.circle_outside(bodies_.x[b], bodies_.y[b], 0.0) && body_outside(b);
+    }
 
     bool body_outside(std::size_t b) const {
         if constexpr (one_circle) {
@@ -1317,7 +1323,7 @@ private:
         const std::size_t n = bodies_.size();
         exits_.clear();
         for (std::size_t b = 0; b < n; ++b)
-            if (boundary_.circle_outside(bodies_.x[b], bodies_.y[b], 0.0) && body_outside(b)) exits_.push_back(b);
+            if (body_left(b)) exits_.push_back(b);
         if (exits_.empty()) return;
         for (std::size_t b : exits_) {
             DischargeEvent e;
