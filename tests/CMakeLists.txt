@@ -20,7 +20,7 @@ function(grainflow_test name)
 endfunction()
 
 grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp contact/time_step_convergence.cpp
-               contact/hertz_frictionless.cpp)
+               contact/hertz_frictionless.cpp contact/pair_kernel_rows.cpp)
 grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)

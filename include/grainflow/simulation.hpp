@@ -37,6 +37,7 @@
 #include "contact/records.hpp"
 #include "detail/guard.hpp"
 #include "detail/step_kernels.hpp"
+#include "detail/circle_rows.hpp"
 #include "error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/checkpoint.hpp"
@@ -141,6 +142,7 @@ public:
         // T threads when every range gets detail::min_per_thread circles
         const int T = detail::threads_for(circle_count());
         if (split_.ranges != T) reset_split(T);
+        rows_.resize(circle_count() * detail::row_width);
         detail::run_team(T, [&](const detail::Team& team) { step_phases(team); });
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * def_.dt;
@@ -931,6 +933,7 @@ private:
                 tl.moved = detail::any_moved_beyond(hi - lo, lim, B.x.data() + lo, B.y.data() + lo,
                                                     ref_x_.data() + lo, ref_y_.data() + lo);  // NaN: true
                 zero_forces(lo, hi);
+                fill_rows(lo, hi);
             } else {
                 tl.large = detail::rotate_axes(hi - lo, dt, B.omega.data() + lo, ux_.data() + lo, uy_.data() + lo);
             }
@@ -945,6 +948,7 @@ private:
                 Circles& C = circles_;
                 const auto [lo, hi] = part(split_.circle, C.size(), r, R);
                 place_circles(lo, hi);
+                fill_rows(lo, hi);
                 tally_[static_cast<std::size_t>(r)].moved = detail::any_moved_beyond(
                     hi - lo, lim, C.x.data() + lo, C.y.data() + lo, ref_x_.data() + lo, ref_y_.data() + lo);
                 zero_forces(lo, hi);
@@ -958,6 +962,7 @@ private:
                 if (rebuild_now) {
                     rebuild();
                     zero_forces(0, circle_count());  // the rebuild reorders the circles
+                    fill_rows(0, circle_count());
                 }
                 if (R > 1) make_split();
             }))
@@ -1003,6 +1008,13 @@ private:
             }
             tally_[static_cast<std::size_t>(r)].exits = out;
         }
+    }
+
+    /// The pair kernel's rows (detail/circle_rows.hpp) of circles [lo, hi).
+    void fill_rows(std::size_t lo, std::size_t hi) {
+        const CircleView c = circle_view();
+        detail::fill_rows(hi - lo, c.x + lo, c.y + lo, c.vx + lo, c.vy + lo, c.omega + lo, c.radius + lo,
+                          rows_.data() + lo * detail::row_width);
     }
 
     void zero_forces(std::size_t lo, std::size_t hi) {
@@ -1153,6 +1165,8 @@ private:
     void compute_forces(double history_dt) {
         const CircleView c = circle_view();
         zero_forces(0, c.n);
+        rows_.resize(c.n * detail::row_width);
+        fill_rows(0, c.n);
         pair_range(c, history_dt, 0, 1, 0, pairs_.size());
         wall_kernel_range(c, history_dt, 0, walls_.size());
         scatter_walls(c);
@@ -1160,34 +1174,26 @@ private:
         records_stale_ = false;
     }
 
-    /// Pairs [lo, hi), range r of R. Phase 1 computes every candidate pair
-    /// (non-touching ones give zero and lose their history) into per-pair
-    /// arrays with no branch, so that it vectorises; phase 2 adds them to the
-    /// circles (Newton's third law) in list order. On R > 1 ranges
+    /// Pairs [lo, hi), range r of R, in blocks of 64 (detail/circle_rows.hpp).
+    /// Phase 1 stages a block's pairs from the circle rows, the touching ones
+    /// only, and runs the law over them with no branch, so that it vectorises;
+    /// the pairs apart get zero outputs and lose their history. Phase 2, in
+    /// the same block, adds the touching pairs' forces to their circles
+    /// (Newton's third law) in list order. On R > 1 ranges
     /// (neighbor::ScatterPlan) a range scatters onto the circles it owns; the
     /// sides of pairs whose circle an earlier range owns are added after the
     /// ranges (scatter_deferred), in list order. Each circle then receives its
     /// terms in the serial order: the same bits on any number of threads.
-    // Memory per pair, phase 1: 2 indices + 2 history in, 4 outputs + 2 history
-    // out, and 2 x 7 gathered circle doubles.
+    // Memory per pair: 2 indices + 2 history in, 3 outputs + 2 history out,
+    // and 2 circle rows of 64 bytes.
     void pair_range(const CircleView& c, double dt, int r, int R, std::size_t lo, std::size_t hi) {
-        pair_kernel_range(c, dt, lo, hi);
-        if (R == 1) {
-            scatter_range(c, lo, hi);
-            return;
+        detail::SpecialPairs sp;
+        if (R > 1) {
+            const auto ru = static_cast<std::size_t>(r);
+            sp = {plan_.special_k.data(), plan_.special_defer.data(), plan_.special_start[ru],
+                  plan_.special_start[ru + 1]};
         }
-        // the fast scatter between the range's special pairs, the owned sides of each special pair
-        std::size_t from = lo;
-        for (std::size_t s = plan_.special_start[static_cast<std::size_t>(r)];
-             s < plan_.special_start[static_cast<std::size_t>(r) + 1]; ++s) {
-            const auto k = static_cast<std::size_t>(plan_.special_k[s]);
-            scatter_range(c, from, k);
-            const unsigned char d = plan_.special_defer[s];
-            if ((d & neighbor::ScatterPlan::defer_a) == 0) scatter_side(c, k, 0);
-            if ((d & neighbor::ScatterPlan::defer_b) == 0) scatter_side(c, k, 1);
-            from = k + 1;
-        }
-        scatter_range(c, from, hi);
+        pair_kernel_range(c, dt, lo, hi, sp);
     }
 
     /// The deferred sides of the split scatter, in list order.
@@ -1200,8 +1206,9 @@ private:
         }
     }
 
-    /// Phase 1 on pairs [lo, hi): each pair writes only its own outputs and history.
-    void pair_kernel_range(const CircleView& c, double dt, std::size_t lo, std::size_t hi) {
+    /// Phases 1 and 2 on pairs [lo, hi): each pair writes only its own outputs
+    /// and history; the scatter skips the sides `sp` defers.
+    void pair_kernel_range(const CircleView& c, double dt, std::size_t lo, std::size_t hi, detail::SpecialPairs& sp) {
         if (lo >= hi) return;
         std::array<double*, history_size> hist{};
         for (int q = 0; q < history_size; ++q)
@@ -1211,27 +1218,21 @@ private:
         double* ofx = pairs_.out_fx.data() + lo;
         double* ofy = pairs_.out_fy.data() + lo;
         double* onx = pairs_.out_nxft.data() + lo;
-        if (uniform_)
-            detail::pair_kernel<true>(law_, dt, hi - lo, A, Bi, nullptr, nullptr, c.x, c.y, c.vx, c.vy, c.omega,
-                                      nullptr, uniform_r_, uniform_r_eff_, uniform_m_eff_, ofx, ofy, onx, hist);
-        else
-            detail::pair_kernel<false>(law_, dt, hi - lo, A, Bi, pairs_.r_eff.data() + lo, pairs_.m_eff.data() + lo,
-                                       c.x, c.y, c.vx, c.vy, c.omega, c.radius, 0.0, 0.0, 0.0, ofx, ofy, onx, hist);
-    }
-
-    /// Phase 2 on pairs [lo, hi), both sides.
-    void scatter_range(const CircleView& c, std::size_t lo, std::size_t hi) {
-        if (lo >= hi) return;
-        const index_t* A = pairs_.a.data() + lo;
-        const index_t* Bi = pairs_.b.data() + lo;
-        const double* ofx = pairs_.out_fx.data() + lo;
-        const double* ofy = pairs_.out_fy.data() + lo;
-        const double* onx = pairs_.out_nxft.data() + lo;
-        if (uniform_)
-            detail::scatter_pair_forces<true>(hi - lo, A, Bi, ofx, ofy, onx, nullptr, uniform_r_, c.fx, c.fy,
-                                              c.torque);
-        else
-            detail::scatter_pair_forces<false>(hi - lo, A, Bi, ofx, ofy, onx, c.radius, 0.0, c.fx, c.fy, c.torque);
+        if (uniform_) {
+            auto sink = [&](const auto& b, std::size_t k0) {
+                detail::scatter_block<true>(b, lo + k0, A + k0, Bi + k0, nullptr, uniform_r_, c.fx, c.fy, c.torque,
+                                            sp);
+            };
+            detail::pair_kernel_rows<true>(law_, dt, hi - lo, A, Bi, nullptr, nullptr, rows_.data(), uniform_r_eff_,
+                                           uniform_m_eff_, ofx, ofy, onx, hist, sink);
+        } else {
+            auto sink = [&](const auto& b, std::size_t k0) {
+                detail::scatter_block<false>(b, lo + k0, A + k0, Bi + k0, c.radius, 0.0, c.fx, c.fy, c.torque, sp);
+            };
+            detail::pair_kernel_rows<false>(law_, dt, hi - lo, A, Bi, pairs_.r_eff.data() + lo,
+                                            pairs_.m_eff.data() + lo, rows_.data(), 0.0, 0.0, ofx, ofy, onx, hist,
+                                            sink);
+        }
     }
 
     /// Phase 2 for one side of pair k (0: a, 1: b).
@@ -1387,6 +1388,7 @@ private:
     std::array<BodyGeometry, max_kinds> geometry_{};  ///< per kind the shape accepts (set_geometry)
     int key_stride_ = 2;                              ///< circle key = body id * stride + circle (set_geometry)
     int max_circles_present_ = 1;                     ///< most circles of a body present (set_kind_sizes)
+    detail::AlignedRows rows_;  ///< the pair kernel's circle rows, filled each step (detail/circle_rows.hpp)
     bool uniform_ = false;  ///< one circle radius and one body mass in the scene (set_kind_sizes)
     double uniform_r_ = 0, uniform_r_eff_ = 0, uniform_m_eff_ = 0;
     std::array<bool, max_kinds> present_{};  ///< kinds the scene holds (set_kind_sizes: construction and load)
