@@ -1,20 +1,29 @@
 #pragma once
-// Circle rows: what the pair kernel reads of a circle, one 64-byte row each,
-// so that a pair's two circles come in with two vector loads instead of ten
-// gathers.
+// The pair loop from circle rows: what the pair kernel reads of a circle in
+// one 64-byte row (x, y, vx, vy, R w, R), and the pairs taken 64 at a time.
 //
-// Why: on the project's VM (AMD EPYC, Zen 5, AVX-512) the vectorised pair
-// kernel spent about half its time in its ten gathers (x, y, vx, vy, w of each
-// side; perf annotate, lateral disc discharge, 2026-12-21). A gather costs
-// about one load per element there. Here a block of pairs is staged first:
-// for 8 pairs, 16 row loads, a subtraction (and an addition for the rolling
-// term and the sum of the radii) per pair, and an 8 x 8 transpose in
-// registers give the kernel's inputs as contiguous columns; the contact law's
-// loop then runs over those columns, vectorised by the compiler as before.
+// Why (profile and measurements: docs/performance.md, "The pair kernel from
+// circle rows"): on the project's VM (AMD EPYC, Zen 5, AVX-512) the gathering
+// kernel (detail::pair_kernel, kept as the reference of the tests) spent
+// about half its time in its ten gathers, a third of the pairs it computed
+// did not touch, and the scatter was a separate pass over all pairs. Here,
+// per block of 64 pairs:
+//  1. stage_pairs: for 8 pairs, 16 row loads, a subtraction (an addition for
+//     the rolling term and the sum of the radii) per pair and an 8 x 8
+//     transpose in registers; the touching pairs' columns are compressed;
+//  2. staged_block: the contact law over the touching pairs' contiguous
+//     columns, vectorised by the compiler as before;
+//  3. unstage_pairs: the outputs and history back in list order (zeros for
+//     the pairs apart): the contact records read them there;
+//  4. scatter_block (the caller's sink): the touching pairs onto their
+//     circles, from the block's columns still in L1.
 //
-// Same bits: each staged value is the operation the gathering kernel did
-// (x_i - x_j, R_i w_i + R_j w_j, R_i + R_j), on the same operands. Without
-// AVX-512 the staging is a scalar loop with the same operations.
+// Same bits as the gathering kernel and the list-order scatter: each staged
+// value is the operation that kernel did (x_i - x_j, R_i w_i + R_j w_j,
+// R_i + R_j) on the same operands, the law sees the same inputs, and the
+// pairs left out of the scatter add +0 (tests/contact/pair_kernel_rows.cpp).
+// Without AVX-512 (and AVX-512VL) the staging is a scalar loop with the same
+// operations.
 #include <array>
 #include <cstddef>
 #include <cstdlib>
@@ -119,11 +128,6 @@ using AlignedRows = std::vector<double, Aligned64<double>>;
 /// R_eff and m_eff, the history), then the law's outputs for them. The pairs
 /// that do not touch never reach the law: their outputs and history are
 /// zero, what the law's masking gave them before.
-#ifndef GRAINFLOW_COMPACT_PAIRS
-#define GRAINFLOW_COMPACT_PAIRS 1
-#endif
-inline constexpr bool compact_pairs = GRAINFLOW_COMPACT_PAIRS != 0;
-
 template <std::size_t H>
 struct Block {
     static constexpr std::size_t size = 64;
@@ -162,8 +166,7 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
         }
         transpose8(v);
         const __m512d rsq = _mm512_add_pd(_mm512_mul_pd(v[0], v[0]), _mm512_mul_pd(v[1], v[1]));
-        const __mmask8 t =
-            compact_pairs ? _mm512_cmp_pd_mask(rsq, _mm512_mul_pd(v[5], v[5]), _CMP_LT_OQ) : __mmask8(0xFF);
+        const __mmask8 t = _mm512_cmp_pd_mask(rsq, _mm512_mul_pd(v[5], v[5]), _CMP_LT_OQ);
         auto put = [&](std::size_t c, __m512d x) { _mm512_storeu_pd(b.col[c] + m, _mm512_maskz_compress_pd(t, x)); };
         for (std::size_t c = 0; c < 6; ++c) put(c, v[c]);
         if constexpr (!Uniform) {
@@ -185,7 +188,7 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
         const double* p = rows + static_cast<std::size_t>(A[k]) * row_width;
         const double* o = rows + static_cast<std::size_t>(Bi[k]) * row_width;
         const double rx = p[0] - o[0], ry = p[1] - o[1], rs = p[5] + o[5];
-        if (compact_pairs && !touches(rx, ry, rs)) {
+        if (!touches(rx, ry, rs)) {
             ofx[k] = ofy[k] = onxft[k] = 0.0;
             for (std::size_t q = 0; q < H; ++q) hist[q][k] = 0.0;
             continue;
