@@ -21,6 +21,10 @@ endfunction()
 
 grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp contact/time_step_convergence.cpp
                contact/hertz_frictionless.cpp contact/pair_kernel_rows.cpp)
+# the row pair kernel's checks on its scalar staging, the code a CPU without
+# AVX-512 runs (the release build here takes the AVX-512 staging)
+grainflow_test(pair_rows_scalar contact/pair_kernel_rows.cpp)
+target_compile_definitions(test_pair_rows_scalar PRIVATE GRAINFLOW_NO_AVX512 GRAINFLOW_PAIR_ROWS_MODULE)
 grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)

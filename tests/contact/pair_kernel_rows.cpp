@@ -9,7 +9,12 @@
 // scalar staging: np is not a multiple of 8 or of 64), a scatter that skips
 // or doubles a side of a special pair, and rows that do not see a circle's
 // radius (the general form: radii per circle).
-// (Part of the `contact` test module: BOOST_TEST_MODULE is in hertz_history.cpp.)
+// (Part of the `contact` test module: BOOST_TEST_MODULE is in hertz_history.cpp.
+// Built alone as test_pair_rows_scalar with GRAINFLOW_NO_AVX512: the same
+// checks on the scalar staging that a CPU without AVX-512 runs.)
+#ifdef GRAINFLOW_PAIR_ROWS_MODULE
+#define BOOST_TEST_MODULE pair_rows_scalar
+#endif
 #include <algorithm>
 #include <array>
 #include <bit>

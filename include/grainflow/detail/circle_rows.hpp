@@ -22,8 +22,8 @@
 // value is the operation that kernel did (x_i - x_j, R_i w_i + R_j w_j,
 // R_i + R_j) on the same operands, the law sees the same inputs, and the
 // pairs left out of the scatter add +0 (tests/contact/pair_kernel_rows.cpp).
-// Without AVX-512 (and AVX-512VL) the staging is a scalar loop with the same
-// operations.
+// Without AVX-512 (and AVX-512VL), or with GRAINFLOW_NO_AVX512, the staging
+// is a scalar loop with the same operations.
 #include <array>
 #include <cstddef>
 #include <cstdlib>
@@ -33,8 +33,13 @@
 #include "../state.hpp"
 #include "step_kernels.hpp"
 
-#if defined(__AVX512F__)
+// The vector staging: AVX-512F and VL, unless GRAINFLOW_NO_AVX512 asks for
+// the scalar loops (as observe::CoarseGrain; test_pair_rows_scalar runs them)
+#if defined(__AVX512F__) && defined(__AVX512VL__) && !defined(GRAINFLOW_NO_AVX512)
+#define GRAINFLOW_ROWS_AVX512 1
 #include <immintrin.h>
+#else
+#define GRAINFLOW_ROWS_AVX512 0
 #endif
 
 // GCC 12's unpack and shuffle intrinsics start from _mm512_undefined_pd(),
@@ -66,7 +71,7 @@ struct Aligned64 {
 };
 using AlignedRows = std::vector<double, Aligned64<double>>;
 
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if GRAINFLOW_ROWS_AVX512
 /// In-place transpose of an 8 x 8 block of doubles held as 8 rows.
 [[gnu::always_inline]] inline void transpose8(__m512d (&r)[8]) {
     const __m512d t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]);
@@ -95,7 +100,7 @@ using AlignedRows = std::vector<double, Aligned64<double>>;
                                         const double* __restrict w, const double* __restrict rad,
                                         double* __restrict rows) {
     std::size_t i = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if GRAINFLOW_ROWS_AVX512
     for (; i + 8 <= n; i += 8) {
         const __m512d r = _mm512_loadu_pd(rad + i);
         __m512d v[8] = {_mm512_loadu_pd(x + i),
@@ -156,7 +161,7 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
                         double* ofx, double* ofy, double* onxft, Block<H>& b) {
     using C = Block<H>;
     std::size_t k = 0, m = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if GRAINFLOW_ROWS_AVX512
     for (; k + 8 <= n; k += 8) {
         __m512d v[8];
         for (std::size_t q = 0; q < 8; ++q) {
@@ -247,7 +252,7 @@ inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist,
                           double* ofy, double* onxft) {
     using C = Block<H>;
     std::size_t m = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if GRAINFLOW_ROWS_AVX512
     for (std::size_t k = 0; k < b.k_vec; k += 8) {
         const __mmask8 t = b.mask[k / 8];
         auto get = [&](const double* src) { return _mm512_maskz_expand_pd(t, _mm512_loadu_pd(src + m)); };
