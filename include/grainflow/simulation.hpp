@@ -1187,12 +1187,7 @@ private:
     // Memory per pair: 2 indices + 2 history in, 3 outputs + 2 history out,
     // and 2 circle rows of 64 bytes.
     void pair_range(const CircleView& c, double dt, int r, int R, std::size_t lo, std::size_t hi) {
-        detail::SpecialPairs sp;
-        if (R > 1) {
-            const auto ru = static_cast<std::size_t>(r);
-            sp = {plan_.special_k.data(), plan_.special_defer.data(), plan_.special_start[ru],
-                  plan_.special_start[ru + 1]};
-        }
+        detail::SpecialPairs sp = R > 1 ? plan_.specials(r) : detail::SpecialPairs{};
         pair_kernel_range(c, dt, lo, hi, sp);
     }
 
@@ -1218,21 +1213,21 @@ private:
         double* ofx = pairs_.out_fx.data() + lo;
         double* ofy = pairs_.out_fy.data() + lo;
         double* onx = pairs_.out_nxft.data() + lo;
-        if (uniform_) {
+        // the uniform form reads no radii and no per-pair constants
+        auto run = [&](auto uniform) {
+            constexpr bool U = decltype(uniform)::value;
             auto sink = [&](const auto& b, std::size_t k0) {
-                detail::scatter_block<true>(b, lo + k0, A + k0, Bi + k0, nullptr, uniform_r_, c.fx, c.fy, c.torque,
-                                            sp);
+                detail::scatter_block<U>(b, lo + k0, A + k0, Bi + k0, U ? nullptr : c.radius, uniform_r_, c.fx, c.fy,
+                                         c.torque, sp);
             };
-            detail::pair_kernel_rows<true>(law_, dt, hi - lo, A, Bi, nullptr, nullptr, rows_.data(), uniform_r_eff_,
-                                           uniform_m_eff_, ofx, ofy, onx, hist, sink);
-        } else {
-            auto sink = [&](const auto& b, std::size_t k0) {
-                detail::scatter_block<false>(b, lo + k0, A + k0, Bi + k0, c.radius, 0.0, c.fx, c.fy, c.torque, sp);
-            };
-            detail::pair_kernel_rows<false>(law_, dt, hi - lo, A, Bi, pairs_.r_eff.data() + lo,
-                                            pairs_.m_eff.data() + lo, rows_.data(), 0.0, 0.0, ofx, ofy, onx, hist,
-                                            sink);
-        }
+            detail::pair_kernel_rows<U>(law_, dt, hi - lo, A, Bi, U ? nullptr : pairs_.r_eff.data() + lo,
+                                        U ? nullptr : pairs_.m_eff.data() + lo, rows_.data(), uniform_r_eff_,
+                                        uniform_m_eff_, ofx, ofy, onx, hist, sink);
+        };
+        if (uniform_)
+            run(std::true_type{});
+        else
+            run(std::false_type{});
     }
 
     /// Phase 2 for one side of pair k (0: a, 1: b).

@@ -188,10 +188,10 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
     // compare with a tolerance of a few ulps of the largest term instead)
     for (std::size_t s_ = 0; s_ < special.size(); ++s_) {
         const auto k = static_cast<std::size_t>(special[s_]);
-        if (defer[s_] & gf::detail::SpecialPairs::defer_a)
+        if (defer[s_] & gf::neighbor::ScatterPlan::defer_a)
             gf::detail::scatter_pair_side<false>(k, 0, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
                                                  s.rad.data(), 0.0, fx.data(), fy.data(), tq.data());
-        if (defer[s_] & gf::detail::SpecialPairs::defer_b)
+        if (defer[s_] & gf::neighbor::ScatterPlan::defer_b)
             gf::detail::scatter_pair_side<false>(k, 1, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
                                                  s.rad.data(), 0.0, fx.data(), fy.data(), tq.data());
     }

@@ -30,6 +30,7 @@
 #include <new>
 #include <vector>
 
+#include "../neighbor/verlet_list.hpp"
 #include "../state.hpp"
 #include "step_kernels.hpp"
 
@@ -146,10 +147,6 @@ struct Block {
     std::size_t m_vec = 0;                     ///< touching pairs among those
     std::size_t m = 0;                         ///< touching pairs staged
 };
-
-/// Whether circles at separation (rx, ry) with radii summing to rs touch: the
-/// test of contact_response, with the same operations.
-inline bool touches(double rx, double ry, double rs) { return rx * rx + ry * ry < rs * rs; }
 
 /// Stages pairs [0, n) of a block (n <= Block::size): the touching ones'
 /// columns, compacted in list order. The pairs staged one by one that do not
@@ -272,15 +269,10 @@ inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist,
     }
 }
 
-/// The pairs of a list whose scatter skips a side (neighbor::ScatterPlan's
-/// special pairs of one range): ascending list indices and their deferred
-/// sides; `at` moves along them as the scatter goes.
-struct SpecialPairs {
-    const index_t* k = nullptr;
-    const unsigned char* defer = nullptr;
-    std::size_t at = 0, end = 0;
-    static constexpr unsigned char defer_a = 1, defer_b = 2;
-};
+/// The pairs of a list whose scatter skips a side: neighbor::ScatterPlan's
+/// special pairs of one range (ScatterPlan::specials), ascending list indices
+/// and their deferred sides; none on one range.
+using SpecialPairs = neighbor::ScatterPlan::Cursor;
 
 /// Phase 2, fused into the pair loop: a block's touching pairs onto their
 /// circles, in list order (Newton's third law; torques -R n x F_t on each),
@@ -305,12 +297,12 @@ inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A,
             if (sp.at < sp.end && static_cast<std::size_t>(sp.k[sp.at]) == k) d = sp.defer[sp.at];
         }
         const auto i = static_cast<std::size_t>(A[kk]), j = static_cast<std::size_t>(Bi[kk]);
-        if ((d & SpecialPairs::defer_a) == 0) {
+        if ((d & neighbor::ScatterPlan::defer_a) == 0) {
             fx[i] += ofx[m];
             fy[i] += ofy[m];
             tq[i] -= (Uniform ? r_u : rad[i]) * onx[m];
         }
-        if ((d & SpecialPairs::defer_b) == 0) {
+        if ((d & neighbor::ScatterPlan::defer_b) == 0) {
             fx[j] -= ofx[m];
             fy[j] -= ofy[m];
             tq[j] -= (Uniform ? r_u : rad[j]) * onx[m];

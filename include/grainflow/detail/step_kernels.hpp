@@ -195,6 +195,11 @@ template <class Count>
 /// always inlined into them (its own pointers are not restrict: the loop's are).
 /// What one contact gives: the force on `a`, n x F_t (the torques are -R
 /// times it), and whether it touches (a contact that does not gets zeros).
+/// Whether circles at separation (rx, ry) with radii summing to rs touch: the
+/// one overlap test of contact_response and of the row kernel's staging
+/// (circle_rows.hpp; its AVX-512 lanes repeat these operations).
+inline bool touches(double rx, double ry, double rs) { return rx * rx + ry * ry < rs * rs; }
+
 struct ContactOut {
     double fx, fy, nxft;
     bool touching;
@@ -204,7 +209,7 @@ template <class Law, std::size_t H>
                                                           double re, double me, double dvx, double dvy,
                                                           double rolling, std::array<double, H>& h) {
     const double rsq = rx * rx + ry * ry;
-    const bool touching = rsq < rs * rs;
+    const bool touching = touches(rx, ry, rs);
     const double dist = touching ? std::sqrt(rsq) : rs;
     const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, re, me, dvx, dvy, rolling);
     const contact::Force f = law.force(kin, dt, h);
@@ -227,10 +232,13 @@ template <class Law, std::size_t H>
     for (std::size_t q = 0; q < H; ++q) hist[q][k] = o.touching ? h[q] : 0.0;
 }
 
-/// Phase 1 of the pair loop as a free function: every argument a separate
-/// restrict pointer, so that the compiler sees no aliasing with the simulation
-/// object and vectorises it (gathers of the circle columns, AVX2/AVX-512).
-/// The partner is circle Bi[k]; the response is contact_response.
+/// Phase 1 of the pair loop over all listed pairs, with gathers of the circle
+/// columns (AVX2/AVX-512): the step's kernel until the row kernel
+/// (circle_rows.hpp) replaced it, now the reference that
+/// tests/contact/pair_kernel_rows.cpp holds that one to, bit for bit. Every
+/// argument a separate restrict pointer, so that the compiler sees no
+/// aliasing and vectorises it. The partner is circle Bi[k]; the response is
+/// contact_response.
 template <bool Uniform, class Law, std::size_t H>
 [[gnu::noinline]] void pair_kernel(const Law& law_in, double dt, std::size_t np, const index_t* __restrict A,
                                    const index_t* __restrict Bi, const double* __restrict r_eff,

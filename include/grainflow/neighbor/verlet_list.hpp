@@ -197,6 +197,18 @@ struct ScatterPlan {
     /// Bits of special_defer.
     static constexpr unsigned char defer_a = 1, defer_b = 2;
 
+    /// Range r's special pairs as a cursor that the fused scatter
+    /// (detail::scatter_block) moves along as it goes through the range.
+    struct Cursor {
+        const index_t* k = nullptr;
+        const unsigned char* defer = nullptr;
+        std::size_t at = 0, end = 0;
+    };
+    Cursor specials(int r) const {
+        const auto ru = static_cast<std::size_t>(r);
+        return {special_k.data(), special_defer.data(), special_start[ru], special_start[ru + 1]};
+    }
+
     /// A plan for `T` ranges of the list of `np` pairs over `n` circles, cut
     /// where detail::parallel_ranges cuts (detail::split_range).
     void build(int T, std::size_t n, std::size_t np, const index_t* a, const index_t* b) {
