@@ -851,13 +851,28 @@ private:
         return {cut[static_cast<std::size_t>(r)], cut[static_cast<std::size_t>(r) + 1]};
     }
 
+    /// The body cuts by the ranges' shares, and the circle cuts at their
+    /// bodies' first circles: a range's thread places, kicks and reduces the
+    /// same circles and bodies in every phase.
+    void cut_bodies() {
+        detail::weighted_cuts(bodies_.size(), split_.weight, split_.body);
+        split_.circle.resize(split_.body.size());
+        for (std::size_t r = 0; r < split_.body.size(); ++r) {
+            const std::size_t b = split_.body[r];
+            if constexpr (one_circle)
+                split_.circle[r] = b;
+            else
+                split_.circle[r] =
+                    b < bodies_.size() ? static_cast<std::size_t>(bodies_.first_circle[b]) : circle_count();
+        }
+    }
+
     /// A new split for T ranges, equal shares (step(), when T changes or after a load).
     void reset_split(int T) {
         split_.ranges = T;
         split_.weight.assign(static_cast<std::size_t>(T), 1.0);
         tally_.assign(static_cast<std::size_t>(T), RangeTally{});
-        detail::weighted_cuts(bodies_.size(), split_.weight, split_.body);
-        detail::weighted_cuts(circle_count(), split_.weight, split_.circle);
+        cut_bodies();
         plan_.ranges = 0;  // the pair and wall cuts follow in the step's serial section
     }
 
@@ -891,9 +906,20 @@ private:
         if (!detail::balance_threads) split_.weight.assign(Rs, 1.0);
         if (timed)  // else the timings go on accumulating (rebuilds every few steps: reinsertion)
             for (RangeTally& t : tally_) t.time = t.work = 0;
-        detail::weighted_cuts(bodies_.size(), split_.weight, split_.body);
-        detail::weighted_cuts(circle_count(), split_.weight, split_.circle);
-        detail::weighted_cuts(walls_.size(), split_.weight, split_.wall);
+        cut_bodies();
+        // the wall list by the ranges' circles (the list is in circle order, as
+        // the rebuild builds it and a checkpoint's is checked to be): range r's
+        // thread evaluates the wall contacts of the circles of its bodies
+        // (phase C) and adds them to those circles (phase D). Cut by equal
+        // shares, a thread read the other's circles near the walls, and the
+        // other then waited for those cache lines in its own phases (lateral
+        // disc discharge on 2 threads: kick_drift of range 0 took 1.3 times
+        // range 1's; docs/performance.md "Threads").
+        split_.wall.resize(Rs + 1);
+        for (std::size_t r = 0; r <= Rs; ++r)
+            split_.wall[r] = static_cast<std::size_t>(
+                std::lower_bound(walls_.a.begin(), walls_.a.end(), static_cast<index_t>(split_.circle[r])) -
+                walls_.a.begin());
         std::vector<std::size_t>& pc = split_.pair;
         detail::weighted_cuts(pairs_.size(), split_.weight, pc);
         plan_.build(pc, circle_count(), pairs_.a.data(), pairs_.b.data());
@@ -982,21 +1008,24 @@ private:
                 tl.work += static_cast<double>((phi - plo) + (whi - wlo));
             }
         }
-        // the deferred sides in list order, then the walls' scatter
+        // the deferred sides in list order
         team.sync();
         if (!team.serial([&] {
                 if (R > 1) scatter_deferred(c);
-                scatter_walls(c);
                 records_stale_ = false;
             }))
             return;
 
-        // D: forces reduced to the bodies, the second half kick, the bodies
-        // that left the silo counted (discharge_and_reinsert, in a step with
-        // some, finds them again in body order)
+        // D: the walls' scatter onto each range's own circles, after all of
+        // their pair terms (the serial order); forces reduced to the bodies,
+        // the second half kick, the bodies that left the silo counted
+        // (discharge_and_reinsert, in a step with some, finds them again in
+        // body order)
         for (int r = team.t; r < R; r += team.nt) {
             Bodies& B = bodies_;
             const auto [lo, hi] = part(split_.body, B.size(), r, R);
+            const auto [wlo, whi] = part(split_.wall, walls_.size(), r, R);
+            scatter_walls(c, wlo, whi);
             if constexpr (!one_circle) reduce_to_bodies(lo, hi);
             detail::kick(hi - lo, dt, g, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
                          B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
@@ -1169,7 +1198,7 @@ private:
         fill_rows(0, c.n);
         pair_range(c, history_dt, 0, 1, 0, pairs_.size());
         wall_kernel_range(c, history_dt, 0, walls_.size());
-        scatter_walls(c);
+        scatter_walls(c, 0, walls_.size());
         if constexpr (!one_circle) reduce_to_bodies(0, bodies_.size());
         records_stale_ = false;
     }
@@ -1270,9 +1299,11 @@ private:
     }
 
     /// Phase 2 of the wall loop: every wall contact added to its circle, in list order.
-    void scatter_walls(const CircleView& c) {
-        detail::scatter_wall_forces(walls_.size(), walls_.a.data(), walls_.out_fx.data(), walls_.out_fy.data(),
-                                    walls_.out_nxft.data(), c.radius, c.fx, c.fy, c.torque);
+    void scatter_walls(const CircleView& c, std::size_t lo, std::size_t hi) {
+        if (lo >= hi) return;
+        detail::scatter_wall_forces(hi - lo, walls_.a.data() + lo, walls_.out_fx.data() + lo,
+                                    walls_.out_fy.data() + lo, walls_.out_nxft.data() + lo, c.radius, c.fx, c.fy,
+                                    c.torque);
     }
 
     /// Bodies [lo, hi): force = sum of its circles' forces; torque = sum of the
@@ -1404,7 +1435,8 @@ private:
     struct Split {
         int ranges = 0;
         std::vector<double> weight;
-        std::vector<std::size_t> body, circle, pair, wall;
+        std::vector<std::size_t> body, circle, pair;
+        std::vector<std::size_t> wall;  ///< cuts of the wall list at the ranges' first circles
     } split_;
     /// What a range's thread found and measured in a step (one cache line each).
     struct alignas(64) RangeTally {

@@ -222,6 +222,9 @@ void Simulation<Shape, Law, Boundary, Observers...>::read_payload(io::Reader& r)
             walls_.a[k] >= 0 && walls_.b[k] >= 0 && a < nc &&
                 (needs_rebuild_ || (seg < segs.size() && walls_.key[k] == wall_key(ckey_[a], segs[seg].wall_id))),
             "checkpoint '", path, "' has a wall contact out of range");
+        // the step's threads scatter the wall list by circle ranges (make_split)
+        require(k == 0 || walls_.a[k - 1] <= walls_.a[k], "checkpoint '", path,
+                "' has a wall list out of circle order (entry ", k, ")");
     }
     plan_.ranges = 0;  // the scatter's thread split is made for the loaded list at the next forces
     split_.ranges = 0;  // and the step's split, from equal shares

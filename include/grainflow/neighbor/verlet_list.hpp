@@ -151,6 +151,32 @@ struct ContactList {
         }
     }
 
+    /// Contact indices `idx` sorted by key (the keys are distinct). With dense
+    /// high halves (a pair's circle a; the usual case, body ids 0 .. N-1): a
+    /// counting sort by the high half, then an insertion sort, which only
+    /// has to order each circle's few entries. It was std::sort, and took 36 %
+    /// of a rebuild: 1.2 ms of 3.3 on the lateral disc discharge, N = 15000.
+    void sort_by_key(std::vector<std::size_t>& idx) const {
+        std::uint64_t top = 0;
+        for (const std::size_t k : idx) top = std::max(top, key[k] >> 32);
+        if (idx.empty() || top >= 8 * idx.size() + 1024 || idx.size() >= (std::uint64_t{1} << 32)) {
+            std::sort(idx.begin(), idx.end(), [&](std::size_t p, std::size_t q) { return key[p] < key[q]; });
+            return;
+        }
+        std::vector<std::uint32_t> start(static_cast<std::size_t>(top) + 2, 0);
+        for (const std::size_t k : idx) ++start[static_cast<std::size_t>(key[k] >> 32) + 1];
+        for (std::size_t q = 1; q < start.size(); ++q) start[q] += start[q - 1];
+        std::vector<std::size_t> out(idx.size());
+        for (const std::size_t k : idx) out[start[static_cast<std::size_t>(key[k] >> 32)]++] = k;
+        for (std::size_t i = 1; i < out.size(); ++i) {
+            const std::size_t k = out[i];
+            std::size_t j = i;
+            for (; j > 0 && key[out[j - 1]] > key[k]; --j) out[j] = out[j - 1];
+            out[j] = k;
+        }
+        idx.swap(out);
+    }
+
     /// The contacts that hold a non-zero history, sorted by key (input of carry_over_from).
     void live_history(std::vector<std::uint64_t>& keys, std::array<std::vector<double>, H>& hist) const {
         keys.clear();
@@ -162,7 +188,7 @@ struct ContactList {
                 for (int h = 0; h < H; ++h) live = live || history[h][k] != 0.0;
                 if (live) idx.push_back(k);
             }
-            std::sort(idx.begin(), idx.end(), [&](std::size_t p, std::size_t q) { return key[p] < key[q]; });
+            sort_by_key(idx);
             for (std::size_t k : idx) {
                 keys.push_back(key[k]);
                 for (int h = 0; h < H; ++h) hist[h].push_back(history[h][k]);
