@@ -142,7 +142,7 @@ public:
         // T threads when every range gets detail::min_per_thread circles
         const int T = detail::threads_for(circle_count());
         if (split_.ranges != T) reset_split(T);
-        rows_.resize(circle_count() * detail::row_width);
+        size_buffers();
         detail::run_team(T, [&](const detail::Team& team) { step_phases(team); });
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * def_.dt;
@@ -958,7 +958,6 @@ private:
             if constexpr (one_circle) {
                 tl.moved = detail::any_moved_beyond(hi - lo, lim, B.x.data() + lo, B.y.data() + lo,
                                                     ref_x_.data() + lo, ref_y_.data() + lo);  // NaN: true
-                zero_forces(lo, hi);
                 fill_rows(lo, hi);
             } else {
                 tl.large = detail::rotate_axes(hi - lo, dt, B.omega.data() + lo, ux_.data() + lo, uy_.data() + lo);
@@ -977,7 +976,6 @@ private:
                 fill_rows(lo, hi);
                 tally_[static_cast<std::size_t>(r)].moved = detail::any_moved_beyond(
                     hi - lo, lim, C.x.data() + lo, C.y.data() + lo, ref_x_.data() + lo, ref_y_.data() + lo);
-                zero_forces(lo, hi);
             }
         }
         team.sync();
@@ -987,8 +985,7 @@ private:
         if ((rebuild_now || plan_stale) && !team.serial([&] {
                 if (rebuild_now) {
                     rebuild();
-                    zero_forces(0, circle_count());  // the rebuild reorders the circles
-                    fill_rows(0, circle_count());
+                    fill_rows(0, circle_count());  // the rebuild reorders the circles (the force rows are zero)
                 }
                 if (R > 1) make_split();
             }))
@@ -1017,15 +1014,17 @@ private:
             return;
 
         // D: the walls' scatter onto each range's own circles, after all of
-        // their pair terms (the serial order); forces reduced to the bodies,
-        // the second half kick, the bodies that left the silo counted
-        // (discharge_and_reinsert, in a step with some, finds them again in
-        // body order)
+        // their pair terms (the serial order); the force rows to the circles;
+        // forces reduced to the bodies, the second half kick, the bodies that
+        // left the silo counted (discharge_and_reinsert, in a step with some,
+        // finds them again in body order)
         for (int r = team.t; r < R; r += team.nt) {
             Bodies& B = bodies_;
             const auto [lo, hi] = part(split_.body, B.size(), r, R);
             const auto [wlo, whi] = part(split_.wall, walls_.size(), r, R);
-            scatter_walls(c, wlo, whi);
+            const auto [clo, chi] = part(split_.circle, circle_count(), r, R);
+            scatter_walls(wlo, whi);
+            unpack_forces(clo, chi);
             if constexpr (!one_circle) reduce_to_bodies(lo, hi);
             detail::kick(hi - lo, dt, g, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
                          B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
@@ -1046,11 +1045,19 @@ private:
                           rows_.data() + lo * detail::row_width);
     }
 
-    void zero_forces(std::size_t lo, std::size_t hi) {
+    /// The force rows of circles [lo, hi) to their columns (zeroing the rows).
+    void unpack_forces(std::size_t lo, std::size_t hi) {
         const CircleView c = circle_view();
-        std::fill(c.fx + lo, c.fx + hi, 0.0);
-        std::fill(c.fy + lo, c.fy + hi, 0.0);
-        std::fill(c.torque + lo, c.torque + hi, 0.0);
+        detail::unpack_forces(hi - lo, forces_.data() + lo * detail::force_width, c.fx + lo, c.fy + lo,
+                              c.torque + lo);
+    }
+
+    /// The step's buffers sized for the circles: the pair kernel's rows, and
+    /// the force rows, zero (their state between steps) when resized.
+    void size_buffers() {
+        const std::size_t n = circle_count();
+        rows_.resize(n * detail::row_width);
+        if (forces_.size() != n * detail::force_width) forces_.assign(n * detail::force_width, 0.0);
     }
 
     /// Circles [lo, hi) placed from their bodies (multi-circle shapes).
@@ -1193,12 +1200,12 @@ private:
     /// laws advance the contact histories (dt in a step, 0 at setup).
     void compute_forces(double history_dt) {
         const CircleView c = circle_view();
-        zero_forces(0, c.n);
-        rows_.resize(c.n * detail::row_width);
+        size_buffers();
         fill_rows(0, c.n);
         pair_range(c, history_dt, 0, 1, 0, pairs_.size());
         wall_kernel_range(c, history_dt, 0, walls_.size());
-        scatter_walls(c, 0, walls_.size());
+        scatter_walls(0, walls_.size());
+        unpack_forces(0, c.n);
         if constexpr (!one_circle) reduce_to_bodies(0, bodies_.size());
         records_stale_ = false;
     }
@@ -1246,8 +1253,8 @@ private:
         auto run = [&](auto uniform) {
             constexpr bool U = decltype(uniform)::value;
             auto sink = [&](const auto& b, std::size_t k0) {
-                detail::scatter_block<U>(b, lo + k0, A + k0, Bi + k0, U ? nullptr : c.radius, uniform_r_, c.fx, c.fy,
-                                         c.torque, sp);
+                detail::scatter_block<U>(b, lo + k0, A + k0, Bi + k0, U ? nullptr : c.radius, uniform_r_,
+                                         forces_.data(), sp);
             };
             detail::pair_kernel_rows<U>(law_, dt, hi - lo, A, Bi, U ? nullptr : pairs_.r_eff.data() + lo,
                                         U ? nullptr : pairs_.m_eff.data() + lo, rows_.data(), uniform_r_eff_,
@@ -1263,12 +1270,12 @@ private:
     void scatter_side(const CircleView& c, std::size_t k, int side) {
         if (uniform_)
             detail::scatter_pair_side<true>(k, side, pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
-                                            pairs_.out_fy.data(), pairs_.out_nxft.data(), nullptr, uniform_r_, c.fx,
-                                            c.fy, c.torque);
+                                            pairs_.out_fy.data(), pairs_.out_nxft.data(), nullptr, uniform_r_,
+                                            forces_.data());
         else
             detail::scatter_pair_side<false>(k, side, pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
-                                             pairs_.out_fy.data(), pairs_.out_nxft.data(), c.radius, 0.0, c.fx, c.fy,
-                                             c.torque);
+                                             pairs_.out_fy.data(), pairs_.out_nxft.data(), c.radius, 0.0,
+                                             forces_.data());
     }
 
     /// R_eff and m_eff of every listed pair (after a rebuild or a load).
@@ -1299,11 +1306,11 @@ private:
     }
 
     /// Phase 2 of the wall loop: every wall contact added to its circle, in list order.
-    void scatter_walls(const CircleView& c, std::size_t lo, std::size_t hi) {
+    void scatter_walls(std::size_t lo, std::size_t hi) {
         if (lo >= hi) return;
         detail::scatter_wall_forces(hi - lo, walls_.a.data() + lo, walls_.out_fx.data() + lo,
-                                    walls_.out_fy.data() + lo, walls_.out_nxft.data() + lo, c.radius, c.fx, c.fy,
-                                    c.torque);
+                                    walls_.out_fy.data() + lo, walls_.out_nxft.data() + lo, circle_view().radius,
+                                    forces_.data());
     }
 
     /// Bodies [lo, hi): force = sum of its circles' forces; torque = sum of the
@@ -1415,6 +1422,9 @@ private:
     int key_stride_ = 2;                              ///< circle key = body id * stride + circle (set_geometry)
     int max_circles_present_ = 1;                     ///< most circles of a body present (set_kind_sizes)
     detail::AlignedRows rows_;  ///< the pair kernel's circle rows, filled each step (detail/circle_rows.hpp)
+    /// The force rows the step's scatters add to (detail::force_width per
+    /// circle), zero between steps (unpack_forces).
+    detail::AlignedRows forces_;
     bool uniform_ = false;  ///< one circle radius and one body mass in the scene (set_kind_sizes)
     double uniform_r_ = 0, uniform_r_eff_ = 0, uniform_m_eff_ = 0;
     std::array<bool, max_kinds> present_{};  ///< kinds the scene holds (set_kind_sizes: construction and load)

@@ -105,15 +105,20 @@ void check_same_bits(const Law& law, const Scene& s, std::size_t& touching) {
     std::vector<double> gfx(s.np, 7.0), gfy(s.np, 7.0), gnx(s.np, 7.0);  // 7: every output must be written
     auto h_new = h0;
     for (std::size_t q = 0; q < H; ++q) hp[q] = h_new[q].data();
-    std::vector<double> sx(s.n, 0.0), sy(s.n, 0.0), st(s.n, 0.0);
+    gf::detail::AlignedRows F(s.n * gf::detail::force_width, 0.0);  // the force rows, zero as between steps
     gf::detail::SpecialPairs none;
     auto sink = [&](const auto& blk, std::size_t k0) {
-        gf::detail::scatter_block<Uniform>(blk, k0, s.a.data() + k0, s.b.data() + k0, s.rad.data(), r_u, sx.data(),
-                                           sy.data(), st.data(), none);
+        gf::detail::scatter_block<Uniform>(blk, k0, s.a.data() + k0, s.b.data() + k0, s.rad.data(), r_u, F.data(),
+                                           none);
     };
     gf::detail::pair_kernel_rows<Uniform>(law, dt, s.np, s.a.data(), s.b.data(), s.r_eff.data(), s.m_eff.data(),
                                           rows.data(), r_eff_u, m_eff_u, gfx.data(), gfy.data(), gnx.data(), hp,
                                           sink);
+    std::vector<double> sx(s.n, 7.0), sy(s.n, 7.0), st(s.n, 7.0);  // 7: unpack_forces must write every circle
+    gf::detail::unpack_forces(s.n, F.data(), sx.data(), sy.data(), st.data());
+    std::size_t left = 0;  // the rows are zero again for the next step
+    for (const double v : F) left += v != 0.0 ? 1 : 0;
+    BOOST_TEST(left == 0u);
     std::size_t out_diff = 0, force_diff = 0;
     for (std::size_t k = 0; k < s.np; ++k) {
         out_diff += bits(ofx[k]) != bits(gfx[k]) || bits(ofy[k]) != bits(gfy[k]) || bits(onx[k]) != bits(gnx[k]);
@@ -156,7 +161,7 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
     std::array<std::vector<double>, 2> h{std::vector<double>(s.np, 0.0), std::vector<double>(s.np, 0.0)};
     std::array<double*, 2> hp{h[0].data(), h[1].data()};
     std::vector<double> ofx(s.np), ofy(s.np), onx(s.np);
-    std::vector<double> fx(s.n, 0.0), fy(s.n, 0.0), tq(s.n, 0.0);
+    gf::detail::AlignedRows F(s.n * gf::detail::force_width, 0.0);
     gf::detail::AlignedRows rows(s.n * gf::detail::row_width);
     gf::detail::fill_rows(s.n, s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.w.data(), s.rad.data(),
                           rows.data());
@@ -169,8 +174,8 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
     }
     gf::detail::SpecialPairs sp{special.data(), defer.data(), 0, special.size()};
     auto sink = [&](const auto& blk, std::size_t k0) {
-        gf::detail::scatter_block<false>(blk, k0, s.a.data() + k0, s.b.data() + k0, s.rad.data(), 0.0, fx.data(),
-                                         fy.data(), tq.data(), sp);
+        gf::detail::scatter_block<false>(blk, k0, s.a.data() + k0, s.b.data() + k0, s.rad.data(), 0.0, F.data(),
+                                         sp);
     };
     gf::detail::pair_kernel_rows<false>(law, dt, s.np, s.a.data(), s.b.data(), s.r_eff.data(), s.m_eff.data(),
                                         rows.data(), 0.0, 0.0, ofx.data(), ofy.data(), onx.data(), hp, sink);
@@ -180,7 +185,7 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
                                            s.rad.data(), 0.0, rx.data(), ry.data(), rt.data());
     // before the deferred sides: the circles of a deferred side lack that term
     std::size_t lacking = 0;
-    for (std::size_t i = 0; i < s.n; ++i) lacking += bits(fx[i]) != bits(rx[i]) ? 1 : 0;
+    for (std::size_t i = 0; i < s.n; ++i) lacking += bits(F[gf::detail::force_width * i]) != bits(rx[i]) ? 1 : 0;
     BOOST_TEST(lacking > 0u);
     // the deferred sides in list order: now every circle has the serial bits
     // (each circle's terms in list order, as long as a circle's deferred terms
@@ -190,11 +195,13 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
         const auto k = static_cast<std::size_t>(special[s_]);
         if (defer[s_] & gf::neighbor::ScatterPlan::defer_a)
             gf::detail::scatter_pair_side<false>(k, 0, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
-                                                 s.rad.data(), 0.0, fx.data(), fy.data(), tq.data());
+                                                 s.rad.data(), 0.0, F.data());
         if (defer[s_] & gf::neighbor::ScatterPlan::defer_b)
             gf::detail::scatter_pair_side<false>(k, 1, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
-                                                 s.rad.data(), 0.0, fx.data(), fy.data(), tq.data());
+                                                 s.rad.data(), 0.0, F.data());
     }
+    std::vector<double> fx(s.n), fy(s.n), tq(s.n);
+    gf::detail::unpack_forces(s.n, F.data(), fx.data(), fy.data(), tq.data());
     double worst = 0, scale = 0;
     for (std::size_t i = 0; i < s.n; ++i) {
         worst = std::max({worst, std::abs(fx[i] - rx[i]), std::abs(fy[i] - ry[i]), std::abs(tq[i] - rt[i])});

@@ -183,10 +183,10 @@ BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_ord
         gf::neighbor::ScatterPlan plan;
         plan.build(cuts, n, a.data(), b.data());
         BOOST_TEST(plan.deferred_sides() > 0u);  // long-range pairs: many deferred sides
-        std::vector<double> gx(n, 0.0), gy(n, 0.0), gt(n, 0.0);
+        gf::detail::AlignedRows F(n * gf::detail::force_width, 0.0);  // the step's force rows
         auto side = [&](std::size_t k, int s) {
             gf::detail::scatter_pair_side<false>(k, s, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(),
-                                                 rad.data(), 0.0, gx.data(), gy.data(), gt.data());
+                                                 rad.data(), 0.0, F.data());
         };
         // ranges in reverse order: the owned sides do not depend on which range runs first
         for (int r = T - 1; r >= 0; --r) {
@@ -205,6 +205,8 @@ BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_ord
             if ((plan.special_defer[s] & gf::neighbor::ScatterPlan::defer_a) != 0) side(k, 0);
             if ((plan.special_defer[s] & gf::neighbor::ScatterPlan::defer_b) != 0) side(k, 1);
         }
+        std::vector<double> gx(n), gy(n), gt(n);
+        gf::detail::unpack_forces(n, F.data(), gx.data(), gy.data(), gt.data());
         BOOST_TEST(gx == fx, T << " ranges: fx differs from the serial scatter");
         BOOST_TEST(gy == fy, T << " ranges: fy differs");
         BOOST_TEST(gt == tq, T << " ranges: torque differs");

@@ -274,39 +274,135 @@ inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist,
 /// and their deferred sides; none on one range.
 using SpecialPairs = neighbor::ScatterPlan::Cursor;
 
+/// Pair k's sides as force rows: side a gets (fx, fy, -R_a nxft), side b
+/// (-fx, -fy, -R_b nxft); the scalar lane 3 gets whatever the arithmetic
+/// gives and is never read. Each lane is the operation the list-order
+/// scatter does on that column (x * 1 and x * -1 are exact, -(R n) = (-R) n):
+/// the same bits.
+[[gnu::always_inline]] inline void add_pair_rows(double fx, double fy, double nxft, double ra, double rb,
+                                                 double* Fa, double* Fb, bool side_a, bool side_b) {
+    if (side_a) {
+        Fa[0] += fx;
+        Fa[1] += fy;
+        Fa[2] -= ra * nxft;
+    }
+    if (side_b) {
+        Fb[0] -= fx;
+        Fb[1] -= fy;
+        Fb[2] -= rb * nxft;
+    }
+}
+
 /// Phase 2, fused into the pair loop: a block's touching pairs onto their
-/// circles, in list order (Newton's third law; torques -R n x F_t on each),
-/// straight from the block's columns. The pairs that do not touch have zero
-/// outputs and are skipped: adding +0 to a sum started at +0 changes no bit
-/// (no sum of such terms is ever -0). A special pair gets its owned sides
-/// only. `A` and `Bi` start at the block, whose first pair has list index
-/// `base`.
+/// circles' force rows, in list order (Newton's third law; torques -R n x F_t
+/// on each), straight from the block's columns. The pairs that do not touch
+/// have zero outputs and are skipped: adding +0 to a sum started at +0
+/// changes no bit (no sum of such terms is ever -0). A special pair gets its
+/// owned sides only. `A` and `Bi` start at the block, whose first pair has
+/// list index `base`. With AVX-512 the block's columns are first transposed
+/// into rows (fx, fy, nxft, 0), 8 pairs at a time, and each side is one
+/// multiply by (+-1, +-1, -R, 0), add and store.
 template <bool Uniform, std::size_t H>
 inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A, const index_t* Bi,
-                          const double* rad, double r_u, double* fx, double* fy, double* tq, SpecialPairs& sp) {
+                          const double* rad, double r_u, double* F, SpecialPairs& sp) {
     using C = Block<H>;
+    auto defer = [&](std::size_t kk) -> unsigned char {
+        if (sp.at >= sp.end) return 0;
+        const std::size_t k = base + kk;
+        while (sp.at < sp.end && static_cast<std::size_t>(sp.k[sp.at]) < k) ++sp.at;
+        return sp.at < sp.end && static_cast<std::size_t>(sp.k[sp.at]) == k ? sp.defer[sp.at] : 0;
+    };
+#if GRAINFLOW_ROWS_AVX512
+    alignas(64) double rb[C::cap][force_width];
+    const __m512d z = _mm512_setzero_pd(), nr = _mm512_set1_pd(-r_u);
+    for (std::size_t m = 0; m < b.m; m += 8) {
+        // columns of 8 pairs -> their rows (the lanes past b.m are never
+        // read); uniform: (fx, fy, -r nxft, 0), else (fx, fy, nxft, 0)
+        const __m512d FX = _mm512_load_pd(b.col[C::fx] + m), FY = _mm512_load_pd(b.col[C::fy] + m);
+        __m512d NX = _mm512_load_pd(b.col[C::nxft] + m);
+        if constexpr (Uniform) NX = _mm512_mul_pd(nr, NX);
+        const __m512d t0 = _mm512_unpacklo_pd(FX, FY), t1 = _mm512_unpackhi_pd(FX, FY);  // pairs 0 2 4 6, 1 3 5 7
+        const __m512d t2 = _mm512_unpacklo_pd(NX, z), t3 = _mm512_unpackhi_pd(NX, z);
+        const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x44), u1 = _mm512_shuffle_f64x2(t0, t2, 0xEE);
+        const __m512d u2 = _mm512_shuffle_f64x2(t1, t3, 0x44), u3 = _mm512_shuffle_f64x2(t1, t3, 0xEE);
+        const __m512d r02 = _mm512_shuffle_f64x2(u0, u0, 0xD8), r46 = _mm512_shuffle_f64x2(u1, u1, 0xD8);
+        const __m512d r13 = _mm512_shuffle_f64x2(u2, u2, 0xD8), r57 = _mm512_shuffle_f64x2(u3, u3, 0xD8);
+        _mm256_store_pd(rb[m + 0], _mm512_castpd512_pd256(r02));
+        _mm256_store_pd(rb[m + 1], _mm512_castpd512_pd256(r13));
+        _mm256_store_pd(rb[m + 2], _mm512_extractf64x4_pd(r02, 1));
+        _mm256_store_pd(rb[m + 3], _mm512_extractf64x4_pd(r13, 1));
+        _mm256_store_pd(rb[m + 4], _mm512_castpd512_pd256(r46));
+        _mm256_store_pd(rb[m + 5], _mm512_castpd512_pd256(r57));
+        _mm256_store_pd(rb[m + 6], _mm512_extractf64x4_pd(r46, 1));
+        _mm256_store_pd(rb[m + 7], _mm512_extractf64x4_pd(r57, 1));
+    }
+    // side b: the force's sign flipped (exact), the same torque term
+    const __m256d flip = _mm256_set_pd(0.0, 0.0, -0.0, -0.0);
+    const __m256d plus = _mm256_set_pd(0.0, 0.0, 1.0, 1.0);
+    for (std::size_t m = 0; m < b.m; ++m) {
+        const auto kk = static_cast<std::size_t>(b.touching[m]);
+        const unsigned char d = defer(kk);
+        const auto i = static_cast<std::size_t>(A[kk]), j = static_cast<std::size_t>(Bi[kk]);
+        __m256d va = _mm256_load_pd(rb[m]), vb;
+        if constexpr (Uniform) {
+            vb = _mm256_xor_pd(va, flip);
+        } else {  // (fx, fy, nxft, 0) * (1, 1, -R, 0)
+            const __m256d row = va;
+            va = _mm256_mul_pd(row, _mm256_blend_pd(plus, _mm256_set1_pd(-rad[i]), 0x4));
+            vb = _mm256_xor_pd(_mm256_mul_pd(row, _mm256_blend_pd(plus, _mm256_set1_pd(-rad[j]), 0x4)), flip);
+        }
+        double* Fa = F + force_width * i;
+        double* Fb = F + force_width * j;
+        if ((d & neighbor::ScatterPlan::defer_a) == 0) _mm256_store_pd(Fa, _mm256_add_pd(_mm256_load_pd(Fa), va));
+        if ((d & neighbor::ScatterPlan::defer_b) == 0) _mm256_store_pd(Fb, _mm256_add_pd(_mm256_load_pd(Fb), vb));
+    }
+#else
     const double* ofx = b.col[C::fx];
     const double* ofy = b.col[C::fy];
     const double* onx = b.col[C::nxft];
     for (std::size_t m = 0; m < b.m; ++m) {
         const auto kk = static_cast<std::size_t>(b.touching[m]);
-        unsigned char d = 0;
-        if (sp.at < sp.end) {
-            const std::size_t k = base + kk;
-            while (sp.at < sp.end && static_cast<std::size_t>(sp.k[sp.at]) < k) ++sp.at;
-            if (sp.at < sp.end && static_cast<std::size_t>(sp.k[sp.at]) == k) d = sp.defer[sp.at];
-        }
+        const unsigned char d = defer(kk);
         const auto i = static_cast<std::size_t>(A[kk]), j = static_cast<std::size_t>(Bi[kk]);
-        if ((d & neighbor::ScatterPlan::defer_a) == 0) {
-            fx[i] += ofx[m];
-            fy[i] += ofy[m];
-            tq[i] -= (Uniform ? r_u : rad[i]) * onx[m];
-        }
-        if ((d & neighbor::ScatterPlan::defer_b) == 0) {
-            fx[j] -= ofx[m];
-            fy[j] -= ofy[m];
-            tq[j] -= (Uniform ? r_u : rad[j]) * onx[m];
-        }
+        add_pair_rows(ofx[m], ofy[m], onx[m], Uniform ? r_u : rad[i], Uniform ? r_u : rad[j],
+                               F + force_width * i, F + force_width * j,
+                               (d & neighbor::ScatterPlan::defer_a) == 0, (d & neighbor::ScatterPlan::defer_b) == 0);
+    }
+#endif
+}
+
+/// Force rows [0, n) to the circles' columns (fx, fy, torque), and the rows
+/// zeroed for the next step.
+[[gnu::noinline]] inline void unpack_forces(std::size_t n, double* __restrict F, double* __restrict fx,
+                                            double* __restrict fy, double* __restrict tq) {
+    std::size_t i = 0;
+#if GRAINFLOW_ROWS_AVX512
+    // 8 rows = 4 zmm of two rows each -> fx, fy, torque of 8 circles
+    const __m512i lo_xy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);  // fx of 4 rows, then fy
+    const __m512i lo_t = _mm512_set_epi64(15, 11, 7, 3, 14, 10, 6, 2);  // torque of 4 rows, then scratch
+    const __m512d z = _mm512_setzero_pd();
+    for (; i + 8 <= n; i += 8) {
+        double* r = F + force_width * i;
+        // (a range may start at an odd circle: rows are 32-byte aligned only)
+        const __m512d a0 = _mm512_loadu_pd(r), a1 = _mm512_loadu_pd(r + 8);
+        const __m512d a2 = _mm512_loadu_pd(r + 16), a3 = _mm512_loadu_pd(r + 24);
+        const __m512d p01 = _mm512_permutex2var_pd(a0, lo_xy, a1), p23 = _mm512_permutex2var_pd(a2, lo_xy, a3);
+        const __m512d q01 = _mm512_permutex2var_pd(a0, lo_t, a1), q23 = _mm512_permutex2var_pd(a2, lo_t, a3);
+        _mm512_storeu_pd(fx + i, _mm512_shuffle_f64x2(p01, p23, 0x44));
+        _mm512_storeu_pd(fy + i, _mm512_shuffle_f64x2(p01, p23, 0xEE));
+        _mm512_storeu_pd(tq + i, _mm512_shuffle_f64x2(q01, q23, 0x44));
+        _mm512_storeu_pd(r, z);
+        _mm512_storeu_pd(r + 8, z);
+        _mm512_storeu_pd(r + 16, z);
+        _mm512_storeu_pd(r + 24, z);
+    }
+#endif
+    for (; i < n; ++i) {
+        double* r = F + force_width * i;
+        fx[i] = r[0];
+        fy[i] = r[1];
+        tq[i] = r[2];
+        r[0] = r[1] = r[2] = r[3] = 0.0;
     }
 }
 

@@ -294,18 +294,24 @@ template <class Law, std::size_t H>
     }
 }
 
+/// The step's force accumulators: one row per circle of fx, fy, torque and a
+/// scratch lane (doubles; 32-byte aligned in a 64-byte aligned array), so
+/// that the pair scatter adds a side with one 256-bit load, add and store
+/// instead of three scalar ones (circle_rows.hpp). They are zero between
+/// steps: unpack_forces moves them to the circles' columns and zeroes them.
+inline constexpr std::size_t force_width = 4;
+
 /// Phase 2 of the wall loop: adds every wall contact's force and torque -R n x F_t
-/// to its circle, in list order.
+/// to its circle's force row, in list order.
 [[gnu::noinline]] inline void scatter_wall_forces(std::size_t nw, const index_t* __restrict A,
                                                   const double* __restrict ofx, const double* __restrict ofy,
                                                   const double* __restrict onxft, const double* __restrict rad,
-                                                  double* __restrict fx, double* __restrict fy,
-                                                  double* __restrict tq) {
+                                                  double* __restrict F) {
     for (std::size_t k = 0; k < nw; ++k) {
-        const auto i = static_cast<std::size_t>(A[k]);
-        fx[i] += ofx[k];
-        fy[i] += ofy[k];
-        tq[i] -= rad[i] * onxft[k];
+        double* r = F + force_width * static_cast<std::size_t>(A[k]);
+        r[0] += ofx[k];
+        r[1] += ofy[k];
+        r[2] -= rad[A[k]] * onxft[k];
     }
 }
 
@@ -332,22 +338,23 @@ template <bool Uniform>
     }
 }
 
-/// One side of pair k's scatter: the force on `a` (side 0) or its opposite on
-/// `b` (side 1), and the torque -R n x F_t; the same operations as
+/// One side of pair k's scatter onto the circle's force row (circle_rows.hpp:
+/// fx, fy, torque, scratch): the force on `a` (side 0) or its opposite on `b`
+/// (side 1), and the torque -R n x F_t; the same operations as
 /// scatter_pair_forces does for that circle.
 template <bool Uniform>
 inline void scatter_pair_side(std::size_t k, int side, const index_t* A, const index_t* Bi, const double* ofx,
-                              const double* ofy, const double* onxft, const double* rad, double r_u, double* fx,
-                              double* fy, double* tq) {
+                              const double* ofy, const double* onxft, const double* rad, double r_u, double* F) {
     const auto i = static_cast<std::size_t>(side == 0 ? A[k] : Bi[k]);
+    double* r = F + force_width * i;
     if (side == 0) {
-        fx[i] += ofx[k];
-        fy[i] += ofy[k];
+        r[0] += ofx[k];
+        r[1] += ofy[k];
     } else {
-        fx[i] -= ofx[k];
-        fy[i] -= ofy[k];
+        r[0] -= ofx[k];
+        r[1] -= ofy[k];
     }
-    tq[i] -= (Uniform ? r_u : rad[i]) * onxft[k];
+    r[2] -= (Uniform ? r_u : rad[i]) * onxft[k];
 }
 
 }  // namespace detail
