@@ -1280,7 +1280,13 @@ private:
 
     /// R_eff and m_eff of every listed pair (after a rebuild or a load).
     void update_pair_constants() {
-        if (uniform_) return;  // the kernel uses the scene's single values
+        if (uniform_) {  // the kernel uses the scene's single values
+            pairs_.r_eff.clear();
+            pairs_.m_eff.clear();
+            return;
+        }
+        pairs_.r_eff.resize(pairs_.size());
+        pairs_.m_eff.resize(pairs_.size());
         const CircleView c = circles();
         for (std::size_t k = 0; k < pairs_.size(); ++k) {
             const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);

@@ -73,7 +73,9 @@ struct ContactList {
     std::array<std::vector<double>, H> history;
     /// Per-contact constants of the pair list, set by the simulation after every
     /// build or load: R_eff = R_a R_b / (R_a + R_b) and m_eff of the two bodies
-    /// (computed once per rebuild instead of twice a division per step).
+    /// (computed once per rebuild instead of twice a division per step). Empty
+    /// in a scene of one radius and one mass (the kernels' uniform form reads
+    /// none) and in the wall list: 16 bytes a listed pair not held.
     std::vector<double> r_eff, m_eff;
     /// Scratch of the two-phase force loop: the force on `a` and n x F_t (the
     /// torques are -R_a and -R_b times it).
@@ -96,11 +98,12 @@ struct ContactList {
         key.push_back(k);
     }
 
-    /// Sizes the per-contact constants and scratch to the list (zeros).
+    /// Sizes the per-contact scratch to the list (zeros); the constants are
+    /// left empty for the simulation to fill (Simulation::update_pair_constants).
     void reset_scratch() {
         const std::size_t n = size();
-        r_eff.assign(n, 0.0);
-        m_eff.assign(n, 0.0);
+        r_eff.clear();
+        m_eff.clear();
         out_fx.assign(n, 0.0);
         out_fy.assign(n, 0.0);
         out_nxft.assign(n, 0.0);
