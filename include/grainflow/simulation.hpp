@@ -913,7 +913,7 @@ private:
         // (phase C) and adds them to those circles (phase D). Cut by equal
         // shares, a thread read the other's circles near the walls, and the
         // other then waited for those cache lines in its own phases (lateral
-        // disc discharge on 2 threads: kick_drift of range 0 took 1.3 times
+        // disc discharge on 2 threads: kick_drift of range 0 took 1.46 times
         // range 1's; docs/performance.md "Threads").
         split_.wall.resize(Rs + 1);
         for (std::size_t r = 0; r <= Rs; ++r)
