@@ -427,6 +427,7 @@ Run settled_bed(const Options& o, double dt, const std::vector<gf::BodyInit>& bo
     def.dt = dt;
     def.min_steps_per_contact = o.min_steps;  // impact speed: the library's default, free fall from the box top
     Sim sim(def, {}, {}, gf::boundary::Box(box), bodies);
+    sim.keep_contact_records(true);  // contacts() after steps without an observer
     Run r;
     r.tc = sim.contact_time_estimate();
     const auto t0 = clk::now();

@@ -143,6 +143,7 @@ public:
         const int T = detail::threads_for(circle_count());
         if (split_.ranges != T) reset_split(T);
         size_buffers();
+        store_outputs_ = keep_records_ || sampling_due(step_ + 1);
         detail::run_team(T, [&](const detail::Team& team) { step_phases(team); });
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * def_.dt;
@@ -247,6 +248,10 @@ public:
     std::int64_t rebuild_count() const { return rebuilds_; }
     const std::vector<DischargeEvent>& discharges() const { return discharges_; }
     double reinsertion_band_bottom() const { return reinserter_.band_bottom(); }
+    /// The pair list as the step holds it. Its outputs (out_fx, out_fy,
+    /// out_nxft) are of the last step only if that step stored its records
+    /// (an observer sampled, or keep_contact_records(true)); contacts() checks
+    /// this, a direct read does not.
     const neighbor::ContactList<history_size>& pair_list() const { return pairs_; }
     const neighbor::ContactList<history_size>& wall_list() const { return walls_; }
     const std::vector<std::uint64_t>& pair_keys() const { return pairs_.key; }
@@ -259,6 +264,13 @@ public:
         for (double& x : w) x /= sum;
         return w;
     }
+    /// Store the per-contact forces in every step (on), or only in the steps
+    /// at which an observer samples (off, the default: a step that nobody
+    /// reads the records of does not write them; 5 to 7 % of a disc bed's
+    /// step, docs/performance.md). contacts() needs them.
+    void keep_contact_records(bool on) { keep_records_ = on; }
+    bool keeps_contact_records() const { return keep_records_; }
+
     /// The contact records of the last force evaluation, pairs then walls
     /// (contact/records.hpp, docs/architecture.md): read-only, computed from the
     /// stored per-contact outputs when read. An observer's sample() sees them
@@ -266,6 +278,9 @@ public:
     /// between load() or open_orifices() and the next step (no forces yet).
     ContactView<history_size> contacts() const {
         require(!records_stale_, "contacts(): no contact forces since load() or open_orifices(); step first");
+        require(records_stored_, "contacts(): step ", step_,
+                " stored no per-contact forces: they are stored in the steps at which an observer samples, and "
+                "in every step after keep_contact_records(true)");
         const index_t* body = nullptr;
         if constexpr (!one_circle) body = circles_.body.data();
         return ContactView<history_size>({&pairs_, &walls_, circles(), body, &bodies_, ckey_.data(),
@@ -923,6 +938,8 @@ private:
         std::vector<std::size_t>& pc = split_.pair;
         detail::weighted_cuts(pairs_.size(), split_.weight, pc);
         plan_.build(pc, circle_count(), pairs_.a.data(), pairs_.b.data());
+        deferred_.resize(Rs);
+        for (auto& d : deferred_) d.reserve(2 * plan_.special_k.size());  // no allocation in the force phase
     }
     double split_weight_sum() const {
         double w = 0;
@@ -1008,8 +1025,9 @@ private:
         // the deferred sides in list order
         team.sync();
         if (!team.serial([&] {
-                if (R > 1) scatter_deferred(c);
+                if (R > 1) scatter_deferred();
                 records_stale_ = false;
+                records_stored_ = store_outputs_;
             }))
             return;
 
@@ -1202,10 +1220,12 @@ private:
         const CircleView c = circle_view();
         size_buffers();
         fill_rows(0, c.n);
+        store_outputs_ = true;  // the records of the initial forces
         pair_range(c, history_dt, 0, 1, 0, pairs_.size());
         wall_kernel_range(c, history_dt, 0, walls_.size());
         scatter_walls(0, walls_.size());
         unpack_forces(0, c.n);
+        records_stored_ = true;
         if constexpr (!one_circle) reduce_to_bodies(0, bodies_.size());
         records_stale_ = false;
     }
@@ -1223,18 +1243,20 @@ private:
     // Memory per pair: 2 indices + 2 history in, 3 outputs + 2 history out,
     // and 2 circle rows of 64 bytes.
     void pair_range(const CircleView& c, double dt, int r, int R, std::size_t lo, std::size_t hi) {
-        detail::SpecialPairs sp = R > 1 ? plan_.specials(r) : detail::SpecialPairs{};
+        detail::SpecialPairs sp{};
+        if (R > 1) {
+            sp = plan_.specials(r);
+            auto& d = deferred_[static_cast<std::size_t>(r)];
+            d.clear();
+            sp.out = &d;
+        }
         pair_kernel_range(c, dt, lo, hi, sp);
     }
 
-    /// The deferred sides of the split scatter, in list order.
-    void scatter_deferred(const CircleView& c) {
-        for (std::size_t s = 0; s < plan_.special_k.size(); ++s) {
-            const auto k = static_cast<std::size_t>(plan_.special_k[s]);
-            const unsigned char d = plan_.special_defer[s];
-            if ((d & neighbor::ScatterPlan::defer_a) != 0) scatter_side(c, k, 0);
-            if ((d & neighbor::ScatterPlan::defer_b) != 0) scatter_side(c, k, 1);
-        }
+    /// The deferred sides of the split scatter: the rows the ranges' fused
+    /// scatters kept (pair_range), range after range: list order.
+    void scatter_deferred() {
+        for (const auto& d : deferred_) detail::add_deferred(d, forces_.data());
     }
 
     /// Phases 1 and 2 on pairs [lo, hi): each pair writes only its own outputs
@@ -1246,9 +1268,10 @@ private:
             hist[static_cast<std::size_t>(q)] = pairs_.history[static_cast<std::size_t>(q)].data() + lo;
         const index_t* A = pairs_.a.data() + lo;
         const index_t* Bi = pairs_.b.data() + lo;
-        double* ofx = pairs_.out_fx.data() + lo;
-        double* ofy = pairs_.out_fy.data() + lo;
-        double* onx = pairs_.out_nxft.data() + lo;
+        // the per-contact outputs only for a step whose records are read
+        double* ofx = store_outputs_ ? pairs_.out_fx.data() + lo : nullptr;
+        double* ofy = store_outputs_ ? pairs_.out_fy.data() + lo : nullptr;
+        double* onx = store_outputs_ ? pairs_.out_nxft.data() + lo : nullptr;
         // the uniform form reads no radii and no per-pair constants
         auto run = [&](auto uniform) {
             constexpr bool U = decltype(uniform)::value;
@@ -1264,18 +1287,6 @@ private:
             run(std::true_type{});
         else
             run(std::false_type{});
-    }
-
-    /// Phase 2 for one side of pair k (0: a, 1: b).
-    void scatter_side(const CircleView& c, std::size_t k, int side) {
-        if (uniform_)
-            detail::scatter_pair_side<true>(k, side, pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
-                                            pairs_.out_fy.data(), pairs_.out_nxft.data(), nullptr, uniform_r_,
-                                            forces_.data());
-        else
-            detail::scatter_pair_side<false>(k, side, pairs_.a.data(), pairs_.b.data(), pairs_.out_fx.data(),
-                                             pairs_.out_fy.data(), pairs_.out_nxft.data(), c.radius, 0.0,
-                                             forces_.data());
     }
 
     /// R_eff and m_eff of every listed pair (after a rebuild or a load).
@@ -1395,6 +1406,20 @@ private:
         if constexpr (observe::HasDischargeHook<O>) o.on_discharge(e);
     }
 
+    /// Whether an observer samples after step s (its records must be stored).
+    bool sampling_due(std::int64_t s) const {
+        bool due = false;
+        std::apply([&](const auto&... obs) { ((due = due || sample_due(obs, s)), ...); }, observers_);
+        return due;
+    }
+    template <class O>
+    static bool sample_due(const O& o, std::int64_t s) {
+        if constexpr (observe::HasSampleHook<O, Simulation>)
+            return s % o.sample_every() == 0;
+        else
+            return false;
+    }
+
     void sample_observers() {
         std::apply([&](auto&... obs) { (sample_one(obs), ...); }, observers_);
     }
@@ -1468,6 +1493,11 @@ private:
     std::vector<std::int64_t> erased_ids_;  ///< bodies whose histories the next rebuild drops
     bool needs_rebuild_ = true;
     bool records_stale_ = true;  ///< no force evaluation since load() or open_orifices() (contacts())
+    bool keep_records_ = false;   ///< store the per-contact outputs in every step (keep_contact_records)
+    bool store_outputs_ = true;   ///< the step in progress stores them (keep_records_ or an observer samples)
+    bool records_stored_ = false;  ///< the last force evaluation stored them (contacts())
+    /// Each range's deferred scatter sides of the step in progress (pair_range).
+    std::vector<std::vector<neighbor::ScatterPlan::DeferredSide>> deferred_;
 
     double time_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;

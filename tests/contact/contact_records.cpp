@@ -122,6 +122,7 @@ gf::Simulation<Shape, Law, Box> box_bed(double x_db) {
     gf::fill::FillDef fd{.region = {-10, 10, 0, h}, .count = 160, .dumbbell_fraction = x_db, .seed = 11,
                          .method = gf::fill::Method::lattice};
     gf::Simulation<Shape, Law, Box> sim(hash_def(), shape, Law{}, Box({-10, 10, 0, h + 10}), gf::fill::place(shape, fd));
+    sim.keep_contact_records(true);  // contacts() after steps without an observer
     sim.run(60000);
     return sim;
 }
@@ -429,10 +430,38 @@ BOOST_AUTO_TEST_CASE(records_are_refused_before_the_first_step_after_an_opening)
     gf::Simulation<gf::shape::Disc, Law, Base> sim(hash_def(), {}, Law{}, Base(Base::two_orifices(3.5, 0, 8, h + 10)),
                                                    gf::fill::place(gf::shape::Disc{}, fd));
     BOOST_TEST(sim.contacts().size() > 0u);  // after construction: the initial forces
+    sim.keep_contact_records(true);  // contacts() after steps without an observer
     sim.open_orifices();
     gtest::expect_error([&] { (void)sim.contacts(); }, {"contacts()", "step first"});
     sim.step();
     BOOST_TEST(sim.contacts().size() > 0u);
+}
+
+BOOST_AUTO_TEST_CASE(records_are_stored_only_when_read) {
+    // A step that no observer samples does not store the per-contact forces
+    // (6 to 12 % of a one-thread step): contacts() after it refuses and names the
+    // remedy; keep_contact_records(true) stores them in every step. Neither
+    // changes the state: the same bits either way (catches a scatter that
+    // still read the stored outputs, as the threaded deferred sides did).
+    auto keep = box_bed<gf::shape::Mixture>(0.5);  // box_bed keeps them
+    auto lean = keep;
+    lean.keep_contact_records(false);
+    BOOST_TEST(keep.keeps_contact_records());
+    BOOST_TEST(!lean.keeps_contact_records());
+    keep.run(300);
+    lean.run(300);
+    BOOST_TEST(state_hash(keep) == state_hash(lean));
+    BOOST_TEST(keep.contacts().touching_count() > 0u);
+    gtest::expect_error([&] { (void)lean.contacts(); }, {"contacts()", "stored no per-contact forces", "keep_contact_records(true)"});
+    lean.keep_contact_records(true);
+    lean.step();
+    keep.step();
+    BOOST_TEST(lean.contacts().touching_count() == keep.contacts().touching_count());
+    const auto ra = keep.contacts();
+    const auto rb = lean.contacts();
+    std::size_t differ = 0;
+    for (std::size_t k = 0; k < ra.size(); ++k) differ += ra[k].fx != rb[k].fx || ra[k].fy != rb[k].fy ? 1 : 0;
+    BOOST_TEST(differ == 0u);  // the same forces, bit for bit
 }
 
 BOOST_AUTO_TEST_SUITE_END()

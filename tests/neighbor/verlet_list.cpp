@@ -181,6 +181,7 @@ const DiscSim& settled_pile() {
         double h = 0;
         std::vector<BodyInit> b = pour(shape, 60, 10, 0.0, 5, h);
         DiscSim sim({}, shape, {}, gf::boundary::Box({-5, 5, 0, h + 1}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         sim.run_until_settled(1e-6, 60.0, 1000, 2.0);
         return sim;
     }();
@@ -323,6 +324,7 @@ BOOST_AUTO_TEST_CASE(simulation_lists_match_brute_force_after_running) {
         double h = 0;
         std::vector<BodyInit> b = pour(shape, 80, 30, 1.0, 9, h, 0.05);
         DumbbellSim sim({}, shape, {}, gf::boundary::Box({-15, 15, 0, h + 1}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         std::size_t touching = 0;
         for (int round = 0; round < 5; ++round) {
             for (int s = 0; s < 6000; ++s) {
@@ -344,6 +346,7 @@ BOOST_AUTO_TEST_CASE(simulation_lists_match_brute_force_after_running) {
         double h = 0;
         std::vector<BodyInit> b = pour(shape, 80, 30, 0.5, 4, h, 0.05);
         MixtureSim sim({}, shape, {}, gf::boundary::Box({-15, 15, 0, h + 1}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         std::size_t touching = 0;
         for (int s = 0; s < 30000; ++s) {
             sim.step();
@@ -456,6 +459,7 @@ BOOST_AUTO_TEST_CASE(one_sliding_contact_is_bitwise_unchanged_by_forced_rebuilds
     b[1].x = -5 + disc_radius;
     b[1].y = disc_radius + std::sqrt(2 * disc_radius * 2 * disc_radius - s * s);
     DiscSim normal({}, {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+    normal.keep_contact_records(true);  // the tests read the per-contact forces
     DiscSim forced = normal;
     const std::uint64_t key = gf::pair_key(gf::circle_key(0, 0), gf::circle_key(1, 0));
     HistoryTracker track_forced{0, 1}, track_normal{0, 1};
@@ -533,6 +537,7 @@ BOOST_AUTO_TEST_CASE(history_keeps_its_sense_when_the_pair_orientation_flips) {
     b[2].x = b[1].x - off;  // A
     b[2].y = disc_radius + std::sqrt(2.0 - off * off) - 1e-4;
     DiscSim normal({}, {}, {}, gf::boundary::Box({-10, 10, 0, 10}), b);
+    normal.keep_contact_records(true);  // the tests read the per-contact forces
     DiscSim forced = normal;
     const std::uint64_t key = gf::pair_key(gf::circle_key(1, 0), gf::circle_key(2, 0));
     HistoryTracker track_forced{2, 1}, track_normal{2, 1};
@@ -605,6 +610,7 @@ BOOST_AUTO_TEST_CASE(many_body_forced_rebuilds_agree_with_normal_run) {
         double h = 0;
         std::vector<BodyInit> b = pour(shape, 60, 10, 0.0, 5, h);
         DiscSim normal({}, shape, {}, gf::boundary::Box({-5, 5, 0, h + 1}), b);
+        normal.keep_contact_records(true);  // the tests read the per-contact forces
         DiscSim forced = normal;
         for (int s = 0; s < 36000; ++s) {
             forced.request_rebuild();
@@ -638,6 +644,7 @@ BOOST_AUTO_TEST_CASE(no_rebuild_while_the_bodies_are_at_rest) {
             b[k].y = disc_radius - 0.5 * delta;
         }
         DiscSim sim({}, {}, {}, gf::boundary::Box({-9, 9, 0, 5}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         sim.run(100000);
         double moved = 0;
         for (std::size_t i = 0; i < sim.size(); ++i) {
@@ -706,6 +713,7 @@ BOOST_AUTO_TEST_CASE(rebuild_exactly_when_a_circle_moved_more_than_half_the_skin
         std::vector<BodyInit> b(1);
         b[0].y = 8;
         DiscSim sim({}, {}, {}, gf::boundary::Box({-5, 5, 0, 10}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         int first = -1;
         for (int s = 0; s < 6000 && first < 0; ++s) {
             sim.step();
@@ -714,6 +722,7 @@ BOOST_AUTO_TEST_CASE(rebuild_exactly_when_a_circle_moved_more_than_half_the_skin
         BOOST_TEST_MESSAGE("free fall: first rebuild at step " << first);
         BOOST_TEST(std::abs(first - 5478) <= 1);  // +-1 step: where exactly 0.15 falls within a step
         DiscSim again({}, {}, {}, gf::boundary::Box({-5, 5, 0, 10}), b);
+        again.keep_contact_records(true);  // the tests read the per-contact forces
         BOOST_TEST(check_rebuild_criterion(again, 10000) >= 3);
     }
     {
@@ -727,6 +736,7 @@ BOOST_AUTO_TEST_CASE(rebuild_exactly_when_a_circle_moved_more_than_half_the_skin
         b[0].y = 5;
         b[0].omega = 2;
         DumbbellSim sim(def, {}, {}, gf::boundary::Box({-5, 5, 0, 10}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         const int n = check_rebuild_criterion(sim, 20000);
         BOOST_TEST_MESSAGE("spinning dumbbell: " << n << " rebuilds in 20000 steps");
         BOOST_TEST(n == 20000 / 1506);  // 13: rotation counts as displacement

@@ -530,6 +530,7 @@ gf::Simulation<Shape, Law, Box> box_bed(double x_db, std::size_t count, double w
     law.params.mu = mu;
     gf::Simulation<Shape, Law, Box> sim(bed_def(), shape, law, Box({-width / 2, width / 2, 0, h + 10}),
                                         gf::fill::place(shape, fd));
+    sim.keep_contact_records(true);  // contacts() after steps without an observer
     sim.run(static_cast<std::int64_t>(time / sim.def().dt));
     if (settle > 0) sim.run_until_settled(settle, 100.0, 1000, 0.0);
     return sim;

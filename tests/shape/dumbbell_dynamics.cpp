@@ -104,6 +104,7 @@ BOOST_AUTO_TEST_CASE(wall_force_on_one_circle_gives_the_body_torque_r_cross_f) {
     b[0].vy = -0.03;
     b[0].omega = 0.2;
     DumbbellSim sim(free_space(dt), {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     const gf::Bodies& B = sim.bodies();
 
     // the forces at construction (step 0), against the law written out here
@@ -182,6 +183,7 @@ BOOST_AUTO_TEST_CASE(both_circles_on_the_base_torques_add) {
     b[0].vy = 0.01;
     b[0].omega = -0.1;
     DumbbellSim sim(free_space(dt), {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     const gf::Bodies& B = sim.bodies();
     double fx = 0, fy = 0, tq = 0, fmag = 0;
     for (int k = 0; k < 2; ++k) {
@@ -229,6 +231,7 @@ BOOST_AUTO_TEST_CASE(pair_force_between_a_dumbbell_circle_and_a_disc) {
     b[1].vy = -0.02;
     b[1].omega = -0.4;
     MixSim sim(free_space(dt), mix, {}, gf::boundary::Box({-6, 6, -6, 6}), b);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     const gf::Bodies& B = sim.bodies();
     const std::size_t i = sim.index_of(0), j = sim.index_of(1);
 
@@ -274,6 +277,7 @@ BOOST_AUTO_TEST_CASE(contact_history_is_not_advanced_by_the_constructor) {
     b[0].y = db_r - 1e-3;  // flat on the base, both circles in contact
     b[0].vx = 0.1;         // sliding-free tangential motion: v_t = 0.1
     DumbbellSim sim(free_space(dt), {}, {}, gf::boundary::Box({-5, 5, 0, 5}), b);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     const auto& walls = sim.wall_list();
     double xi_max = 0;
     for (std::size_t k = 0; k < walls.size(); ++k) xi_max = std::max(xi_max, std::fabs(walls.history[0][k]));
@@ -309,6 +313,7 @@ Spin free_spin(double w, double theta0, double skin, int steps) {
     b[0].theta = theta0;
     b[0].omega = w;
     DumbbellSim sim(def, {}, {}, gf::boundary::Box({-10, 10, -10, 10}), b);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     const gf::Bodies& B = sim.bodies();
     Spin s;
     const double a = def.dt * w;  // the angle added each step
@@ -540,6 +545,7 @@ BOOST_AUTO_TEST_CASE(dumbbell_collisions_conserve_momentum_and_angular_momentum_
         b[1].vy = 0.4;
         b[1].omega = -3.0;
         DumbbellSim sim(free_space(), {}, {}, gf::boundary::Box({-20, 20, -20, 20}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         const Balance r = collide(sim, 15000, 3.0, -2.0);
         report("dumbbell-dumbbell", r);
         check_balance("dumbbell-dumbbell", r);
@@ -568,6 +574,7 @@ BOOST_AUTO_TEST_CASE(dumbbell_collisions_conserve_momentum_and_angular_momentum_
         b[2].vy = 0.9;
         b[2].omega = -2.0;
         MixSim sim(free_space(), mix, {}, gf::boundary::Box({-20, 20, -20, 20}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         const Balance r = collide(sim, 15000, -1.0, 4.0);
         report("dumbbell-disc", r);
         check_balance("dumbbell-disc", r);
@@ -588,6 +595,7 @@ BOOST_AUTO_TEST_CASE(dumbbell_collisions_conserve_momentum_and_angular_momentum_
         b[1].vx = -0.2;
         b[1].vy = -0.8;
         DumbbellSim sim(free_space(), {}, {}, gf::boundary::Box({-20, 20, -20, 20}), b);
+        sim.keep_contact_records(true);  // the tests read the per-contact forces
         const Balance r = collide(sim, 10000, 2.0, 1.0);
         report("dumbbell-dumbbell broadside", r);
         check_balance("dumbbell-dumbbell broadside", r);
@@ -608,6 +616,7 @@ DumbbellSim drop(double theta, double time) {
     b[0].y = db_r + 0.05 + 0.5 * std::fabs(std::sin(theta));  // lowest circle centre at r + 0.05
     gf::SimulationDef def;                                    // gravity 1, dt 1e-4
     DumbbellSim sim(def, {}, {}, gf::boundary::Box({-3, 3, 0, 4}), b);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     sim.run(static_cast<std::int64_t>(std::llround(time / def.dt)));
     return sim;
 }
@@ -737,7 +746,9 @@ Twins run_twins(const gf::SimulationDef& def, const gf::shape::Mixture& mix, int
     double h = 0;
     const std::vector<BodyInit> bodies = pour_discs(h);
     DiscSim disc(def, {}, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
+    disc.keep_contact_records(true);  // the tests read the per-contact forces
     MixSim mixed(def, mix, {}, gf::boundary::Box({-7, 7, 0, h + 1}), bodies);
+    mixed.keep_contact_records(true);  // the tests read the per-contact forces
     Twins t;
     for (int s = 1; s <= steps; ++s) {
         disc.step();
@@ -772,7 +783,9 @@ BOOST_AUTO_TEST_CASE(disc_and_mixture_of_discs_are_bitwise_identical_for_one_col
     b[1].vx = -0.5;
     b[1].vy = 0.2;
     DiscSim disc(free_space(), {}, {}, gf::boundary::Box({-5, 5, -5, 5}), b);
+    disc.keep_contact_records(true);  // the tests read the per-contact forces
     MixSim mix(free_space(), {}, {}, gf::boundary::Box({-5, 5, -5, 5}), b);
+    mix.keep_contact_records(true);  // the tests read the per-contact forces
     std::size_t worst_bits = 0;
     int contact_steps = 0;
     for (int s = 0; s < 8000; ++s) {

@@ -179,6 +179,7 @@ BOOST_AUTO_TEST_CASE(trimers_collide_in_free_space_keeping_linear_momentum) {
     b[1] = {.kind = user::Trimers::trimer, .x = 1.5, .y = -0.2, .theta = 1.2, .vx = -1.0, .omega = -1.0};
     b[2] = {.kind = BodyKind::disc, .x = 0.5, .y = 3.0, .vx = 0.0, .vy = -1.5};
     TrimerSim sim(free_space(), shape, {}, gf::boundary::Box({-20, 20, -20, 20}), b);
+    sim.keep_contact_records(true);  // contacts() after steps without an observer
     auto momentum = [&] {
         const auto& B = sim.bodies();
         double px = 0, py = 0, scale = 0;
@@ -224,6 +225,7 @@ BOOST_AUTO_TEST_CASE(a_straight_trimer_at_rest_on_the_base_each_circle_carries_a
     std::vector<BodyInit> b(1);
     b[0] = {.kind = user::Trimers::trimer, .x = 0.1, .y = r + 0.05};
     TrimerSim sim({}, {}, {}, gf::boundary::Box({-4, 4, 0, 4}), b);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     sim.run(200000);
     const gf::CircleView c = sim.circles();
     for (std::size_t k = 0; k < 3; ++k) {
@@ -262,6 +264,7 @@ BOOST_AUTO_TEST_CASE(a_settled_bed_of_discs_and_trimers_rests_on_its_walls) {
     for (const auto& x : bodies) trimers += x.kind == user::Trimers::trimer;
     BOOST_TEST(trimers == 120u);  // round(0.5 N), the rest discs
     TrimerSim sim({}, shape, {}, gf::boundary::Box({-8, 8, 0, h + 1}), bodies);
+    sim.keep_contact_records(true);  // the tests read the per-contact forces
     const gtest::WeightBalance w = gtest::settle_and_weigh(sim, 1e-9);
     BOOST_TEST_MESSAGE("trimer bed: weight " << w.weight << ", walls " << w.wall_fy << ", bodies " << w.body_fy
                                              << ", weight + dP/T " << w.from_momentum << " (trapezoid "
@@ -310,12 +313,14 @@ BOOST_AUTO_TEST_CASE(bodies_of_five_circles_resume_bitwise_from_a_checkpoint) {
     const auto bodies = gf::fill::place(Ring5{}, f);
     const gf::boundary::Box box({-6, 6, 0, h + 1});
     RingSim a({}, {}, {}, box, bodies);
+    a.keep_contact_records(true);  // contacts() after steps without an observer
     BOOST_TEST(a.circle_key_stride() == 8);
     a.run(15000);
     const std::string path = gtest::temp_path("ring5.ckpt");
     a.save(path);
     a.run(15000);
     RingSim b({}, {}, {}, box, bodies);
+    b.keep_contact_records(true);  // the tests read the per-contact forces
     b.load(path);
     b.run(15000);
     std::remove(path.c_str());

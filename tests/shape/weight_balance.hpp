@@ -33,6 +33,7 @@ struct WeightBalance {
 template <class Sim>
 WeightBalance settle_and_weigh(Sim& sim, double threshold, int samples = 5000) {
     sim.run_until_settled(threshold, 200.0, 2000);
+    sim.keep_contact_records(true);  // the samples below read the per-contact forces
     WeightBalance w;
     const auto& B = sim.bodies();
     for (std::size_t b = 0; b < B.size(); ++b) w.weight += B.mass[b] * sim.def().gravity;

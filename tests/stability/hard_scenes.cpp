@@ -136,6 +136,7 @@ BOOST_AUTO_TEST_CASE(deep_column_base_overlap_is_hertz) {
     }
     const double top = bodies.back().y + r;
     DiscBox sim({}, {}, law, gf::boundary::Box(gf::boundary::Rect{-4.3, 4.3, 0, top + 10}), bodies);
+    sim.keep_contact_records(true);  // contacts() after steps without an observer
     const std::size_t n = sim.size();
     BOOST_TEST_REQUIRE(n == 825u);
     sim.run(50000);  // 5 time units: the first compression wave has crossed the column many times

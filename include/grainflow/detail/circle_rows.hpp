@@ -191,7 +191,7 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
         const double* o = rows + static_cast<std::size_t>(Bi[k]) * row_width;
         const double rx = p[0] - o[0], ry = p[1] - o[1], rs = p[5] + o[5];
         if (!touches(rx, ry, rs)) {
-            ofx[k] = ofy[k] = onxft[k] = 0.0;
+            if (ofx != nullptr) ofx[k] = ofy[k] = onxft[k] = 0.0;
             for (std::size_t q = 0; q < H; ++q) hist[q][k] = 0.0;
             continue;
         }
@@ -243,7 +243,8 @@ template <bool Uniform, class Law, std::size_t H>
 
 /// The law's outputs of a block's touching pairs back to their places in the
 /// list (the others were zeroed by stage_pairs; with AVX-512 the outputs are
-/// written here for all, zero where apart).
+/// written here for all, zero where apart), and the history. Null outputs
+/// (`ofx`): the history only.
 template <std::size_t H>
 inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist, double* ofx,
                           double* ofy, double* onxft) {
@@ -253,18 +254,22 @@ inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist,
     for (std::size_t k = 0; k < b.k_vec; k += 8) {
         const __mmask8 t = b.mask[k / 8];
         auto get = [&](const double* src) { return _mm512_maskz_expand_pd(t, _mm512_loadu_pd(src + m)); };
-        _mm512_storeu_pd(ofx + k, get(b.col[C::fx]));
-        _mm512_storeu_pd(ofy + k, get(b.col[C::fy]));
-        _mm512_storeu_pd(onxft + k, get(b.col[C::nxft]));
+        if (ofx != nullptr) {
+            _mm512_storeu_pd(ofx + k, get(b.col[C::fx]));
+            _mm512_storeu_pd(ofy + k, get(b.col[C::fy]));
+            _mm512_storeu_pd(onxft + k, get(b.col[C::nxft]));
+        }
         for (std::size_t q = 0; q < H; ++q) _mm512_storeu_pd(hist[q] + k, get(b.hist[q].data()));
         m += static_cast<std::size_t>(__builtin_popcount(t));
     }
 #endif
     for (m = b.m_vec; m < b.m; ++m) {
         const auto j = static_cast<std::size_t>(b.touching[m]);
-        ofx[j] = b.col[C::fx][m];
-        ofy[j] = b.col[C::fy][m];
-        onxft[j] = b.col[C::nxft][m];
+        if (ofx != nullptr) {
+            ofx[j] = b.col[C::fx][m];
+            ofy[j] = b.col[C::fy][m];
+            onxft[j] = b.col[C::nxft][m];
+        }
         for (std::size_t q = 0; q < H; ++q) hist[q][j] = b.hist[q][m];
     }
 }
@@ -293,12 +298,32 @@ using SpecialPairs = neighbor::ScatterPlan::Cursor;
     }
 }
 
+#if GRAINFLOW_ROWS_AVX512
+/// A deferred side's row kept for the add after the barrier (scatter_block).
+inline void defer_side(SpecialPairs& sp, std::size_t c, __m256d v) {
+    if (sp.out == nullptr) return;
+    neighbor::ScatterPlan::DeferredSide s;
+    s.circle = static_cast<index_t>(c);
+    _mm256_storeu_pd(s.row, v);
+    sp.out->push_back(s);
+}
+#endif
+
+/// Adds deferred sides' rows to the force rows, in their order.
+inline void add_deferred(const std::vector<neighbor::ScatterPlan::DeferredSide>& sides, double* F) {
+    for (const auto& s : sides) {
+        double* r = F + force_width * static_cast<std::size_t>(s.circle);
+        for (std::size_t q = 0; q < 3; ++q) r[q] += s.row[q];
+    }
+}
+
 /// Phase 2, fused into the pair loop: a block's touching pairs onto their
 /// circles' force rows, in list order (Newton's third law; torques -R n x F_t
 /// on each), straight from the block's columns. The pairs that do not touch
 /// have zero outputs and are skipped: adding +0 to a sum started at +0
 /// changes no bit (no sum of such terms is ever -0). A special pair gets its
-/// owned sides only. `A` and `Bi` start at the block, whose first pair has
+/// owned sides only; its deferred sides' rows are appended to `sp.out` when
+/// it is given (the step adds them after the barrier). `A` and `Bi` start at the block, whose first pair has
 /// list index `base`. With AVX-512 the block's columns are first transposed
 /// into rows (fx, fy, nxft, 0), 8 pairs at a time, and each side is one
 /// multiply by (+-1, +-1, -R, 0), add and store.
@@ -353,8 +378,14 @@ inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A,
         }
         double* Fa = F + force_width * i;
         double* Fb = F + force_width * j;
-        if ((d & neighbor::ScatterPlan::defer_a) == 0) _mm256_store_pd(Fa, _mm256_add_pd(_mm256_load_pd(Fa), va));
-        if ((d & neighbor::ScatterPlan::defer_b) == 0) _mm256_store_pd(Fb, _mm256_add_pd(_mm256_load_pd(Fb), vb));
+        if ((d & neighbor::ScatterPlan::defer_a) == 0)
+            _mm256_store_pd(Fa, _mm256_add_pd(_mm256_load_pd(Fa), va));
+        else
+            defer_side(sp, i, va);
+        if ((d & neighbor::ScatterPlan::defer_b) == 0)
+            _mm256_store_pd(Fb, _mm256_add_pd(_mm256_load_pd(Fb), vb));
+        else
+            defer_side(sp, j, vb);
     }
 #else
     const double* ofx = b.col[C::fx];
@@ -364,9 +395,11 @@ inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A,
         const auto kk = static_cast<std::size_t>(b.touching[m]);
         const unsigned char d = defer(kk);
         const auto i = static_cast<std::size_t>(A[kk]), j = static_cast<std::size_t>(Bi[kk]);
-        add_pair_rows(ofx[m], ofy[m], onx[m], Uniform ? r_u : rad[i], Uniform ? r_u : rad[j],
-                               F + force_width * i, F + force_width * j,
-                               (d & neighbor::ScatterPlan::defer_a) == 0, (d & neighbor::ScatterPlan::defer_b) == 0);
+        const double ra = Uniform ? r_u : rad[i], rb = Uniform ? r_u : rad[j];
+        const bool own_a = (d & neighbor::ScatterPlan::defer_a) == 0, own_b = (d & neighbor::ScatterPlan::defer_b) == 0;
+        add_pair_rows(ofx[m], ofy[m], onx[m], ra, rb, F + force_width * i, F + force_width * j, own_a, own_b);
+        if (!own_a && sp.out != nullptr) sp.out->push_back({static_cast<index_t>(i), {ofx[m], ofy[m], -(ra * onx[m]), 0.0}});
+        if (!own_b && sp.out != nullptr) sp.out->push_back({static_cast<index_t>(j), {-ofx[m], -ofy[m], -(rb * onx[m]), 0.0}});
     }
 #endif
 }
@@ -408,7 +441,9 @@ inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A,
 
 /// Phase 1 of the pair loop from circle rows, a block of pairs at a time:
 /// staged (touching pairs only), through the law, back in place; then
-/// `sink(block, k0)` (the fused scatter) with the block's first pair k0.
+/// `sink(block, k0)` (the fused scatter) with the block's first pair k0. With
+/// `ofx` null (and `ofy`, `onxft`) the per-contact outputs are not stored:
+/// only the history goes back to the list (a step whose records no one reads).
 template <bool Uniform, class Law, std::size_t H, class Sink>
 [[gnu::noinline]] void pair_kernel_rows(const Law& law_in, double dt, std::size_t np, const index_t* __restrict A,
                                         const index_t* __restrict Bi, const double* __restrict r_eff,
@@ -425,9 +460,13 @@ template <bool Uniform, class Law, std::size_t H, class Sink>
         for (std::size_t q = 0; q < H; ++q) hk[q] = hist[q] + k0;
         const double* re = Uniform ? nullptr : r_eff + k0;
         const double* me = Uniform ? nullptr : m_eff + k0;
-        stage_pairs<Uniform, H>(n, A + k0, Bi + k0, rows, re, me, hk, ofx + k0, ofy + k0, onxft + k0, b);
+        // null outputs: not stored (no one reads this step's records)
+        double* const fx = ofx != nullptr ? ofx + k0 : nullptr;
+        double* const fy = ofx != nullptr ? ofy + k0 : nullptr;
+        double* const nx = ofx != nullptr ? onxft + k0 : nullptr;
+        stage_pairs<Uniform, H>(n, A + k0, Bi + k0, rows, re, me, hk, fx, fy, nx, b);
         staged_block<Uniform, Law, H>(law, dt, r_eff_u, m_eff_u, b);
-        unstage_pairs<H>(b, hk, ofx + k0, ofy + k0, onxft + k0);
+        unstage_pairs<H>(b, hk, fx, fy, nx);
         sink(static_cast<const C&>(b), k0);
     }
 }

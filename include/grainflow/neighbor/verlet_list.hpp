@@ -226,12 +226,23 @@ struct ScatterPlan {
     /// Bits of special_defer.
     static constexpr unsigned char defer_a = 1, defer_b = 2;
 
+    /// A deferred pair side as the fused scatter found it: the circle and the
+    /// force row it would have added (fx, fy, torque, scratch; the step's
+    /// force rows, detail/step_kernels.hpp). Added after the barrier, range
+    /// after range, in the order found: list order, side a before side b.
+    struct DeferredSide {
+        index_t circle = 0;
+        double row[4] = {0, 0, 0, 0};
+    };
+
     /// Range r's special pairs as a cursor that the fused scatter
-    /// (detail::scatter_block) moves along as it goes through the range.
+    /// (detail::scatter_block) moves along as it goes through the range;
+    /// with `out`, the scatter appends the deferred sides' rows to it.
     struct Cursor {
         const index_t* k = nullptr;
         const unsigned char* defer = nullptr;
         std::size_t at = 0, end = 0;
+        std::vector<DeferredSide>* out = nullptr;
     };
     Cursor specials(int r) const {
         const auto ru = static_cast<std::size_t>(r);
