@@ -265,9 +265,9 @@ public:
         return w;
     }
     /// Store the per-contact forces in every step (on), or only in the steps
-    /// at which an observer samples (off, the default: a step that nobody
-    /// reads the records of does not write them; 5 to 7 % of a disc bed's
-    /// step, docs/performance.md). contacts() needs them.
+    /// at which an observer samples (off, the default: a step whose records
+    /// nobody reads does not write them, 6 to 12 % of a one-thread step,
+    /// docs/performance.md). contacts() needs them.
     void keep_contact_records(bool on) { keep_records_ = on; }
     bool keeps_contact_records() const { return keep_records_; }
 
