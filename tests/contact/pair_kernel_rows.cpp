@@ -172,7 +172,8 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
         special.push_back(static_cast<gf::index_t>(k));
         defer.push_back(static_cast<unsigned char>(1 + (k / 7) % 3));
     }
-    gf::detail::SpecialPairs sp{special.data(), defer.data(), 0, special.size()};
+    std::vector<gf::neighbor::ScatterPlan::DeferredSide> kept;  // the deferred sides' rows, as the step keeps them
+    gf::detail::SpecialPairs sp{special.data(), defer.data(), 0, special.size(), &kept};
     auto sink = [&](const auto& blk, std::size_t k0) {
         gf::detail::scatter_block<false>(blk, k0, s.a.data() + k0, s.b.data() + k0, s.rad.data(), 0.0, F.data(),
                                          sp);
@@ -187,6 +188,7 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
     std::size_t lacking = 0;
     for (std::size_t i = 0; i < s.n; ++i) lacking += bits(F[gf::detail::force_width * i]) != bits(rx[i]) ? 1 : 0;
     BOOST_TEST(lacking > 0u);
+    gf::detail::AlignedRows G = F;  // the owned sides only, for the kept rows below
     // the deferred sides in list order: now every circle has the serial bits
     // (each circle's terms in list order, as long as a circle's deferred terms
     // come after all its owned ones; here the same circle may have both, so
@@ -202,6 +204,17 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
     }
     std::vector<double> fx(s.n), fy(s.n), tq(s.n);
     gf::detail::unpack_forces(s.n, F.data(), fx.data(), fy.data(), tq.data());
+    // the rows the fused scatter kept for the deferred sides (what the step
+    // adds after its barrier) give the bits of those sides added from the
+    // stored outputs: catches a kept row with a wrong sign, radius or circle,
+    // or a deferred side neither added nor kept
+    gf::detail::add_deferred(kept, G.data());
+    std::vector<double> kx(s.n), ky(s.n), kt(s.n);
+    gf::detail::unpack_forces(s.n, G.data(), kx.data(), ky.data(), kt.data());
+    BOOST_TEST(!kept.empty());
+    BOOST_TEST(kx == fx);
+    BOOST_TEST(ky == fy);
+    BOOST_TEST(kt == tq);
     double worst = 0, scale = 0;
     for (std::size_t i = 0; i < s.n; ++i) {
         worst = std::max({worst, std::abs(fx[i] - rx[i]), std::abs(fy[i] - ry[i]), std::abs(tq[i] - rt[i])});

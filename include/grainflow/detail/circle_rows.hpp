@@ -279,23 +279,12 @@ inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist,
 /// and their deferred sides; none on one range.
 using SpecialPairs = neighbor::ScatterPlan::Cursor;
 
-/// Pair k's sides as force rows: side a gets (fx, fy, -R_a nxft), side b
-/// (-fx, -fy, -R_b nxft); the scalar lane 3 gets whatever the arithmetic
-/// gives and is never read. Each lane is the operation the list-order
-/// scatter does on that column (x * 1 and x * -1 are exact, -(R n) = (-R) n):
-/// the same bits.
-[[gnu::always_inline]] inline void add_pair_rows(double fx, double fy, double nxft, double ra, double rb,
-                                                 double* Fa, double* Fb, bool side_a, bool side_b) {
-    if (side_a) {
-        Fa[0] += fx;
-        Fa[1] += fy;
-        Fa[2] -= ra * nxft;
-    }
-    if (side_b) {
-        Fb[0] -= fx;
-        Fb[1] -= fy;
-        Fb[2] -= rb * nxft;
-    }
+/// Adds a pair side's force row (fx, fy, torque; the scratch lane is not
+/// read) to circle c's: lane by lane, what the 256-bit add of scatter_block
+/// does, and the operations of the list-order scatter (x + (-y) = x - y).
+inline void add_row(double* F, std::size_t c, const double* row) {
+    double* r = F + force_width * c;
+    for (std::size_t q = 0; q < 3; ++q) r[q] += row[q];
 }
 
 #if GRAINFLOW_ROWS_AVX512
@@ -311,10 +300,7 @@ inline void defer_side(SpecialPairs& sp, std::size_t c, __m256d v) {
 
 /// Adds deferred sides' rows to the force rows, in their order.
 inline void add_deferred(const std::vector<neighbor::ScatterPlan::DeferredSide>& sides, double* F) {
-    for (const auto& s : sides) {
-        double* r = F + force_width * static_cast<std::size_t>(s.circle);
-        for (std::size_t q = 0; q < 3; ++q) r[q] += s.row[q];
-    }
+    for (const auto& s : sides) add_row(F, static_cast<std::size_t>(s.circle), s.row);
 }
 
 /// Phase 2, fused into the pair loop: a block's touching pairs onto their
@@ -395,11 +381,18 @@ inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A,
         const auto kk = static_cast<std::size_t>(b.touching[m]);
         const unsigned char d = defer(kk);
         const auto i = static_cast<std::size_t>(A[kk]), j = static_cast<std::size_t>(Bi[kk]);
+        // side a: (fx, fy, -R_a nxft); side b: the force's opposite, -R_b nxft
         const double ra = Uniform ? r_u : rad[i], rb = Uniform ? r_u : rad[j];
-        const bool own_a = (d & neighbor::ScatterPlan::defer_a) == 0, own_b = (d & neighbor::ScatterPlan::defer_b) == 0;
-        add_pair_rows(ofx[m], ofy[m], onx[m], ra, rb, F + force_width * i, F + force_width * j, own_a, own_b);
-        if (!own_a && sp.out != nullptr) sp.out->push_back({static_cast<index_t>(i), {ofx[m], ofy[m], -(ra * onx[m]), 0.0}});
-        if (!own_b && sp.out != nullptr) sp.out->push_back({static_cast<index_t>(j), {-ofx[m], -ofy[m], -(rb * onx[m]), 0.0}});
+        const neighbor::ScatterPlan::DeferredSide sa{static_cast<index_t>(i), {ofx[m], ofy[m], -(ra * onx[m]), 0.0}};
+        const neighbor::ScatterPlan::DeferredSide sb{static_cast<index_t>(j), {-ofx[m], -ofy[m], -(rb * onx[m]), 0.0}};
+        auto put = [&](bool owned, const neighbor::ScatterPlan::DeferredSide& side) {
+            if (owned)
+                add_row(F, static_cast<std::size_t>(side.circle), side.row);
+            else if (sp.out != nullptr)
+                sp.out->push_back(side);
+        };
+        put((d & neighbor::ScatterPlan::defer_a) == 0, sa);
+        put((d & neighbor::ScatterPlan::defer_b) == 0, sb);
     }
 #endif
 }

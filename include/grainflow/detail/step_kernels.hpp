@@ -341,7 +341,8 @@ template <bool Uniform>
 /// One side of pair k's scatter onto the circle's force row (circle_rows.hpp:
 /// fx, fy, torque, scratch): the force on `a` (side 0) or its opposite on `b`
 /// (side 1), and the torque -R n x F_t; the same operations as
-/// scatter_pair_forces does for that circle.
+/// scatter_pair_forces does for that circle. The tests' reference for a split
+/// scatter (the step's deferred sides are rows the fused scatter kept).
 template <bool Uniform>
 inline void scatter_pair_side(std::size_t k, int side, const index_t* A, const index_t* Bi, const double* ofx,
                               const double* ofy, const double* onxft, const double* rad, double r_u, double* F) {
