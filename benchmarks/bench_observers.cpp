@@ -196,7 +196,12 @@ void run_case(const char* id, double x_db, const Options& o) {
     std::printf("  %zu circles (%zu within the kernel's reach of the grid), %zu touching pairs, %zu wall contacts\n",
                 cv.n, in_grid, np, nw);
 
-    // 1. one frame
+    // 1. one frame (of the state after one more step of `bare` that stores the
+    // per-contact forces: a step stores them only when an observer samples
+    // after it, or with keep_contact_records(true); switched off again for
+    // the step timings)
+    bare->keep_contact_records(true);
+    bare->run(1);
     for (bool stress : {true, false}) {
         gf::observe::CoarseGrainDef d = gf::observe::CoarseGrainDef::lateral_study();
         d.contact_stress = stress;
@@ -215,6 +220,8 @@ void run_case(const char* id, double x_db, const Options& o) {
                     c.grid().nx, c.grid().ny, stress ? ", all fields" : ", no contact stress", s.median, s.min, s.max,
                     o.frames, sw.median, sw.min, sw.max);
     }
+
+    bare->keep_contact_records(false);
 
     // 2. steps: bare, idle observer, observer every 100 steps; in turn
     std::vector<double> t_bare, t_idle, t_busy;

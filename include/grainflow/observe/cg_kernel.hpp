@@ -38,7 +38,9 @@
 // exp. The observer and the tests call the same `leg_interval` below.
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 namespace grainflow::observe::cg {
@@ -226,7 +228,11 @@ inline double exp_poly(double x) {
     const double r = (x - n * E::ln2_hi) - n * E::ln2_lo;
     double p = E::lead;
     for (double c : E::inv_fact) p = p * r + c;
-    return std::ldexp(p, static_cast<int>(n));
+    const int k = static_cast<int>(n);
+    // 2^k from its bits where it is a normal number (std::ldexp is a call to
+    // libm's scalbn: 1.6 % of a coarse-graining frame); p in [0.7, 1.5]
+    if (k >= -1021 && k <= 1022) return p * std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
+    return std::ldexp(p, k);
 }
 
 /// The 8-point Gauss-Legendre rule on [0, 1]: int_0^1 f ds ~ sum_k gl8_w[k]
@@ -290,6 +296,12 @@ struct Kernel {
 inline constexpr double point_leg = 1e-8;
 /// Interval lengths (in units of w) below which the Gauss rule replaces the erfcx form.
 inline constexpr double short_interval = 0.1;
+/// Inside the cut circle (cut_interval), interval lengths below which the
+/// Gauss rule replaces the erf difference: at c = 3 the difference keeps a
+/// relative error below 1e-15 / (1.13 e^-9 0.01) = 6e-10 down to this length
+/// (it was 0.1 until 2026-12-22: a tenth of the capsule's rim points then took
+/// the rule's four exp, 12 % of a frame's contact stress).
+inline constexpr double cut_short_interval = 0.01;
 
 /// int_{t_lo}^{t_lo + len} exp(-(d2 + t^2)) dt for len >= 0, given the ends'
 /// exponentials e_lo = exp(-(d2 + t_lo^2)), e_hi = exp(-(d2 + t_hi^2)) (the
@@ -337,17 +349,18 @@ inline double segment_integral(double ux, double uy, double lx, double ly, doubl
 /// int_{t_lo}^{t_lo + len} exp(-(d2 + t^2)) dt inside the cut circle (|t| <=
 /// c <= 6, d2 < c^2), given e_d2 = exp(-d2): the plain erf difference, whose
 /// cancellation costs at most a factor 1/(1.4e-4 len) there (|t| <= 3 keeps
-/// erf(t) - erf(t') from being smaller): with erf_fast's 2e-16, a relative
-/// error below 2e-11 for len >= 0.1; shorter intervals take the Gauss rule.
+/// erf(t) - erf(t') from being smaller): with erf_fast's 2e-16 (the AVX-512
+/// table's 1e-15), a relative error below 1.4e-10 (7e-10) for len >=
+/// cut_short_interval; shorter intervals take the Gauss rule.
 /// The observer's inner loop and segment_integral_cut both use it.
 inline double cut_interval(double t_lo, double len, double e_d2) {
     constexpr double half_sqrt_pi = 0.88622692545275801365;  // sqrt(pi)/2
-    if (len < short_interval) {
+    if (len < cut_short_interval) {
         constexpr double x1 = 0.33998104358485626480, x2 = 0.86113631159405257522;
         constexpr double w1 = 0.65214515486254614263, w2 = 0.34785484513745385737;
         const double h = 0.5 * len, m = t_lo + h;
         const double a = m - h * x2, b = m - h * x1, c = m + h * x1, e = m + h * x2;
-        return h * e_d2 * (w2 * (std::exp(-a * a) + std::exp(-e * e)) + w1 * (std::exp(-b * b) + std::exp(-c * c)));
+        return h * e_d2 * (w2 * (exp_poly(-a * a) + exp_poly(-e * e)) + w1 * (exp_poly(-b * b) + exp_poly(-c * c)));
     }
     return half_sqrt_pi * e_d2 * (erf_fast(t_lo + len) - erf_fast(t_lo));
 }

@@ -143,13 +143,25 @@ namespace detail {
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
+/// cg::exp_poly lane by lane (the same operations, so the same bits).
+inline __m512d exp8(__m512d x) {
+    using E = cg::detail::ExpPoly;
+    const __m512d n = _mm512_roundscale_pd(_mm512_mul_pd(x, _mm512_set1_pd(E::log2e)),
+                                           _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_hi))),
+                                    _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_lo)));
+    __m512d p = _mm512_set1_pd(E::lead);
+    for (double c : E::inv_fact) p = _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
+    return _mm512_scalef_pd(p, n);
+}
+
 /// CoarseGrain's loop over a leg's points in a band of rows (see add_legs;
 /// the point's x and y relative to the leg, in units of w, per lane), 8 at a time: the
 /// same operations as the scalar loop, lane by lane and in the same order
 /// (no FMA: the project compiles with -ffp-contract=off), so the same bits;
-/// erf from the 16-interval table by permutes; the last lanes masked.
-/// Returns the columns done (all). Needs |t| <= 3.
-inline int leg_row_avx512(int ni, const double* x, const double* uy, const double* gq, double hx, double hy,
+/// erf from the 16-interval table by permutes, exp(-perp^2) by exp8 (written
+/// to gq); the last lanes masked. Returns the columns done (all). Needs |t| <= 3.
+inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq, double hx, double hy,
                           double len, double c2, double* v, unsigned char* shrt) {
     using U = cg::detail::ErfTable16;
     const auto& tab = cg::detail::erf_table16();
@@ -162,7 +174,7 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, const doubl
     const __m512d vlen = _mm512_set1_pd(len), vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
     const __m512d inv_w = _mm512_set1_pd(U::inv_width), width = _mm512_set1_pd(U::width);
     const __m512d top = _mm512_set1_pd(U::intervals - 1), half_pt = _mm512_set1_pd(0.5);
-    const __m512d shortv = _mm512_set1_pd(cg::short_interval);
+    const __m512d shortv = _mm512_set1_pd(cg::cut_short_interval);
     const __m512d hsp = _mm512_set1_pd(0.88622692545275801365);
     const __m512d sign = _mm512_set1_pd(-0.0);
     auto erf8 = [&](__m512d t) {
@@ -201,8 +213,10 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, const doubl
         const __m512d npar = _mm512_xor_pd(par, sign), nhalf = _mm512_xor_pd(half, sign);  // -par, -half
         const __m512d lo = _mm512_max_pd(nhalf, npar);
         const __m512d hi = _mm512_min_pd(half, _mm512_sub_pd(vlen, par));
-        const __m512d val =
-            _mm512_mul_pd(_mm512_mul_pd(hsp, _mm512_maskz_loadu_pd(lanes, gq + q)), _mm512_sub_pd(erf8(hi), erf8(lo)));
+        // exp(-perp^2), kept in gq for the short intervals' Gauss rule
+        const __m512d g = exp8(_mm512_xor_pd(d2, sign));
+        _mm512_mask_storeu_pd(gq + q, lanes, g);
+        const __m512d val = _mm512_mul_pd(_mm512_mul_pd(hsp, g), _mm512_sub_pd(erf8(hi), erf8(lo)));
         const __mmask8 inside = _mm512_cmp_pd_mask(d2, vc2, _CMP_LT_OQ);
         const __m512d width_lh = _mm512_sub_pd(hi, lo);
         const __mmask8 wide = _mm512_cmp_pd_mask(width_lh, shortv, _CMP_GE_OQ);
@@ -213,18 +227,6 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, const doubl
     }
     return ni;
 }
-/// cg::exp_poly lane by lane (the same operations, so the same bits).
-inline __m512d exp8(__m512d x) {
-    using E = cg::detail::ExpPoly;
-    const __m512d n = _mm512_roundscale_pd(_mm512_mul_pd(x, _mm512_set1_pd(E::log2e)),
-                                           _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-    const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_hi))),
-                                    _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_lo)));
-    __m512d p = _mm512_set1_pd(E::lead);
-    for (double c : E::inv_fact) p = _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
-    return _mm512_scalef_pd(p, n);
-}
-
 /// The Gauss rule's tables of one leg over one band (see CoarseGrain::leg_tables):
 /// lanes are the 8 nodes; the columns' values are written node-major (G[k *
 /// ni_pad + q]) through an 8 x 8 transpose, the rows' row-major (A[r * 8 + k]).
@@ -279,80 +281,76 @@ inline void gl_tables_avx512(const double* x, int ni, int ni_pad, double uy0, in
     }
 }
 
-/// One grid row of a leg's strip, columns q0 .. q1 - 1, 8 at a time (see
-/// CoarseGrain::leg_strip_row): interior points get the Gauss rule's value
-/// added to their four stress sums; the other points of the capsule go to the
-/// stream (x, uy, p) for the erf form. Returns the new stream length.
-inline std::size_t leg_strip_row_avx512(const double* x, int q0, int q1, double uy, bool use_gl, double lx, double ly,
-                                        double hx, double hy, double len, double c2, const double* G, int ni_pad,
-                                        const double* Arow, std::size_t row, const double* C, double* S, double* sx,
-                                        double* suy, std::size_t* sp, std::size_t n) {
-    const __m512d vuy = _mm512_set1_pd(uy), vlx = _mm512_set1_pd(lx), vly = _mm512_set1_pd(ly);
-    const __m512d vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy), vlen = _mm512_set1_pd(len);
-    const __m512d vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
-    const __m512d uy2 = _mm512_mul_pd(vuy, vuy), uyb = _mm512_sub_pd(vuy, vly);
-    const __m512d uyb2 = _mm512_mul_pd(uyb, uyb);
-    const __m512d uyhx = _mm512_mul_pd(vuy, vhx), uyhy = _mm512_mul_pd(vuy, vhy);
-    const __m512d vC = _mm512_setr_pd(C[0], C[1], C[2], C[3], C[0], C[1], C[2], C[3]);
+/// A leg's points over nrow rows of a band (uys: the rows' y relative to the
+/// leg's start, units of w), by aligned
+/// blocks of 8 grid columns (see CoarseGrain::add_legs): the leg's table
+/// columns c0 .. c0 + 8 nb - 1 (c0 a multiple of 8; x: their x relative to the
+/// leg's start, units of w; box[m]: block m's lanes inside the leg's box of
+/// columns). Interior points (within c of both ends) get the Gauss rule's value
+/// sum_k A_k(row) G_k(column) added to the four stress planes S + c plane (row
+/// stride nxp) by masked FMA on whole aligned blocks, which the next leg's
+/// loads of the same block take from the store queue; the other points of the
+/// capsule go to the stream (x, uy, point index) for the erf form. Returns the
+/// stream's length.
+inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow, bool use_gl, double lx, double ly, double hx, double hy, double len,
+                                   double c2, const double* G, const double* A, const double* C, double* S,
+                                   std::size_t plane, std::size_t first, std::size_t nxp, double* sx, double* suy,
+                                   std::size_t* sp) {
+    const __m512d vlx = _mm512_set1_pd(lx), vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy);
+    const __m512d vlen = _mm512_set1_pd(len), vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
+    const __m512d cxx = _mm512_set1_pd(C[0]), cxy = _mm512_set1_pd(C[1]), cyx = _mm512_set1_pd(C[2]),
+                  cyy = _mm512_set1_pd(C[3]);
     const __m512i iota = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
-    for (int q = q0; q < q1; q += 8) {
-        const __mmask8 lanes =
-            q1 - q >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (q1 - q)) - 1u);
-        const __m512d ux = _mm512_maskz_loadu_pd(lanes, x + q);
-        const __m512d da = _mm512_add_pd(_mm512_mul_pd(ux, ux), uy2);
-        const __m512d ub = _mm512_sub_pd(ux, vlx);
-        const __m512d db = _mm512_add_pd(_mm512_mul_pd(ub, ub), uyb2);
-        const __mmask8 ina = _mm512_cmp_pd_mask(da, vc2, _CMP_LT_OQ), inb = _mm512_cmp_pd_mask(db, vc2, _CMP_LT_OQ);
-        const __mmask8 interior = use_gl ? static_cast<__mmask8>(ina & inb & lanes) : static_cast<__mmask8>(0);
-        if (interior) {
-            // masked loads: past column q1 the table's row ends (q0 need not be a multiple of 8)
-            const double* g = G + q;
-            __m512d J = _mm512_mul_pd(_mm512_set1_pd(Arow[0]), _mm512_maskz_loadu_pd(lanes, g));
-            for (int k = 1; k < 8; ++k)
-                J = _mm512_add_pd(J, _mm512_mul_pd(_mm512_set1_pd(Arow[k]),
-                                                   _mm512_maskz_loadu_pd(lanes, g + static_cast<std::size_t>(k) *
-                                                                                        static_cast<std::size_t>(ni_pad))));
-            double* Sp = S + (row + static_cast<std::size_t>(q)) * 4;
-            for (int m = 0; m < 4; ++m) {
-                const unsigned two = (static_cast<unsigned>(interior) >> (2 * m)) & 3u;
-                if (!two) continue;
-                const __mmask8 mm = static_cast<__mmask8>(((two & 1u) ? 0x0fu : 0u) | ((two & 2u) ? 0xf0u : 0u));
-                const __m512i idx = _mm512_setr_epi64(2 * m, 2 * m, 2 * m, 2 * m, 2 * m + 1, 2 * m + 1, 2 * m + 1,
-                                                      2 * m + 1);
-                const __m512d Jm = _mm512_permutexvar_pd(idx, J);
-                const __m512d old = _mm512_maskz_loadu_pd(mm, Sp + 8 * m);
-                _mm512_mask_storeu_pd(Sp + 8 * m, mm, _mm512_add_pd(old, _mm512_mul_pd(vC, Jm)));
+    const std::size_t g_stride = static_cast<std::size_t>(nb) * 8;
+    std::size_t n = 0;
+    for (int r = 0; r < nrow; ++r) {
+        const double uy = uys[r];
+        const __m512d vuy = _mm512_set1_pd(uy);
+        const __m512d uy2 = _mm512_set1_pd(uy * uy), uyb = _mm512_set1_pd(uy - ly);
+        const __m512d uyb2 = _mm512_mul_pd(uyb, uyb);
+        const __m512d uyhx = _mm512_set1_pd(uy * hx), uyhy = _mm512_set1_pd(uy * hy);
+        const double* Ar = A + 8 * r;
+        const std::size_t row = first + static_cast<std::size_t>(r) * nxp;  // the first block's first point
+        for (int m = 0; m < nb; ++m) {
+            const __m512d ux = _mm512_loadu_pd(x + 8 * m);
+            const __m512d da = _mm512_fmadd_pd(ux, ux, uy2);
+            const __m512d ub = _mm512_sub_pd(ux, vlx);
+            const __m512d db = _mm512_fmadd_pd(ub, ub, uyb2);
+            const __mmask8 ina = _mm512_cmp_pd_mask(da, vc2, _CMP_LT_OQ), inb = _mm512_cmp_pd_mask(db, vc2, _CMP_LT_OQ);
+            const __mmask8 interior = use_gl ? static_cast<__mmask8>(ina & inb & box[m]) : static_cast<__mmask8>(0);
+            const std::size_t p = row + 8 * static_cast<std::size_t>(m);
+            if (interior) {
+                const double* g = G + 8 * m;
+                __m512d J = _mm512_mul_pd(_mm512_set1_pd(Ar[0]), _mm512_loadu_pd(g));
+                for (int k = 1; k < 8; ++k)
+                    J = _mm512_fmadd_pd(_mm512_set1_pd(Ar[k]), _mm512_loadu_pd(g + static_cast<std::size_t>(k) * g_stride), J);
+                double* s0 = S + p;
+                _mm512_storeu_pd(s0, _mm512_mask3_fmadd_pd(cxx, J, _mm512_loadu_pd(s0), interior));
+                _mm512_storeu_pd(s0 + plane, _mm512_mask3_fmadd_pd(cxy, J, _mm512_loadu_pd(s0 + plane), interior));
+                _mm512_storeu_pd(s0 + 2 * plane, _mm512_mask3_fmadd_pd(cyx, J, _mm512_loadu_pd(s0 + 2 * plane), interior));
+                _mm512_storeu_pd(s0 + 3 * plane, _mm512_mask3_fmadd_pd(cyy, J, _mm512_loadu_pd(s0 + 3 * plane), interior));
             }
-        }
-        const __m512d perp = _mm512_sub_pd(_mm512_mul_pd(ux, vhy), uyhx);
-        const __m512d par = _mm512_add_pd(_mm512_mul_pd(ux, vhx), uyhy);
-        const __mmask8 beside = static_cast<__mmask8>(_mm512_cmp_pd_mask(_mm512_mul_pd(perp, perp), vc2, _CMP_LT_OQ) &
-                                                      _mm512_cmp_pd_mask(par, zero, _CMP_GT_OQ) &
-                                                      _mm512_cmp_pd_mask(par, vlen, _CMP_LT_OQ));
-        const __mmask8 band = static_cast<__mmask8>(lanes & ~interior & (ina | inb | beside));
-        if (band) {
-            const int nb = __builtin_popcount(band);
-            _mm512_mask_compressstoreu_pd(sx + n, band, ux);
-            _mm512_mask_compressstoreu_pd(suy + n, band, vuy);
-            const __m512i p = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(row) + q), iota);
-            _mm512_mask_compressstoreu_epi64(sp + n, band, p);
-            n += static_cast<std::size_t>(nb);
+            const __m512d perp = _mm512_fmsub_pd(ux, vhy, uyhx);
+            const __m512d par = _mm512_fmadd_pd(ux, vhx, uyhy);
+            const __mmask8 beside = static_cast<__mmask8>(_mm512_cmp_pd_mask(_mm512_mul_pd(perp, perp), vc2, _CMP_LT_OQ) &
+                                                          _mm512_cmp_pd_mask(par, zero, _CMP_GT_OQ) &
+                                                          _mm512_cmp_pd_mask(par, vlen, _CMP_LT_OQ));
+            const __mmask8 rim = static_cast<__mmask8>(box[m] & ~interior & (ina | inb | beside));
+            if (rim) {
+                // compressed in registers and stored whole (the stream has 8
+                // lanes of slack): the compressing stores to memory are
+                // microcoded on Zen 4 and 5, ~10 times slower
+                _mm512_storeu_pd(sx + n, _mm512_maskz_compress_pd(rim, ux));
+                _mm512_storeu_pd(suy + n, _mm512_maskz_compress_pd(rim, vuy));
+                const __m512i pi = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(p)), iota);
+                _mm512_storeu_si512(sp + n, _mm512_maskz_compress_epi64(rim, pi));
+                n += static_cast<std::size_t>(__builtin_popcount(rim));
+            }
         }
     }
     return n;
 }
 
-/// exp(-perp^2) of the stream's points (cg::exp_poly lane by lane).
-inline void stream_gauss_avx512(std::size_t n, const double* x, const double* uy, double hx, double hy, double* g) {
-    const __m512d vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy), sign = _mm512_set1_pd(-0.0);
-    for (std::size_t q = 0; q < n; q += 8) {
-        const __mmask8 lanes =
-            n - q >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (n - q)) - 1u);
-        const __m512d perp = _mm512_sub_pd(_mm512_mul_pd(_mm512_maskz_loadu_pd(lanes, x + q), vhy),
-                                           _mm512_mul_pd(_mm512_maskz_loadu_pd(lanes, uy + q), vhx));
-        _mm512_mask_storeu_pd(g + q, lanes, exp8(_mm512_xor_pd(_mm512_mul_pd(perp, perp), sign)));
-    }
-}
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
@@ -391,7 +389,7 @@ public:
         kernel_ = {def.width, def.cut};
         const auto np = static_cast<Eigen::Index>(grid_.size());
         frame_.setZero(n_frame, np);
-        stress_.setZero(n_stress, np);
+        stress_.setZero(static_cast<Eigen::Index>(stress_plane()), n_stress);
         acc_.setZero(n_acc, np);
     }
 
@@ -485,7 +483,7 @@ private:
         f_vxx, f_vxy, f_vyy,             // sum A v v W
         n_frame = 16                     // (two unused: 16 doubles, two 512-bit vectors)
     };
-    // contact stress, interleaved the same way: stress_(q, p)
+    // contact stress components: stress_(point, q), one plane each (stride())
     enum StressSum : int { s_xx, s_xy, s_yx, s_yy, n_stress };
     // time accumulators, one column each
     enum Acc : int {
@@ -511,18 +509,23 @@ private:
         double cxx, cxy, cyx, cyy;  // -f (x) l norm / len (point legs: / 1)
         bool point;
         double inv_hy;          // 1 / hy (the strip of columns)
-        int i0, ni;
-        std::size_t ex;         // offset into ex_ (ni values: the columns' x - a_x, units of w)
+        int i0, ni;             // the box of columns within reach
+        int c0, nc;             // the tables' columns (AVX-512: whole blocks of 8 around the box)
+        std::size_t ex;         // offset into ex_ (nc values: the columns' x - a_x, units of w)
     };
     /// A thread's scratch of add_legs: the stream of a leg's rim points in a
     /// band (values, x, y, exp(-perp^2), grid point, short intervals) and the
     /// Gauss rule's tables (leg_tables; t is the AVX-512 transpose's).
     struct Lanes {
         std::vector<double> v, x, uy, g;
-        std::vector<double> gx, ay, t;
+        std::vector<double> gx, ay, t, rows;
         std::vector<std::size_t> p;
         std::vector<unsigned char> shrt;
     };
+
+    /// The stress planes' row stride: nx rounded up to a multiple of 8.
+    std::size_t stride() const { return (static_cast<std::size_t>(grid_.nx) + 7) & ~static_cast<std::size_t>(7); }
+    std::size_t stress_plane() const { return stride() * static_cast<std::size_t>(grid_.ny); }
 
     void columns_of(double xlo, double xhi, int& i0, int& ni) const {
         const double r = kernel_.support();
@@ -581,7 +584,8 @@ private:
             // by Gaussian recurrences (dx, dy step by h): two exp each
             {
                 const double dx0 = grid_.x(it.i0) - it.cx;
-                double e = std::exp(-dx0 * dx0 * iw2), r = std::exp(-(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2);
+                double e = cg::exp_poly(-dx0 * dx0 * iw2),
+                       r = cg::exp_poly(-(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2);
                 for (int q = 0; q < it.ni; ++q, e *= r, r *= step_ratio) {
                     const double dx = grid_.x(it.i0 + q) - it.cx;
                     ex_.push_back(e);
@@ -589,8 +593,8 @@ private:
                     ex_.push_back(dx * dx * iw2);
                 }
                 const double dy0 = grid_.y(j0) - it.cy;
-                e = std::exp(-dy0 * dy0 * iw2);
-                r = std::exp(-(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2);
+                e = cg::exp_poly(-dy0 * dy0 * iw2);
+                r = cg::exp_poly(-(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2);
                 for (int j = j0; j <= j1; ++j, e *= r, r *= step_ratio) ey_.push_back(e);
             }
             circles_.push_back(it);
@@ -617,12 +621,27 @@ private:
                                                        vx * vx, vx * vy, vy * vy, 0, 0};
                 alignas(64) const double B[n_frame] = {0, 1, 0, 0, 0, vx, 0, vy, 0, 0, 0, 0, 0, 0, 0, 0};
                 const double* x = ex_.data() + it.ex;
-                for (int q = 0; q < it.ni; ++q, x += 3) {
-                    if (x[2] + qy >= c2) continue;
-                    double* Fp = F + (row + static_cast<std::size_t>(it.i0 + q)) * n_frame;
-                    const double w = x[0] * ey, wx = x[1] * w;
+                double* Fp = F + (row + static_cast<std::size_t>(it.i0)) * n_frame;
+                // branch-free over the row's columns: a point outside the cut
+                // circle adds w = 0 (the test's branch mispredicted on every
+                // chord's ends: 8 % of the frame)
+#if GRAINFLOW_CG_AVX512
+                // the 16 sums of a point are two 512-bit rows: 3 FMA a point
+                // (B is zero past its first 8)
+                const __m512d A0 = _mm512_load_pd(A), A1 = _mm512_load_pd(A + 8), B0 = _mm512_load_pd(B);
+                for (int q = 0; q < it.ni; ++q, x += 3, Fp += n_frame) {
+                    const double w = x[2] + qy < c2 ? x[0] * ey : 0.0, wx = x[1] * w;
+                    const __m512d vw = _mm512_set1_pd(w);
+                    _mm512_storeu_pd(Fp, _mm512_fmadd_pd(_mm512_set1_pd(wx), B0,
+                                                         _mm512_fmadd_pd(vw, A0, _mm512_loadu_pd(Fp))));
+                    _mm512_storeu_pd(Fp + 8, _mm512_fmadd_pd(vw, A1, _mm512_loadu_pd(Fp + 8)));
+                }
+#else
+                for (int q = 0; q < it.ni; ++q, x += 3, Fp += n_frame) {
+                    const double w = x[2] + qy < c2 ? x[0] * ey : 0.0, wx = x[1] * w;
                     for (int k = 0; k < n_frame; ++k) Fp[k] += w * A[k] + wx * B[k];
                 }
+#endif
             }
         }
         }, rows_per_thread);
@@ -633,7 +652,14 @@ private:
         legs_items_.clear();
         ex_.clear();
         item_rows_.clear();
+        const double reach = kernel_.support();
+        const double gx0 = grid_.x0 - reach, gx1 = grid_.x(grid_.nx - 1) + reach;
+        const double gy0 = grid_.y0 - reach, gy1 = grid_.y(grid_.ny - 1) + reach;
         for (const StressLeg& g : legs) {
+            // out of the grid's reach: before the divisions (half a bed's legs)
+            if (std::max(g.ax, g.ax + g.lx) < gx0 || std::min(g.ax, g.ax + g.lx) > gx1 ||
+                std::max(g.ay, g.ay + g.ly) < gy0 || std::min(g.ay, g.ay + g.ly) > gy1)
+                continue;
             LegItem it{};
             it.ax = g.ax * iw;
             it.ay = g.ay * iw;
@@ -661,10 +687,18 @@ private:
             int j0, j1;
             rows_of(std::min(ya, yb), std::max(ya, yb), j0, j1);
             if (it.ni == 0 || j1 < j0) continue;
+            // the table's columns: whole aligned blocks of 8 for the AVX-512
+            // loop (the stress planes' rows are padded to nxp, a multiple of 8)
+#if GRAINFLOW_CG_AVX512
+            it.c0 = it.i0 & ~7;
+            it.nc = ((it.i0 + it.ni + 7) & ~7) - it.c0;
+#else
+            it.c0 = it.i0;
+            it.nc = it.ni;
+#endif
             it.ex = ex_.size();
-            for (int q = 0; q < it.ni; ++q) {
-                ex_.push_back(grid_.x(it.i0 + q) * iw - it.ax);
-            }
+            ex_.resize(it.ex + static_cast<std::size_t>(it.nc));
+            for (int q = 0; q < it.nc; ++q) ex_[it.ex + static_cast<std::size_t>(q)] = grid_.x(it.c0 + q) * iw - it.ax;
             legs_items_.push_back(it);
             item_rows_.emplace_back(j0, j1);
         }
@@ -679,16 +713,17 @@ private:
             return std::pair<int, int>(item_rows_[k].first / band, item_rows_[k].second / band);
         });
         const double dcol = grid_.h * iw;  // a column's step in units of w
-        const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
+        [[maybe_unused]] const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
         const double gl_ratio = std::exp(-2 * dcol * dcol);  // of leg_tables' recurrences
         constexpr double half_sqrt_pi = 0.88622692545275801365;
         const auto& erf = cg::detail::erf_table();
         std::size_t widest = 0;
-        for (const LegItem& it : legs_items_) widest = std::max(widest, static_cast<std::size_t>(it.ni));
+        for (const LegItem& it : legs_items_) widest = std::max(widest, static_cast<std::size_t>(it.nc));
         const std::size_t lanes = widest * band;
         // the AVX-512 loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
         [[maybe_unused]] const bool vector_ok = kernel_.cut <= cg::detail::ErfTable16::x_max;
         double* S = stress_.data();
+        const std::size_t plane = stress_plane(), nxp = stride();
         // bands split between threads, each with its own lane scratch; a band's
         // points are written by one thread, in list order
         const auto nb = static_cast<std::size_t>(nbands);
@@ -700,12 +735,14 @@ private:
         std::atomic<int> next_band{0};
         grainflow::detail::parallel_for_each_range(T, [&](int part) {
         Lanes& L = lanes_[static_cast<std::size_t>(part)];
-        for (auto* b : {&L.v, &L.x, &L.uy, &L.g}) b->resize(lanes);
+        // (8 lanes of slack: leg_band_avx512 stores whole compressed vectors)
+        for (auto* b : {&L.v, &L.x, &L.uy, &L.g}) b->resize(lanes + 8);
         const std::size_t widest_pad = (widest + 7) & ~static_cast<std::size_t>(7);
         L.gx.resize(8 * widest_pad);
         L.t.resize(8 * widest_pad);
         L.ay.resize(8 * band);
-        L.p.resize(lanes);
+        L.rows.resize(band);
+        L.p.resize(lanes + 8);
         L.shrt.resize(lanes);
         unsigned char* shrt = L.shrt.data();
         for (int bnd = next_band.fetch_add(1, std::memory_order_relaxed); bnd < nbands;
@@ -717,69 +754,76 @@ private:
                 const int j_lo = std::max(item_rows_[k].first, bnd * band);
                 const int j_hi = std::min(item_rows_[k].second, bnd * band + band - 1);
                 const double* x = ex_.data() + it.ex;
+                const int nrow = j_hi - j_lo + 1;
+                double* uys = L.rows.data();
+                for (int r = 0; r < nrow; ++r) uys[r] = grid_.y(j_lo + r) * iw - it.ay;
+                // the point of the leg's first table column in row j_lo
+                const std::size_t first =
+                    static_cast<std::size_t>(j_lo) * nxp + static_cast<std::size_t>(it.c0);
+                const int b0 = it.i0 - it.c0;  // the box's first column in the table
                 if (it.point) {
-                    for (int j = j_lo; j <= j_hi; ++j) {
-                        const double uy = grid_.y(j) * iw - it.ay;
-                        double* Sp = S + (static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx) +
-                                          static_cast<std::size_t>(it.i0)) * n_stress;
-                        for (int q = 0; q < it.ni; ++q, Sp += n_stress) {
+                    for (int r = 0; r < nrow; ++r) {
+                        const double uy = uys[r];
+                        const std::size_t row = first + static_cast<std::size_t>(r) * nxp;
+                        for (int q = b0; q < b0 + it.ni; ++q) {
                             const double r2 = x[q] * x[q] + uy * uy;
-                            if (r2 < c2) add_stress(Sp, it, std::exp(-r2));
+                            if (r2 < c2) add_stress(S, plane, row + static_cast<std::size_t>(q), it, cg::exp_poly(-r2));
                         }
                     }
                     continue;
                 }
-                // per row, the columns of the strip |perp| < c around the
-                // leg's line (perp = ux hy - uy hx is linear in ux; the rest
-                // are 0). A point whose cut circle holds the whole leg (within
-                // c of both ends: "interior") takes the 8-point Gauss rule,
-                // exact there to 1e-9 (cg::gl8_s) and separable: sum_k A_k(row)
+                // A point whose cut circle holds the whole leg (within c of
+                // both ends: "interior") takes the 8-point Gauss rule, exact
+                // there to 1e-9 (cg::gl8_s) and separable: sum_k A_k(row)
                 // G_k(column), tables per leg and band. The other points of
                 // the capsule (the leg crosses their cut circle) go to a stream
                 // for the erf form. Legs longer than cg::gl_max_len: all stream.
                 const bool use_gl = it.len <= cg::gl_max_len;
-                const int ni_pad = (it.ni + 7) & ~7;
-                const int nrow = j_hi - j_lo + 1;
-                if (use_gl) leg_tables(it, x, j_lo, nrow, ni_pad, dcol, gl_ratio, L);
-                [[maybe_unused]] const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};  // the AVX-512 loop's
+                if (use_gl) leg_tables(it, x, uys[0], nrow, dcol, gl_ratio, L);
                 std::size_t n = 0;
-                for (int j = j_lo; j <= j_hi; ++j) {
-                    const double uy = grid_.y(j) * iw - it.ay;
-                    int q0 = 0, ni = it.ni;
-                    if (std::fabs(it.hy) > 1e-12) {
-                        const double a = (uy * it.hx - cut) * it.inv_hy, b = (uy * it.hx + cut) * it.inv_hy;
-                        const double lo = std::min(a, b), hi = std::max(a, b);  // ux range
-                        q0 = std::max(0, static_cast<int>(std::floor((lo - x[0]) * inv_dcol)));
-                        ni = std::min(it.ni, static_cast<int>(std::ceil((hi - x[0]) * inv_dcol)) + 1);
-                        if (ni <= q0) continue;
-                    } else if (std::fabs(uy * it.hx) >= cut) {
-                        continue;
+#if GRAINFLOW_CG_AVX512
+                {
+                    const int nblk = it.nc / 8;
+                    __mmask8 box[8];
+                    for (int m = 0; m < nblk && m < 8; ++m) {
+                        unsigned bits = 0;
+                        for (int b = 0; b < 8; ++b) {
+                            const int q = 8 * m + b;
+                            bits |= static_cast<unsigned>(q >= b0 && q < b0 + it.ni) << b;
+                        }
+                        box[m] = static_cast<__mmask8>(bits);
                     }
-                    const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx) +
-                                            static_cast<std::size_t>(it.i0);
-                    const double* Arow = L.ay.data() + 8 * (j - j_lo);
-#if GRAINFLOW_CG_AVX512
-                    n = detail::leg_strip_row_avx512(x, q0, ni, uy, use_gl, it.lx, it.ly, it.hx, it.hy, it.len, c2,
-                                                     L.gx.data(), ni_pad, Arow, row, C, S, L.x.data(), L.uy.data(),
-                                                     L.p.data(), n);
-#else
-                    n = leg_strip_row(x, q0, ni, uy, use_gl, it, c2, L.gx.data(), ni_pad, Arow, row, S, L, n);
-#endif
+                    if (nblk <= 8) {
+                        const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};
+                        n = detail::leg_band_avx512(x, nblk, box, uys, nrow, use_gl, it.lx, it.ly, it.hx, it.hy,
+                                                    it.len, c2, L.gx.data(), L.ay.data(), C, S, plane, first, nxp,
+                                                    L.x.data(), L.uy.data(), L.p.data());
+                    } else {  // wider than 64 columns (a leg much longer than the support): by rows
+                        for (int r = 0; r < nrow; ++r)
+                            n = leg_strip_row(x, uys[r], use_gl, it, c2, inv_dcol, cut, L.gx.data(),
+                                              L.ay.data() + 8 * r, first + static_cast<std::size_t>(r) * nxp, S,
+                                              plane, L, n);
+                    }
                 }
-                if (n == 0) continue;
-                // exp(-perp^2) of the stream's points
-#if GRAINFLOW_CG_AVX512
-                detail::stream_gauss_avx512(n, L.x.data(), L.uy.data(), it.hx, it.hy, L.g.data());
 #else
+                for (int r = 0; r < nrow; ++r)
+                    n = leg_strip_row(x, uys[r], use_gl, it, c2, inv_dcol, cut, L.gx.data(), L.ay.data() + 8 * r,
+                                      first + static_cast<std::size_t>(r) * nxp, S, plane, L, n);
+#endif
+                if (n == 0) continue;
+                // exp(-perp^2) of the stream's points (the AVX-512 loop makes its own)
+#if GRAINFLOW_CG_AVX512
+                if (!vector_ok)
+#endif
                 for (std::size_t q = 0; q < n; ++q) {
                     const double perp = L.x[q] * it.hy - L.uy[q] * it.hx;
                     L.g[q] = cg::exp_poly(-(perp * perp));
                 }
-#endif
                 // the values, branch-free: cg::clip_leg and cg::cut_interval's
                 // erf form, written out; 0 outside the cut
                 const double hx = it.hx, hy = it.hy, len = it.len;
-                const double *lx = L.x.data(), *luy = L.uy.data(), *gq = L.g.data();
+                const double *lx = L.x.data(), *luy = L.uy.data();
+                double* gq = L.g.data();
                 double* v = L.v.data();
                 const int nl = static_cast<int>(n);
                 int q_done = 0;
@@ -793,7 +837,7 @@ private:
                     const double half = std::sqrt(std::max(c2 - d2, 0.0));
                     const double lo = std::max(-par, -half), hi = std::min(len - par, half);
                     const double val = half_sqrt_pi * gq[q] * (cg::erf_from(erf, hi) - cg::erf_from(erf, lo));
-                    const bool inside = d2 < c2, wide = hi - lo >= cg::short_interval;
+                    const bool inside = d2 < c2, wide = hi - lo >= cg::cut_short_interval;
                     v[q] = (inside & wide) ? val : 0.0;
                     shrt[q] = static_cast<unsigned char>(inside & !wide & (hi > lo));
                 }
@@ -806,33 +850,25 @@ private:
                     v[q] = cl.len > 0 ? cg::cut_interval(cl.t_lo, cl.len, gq[q]) : 0.0;
                 }
                 // branch-free: points outside add 0
-                const double cxx = it.cxx, cxy = it.cxy, cyx = it.cyx, cyy = it.cyy;
-                for (std::size_t q = 0; q < n; ++q) {
-                    double* Sp = S + L.p[q] * n_stress;
-                    const double val = v[q];
-                    Sp[s_xx] += cxx * val;
-                    Sp[s_xy] += cxy * val;
-                    Sp[s_yx] += cyx * val;
-                    Sp[s_yy] += cyy * val;
-                }
+                for (std::size_t q = 0; q < n; ++q) add_stress(S, plane, L.p[q], it, v[q]);
             }
         }
         });
     }
 
-    /// The Gauss rule's tables of a leg over rows j_lo .. j_lo + nrow - 1:
-    /// L.gx[k * ni_pad + q] = exp(-(x_q - s_k l_x)^2) over the leg's columns,
+    /// The Gauss rule's tables of a leg over nrow rows from the row at uy0 (its
+    /// y relative to the leg's start, units of w):
+    /// L.gx[k * nc + q] = exp(-(x_q - s_k l_x)^2) over the leg's table columns,
     /// L.ay[r * 8 + k] = W_k L exp(-(y_r - s_k l_y)^2) over the rows (units of w,
     /// relative to the leg's start; s_k, W_k = cg::gl8_s, gl8_w), each by the
     /// Gaussian recurrence from its first column or row (two exp per node, the
     /// rest products), started at the band's first row: the same bits whatever
     /// the split of the bands between threads.
-    void leg_tables(const LegItem& it, const double* x, int j_lo, int nrow, int ni_pad, double step, double ratio,
+    void leg_tables(const LegItem& it, const double* x, double uy0, int nrow, double step, double ratio,
                     Lanes& L) const {
         // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): add_legs'
-        const double uy0 = grid_.y(j_lo) * (1.0 / kernel_.w) - it.ay;  // as add_legs' rows
 #if GRAINFLOW_CG_AVX512
-        detail::gl_tables_avx512(x, it.ni, ni_pad, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(), L.ay.data(),
+        detail::gl_tables_avx512(x, it.nc, it.nc, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(), L.ay.data(),
                                  L.t.data());
 #else
         for (int k = 0; k < 8; ++k) {
@@ -842,20 +878,33 @@ private:
                 for (int q = 0; q < m; ++q, e *= r, r *= ratio) out[static_cast<std::size_t>(q) * stride] = scale * e;
             };
             run(uy0, it.ly, nrow, L.ay.data() + k, 8, cg::gl8_w[k] * it.len);
-            run(x[0], it.lx, it.ni, L.gx.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(ni_pad), 1,
+            run(x[0], it.lx, it.nc, L.gx.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(it.nc), 1,
                 1.0);
         }
 #endif
     }
 
-    /// One grid row of a leg's strip, columns q0 .. q1 - 1: interior points
-    /// (within c of both ends) get the Gauss rule's value added to their stress
-    /// sums; the rest of the capsule (within c of the leg) is appended to the
-    /// stream L.x, L.uy, L.p for the erf form. Returns the stream's length.
-    /// detail::leg_strip_row_avx512 does the same 8 columns at a time.
-    static std::size_t leg_strip_row(const double* x, int q0, int q1, double uy, bool use_gl, const LegItem& it,
-                                     double c2, const double* G, int ni_pad, const double* Arow, std::size_t row,
-                                     double* S, Lanes& L, std::size_t n) {
+    /// One grid row of a leg (uy: the row's y relative to the leg's start,
+    /// units of w; row: the point of the leg's first table column), the
+    /// columns of the strip |perp| < c around the leg's line inside its box
+    /// (perp = ux hy - uy hx is linear in ux): interior points (within c of
+    /// both ends) get the Gauss rule's value added to their stress sums; the
+    /// rest of the capsule (within c of the leg) is appended to the stream
+    /// L.x, L.uy, L.p for the erf form. Returns the stream's length.
+    /// detail::leg_band_avx512 does the same by blocks of 8 columns.
+    static std::size_t leg_strip_row(const double* x, double uy, bool use_gl, const LegItem& it, double c2,
+                                     double inv_dcol, double cut, const double* G, const double* Arow,
+                                     std::size_t row, double* S, std::size_t plane, Lanes& L, std::size_t n) {
+        const int b0 = it.i0 - it.c0;
+        int q0 = b0, q1 = b0 + it.ni;
+        if (std::fabs(it.hy) > 1e-12) {
+            const double a = (uy * it.hx - cut) * it.inv_hy, b = (uy * it.hx + cut) * it.inv_hy;
+            const double lo = std::min(a, b), hi = std::max(a, b);  // ux range
+            q0 = std::max(q0, static_cast<int>(std::floor((lo - x[0]) * inv_dcol)));
+            q1 = std::min(q1, static_cast<int>(std::ceil((hi - x[0]) * inv_dcol)) + 1);
+        } else if (std::fabs(uy * it.hx) >= cut) {
+            return n;
+        }
         const double uyb = uy - it.ly;
         for (int q = q0; q < q1; ++q) {
             const double ux = x[q], ub = ux - it.lx;
@@ -865,8 +914,8 @@ private:
                 const double* g = G + q;
                 double J = Arow[0] * g[0];
                 for (int k = 1; k < 8; ++k)
-                    J = J + Arow[k] * g[static_cast<std::size_t>(k) * static_cast<std::size_t>(ni_pad)];
-                add_stress(S + (row + static_cast<std::size_t>(q)) * n_stress, it, J);
+                    J = J + Arow[k] * g[static_cast<std::size_t>(k) * static_cast<std::size_t>(it.nc)];
+                add_stress(S, plane, row + static_cast<std::size_t>(q), it, J);
                 continue;
             }
             const double perp = ux * it.hy - uy * it.hx, par = ux * it.hx + uy * it.hy;
@@ -880,11 +929,13 @@ private:
         return n;
     }
 
-    static void add_stress(double* Sp, const LegItem& it, double v) {
-        Sp[s_xx] += it.cxx * v;
-        Sp[s_xy] += it.cxy * v;
-        Sp[s_yx] += it.cyx * v;
-        Sp[s_yy] += it.cyy * v;
+    /// Adds v times the leg's four coefficients to point p's stress sums (the
+    /// four planes of stress_, plane points apart).
+    static void add_stress(double* S, std::size_t plane, std::size_t p, const LegItem& it, double v) {
+        S[p] += it.cxx * v;
+        S[p + plane] += it.cxy * v;
+        S[p + 2 * plane] += it.cyx * v;
+        S[p + 3 * plane] += it.cyy * v;
     }
 
     static double shear_of(const Eigen::Matrix2d& s) {
@@ -900,7 +951,9 @@ private:
         for (auto p = static_cast<Eigen::Index>(plo); p < static_cast<Eigen::Index>(phi_); ++p) {
             const double phi = F(f_phi, p);
             Eigen::Matrix2d s;
-            s << stress_(s_xx, p), stress_(s_xy, p), stress_(s_yx, p), stress_(s_yy, p);
+            const auto sp = static_cast<Eigen::Index>(static_cast<std::size_t>(p / grid_.nx) * stride() +
+                                                      static_cast<std::size_t>(p % grid_.nx));
+            s << stress_(sp, s_xx), stress_(sp, s_xy), stress_(sp, s_yx), stress_(sp, s_yy);
             const double pressure = -0.5 * s.trace(), tau = shear_of(s);
             auto a = acc_.col(p);  // this point's accumulators, contiguous
             a(a_phi) += phi;
@@ -960,7 +1013,9 @@ private:
     Grid grid_;
     cg::Kernel kernel_;
     Eigen::ArrayXXd frame_;   ///< (n_frame, points): this frame's sums over circles
-    Eigen::ArrayXXd stress_;  ///< (n_stress, points): this frame's contact stress
+    /// (plane, n_stress): this frame's contact stress, one plane per component,
+    /// its rows padded to stride() points (aligned blocks of 8 for add_legs)
+    Eigen::ArrayXXd stress_;
     Eigen::ArrayXXd acc_;    ///< (n_acc, points): sums over frames
     std::size_t frames_ = 0;
     double diameter_sum_ = 0, diameter_count_ = 0;
