@@ -336,10 +336,11 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
                                                           _mm512_cmp_pd_mask(par, zero, _CMP_GT_OQ) &
                                                           _mm512_cmp_pd_mask(par, vlen, _CMP_LT_OQ));
             const __mmask8 rim = static_cast<__mmask8>(box[m] & ~interior & (ina | inb | beside));
-            if (rim) {
+            {
                 // compressed in registers and stored whole (the stream has 8
                 // lanes of slack): the compressing stores to memory are
-                // microcoded on Zen 4 and 5, ~10 times slower
+                // microcoded on Zen 4 and 5, ~10 times slower; no branch on an
+                // empty rim (it mispredicted)
                 _mm512_storeu_pd(sx + n, _mm512_maskz_compress_pd(rim, ux));
                 _mm512_storeu_pd(suy + n, _mm512_maskz_compress_pd(rim, vuy));
                 const __m512i pi = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(p)), iota);
@@ -617,9 +618,6 @@ private:
                 const double ey = ey_[it.ey + static_cast<std::size_t>(j - it.j0)] * it.wa, gy = -gw * dy;
                 const double vx = it.vx, vy = it.vy, om = it.om;
                 // a point's 16 sums: w * A + (w g_x) * B (g_x the column's gradient factor)
-                alignas(64) const double A[n_frame] = {1, 0, gy, vx, vy, 0, vx * gy, 0, vy * gy, om, om * om,
-                                                       vx * vx, vx * vy, vy * vy, 0, 0};
-                alignas(64) const double B[n_frame] = {0, 1, 0, 0, 0, vx, 0, vy, 0, 0, 0, 0, 0, 0, 0, 0};
                 const double* x = ex_.data() + it.ex;
                 double* Fp = F + (row + static_cast<std::size_t>(it.i0)) * n_frame;
                 // branch-free over the row's columns: a point outside the cut
@@ -628,7 +626,10 @@ private:
 #if GRAINFLOW_CG_AVX512
                 // the 16 sums of a point are two 512-bit rows: 3 FMA a point
                 // (B is zero past its first 8)
-                const __m512d A0 = _mm512_load_pd(A), A1 = _mm512_load_pd(A + 8), B0 = _mm512_load_pd(B);
+                // (built in registers: from the arrays on the stack, a store-forwarding stall each)
+                const __m512d A0 = _mm512_setr_pd(1, 0, gy, vx, vy, 0, vx * gy, 0);
+                const __m512d A1 = _mm512_setr_pd(vy * gy, om, om * om, vx * vx, vx * vy, vy * vy, 0, 0);
+                const __m512d B0 = _mm512_setr_pd(0, 1, 0, 0, 0, vx, 0, vy);
                 for (int q = 0; q < it.ni; ++q, x += 3, Fp += n_frame) {
                     const double w = x[2] + qy < c2 ? x[0] * ey : 0.0, wx = x[1] * w;
                     const __m512d vw = _mm512_set1_pd(w);
@@ -637,6 +638,9 @@ private:
                     _mm512_storeu_pd(Fp + 8, _mm512_fmadd_pd(vw, A1, _mm512_loadu_pd(Fp + 8)));
                 }
 #else
+                const double A[n_frame] = {1, 0, gy, vx, vy, 0, vx * gy, 0, vy * gy, om, om * om,
+                                           vx * vx, vx * vy, vy * vy, 0, 0};
+                const double B[n_frame] = {0, 1, 0, 0, 0, vx, 0, vy, 0, 0, 0, 0, 0, 0, 0, 0};
                 for (int q = 0; q < it.ni; ++q, x += 3, Fp += n_frame) {
                     const double w = x[2] + qy < c2 ? x[0] * ey : 0.0, wx = x[1] * w;
                     for (int k = 0; k < n_frame; ++k) Fp[k] += w * A[k] + wx * B[k];
