@@ -143,22 +143,31 @@ namespace detail {
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
-/// cg::exp_poly lane by lane (the same operations, so the same bits).
+/// cg::exp_poly's polynomial lane by lane, by FMA in Estrin's order (4 FMA
+/// deep instead of Horner's 12 mul-add pairs: the erf loop and the tables wait
+/// on it); within an ulp or two of exp_poly, not its bits.
 inline __m512d exp8(__m512d x) {
     using E = cg::detail::ExpPoly;
     const __m512d n = _mm512_roundscale_pd(_mm512_mul_pd(x, _mm512_set1_pd(E::log2e)),
                                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-    const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_hi))),
-                                    _mm512_mul_pd(n, _mm512_set1_pd(E::ln2_lo)));
-    __m512d p = _mm512_set1_pd(E::lead);
-    for (double c : E::inv_fact) p = _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
-    return _mm512_scalef_pd(p, n);
+    const __m512d r = _mm512_fnmadd_pd(n, _mm512_set1_pd(E::ln2_lo), _mm512_fnmadd_pd(n, _mm512_set1_pd(E::ln2_hi), x));
+    // a_k = 1/k!: a_12 = lead, a_11 .. a_0 = inv_fact[0 .. 11]
+    auto a = [](int k) { return _mm512_set1_pd(k == 12 ? E::lead : E::inv_fact[11 - k]); };
+    const __m512d r2 = _mm512_mul_pd(r, r), r4 = _mm512_mul_pd(r2, r2), r8 = _mm512_mul_pd(r4, r4);
+    const __m512d q0 = _mm512_fmadd_pd(a(1), r, a(0)), q1 = _mm512_fmadd_pd(a(3), r, a(2));
+    const __m512d q2 = _mm512_fmadd_pd(a(5), r, a(4)), q3 = _mm512_fmadd_pd(a(7), r, a(6));
+    const __m512d q4 = _mm512_fmadd_pd(a(9), r, a(8)), q5 = _mm512_fmadd_pd(a(11), r, a(10));
+    const __m512d s0 = _mm512_fmadd_pd(q1, r2, q0), s1 = _mm512_fmadd_pd(q3, r2, q2);
+    const __m512d s2 = _mm512_fmadd_pd(q5, r2, q4);
+    const __m512d t0 = _mm512_fmadd_pd(s1, r4, s0), t1 = _mm512_fmadd_pd(a(12), r4, s2);
+    return _mm512_scalef_pd(_mm512_fmadd_pd(t1, r8, t0), n);
 }
 
 /// CoarseGrain's loop over a leg's points in a band of rows (see add_legs;
 /// the point's x and y relative to the leg, in units of w, per lane), 8 at a time: the
-/// same operations as the scalar loop, lane by lane and in the same order
-/// (no FMA: the project compiles with -ffp-contract=off), so the same bits;
+/// scalar loop's operations lane by lane, its polynomials by FMA (so within an
+/// ulp or two of the scalar loop, not its bits; the fields' bits do not depend
+/// on the thread count either way);
 /// erf from the 16-interval table by permutes, exp(-perp^2) by exp8 (written
 /// to gq); the last lanes masked. Returns the columns done (all). Needs |t| <= 3.
 inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq, double hx, double hy,
@@ -185,17 +194,16 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
         const __m512d z = _mm512_sub_pd(a, _mm512_mul_pd(_mm512_add_pd(kd, half_pt), width));
         auto c = [&](int j) { return _mm512_permutex2var_pd(lo_c[j], k, hi_c[j]); };
         const __m512d z2 = _mm512_mul_pd(z, z), z4 = _mm512_mul_pd(z2, z2), z8 = _mm512_mul_pd(z4, z4);
-        const __m512d p01 = _mm512_add_pd(c(0), _mm512_mul_pd(c(1), z));
-        const __m512d p23 = _mm512_add_pd(c(2), _mm512_mul_pd(c(3), z));
-        const __m512d p45 = _mm512_add_pd(c(4), _mm512_mul_pd(c(5), z));
-        const __m512d p67 = _mm512_add_pd(c(6), _mm512_mul_pd(c(7), z));
-        const __m512d p89 = _mm512_add_pd(c(8), _mm512_mul_pd(c(9), z));
-        const __m512d pab = _mm512_add_pd(c(10), _mm512_mul_pd(c(11), z));
-        const __m512d q0 = _mm512_add_pd(p01, _mm512_mul_pd(z2, p23));
-        const __m512d q1 = _mm512_add_pd(p45, _mm512_mul_pd(z2, p67));
-        const __m512d q2 = _mm512_add_pd(p89, _mm512_mul_pd(z2, pab));
-        const __m512d r = _mm512_add_pd(_mm512_add_pd(q0, _mm512_mul_pd(z4, q1)),
-                                        _mm512_mul_pd(z8, _mm512_add_pd(q2, _mm512_mul_pd(z4, c(12)))));
+        const __m512d p01 = _mm512_fmadd_pd(c(1), z, c(0));
+        const __m512d p23 = _mm512_fmadd_pd(c(3), z, c(2));
+        const __m512d p45 = _mm512_fmadd_pd(c(5), z, c(4));
+        const __m512d p67 = _mm512_fmadd_pd(c(7), z, c(6));
+        const __m512d p89 = _mm512_fmadd_pd(c(9), z, c(8));
+        const __m512d pab = _mm512_fmadd_pd(c(11), z, c(10));
+        const __m512d q0 = _mm512_fmadd_pd(z2, p23, p01);
+        const __m512d q1 = _mm512_fmadd_pd(z2, p67, p45);
+        const __m512d q2 = _mm512_fmadd_pd(z2, pab, p89);
+        const __m512d r = _mm512_fmadd_pd(z8, _mm512_fmadd_pd(z4, c(12), q2), _mm512_fmadd_pd(z4, q1, q0));
         // copysign(r, t)
         return _mm512_or_pd(_mm512_andnot_pd(sign, r), _mm512_and_pd(sign, t));
     };
