@@ -639,10 +639,11 @@ private:
                 const __m512d A1 = _mm512_setr_pd(vy * gy, om, om * om, vx * vx, vx * vy, vy * vy, 0, 0);
                 const __m512d B0 = _mm512_setr_pd(0, 1, 0, 0, 0, vx, 0, vy);
                 for (int q = 0; q < it.ni; ++q, x += 3, Fp += n_frame) {
-                    const double w = x[2] + qy < c2 ? x[0] * ey : 0.0, wx = x[1] * w;
-                    const __m512d vw = _mm512_set1_pd(w);
-                    _mm512_storeu_pd(Fp, _mm512_fmadd_pd(_mm512_set1_pd(wx), B0,
-                                                         _mm512_fmadd_pd(vw, A0, _mm512_loadu_pd(Fp))));
+                    // the select by a mask register (GCC made the ternary a branch)
+                    const auto in = static_cast<__mmask8>(-static_cast<int>(x[2] + qy < c2));
+                    const __m512d vw = _mm512_maskz_mov_pd(in, _mm512_set1_pd(x[0] * ey));
+                    const __m512d vwx = _mm512_mul_pd(vw, _mm512_set1_pd(x[1]));
+                    _mm512_storeu_pd(Fp, _mm512_fmadd_pd(vwx, B0, _mm512_fmadd_pd(vw, A0, _mm512_loadu_pd(Fp))));
                     _mm512_storeu_pd(Fp + 8, _mm512_fmadd_pd(vw, A1, _mm512_loadu_pd(Fp + 8)));
                 }
 #else
