@@ -581,33 +581,66 @@ private:
         ey_.clear();
         item_rows_.clear();
         const double step_ratio = std::exp(-2 * grid_.h * grid_.h * iw2);  // of the recurrences
+        // (a) the circles within reach (cheap rejection first: about half of
+        // a bed is out of the study's grid), their boxes and the arguments of
+        // their four exp: the first column's and row's exp(-d^2/w^2) and the
+        // recurrences' first ratios
+        const double reach = kernel_.support();
+        const double rx0 = grid_.x0 - reach, rx1 = grid_.x(grid_.nx - 1) + reach;
+        const double ry0 = grid_.y0 - reach, ry1 = grid_.y(grid_.ny - 1) + reach;
+        exp_args_.clear();
         for (std::size_t k = 0; k < c.n; ++k) {
+            if (!(c.x[k] >= rx0 && c.x[k] <= rx1 && c.y[k] >= ry0 && c.y[k] <= ry1)) continue;
             CircleItem it{c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, c.vx[k], c.vy[k],
-                          c.omega[k], 0, 0, ex_.size(), 0, ey_.size()};
+                          c.omega[k], 0, 0, 0, 0, 0};
             columns_of(it.cx, it.cx, it.i0, it.ni);
             int j0, j1;
             rows_of(it.cy, it.cy, j0, j1);
             if (it.ni == 0 || j1 < j0) continue;
             it.j0 = j0;
-            // exp(-dx^2/w^2) over the columns and exp(-dy^2/w^2) over the rows
-            // by Gaussian recurrences (dx, dy step by h): two exp each
-            {
-                const double dx0 = grid_.x(it.i0) - it.cx;
-                double e = cg::exp_poly(-dx0 * dx0 * iw2),
-                       r = cg::exp_poly(-(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2);
-                for (int q = 0; q < it.ni; ++q, e *= r, r *= step_ratio) {
-                    const double dx = grid_.x(it.i0 + q) - it.cx;
-                    ex_.push_back(e);
-                    ex_.push_back(-gw * dx);
-                    ex_.push_back(dx * dx * iw2);
-                }
-                const double dy0 = grid_.y(j0) - it.cy;
-                e = cg::exp_poly(-dy0 * dy0 * iw2);
-                r = cg::exp_poly(-(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2);
-                for (int j = j0; j <= j1; ++j, e *= r, r *= step_ratio) ey_.push_back(e);
-            }
+            const double dx0 = grid_.x(it.i0) - it.cx, dy0 = grid_.y(j0) - it.cy;
+            exp_args_.insert(exp_args_.end(), {-dx0 * dx0 * iw2, -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2,
+                                               -dy0 * dy0 * iw2, -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2});
             circles_.push_back(it);
             item_rows_.emplace_back(j0, j1);
+        }
+        // (b) the exp, 8 at a time
+        exp_vals_.resize(exp_args_.size());
+        {
+            std::size_t q = 0;
+#if GRAINFLOW_CG_AVX512
+            for (; q + 8 <= exp_args_.size(); q += 8)
+                _mm512_storeu_pd(exp_vals_.data() + q, detail::exp8(_mm512_loadu_pd(exp_args_.data() + q)));
+#endif
+            for (; q < exp_args_.size(); ++q) exp_vals_[q] = cg::exp_poly(exp_args_[q]);
+        }
+        // (c) exp(-dx^2/w^2) over the columns and exp(-dy^2/w^2) over the rows
+        // by Gaussian recurrences (dx, dy step by h) from those
+        std::size_t n_ex = 0, n_ey = 0;
+        for (std::size_t k = 0; k < circles_.size(); ++k) {
+            CircleItem& it = circles_[k];
+            it.ex = n_ex;
+            it.ey = n_ey;
+            n_ex += 3 * static_cast<std::size_t>(it.ni);
+            n_ey += static_cast<std::size_t>(item_rows_[k].second - it.j0 + 1);
+        }
+        ex_.resize(n_ex);
+        ey_.resize(n_ey);
+        for (std::size_t k = 0; k < circles_.size(); ++k) {
+            const CircleItem& it = circles_[k];
+            const double* ev = exp_vals_.data() + 4 * k;
+            double e = ev[0], r = ev[1];
+            double* x = ex_.data() + it.ex;
+            for (int q = 0; q < it.ni; ++q, e *= r, r *= step_ratio, x += 3) {
+                const double dx = grid_.x(it.i0 + q) - it.cx;
+                x[0] = e;
+                x[1] = -gw * dx;
+                x[2] = dx * dx * iw2;
+            }
+            e = ev[2];
+            r = ev[3];
+            double* y = ey_.data() + it.ey;
+            for (int j = it.j0; j <= item_rows_[k].second; ++j, e *= r, r *= step_ratio) *y++ = e;
         }
         build_rows(circles_.size(), [&](std::size_t k) { return item_rows_[k]; });
         // phase 2: per grid row (each row written by one thread, in list order:
@@ -1036,7 +1069,7 @@ private:
     std::vector<StressLeg> legs_;
     std::vector<CircleItem> circles_;
     std::vector<LegItem> legs_items_;
-    std::vector<double> ex_, ey_;
+    std::vector<double> ex_, ey_, exp_args_, exp_vals_;
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
