@@ -577,6 +577,46 @@ BOOST_AUTO_TEST_CASE(area_integral_of_contact_stress_is_the_virial_of_a_bed) {
     check(box_bed<gf::shape::Mixture>(0.5, 160, 20, 3.0, 0.5));
 }
 
+BOOST_AUTO_TEST_CASE(joined_legs_of_one_circle_bodies_give_the_same_stress) {
+    // In a mixture, a contact of two one-circle bodies (two discs) or of a
+    // disc and a wall has a branch path along the line of centres: sample()
+    // joins its two collinear legs into one (ContactView::one_circle_bodies).
+    // Against the fields of every contact's two legs, unjoined: the line
+    // integral is additive along a straight path, so they agree to rounding.
+    // tol 1e-11 of the largest component (the two-leg path's end at the
+    // contact point rounds differently; the fields' sums are of ~50 terms):
+    // catches a joined leg of the wrong direction or start, a dumbbell's
+    // contact taken for two discs' (its legs are not collinear: 1e-2 off), or
+    // a one-circle test that answers for the wrong body.
+    auto sim = box_bed<gf::shape::Mixture>(0.5, 160, 20, 3.0, 0.5, 1e-2);  // settled: a contact network
+    const CoarseGrainDef def = grid_def(-15, 15, -5, 25, 0.5);
+    CoarseGrain joined(def), split(def);
+    joined.sample(sim);
+    std::vector<StressLeg> legs;
+    const auto view = sim.contacts();
+    std::size_t one = 0, two = 0;
+    for (std::size_t k = 0; k < view.size(); ++k) {
+        if (!view[k].touching) continue;
+        (view.one_circle_bodies(k) ? one : two) += 1;
+        append_legs(view[k], false, legs);
+    }
+    split.sample_frame(sim.circles(), legs);
+    BOOST_TEST_MESSAGE("mixture bed: " << one << " touching contacts of one-circle bodies, " << two << " with a dumbbell");
+    BOOST_TEST(one > 20u);
+    BOOST_TEST(two > 20u);
+    const auto a = joined.fields(), b = split.fields();
+    double worst = 0, scale = 0;
+    for (const char* name : {"stress_xx", "stress_xy", "stress_yx", "stress_yy"})
+        for (int j = 0; j < joined.grid().ny; ++j)
+            for (int i = 0; i < joined.grid().nx; ++i) {
+                scale = std::max(scale, std::fabs(b(name)(i, j)));
+                worst = std::max(worst, std::fabs(a(name)(i, j) - b(name)(i, j)));
+            }
+    BOOST_TEST_MESSAGE("joined against split legs: largest difference " << worst << " of " << scale);
+    BOOST_TEST(scale > 1.0);
+    BOOST_TEST(worst <= 1e-11 * scale);
+}
+
 namespace {
 /// K(z) = int_{-inf}^{z} k(t) dt, k the marginal in y of the cut kernel:
 /// k(t) = norm w sqrt(pi) exp(-t^2/w^2) erf(sqrt(R^2 - t^2)/w), |t| < R = 3w

@@ -154,6 +154,18 @@ public:
         return r;
     }
 
+    /// Whether contact k's bodies are each one circle (a wall contact: its
+    /// body), whose branch path is then the line of centres: the two legs of
+    /// observe::append_legs are collinear and join into one.
+    bool one_circle_bodies(std::size_t k) const {
+        if (!s_.circle_body) return true;
+        const auto one = [&](index_t circle) {
+            return s_.bodies->n_circles[static_cast<std::size_t>(s_.circle_body[circle])] == 1;
+        };
+        if (is_wall(k)) return one(s_.walls->a[k - pair_count()]);
+        return one(s_.pairs->a[k]) && one(s_.pairs->b[k]);
+    }
+
     /// Contacts that touch (overlap > 0).
     std::size_t touching_count() const {
         std::size_t n = 0;

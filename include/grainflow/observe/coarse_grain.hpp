@@ -416,7 +416,10 @@ public:
         legs_.clear();
         if (def_.contact_stress) {
             const auto view = sim.contacts();
-            for (std::size_t k = 0; k < view.size(); ++k) append_legs(view[k], Sim::one_circle, legs_);
+            // a contact of two one-circle bodies (the discs of a mixture) has
+            // collinear legs, joined: its line of centres is one leg
+            for (std::size_t k = 0; k < view.size(); ++k)
+                append_legs(view[k], Sim::one_circle || view.one_circle_bodies(k), legs_);
         }
         sample_frame(sim.circles(), legs_);
     }
