@@ -426,8 +426,9 @@ public:
 
     /// One frame from circles and stress legs directly (hand-built scenes).
     void sample_frame(const CircleView& c, std::span<const StressLeg> legs) {
-        frame_.setZero();
-        stress_.setZero();
+        // (frame_ and stress_ are zeroed by the threads that fill them, row
+        // by row in add_circles and band by band in add_legs; without the
+        // contact stress, stress_ stays zero from the constructor)
         double dsum = 0;
         for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
         const double d = c.n > 0 ? dsum / static_cast<double>(c.n) : 0.0;
@@ -579,78 +580,114 @@ private:
         const double iw2 = 1.0 / (kernel_.w * kernel_.w), norm = kernel_.norm();
         const double gw = 2 * iw2 * kernel_.gradient_factor();  // grad W = -gw (r_p - c) W
         // phase 1: per circle (independent)
-        circles_.clear();
-        ex_.clear();
-        ey_.clear();
-        item_rows_.clear();
         const double step_ratio = std::exp(-2 * grid_.h * grid_.h * iw2);  // of the recurrences
-        // (a) the circles within reach (cheap rejection first: about half of
-        // a bed is out of the study's grid), their boxes and the arguments of
-        // their four exp: the first column's and row's exp(-d^2/w^2) and the
-        // recurrences' first ratios
+        // Two passes over contiguous chunks of the circles, on the library's
+        // threads: (1) which circles are within reach (cheap rejection first:
+        // about half of a bed is out of the study's grid) and their boxes,
+        // counted per chunk; (2) each chunk's items, written from its offsets
+        // on: the same items, in circle order, and the same bits for any
+        // number of threads (every exp by exp8 lane by lane, whatever the
+        // chunk's length).
         const double reach = kernel_.support();
         const double rx0 = grid_.x0 - reach, rx1 = grid_.x(grid_.nx - 1) + reach;
         const double ry0 = grid_.y0 - reach, ry1 = grid_.y(grid_.ny - 1) + reach;
-        exp_args_.clear();
-        for (std::size_t k = 0; k < c.n; ++k) {
-            if (!(c.x[k] >= rx0 && c.x[k] <= rx1 && c.y[k] >= ry0 && c.y[k] <= ry1)) continue;
-            CircleItem it{c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, c.vx[k], c.vy[k],
-                          c.omega[k], 0, 0, 0, 0, 0};
-            columns_of(it.cx, it.cx, it.i0, it.ni);
-            int j0, j1;
-            rows_of(it.cy, it.cy, j0, j1);
-            if (it.ni == 0 || j1 < j0) continue;
-            it.j0 = j0;
-            const double dx0 = grid_.x(it.i0) - it.cx, dy0 = grid_.y(j0) - it.cy;
-            exp_args_.insert(exp_args_.end(), {-dx0 * dx0 * iw2, -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2,
-                                               -dy0 * dy0 * iw2, -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2});
-            circles_.push_back(it);
-            item_rows_.emplace_back(j0, j1);
-        }
-        // (b) the exp, 8 at a time
-        exp_vals_.resize(exp_args_.size());
-        {
-            std::size_t q = 0;
-#if GRAINFLOW_CG_AVX512
-            for (; q + 8 <= exp_args_.size(); q += 8)
-                _mm512_storeu_pd(exp_vals_.data() + q, detail::exp8(_mm512_loadu_pd(exp_args_.data() + q)));
-#endif
-            for (; q < exp_args_.size(); ++q) exp_vals_[q] = cg::exp_poly(exp_args_[q]);
-        }
-        // (c) exp(-dx^2/w^2) over the columns and exp(-dy^2/w^2) over the rows
-        // by Gaussian recurrences (dx, dy step by h) from those
-        std::size_t n_ex = 0, n_ey = 0;
-        for (std::size_t k = 0; k < circles_.size(); ++k) {
-            CircleItem& it = circles_[k];
-            it.ex = n_ex;
-            it.ey = n_ey;
-            n_ex += 3 * static_cast<std::size_t>(it.ni);
-            n_ey += static_cast<std::size_t>(item_rows_[k].second - it.j0 + 1);
-        }
-        ex_.resize(n_ex);
-        ey_.resize(n_ey);
-        for (std::size_t k = 0; k < circles_.size(); ++k) {
-            const CircleItem& it = circles_[k];
-            const double* ev = exp_vals_.data() + 4 * k;
-            double e = ev[0], r = ev[1];
-            double* x = ex_.data() + it.ex;
-            for (int q = 0; q < it.ni; ++q, e *= r, r *= step_ratio, x += 3) {
-                const double dx = grid_.x(it.i0 + q) - it.cx;
-                x[0] = e;
-                x[1] = -gw * dx;
-                x[2] = dx * dx * iw2;
+        const std::size_t n = c.n;
+        box_.resize(n);
+        const int T = grainflow::detail::threads_for(n, 1024);
+        counts_.assign(3 * (static_cast<std::size_t>(T) + 1), 0);  // items, ex, ey per chunk, then their prefix
+        grainflow::detail::parallel_for_each_range(T, [&](int r) {
+            const auto [lo, hi] = grainflow::detail::split_range(n, r, T);
+            std::size_t items = 0, nex = 0, ney = 0;
+            for (std::size_t k = lo; k < hi; ++k) {
+                Box& bx = box_[k];
+                bx.ni = 0;
+                if (!(c.x[k] >= rx0 && c.x[k] <= rx1 && c.y[k] >= ry0 && c.y[k] <= ry1)) continue;
+                columns_of(c.x[k], c.x[k], bx.i0, bx.ni);
+                rows_of(c.y[k], c.y[k], bx.j0, bx.j1);
+                if (bx.ni == 0 || bx.j1 < bx.j0) {
+                    bx.ni = 0;
+                    continue;
+                }
+                ++items;
+                nex += 3 * static_cast<std::size_t>(bx.ni);
+                ney += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
             }
-            e = ev[2];
-            r = ev[3];
-            double* y = ey_.data() + it.ey;
-            for (int j = it.j0; j <= item_rows_[k].second; ++j, e *= r, r *= step_ratio) *y++ = e;
-        }
+            const auto q = 3 * (static_cast<std::size_t>(r) + 1);
+            counts_[q] = items;
+            counts_[q + 1] = nex;
+            counts_[q + 2] = ney;
+        });
+        for (std::size_t q = 3; q < counts_.size(); ++q) counts_[q] += counts_[q - 3];  // prefix: chunk r starts at 3 r
+        const std::size_t total = counts_[3 * static_cast<std::size_t>(T)];
+        circles_.resize(total);
+        item_rows_.resize(total);
+        exp_vals_.resize(4 * total);
+        ex_.resize(counts_[3 * static_cast<std::size_t>(T) + 1]);
+        ey_.resize(counts_[3 * static_cast<std::size_t>(T) + 2]);
+        grainflow::detail::parallel_for_each_range(T, [&](int r) {
+            const auto [lo, hi] = grainflow::detail::split_range(n, r, T);
+            const auto q = 3 * static_cast<std::size_t>(r);
+            const std::size_t first = counts_[q];
+            std::size_t idx = first, n_ex = counts_[q + 1], n_ey = counts_[q + 2];
+            // the circles' items and the arguments of their four exp (the
+            // first column's and row's exp(-d^2/w^2) and the recurrences'
+            // first ratios), into exp_vals_
+            for (std::size_t k = lo; k < hi; ++k) {
+                const Box& bx = box_[k];
+                if (bx.ni == 0) continue;
+                CircleItem& it = circles_[idx];
+                it = {c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, c.vx[k], c.vy[k],
+                      c.omega[k], bx.i0, bx.ni, n_ex, bx.j0, n_ey};
+                item_rows_[idx] = {bx.j0, bx.j1};
+                const double dx0 = grid_.x(it.i0) - it.cx, dy0 = grid_.y(bx.j0) - it.cy;
+                double* arg = exp_vals_.data() + 4 * idx;
+                arg[0] = -dx0 * dx0 * iw2;
+                arg[1] = -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2;
+                arg[2] = -dy0 * dy0 * iw2;
+                arg[3] = -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2;
+                n_ex += 3 * static_cast<std::size_t>(bx.ni);
+                n_ey += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
+                ++idx;
+            }
+            // the exp, in place, 8 at a time (the last ones masked)
+            double* ev = exp_vals_.data() + 4 * first;
+            const std::size_t ne = 4 * (idx - first);
+#if GRAINFLOW_CG_AVX512
+            for (std::size_t e = 0; e < ne; e += 8) {
+                const __mmask8 lanes =
+                    ne - e >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (ne - e)) - 1u);
+                _mm512_mask_storeu_pd(ev + e, lanes, detail::exp8(_mm512_maskz_loadu_pd(lanes, ev + e)));
+            }
+#else
+            for (std::size_t e = 0; e < ne; ++e) ev[e] = cg::exp_poly(ev[e]);
+#endif
+            // exp(-dx^2/w^2) over the columns and exp(-dy^2/w^2) over the rows
+            // by Gaussian recurrences (dx, dy step by h) from those
+            for (std::size_t k = first; k < idx; ++k) {
+                const CircleItem& it = circles_[k];
+                const double* v = exp_vals_.data() + 4 * k;
+                double e = v[0], ratio = v[1];
+                double* x = ex_.data() + it.ex;
+                for (int col = 0; col < it.ni; ++col, e *= ratio, ratio *= step_ratio, x += 3) {
+                    const double dx = grid_.x(it.i0 + col) - it.cx;
+                    x[0] = e;
+                    x[1] = -gw * dx;
+                    x[2] = dx * dx * iw2;
+                }
+                e = v[2];
+                ratio = v[3];
+                double* y = ey_.data() + it.ey;
+                for (int j = it.j0; j <= item_rows_[k].second; ++j, e *= ratio, ratio *= step_ratio) *y++ = e;
+            }
+        });
         build_rows(circles_.size(), [&](std::size_t k) { return item_rows_[k]; });
         // phase 2: per grid row (each row written by one thread, in list order:
         // the same bits on any number of threads)
         const double c2 = kernel_.cut * kernel_.cut;
         double* F = frame_.data();
         grainflow::detail::parallel_ranges(static_cast<std::size_t>(grid_.ny), [&](std::size_t jlo, std::size_t jhi) {
+        std::fill(F + jlo * static_cast<std::size_t>(grid_.nx) * n_frame,
+                  F + jhi * static_cast<std::size_t>(grid_.nx) * n_frame, 0.0);  // this frame's sums start at 0
         for (int j = static_cast<int>(jlo); j < static_cast<int>(jhi); ++j) {
             const double yj = grid_.y(j);
             const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx);
@@ -698,12 +735,12 @@ private:
 
     void add_legs(std::span<const StressLeg> legs) {
         const double iw = 1.0 / kernel_.w, norm = kernel_.norm(), c2 = kernel_.cut * kernel_.cut;
-        legs_items_.clear();
-        ex_.clear();
-        item_rows_.clear();
         const double reach = kernel_.support();
         const double gx0 = grid_.x0 - reach, gx1 = grid_.x(grid_.nx - 1) + reach;
         const double gy0 = grid_.y0 - reach, gy1 = grid_.y(grid_.ny - 1) + reach;
+        legs_items_.clear();
+        ex_.clear();
+        item_rows_.clear();
         for (const StressLeg& g : legs) {
             // out of the grid's reach: before the divisions (half a bed's legs)
             if (std::max(g.ax, g.ax + g.lx) < gx0 || std::min(g.ax, g.ax + g.lx) > gx1 ||
@@ -796,6 +833,14 @@ private:
         unsigned char* shrt = L.shrt.data();
         for (int bnd = next_band.fetch_add(1, std::memory_order_relaxed); bnd < nbands;
              bnd = next_band.fetch_add(1, std::memory_order_relaxed)) {
+            {  // the band's rows of the four planes start at 0
+                const std::size_t r0 = static_cast<std::size_t>(bnd) * band * nxp;
+                const std::size_t r1 = std::min<std::size_t>(static_cast<std::size_t>(bnd + 1) * band,
+                                                             static_cast<std::size_t>(grid_.ny)) * nxp;
+                for (int q = 0; q < n_stress; ++q)
+                    std::fill(S + static_cast<std::size_t>(q) * plane + r0, S + static_cast<std::size_t>(q) * plane + r1,
+                              0.0);
+            }
             for (std::size_t e = row_start_[static_cast<std::size_t>(bnd)];
                  e < row_start_[static_cast<std::size_t>(bnd) + 1]; ++e) {
                 const std::uint32_t k = row_items_[e];
@@ -1072,7 +1117,12 @@ private:
     std::vector<StressLeg> legs_;
     std::vector<CircleItem> circles_;
     std::vector<LegItem> legs_items_;
-    std::vector<double> ex_, ey_, exp_args_, exp_vals_;
+    std::vector<double> ex_, ey_, exp_vals_;
+    struct Box {
+        int i0, ni, j0, j1;  // a circle's columns and rows within reach (ni = 0: none)
+    };
+    std::vector<Box> box_;
+    std::vector<std::size_t> counts_;  // per chunk of phase 1: items, ex and ey values, then their prefix sums
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
