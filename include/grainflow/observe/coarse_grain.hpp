@@ -171,7 +171,7 @@ inline __m512d exp8(__m512d x) {
 /// erf from the 16-interval table by permutes, exp(-perp^2) by exp8 (written
 /// to gq); the last lanes masked. Returns the columns done (all). Needs |t| <= 3.
 inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq, double hx, double hy,
-                          double len, double c2, double* v, unsigned char* shrt) {
+                          double len, double c2, double* v, std::uint32_t* shrt, int& n_short) {
     using U = cg::detail::ErfTable16;
     const auto& tab = cg::detail::erf_table16();
     __m512d lo_c[U::degree + 1], hi_c[U::degree + 1];
@@ -230,8 +230,9 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
         const __mmask8 wide = _mm512_cmp_pd_mask(width_lh, shortv, _CMP_GE_OQ);
         const __mmask8 nonempty = _mm512_cmp_pd_mask(hi, lo, _CMP_GT_OQ);
         _mm512_mask_storeu_pd(v + q, lanes, _mm512_maskz_mov_pd(static_cast<__mmask8>(inside & wide), val));
-        const unsigned m = static_cast<unsigned>(inside & static_cast<__mmask8>(~wide) & nonempty);
-        for (int b = 0; b < 8 && q + b < ni; ++b) shrt[q + b] = static_cast<unsigned char>((m >> b) & 1u);
+        // the rare short intervals, listed (the lanes past the row are not in `inside`'s load)
+        unsigned m = static_cast<unsigned>(inside & static_cast<__mmask8>(~wide) & nonempty & lanes);
+        for (; m; m &= m - 1) shrt[n_short++] = static_cast<std::uint32_t>(q + __builtin_ctz(m));
     }
     return ni;
 }
@@ -533,7 +534,7 @@ private:
         std::vector<double> v, x, uy, g;
         std::vector<double> gx, ay, t, rows;
         std::vector<std::size_t> p;
-        std::vector<unsigned char> shrt;
+        std::vector<std::uint32_t> shrt;  // the stream's short intervals
     };
 
     /// The stress planes' row stride: nx rounded up to a multiple of 8.
@@ -830,7 +831,7 @@ private:
         L.rows.resize(band);
         L.p.resize(lanes + 8);
         L.shrt.resize(lanes);
-        unsigned char* shrt = L.shrt.data();
+        std::uint32_t* shrt = L.shrt.data();
         for (int bnd = next_band.fetch_add(1, std::memory_order_relaxed); bnd < nbands;
              bnd = next_band.fetch_add(1, std::memory_order_relaxed)) {
             {  // the band's rows of the four planes start at 0
@@ -920,9 +921,9 @@ private:
                 double* gq = L.g.data();
                 double* v = L.v.data();
                 const int nl = static_cast<int>(n);
-                int q_done = 0;
+                int q_done = 0, n_short = 0;
 #if GRAINFLOW_CG_AVX512
-                if (vector_ok) q_done = detail::leg_row_avx512(nl, lx, luy, gq, hx, hy, len, c2, v, shrt);
+                if (vector_ok) q_done = detail::leg_row_avx512(nl, lx, luy, gq, hx, hy, len, c2, v, shrt, n_short);
 #endif
                 for (int q = q_done; q < nl; ++q) {
                     const double ux = lx[q], uy = luy[q];
@@ -933,11 +934,11 @@ private:
                     const double val = half_sqrt_pi * gq[q] * (cg::erf_from(erf, hi) - cg::erf_from(erf, lo));
                     const bool inside = d2 < c2, wide = hi - lo >= cg::cut_short_interval;
                     v[q] = (inside & wide) ? val : 0.0;
-                    shrt[q] = static_cast<unsigned char>(inside & !wide & (hi > lo));
+                    if (inside & !wide & (hi > lo)) shrt[n_short++] = static_cast<std::uint32_t>(q);
                 }
                 // short intervals (a leg grazing the cut circle): the Gauss rule
-                for (int q = 0; q < nl; ++q) {
-                    if (!shrt[q]) continue;
+                for (int i_s = 0; i_s < n_short; ++i_s) {
+                    const int q = static_cast<int>(shrt[i_s]);
                     const double ux = lx[q], uy = luy[q];
                     const double perp = ux * hy - uy * hx, d2 = perp * perp;
                     const cg::Clipped cl = cg::clip_leg(d2, ux * hx + uy * hy, len, c2);
