@@ -601,7 +601,8 @@ BOOST_AUTO_TEST_CASE(joined_legs_of_one_circle_bodies_give_the_same_stress) {
         append_legs(view[k], false, legs);
     }
     split.sample_frame(sim.circles(), legs);
-    BOOST_TEST_MESSAGE("mixture bed: " << one << " touching contacts of one-circle bodies, " << two << " with a dumbbell");
+    BOOST_TEST_MESSAGE("mixture bed: " << one << " touching contacts of one-circle bodies, " << two
+                                       << " with a dumbbell");
     BOOST_TEST(one > 20u);
     BOOST_TEST(two > 20u);
     const auto a = joined.fields(), b = split.fields();

@@ -301,10 +301,10 @@ inline void gl_tables_avx512(const double* x, int ni, int ni_pad, double uy0, in
 /// loads of the same block take from the store queue; the other points of the
 /// capsule go to the stream (x, uy, point index) for the erf form. Returns the
 /// stream's length.
-inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow, bool use_gl, double lx, double ly, double hx, double hy, double len,
-                                   double c2, const double* G, const double* A, const double* C, double* S,
-                                   std::size_t plane, std::size_t first, std::size_t nxp, double* sx, double* suy,
-                                   std::size_t* sp) {
+inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow,
+                                   bool use_gl, double lx, double ly, double hx, double hy, double len, double c2,
+                                   const double* G, const double* A, const double* C, double* S, std::size_t plane,
+                                   std::size_t first, std::size_t nxp, double* sx, double* suy, std::size_t* sp) {
     const __m512d vlx = _mm512_set1_pd(lx), vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy);
     const __m512d vlen = _mm512_set1_pd(len), vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
     const __m512d cxx = _mm512_set1_pd(C[0]), cxy = _mm512_set1_pd(C[1]), cyx = _mm512_set1_pd(C[2]),
@@ -332,18 +332,22 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
                 const double* g = G + 8 * m;
                 __m512d J = _mm512_mul_pd(_mm512_set1_pd(Ar[0]), _mm512_loadu_pd(g));
                 for (int k = 1; k < 8; ++k)
-                    J = _mm512_fmadd_pd(_mm512_set1_pd(Ar[k]), _mm512_loadu_pd(g + static_cast<std::size_t>(k) * g_stride), J);
+                    J = _mm512_fmadd_pd(_mm512_set1_pd(Ar[k]),
+                                        _mm512_loadu_pd(g + static_cast<std::size_t>(k) * g_stride), J);
                 double* s0 = S + p;
+                double* s1 = s0 + plane;
+                double* s2 = s1 + plane;
+                double* s3 = s2 + plane;
                 _mm512_storeu_pd(s0, _mm512_mask3_fmadd_pd(cxx, J, _mm512_loadu_pd(s0), interior));
-                _mm512_storeu_pd(s0 + plane, _mm512_mask3_fmadd_pd(cxy, J, _mm512_loadu_pd(s0 + plane), interior));
-                _mm512_storeu_pd(s0 + 2 * plane, _mm512_mask3_fmadd_pd(cyx, J, _mm512_loadu_pd(s0 + 2 * plane), interior));
-                _mm512_storeu_pd(s0 + 3 * plane, _mm512_mask3_fmadd_pd(cyy, J, _mm512_loadu_pd(s0 + 3 * plane), interior));
+                _mm512_storeu_pd(s1, _mm512_mask3_fmadd_pd(cxy, J, _mm512_loadu_pd(s1), interior));
+                _mm512_storeu_pd(s2, _mm512_mask3_fmadd_pd(cyx, J, _mm512_loadu_pd(s2), interior));
+                _mm512_storeu_pd(s3, _mm512_mask3_fmadd_pd(cyy, J, _mm512_loadu_pd(s3), interior));
             }
             const __m512d perp = _mm512_fmsub_pd(ux, vhy, uyhx);
             const __m512d par = _mm512_fmadd_pd(ux, vhx, uyhy);
-            const __mmask8 beside = static_cast<__mmask8>(_mm512_cmp_pd_mask(_mm512_mul_pd(perp, perp), vc2, _CMP_LT_OQ) &
-                                                          _mm512_cmp_pd_mask(par, zero, _CMP_GT_OQ) &
-                                                          _mm512_cmp_pd_mask(par, vlen, _CMP_LT_OQ));
+            const __mmask8 beside = static_cast<__mmask8>(
+                _mm512_cmp_pd_mask(_mm512_mul_pd(perp, perp), vc2, _CMP_LT_OQ) &
+                _mm512_cmp_pd_mask(par, zero, _CMP_GT_OQ) & _mm512_cmp_pd_mask(par, vlen, _CMP_LT_OQ));
             const __mmask8 rim = static_cast<__mmask8>(box[m] & ~interior & (ina | inb | beside));
             {
                 // compressed in registers and stored whole (the stream has 8
@@ -838,9 +842,10 @@ private:
                 const std::size_t r0 = static_cast<std::size_t>(bnd) * band * nxp;
                 const std::size_t r1 = std::min<std::size_t>(static_cast<std::size_t>(bnd + 1) * band,
                                                              static_cast<std::size_t>(grid_.ny)) * nxp;
-                for (int q = 0; q < n_stress; ++q)
-                    std::fill(S + static_cast<std::size_t>(q) * plane + r0, S + static_cast<std::size_t>(q) * plane + r1,
-                              0.0);
+                for (int q = 0; q < n_stress; ++q) {
+                    double* Sq = S + static_cast<std::size_t>(q) * plane;
+                    std::fill(Sq + r0, Sq + r1, 0.0);
+                }
             }
             for (std::size_t e = row_start_[static_cast<std::size_t>(bnd)];
                  e < row_start_[static_cast<std::size_t>(bnd) + 1]; ++e) {
@@ -963,8 +968,8 @@ private:
                     Lanes& L) const {
         // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): add_legs'
 #if GRAINFLOW_CG_AVX512
-        detail::gl_tables_avx512(x, it.nc, it.nc, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(), L.ay.data(),
-                                 L.t.data());
+        detail::gl_tables_avx512(x, it.nc, it.nc, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(),
+                                 L.ay.data(), L.t.data());
 #else
         for (int k = 0; k < 8; ++k) {
             auto run = [&](double u0, double l, int m, double* out, std::size_t stride, double scale) {
