@@ -413,6 +413,38 @@ BOOST_AUTO_TEST_CASE(observer_stress_is_the_line_integral_at_every_point) {
     }
 }
 
+BOOST_AUTO_TEST_CASE(a_leg_wider_than_64_columns_is_taken_row_by_row) {
+    // The AVX-512 loop takes a leg by blocks of 8 columns, up to 8 blocks; a
+    // leg whose box is wider (here 20.9 d at spacing 0.25: 118 columns) goes
+    // row by row through the scalar strip. Each grid point's stress against
+    // -f (x) l norm J(r_p) from segment_integral_cut: tol 1e-12 of the largest
+    // value (the erf form on both sides: the leg is longer than gl_max_len):
+    // catches that path's columns off by its table's offset, or points left out.
+    const CoarseGrainDef def = grid_def(-12, 12, -8, 8, 0.25);
+    const StressLeg g{-10.0, -3.0, 20.0, 6.0, 0.7, -1.1};
+    CoarseGrain cgr(def);
+    cgr.sample_frame(TestCircles{}.view(), std::span<const StressLeg>(&g, 1));
+    const auto fs = cgr.fields();
+    const double norm = cgr.kernel().norm();
+    double worst = 0, scale = 0;
+    int reached = 0;
+    for (int j = 0; j < cgr.grid().ny; ++j)
+        for (int i = 0; i < cgr.grid().nx; ++i) {
+            const double J =
+                norm * cg::segment_integral_cut(cgr.grid().x(i) - g.ax, cgr.grid().y(j) - g.ay, g.lx, g.ly, 1.414, 3);
+            reached += J > 0 ? 1 : 0;
+            const double ref[4] = {-g.fx * g.lx * J, -g.fx * g.ly * J, -g.fy * g.lx * J, -g.fy * g.ly * J};
+            const char* names[4] = {"stress_xx", "stress_xy", "stress_yx", "stress_yy"};
+            for (int q = 0; q < 4; ++q) {
+                scale = std::max(scale, std::fabs(ref[q]));
+                worst = std::max(worst, std::fabs(fs(names[q])(i, j) - ref[q]));
+            }
+        }
+    BOOST_TEST_MESSAGE("long leg: " << reached << " points reached, largest difference " << worst << " of " << scale);
+    BOOST_TEST(reached > 3000);
+    BOOST_TEST(worst <= 1e-12 * scale);
+}
+
 // ---- area fraction ------------------------------------------------------------------------------------
 
 BOOST_AUTO_TEST_CASE(area_fraction_of_a_triangular_lattice) {

@@ -230,7 +230,7 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
         const __mmask8 wide = _mm512_cmp_pd_mask(width_lh, shortv, _CMP_GE_OQ);
         const __mmask8 nonempty = _mm512_cmp_pd_mask(hi, lo, _CMP_GT_OQ);
         _mm512_mask_storeu_pd(v + q, lanes, _mm512_maskz_mov_pd(static_cast<__mmask8>(inside & wide), val));
-        // the rare short intervals, listed (the lanes past the row are not in `inside`'s load)
+        // the rare short intervals, listed (only the stream's lanes)
         unsigned m = static_cast<unsigned>(inside & static_cast<__mmask8>(~wide) & nonempty & lanes);
         for (; m; m &= m - 1) shrt[n_short++] = static_cast<std::uint32_t>(q + __builtin_ctz(m));
     }
@@ -297,8 +297,7 @@ inline void gl_tables_avx512(const double* x, int ni, int ni_pad, double uy0, in
 /// leg's start, units of w; box[m]: block m's lanes inside the leg's box of
 /// columns). Interior points (within c of both ends) get the Gauss rule's value
 /// sum_k A_k(row) G_k(column) added to the four stress planes S + c plane (row
-/// stride nxp) by masked FMA on whole aligned blocks, which the next leg's
-/// loads of the same block take from the store queue; the other points of the
+/// stride nxp) by masked FMA on whole aligned blocks; the other points of the
 /// capsule go to the stream (x, uy, point index) for the erf form. Returns the
 /// stream's length.
 inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow,
@@ -352,8 +351,9 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
             {
                 // compressed in registers and stored whole (the stream has 8
                 // lanes of slack): the compressing stores to memory are
-                // microcoded on Zen 4 and 5, ~10 times slower; no branch on an
-                // empty rim (it mispredicted)
+                // microcoded on Zen 4 and 5 (perf put 16 % of this loop on the
+                // instructions after them); no branch on an empty rim (it
+                // mispredicted)
                 _mm512_storeu_pd(sx + n, _mm512_maskz_compress_pd(rim, ux));
                 _mm512_storeu_pd(suy + n, _mm512_maskz_compress_pd(rim, vuy));
                 const __m512i pi = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(p)), iota);
@@ -712,7 +712,8 @@ private:
 #if GRAINFLOW_CG_AVX512
                 // the 16 sums of a point are two 512-bit rows: 3 FMA a point
                 // (B is zero past its first 8)
-                // (built in registers: from the arrays on the stack, a store-forwarding stall each)
+                // (built in registers rather than stored to the stack and loaded
+                // back: 2.27 -> 2.15 ms a disc frame without the contact stress)
                 const __m512d A0 = _mm512_setr_pd(1, 0, gy, vx, vy, 0, vx * gy, 0);
                 const __m512d A1 = _mm512_setr_pd(vy * gy, om, om * om, vx * vx, vx * vy, vy * vy, 0, 0);
                 const __m512d B0 = _mm512_setr_pd(0, 1, 0, 0, 0, vx, 0, vy);
