@@ -379,6 +379,37 @@ BOOST_AUTO_TEST_CASE(observer_stress_is_accurate_at_every_point_and_leg_length) 
     BOOST_TEST(worst < 1e-8);
 }
 
+namespace {
+/// The stress fields of one frame of one leg against -f (x) l norm J(r_p)
+/// from segment_integral_cut at every grid point: the largest difference of
+/// the four components, the largest reference value, and the points the
+/// reference reaches (J > 0).
+struct LegAgainstReference {
+    double worst = 0, scale = 0;
+    int reached = 0;
+};
+LegAgainstReference one_leg_against_reference(const CoarseGrainDef& def, const StressLeg& g) {
+    CoarseGrain cgr(def);
+    cgr.sample_frame(TestCircles{}.view(), std::span<const StressLeg>(&g, 1));
+    const auto fs = cgr.fields();
+    const double norm = cgr.kernel().norm();
+    LegAgainstReference d;
+    for (int j = 0; j < cgr.grid().ny; ++j)
+        for (int i = 0; i < cgr.grid().nx; ++i) {
+            const double J =
+                norm * cg::segment_integral_cut(cgr.grid().x(i) - g.ax, cgr.grid().y(j) - g.ay, g.lx, g.ly, 1.414, 3);
+            d.reached += J > 0 ? 1 : 0;
+            const double ref[4] = {-g.fx * g.lx * J, -g.fx * g.ly * J, -g.fy * g.lx * J, -g.fy * g.ly * J};
+            const char* names[4] = {"stress_xx", "stress_xy", "stress_yx", "stress_yy"};
+            for (int q = 0; q < 4; ++q) {
+                d.scale = std::max(d.scale, std::fabs(ref[q]));
+                d.worst = std::max(d.worst, std::fabs(fs(names[q])(i, j) - ref[q]));
+            }
+        }
+    return d;
+}
+}  // namespace
+
 BOOST_AUTO_TEST_CASE(observer_stress_is_the_line_integral_at_every_point) {
     // The observer evaluates the same leg_interval with its ends' exponentials
     // from separable tables: each grid point's stress must equal -f (x) l
@@ -391,22 +422,8 @@ BOOST_AUTO_TEST_CASE(observer_stress_is_the_line_integral_at_every_point) {
                                          {-1.0, 1.0, 0.0, 4.0e-10, 1.0, 1.0},  // a point leg
                                          {-6.0, -5.0, 9.0, 11.0, 0.4, 0.9}};   // longer than the support
     for (const StressLeg& g : legs) {
-        CoarseGrain cgr(def);
-        cgr.sample_frame(TestCircles{}.view(), std::span<const StressLeg>(&g, 1));
-        const auto fs = cgr.fields();
-        const double norm = cgr.kernel().norm();
-        double worst = 0, scale = 0;
-        for (int j = 0; j < cgr.grid().ny; ++j)
-            for (int i = 0; i < cgr.grid().nx; ++i) {
-                const double J =
-                    norm * cg::segment_integral_cut(cgr.grid().x(i) - g.ax, cgr.grid().y(j) - g.ay, g.lx, g.ly, 1.414, 3);
-                const double ref[4] = {-g.fx * g.lx * J, -g.fx * g.ly * J, -g.fy * g.lx * J, -g.fy * g.ly * J};
-                const char* names[4] = {"stress_xx", "stress_xy", "stress_yx", "stress_yy"};
-                for (int q = 0; q < 4; ++q) {
-                    scale = std::max(scale, std::fabs(ref[q]));
-                    worst = std::max(worst, std::fabs(fs(names[q])(i, j) - ref[q]));
-                }
-            }
+        const LegAgainstReference d = one_leg_against_reference(def, g);
+        const double worst = d.worst, scale = d.scale;
         BOOST_TEST_MESSAGE("leg (" << g.lx << ", " << g.ly << "): largest difference " << worst << " of " << scale);
         BOOST_TEST(scale > 0);
         BOOST_TEST(worst <= 1e-12 * scale);
@@ -420,26 +437,10 @@ BOOST_AUTO_TEST_CASE(a_leg_wider_than_64_columns_is_taken_row_by_row) {
     // -f (x) l norm J(r_p) from segment_integral_cut: tol 1e-12 of the largest
     // value (the erf form on both sides: the leg is longer than gl_max_len):
     // catches that path's columns off by its table's offset, or points left out.
-    const CoarseGrainDef def = grid_def(-12, 12, -8, 8, 0.25);
     const StressLeg g{-10.0, -3.0, 20.0, 6.0, 0.7, -1.1};
-    CoarseGrain cgr(def);
-    cgr.sample_frame(TestCircles{}.view(), std::span<const StressLeg>(&g, 1));
-    const auto fs = cgr.fields();
-    const double norm = cgr.kernel().norm();
-    double worst = 0, scale = 0;
-    int reached = 0;
-    for (int j = 0; j < cgr.grid().ny; ++j)
-        for (int i = 0; i < cgr.grid().nx; ++i) {
-            const double J =
-                norm * cg::segment_integral_cut(cgr.grid().x(i) - g.ax, cgr.grid().y(j) - g.ay, g.lx, g.ly, 1.414, 3);
-            reached += J > 0 ? 1 : 0;
-            const double ref[4] = {-g.fx * g.lx * J, -g.fx * g.ly * J, -g.fy * g.lx * J, -g.fy * g.ly * J};
-            const char* names[4] = {"stress_xx", "stress_xy", "stress_yx", "stress_yy"};
-            for (int q = 0; q < 4; ++q) {
-                scale = std::max(scale, std::fabs(ref[q]));
-                worst = std::max(worst, std::fabs(fs(names[q])(i, j) - ref[q]));
-            }
-        }
+    const LegAgainstReference d = one_leg_against_reference(grid_def(-12, 12, -8, 8, 0.25), g);
+    const double worst = d.worst, scale = d.scale;
+    const int reached = d.reached;
     BOOST_TEST_MESSAGE("long leg: " << reached << " points reached, largest difference " << worst << " of " << scale);
     BOOST_TEST(reached > 3000);
     BOOST_TEST(worst <= 1e-12 * scale);

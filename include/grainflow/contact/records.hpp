@@ -160,7 +160,7 @@ public:
     bool one_circle_bodies(std::size_t k) const {
         if (!s_.circle_body) return true;
         const auto one = [&](index_t circle) {
-            return s_.bodies->n_circles[static_cast<std::size_t>(s_.circle_body[circle])] == 1;
+            return s_.bodies->n_circles[body_of(static_cast<std::size_t>(circle))] == 1;
         };
         if (is_wall(k)) return one(s_.walls->a[k - pair_count()]);
         return one(s_.pairs->a[k]) && one(s_.pairs->b[k]);

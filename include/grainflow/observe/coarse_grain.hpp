@@ -51,6 +51,7 @@
 #include <immintrin.h>
 #endif
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -143,6 +144,12 @@ namespace detail {
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
+/// The first min(k, 8) lanes (none for k <= 0): a loop's last, partial vector.
+inline __mmask8 lanes_below(std::ptrdiff_t k) {
+    if (k >= 8) return static_cast<__mmask8>(0xff);
+    return k <= 0 ? static_cast<__mmask8>(0) : static_cast<__mmask8>((1u << k) - 1u);
+}
+
 /// cg::exp_poly's polynomial lane by lane, by FMA in Estrin's order (4 FMA
 /// deep instead of Horner's 12 mul-add pairs: the erf loop and the tables wait
 /// on it); within an ulp or two of exp_poly, not its bits.
@@ -210,7 +217,7 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
     int q = 0;
     for (; q < ni; q += 8) {
         // the last columns masked: lanes past the row are neither read nor written
-        const __mmask8 lanes = ni - q >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (ni - q)) - 1u);
+        const __mmask8 lanes = lanes_below(ni - q);
         const __m512d ux = _mm512_maskz_loadu_pd(lanes, x + q);
         const __m512d vuy = _mm512_maskz_loadu_pd(lanes, uy + q);
         const __m512d uyhx = _mm512_mul_pd(vuy, vhx), uyhy = _mm512_mul_pd(vuy, vhy);
@@ -401,6 +408,8 @@ public:
         require(nxd * nyd <= 1e8, "CoarseGrain grid of ", nxd, " x ", nyd, " points is too large (at most 1e8)");
         grid_ = {def.x0, def.y0, def.spacing, static_cast<int>(nxd), static_cast<int>(nyd)};
         kernel_ = {def.width, def.cut};
+        const double r = kernel_.support();
+        reach_ = {grid_.x0 - r, grid_.x(grid_.nx - 1) + r, grid_.y0 - r, grid_.y(grid_.ny - 1) + r};
         const auto np = static_cast<Eigen::Index>(grid_.size());
         frame_.setZero(n_frame, np);
         stress_.setZero(static_cast<Eigen::Index>(stress_plane()), n_stress);
@@ -545,6 +554,13 @@ private:
     std::size_t stride() const { return (static_cast<std::size_t>(grid_.nx) + 7) & ~static_cast<std::size_t>(7); }
     std::size_t stress_plane() const { return stride() * static_cast<std::size_t>(grid_.ny); }
 
+    /// Whether the box [xlo, xhi] x [ylo, yhi] comes within the kernel's reach
+    /// of the grid (reach_: the grid's extent grown by it, set at construction);
+    /// a cheap test before columns_of and rows_of.
+    bool reaches_grid(double xlo, double xhi, double ylo, double yhi) const {
+        return xhi >= reach_[0] && xlo <= reach_[1] && yhi >= reach_[2] && ylo <= reach_[3];
+    }
+
     void columns_of(double xlo, double xhi, int& i0, int& ni) const {
         const double r = kernel_.support();
         const double a = std::ceil((xlo - r - grid_.x0) / grid_.h), b = std::floor((xhi + r - grid_.x0) / grid_.h);
@@ -593,9 +609,6 @@ private:
         // on: the same items, in circle order, and the same bits for any
         // number of threads (every exp by exp8 lane by lane, whatever the
         // chunk's length).
-        const double reach = kernel_.support();
-        const double rx0 = grid_.x0 - reach, rx1 = grid_.x(grid_.nx - 1) + reach;
-        const double ry0 = grid_.y0 - reach, ry1 = grid_.y(grid_.ny - 1) + reach;
         const std::size_t n = c.n;
         box_.resize(n);
         const int T = grainflow::detail::threads_for(n, 1024);
@@ -606,7 +619,7 @@ private:
             for (std::size_t k = lo; k < hi; ++k) {
                 Box& bx = box_[k];
                 bx.ni = 0;
-                if (!(c.x[k] >= rx0 && c.x[k] <= rx1 && c.y[k] >= ry0 && c.y[k] <= ry1)) continue;
+                if (!reaches_grid(c.x[k], c.x[k], c.y[k], c.y[k])) continue;
                 columns_of(c.x[k], c.x[k], bx.i0, bx.ni);
                 rows_of(c.y[k], c.y[k], bx.j0, bx.j1);
                 if (bx.ni == 0 || bx.j1 < bx.j0) {
@@ -659,8 +672,7 @@ private:
             const std::size_t ne = 4 * (idx - first);
 #if GRAINFLOW_CG_AVX512
             for (std::size_t e = 0; e < ne; e += 8) {
-                const __mmask8 lanes =
-                    ne - e >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << (ne - e)) - 1u);
+                const __mmask8 lanes = detail::lanes_below(static_cast<std::ptrdiff_t>(ne - e));
                 _mm512_mask_storeu_pd(ev + e, lanes, detail::exp8(_mm512_maskz_loadu_pd(lanes, ev + e)));
             }
 #else
@@ -741,16 +753,13 @@ private:
 
     void add_legs(std::span<const StressLeg> legs) {
         const double iw = 1.0 / kernel_.w, norm = kernel_.norm(), c2 = kernel_.cut * kernel_.cut;
-        const double reach = kernel_.support();
-        const double gx0 = grid_.x0 - reach, gx1 = grid_.x(grid_.nx - 1) + reach;
-        const double gy0 = grid_.y0 - reach, gy1 = grid_.y(grid_.ny - 1) + reach;
         legs_items_.clear();
         ex_.clear();
         item_rows_.clear();
         for (const StressLeg& g : legs) {
             // out of the grid's reach: before the divisions (half a bed's legs)
-            if (std::max(g.ax, g.ax + g.lx) < gx0 || std::min(g.ax, g.ax + g.lx) > gx1 ||
-                std::max(g.ay, g.ay + g.ly) < gy0 || std::min(g.ay, g.ay + g.ly) > gy1)
+            if (!reaches_grid(std::min(g.ax, g.ax + g.lx), std::max(g.ax, g.ax + g.lx), std::min(g.ay, g.ay + g.ly),
+                              std::max(g.ay, g.ay + g.ly)))
                 continue;
             LegItem it{};
             it.ax = g.ax * iw;
@@ -805,7 +814,7 @@ private:
             return std::pair<int, int>(item_rows_[k].first / band, item_rows_[k].second / band);
         });
         const double dcol = grid_.h * iw;  // a column's step in units of w
-        [[maybe_unused]] const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
+        const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
         const double gl_ratio = std::exp(-2 * dcol * dcol);  // of leg_tables' recurrences
         constexpr double half_sqrt_pi = 0.88622692545275801365;
         const auto& erf = cg::detail::erf_table();
@@ -885,15 +894,10 @@ private:
 #if GRAINFLOW_CG_AVX512
                 {
                     const int nblk = it.nc / 8;
-                    __mmask8 box[8];
-                    for (int m = 0; m < nblk && m < 8; ++m) {
-                        unsigned bits = 0;
-                        for (int b = 0; b < 8; ++b) {
-                            const int q = 8 * m + b;
-                            bits |= static_cast<unsigned>(q >= b0 && q < b0 + it.ni) << b;
-                        }
-                        box[m] = static_cast<__mmask8>(bits);
-                    }
+                    __mmask8 box[8];  // block m's lanes in [b0, b0 + ni)
+                    for (int m = 0; m < nblk && m < 8; ++m)
+                        box[m] = static_cast<__mmask8>(detail::lanes_below(b0 + it.ni - 8 * m) &
+                                                       ~detail::lanes_below(b0 - 8 * m));
                     if (nblk <= 8) {
                         const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};
                         n = detail::leg_band_avx512(x, nblk, box, uys, nrow, use_gl, it.lx, it.ly, it.hx, it.hy,
@@ -1112,6 +1116,7 @@ public:
 private:
     CoarseGrainDef def_;
     Grid grid_;
+    std::array<double, 4> reach_{};  ///< the grid's x0, x1, y0, y1 grown by the kernel's reach
     cg::Kernel kernel_;
     Eigen::ArrayXXd frame_;   ///< (n_frame, points): this frame's sums over circles
     /// (plane, n_stress): this frame's contact stress, one plane per component,
