@@ -55,6 +55,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <span>
 #include <utility>
@@ -411,7 +412,7 @@ public:
         const double r = kernel_.support();
         reach_ = {grid_.x0 - r, grid_.x(grid_.nx - 1) + r, grid_.y0 - r, grid_.y(grid_.ny - 1) + r};
         const auto np = static_cast<Eigen::Index>(grid_.size());
-        frame_.setZero(n_frame, np);
+        frame_.setZero(static_cast<Eigen::Index>(stress_plane()), n_frame);
         stress_.setZero(static_cast<Eigen::Index>(stress_plane()), n_stress);
         acc_.setZero(n_acc, np);
     }
@@ -440,8 +441,8 @@ public:
 
     /// One frame from circles and stress legs directly (hand-built scenes).
     void sample_frame(const CircleView& c, std::span<const StressLeg> legs) {
-        // (frame_ and stress_ are zeroed by the threads that fill them, row
-        // by row in add_circles and band by band in add_legs; without the
+        // (frame_ is written whole, block by block, in add_circles; stress_ is
+        // zeroed band by band by the threads that fill it in add_legs; without the
         // contact stress, stress_ stays zero from the constructor)
         double dsum = 0;
         for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
@@ -500,15 +501,16 @@ public:
     }
 
 private:
-    // per-frame sums, one column each
-    // per-frame sums of a point, interleaved: frame_(q, p), point p's sums contiguous
+    // per-frame sums over circles: frame_(point, q), one plane each, rows
+    // padded to stride() points like the stress planes (add_circles writes
+    // them by aligned blocks of 8 columns)
     enum FrameSum : int {
         f_phi, f_phi_x, f_phi_y,         // phi, grad phi
         f_px, f_py,                      // momentum (area-weighted velocity)
         f_px_x, f_px_y, f_py_x, f_py_y,  // grad p: d p_x / dx, d p_x / dy, ...
         f_om, f_om2,                     // sum A w W, sum A w^2 W
         f_vxx, f_vxy, f_vyy,             // sum A v v W
-        n_frame = 16                     // (two unused: 16 doubles, two 512-bit vectors)
+        n_frame
     };
     // contact stress components: stress_(point, q), one plane each (stride())
     enum StressSum : int { s_xx, s_xy, s_yx, s_yy, n_stress };
@@ -524,8 +526,10 @@ private:
     struct CircleItem {
         double cx, cy, wa;      // centre; area x kernel norm
         double vx, vy, om;
-        int i0, ni;             // first column, columns
-        std::size_t ex;         // offset into ex_ (ni values each of ex, gx, qx)
+        double om2, vxx, vxy, vyy;  // om^2, vx^2, vx vy, vy^2
+        int i0, ni;             // first column, columns (within reach)
+        int cb0, nb;            // first block of 8 columns, blocks (around those columns)
+        std::size_t ex;         // offset into ex_ (per block: 8 ex, 8 gx, 8 qx; see add_circles)
         int j0;                 // first row
         std::size_t ey;         // offset into ey_ (one value per row from j0: exp(-dy^2/w^2))
     };
@@ -552,6 +556,8 @@ private:
 
     /// The stress planes' row stride: nx rounded up to a multiple of 8.
     std::size_t stride() const { return (static_cast<std::size_t>(grid_.nx) + 7) & ~static_cast<std::size_t>(7); }
+    /// The aligned blocks of 8 columns that hold columns i0 .. i0 + ni - 1.
+    static int blocks_of(int i0, int ni) { return (i0 + ni + 7) / 8 - i0 / 8; }
     std::size_t stress_plane() const { return stride() * static_cast<std::size_t>(grid_.ny); }
 
     /// Whether the box [xlo, xhi] x [ylo, yhi] comes within the kernel's reach
@@ -627,7 +633,7 @@ private:
                     continue;
                 }
                 ++items;
-                nex += 3 * static_cast<std::size_t>(bx.ni);
+                nex += 24 * static_cast<std::size_t>(blocks_of(bx.i0, bx.ni));
                 ney += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
             }
             const auto q = 3 * (static_cast<std::size_t>(r) + 1);
@@ -654,8 +660,9 @@ private:
                 const Box& bx = box_[k];
                 if (bx.ni == 0) continue;
                 CircleItem& it = circles_[idx];
-                it = {c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, c.vx[k], c.vy[k],
-                      c.omega[k], bx.i0, bx.ni, n_ex, bx.j0, n_ey};
+                const double vx = c.vx[k], vy = c.vy[k], om = c.omega[k];
+                it = {c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, vx, vy, om, om * om,
+                      vx * vx, vx * vy, vy * vy, bx.i0, bx.ni, bx.i0 / 8, blocks_of(bx.i0, bx.ni), n_ex, bx.j0, n_ey};
                 item_rows_[idx] = {bx.j0, bx.j1};
                 const double dx0 = grid_.x(it.i0) - it.cx, dy0 = grid_.y(bx.j0) - it.cy;
                 double* arg = exp_vals_.data() + 4 * idx;
@@ -663,7 +670,7 @@ private:
                 arg[1] = -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2;
                 arg[2] = -dy0 * dy0 * iw2;
                 arg[3] = -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2;
-                n_ex += 3 * static_cast<std::size_t>(bx.ni);
+                n_ex += 24 * static_cast<std::size_t>(it.nb);
                 n_ey += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
                 ++idx;
             }
@@ -684,12 +691,20 @@ private:
                 const CircleItem& it = circles_[k];
                 const double* v = exp_vals_.data() + 4 * k;
                 double e = v[0], ratio = v[1];
+                // per block of 8 columns: exp(-dx^2/w^2), the gradient factor
+                // -gw dx, and dx^2/w^2; the lanes outside the columns within
+                // reach hold 0, 0 and infinity (never inside the cut)
                 double* x = ex_.data() + it.ex;
-                for (int col = 0; col < it.ni; ++col, e *= ratio, ratio *= step_ratio, x += 3) {
-                    const double dx = grid_.x(it.i0 + col) - it.cx;
-                    x[0] = e;
-                    x[1] = -gw * dx;
-                    x[2] = dx * dx * iw2;
+                for (int m = 0; m < it.nb; ++m) {
+                    std::fill(x + 24 * m, x + 24 * m + 16, 0.0);
+                    std::fill(x + 24 * m + 16, x + 24 * m + 24, std::numeric_limits<double>::infinity());
+                }
+                for (int col = 0; col < it.ni; ++col, e *= ratio, ratio *= step_ratio) {
+                    const int cc = it.i0 + col, off = 24 * (cc / 8 - it.cb0) + cc % 8;
+                    const double dx = grid_.x(cc) - it.cx;
+                    x[off] = e;
+                    x[off + 8] = -gw * dx;
+                    x[off + 16] = dx * dx * iw2;
                 }
                 e = v[2];
                 ratio = v[3];
@@ -698,53 +713,110 @@ private:
             }
         });
         build_rows(circles_.size(), [&](std::size_t k) { return item_rows_[k]; });
-        // phase 2: per grid row (each row written by one thread, in list order:
-        // the same bits on any number of threads)
+        // phase 2: per grid row (each row written by one thread), per aligned
+        // block of 8 columns: the row's circles that reach the block (its list,
+        // in row-list order), their 14 sums over the block's 8 points held in
+        // registers and stored once (the sums of a point in a fixed order: the
+        // same bits on any number of threads). Summing point by point into the
+        // sums in memory took 3 to 4 times as long: every circle's sums waited
+        // on the last one's stores to the same points.
         const double c2 = kernel_.cut * kernel_.cut;
+        const std::size_t nxp = stride(), nbx = nxp / 8, plane = stress_plane();
         double* F = frame_.data();
         grainflow::detail::parallel_ranges(static_cast<std::size_t>(grid_.ny), [&](std::size_t jlo, std::size_t jhi) {
-        std::fill(F + jlo * static_cast<std::size_t>(grid_.nx) * n_frame,
-                  F + jhi * static_cast<std::size_t>(grid_.nx) * n_frame, 0.0);  // this frame's sums start at 0
+        std::vector<std::uint32_t> bstart(nbx + 1), bfill(nbx), bitems;
         for (int j = static_cast<int>(jlo); j < static_cast<int>(jhi); ++j) {
             const double yj = grid_.y(j);
-            const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid_.nx);
-            for (std::size_t e = row_start_[static_cast<std::size_t>(j)]; e < row_start_[static_cast<std::size_t>(j) + 1];
-                 ++e) {
+            const std::size_t e0 = row_start_[static_cast<std::size_t>(j)], e1 = row_start_[static_cast<std::size_t>(j) + 1];
+            // the row's circles by block (a counting sort in list order); a
+            // circle whose cut circle misses the row is left out
+            std::fill(bstart.begin(), bstart.end(), 0u);
+            for (std::size_t e = e0; e < e1; ++e) {
                 const CircleItem& it = circles_[row_items_[e]];
-                const double dy = yj - it.cy, qy = dy * dy * iw2;
-                if (qy >= c2) continue;
-                const double ey = ey_[it.ey + static_cast<std::size_t>(j - it.j0)] * it.wa, gy = -gw * dy;
-                const double vx = it.vx, vy = it.vy, om = it.om;
-                // a point's 16 sums: w * A + (w g_x) * B (g_x the column's gradient factor)
-                const double* x = ex_.data() + it.ex;
-                double* Fp = F + (row + static_cast<std::size_t>(it.i0)) * n_frame;
-                // branch-free over the row's columns: a point outside the cut
-                // circle adds w = 0 (the test's branch mispredicted on every
-                // chord's ends: 8 % of the frame)
+                const double dy = yj - it.cy;
+                if (dy * dy * iw2 >= c2) continue;
+                for (int m = 0; m < it.nb; ++m) ++bstart[static_cast<std::size_t>(it.cb0 + m) + 1];
+            }
+            for (std::size_t b = 0; b < nbx; ++b) bstart[b + 1] += bstart[b];
+            bitems.resize(bstart[nbx]);
+            std::copy(bstart.begin(), bstart.end() - 1, bfill.begin());
+            for (std::size_t e = e0; e < e1; ++e) {
+                const CircleItem& it = circles_[row_items_[e]];
+                const double dy = yj - it.cy;
+                if (dy * dy * iw2 >= c2) continue;
+                for (int m = 0; m < it.nb; ++m) bitems[bfill[static_cast<std::size_t>(it.cb0 + m)]++] = row_items_[e];
+            }
+            for (std::size_t b = 0; b < nbx; ++b) {
+                double* Fb = F + static_cast<std::size_t>(j) * nxp + 8 * b;  // plane q: Fb + q plane
+                const std::uint32_t* list = bitems.data() + bstart[b];
+                const std::size_t nlist = bstart[b + 1] - bstart[b];
+                // a circle's weights w over the block's points (0 outside its
+                // cut circle), wx = w g_x, wy = w g_y, and the sums:
+                // phi += w, grad phi += (wx, wy), p += w v, grad p += v (x) (wx, wy),
+                // om += w om, om2 += w om^2, vv += w v v
+                auto circle = [&](std::size_t i, const double*& t, double& eyw, double& gy, double& qy) -> const CircleItem& {
+                    const CircleItem& it = circles_[list[i]];
+                    t = ex_.data() + it.ex + 24 * (b - static_cast<std::size_t>(it.cb0));
+                    const double dy = yj - it.cy;
+                    qy = dy * dy * iw2;
+                    eyw = ey_[it.ey + static_cast<std::size_t>(j - it.j0)] * it.wa;
+                    gy = -gw * dy;
+                    return it;
+                };
 #if GRAINFLOW_CG_AVX512
-                // the 16 sums of a point are two 512-bit rows: 3 FMA a point
-                // (B is zero past its first 8)
-                // (built in registers rather than stored to the stack and loaded
-                // back: 2.27 -> 2.15 ms a disc frame without the contact stress)
-                const __m512d A0 = _mm512_setr_pd(1, 0, gy, vx, vy, 0, vx * gy, 0);
-                const __m512d A1 = _mm512_setr_pd(vy * gy, om, om * om, vx * vx, vx * vy, vy * vy, 0, 0);
-                const __m512d B0 = _mm512_setr_pd(0, 1, 0, 0, 0, vx, 0, vy);
-                for (int q = 0; q < it.ni; ++q, x += 3, Fp += n_frame) {
-                    // the select by a mask register (GCC made the ternary a branch)
-                    const auto in = static_cast<__mmask8>(-static_cast<int>(x[2] + qy < c2));
-                    const __m512d vw = _mm512_maskz_mov_pd(in, _mm512_set1_pd(x[0] * ey));
-                    const __m512d vwx = _mm512_mul_pd(vw, _mm512_set1_pd(x[1]));
-                    _mm512_storeu_pd(Fp, _mm512_fmadd_pd(vwx, B0, _mm512_fmadd_pd(vw, A0, _mm512_loadu_pd(Fp))));
-                    _mm512_storeu_pd(Fp + 8, _mm512_fmadd_pd(vw, A1, _mm512_loadu_pd(Fp + 8)));
+                __m512d s[n_frame];
+                for (auto& v : s) v = _mm512_setzero_pd();
+                for (std::size_t i = 0; i < nlist; ++i) {
+                    const double* t;
+                    double eyw, gy, qy;
+                    const CircleItem& it = circle(i, t, eyw, gy, qy);
+                    const __mmask8 in = _mm512_cmp_pd_mask(_mm512_loadu_pd(t + 16), _mm512_set1_pd(c2 - qy), _CMP_LT_OQ);
+                    const __m512d w = _mm512_maskz_mul_pd(in, _mm512_loadu_pd(t), _mm512_set1_pd(eyw));
+                    const __m512d wx = _mm512_mul_pd(w, _mm512_loadu_pd(t + 8)), wy = _mm512_mul_pd(w, _mm512_set1_pd(gy));
+                    const __m512d vx = _mm512_set1_pd(it.vx), vy = _mm512_set1_pd(it.vy);
+                    s[f_phi] = _mm512_add_pd(s[f_phi], w);
+                    s[f_phi_x] = _mm512_add_pd(s[f_phi_x], wx);
+                    s[f_phi_y] = _mm512_add_pd(s[f_phi_y], wy);
+                    s[f_px] = _mm512_fmadd_pd(w, vx, s[f_px]);
+                    s[f_py] = _mm512_fmadd_pd(w, vy, s[f_py]);
+                    s[f_px_x] = _mm512_fmadd_pd(wx, vx, s[f_px_x]);
+                    s[f_px_y] = _mm512_fmadd_pd(wy, vx, s[f_px_y]);
+                    s[f_py_x] = _mm512_fmadd_pd(wx, vy, s[f_py_x]);
+                    s[f_py_y] = _mm512_fmadd_pd(wy, vy, s[f_py_y]);
+                    s[f_om] = _mm512_fmadd_pd(w, _mm512_set1_pd(it.om), s[f_om]);
+                    s[f_om2] = _mm512_fmadd_pd(w, _mm512_set1_pd(it.om2), s[f_om2]);
+                    s[f_vxx] = _mm512_fmadd_pd(w, _mm512_set1_pd(it.vxx), s[f_vxx]);
+                    s[f_vxy] = _mm512_fmadd_pd(w, _mm512_set1_pd(it.vxy), s[f_vxy]);
+                    s[f_vyy] = _mm512_fmadd_pd(w, _mm512_set1_pd(it.vyy), s[f_vyy]);
                 }
+                for (int q = 0; q < n_frame; ++q) _mm512_storeu_pd(Fb + static_cast<std::size_t>(q) * plane, s[q]);
 #else
-                const double A[n_frame] = {1, 0, gy, vx, vy, 0, vx * gy, 0, vy * gy, om, om * om,
-                                           vx * vx, vx * vy, vy * vy, 0, 0};
-                const double B[n_frame] = {0, 1, 0, 0, 0, vx, 0, vy, 0, 0, 0, 0, 0, 0, 0, 0};
-                for (int q = 0; q < it.ni; ++q, x += 3, Fp += n_frame) {
-                    const double w = x[2] + qy < c2 ? x[0] * ey : 0.0, wx = x[1] * w;
-                    for (int k = 0; k < n_frame; ++k) Fp[k] += w * A[k] + wx * B[k];
+                double s[n_frame][8] = {};
+                for (std::size_t i = 0; i < nlist; ++i) {
+                    const double* t;
+                    double eyw, gy, qy;
+                    const CircleItem& it = circle(i, t, eyw, gy, qy);
+                    const double cq = c2 - qy;
+                    for (int l = 0; l < 8; ++l) {
+                        const double w = t[16 + l] < cq ? t[l] * eyw : 0.0, wx = w * t[8 + l], wy = w * gy;
+                        s[f_phi][l] += w;
+                        s[f_phi_x][l] += wx;
+                        s[f_phi_y][l] += wy;
+                        s[f_px][l] += w * it.vx;
+                        s[f_py][l] += w * it.vy;
+                        s[f_px_x][l] += wx * it.vx;
+                        s[f_px_y][l] += wy * it.vx;
+                        s[f_py_x][l] += wx * it.vy;
+                        s[f_py_y][l] += wy * it.vy;
+                        s[f_om][l] += w * it.om;
+                        s[f_om2][l] += w * it.om2;
+                        s[f_vxx][l] += w * it.vxx;
+                        s[f_vxy][l] += w * it.vxy;
+                        s[f_vyy][l] += w * it.vyy;
+                    }
                 }
+                for (int q = 0; q < n_frame; ++q)
+                    std::copy(s[q], s[q] + 8, Fb + static_cast<std::size_t>(q) * plane);
 #endif
             }
         }
@@ -1049,15 +1121,16 @@ private:
     }
 
     void end_frame(double d) {
-        const auto np = static_cast<std::size_t>(frame_.cols());
-        const auto F = [&](int q, Eigen::Index p) { return frame_(q, p); };
+        const auto np = static_cast<std::size_t>(acc_.cols());
         // per point (each point's accumulators written by one thread)
         grainflow::detail::parallel_ranges(np, [&](std::size_t plo, std::size_t phi_) {
         for (auto p = static_cast<Eigen::Index>(plo); p < static_cast<Eigen::Index>(phi_); ++p) {
-            const double phi = F(f_phi, p);
-            Eigen::Matrix2d s;
+            // the point's place in the padded planes of frame_ and stress_
             const auto sp = static_cast<Eigen::Index>(static_cast<std::size_t>(p / grid_.nx) * stride() +
                                                       static_cast<std::size_t>(p % grid_.nx));
+            const auto F = [&](int q, Eigen::Index) { return frame_(sp, q); };
+            const double phi = F(f_phi, p);
+            Eigen::Matrix2d s;
             s << stress_(sp, s_xx), stress_(sp, s_xy), stress_(sp, s_yx), stress_(sp, s_yy);
             const double pressure = -0.5 * s.trace(), tau = shear_of(s);
             auto a = acc_.col(p);  // this point's accumulators, contiguous
@@ -1118,7 +1191,7 @@ private:
     Grid grid_;
     std::array<double, 4> reach_{};  ///< the grid's x0, x1, y0, y1 grown by the kernel's reach
     cg::Kernel kernel_;
-    Eigen::ArrayXXd frame_;   ///< (n_frame, points): this frame's sums over circles
+    Eigen::ArrayXXd frame_;   ///< (plane, n_frame): this frame's sums over circles, rows padded to stride()
     /// (plane, n_stress): this frame's contact stress, one plane per component,
     /// its rows padded to stride() points (aligned blocks of 8 for add_legs)
     Eigen::ArrayXXd stress_;
