@@ -245,9 +245,11 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
     return ni;
 }
 /// The Gauss rule's tables of one leg over one band (see CoarseGrain::leg_tables):
-/// lanes are the 8 nodes; the columns' values are written node-major (G[k *
-/// ni_pad + q]) through an 8 x 8 transpose, the rows' row-major (A[r * 8 + k]).
-inline void gl_tables_avx512(const double* x, int ni, int ni_pad, double uy0, int nrow, double lx, double ly,
+/// lanes are the 8 nodes; the columns' values are written by blocks of 8
+/// columns, node-major within a block (G[64 (q / 8) + 8 k + q % 8], the 8
+/// vectors of a block contiguous) through an 8 x 8 transpose, the rows'
+/// row-major (A[r * 8 + k]).
+inline void gl_tables_avx512(const double* x, int ni, double uy0, int nrow, double lx, double ly,
                              double len, double step, double ratio, double* G, double* A, double* T) {
     const __m512d s = _mm512_loadu_pd(cg::gl8_s);
     const __m512d wk = _mm512_mul_pd(_mm512_loadu_pd(cg::gl8_w), _mm512_set1_pd(len));
@@ -290,8 +292,8 @@ inline void gl_tables_avx512(const double* x, int ni, int ni_pad, double uy0, in
         }
         const int kof[4][2] = {{0, 4}, {2, 6}, {1, 5}, {3, 7}};
         for (int i = 0; i < 4; ++i) {
-            double* g0 = G + static_cast<std::size_t>(kof[i][0]) * static_cast<std::size_t>(ni_pad) + q0;
-            double* g1 = G + static_cast<std::size_t>(kof[i][1]) * static_cast<std::size_t>(ni_pad) + q0;
+            double* g0 = G + 8 * static_cast<std::size_t>(q0 + kof[i][0]);
+            double* g1 = G + 8 * static_cast<std::size_t>(q0 + kof[i][1]);
             _mm512_storeu_pd(g0, _mm512_permutex2var_pd(u[i], lo4, u[4 + i]));
             _mm512_storeu_pd(g1, _mm512_permutex2var_pd(u[i], hi4, u[4 + i]));
         }
@@ -317,7 +319,6 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
     const __m512d cxx = _mm512_set1_pd(C[0]), cxy = _mm512_set1_pd(C[1]), cyx = _mm512_set1_pd(C[2]),
                   cyy = _mm512_set1_pd(C[3]);
     const __m512i iota = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
-    const std::size_t g_stride = static_cast<std::size_t>(nb) * 8;
     std::size_t n = 0;
     for (int r = 0; r < nrow; ++r) {
         const double uy = uys[r];
@@ -325,7 +326,9 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
         const __m512d uy2 = _mm512_set1_pd(uy * uy), uyb = _mm512_set1_pd(uy - ly);
         const __m512d uyb2 = _mm512_mul_pd(uyb, uyb);
         const __m512d uyhx = _mm512_set1_pd(uy * hx), uyhy = _mm512_set1_pd(uy * hy);
-        const double* Ar = A + 8 * r;
+        // the row's 8 Gauss weights, broadcast once for its blocks
+        __m512d a[8];
+        for (int k = 0; k < 8; ++k) a[k] = _mm512_set1_pd(A[8 * r + k]);
         const std::size_t row = first + static_cast<std::size_t>(r) * nxp;  // the first block's first point
         for (int m = 0; m < nb; ++m) {
             const __m512d ux = _mm512_loadu_pd(x + 8 * m);
@@ -336,11 +339,9 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
             const __mmask8 interior = use_gl ? static_cast<__mmask8>(ina & inb & box[m]) : static_cast<__mmask8>(0);
             const std::size_t p = row + 8 * static_cast<std::size_t>(m);
             if (interior) {
-                const double* g = G + 8 * m;
-                __m512d J = _mm512_mul_pd(_mm512_set1_pd(Ar[0]), _mm512_loadu_pd(g));
-                for (int k = 1; k < 8; ++k)
-                    J = _mm512_fmadd_pd(_mm512_set1_pd(Ar[k]),
-                                        _mm512_loadu_pd(g + static_cast<std::size_t>(k) * g_stride), J);
+                const double* g = G + 64 * m;  // block m's 8 node vectors
+                __m512d J = _mm512_mul_pd(a[0], _mm512_loadu_pd(g));
+                for (int k = 1; k < 8; ++k) J = _mm512_fmadd_pd(a[k], _mm512_loadu_pd(g + 8 * k), J);
                 double* s0 = S + p;
                 double* s1 = s0 + plane;
                 double* s2 = s1 + plane;
@@ -363,7 +364,7 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
                 // instructions after them); no branch on an empty rim (it
                 // mispredicted)
                 _mm512_storeu_pd(sx + n, _mm512_maskz_compress_pd(rim, ux));
-                _mm512_storeu_pd(suy + n, _mm512_maskz_compress_pd(rim, vuy));
+                _mm512_storeu_pd(suy + n, vuy);  // (the row's uy in every lane: no compress)
                 const __m512i pi = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(p)), iota);
                 _mm512_storeu_si512(sp + n, _mm512_maskz_compress_epi64(rim, pi));
                 n += static_cast<std::size_t>(__builtin_popcount(rim));
@@ -1035,7 +1036,7 @@ private:
 
     /// The Gauss rule's tables of a leg over nrow rows from the row at uy0 (its
     /// y relative to the leg's start, units of w):
-    /// L.gx[k * nc + q] = exp(-(x_q - s_k l_x)^2) over the leg's table columns,
+    /// L.gx[gl_column(q, k, nc)] = exp(-(x_q - s_k l_x)^2) over the leg's table columns,
     /// L.ay[r * 8 + k] = W_k L exp(-(y_r - s_k l_y)^2) over the rows (units of w,
     /// relative to the leg's start; s_k, W_k = cg::gl8_s, gl8_w), each by the
     /// Gaussian recurrence from its first column or row (two exp per node, the
@@ -1045,7 +1046,7 @@ private:
                     Lanes& L) const {
         // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): add_legs'
 #if GRAINFLOW_CG_AVX512
-        detail::gl_tables_avx512(x, it.nc, it.nc, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(),
+        detail::gl_tables_avx512(x, it.nc, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(),
                                  L.ay.data(), L.t.data());
 #else
         for (int k = 0; k < 8; ++k) {
@@ -1088,10 +1089,8 @@ private:
             const double da = ux * ux + uy * uy, db = ub * ub + uyb * uyb;
             const bool ina = da < c2, inb = db < c2;
             if (use_gl && ina && inb) {
-                const double* g = G + q;
-                double J = Arow[0] * g[0];
-                for (int k = 1; k < 8; ++k)
-                    J = J + Arow[k] * g[static_cast<std::size_t>(k) * static_cast<std::size_t>(it.nc)];
+                double J = Arow[0] * G[gl_column(q, 0, it.nc)];
+                for (int k = 1; k < 8; ++k) J = J + Arow[k] * G[gl_column(q, k, it.nc)];
                 add_stress(S, plane, row + static_cast<std::size_t>(q), it, J);
                 continue;
             }
@@ -1104,6 +1103,17 @@ private:
             }
         }
         return n;
+    }
+
+    /// Where the Gauss rule's column table (leg_tables) holds node k of table
+    /// column q: by blocks of 8 columns for the AVX-512 loop, node-major otherwise.
+    static std::size_t gl_column(int q, int k, int nc) {
+#if GRAINFLOW_CG_AVX512
+        (void)nc;
+        return 64 * static_cast<std::size_t>(q / 8) + 8 * static_cast<std::size_t>(k) + static_cast<std::size_t>(q % 8);
+#else
+        return static_cast<std::size_t>(k) * static_cast<std::size_t>(nc) + static_cast<std::size_t>(q);
+#endif
     }
 
     /// Adds v times the leg's four coefficients to point p's stress sums (the
