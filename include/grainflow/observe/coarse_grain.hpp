@@ -713,50 +713,52 @@ private:
                 for (int j = it.j0; j <= item_rows_[k].second; ++j, e *= ratio, ratio *= step_ratio) *y++ = e;
             }
         });
-        build_rows(circles_.size(), [&](std::size_t k) { return item_rows_[k]; });
-        // phase 2: per grid row (each row written by one thread), per aligned
-        // block of 8 columns: the row's circles that reach the block (its list,
-        // in row-list order), their 14 sums over the block's 8 points held in
-        // registers and stored once (the sums of a point in a fixed order: the
-        // same bits on any number of threads). Summing point by point into the
-        // sums in memory took 3 to 4 times as long: every circle's sums waited
-        // on the last one's stores to the same points.
-        const double c2 = kernel_.cut * kernel_.cut;
+        // the items ordered by their first block of 8 columns (a stable
+        // counting sort: circle order within a block), and the rows' lists in
+        // that order: a block's circles are then one stretch of its row's
+        // list (those starting up to max_nb - 1 blocks to its left)
         const std::size_t nxp = stride(), nbx = nxp / 8, plane = stress_plane();
+        block_start_.assign(nbx + 1, 0);
+        int max_nb = 1;
+        for (const CircleItem& it : circles_) {
+            ++block_start_[static_cast<std::size_t>(it.cb0) + 1];
+            max_nb = std::max(max_nb, it.nb);
+        }
+        for (std::size_t b = 0; b < nbx; ++b) block_start_[b + 1] += block_start_[b];
+        order_.resize(circles_.size());
+        fill_.assign(block_start_.begin(), block_start_.end() - 1);
+        for (std::size_t k = 0; k < circles_.size(); ++k)
+            order_[fill_[static_cast<std::size_t>(circles_[k].cb0)]++] = static_cast<std::uint32_t>(k);
+        build_rows(circles_.size(), [&](std::size_t q) { return item_rows_[order_[q]]; });
+        // phase 2: per grid row (each row written by one thread), per aligned
+        // block of 8 columns: the row's circles that reach the block, their 14
+        // sums over the block's 8 points held in registers and stored once
+        // (the sums of a point in a fixed order: the same bits on any number
+        // of threads). Summing point by point into the sums in memory took 3
+        // to 4 times as long: every circle's sums waited on the last one's
+        // stores to the same points; sorting each row's list into blocks, a
+        // third of the phase.
+        const double c2 = kernel_.cut * kernel_.cut;
         double* F = frame_.data();
         grainflow::detail::parallel_ranges(static_cast<std::size_t>(grid_.ny), [&](std::size_t jlo, std::size_t jhi) {
-        std::vector<std::uint32_t> bstart(nbx + 1), bfill(nbx), bitems;
         for (int j = static_cast<int>(jlo); j < static_cast<int>(jhi); ++j) {
             const double yj = grid_.y(j);
-            const std::size_t e0 = row_start_[static_cast<std::size_t>(j)], e1 = row_start_[static_cast<std::size_t>(j) + 1];
-            // the row's circles by block (a counting sort in list order); a
-            // circle whose cut circle misses the row is left out
-            std::fill(bstart.begin(), bstart.end(), 0u);
-            for (std::size_t e = e0; e < e1; ++e) {
-                const CircleItem& it = circles_[row_items_[e]];
-                const double dy = yj - it.cy;
-                if (dy * dy * iw2 >= c2) continue;
-                for (int m = 0; m < it.nb; ++m) ++bstart[static_cast<std::size_t>(it.cb0 + m) + 1];
-            }
-            for (std::size_t b = 0; b < nbx; ++b) bstart[b + 1] += bstart[b];
-            bitems.resize(bstart[nbx]);
-            std::copy(bstart.begin(), bstart.end() - 1, bfill.begin());
-            for (std::size_t e = e0; e < e1; ++e) {
-                const CircleItem& it = circles_[row_items_[e]];
-                const double dy = yj - it.cy;
-                if (dy * dy * iw2 >= c2) continue;
-                for (int m = 0; m < it.nb; ++m) bitems[bfill[static_cast<std::size_t>(it.cb0 + m)]++] = row_items_[e];
-            }
+            const std::uint32_t* row_lo = row_items_.data() + row_start_[static_cast<std::size_t>(j)];
+            const std::uint32_t* row_hi = row_items_.data() + row_start_[static_cast<std::size_t>(j) + 1];
             for (std::size_t b = 0; b < nbx; ++b) {
                 double* Fb = F + static_cast<std::size_t>(j) * nxp + 8 * b;  // plane q: Fb + q plane
-                const std::uint32_t* list = bitems.data() + bstart[b];
-                const std::size_t nlist = bstart[b + 1] - bstart[b];
+                // the row's circles whose first block is b - max_nb + 1 .. b
+                const std::size_t g_lo = b + 1 >= static_cast<std::size_t>(max_nb) ? b + 1 - static_cast<std::size_t>(max_nb) : 0;
+                const std::uint32_t* list = std::lower_bound(row_lo, row_hi, static_cast<std::uint32_t>(block_start_[g_lo]));
+                const std::uint32_t* list_end =
+                    std::lower_bound(list, row_hi, static_cast<std::uint32_t>(block_start_[b + 1]));
+                const auto nlist = static_cast<std::size_t>(list_end - list);
                 // a circle's weights w over the block's points (0 outside its
                 // cut circle), wx = w g_x, wy = w g_y, and the sums:
                 // phi += w, grad phi += (wx, wy), p += w v, grad p += v (x) (wx, wy),
                 // om += w om, om2 += w om^2, vv += w v v
                 auto circle = [&](std::size_t i, const double*& t, double& eyw, double& gy, double& qy) -> const CircleItem& {
-                    const CircleItem& it = circles_[list[i]];
+                    const CircleItem& it = circles_[order_[list[i]]];
                     t = ex_.data() + it.ex + 24 * (b - static_cast<std::size_t>(it.cb0));
                     const double dy = yj - it.cy;
                     qy = dy * dy * iw2;
@@ -771,6 +773,7 @@ private:
                     const double* t;
                     double eyw, gy, qy;
                     const CircleItem& it = circle(i, t, eyw, gy, qy);
+                    if (static_cast<std::size_t>(it.cb0 + it.nb) <= b) continue;  // ends left of block b
                     const __mmask8 in = _mm512_cmp_pd_mask(_mm512_loadu_pd(t + 16), _mm512_set1_pd(c2 - qy), _CMP_LT_OQ);
                     const __m512d w = _mm512_maskz_mul_pd(in, _mm512_loadu_pd(t), _mm512_set1_pd(eyw));
                     const __m512d wx = _mm512_mul_pd(w, _mm512_loadu_pd(t + 8)), wy = _mm512_mul_pd(w, _mm512_set1_pd(gy));
@@ -797,6 +800,7 @@ private:
                     const double* t;
                     double eyw, gy, qy;
                     const CircleItem& it = circle(i, t, eyw, gy, qy);
+                    if (static_cast<std::size_t>(it.cb0 + it.nb) <= b) continue;  // ends left of block b
                     const double cq = c2 - qy;
                     for (int l = 0; l < 8; ++l) {
                         const double w = t[16 + l] < cq ? t[l] * eyw : 0.0, wx = w * t[8 + l], wy = w * gy;
@@ -1221,6 +1225,8 @@ private:
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
+    std::vector<std::size_t> block_start_;  // add_circles: the first item of each first block, in order_
+    std::vector<std::uint32_t> order_;      // add_circles: the items by first block
     std::vector<Lanes> lanes_;  // one per thread
     /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
