@@ -651,6 +651,39 @@ BOOST_AUTO_TEST_CASE(joined_legs_of_one_circle_bodies_give_the_same_stress) {
     BOOST_TEST(worst <= 1e-11 * scale);
 }
 
+BOOST_AUTO_TEST_CASE(contacts_out_of_reach_are_left_out_without_changing_the_stress) {
+    // sample() skips a contact before its record when both its bodies'
+    // bounding discs are out of the grid's reach (ContactView::body_discs).
+    // Against every touching contact's legs handed over whole (the legs out
+    // of reach are then dropped one by one in add_legs): the same legs in
+    // the same order, so the same bits. The grid's reach covers the bed's
+    // middle half, so many contacts are out of reach and many legs cross the
+    // reach's edge. Catches discs of the wrong bodies (circle indices taken
+    // for body indices in a mixture: 11.5 of 17.9 off). (Discs too small,
+    // of radius 0, are not caught on this bed: a leg whose both bodies' centres
+    // are out of reach hardly ever comes within it.)
+    auto sim = box_bed<gf::shape::Mixture>(0.5, 160, 20, 3.0, 0.5, 1e-2);
+    const CoarseGrainDef def = grid_def(-1, 1, -5, 25, 0.5);  // reach |x| < 5.24 of a bed |x| < 10
+    CoarseGrain skipped(def), whole(def);
+    skipped.sample(sim);
+    std::vector<StressLeg> legs;
+    const auto view = sim.contacts();
+    for (std::size_t k = 0; k < view.size(); ++k) append_legs(view[k], view.one_circle_bodies(k), legs);
+    whole.sample_frame(sim.circles(), legs);
+    const auto a = skipped.fields(), b = whole.fields();
+    double worst = 0, scale = 0;
+    for (const char* name : {"stress_xx", "stress_xy", "stress_yx", "stress_yy"})
+        for (int j = 0; j < whole.grid().ny; ++j)
+            for (int i = 0; i < whole.grid().nx; ++i) {
+                scale = std::max(scale, std::fabs(b(name)(i, j)));
+                worst = std::max(worst, std::fabs(a(name)(i, j) - b(name)(i, j)));
+            }
+    BOOST_TEST_MESSAGE("contacts skipped before their records against all legs: largest difference " << worst
+                                                                                                   << " of " << scale);
+    BOOST_TEST(scale > 1.0);
+    BOOST_TEST(worst == 0.0);  // the same sums in the same order
+}
+
 namespace {
 /// K(z) = int_{-inf}^{z} k(t) dt, k the marginal in y of the cut kernel:
 /// k(t) = norm w sqrt(pi) exp(-t^2/w^2) erf(sqrt(R^2 - t^2)/w), |t| < R = 3w

@@ -166,6 +166,22 @@ public:
         return one(s_.pairs->a[k]) && one(s_.pairs->b[k]);
     }
 
+    /// The bounding discs of contact k's bodies, {x, y, radius} each (a wall
+    /// contact: its body's, twice). Every point of the contact's branch path
+    /// (observe::append_legs) lies in their union: the contact point is in
+    /// both (the bodies touch there, so the discs meet), each leg joins a body's
+    /// centre of mass to it or to the other centre. A cheap test before the
+    /// record, for an observer that looks at part of the silo.
+    std::array<double, 6> body_discs(std::size_t k) const {
+        const bool wall = is_wall(k);
+        const auto& l = wall ? *s_.walls : *s_.pairs;
+        const std::size_t slot = wall ? k - pair_count() : k;
+        const std::size_t ba = body_of(static_cast<std::size_t>(l.a[slot]));
+        const std::size_t bb = wall ? ba : body_of(static_cast<std::size_t>(l.b[slot]));
+        const Bodies& b = *s_.bodies;
+        return {b.x[ba], b.y[ba], b.radius[ba], b.x[bb], b.y[bb], b.radius[bb]};
+    }
+
     /// Contacts that touch (overlap > 0).
     std::size_t touching_count() const {
         std::size_t n = 0;

@@ -434,8 +434,15 @@ public:
             const auto view = sim.contacts();
             // a contact of two one-circle bodies (the discs of a mixture) has
             // collinear legs, joined: its line of centres is one leg
-            for (std::size_t k = 0; k < view.size(); ++k)
+            // (contacts whose bodies are out of the grid's reach are left out
+            // before their records: about half of a bed's)
+            for (std::size_t k = 0; k < view.size(); ++k) {
+                const auto d = view.body_discs(k);
+                if (!reaches_grid(d[0] - d[2], d[0] + d[2], d[1] - d[2], d[1] + d[2]) &&
+                    !reaches_grid(d[3] - d[5], d[3] + d[5], d[4] - d[5], d[4] + d[5]))
+                    continue;
                 append_legs(view[k], Sim::one_circle || view.one_circle_bodies(k), legs_);
+            }
         }
         sample_frame(sim.circles(), legs_);
     }
