@@ -314,34 +314,43 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
                                    bool use_gl, double lx, double ly, double hx, double hy, double len, double c2,
                                    const double* G, const double* A, const double* C, double* S, std::size_t plane,
                                    std::size_t first, std::size_t nxp, double* sx, double* suy, std::size_t* sp) {
+    // Block by block, and row by row within a block: a block's columns (x,
+    // x - l_x) and its 8 Gauss-rule vectors stay in registers over the rows,
+    // and a row's terms are broadcast from these small tables (rows first
+    // took 1.6 times as many instructions a block). The operations of a point
+    // are the same either way, so are its bits; only the stream's order
+    // changes, and a stream point's value goes to its own point.
+    constexpr int max_rows = 32;  // a band
+    alignas(64) double uy2[max_rows], uyb2[max_rows], uyhx[max_rows], uyhy[max_rows];
+    for (int r = 0; r < nrow; ++r) {
+        const double uy = uys[r], uyb = uy - ly;
+        uy2[r] = uy * uy;
+        uyb2[r] = uyb * uyb;
+        uyhx[r] = uy * hx;
+        uyhy[r] = uy * hy;
+    }
     const __m512d vlx = _mm512_set1_pd(lx), vhx = _mm512_set1_pd(hx), vhy = _mm512_set1_pd(hy);
     const __m512d vlen = _mm512_set1_pd(len), vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
     const __m512d cxx = _mm512_set1_pd(C[0]), cxy = _mm512_set1_pd(C[1]), cyx = _mm512_set1_pd(C[2]),
                   cyy = _mm512_set1_pd(C[3]);
     const __m512i iota = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
     std::size_t n = 0;
-    for (int r = 0; r < nrow; ++r) {
-        const double uy = uys[r];
-        const __m512d vuy = _mm512_set1_pd(uy);
-        const __m512d uy2 = _mm512_set1_pd(uy * uy), uyb = _mm512_set1_pd(uy - ly);
-        const __m512d uyb2 = _mm512_mul_pd(uyb, uyb);
-        const __m512d uyhx = _mm512_set1_pd(uy * hx), uyhy = _mm512_set1_pd(uy * hy);
-        // the row's 8 Gauss weights, broadcast once for its blocks
-        __m512d a[8];
-        for (int k = 0; k < 8; ++k) a[k] = _mm512_set1_pd(A[8 * r + k]);
-        const std::size_t row = first + static_cast<std::size_t>(r) * nxp;  // the first block's first point
-        for (int m = 0; m < nb; ++m) {
-            const __m512d ux = _mm512_loadu_pd(x + 8 * m);
-            const __m512d da = _mm512_fmadd_pd(ux, ux, uy2);
-            const __m512d ub = _mm512_sub_pd(ux, vlx);
-            const __m512d db = _mm512_fmadd_pd(ub, ub, uyb2);
+    for (int m = 0; m < nb; ++m) {
+        const __m512d ux = _mm512_loadu_pd(x + 8 * m);
+        const __m512d ub = _mm512_sub_pd(ux, vlx);
+        const __mmask8 bm = box[m];
+        __m512d g[8];
+        for (int k = 0; k < 8; ++k) g[k] = use_gl ? _mm512_loadu_pd(G + 64 * m + 8 * k) : zero;
+        std::size_t p = first + 8 * static_cast<std::size_t>(m);  // the block's first point in row r
+        for (int r = 0; r < nrow; ++r, p += nxp) {
+            const __m512d da = _mm512_fmadd_pd(ux, ux, _mm512_set1_pd(uy2[r]));
+            const __m512d db = _mm512_fmadd_pd(ub, ub, _mm512_set1_pd(uyb2[r]));
             const __mmask8 ina = _mm512_cmp_pd_mask(da, vc2, _CMP_LT_OQ), inb = _mm512_cmp_pd_mask(db, vc2, _CMP_LT_OQ);
-            const __mmask8 interior = use_gl ? static_cast<__mmask8>(ina & inb & box[m]) : static_cast<__mmask8>(0);
-            const std::size_t p = row + 8 * static_cast<std::size_t>(m);
+            const __mmask8 interior = use_gl ? static_cast<__mmask8>(ina & inb & bm) : static_cast<__mmask8>(0);
             if (interior) {
-                const double* g = G + 64 * m;  // block m's 8 node vectors
-                __m512d J = _mm512_mul_pd(a[0], _mm512_loadu_pd(g));
-                for (int k = 1; k < 8; ++k) J = _mm512_fmadd_pd(a[k], _mm512_loadu_pd(g + 8 * k), J);
+                const double* Ar = A + 8 * r;
+                __m512d J = _mm512_mul_pd(_mm512_set1_pd(Ar[0]), g[0]);
+                for (int k = 1; k < 8; ++k) J = _mm512_fmadd_pd(_mm512_set1_pd(Ar[k]), g[k], J);
                 double* s0 = S + p;
                 double* s1 = s0 + plane;
                 double* s2 = s1 + plane;
@@ -351,12 +360,12 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
                 _mm512_storeu_pd(s2, _mm512_mask3_fmadd_pd(cyx, J, _mm512_loadu_pd(s2), interior));
                 _mm512_storeu_pd(s3, _mm512_mask3_fmadd_pd(cyy, J, _mm512_loadu_pd(s3), interior));
             }
-            const __m512d perp = _mm512_fmsub_pd(ux, vhy, uyhx);
-            const __m512d par = _mm512_fmadd_pd(ux, vhx, uyhy);
+            const __m512d perp = _mm512_fmsub_pd(ux, vhy, _mm512_set1_pd(uyhx[r]));
+            const __m512d par = _mm512_fmadd_pd(ux, vhx, _mm512_set1_pd(uyhy[r]));
             const __mmask8 beside = static_cast<__mmask8>(
                 _mm512_cmp_pd_mask(_mm512_mul_pd(perp, perp), vc2, _CMP_LT_OQ) &
                 _mm512_cmp_pd_mask(par, zero, _CMP_GT_OQ) & _mm512_cmp_pd_mask(par, vlen, _CMP_LT_OQ));
-            const __mmask8 rim = static_cast<__mmask8>(box[m] & ~interior & (ina | inb | beside));
+            const __mmask8 rim = static_cast<__mmask8>(bm & ~interior & (ina | inb | beside));
             {
                 // compressed in registers and stored whole (the stream has 8
                 // lanes of slack): the compressing stores to memory are
@@ -364,7 +373,7 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
                 // instructions after them); no branch on an empty rim (it
                 // mispredicted)
                 _mm512_storeu_pd(sx + n, _mm512_maskz_compress_pd(rim, ux));
-                _mm512_storeu_pd(suy + n, vuy);  // (the row's uy in every lane: no compress)
+                _mm512_storeu_pd(suy + n, _mm512_set1_pd(uys[r]));  // (the row's uy in every lane: no compress)
                 const __m512i pi = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(p)), iota);
                 _mm512_storeu_si512(sp + n, _mm512_maskz_compress_epi64(rim, pi));
                 n += static_cast<std::size_t>(__builtin_popcount(rim));
