@@ -136,7 +136,18 @@ void append_legs(const ContactRecord& r, bool one_leg, Out& out) {
 }
 
 namespace detail {
-#if defined(__AVX512F__) && !defined(GRAINFLOW_NO_AVX512)
+/// Where a stream point of a leg in a band is: point first + row stride + col,
+/// col = (x - x0) / step and row = (uy - uy0) / step (whole numbers, rounded).
+struct PointOf {
+    double x0, uy0, inv_step;
+    std::size_t first, stride;
+    std::size_t operator()(double x, double uy) const {
+        return first + static_cast<std::size_t>(std::nearbyint((uy - uy0) * inv_step)) * stride +
+               static_cast<std::size_t>(std::nearbyint((x - x0) * inv_step));
+    }
+};
+
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && !defined(GRAINFLOW_NO_AVX512)
 #define GRAINFLOW_CG_AVX512 1
 // GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics
 // (the _mm512_undefined_pd() they pass as the masked-off source): a false positive
@@ -179,7 +190,8 @@ inline __m512d exp8(__m512d x) {
 /// erf from the 16-interval table by permutes, exp(-perp^2) by exp8 (written
 /// to gq); the last lanes masked. Returns the columns done (all). Needs |t| <= 3.
 inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq, double hx, double hy,
-                          double len, double c2, double* v, std::uint32_t* shrt, int& n_short) {
+                          double len, double c2, double* v, std::uint32_t* shrt, int& n_short, const PointOf& at,
+                          std::size_t* sp) {
     using U = cg::detail::ErfTable16;
     const auto& tab = cg::detail::erf_table16();
     __m512d lo_c[U::degree + 1], hi_c[U::degree + 1];
@@ -194,6 +206,8 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
     const __m512d shortv = _mm512_set1_pd(cg::cut_short_interval);
     const __m512d hsp = _mm512_set1_pd(0.88622692545275801365);
     const __m512d sign = _mm512_set1_pd(-0.0);
+    const __m512d vx0 = _mm512_set1_pd(at.x0), vuy0 = _mm512_set1_pd(at.uy0), vinv = _mm512_set1_pd(at.inv_step);
+    const __m512d vnxp = _mm512_set1_pd(static_cast<double>(at.stride)), vfirst = _mm512_set1_pd(static_cast<double>(at.first));
     auto erf8 = [&](__m512d t) {
         const __m512d a = _mm512_andnot_pd(sign, t);
         // (operands of min/max swapped: _mm512_min_pd(b, a) is std::min(a, b), ties and zeros included)
@@ -229,6 +243,14 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
         const __m512d npar = _mm512_xor_pd(par, sign), nhalf = _mm512_xor_pd(half, sign);  // -par, -half
         const __m512d lo = _mm512_max_pd(nhalf, npar);
         const __m512d hi = _mm512_min_pd(half, _mm512_sub_pd(vlen, par));
+        // the point: its column and row from x and uy (whole steps from the
+        // table's first), written out (the stream does not carry it)
+        {
+            const __m512d col = _mm512_roundscale_pd(_mm512_mul_pd(_mm512_sub_pd(ux, vx0), vinv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+            const __m512d row = _mm512_roundscale_pd(_mm512_mul_pd(_mm512_sub_pd(vuy, vuy0), vinv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+            const __m512d pt = _mm512_fmadd_pd(row, vnxp, _mm512_add_pd(col, vfirst));
+            _mm512_mask_storeu_epi64(sp + q, lanes, _mm512_cvtpd_epi64(pt));
+        }
         // exp(-perp^2), kept in gq for the short intervals' Gauss rule
         const __m512d g = exp8(_mm512_xor_pd(d2, sign));
         _mm512_mask_storeu_pd(gq + q, lanes, g);
@@ -313,7 +335,7 @@ inline void gl_tables_avx512(const double* x, int ni, double uy0, int nrow, doub
 inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow,
                                    bool use_gl, double lx, double ly, double hx, double hy, double len, double c2,
                                    const double* G, const double* A, const double* C, double* S, std::size_t plane,
-                                   std::size_t first, std::size_t nxp, double* sx, double* suy, std::size_t* sp) {
+                                   std::size_t first, std::size_t nxp, double* sx, double* suy) {
     // Block by block, and row by row within a block: a block's columns (x,
     // x - l_x) and its 8 Gauss-rule vectors stay in registers over the rows,
     // and a row's terms are broadcast from these small tables (rows first
@@ -333,7 +355,6 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
     const __m512d vlen = _mm512_set1_pd(len), vc2 = _mm512_set1_pd(c2), zero = _mm512_setzero_pd();
     const __m512d cxx = _mm512_set1_pd(C[0]), cxy = _mm512_set1_pd(C[1]), cyx = _mm512_set1_pd(C[2]),
                   cyy = _mm512_set1_pd(C[3]);
-    const __m512i iota = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
     std::size_t n = 0;
     for (int m = 0; m < nb; ++m) {
         const __m512d ux = _mm512_loadu_pd(x + 8 * m);
@@ -374,8 +395,8 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
                 // mispredicted)
                 _mm512_storeu_pd(sx + n, _mm512_maskz_compress_pd(rim, ux));
                 _mm512_storeu_pd(suy + n, _mm512_set1_pd(uys[r]));  // (the row's uy in every lane: no compress)
-                const __m512i pi = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(p)), iota);
-                _mm512_storeu_si512(sp + n, _mm512_maskz_compress_epi64(rim, pi));
+                // (the points are not stored: leg_row_avx512 finds them from
+                // x and uy, a compress fewer here for every block and row)
                 n += static_cast<std::size_t>(__builtin_popcount(rim));
             }
         }
@@ -995,7 +1016,7 @@ private:
                         const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};
                         n = detail::leg_band_avx512(x, nblk, box, uys, nrow, use_gl, it.lx, it.ly, it.hx, it.hy,
                                                     it.len, c2, L.gx.data(), L.ay.data(), C, S, plane, first, nxp,
-                                                    L.x.data(), L.uy.data(), L.p.data());
+                                                    L.x.data(), L.uy.data());
                     } else {  // wider than 64 columns (a leg much longer than the support): by rows
                         for (int r = 0; r < nrow; ++r)
                             n = leg_strip_row(x, uys[r], use_gl, it, c2, inv_dcol, cut, L.gx.data(),
@@ -1010,7 +1031,11 @@ private:
 #endif
                 if (n == 0) continue;
                 // exp(-perp^2) of the stream's points (the AVX-512 loop makes its own)
+                // and their points (the AVX-512 loops find them from x and uy)
+                [[maybe_unused]] const detail::PointOf point_of{x[0], uys[0], inv_dcol, first, nxp};
 #if GRAINFLOW_CG_AVX512
+                if (!vector_ok)
+                    for (std::size_t q = 0; q < n; ++q) L.p[q] = point_of(L.x[q], L.uy[q]);
                 if (!vector_ok)
 #endif
                 for (std::size_t q = 0; q < n; ++q) {
@@ -1026,7 +1051,9 @@ private:
                 const int nl = static_cast<int>(n);
                 int q_done = 0, n_short = 0;
 #if GRAINFLOW_CG_AVX512
-                if (vector_ok) q_done = detail::leg_row_avx512(nl, lx, luy, gq, hx, hy, len, c2, v, shrt, n_short);
+                if (vector_ok)
+                    q_done = detail::leg_row_avx512(nl, lx, luy, gq, hx, hy, len, c2, v, shrt, n_short, point_of,
+                                                    L.p.data());
 #endif
                 for (int q = q_done; q < nl; ++q) {
                     const double ux = lx[q], uy = luy[q];
