@@ -444,6 +444,8 @@ public:
         reach_ = {grid_.x0 - r, grid_.x(grid_.nx - 1) + r, grid_.y0 - r, grid_.y(grid_.ny - 1) + r};
         const auto np = static_cast<Eigen::Index>(grid_.size());
         frame_.setZero(static_cast<Eigen::Index>(stress_plane()), n_frame);
+        colx_.resize(stride());
+        for (std::size_t i = 0; i < colx_.size(); ++i) colx_[i] = grid_.x(static_cast<int>(i));
         stress_.setZero(static_cast<Eigen::Index>(stress_plane()), n_stress);
         acc_.setZero(n_acc, np);
     }
@@ -671,7 +673,7 @@ private:
                     continue;
                 }
                 ++items;
-                nex += 24 * static_cast<std::size_t>(blocks_of(bx.i0, bx.ni));
+                nex += 8 * static_cast<std::size_t>(blocks_of(bx.i0, bx.ni));
                 ney += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
             }
             const auto q = 3 * (static_cast<std::size_t>(r) + 1);
@@ -708,7 +710,7 @@ private:
                 arg[1] = -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2;
                 arg[2] = -dy0 * dy0 * iw2;
                 arg[3] = -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2;
-                n_ex += 24 * static_cast<std::size_t>(it.nb);
+                n_ex += 8 * static_cast<std::size_t>(it.nb);
                 n_ey += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
                 ++idx;
             }
@@ -729,20 +731,15 @@ private:
                 const CircleItem& it = circles_[k];
                 const double* v = exp_vals_.data() + 4 * k;
                 double e = v[0], ratio = v[1];
-                // per block of 8 columns: exp(-dx^2/w^2), the gradient factor
-                // -gw dx, and dx^2/w^2; the lanes outside the columns within
-                // reach hold 0, 0 and infinity (never inside the cut)
+                // exp(-dx^2/w^2) by blocks of 8 columns, 0 in the lanes
+                // outside the columns within reach (phase 2 finds dx from the
+                // columns' x: a table of the gradient factors and dx^2 as well
+                // took three times the memory, and phase 2 was bound by it)
                 double* x = ex_.data() + it.ex;
-                for (int m = 0; m < it.nb; ++m) {
-                    std::fill(x + 24 * m, x + 24 * m + 16, 0.0);
-                    std::fill(x + 24 * m + 16, x + 24 * m + 24, std::numeric_limits<double>::infinity());
-                }
+                std::fill(x, x + 8 * it.nb, 0.0);
                 for (int col = 0; col < it.ni; ++col, e *= ratio, ratio *= step_ratio) {
-                    const int cc = it.i0 + col, off = 24 * (cc / 8 - it.cb0) + cc % 8;
-                    const double dx = grid_.x(cc) - it.cx;
-                    x[off] = e;
-                    x[off + 8] = -gw * dx;
-                    x[off + 16] = dx * dx * iw2;
+                    const int cc = it.i0 + col;
+                    x[8 * (cc / 8 - it.cb0) + cc % 8] = e;
                 }
                 e = v[2];
                 ratio = v[3];
@@ -796,7 +793,7 @@ private:
                 // om += w om, om2 += w om^2, vv += w v v
                 auto circle = [&](std::size_t i, const double*& t, double& eyw, double& gy, double& qy) -> const CircleItem& {
                     const CircleItem& it = circles_[order_[list[i]]];
-                    t = ex_.data() + it.ex + 24 * (b - static_cast<std::size_t>(it.cb0));
+                    t = ex_.data() + it.ex + 8 * (b - static_cast<std::size_t>(it.cb0));
                     const double dy = yj - it.cy;
                     qy = dy * dy * iw2;
                     eyw = ey_[it.ey + static_cast<std::size_t>(j - it.j0)] * it.wa;
@@ -806,14 +803,18 @@ private:
 #if GRAINFLOW_CG_AVX512
                 __m512d s[n_frame];
                 for (auto& v : s) v = _mm512_setzero_pd();
+                const __m512d xb = _mm512_loadu_pd(colx_.data() + 8 * b), vgw = _mm512_set1_pd(-gw);
+                const __m512d viw2 = _mm512_set1_pd(iw2);
                 for (std::size_t i = 0; i < nlist; ++i) {
                     const double* t;
                     double eyw, gy, qy;
                     const CircleItem& it = circle(i, t, eyw, gy, qy);
                     if (static_cast<std::size_t>(it.cb0 + it.nb) <= b) continue;  // ends left of block b
-                    const __mmask8 in = _mm512_cmp_pd_mask(_mm512_loadu_pd(t + 16), _mm512_set1_pd(c2 - qy), _CMP_LT_OQ);
+                    const __m512d dx = _mm512_sub_pd(xb, _mm512_set1_pd(it.cx));
+                    const __m512d qx = _mm512_mul_pd(_mm512_mul_pd(dx, dx), viw2);
+                    const __mmask8 in = _mm512_cmp_pd_mask(qx, _mm512_set1_pd(c2 - qy), _CMP_LT_OQ);
                     const __m512d w = _mm512_maskz_mul_pd(in, _mm512_loadu_pd(t), _mm512_set1_pd(eyw));
-                    const __m512d wx = _mm512_mul_pd(w, _mm512_loadu_pd(t + 8)), wy = _mm512_mul_pd(w, _mm512_set1_pd(gy));
+                    const __m512d wx = _mm512_mul_pd(w, _mm512_mul_pd(vgw, dx)), wy = _mm512_mul_pd(w, _mm512_set1_pd(gy));
                     const __m512d vx = _mm512_set1_pd(it.vx), vy = _mm512_set1_pd(it.vy);
                     s[f_phi] = _mm512_add_pd(s[f_phi], w);
                     s[f_phi_x] = _mm512_add_pd(s[f_phi_x], wx);
@@ -840,7 +841,8 @@ private:
                     if (static_cast<std::size_t>(it.cb0 + it.nb) <= b) continue;  // ends left of block b
                     const double cq = c2 - qy;
                     for (int l = 0; l < 8; ++l) {
-                        const double w = t[16 + l] < cq ? t[l] * eyw : 0.0, wx = w * t[8 + l], wy = w * gy;
+                        const double dx = colx_[8 * b + static_cast<std::size_t>(l)] - it.cx, qx = dx * dx * iw2;
+                        const double w = qx < cq ? t[l] * eyw : 0.0, wx = w * (-gw * dx), wy = w * gy;
                         s[f_phi][l] += w;
                         s[f_phi_x][l] += wx;
                         s[f_phi_y][l] += wy;
@@ -1268,6 +1270,7 @@ private:
     std::vector<std::pair<int, int>> item_rows_;
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
+    std::vector<double> colx_;              // the grid columns' x, padded to stride() (add_circles)
     std::vector<std::size_t> block_start_;  // add_circles: the first item of each first block, in order_
     std::vector<std::uint32_t> order_;      // add_circles: the items by first block
     std::vector<Lanes> lanes_;  // one per thread
