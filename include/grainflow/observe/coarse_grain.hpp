@@ -445,7 +445,11 @@ public:
         const auto np = static_cast<Eigen::Index>(grid_.size());
         frame_.setZero(static_cast<Eigen::Index>(stress_plane()), n_frame);
         colx_.resize(stride());
-        for (std::size_t i = 0; i < colx_.size(); ++i) colx_[i] = grid_.x(static_cast<int>(i));
+        colxw_.resize(stride());
+        for (std::size_t i = 0; i < colx_.size(); ++i) {
+            colx_[i] = grid_.x(static_cast<int>(i));
+            colxw_[i] = grid_.x(static_cast<int>(i)) * (1.0 / kernel_.w);
+        }
         stress_.setZero(static_cast<Eigen::Index>(stress_plane()), n_stress);
         acc_.setZero(n_acc, np);
     }
@@ -582,14 +586,13 @@ private:
         double inv_hy;          // 1 / hy (the strip of columns)
         int i0, ni;             // the box of columns within reach
         int c0, nc;             // the tables' columns (AVX-512: whole blocks of 8 around the box)
-        std::size_t ex;         // offset into ex_ (nc values: the columns' x - a_x, units of w)
     };
     /// A thread's scratch of add_legs: the stream of a leg's rim points in a
     /// band (values, x, y, exp(-perp^2), grid point, short intervals) and the
     /// Gauss rule's tables (leg_tables; t is the AVX-512 transpose's).
     struct Lanes {
         std::vector<double> v, x, uy, g;
-        std::vector<double> gx, ay, t, rows;
+        std::vector<double> gx, ay, t, rows, xs;
         std::vector<std::size_t> p;
         std::vector<std::uint32_t> shrt;  // the stream's short intervals
     };
@@ -913,9 +916,6 @@ private:
             it.c0 = it.i0;
             it.nc = it.ni;
 #endif
-            it.ex = ex_.size();
-            ex_.resize(it.ex + static_cast<std::size_t>(it.nc));
-            for (int q = 0; q < it.nc; ++q) ex_[it.ex + static_cast<std::size_t>(q)] = grid_.x(it.c0 + q) * iw - it.ax;
             legs_items_.push_back(it);
             item_rows_.emplace_back(j0, j1);
         }
@@ -959,6 +959,7 @@ private:
         L.t.resize(8 * widest_pad);
         L.ay.resize(8 * band);
         L.rows.resize(band);
+        L.xs.resize(widest_pad);
         L.p.resize(lanes + 8);
         L.shrt.resize(lanes);
         std::uint32_t* shrt = L.shrt.data();
@@ -979,7 +980,11 @@ private:
                 const LegItem& it = legs_items_[k];
                 const int j_lo = std::max(item_rows_[k].first, bnd * band);
                 const int j_hi = std::min(item_rows_[k].second, bnd * band + band - 1);
-                const double* x = ex_.data() + it.ex;
+                // the table columns' x relative to the leg's start, units of w
+                // (per band, in the thread's scratch: a table per leg took
+                // 6 MB a frame)
+                double* x = L.xs.data();
+                for (int q = 0; q < it.nc; ++q) x[q] = colxw_[static_cast<std::size_t>(it.c0 + q)] - it.ax;
                 const int nrow = j_hi - j_lo + 1;
                 double* uys = L.rows.data();
                 for (int r = 0; r < nrow; ++r) uys[r] = grid_.y(j_lo + r) * iw - it.ay;
@@ -1271,6 +1276,7 @@ private:
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
     std::vector<double> colx_;              // the grid columns' x, padded to stride() (add_circles)
+    std::vector<double> colxw_;             // the same in units of w (add_legs)
     std::vector<std::size_t> block_start_;  // add_circles: the first item of each first block, in order_
     std::vector<std::uint32_t> order_;      // add_circles: the items by first block
     std::vector<Lanes> lanes_;  // one per thread
