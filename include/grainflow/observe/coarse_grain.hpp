@@ -271,7 +271,9 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
 /// columns, node-major within a block (G[64 (q / 8) + 8 k + q % 8], the 8
 /// vectors of a block contiguous) through an 8 x 8 transpose, the rows'
 /// row-major (A[r * 8 + k]).
-inline void gl_tables_avx512(const double* x, int ni, double uy0, int nrow, double lx, double ly,
+/// Only the columns b0 .. b0 + nbox - 1 (the leg's box) are made; the others
+/// of the blocks hold what T held (the block loop masks them).
+inline void gl_tables_avx512(const double* x, int ni, int b0, int nbox, double uy0, int nrow, double lx, double ly,
                              double len, double step, double ratio, double* G, double* A, double* T) {
     const __m512d s = _mm512_loadu_pd(cg::gl8_s);
     const __m512d wk = _mm512_mul_pd(_mm512_loadu_pd(cg::gl8_w), _mm512_set1_pd(len));
@@ -289,8 +291,8 @@ inline void gl_tables_avx512(const double* x, int ni, double uy0, int nrow, doub
         e = _mm512_mul_pd(e, r);
         r = _mm512_mul_pd(r, vratio);
     }
-    start(x[0], lx, e, r);
-    for (int q = 0; q < ni; ++q) {
+    start(x[b0], lx, e, r);
+    for (int q = b0; q < b0 + nbox; ++q) {
         _mm512_storeu_pd(T + 8 * q, e);
         e = _mm512_mul_pd(e, r);
         r = _mm512_mul_pd(r, vratio);
@@ -1100,7 +1102,7 @@ private:
                     Lanes& L) const {
         // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): add_legs'
 #if GRAINFLOW_CG_AVX512
-        detail::gl_tables_avx512(x, it.nc, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(),
+        detail::gl_tables_avx512(x, it.nc, it.i0 - it.c0, it.ni, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(),
                                  L.ay.data(), L.t.data());
 #else
         for (int k = 0; k < 8; ++k) {
