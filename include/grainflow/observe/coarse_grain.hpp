@@ -136,6 +136,10 @@ void append_legs(const ContactRecord& r, bool one_leg, Out& out) {
 }
 
 namespace detail {
+/// The grid rows of a band of CoarseGrain::add_legs (48 and 64 measured no
+/// faster on the study's grid, 2026-12-22).
+inline constexpr int band_rows = 32;
+
 /// Where a stream point of a leg in a band is: point first + row stride + col,
 /// col = (x - x0) / step and row = (uy - uy0) / step (whole numbers, rounded).
 struct PointOf {
@@ -344,7 +348,7 @@ inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box,
     // took 1.6 times as many instructions a block). The operations of a point
     // are the same either way, so are its bits; only the stream's order
     // changes, and a stream point's value goes to its own point.
-    constexpr int max_rows = 32;  // a band
+    constexpr int max_rows = band_rows;  // a band
     alignas(64) double uy2[max_rows], uyb2[max_rows], uyhx[max_rows], uyhy[max_rows];
     for (int r = 0; r < nrow; ++r) {
         const double uy = uys[r], uyb = uy - ly;
@@ -926,7 +930,7 @@ private:
         // band holds most legs whole (a leg reaches ~10 rows at spacing 1;
         // bands of 8 took 21.3 ms a disc frame, 16 rows 17.7, 32 rows 16.4,
         // 64 rows 16.5 in one loaded run), and 148 rows still make 5 bands
-        constexpr int band = 32;
+        constexpr int band = detail::band_rows;
         const int nbands = (grid_.ny + band - 1) / band;
         build_lists(legs_items_.size(), nbands, [&](std::size_t k) {
             return std::pair<int, int>(item_rows_[k].first / band, item_rows_[k].second / band);
