@@ -839,6 +839,95 @@ BOOST_AUTO_TEST_CASE(granular_temperature_of_three_circles_by_hand) {
     BOOST_TEST(gtest::rel(fs("omega_fluct")(i, j), omfl) < 1e-12);
 }
 
+BOOST_AUTO_TEST_CASE(circle_sums_match_a_direct_sum_at_every_point) {
+    // Every field of the circles at every grid point, against the direct sums
+    // over all circles of the file comment's formulas (std::exp, no
+    // recurrences, no blocks). The grid (21 x 15 points at spacing 0.7) is no
+    // multiple of 8 wide, and its circles' boxes of 13 columns span 2 or 3
+    // aligned blocks of 8; many circles are out of reach or straddle the
+    // grid's edges. tol: 1e-12 of each field's largest value (phi, v, Omega,
+    // grad v: sums of ~50 terms, exp by Gaussian recurrences, ~1e-14); T_g,
+    // Omega_fl and the kinetic stress, one-pass differences of sums, 1e-11 of
+    // the largest |v|^2 or Omega^2 they cancel from. Points within 1e-9 of
+    // phi_min are left out (the observer's test there can round either way).
+    // Catches a block of a circle's box left out (the third block, or a
+    // circle whose first block is two to the left of the block summed), a
+    // table lane off by one, and the padding columns' weights.
+    TestCircles cs;
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> U(0, 1);
+    for (int k = 0; k < 160; ++k)
+        cs.add(-11 + 26 * U(rng), -9 + 20 * U(rng), 0.3 + 0.3 * U(rng), 2 * U(rng) - 1, 2 * U(rng) - 1,
+               4 * U(rng) - 2);
+    const CoarseGrainDef def = grid_def(-5.3, 8.7, -4, 5.8, 0.7);
+    CoarseGrain c(def);
+    c.sample_frame(cs.view(), {});
+    const auto fs = c.fields();
+    const auto& g = c.grid();
+    BOOST_TEST(g.nx == 21);
+    BOOST_TEST(g.ny == 15);
+    const cg::Kernel k{def.width, def.cut};
+    const double w2 = def.width * def.width, gf_ = k.gradient_factor();
+    double worst[6] = {}, scale[6] = {};  // phi, v, Omega, grad v; T_g, Omega_fl + sigma_k (by their inputs)
+    std::size_t compared = 0;
+    for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i) {
+            const double px_ = g.x(i), py_ = g.y(j);
+            double phi = 0, gphx = 0, gphy = 0, mx = 0, my = 0, gmxx = 0, gmxy = 0, gmyx = 0, gmyy = 0, om = 0,
+                   om2 = 0, sxx = 0, sxy = 0, syy = 0;
+            for (std::size_t a = 0; a < cs.x.size(); ++a) {
+                const double dx = px_ - cs.x[a], dy = py_ - cs.y[a];
+                if ((dx * dx + dy * dy) / w2 >= def.cut * def.cut) continue;
+                const double W = k.norm() * std::exp(-(dx * dx + dy * dy) / w2);
+                const double A = std::numbers::pi * cs.r[a] * cs.r[a], gx = -2 * dx / w2 * W * gf_,
+                             gy = -2 * dy / w2 * W * gf_;
+                phi += A * W;
+                gphx += A * gx;
+                gphy += A * gy;
+                mx += A * cs.vx[a] * W;
+                my += A * cs.vy[a] * W;
+                gmxx += A * cs.vx[a] * gx;
+                gmxy += A * cs.vx[a] * gy;
+                gmyx += A * cs.vy[a] * gx;
+                gmyy += A * cs.vy[a] * gy;
+                om += A * cs.om[a] * W;
+                om2 += A * cs.om[a] * cs.om[a] * W;
+                sxx += A * cs.vx[a] * cs.vx[a] * W;
+                sxy += A * cs.vx[a] * cs.vy[a] * W;
+                syy += A * cs.vy[a] * cs.vy[a] * W;
+            }
+            auto note = [&](int q, double got, double want, double sc) {
+                worst[q] = std::max(worst[q], std::fabs(got - want));
+                scale[q] = std::max(scale[q], sc);
+            };
+            note(0, fs("phi")(i, j), phi, std::fabs(phi));
+            if (std::fabs(phi - def.phi_min) < 1e-9 || phi < def.phi_min) continue;
+            ++compared;
+            const double vx = mx / phi, vy = my / phi, Om = om / phi;
+            note(1, fs("velocity", 0)(i, j), vx, std::fabs(vx));
+            note(1, fs("velocity", 1)(i, j), vy, std::fabs(vy));
+            note(2, fs("omega")(i, j), Om, std::fabs(Om));
+            note(3, fs("grad_v_xx")(i, j), (gmxx - vx * gphx) / phi, std::fabs((gmxx - vx * gphx) / phi));
+            note(3, fs("grad_v_xy")(i, j), (gmxy - vx * gphy) / phi, std::fabs((gmxy - vx * gphy) / phi));
+            note(3, fs("grad_v_yx")(i, j), (gmyx - vy * gphx) / phi, std::fabs((gmyx - vy * gphx) / phi));
+            note(3, fs("grad_v_yy")(i, j), (gmyy - vy * gphy) / phi, std::fabs((gmyy - vy * gphy) / phi));
+            const double v2 = (sxx + syy) / phi;  // what T_g cancels from
+            note(4, fs("granular_temperature")(i, j), std::max(0.0, 0.5 * (v2 - vx * vx - vy * vy)), v2);
+            note(5, fs("omega_fluct")(i, j), std::max(0.0, om2 / phi - Om * Om), om2 / phi);
+            note(5, fs("kinetic_stress_xy")(i, j), -(sxy - phi * vx * vy), std::fabs(sxy));
+            note(5, fs("kinetic_stress_xx")(i, j), -(sxx - phi * vx * vx), std::fabs(sxx));
+        }
+    BOOST_TEST_MESSAGE("circle sums against direct sums, " << compared << " points with phi >= phi_min: phi "
+                                                            << worst[0] << " of " << scale[0] << ", v " << worst[1]
+                                                            << ", Omega " << worst[2] << ", grad v " << worst[3]
+                                                            << ", T_g " << worst[4] << ", Omega_fl / sigma_k "
+                                                            << worst[5]);
+    BOOST_TEST(compared > 150u);
+    BOOST_TEST(scale[0] > 0.3);
+    for (int q = 0; q < 4; ++q) BOOST_TEST(worst[q] <= 1e-12 * scale[q]);
+    for (int q = 4; q < 6; ++q) BOOST_TEST(worst[q] <= 1e-11 * scale[q]);
+}
+
 BOOST_AUTO_TEST_CASE(simple_shear_velocity_gradient_and_inertial_number) {
     // v_x = gamma y, v_y = 0 on a dense triangular lattice (radius 0.008, 5e5
     // circles: the lattice harmonics are damped to nothing, and the circles
