@@ -610,6 +610,20 @@ BOOST_AUTO_TEST_CASE(area_integral_of_contact_stress_is_the_virial_of_a_bed) {
     check(box_bed<gf::shape::Mixture>(0.5, 160, 20, 3.0, 0.5));
 }
 
+namespace {
+/// The largest difference of the four contact stress components of two
+/// frames' fields, and the largest |component| of the second.
+std::pair<double, double> stress_difference(const gf::observe::FieldSet& a, const gf::observe::FieldSet& b) {
+    double worst = 0, scale = 0;
+    for (const char* name : {"stress_xx", "stress_xy", "stress_yx", "stress_yy"})
+        for (Eigen::Index k = 0; k < b(name).size(); ++k) {
+            scale = std::max(scale, std::fabs(b(name)(k)));
+            worst = std::max(worst, std::fabs(a(name)(k) - b(name)(k)));
+        }
+    return {worst, scale};
+}
+}  // namespace
+
 BOOST_AUTO_TEST_CASE(joined_legs_of_one_circle_bodies_give_the_same_stress) {
     // In a mixture, a contact of two one-circle bodies (two discs) or of a
     // disc and a wall has a branch path along the line of centres: sample()
@@ -638,14 +652,7 @@ BOOST_AUTO_TEST_CASE(joined_legs_of_one_circle_bodies_give_the_same_stress) {
                                        << " with a dumbbell");
     BOOST_TEST(one > 20u);
     BOOST_TEST(two > 20u);
-    const auto a = joined.fields(), b = split.fields();
-    double worst = 0, scale = 0;
-    for (const char* name : {"stress_xx", "stress_xy", "stress_yx", "stress_yy"})
-        for (int j = 0; j < joined.grid().ny; ++j)
-            for (int i = 0; i < joined.grid().nx; ++i) {
-                scale = std::max(scale, std::fabs(b(name)(i, j)));
-                worst = std::max(worst, std::fabs(a(name)(i, j) - b(name)(i, j)));
-            }
+    const auto [worst, scale] = stress_difference(joined.fields(), split.fields());
     BOOST_TEST_MESSAGE("joined against split legs: largest difference " << worst << " of " << scale);
     BOOST_TEST(scale > 1.0);
     BOOST_TEST(worst <= 1e-11 * scale);
@@ -670,14 +677,7 @@ BOOST_AUTO_TEST_CASE(contacts_out_of_reach_are_left_out_without_changing_the_str
     const auto view = sim.contacts();
     for (std::size_t k = 0; k < view.size(); ++k) append_legs(view[k], view.one_circle_bodies(k), legs);
     whole.sample_frame(sim.circles(), legs);
-    const auto a = skipped.fields(), b = whole.fields();
-    double worst = 0, scale = 0;
-    for (const char* name : {"stress_xx", "stress_xy", "stress_yx", "stress_yy"})
-        for (int j = 0; j < whole.grid().ny; ++j)
-            for (int i = 0; i < whole.grid().nx; ++i) {
-                scale = std::max(scale, std::fabs(b(name)(i, j)));
-                worst = std::max(worst, std::fabs(a(name)(i, j) - b(name)(i, j)));
-            }
+    const auto [worst, scale] = stress_difference(skipped.fields(), whole.fields());
     BOOST_TEST_MESSAGE("contacts skipped before their records against all legs: largest difference " << worst
                                                                                                    << " of " << scale);
     BOOST_TEST(scale > 1.0);
