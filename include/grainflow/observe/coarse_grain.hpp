@@ -39,9 +39,10 @@
 // Layout (docs/architecture.md): a gather by grid rows. Phase 1, per circle
 // and per leg (independent): the grid rows and columns within reach, and the
 // separable exponentials of the columns and rows. Then a list of the circles
-// reaching each row, and of the legs reaching each band of 32 rows (counting
-// sort, in circle and leg order). Phase 2, per grid row (circles) and per
-// band (legs): the points summed over the list in that order. Each row or
+// reaching each row (ordered by first block of 8 columns, then circle), and
+// of the legs reaching each band of 32 rows (in leg order; counting sorts).
+// Phase 2, per grid row and block of 8 columns (circles) and per band
+// (legs): the points summed over the list in that order. Each row or
 // band is written by one worker only and each point's sum has a fixed order,
 // so the fields do not depend on the number of threads that split the rows
 // and bands.
@@ -192,7 +193,8 @@ inline __m512d exp8(__m512d x) {
 /// ulp or two of the scalar loop, not its bits; the fields' bits do not depend
 /// on the thread count either way);
 /// erf from the 16-interval table by permutes, exp(-perp^2) by exp8 (written
-/// to gq); the last lanes masked. Returns the columns done (all). Needs |t| <= 3.
+/// to gq), each point's grid point (at: from x and uy, written to sp); the
+/// last lanes masked. Returns the columns done (all). Needs |t| <= 3.
 inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq, double hx, double hy,
                           double len, double c2, double* v, std::uint32_t* shrt, int& n_short, const PointOf& at,
                           std::size_t* sp) {
@@ -336,7 +338,7 @@ inline void gl_tables_avx512(const double* x, int ni, int b0, int nbox, double u
 /// columns). Interior points (within c of both ends) get the Gauss rule's value
 /// sum_k A_k(row) G_k(column) added to the four stress planes S + c plane (row
 /// stride nxp) by masked FMA on whole aligned blocks; the other points of the
-/// capsule go to the stream (x, uy, point index) for the erf form. Returns the
+/// capsule go to the stream (x, uy; leg_row_avx512 finds their points) for the erf form. Returns the
 /// stream's length.
 inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow,
                                    bool use_gl, double lx, double ly, double hx, double hy, double len, double c2,
