@@ -581,9 +581,9 @@ private:
         double om2, vxx, vxy, vyy;  // om^2, vx^2, vx vy, vy^2
         int i0, ni;             // first column, columns (within reach)
         int cb0, nb;            // first block of 8 columns, blocks (around those columns)
-        std::size_t ex;         // offset into ex_ (per block: 8 ex, 8 gx, 8 qx; see add_circles)
+        std::size_t ex;         // offset into CircleWork::ex (per block: 8 exp(-dx^2/w^2); see add_circles)
         int j0;                 // first row
-        std::size_t ey;         // offset into ey_ (one value per row from j0: exp(-dy^2/w^2))
+        std::size_t ey;         // offset into CircleWork::ey (one value per row from j0: exp(-dy^2/w^2))
     };
     struct LegItem {
         double ax, ay;          // start, in units of w
@@ -654,160 +654,165 @@ private:
         }
     }
 
+    /// One thread's circles (add_circles): the items of the circles that
+    /// reach its rows, their tables and lists, kept for their capacity.
+    struct CircleWork {
+        std::vector<CircleItem> items;
+        std::vector<std::pair<int, int>> item_rows;
+        std::vector<double> exp_vals, ex, ey;
+        std::vector<std::size_t> block_start, fill, row_start;
+        std::vector<std::uint32_t> order, row_items;
+    };
+
     void add_circles(const CircleView& c) {
+        // Each thread takes a range of grid rows and does everything for it
+        // from the circles up: picks the circles that reach its rows, makes
+        // their items, tables and lists, and sums its rows (a circle that
+        // reaches both ranges is made twice). Nothing one thread writes is
+        // read by the other, and no phase is serial: with phases split by
+        // circles and then by rows, half the items crossed cores, and the
+        // two threads gained nothing on one. A point's sum is over the
+        // circles that reach its row, in the same order and from the same
+        // items whatever the split: the same bits on any number of threads.
+        const int T = grainflow::detail::threads_for(static_cast<std::size_t>(grid_.ny), rows_per_thread);
+        if (circle_work_.size() < static_cast<std::size_t>(T)) circle_work_.resize(static_cast<std::size_t>(T));
+        grainflow::detail::parallel_for_each_range(T, [&](int t) {
+            const auto [jlo, jhi] = grainflow::detail::split_range(static_cast<std::size_t>(grid_.ny), t, T);
+            if (jlo < jhi) circles_of_rows(c, static_cast<int>(jlo), static_cast<int>(jhi), circle_work_[static_cast<std::size_t>(t)]);
+        });
+    }
+
+    /// add_circles for the grid rows jlo .. jhi - 1.
+    void circles_of_rows(const CircleView& c, int jlo, int jhi, CircleWork& X) {
         const double iw2 = 1.0 / (kernel_.w * kernel_.w), norm = kernel_.norm();
         const double gw = 2 * iw2 * kernel_.gradient_factor();  // grad W = -gw (r_p - c) W
-        // phase 1: per circle (independent)
         const double step_ratio = std::exp(-2 * grid_.h * grid_.h * iw2);  // of the recurrences
-        // Two passes over contiguous chunks of the circles, on the library's
-        // threads: (1) which circles are within reach (cheap rejection first:
-        // about half of a bed is out of the study's grid) and their boxes,
-        // counted per chunk; (2) each chunk's items, written from its offsets
-        // on: the same items, in circle order, and the same bits for any
-        // number of threads (every exp by exp8 lane by lane, whatever the
-        // chunk's length).
-        const std::size_t n = c.n;
-        box_.resize(n);
-        const int T = grainflow::detail::threads_for(n, 1024);
-        counts_.assign(3 * (static_cast<std::size_t>(T) + 1), 0);  // items, ex, ey per chunk, then their prefix
-        grainflow::detail::parallel_for_each_range(T, [&](int r) {
-            const auto [lo, hi] = grainflow::detail::split_range(n, r, T);
-            std::size_t items = 0, nex = 0, ney = 0;
-            for (std::size_t k = lo; k < hi; ++k) {
-                Box& bx = box_[k];
-                bx.ni = 0;
-                if (!reaches_grid(c.x[k], c.x[k], c.y[k], c.y[k])) continue;
-                columns_of(c.x[k], c.x[k], bx.i0, bx.ni);
-                rows_of(c.y[k], c.y[k], bx.j0, bx.j1);
-                if (bx.ni == 0 || bx.j1 < bx.j0) {
-                    bx.ni = 0;
-                    continue;
-                }
-                ++items;
-                nex += 8 * static_cast<std::size_t>(blocks_of(bx.i0, bx.ni));
-                ney += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
-            }
-            const auto q = 3 * (static_cast<std::size_t>(r) + 1);
-            counts_[q] = items;
-            counts_[q + 1] = nex;
-            counts_[q + 2] = ney;
-        });
-        for (std::size_t q = 3; q < counts_.size(); ++q) counts_[q] += counts_[q - 3];  // prefix: chunk r starts at 3 r
-        const std::size_t total = counts_[3 * static_cast<std::size_t>(T)];
-        circles_.resize(total);
-        item_rows_.resize(total);
-        exp_vals_.resize(4 * total);
-        ex_.resize(counts_[3 * static_cast<std::size_t>(T) + 1]);
-        ey_.resize(counts_[3 * static_cast<std::size_t>(T) + 2]);
-        grainflow::detail::parallel_for_each_range(T, [&](int r) {
-            const auto [lo, hi] = grainflow::detail::split_range(n, r, T);
-            const auto q = 3 * static_cast<std::size_t>(r);
-            const std::size_t first = counts_[q];
-            std::size_t idx = first, n_ex = counts_[q + 1], n_ey = counts_[q + 2];
-            // the circles' items and the arguments of their four exp (the
-            // first column's and row's exp(-d^2/w^2) and the recurrences'
-            // first ratios), into exp_vals_
-            for (std::size_t k = lo; k < hi; ++k) {
-                const Box& bx = box_[k];
-                if (bx.ni == 0) continue;
-                CircleItem& it = circles_[idx];
-                const double vx = c.vx[k], vy = c.vy[k], om = c.omega[k];
-                it = {c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, vx, vy, om, om * om,
-                      vx * vx, vx * vy, vy * vy, bx.i0, bx.ni, bx.i0 / 8, blocks_of(bx.i0, bx.ni), n_ex, bx.j0, n_ey};
-                item_rows_[idx] = {bx.j0, bx.j1};
-                const double dx0 = grid_.x(it.i0) - it.cx, dy0 = grid_.y(bx.j0) - it.cy;
-                double* arg = exp_vals_.data() + 4 * idx;
-                arg[0] = -dx0 * dx0 * iw2;
-                arg[1] = -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2;
-                arg[2] = -dy0 * dy0 * iw2;
-                arg[3] = -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2;
-                n_ex += 8 * static_cast<std::size_t>(it.nb);
-                n_ey += static_cast<std::size_t>(bx.j1 - bx.j0 + 1);
-                ++idx;
-            }
-            // the exp, in place, 8 at a time (the last ones masked)
-            double* ev = exp_vals_.data() + 4 * first;
-            const std::size_t ne = 4 * (idx - first);
+        // phase 1: the circles within reach of these rows (cheap rejection
+        // first: about half of a bed is out of the study's grid), in circle
+        // order, and the arguments of their four exp (the first column's and
+        // row's exp(-d^2/w^2) and the recurrences' first ratios)
+        const double ylo = grid_.y(jlo) - kernel_.support(), yhi = grid_.y(jhi - 1) + kernel_.support();
+        X.items.clear();
+        X.item_rows.clear();
+        X.exp_vals.clear();
+        std::size_t n_ex = 0, n_ey = 0;
+        for (std::size_t k = 0; k < c.n; ++k) {
+            if (!(c.y[k] >= ylo && c.y[k] <= yhi) || !reaches_grid(c.x[k], c.x[k], c.y[k], c.y[k])) continue;
+            int i0, ni, j0, j1;
+            columns_of(c.x[k], c.x[k], i0, ni);
+            rows_of(c.y[k], c.y[k], j0, j1);
+            if (ni == 0 || j1 < j0 || j1 < jlo || j0 >= jhi) continue;
+            const double vx = c.vx[k], vy = c.vy[k], om = c.omega[k];
+            const CircleItem it = {c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, vx, vy, om,
+                                   om * om, vx * vx, vx * vy, vy * vy, i0, ni, i0 / 8, blocks_of(i0, ni), n_ex, j0, n_ey};
+            X.items.push_back(it);
+            X.item_rows.emplace_back(j0, j1);  // (all the circle's rows: its recurrence starts at j0)
+            const double dx0 = grid_.x(i0) - it.cx, dy0 = grid_.y(j0) - it.cy;
+            X.exp_vals.insert(X.exp_vals.end(), {-dx0 * dx0 * iw2, -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2,
+                                                 -dy0 * dy0 * iw2, -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2});
+            n_ex += 8 * static_cast<std::size_t>(it.nb);
+            n_ey += static_cast<std::size_t>(j1 - j0 + 1);
+        }
+        // the exp, in place, 8 at a time (the last ones masked; lane by lane,
+        // so the same bits whatever the batch)
+        double* ev = X.exp_vals.data();
+        const std::size_t ne = X.exp_vals.size();
 #if GRAINFLOW_CG_AVX512
-            for (std::size_t e = 0; e < ne; e += 8) {
-                const __mmask8 lanes = detail::lanes_below(static_cast<std::ptrdiff_t>(ne - e));
-                _mm512_mask_storeu_pd(ev + e, lanes, detail::exp8(_mm512_maskz_loadu_pd(lanes, ev + e)));
-            }
+        for (std::size_t e = 0; e < ne; e += 8) {
+            const __mmask8 lanes = detail::lanes_below(static_cast<std::ptrdiff_t>(ne - e));
+            _mm512_mask_storeu_pd(ev + e, lanes, detail::exp8(_mm512_maskz_loadu_pd(lanes, ev + e)));
+        }
 #else
-            for (std::size_t e = 0; e < ne; ++e) ev[e] = cg::exp_poly(ev[e]);
+        for (std::size_t e = 0; e < ne; ++e) ev[e] = cg::exp_poly(ev[e]);
 #endif
-            // exp(-dx^2/w^2) over the columns and exp(-dy^2/w^2) over the rows
-            // by Gaussian recurrences (dx, dy step by h) from those
-            for (std::size_t k = first; k < idx; ++k) {
-                const CircleItem& it = circles_[k];
-                const double* v = exp_vals_.data() + 4 * k;
-                double e = v[0], ratio = v[1];
-                // exp(-dx^2/w^2) by blocks of 8 columns, 0 in the lanes
-                // outside the columns within reach (phase 2 finds dx from the
-                // columns' x: a table of the gradient factors and dx^2 as well
-                // took three times the memory, and phase 2 was bound by it)
-                double* x = ex_.data() + it.ex;
-                std::fill(x, x + 8 * it.nb, 0.0);
-                for (int col = 0; col < it.ni; ++col, e *= ratio, ratio *= step_ratio) {
-                    const int cc = it.i0 + col;
-                    x[8 * (cc / 8 - it.cb0) + cc % 8] = e;
-                }
-                e = v[2];
-                ratio = v[3];
-                double* y = ey_.data() + it.ey;
-                for (int j = it.j0; j <= item_rows_[k].second; ++j, e *= ratio, ratio *= step_ratio) *y++ = e;
+        // exp(-dx^2/w^2) over the columns and exp(-dy^2/w^2) over the rows
+        // by Gaussian recurrences (dx, dy step by h) from those
+        X.ex.resize(n_ex);
+        X.ey.resize(n_ey);
+        for (std::size_t k = 0; k < X.items.size(); ++k) {
+            const CircleItem& it = X.items[k];
+            const double* v = ev + 4 * k;
+            double e = v[0], ratio = v[1];
+            // exp(-dx^2/w^2) by blocks of 8 columns, 0 in the lanes outside
+            // the columns within reach (phase 2 finds dx from the columns'
+            // x: a table of the gradient factors and dx^2 as well took three
+            // times the memory, and phase 2 was bound by it)
+            double* x = X.ex.data() + it.ex;
+            std::fill(x, x + 8 * it.nb, 0.0);
+            for (int col = 0; col < it.ni; ++col, e *= ratio, ratio *= step_ratio) {
+                const int cc = it.i0 + col;
+                x[8 * (cc / 8 - it.cb0) + cc % 8] = e;
             }
-        });
+            e = v[2];
+            ratio = v[3];
+            double* y = X.ey.data() + it.ey;
+            for (int j = it.j0; j <= X.item_rows[k].second; ++j, e *= ratio, ratio *= step_ratio) *y++ = e;
+        }
         // the items ordered by their first block of 8 columns (a stable
         // counting sort: circle order within a block), and the rows' lists in
         // that order: a block's circles are then one stretch of its row's
         // list (those starting up to max_nb - 1 blocks to its left)
         const std::size_t nxp = stride(), nbx = nxp / 8, plane = stress_plane();
-        block_start_.assign(nbx + 1, 0);
+        X.block_start.assign(nbx + 1, 0);
         int max_nb = 1;
-        for (const CircleItem& it : circles_) {
-            ++block_start_[static_cast<std::size_t>(it.cb0) + 1];
+        for (const CircleItem& it : X.items) {
+            ++X.block_start[static_cast<std::size_t>(it.cb0) + 1];
             max_nb = std::max(max_nb, it.nb);
         }
-        for (std::size_t b = 0; b < nbx; ++b) block_start_[b + 1] += block_start_[b];
-        order_.resize(circles_.size());
-        fill_.assign(block_start_.begin(), block_start_.end() - 1);
-        for (std::size_t k = 0; k < circles_.size(); ++k)
-            order_[fill_[static_cast<std::size_t>(circles_[k].cb0)]++] = static_cast<std::uint32_t>(k);
-        build_rows(circles_.size(), [&](std::size_t q) { return item_rows_[order_[q]]; });
-        // phase 2: per grid row (each row written by one thread), per aligned
-        // block of 8 columns: the row's circles that reach the block, their 14
-        // sums over the block's 8 points held in registers and stored once
-        // (the sums of a point in a fixed order: the same bits on any number
-        // of threads). Summing point by point into the sums in memory took 3
-        // to 4 times as long: every circle's sums waited on the last one's
-        // stores to the same points; sorting each row's list into blocks, a
-        // third of the phase.
+        for (std::size_t b = 0; b < nbx; ++b) X.block_start[b + 1] += X.block_start[b];
+        X.order.resize(X.items.size());
+        X.fill.assign(X.block_start.begin(), X.block_start.end() - 1);
+        for (std::size_t k = 0; k < X.items.size(); ++k)
+            X.order[X.fill[static_cast<std::size_t>(X.items[k].cb0)]++] = static_cast<std::uint32_t>(k);
+        // the rows' lists (CSR over rows jlo .. jhi - 1), in that order
+        const auto nrows = static_cast<std::size_t>(jhi - jlo);
+        X.row_start.assign(nrows + 1, 0);
+        auto rows_in = [&](std::uint32_t q) {
+            const auto& r = X.item_rows[X.order[q]];
+            return std::pair<int, int>(std::max(r.first, jlo) - jlo, std::min(r.second, jhi - 1) - jlo);
+        };
+        for (std::uint32_t q = 0; q < X.order.size(); ++q) {
+            const auto [a, b] = rows_in(q);
+            for (int j = a; j <= b; ++j) ++X.row_start[static_cast<std::size_t>(j) + 1];
+        }
+        for (std::size_t j = 0; j < nrows; ++j) X.row_start[j + 1] += X.row_start[j];
+        X.row_items.resize(X.row_start.back());
+        X.fill.assign(X.row_start.begin(), X.row_start.end() - 1);
+        for (std::uint32_t q = 0; q < X.order.size(); ++q) {
+            const auto [a, b] = rows_in(q);
+            for (int j = a; j <= b; ++j) X.row_items[X.fill[static_cast<std::size_t>(j)]++] = q;
+        }
+        // phase 2: per grid row and aligned block of 8 columns: the row's
+        // circles that reach the block, their 14 sums over the block's 8
+        // points held in registers and stored once. Summing point by point
+        // into the sums in memory took 3 to 4 times as long: every circle's
+        // sums waited on the last one's stores to the same points; sorting
+        // each row's list into blocks, a third of the phase.
         const double c2 = kernel_.cut * kernel_.cut;
-        double* F = frame_.data();
-        grainflow::detail::parallel_ranges(static_cast<std::size_t>(grid_.ny), [&](std::size_t jlo, std::size_t jhi) {
-        for (int j = static_cast<int>(jlo); j < static_cast<int>(jhi); ++j) {
+        double* F = frame_.data();  // (this thread's rows only)
+        for (int j = jlo; j < jhi; ++j) {
             const double yj = grid_.y(j);
-            const std::uint32_t* row_lo = row_items_.data() + row_start_[static_cast<std::size_t>(j)];
-            const std::uint32_t* row_hi = row_items_.data() + row_start_[static_cast<std::size_t>(j) + 1];
+            const auto jr = static_cast<std::size_t>(j - jlo);
+            const std::uint32_t* row_lo = X.row_items.data() + X.row_start[jr];
+            const std::uint32_t* row_hi = X.row_items.data() + X.row_start[jr + 1];
             for (std::size_t b = 0; b < nbx; ++b) {
                 double* Fb = F + static_cast<std::size_t>(j) * nxp + 8 * b;  // plane q: Fb + q plane
                 // the row's circles whose first block is b - max_nb + 1 .. b
                 const std::size_t g_lo = b + 1 >= static_cast<std::size_t>(max_nb) ? b + 1 - static_cast<std::size_t>(max_nb) : 0;
-                const std::uint32_t* list = std::lower_bound(row_lo, row_hi, static_cast<std::uint32_t>(block_start_[g_lo]));
+                const std::uint32_t* list = std::lower_bound(row_lo, row_hi, static_cast<std::uint32_t>(X.block_start[g_lo]));
                 const std::uint32_t* list_end =
-                    std::lower_bound(list, row_hi, static_cast<std::uint32_t>(block_start_[b + 1]));
+                    std::lower_bound(list, row_hi, static_cast<std::uint32_t>(X.block_start[b + 1]));
                 const auto nlist = static_cast<std::size_t>(list_end - list);
                 // a circle's weights w over the block's points (0 outside its
                 // cut circle), wx = w g_x, wy = w g_y, and the sums:
                 // phi += w, grad phi += (wx, wy), p += w v, grad p += v (x) (wx, wy),
                 // om += w om, om2 += w om^2, vv += w v v
                 auto circle = [&](std::size_t i, const double*& t, double& eyw, double& gy, double& qy) -> const CircleItem& {
-                    const CircleItem& it = circles_[order_[list[i]]];
-                    t = ex_.data() + it.ex + 8 * (b - static_cast<std::size_t>(it.cb0));
+                    const CircleItem& it = X.items[X.order[list[i]]];
+                    t = X.ex.data() + it.ex + 8 * (b - static_cast<std::size_t>(it.cb0));
                     const double dy = yj - it.cy;
                     qy = dy * dy * iw2;
-                    eyw = ey_[it.ey + static_cast<std::size_t>(j - it.j0)] * it.wa;
+                    eyw = X.ey[it.ey + static_cast<std::size_t>(j - it.j0)] * it.wa;
                     gy = -gw * dy;
                     return it;
                 };
@@ -875,13 +880,11 @@ private:
 #endif
             }
         }
-        }, rows_per_thread);
     }
 
     void add_legs(std::span<const StressLeg> legs) {
         const double iw = 1.0 / kernel_.w, norm = kernel_.norm(), c2 = kernel_.cut * kernel_.cut;
         legs_items_.clear();
-        ex_.clear();
         item_rows_.clear();
         for (const StressLeg& g : legs) {
             // out of the grid's reach: before the divisions (half a bed's legs)
@@ -1272,21 +1275,13 @@ private:
     double diameter_sum_ = 0, diameter_count_ = 0;
     // per-frame scratch (kept for its capacity)
     std::vector<StressLeg> legs_;
-    std::vector<CircleItem> circles_;
     std::vector<LegItem> legs_items_;
-    std::vector<double> ex_, ey_, exp_vals_;
-    struct Box {
-        int i0, ni, j0, j1;  // a circle's columns and rows within reach (ni = 0: none)
-    };
-    std::vector<Box> box_;
-    std::vector<std::size_t> counts_;  // per chunk of phase 1: items, ex and ey values, then their prefix sums
-    std::vector<std::pair<int, int>> item_rows_;
+    std::vector<std::pair<int, int>> item_rows_;  // add_legs: each leg's rows
     std::vector<std::size_t> row_start_, fill_;
     std::vector<std::uint32_t> row_items_;
     std::vector<double> colx_;              // the grid columns' x, padded to stride() (add_circles)
     std::vector<double> colxw_;             // the same in units of w (add_legs)
-    std::vector<std::size_t> block_start_;  // add_circles: the first item of each first block, in order_
-    std::vector<std::uint32_t> order_;      // add_circles: the items by first block
+    std::vector<CircleWork> circle_work_;  // add_circles: one per thread
     std::vector<Lanes> lanes_;  // one per thread
     /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
