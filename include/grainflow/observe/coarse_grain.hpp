@@ -632,25 +632,23 @@ private:
         j1 = static_cast<int>(std::min(b, static_cast<double>(grid_.ny - 1)));
     }
 
-    /// Counting sort of items into the rows they reach: row_start_ (ny + 1), row_items_.
+    /// Counting sort of items 0 .. n - 1 into nlists lists, item k into lists
+    /// range_of(k) = [a, b] (CSR: list q is items[start[q] .. start[q + 1]),
+    /// each in item order).
     template <class Range>
-    void build_rows(std::size_t n, Range range_of) {
-        build_lists(n, grid_.ny, range_of);
-    }
-    /// The same into `nrows` lists (rows or bands of rows).
-    template <class Range>
-    void build_lists(std::size_t n, int nrows, Range range_of) {
-        row_start_.assign(static_cast<std::size_t>(nrows) + 1, 0);
+    static void build_lists(std::size_t n, std::size_t nlists, Range range_of, std::vector<std::size_t>& start,
+                            std::vector<std::size_t>& fill, std::vector<std::uint32_t>& items) {
+        start.assign(nlists + 1, 0);
         for (std::size_t k = 0; k < n; ++k) {
-            const auto [j0, j1] = range_of(k);
-            for (int j = j0; j <= j1; ++j) ++row_start_[static_cast<std::size_t>(j) + 1];
+            const auto [a, b] = range_of(k);
+            for (int q = a; q <= b; ++q) ++start[static_cast<std::size_t>(q) + 1];
         }
-        for (std::size_t j = 0; j < static_cast<std::size_t>(nrows); ++j) row_start_[j + 1] += row_start_[j];
-        row_items_.resize(row_start_.back());
-        fill_.assign(row_start_.begin(), row_start_.end() - 1);
+        for (std::size_t q = 0; q < nlists; ++q) start[q + 1] += start[q];
+        items.resize(start.back());
+        fill.assign(start.begin(), start.end() - 1);
         for (std::size_t k = 0; k < n; ++k) {
-            const auto [j0, j1] = range_of(k);
-            for (int j = j0; j <= j1; ++j) row_items_[fill_[static_cast<std::size_t>(j)]++] = static_cast<std::uint32_t>(k);
+            const auto [a, b] = range_of(k);
+            for (int q = a; q <= b; ++q) items[fill[static_cast<std::size_t>(q)]++] = static_cast<std::uint32_t>(k);
         }
     }
 
@@ -765,23 +763,10 @@ private:
         for (std::size_t k = 0; k < X.items.size(); ++k)
             X.order[X.fill[static_cast<std::size_t>(X.items[k].cb0)]++] = static_cast<std::uint32_t>(k);
         // the rows' lists (CSR over rows jlo .. jhi - 1), in that order
-        const auto nrows = static_cast<std::size_t>(jhi - jlo);
-        X.row_start.assign(nrows + 1, 0);
-        auto rows_in = [&](std::uint32_t q) {
+        build_lists(X.order.size(), static_cast<std::size_t>(jhi - jlo), [&](std::size_t q) {
             const auto& r = X.item_rows[X.order[q]];
             return std::pair<int, int>(std::max(r.first, jlo) - jlo, std::min(r.second, jhi - 1) - jlo);
-        };
-        for (std::uint32_t q = 0; q < X.order.size(); ++q) {
-            const auto [a, b] = rows_in(q);
-            for (int j = a; j <= b; ++j) ++X.row_start[static_cast<std::size_t>(j) + 1];
-        }
-        for (std::size_t j = 0; j < nrows; ++j) X.row_start[j + 1] += X.row_start[j];
-        X.row_items.resize(X.row_start.back());
-        X.fill.assign(X.row_start.begin(), X.row_start.end() - 1);
-        for (std::uint32_t q = 0; q < X.order.size(); ++q) {
-            const auto [a, b] = rows_in(q);
-            for (int j = a; j <= b; ++j) X.row_items[X.fill[static_cast<std::size_t>(j)]++] = q;
-        }
+        }, X.row_start, X.fill, X.row_items);
         // phase 2: per grid row and aligned block of 8 columns: the row's
         // circles that reach the block, their 14 sums over the block's 8
         // points held in registers and stored once. Summing point by point
@@ -882,10 +867,36 @@ private:
         }
     }
 
+    /// One thread's legs (add_legs): the items of the legs that reach its
+    /// rows, their bands' lists and the scratch, kept for their capacity.
+    struct LegWork {
+        std::vector<LegItem> items;
+        std::vector<std::pair<int, int>> item_rows;
+        std::vector<std::size_t> row_start, fill;
+        std::vector<std::uint32_t> row_items;
+        Lanes L;
+    };
+
     void add_legs(std::span<const StressLeg> legs) {
+        // Each thread takes a range of grid rows and does everything for it
+        // from the legs up (as add_circles): the legs that reach its rows,
+        // their items and bands, its rows of the stress planes. A point's sum
+        // is over the legs that reach it in leg order, and a leg's tables do
+        // not depend on where a band starts (the row table's recurrence starts
+        // at the leg's first row): the same bits on any number of threads.
+        const int T = grainflow::detail::threads_for(static_cast<std::size_t>(grid_.ny), detail::band_rows);
+        if (leg_work_.size() < static_cast<std::size_t>(T)) leg_work_.resize(static_cast<std::size_t>(T));
+        grainflow::detail::parallel_for_each_range(T, [&](int t) {
+            const auto [jlo, jhi] = grainflow::detail::split_range(static_cast<std::size_t>(grid_.ny), t, T);
+            if (jlo < jhi) legs_of_rows(legs, static_cast<int>(jlo), static_cast<int>(jhi), leg_work_[static_cast<std::size_t>(t)]);
+        });
+    }
+
+    /// add_legs for the grid rows jlo .. jhi - 1, by bands of band_rows rows from jlo.
+    void legs_of_rows(std::span<const StressLeg> legs, int jlo, int jhi, LegWork& W) {
         const double iw = 1.0 / kernel_.w, norm = kernel_.norm(), c2 = kernel_.cut * kernel_.cut;
-        legs_items_.clear();
-        item_rows_.clear();
+        W.items.clear();
+        W.item_rows.clear();
         for (const StressLeg& g : legs) {
             // out of the grid's reach: before the divisions (half a bed's legs)
             if (!reaches_grid(std::min(g.ax, g.ax + g.lx), std::max(g.ax, g.ax + g.lx), std::min(g.ay, g.ay + g.ly),
@@ -917,7 +928,7 @@ private:
             columns_of(std::min(xa, xb), std::max(xa, xb), it.i0, it.ni);
             int j0, j1;
             rows_of(std::min(ya, yb), std::max(ya, yb), j0, j1);
-            if (it.ni == 0 || j1 < j0) continue;
+            if (it.ni == 0 || j1 < j0 || j1 < jlo || j0 >= jhi) continue;
             // the table's columns: whole aligned blocks of 8 for the AVX-512
             // loop (the stress planes' rows are padded to nxp, a multiple of 8)
 #if GRAINFLOW_CG_AVX512
@@ -927,8 +938,8 @@ private:
             it.c0 = it.i0;
             it.nc = it.ni;
 #endif
-            legs_items_.push_back(it);
-            item_rows_.emplace_back(j0, j1);
+            W.items.push_back(it);
+            W.item_rows.emplace_back(j0, j1);
         }
         // phase 2 by bands of 32 grid rows (each band written by one worker):
         // a leg's Gauss-rule tables are made once per band it reaches, so a
@@ -936,61 +947,53 @@ private:
         // bands of 8 took 21.3 ms a disc frame, 16 rows 17.7, 32 rows 16.4,
         // 64 rows 16.5 in one loaded run), and 148 rows still make 5 bands
         constexpr int band = detail::band_rows;
-        const int nbands = (grid_.ny + band - 1) / band;
-        build_lists(legs_items_.size(), nbands, [&](std::size_t k) {
-            return std::pair<int, int>(item_rows_[k].first / band, item_rows_[k].second / band);
-        });
+        const int nbands = (jhi - jlo + band - 1) / band;
+        build_lists(W.items.size(), static_cast<std::size_t>(nbands), [&](std::size_t k) {  // the legs of each band
+            return std::pair<int, int>((std::max(W.item_rows[k].first, jlo) - jlo) / band,
+                                       (std::min(W.item_rows[k].second, jhi - 1) - jlo) / band);
+        }, W.row_start, W.fill, W.row_items);
         const double dcol = grid_.h * iw;  // a column's step in units of w
         const double inv_dcol = 1.0 / dcol, cut = kernel_.cut;
         const double gl_ratio = std::exp(-2 * dcol * dcol);  // of leg_tables' recurrences
         constexpr double half_sqrt_pi = 0.88622692545275801365;
         const auto& erf = cg::detail::erf_table();
         std::size_t widest = 0;
-        for (const LegItem& it : legs_items_) widest = std::max(widest, static_cast<std::size_t>(it.nc));
+        int tallest = 1;  // a leg's rows (its row table starts at its first row)
+        for (const LegItem& it : W.items) widest = std::max(widest, static_cast<std::size_t>(it.nc));
+        for (const auto& r : W.item_rows) tallest = std::max(tallest, r.second - r.first + 1);
         const std::size_t lanes = widest * band;
         // the AVX-512 loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
         [[maybe_unused]] const bool vector_ok = kernel_.cut <= cg::detail::ErfTable16::x_max;
         double* S = stress_.data();
         const std::size_t plane = stress_plane(), nxp = stride();
-        // bands split between threads, each with its own lane scratch; a band's
-        // points are written by one thread, in list order
-        const auto nb = static_cast<std::size_t>(nbands);
-        const int T = grainflow::detail::threads_for(nb, 1);
-        if (lanes_.size() < static_cast<std::size_t>(T)) lanes_.resize(static_cast<std::size_t>(T));
-        // a thread takes the next band when it is done with one: the study's
-        // grid has 5 bands, and split_range's cuts on multiples of 8 gave all
-        // of them to one thread; which thread does a band does not change its bits
-        std::atomic<int> next_band{0};
-        grainflow::detail::parallel_for_each_range(T, [&](int part) {
-        Lanes& L = lanes_[static_cast<std::size_t>(part)];
+        Lanes& L = W.L;
         // (8 lanes of slack: leg_band_avx512 stores whole compressed vectors)
         for (auto* b : {&L.v, &L.x, &L.uy, &L.g}) b->resize(lanes + 8);
         const std::size_t widest_pad = (widest + 7) & ~static_cast<std::size_t>(7);
         L.gx.resize(8 * widest_pad);
         L.t.resize(8 * widest_pad);
-        L.ay.resize(8 * band);
+        L.ay.resize(8 * static_cast<std::size_t>(tallest));
         L.rows.resize(band);
         L.xs.resize(widest_pad);
         L.p.resize(lanes + 8);
         L.shrt.resize(lanes);
         std::uint32_t* shrt = L.shrt.data();
-        for (int bnd = next_band.fetch_add(1, std::memory_order_relaxed); bnd < nbands;
-             bnd = next_band.fetch_add(1, std::memory_order_relaxed)) {
+        for (int bnd = 0; bnd < nbands; ++bnd) {
+            const int band_lo = jlo + bnd * band, band_hi = std::min(band_lo + band, jhi);  // its rows
             {  // the band's rows of the four planes start at 0
-                const std::size_t r0 = static_cast<std::size_t>(bnd) * band * nxp;
-                const std::size_t r1 = std::min<std::size_t>(static_cast<std::size_t>(bnd + 1) * band,
-                                                             static_cast<std::size_t>(grid_.ny)) * nxp;
+                const std::size_t r0 = static_cast<std::size_t>(band_lo) * nxp;
+                const std::size_t r1 = static_cast<std::size_t>(band_hi) * nxp;
                 for (int q = 0; q < n_stress; ++q) {
                     double* Sq = S + static_cast<std::size_t>(q) * plane;
                     std::fill(Sq + r0, Sq + r1, 0.0);
                 }
             }
-            for (std::size_t e = row_start_[static_cast<std::size_t>(bnd)];
-                 e < row_start_[static_cast<std::size_t>(bnd) + 1]; ++e) {
-                const std::uint32_t k = row_items_[e];
-                const LegItem& it = legs_items_[k];
-                const int j_lo = std::max(item_rows_[k].first, bnd * band);
-                const int j_hi = std::min(item_rows_[k].second, bnd * band + band - 1);
+            for (std::size_t e = W.row_start[static_cast<std::size_t>(bnd)];
+                 e < W.row_start[static_cast<std::size_t>(bnd) + 1]; ++e) {
+                const std::uint32_t k = W.row_items[e];
+                const LegItem& it = W.items[k];
+                const int j_lo = std::max(W.item_rows[k].first, band_lo);
+                const int j_hi = std::min(W.item_rows[k].second, band_hi - 1);
                 // the table columns' x relative to the leg's start, units of w
                 // (per band, in the thread's scratch: a table per leg took
                 // 6 MB a frame)
@@ -1021,7 +1024,11 @@ private:
                 // the capsule (the leg crosses their cut circle) go to a stream
                 // for the erf form. Legs longer than cg::gl_max_len: all stream.
                 const bool use_gl = it.len <= cg::gl_max_len;
-                if (use_gl) leg_tables(it, x, uys[0], nrow, dcol, gl_ratio, L);
+                // (the row table from the leg's first row on, whatever the
+                // band: A holds the band's rows from Ab on)
+                const int j_first = W.item_rows[k].first;
+                if (use_gl) leg_tables(it, x, grid_.y(j_first) * iw - it.ay, j_hi - j_first + 1, dcol, gl_ratio, L);
+                const double* Ab = L.ay.data() + 8 * static_cast<std::size_t>(j_lo - j_first);
                 std::size_t n = 0;
 #if GRAINFLOW_CG_AVX512
                 {
@@ -1033,18 +1040,18 @@ private:
                     if (nblk <= 8) {
                         const double C[4] = {it.cxx, it.cxy, it.cyx, it.cyy};
                         n = detail::leg_band_avx512(x, nblk, box, uys, nrow, use_gl, it.lx, it.ly, it.hx, it.hy,
-                                                    it.len, c2, L.gx.data(), L.ay.data(), C, S, plane, first, nxp,
+                                                    it.len, c2, L.gx.data(), Ab, C, S, plane, first, nxp,
                                                     L.x.data(), L.uy.data());
                     } else {  // wider than 64 columns (a leg much longer than the support): by rows
                         for (int r = 0; r < nrow; ++r)
                             n = leg_strip_row(x, uys[r], use_gl, it, c2, inv_dcol, cut, L.gx.data(),
-                                              L.ay.data() + 8 * r, first + static_cast<std::size_t>(r) * nxp, S,
+                                              Ab + 8 * r, first + static_cast<std::size_t>(r) * nxp, S,
                                               plane, L, n);
                     }
                 }
 #else
                 for (int r = 0; r < nrow; ++r)
-                    n = leg_strip_row(x, uys[r], use_gl, it, c2, inv_dcol, cut, L.gx.data(), L.ay.data() + 8 * r,
+                    n = leg_strip_row(x, uys[r], use_gl, it, c2, inv_dcol, cut, L.gx.data(), Ab + 8 * r,
                                       first + static_cast<std::size_t>(r) * nxp, S, plane, L, n);
 #endif
                 if (n == 0) continue;
@@ -1096,7 +1103,6 @@ private:
                 for (std::size_t q = 0; q < n; ++q) add_stress(S, plane, L.p[q], it, v[q]);
             }
         }
-        });
     }
 
     /// The Gauss rule's tables of a leg over nrow rows from the row at uy0 (its
@@ -1275,14 +1281,10 @@ private:
     double diameter_sum_ = 0, diameter_count_ = 0;
     // per-frame scratch (kept for its capacity)
     std::vector<StressLeg> legs_;
-    std::vector<LegItem> legs_items_;
-    std::vector<std::pair<int, int>> item_rows_;  // add_legs: each leg's rows
-    std::vector<std::size_t> row_start_, fill_;
-    std::vector<std::uint32_t> row_items_;
     std::vector<double> colx_;              // the grid columns' x, padded to stride() (add_circles)
     std::vector<double> colxw_;             // the same in units of w (add_legs)
     std::vector<CircleWork> circle_work_;  // add_circles: one per thread
-    std::vector<Lanes> lanes_;  // one per thread
+    std::vector<LegWork> leg_work_;  // add_legs: one per thread
     /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
 };
