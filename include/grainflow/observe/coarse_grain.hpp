@@ -473,41 +473,66 @@ public:
     /// One frame of a simulation: its circles, and its contact records' legs.
     template <class Sim>
     void sample(const Sim& sim) {
-        legs_.clear();
+        const CircleView c = sim.circles();
+        begin_frame(c);
         if (def_.contact_stress) {
             const auto view = sim.contacts();
-            // a contact of two one-circle bodies (the discs of a mixture) has
-            // collinear legs, joined: its line of centres is one leg
-            // (contacts whose bodies are out of the grid's reach are left out
-            // before their records: about half of a bed's)
-            for (std::size_t k = 0; k < view.size(); ++k) {
-                const auto d = view.body_discs(k);
-                if (!reaches_grid(d[0] - d[2], d[0] + d[2], d[1] - d[2], d[1] + d[2]) &&
-                    !reaches_grid(d[3] - d[5], d[3] + d[5], d[4] - d[5], d[4] + d[5]))
-                    continue;
-                append_legs(view[k], Sim::one_circle || view.one_circle_bodies(k), legs_);
-            }
+            // each thread collects the legs of the contacts that can reach its
+            // rows, in contact order (the same legs, in the same order, as
+            // sample_frame with all of them): no serial pass over the
+            // records. A contact of two one-circle bodies (the discs of a
+            // mixture) has collinear legs, joined: its line of centres is one
+            // leg. Contacts whose bodies are out of reach are left out before
+            // their records (about half of a bed's).
+            const double r = kernel_.support();
+            for_row_ranges(detail::band_rows, [&](int jlo, int jhi, int t) {
+                LegWork& W = leg_work_[static_cast<std::size_t>(t)];
+                const double ylo = grid_.y(jlo) - r, yhi = grid_.y(jhi - 1) + r;
+                W.buf.clear();
+                for (std::size_t k = 0; k < view.size(); ++k) {
+                    const auto d = view.body_discs(k);
+                    const bool a_in = d[1] + d[2] >= ylo && d[1] - d[2] <= yhi &&
+                                      reaches_grid(d[0] - d[2], d[0] + d[2], d[1] - d[2], d[1] + d[2]);
+                    const bool b_in = d[4] + d[5] >= ylo && d[4] - d[5] <= yhi &&
+                                      reaches_grid(d[3] - d[5], d[3] + d[5], d[4] - d[5], d[4] + d[5]);
+                    if (!a_in && !b_in) continue;
+                    append_legs(view[k], Sim::one_circle || view.one_circle_bodies(k), W.buf);
+                }
+                legs_of_rows(W.buf, jlo, jhi, W);
+            });
         }
-        sample_frame(sim.circles(), legs_);
+        end_frame(frame_diameter_);
     }
 
     /// One frame from circles and stress legs directly (hand-built scenes).
     void sample_frame(const CircleView& c, std::span<const StressLeg> legs) {
-        // (frame_ is written whole, block by block, in add_circles; stress_ is
-        // zeroed band by band by the threads that fill it in add_legs; without the
-        // contact stress, stress_ stays zero from the constructor)
-        double dsum = 0;
-        for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
-        const double d = c.n > 0 ? dsum / static_cast<double>(c.n) : 0.0;
-        diameter_sum_ += dsum;
-        diameter_count_ += static_cast<double>(c.n);
-        add_circles(c);
-        if (def_.contact_stress) add_legs(legs);
-        end_frame(d);
+        begin_frame(c);
+        if (def_.contact_stress)
+            for_row_ranges(detail::band_rows, [&](int jlo, int jhi, int t) {
+                legs_of_rows(legs, jlo, jhi, leg_work_[static_cast<std::size_t>(t)]);
+            });
+        end_frame(frame_diameter_);
     }
 
     /// The time-averaged fields (see the file comment for which average each is).
     FieldSet fields() const;
+
+private:
+    double frame_diameter_ = 0;  ///< this frame's mean circle diameter
+    /// A frame's circles: the diameter sums and add_circles. (frame_ is
+    /// written whole, block by block, in add_circles; stress_ is zeroed band
+    /// by band by the threads that fill it in legs_of_rows; without the
+    /// contact stress, stress_ stays zero from the constructor.)
+    void begin_frame(const CircleView& c) {
+        double dsum = 0;
+        for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
+        frame_diameter_ = c.n > 0 ? dsum / static_cast<double>(c.n) : 0.0;
+        diameter_sum_ += dsum;
+        diameter_count_ += static_cast<double>(c.n);
+        add_circles(c);
+    }
+
+public:
 
     /// mu against I from the averaged fields, binned in log10 I: points with
     /// <phi> >= flow_phi_min, shear_rate > flow_shear_min, <P> > 0.
@@ -874,25 +899,32 @@ private:
         std::vector<std::pair<int, int>> item_rows;
         std::vector<std::size_t> row_start, fill;
         std::vector<std::uint32_t> row_items;
+        std::vector<StressLeg> buf;  // sample: the legs collected for its rows
         Lanes L;
     };
 
-    void add_legs(std::span<const StressLeg> legs) {
-        // Each thread takes a range of grid rows and does everything for it
-        // from the legs up (as add_circles): the legs that reach its rows,
-        // their items and bands, its rows of the stress planes. A point's sum
-        // is over the legs that reach it in leg order, and a leg's tables do
-        // not depend on where a band starts (the row table's recurrence starts
-        // at the leg's first row): the same bits on any number of threads.
-        const int T = grainflow::detail::threads_for(static_cast<std::size_t>(grid_.ny), detail::band_rows);
+    /// f(jlo, jhi, t) on the library's threads, thread t taking the grid rows
+    /// jlo .. jhi - 1 (contiguous ranges, multiples of 8 rows; at least
+    /// `grain` rows each), with a LegWork of its own. The legs (as the
+    /// circles, add_circles): each thread does everything for its rows from
+    /// the legs up: the legs that reach its rows, their items and bands, its
+    /// rows of the stress planes. A point's sum is over the legs that reach
+    /// it in leg order, and a leg's tables do not depend on where a band
+    /// starts (the row table's recurrence starts at the leg's first row):
+    /// the same bits on any number of threads.
+    template <class F>
+    void for_row_ranges(std::size_t grain, F&& f) {
+        const int T = grainflow::detail::threads_for(static_cast<std::size_t>(grid_.ny), grain);
         if (leg_work_.size() < static_cast<std::size_t>(T)) leg_work_.resize(static_cast<std::size_t>(T));
         grainflow::detail::parallel_for_each_range(T, [&](int t) {
             const auto [jlo, jhi] = grainflow::detail::split_range(static_cast<std::size_t>(grid_.ny), t, T);
-            if (jlo < jhi) legs_of_rows(legs, static_cast<int>(jlo), static_cast<int>(jhi), leg_work_[static_cast<std::size_t>(t)]);
+            if (jlo < jhi) f(static_cast<int>(jlo), static_cast<int>(jhi), t);
         });
     }
 
-    /// add_legs for the grid rows jlo .. jhi - 1, by bands of band_rows rows from jlo.
+    /// The legs' part of a frame for the grid rows jlo .. jhi - 1, by bands of
+    /// band_rows rows from jlo (legs: all of them, or at least those that
+    /// can reach these rows, in a fixed order).
     void legs_of_rows(std::span<const StressLeg> legs, int jlo, int jhi, LegWork& W) {
         const double iw = 1.0 / kernel_.w, norm = kernel_.norm(), c2 = kernel_.cut * kernel_.cut;
         W.items.clear();
@@ -1280,7 +1312,6 @@ private:
     std::size_t frames_ = 0;
     double diameter_sum_ = 0, diameter_count_ = 0;
     // per-frame scratch (kept for its capacity)
-    std::vector<StressLeg> legs_;
     std::vector<double> colx_;              // the grid columns' x, padded to stride() (add_circles)
     std::vector<double> colxw_;             // the same in units of w (add_legs)
     std::vector<CircleWork> circle_work_;  // add_circles: one per thread
