@@ -137,7 +137,7 @@ void append_legs(const ContactRecord& r, bool one_leg, Out& out) {
 }
 
 namespace detail {
-/// The grid rows of a band of CoarseGrain::add_legs (48 and 64 measured no
+/// The grid rows of a band of CoarseGrain::legs_of_rows (48 and 64 measured no
 /// faster on the study's grid, 2026-12-22).
 inline constexpr int band_rows = 32;
 
@@ -187,7 +187,7 @@ inline __m512d exp8(__m512d x) {
     return _mm512_scalef_pd(_mm512_fmadd_pd(t1, r8, t0), n);
 }
 
-/// CoarseGrain's loop over a leg's points in a band of rows (see add_legs;
+/// CoarseGrain's loop over a leg's points in a band of rows (see legs_of_rows;
 /// the point's x and y relative to the leg, in units of w, per lane), 8 at a time: the
 /// scalar loop's operations lane by lane, its polynomials by FMA (so within an
 /// ulp or two of the scalar loop, not its bits; the fields' bits do not depend
@@ -332,7 +332,7 @@ inline void gl_tables_avx512(const double* x, int ni, int b0, int nbox, double u
 
 /// A leg's points over nrow rows of a band (uys: the rows' y relative to the
 /// leg's start, units of w), by aligned
-/// blocks of 8 grid columns (see CoarseGrain::add_legs): the leg's table
+/// blocks of 8 grid columns (see CoarseGrain::legs_of_rows): the leg's table
 /// columns c0 .. c0 + 8 nb - 1 (c0 a multiple of 8; x: their x relative to the
 /// leg's start, units of w; box[m]: block m's lanes inside the leg's box of
 /// columns). Interior points (within c of both ends) get the Gauss rule's value
@@ -620,7 +620,7 @@ private:
         int i0, ni;             // the box of columns within reach
         int c0, nc;             // the tables' columns (AVX-512: whole blocks of 8 around the box)
     };
-    /// A thread's scratch of add_legs: the stream of a leg's rim points in a
+    /// A thread's scratch of legs_of_rows: the stream of a leg's rim points in a
     /// band (values, x, y, exp(-perp^2), grid point, short intervals) and the
     /// Gauss rule's tables (leg_tables; t is the AVX-512 transpose's).
     struct Lanes {
@@ -892,7 +892,7 @@ private:
         }
     }
 
-    /// One thread's legs (add_legs): the items of the legs that reach its
+    /// One thread's legs (legs_of_rows): the items of the legs that reach its
     /// rows, their bands' lists and the scratch, kept for their capacity.
     struct LegWork {
         std::vector<LegItem> items;
@@ -1147,7 +1147,7 @@ private:
     /// the split of the bands between threads.
     void leg_tables(const LegItem& it, const double* x, double uy0, int nrow, double step, double ratio,
                     Lanes& L) const {
-        // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): add_legs'
+        // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): legs_of_rows'
 #if GRAINFLOW_CG_AVX512
         detail::gl_tables_avx512(x, it.nc, it.i0 - it.c0, it.ni, uy0, nrow, it.lx, it.ly, it.len, step, ratio, L.gx.data(),
                                  L.ay.data(), L.t.data());
@@ -1306,16 +1306,16 @@ private:
     cg::Kernel kernel_;
     Eigen::ArrayXXd frame_;   ///< (plane, n_frame): this frame's sums over circles, rows padded to stride()
     /// (plane, n_stress): this frame's contact stress, one plane per component,
-    /// its rows padded to stride() points (aligned blocks of 8 for add_legs)
+    /// its rows padded to stride() points (aligned blocks of 8 for legs_of_rows)
     Eigen::ArrayXXd stress_;
     Eigen::ArrayXXd acc_;    ///< (n_acc, points): sums over frames
     std::size_t frames_ = 0;
     double diameter_sum_ = 0, diameter_count_ = 0;
     // per-frame scratch (kept for its capacity)
     std::vector<double> colx_;              // the grid columns' x, padded to stride() (add_circles)
-    std::vector<double> colxw_;             // the same in units of w (add_legs)
+    std::vector<double> colxw_;             // the same in units of w (legs_of_rows)
     std::vector<CircleWork> circle_work_;  // add_circles: one per thread
-    std::vector<LegWork> leg_work_;  // add_legs: one per thread
+    std::vector<LegWork> leg_work_;  // legs_of_rows: one per thread
     /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
 };
