@@ -54,6 +54,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <chrono>
 #include <cstdint>
 #include <numbers>
 #include <span>
@@ -675,6 +676,46 @@ private:
         }
     }
 
+    /// The threads' ranges of grid rows, moved from frame to frame by their
+    /// measured speeds (as the step's, detail::balance_threads): a bed fills
+    /// only part of the study's grid, so equal ranges leave one thread more
+    /// circles and legs. Any cuts give the same bits.
+    struct RowSplit {
+        std::vector<double> weight, time;
+        std::vector<std::size_t> cut;
+        template <class F>
+        void run(int T, std::size_t ny, F&& f) {
+            const auto Ts = static_cast<std::size_t>(T);
+            if (weight.size() != Ts) weight.assign(Ts, 1.0);
+            if (!grainflow::detail::balance_threads) weight.assign(Ts, 1.0);
+            grainflow::detail::weighted_cuts(ny, weight, cut);
+            time.assign(Ts, 0.0);
+            grainflow::detail::parallel_for_each_range(T, [&](int t) {
+                const auto t0 = std::chrono::steady_clock::now();
+                const std::size_t lo = cut[static_cast<std::size_t>(t)], hi = cut[static_cast<std::size_t>(t) + 1];
+                if (lo < hi) f(lo, hi, t);
+                time[static_cast<std::size_t>(t)] =
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            });
+            // rows per second of each range, the weights half-way to them
+            double speed_sum = 0;
+            bool timed = true;
+            for (std::size_t t = 0; t < Ts; ++t) {
+                timed = timed && time[t] > 0 && cut[t + 1] > cut[t];
+                speed_sum += time[t] > 0 ? static_cast<double>(cut[t + 1] - cut[t]) / time[t] : 0.0;
+            }
+            if (!timed || Ts == 1) return;
+            double w_sum = 0, old_sum = 0;
+            for (const double w : weight) old_sum += w;
+            for (std::size_t t = 0; t < Ts; ++t) {
+                const double share = static_cast<double>(cut[t + 1] - cut[t]) / time[t] / speed_sum;
+                weight[t] = std::clamp(0.5 * weight[t] / old_sum + 0.5 * share, 0.5 / T, 1.5 / T);
+                w_sum += weight[t];
+            }
+            for (double& w : weight) w /= w_sum;
+        }
+    };
+
     /// One thread's circles (add_circles): the items of the circles that
     /// reach its rows, their tables and lists, kept for their capacity.
     struct CircleWork {
@@ -697,9 +738,8 @@ private:
         // items whatever the split: the same bits on any number of threads.
         const int T = grainflow::detail::threads_for(static_cast<std::size_t>(grid_.ny), rows_per_thread);
         if (circle_work_.size() < static_cast<std::size_t>(T)) circle_work_.resize(static_cast<std::size_t>(T));
-        grainflow::detail::parallel_for_each_range(T, [&](int t) {
-            const auto [jlo, jhi] = grainflow::detail::split_range(static_cast<std::size_t>(grid_.ny), t, T);
-            if (jlo < jhi) circles_of_rows(c, static_cast<int>(jlo), static_cast<int>(jhi), circle_work_[static_cast<std::size_t>(t)]);
+        circle_split_.run(T, static_cast<std::size_t>(grid_.ny), [&](std::size_t jlo, std::size_t jhi, int t) {
+            circles_of_rows(c, static_cast<int>(jlo), static_cast<int>(jhi), circle_work_[static_cast<std::size_t>(t)]);
         });
     }
 
@@ -914,9 +954,8 @@ private:
     void for_row_ranges(std::size_t grain, F&& f) {
         const int T = grainflow::detail::threads_for(static_cast<std::size_t>(grid_.ny), grain);
         if (leg_work_.size() < static_cast<std::size_t>(T)) leg_work_.resize(static_cast<std::size_t>(T));
-        grainflow::detail::parallel_for_each_range(T, [&](int t) {
-            const auto [jlo, jhi] = grainflow::detail::split_range(static_cast<std::size_t>(grid_.ny), t, T);
-            if (jlo < jhi) f(static_cast<int>(jlo), static_cast<int>(jhi), t);
+        leg_split_.run(T, static_cast<std::size_t>(grid_.ny), [&](std::size_t jlo, std::size_t jhi, int t) {
+            f(static_cast<int>(jlo), static_cast<int>(jhi), t);
         });
     }
 
@@ -1314,6 +1353,7 @@ private:
     std::vector<double> colxw_;             // the same in units of w (legs_of_rows)
     std::vector<CircleWork> circle_work_;  // add_circles: one per thread
     std::vector<LegWork> leg_work_;  // legs_of_rows: one per thread
+    RowSplit circle_split_, leg_split_;  // the threads' rows
     /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
 };
