@@ -138,6 +138,25 @@ inline void weighted_cuts(std::size_t n, const std::vector<double>& w, std::vect
     cut[R] = n;
 }
 
+/// Moves the weights of R ranges (summing to anything) half-way to their
+/// shares of the measured speed (speed(r): range r's work per second, all
+/// > 0), each kept within 0.5 / R .. 1.5 / R, and normalises them: how the
+/// step and the coarse-graining move their cuts by the threads' speeds.
+template <class Speed>
+void move_weights(std::vector<double>& weight, Speed speed) {
+    const std::size_t R = weight.size();
+    double speed_sum = 0, old_sum = 0, w_sum = 0;
+    for (std::size_t r = 0; r < R; ++r) speed_sum += speed(r);
+    for (const double w : weight) old_sum += w;
+    for (std::size_t r = 0; r < R; ++r) {
+        const double share = speed(r) / speed_sum;
+        weight[r] = std::clamp(0.5 * weight[r] / old_sum + 0.5 * share, 0.5 / static_cast<double>(R),
+                               1.5 / static_cast<double>(R));
+        w_sum += weight[r];
+    }
+    for (double& w : weight) w /= w_sum;
+}
+
 /// A barrier for the threads of one OpenMP region, spinning (with the CPU's
 /// pause hint, and yielding after a few thousand rounds so that a descheduled
 /// partner gets its core back). OpenMP's own barrier costs about 2.7 us on the

@@ -902,22 +902,10 @@ private:
         const int R = split_.ranges;
         const auto Rs = static_cast<std::size_t>(R);
         bool timed = true;
-        double speed_sum = 0;
-        for (const RangeTally& t : tally_) {
+        for (const RangeTally& t : tally_)
             timed = timed && t.time > 0 && t.work >= 20.0 * (1 + static_cast<double>(pairs_.size()) / R);
-            speed_sum += t.time > 0 ? t.work / t.time : 0;
-        }
-        if (timed && detail::balance_threads) {
-            const double old_sum = split_weight_sum();
-            double w_sum = 0;
-            for (std::size_t r = 0; r < Rs; ++r) {
-                const double share = tally_[r].work / tally_[r].time / speed_sum;
-                split_.weight[r] = std::clamp(0.5 * split_.weight[r] / old_sum + 0.5 * share, 0.5 / R,
-                                              1.5 / R);
-                w_sum += split_.weight[r];
-            }
-            for (double& w : split_.weight) w /= w_sum;
-        }
+        if (timed && detail::balance_threads)
+            detail::move_weights(split_.weight, [&](std::size_t r) { return tally_[r].work / tally_[r].time; });
         if (!detail::balance_threads) split_.weight.assign(Rs, 1.0);
         if (timed)  // else the timings go on accumulating (rebuilds every few steps: reinsertion)
             for (RangeTally& t : tally_) t.time = t.work = 0;

@@ -93,8 +93,8 @@ public:
     /// The contact's history (the law's memory, e.g. the tangential displacement).
     std::array<double, static_cast<std::size_t>(H)> history(std::size_t k) const {
         std::array<double, static_cast<std::size_t>(H)> h{};
-        const auto& l = is_wall(k) ? *s_.walls : *s_.pairs;
-        const std::size_t slot = is_wall(k) ? k - pair_count() : k;
+        const auto& l = list_of(k);
+        const std::size_t slot = slot_of(k);
         for (std::size_t q = 0; q < h.size(); ++q) h[q] = l.history[q][slot];
         return h;
     }
@@ -102,8 +102,8 @@ public:
     /// The full record of contact k, computed now from the stored outputs.
     ContactRecord operator[](std::size_t k) const {
         const bool wall = is_wall(k);
-        const auto& l = wall ? *s_.walls : *s_.pairs;
-        const std::size_t slot = wall ? k - pair_count() : k;
+        const auto& l = list_of(k);
+        const std::size_t slot = slot_of(k);
         const CircleView& c = s_.circles;
         const auto i = static_cast<std::size_t>(l.a[slot]);
         ContactRecord r;
@@ -162,8 +162,9 @@ public:
         const auto one = [&](index_t circle) {
             return s_.bodies->n_circles[body_of(static_cast<std::size_t>(circle))] == 1;
         };
-        if (is_wall(k)) return one(s_.walls->a[k - pair_count()]);
-        return one(s_.pairs->a[k]) && one(s_.pairs->b[k]);
+        const auto& l = list_of(k);
+        const std::size_t slot = slot_of(k);
+        return one(l.a[slot]) && (is_wall(k) || one(l.b[slot]));
     }
 
     /// The bounding discs of contact k's bodies, {x, y, radius} each (a wall
@@ -173,11 +174,10 @@ public:
     /// centre of mass to it or to the other centre. A cheap test before the
     /// record, for an observer that looks at part of the silo.
     std::array<double, 6> body_discs(std::size_t k) const {
-        const bool wall = is_wall(k);
-        const auto& l = wall ? *s_.walls : *s_.pairs;
-        const std::size_t slot = wall ? k - pair_count() : k;
+        const auto& l = list_of(k);
+        const std::size_t slot = slot_of(k);
         const std::size_t ba = body_of(static_cast<std::size_t>(l.a[slot]));
-        const std::size_t bb = wall ? ba : body_of(static_cast<std::size_t>(l.b[slot]));
+        const std::size_t bb = is_wall(k) ? ba : body_of(static_cast<std::size_t>(l.b[slot]));
         const Bodies& b = *s_.bodies;
         return {b.x[ba], b.y[ba], b.radius[ba], b.x[bb], b.y[bb], b.radius[bb]};
     }
@@ -190,6 +190,9 @@ public:
     }
 
 private:
+    /// The list that holds contact k (pairs, then walls) and its place there.
+    const neighbor::ContactList<H>& list_of(std::size_t k) const { return is_wall(k) ? *s_.walls : *s_.pairs; }
+    std::size_t slot_of(std::size_t k) const { return is_wall(k) ? k - pair_count() : k; }
     std::size_t body_of(std::size_t circle) const {
         return s_.circle_body ? static_cast<std::size_t>(s_.circle_body[circle]) : circle;
     }

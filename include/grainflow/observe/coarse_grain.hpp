@@ -472,8 +472,7 @@ public:
     /// One frame of a simulation: its circles, and its contact records' legs.
     template <class Sim>
     void sample(const Sim& sim) {
-        const CircleView c = sim.circles();
-        begin_frame(c);
+        const double diameter = begin_frame(sim.circles());
         if (def_.contact_stress) {
             const auto view = sim.contacts();
             // each thread collects the legs of the contacts that can reach its
@@ -490,48 +489,28 @@ public:
                 W.buf.clear();
                 for (std::size_t k = 0; k < view.size(); ++k) {
                     const auto d = view.body_discs(k);
-                    const bool a_in = d[1] + d[2] >= ylo && d[1] - d[2] <= yhi &&
-                                      reaches_grid(d[0] - d[2], d[0] + d[2], d[1] - d[2], d[1] + d[2]);
-                    const bool b_in = d[4] + d[5] >= ylo && d[4] - d[5] <= yhi &&
-                                      reaches_grid(d[3] - d[5], d[3] + d[5], d[4] - d[5], d[4] + d[5]);
-                    if (!a_in && !b_in) continue;
+                    if (!disc_reaches(d[0], d[1], d[2], ylo, yhi) && !disc_reaches(d[3], d[4], d[5], ylo, yhi))
+                        continue;
                     append_legs(view[k], Sim::one_circle || view.one_circle_bodies(k), W.buf);
                 }
                 legs_of_rows(W.buf, jlo, jhi, W);
             });
         }
-        end_frame(frame_diameter_);
+        end_frame(diameter);
     }
 
     /// One frame from circles and stress legs directly (hand-built scenes).
     void sample_frame(const CircleView& c, std::span<const StressLeg> legs) {
-        begin_frame(c);
+        const double d = begin_frame(c);
         if (def_.contact_stress)
             for_row_ranges(detail::band_rows, [&](int jlo, int jhi, int t) {
                 legs_of_rows(legs, jlo, jhi, leg_work_[static_cast<std::size_t>(t)]);
             });
-        end_frame(frame_diameter_);
+        end_frame(d);
     }
 
     /// The time-averaged fields (see the file comment for which average each is).
     FieldSet fields() const;
-
-private:
-    double frame_diameter_ = 0;  ///< this frame's mean circle diameter
-    /// A frame's circles: the diameter sums and add_circles. (frame_ is
-    /// written whole, block by block, in add_circles; stress_ is zeroed band
-    /// by band by the threads that fill it in legs_of_rows; without the
-    /// contact stress, stress_ stays zero from the constructor.)
-    void begin_frame(const CircleView& c) {
-        double dsum = 0;
-        for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
-        frame_diameter_ = c.n > 0 ? dsum / static_cast<double>(c.n) : 0.0;
-        diameter_sum_ += dsum;
-        diameter_count_ += static_cast<double>(c.n);
-        add_circles(c);
-    }
-
-public:
 
     /// mu against I from the averaged fields, binned in log10 I: points with
     /// <phi> >= flow_phi_min, shear_rate > flow_shear_min, <P> > 0.
@@ -629,6 +608,20 @@ private:
         std::vector<std::uint32_t> shrt;  // the stream's short intervals
     };
 
+    /// A frame's circles: the diameter sums and add_circles; returns the
+    /// frame's mean circle diameter. (frame_ is written whole, block by block,
+    /// in add_circles; stress_ is zeroed band by band by the threads that fill
+    /// it in legs_of_rows; without the contact stress, stress_ stays zero from
+    /// the constructor.)
+    double begin_frame(const CircleView& c) {
+        double dsum = 0;
+        for (std::size_t k = 0; k < c.n; ++k) dsum += 2 * c.radius[k];
+        diameter_sum_ += dsum;
+        diameter_count_ += static_cast<double>(c.n);
+        add_circles(c);
+        return c.n > 0 ? dsum / static_cast<double>(c.n) : 0.0;
+    }
+
     /// The stress planes' row stride: nx rounded up to a multiple of 8.
     std::size_t stride() const { return (static_cast<std::size_t>(grid_.nx) + 7) & ~static_cast<std::size_t>(7); }
     /// The aligned blocks of 8 columns that hold columns i0 .. i0 + ni - 1.
@@ -640,6 +633,12 @@ private:
     /// a cheap test before columns_of and rows_of.
     bool reaches_grid(double xlo, double xhi, double ylo, double yhi) const {
         return xhi >= reach_[0] && xlo <= reach_[1] && yhi >= reach_[2] && ylo <= reach_[3];
+    }
+    /// Whether the disc of radius r at (x, y) comes within the kernel's reach
+    /// of the grid and of the y range [ylo, yhi] (a thread's rows, grown by
+    /// the reach).
+    bool disc_reaches(double x, double y, double r, double ylo, double yhi) const {
+        return y + r >= ylo && y - r <= yhi && reaches_grid(x - r, x + r, y - r, y + r);
     }
 
     void columns_of(double xlo, double xhi, int& i0, int& ni) const {
@@ -697,22 +696,12 @@ private:
                 time[static_cast<std::size_t>(t)] =
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             });
-            // rows per second of each range, the weights half-way to them
-            double speed_sum = 0;
-            bool timed = true;
-            for (std::size_t t = 0; t < Ts; ++t) {
-                timed = timed && time[t] > 0 && cut[t + 1] > cut[t];
-                speed_sum += time[t] > 0 ? static_cast<double>(cut[t + 1] - cut[t]) / time[t] : 0.0;
-            }
-            if (!timed || Ts == 1) return;
-            double w_sum = 0, old_sum = 0;
-            for (const double w : weight) old_sum += w;
-            for (std::size_t t = 0; t < Ts; ++t) {
-                const double share = static_cast<double>(cut[t + 1] - cut[t]) / time[t] / speed_sum;
-                weight[t] = std::clamp(0.5 * weight[t] / old_sum + 0.5 * share, 0.5 / T, 1.5 / T);
-                w_sum += weight[t];
-            }
-            for (double& w : weight) w /= w_sum;
+            // the weights half-way to the ranges' rows per second
+            bool timed = Ts > 1;
+            for (std::size_t t = 0; t < Ts; ++t) timed = timed && time[t] > 0 && cut[t + 1] > cut[t];
+            if (timed)
+                grainflow::detail::move_weights(
+                    weight, [&](std::size_t t) { return static_cast<double>(cut[t + 1] - cut[t]) / time[t]; });
         }
     };
 
@@ -758,7 +747,7 @@ private:
         X.exp_vals.clear();
         std::size_t n_ex = 0, n_ey = 0;
         for (std::size_t k = 0; k < c.n; ++k) {
-            if (!(c.y[k] >= ylo && c.y[k] <= yhi) || !reaches_grid(c.x[k], c.x[k], c.y[k], c.y[k])) continue;
+            if (!disc_reaches(c.x[k], c.y[k], 0.0, ylo, yhi)) continue;
             int i0, ni, j0, j1;
             columns_of(c.x[k], c.x[k], i0, ni);
             rows_of(c.y[k], c.y[k], j0, j1);
@@ -942,8 +931,8 @@ private:
     };
 
     /// f(jlo, jhi, t) on the library's threads, thread t taking the grid rows
-    /// jlo .. jhi - 1 (contiguous ranges, multiples of 8 rows; at least
-    /// `grain` rows each), with a LegWork of its own. The legs (as the
+    /// jlo .. jhi - 1 (contiguous ranges, multiples of 8 rows, moved by the
+    /// threads' speeds; at most ny / grain threads), with a LegWork of its own. The legs (as the
     /// circles, add_circles): each thread does everything for its rows from
     /// the legs up: the legs that reach its rows, their items and bands, its
     /// rows of the stress planes. A point's sum is over the legs that reach
@@ -1010,11 +999,11 @@ private:
             W.items.push_back(it);
             W.item_rows.emplace_back(j0, j1);
         }
-        // phase 2 by bands of 32 grid rows (each band written by one worker):
-        // a leg's Gauss-rule tables are made once per band it reaches, so a
-        // band holds most legs whole (a leg reaches ~10 rows at spacing 1;
-        // bands of 8 took 21.3 ms a disc frame, 16 rows 17.7, 32 rows 16.4,
-        // 64 rows 16.5 in one loaded run), and 148 rows still make 5 bands
+        // phase 2 by bands of band_rows grid rows from jlo: a leg's Gauss-rule
+        // tables are made once per band it reaches, so a band holds most legs
+        // whole (a leg reaches ~10 rows at spacing 1; bands of 8 took 21.3 ms
+        // a disc frame, 16 rows 17.7, 32 rows 16.4, 64 rows 16.5 in one
+        // loaded run)
         constexpr int band = detail::band_rows;
         const int nbands = (jhi - jlo + band - 1) / band;
         build_lists(W.items.size(), static_cast<std::size_t>(nbands), [&](std::size_t k) {  // the legs of each band
@@ -1180,8 +1169,9 @@ private:
     /// L.ay[r * 8 + k] = W_k L exp(-(y_r - s_k l_y)^2) over the rows (units of w,
     /// relative to the leg's start; s_k, W_k = cg::gl8_s, gl8_w), each by the
     /// Gaussian recurrence from its first column or row (two exp per node, the
-    /// rest products), started at the band's first row: the same bits whatever
-    /// the split of the bands between threads.
+    /// rest products). legs_of_rows starts the rows at the leg's first row,
+    /// whatever the band, so a row's values, and the fields' bits, do not
+    /// depend on where the threads' rows and bands begin.
     void leg_tables(const LegItem& it, const double* x, double uy0, int nrow, double step, double ratio,
                     Lanes& L) const {
         // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): legs_of_rows'
@@ -1354,7 +1344,7 @@ private:
     std::vector<CircleWork> circle_work_;  // add_circles: one per thread
     std::vector<LegWork> leg_work_;  // legs_of_rows: one per thread
     RowSplit circle_split_, leg_split_;  // the threads' rows
-    /// Grid rows a thread gets at least in add_circles (a row holds ~100 points).
+    /// add_circles' grain: at most ny / rows_per_thread threads (a row holds ~100 points).
     static constexpr std::size_t rows_per_thread = 8;
 };
 
