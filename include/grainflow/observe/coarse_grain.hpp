@@ -69,6 +69,13 @@
 #include "cg_kernel.hpp"
 #include "field_set.hpp"
 
+// GRAINFLOW_PROFILE_KERNELS: the AVX-512 kernels below out of line, so that
+// perf names each (docs/performance.md, "Profiling the coarse-graining").
+#if defined(GRAINFLOW_PROFILE_KERNELS) && defined(__GNUC__)
+#define GRAINFLOW_CG_KERNEL __attribute__((noinline))
+#else
+#define GRAINFLOW_CG_KERNEL
+#endif
 namespace grainflow::observe {
 
 struct CoarseGrainDef {
@@ -194,7 +201,7 @@ inline __m512d exp8(__m512d x) {
 /// erf from the 16-interval table by permutes, exp(-perp^2) by exp8 (written
 /// to gq), each point's grid point (at: from x and uy, written to sp); the
 /// last lanes masked. Returns the columns done (all). Needs |t| <= 3.
-inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq, double hx, double hy,
+GRAINFLOW_CG_KERNEL inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq, double hx, double hy,
                           double len, double c2, double* v, std::uint32_t* shrt, int& n_short, const PointOf& at,
                           std::size_t* sp) {
     using U = cg::detail::ErfTable16;
@@ -278,7 +285,7 @@ inline int leg_row_avx512(int ni, const double* x, const double* uy, double* gq,
 /// row-major (A[r * 8 + k]).
 /// Only the columns b0 .. b0 + nbox - 1 (the leg's box) are made; the others
 /// of the blocks hold what T held (the block loop masks them).
-inline void gl_tables_avx512(const double* x, int ni, int b0, int nbox, double uy0, int nrow, double lx, double ly,
+GRAINFLOW_CG_KERNEL inline void gl_tables_avx512(const double* x, int ni, int b0, int nbox, double uy0, int nrow, double lx, double ly,
                              double len, double step, double ratio, double* G, double* A, double* T) {
     const __m512d s = _mm512_loadu_pd(cg::gl8_s);
     const __m512d wk = _mm512_mul_pd(_mm512_loadu_pd(cg::gl8_w), _mm512_set1_pd(len));
@@ -339,7 +346,7 @@ inline void gl_tables_avx512(const double* x, int ni, int b0, int nbox, double u
 /// stride nxp) by masked FMA on whole aligned blocks; the other points of the
 /// capsule go to the stream (x, uy; leg_row_avx512 finds their points) for the erf form. Returns the
 /// stream's length.
-inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow,
+GRAINFLOW_CG_KERNEL inline std::size_t leg_band_avx512(const double* x, int nb, const __mmask8* box, const double* uys, int nrow,
                                    bool use_gl, double lx, double ly, double hx, double hy, double len, double c2,
                                    const double* G, const double* A, const double* C, double* S, std::size_t plane,
                                    std::size_t first, std::size_t nxp, double* sx, double* suy) {
@@ -708,8 +715,8 @@ private:
     /// One thread's circles (add_circles): the items of the circles that
     /// reach its rows, their tables and lists, kept for their capacity.
     struct CircleWork {
-        std::vector<CircleItem> items;
-        std::vector<std::pair<int, int>> item_rows;
+        std::vector<CircleItem> found, items;  // in circle order; sorted (circles_of_rows)
+        std::vector<std::pair<int, int>> found_rows, item_rows;
         std::vector<double> exp_vals, ex, ey;
         std::vector<std::size_t> block_start, fill, row_start;
         std::vector<std::uint32_t> order, row_items;
@@ -739,13 +746,11 @@ private:
         const double step_ratio = std::exp(-2 * grid_.h * grid_.h * iw2);  // of the recurrences
         // phase 1: the circles within reach of these rows (cheap rejection
         // first: about half of a bed is out of the study's grid), in circle
-        // order, and the arguments of their four exp (the first column's and
-        // row's exp(-d^2/w^2) and the recurrences' first ratios)
+        // order
         const double ylo = grid_.y(jlo) - kernel_.support(), yhi = grid_.y(jhi - 1) + kernel_.support();
-        X.items.clear();
-        X.item_rows.clear();
-        X.exp_vals.clear();
-        std::size_t n_ex = 0, n_ey = 0;
+        X.found.clear();
+        X.found_rows.clear();
+        const std::size_t nxp = stride(), nbx = nxp / 8, plane = stress_plane();
         for (std::size_t k = 0; k < c.n; ++k) {
             if (!disc_reaches(c.x[k], c.y[k], 0.0, ylo, yhi)) continue;
             int i0, ni, j0, j1;
@@ -753,15 +758,55 @@ private:
             rows_of(c.y[k], c.y[k], j0, j1);
             if (ni == 0 || j1 < j0 || j1 < jlo || j0 >= jhi) continue;
             const double vx = c.vx[k], vy = c.vy[k], om = c.omega[k];
-            const CircleItem it = {c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, vx, vy, om,
-                                   om * om, vx * vx, vx * vy, vy * vy, i0, ni, i0 / 8, blocks_of(i0, ni), n_ex, j0, n_ey};
-            X.items.push_back(it);
-            X.item_rows.emplace_back(j0, j1);  // (all the circle's rows: its recurrence starts at j0)
-            const double dx0 = grid_.x(i0) - it.cx, dy0 = grid_.y(j0) - it.cy;
-            X.exp_vals.insert(X.exp_vals.end(), {-dx0 * dx0 * iw2, -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2,
-                                                 -dy0 * dy0 * iw2, -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2});
+            X.found.push_back({c.x[k], c.y[k], std::numbers::pi * c.radius[k] * c.radius[k] * norm, vx, vy, om,
+                               om * om, vx * vx, vx * vy, vy * vy, i0, ni, i0 / 8, blocks_of(i0, ni), 0, j0, 0});
+            X.found_rows.emplace_back(j0, j1);  // (all the circle's rows: its recurrence starts at j0)
+        }
+        // ... ordered by first block of 8 columns, then first row, then circle
+        // (two stable counting sorts): a block's circles are then one stretch
+        // of its row's list (those starting up to max_nb - 1 blocks to its
+        // left), and the circles of consecutive rows are near in memory.
+        // The order depends on the circles alone, not on the rows' split.
+        const std::size_t nf = X.found.size();
+        const auto ny = static_cast<std::size_t>(grid_.ny);
+        X.fill.assign(std::max(ny, nbx) + 1, 0);
+        for (const auto& r : X.found_rows) ++X.fill[static_cast<std::size_t>(r.first) + 1];
+        for (std::size_t q = 0; q < ny; ++q) X.fill[q + 1] += X.fill[q];
+        X.order.resize(nf);
+        for (std::size_t k = 0; k < nf; ++k)
+            X.order[X.fill[static_cast<std::size_t>(X.found_rows[k].first)]++] = static_cast<std::uint32_t>(k);
+        X.block_start.assign(nbx + 1, 0);
+        int max_nb = 1;
+        for (const CircleItem& it : X.found) {
+            ++X.block_start[static_cast<std::size_t>(it.cb0) + 1];
+            max_nb = std::max(max_nb, it.nb);
+        }
+        for (std::size_t bb = 0; bb < nbx; ++bb) X.block_start[bb + 1] += X.block_start[bb];
+        X.fill.assign(X.block_start.begin(), X.block_start.end() - 1);
+        X.items.resize(nf);
+        X.item_rows.resize(nf);
+        for (const std::uint32_t k : X.order) {
+            const std::size_t q = X.fill[static_cast<std::size_t>(X.found[k].cb0)]++;
+            X.items[q] = X.found[k];
+            X.item_rows[q] = X.found_rows[k];
+        }
+        // the tables' places, in that order, and the arguments of their four
+        // exp (the first column's and row's exp(-d^2/w^2) and the
+        // recurrences' first ratios)
+        X.exp_vals.resize(4 * nf);
+        std::size_t n_ex = 0, n_ey = 0;
+        for (std::size_t k = 0; k < nf; ++k) {
+            CircleItem& it = X.items[k];
+            it.ex = n_ex;
+            it.ey = n_ey;
             n_ex += 8 * static_cast<std::size_t>(it.nb);
-            n_ey += static_cast<std::size_t>(j1 - j0 + 1);
+            n_ey += static_cast<std::size_t>(X.item_rows[k].second - it.j0 + 1);
+            const double dx0 = grid_.x(it.i0) - it.cx, dy0 = grid_.y(it.j0) - it.cy;
+            double* e = X.exp_vals.data() + 4 * k;
+            e[0] = -dx0 * dx0 * iw2;
+            e[1] = -(2 * dx0 * grid_.h + grid_.h * grid_.h) * iw2;
+            e[2] = -dy0 * dy0 * iw2;
+            e[3] = -(2 * dy0 * grid_.h + grid_.h * grid_.h) * iw2;
         }
         // the exp, in place, 8 at a time (the last ones masked; lane by lane,
         // so the same bits whatever the batch)
@@ -779,7 +824,7 @@ private:
         // by Gaussian recurrences (dx, dy step by h) from those
         X.ex.resize(n_ex);
         X.ey.resize(n_ey);
-        for (std::size_t k = 0; k < X.items.size(); ++k) {
+        for (std::size_t k = 0; k < nf; ++k) {
             const CircleItem& it = X.items[k];
             const double* v = ev + 4 * k;
             double e = v[0], ratio = v[1];
@@ -798,25 +843,9 @@ private:
             double* y = X.ey.data() + it.ey;
             for (int j = it.j0; j <= X.item_rows[k].second; ++j, e *= ratio, ratio *= step_ratio) *y++ = e;
         }
-        // the items ordered by their first block of 8 columns (a stable
-        // counting sort: circle order within a block), and the rows' lists in
-        // that order: a block's circles are then one stretch of its row's
-        // list (those starting up to max_nb - 1 blocks to its left)
-        const std::size_t nxp = stride(), nbx = nxp / 8, plane = stress_plane();
-        X.block_start.assign(nbx + 1, 0);
-        int max_nb = 1;
-        for (const CircleItem& it : X.items) {
-            ++X.block_start[static_cast<std::size_t>(it.cb0) + 1];
-            max_nb = std::max(max_nb, it.nb);
-        }
-        for (std::size_t b = 0; b < nbx; ++b) X.block_start[b + 1] += X.block_start[b];
-        X.order.resize(X.items.size());
-        X.fill.assign(X.block_start.begin(), X.block_start.end() - 1);
-        for (std::size_t k = 0; k < X.items.size(); ++k)
-            X.order[X.fill[static_cast<std::size_t>(X.items[k].cb0)]++] = static_cast<std::uint32_t>(k);
         // the rows' lists (CSR over rows jlo .. jhi - 1), in that order
-        build_lists(X.order.size(), static_cast<std::size_t>(jhi - jlo), [&](std::size_t q) {
-            const auto& r = X.item_rows[X.order[q]];
+        build_lists(nf, static_cast<std::size_t>(jhi - jlo), [&](std::size_t q) {
+            const auto& r = X.item_rows[q];
             return std::pair<int, int>(std::max(r.first, jlo) - jlo, std::min(r.second, jhi - 1) - jlo);
         }, X.row_start, X.fill, X.row_items);
         // phase 2: per grid row and aligned block of 8 columns: the row's
@@ -845,7 +874,7 @@ private:
                 // phi += w, grad phi += (wx, wy), p += w v, grad p += v (x) (wx, wy),
                 // om += w om, om2 += w om^2, vv += w v v
                 auto circle = [&](std::size_t i, const double*& t, double& eyw, double& gy, double& qy) -> const CircleItem& {
-                    const CircleItem& it = X.items[X.order[list[i]]];
+                    const CircleItem& it = X.items[list[i]];
                     t = X.ex.data() + it.ex + 8 * (b - static_cast<std::size_t>(it.cb0));
                     const double dy = yj - it.cy;
                     qy = dy * dy * iw2;
