@@ -31,3 +31,9 @@ target_link_libraries(bench_skip PRIVATE grainflow::grainflow grainflow_project_
 # threads (docs/performance.md, "Threads")
 add_executable(barrier_cost barrier_cost.cpp)
 target_link_libraries(barrier_cost PRIVATE grainflow::grainflow grainflow_project_options)
+
+# sampling_interval: the autocorrelation of the coarse-grained fields' frames and
+# the statistical error of their averages against the interval between frames
+# (docs/accuracy.md, "How often to sample the fields").
+add_executable(sampling_interval sampling_interval.cpp)
+target_link_libraries(sampling_interval PRIVATE grainflow::grainflow grainflow_project_options)

@@ -1,7 +1,7 @@
 // bench_observers: the cost of observe::CoarseGrain against the step's.
 //
 //   bench_observers [--shape disc|mix|all] [--frames F] [--rounds R] [--steps S]
-//                   [--n N] [--cache DIR] [--threshold E] [--discharge T]
+//                   [--n N] [--cache DIR] [--threshold E] [--discharge T] [--every E]
 //
 // The bed: N = 15000 bodies (shape::Disc, X_db = 0; or shape::Mixture, X_db =
 // 0.5) in the lateral silo (LateralOrifice's default Def: walls x = +-50),
@@ -16,9 +16,11 @@
 // 2. The step with and without observers, measured in the same run: R rounds
 //    (default 5), each timing S steps (default 2000) of three copies of the
 //    bed, in turn: no observer; CoarseGrain that never samples
-//    (sample_every = 2^62); CoarseGrain sampling every 100 steps (0.01 time
-//    units at dt = 1e-4, the study's). Medians per body-step, and the cost of
-//    the coarse-graining per simulated time unit relative to the step's.
+//    (sample_every = 2^62); CoarseGrain sampling every E steps (--every E,
+//    default 100: 0.01 time units at dt = 1e-4; 320 is the study scenes'
+//    0.032, 2500 frames over their 80 time units of fields; S a multiple of
+//    E takes the same frames every round). Medians per body-step, and the
+//    cost of the coarse-graining per simulated time unit relative to the step's.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -79,6 +81,7 @@ struct Options {
     double dt = 1e-4;
     std::uint64_t seed = 1;
     int threads = 1;
+    std::int64_t every = 100;  ///< steps between the busy observer's frames
 };
 
 struct Stat {
@@ -162,7 +165,7 @@ void run_case(const char* id, double x_db, const Options& o) {
     std::vector<gf::BodyInit> one(1);
     one[0].y = 10;
     gf::observe::CoarseGrainDef every_def = gf::observe::CoarseGrainDef::lateral_study();
-    every_def.sample_every = 100;
+    every_def.sample_every = o.every;
     gf::observe::CoarseGrainDef never_def = every_def;
     never_def.sample_every = std::int64_t{1} << 62;
     auto bare = std::make_unique<Bare>(sim_def(o), shape, Law{}, Lateral(ld), one);
@@ -244,13 +247,15 @@ void run_case(const char* id, double x_db, const Options& o) {
     std::printf("    no observer                    %.2f [%.2f, %.2f]\n", b.median, b.min, b.max);
     std::printf("    CoarseGrain, never sampling    %.2f [%.2f, %.2f]  (%+.1f %%)\n", i.median, i.min, i.max,
                 100 * (i.median / b.median - 1));
-    std::printf("    CoarseGrain, every 100 steps   %.2f [%.2f, %.2f]  (%+.1f %%)\n", s.median, s.min, s.max,
-                100 * (s.median / b.median - 1));
+    std::printf("    CoarseGrain, every %lld steps   %.2f [%.2f, %.2f]  (%+.1f %%)\n", static_cast<long long>(o.every),
+                s.median, s.min, s.max, 100 * (s.median / b.median - 1));
     const double step_per_unit = b.median * 1e-9 * static_cast<double>(o.n) / o.dt;       // s per time unit
     const double cg_per_unit = (s.median - b.median) * 1e-9 * static_cast<double>(o.n) / o.dt;
-    std::printf("  per simulated time unit: the step %.2f s, the coarse-graining (100 frames) %.3f s = %.1f %% of "
+    const double frames_per_unit = 1.0 / (o.dt * static_cast<double>(o.every));
+    std::printf("  per simulated time unit: the step %.2f s, the coarse-graining (%g frames) %.3f s = %.1f %% of "
                 "the step (%.2f ms per frame); frames taken %zu\n",
-                step_per_unit, cg_per_unit, 100 * cg_per_unit / step_per_unit, 1e3 * cg_per_unit / 100,
+                step_per_unit, frames_per_unit, cg_per_unit, 100 * cg_per_unit / step_per_unit,
+                1e3 * cg_per_unit / frames_per_unit,
                 busy->template observer<CoarseGrain>().frames());
     std::fflush(stdout);
 }
@@ -274,15 +279,17 @@ int main(int argc, char** argv) try {
         else if (a == "--threshold") o.threshold = std::stod(value());
         else if (a == "--discharge") o.discharge = std::stod(value());
         else if (a == "--threads") o.threads = std::stoi(value());
+        else if (a == "--every") o.every = std::stoll(value());
         else if (a == "--help" || a == "-h") {
             std::printf("usage: bench_observers [--shape disc|mix|all] [--frames F] [--rounds R] [--steps S] [--n N]\n"
-                        "                       [--cache DIR] [--threshold E] [--discharge T] [--threads N]\n"
+                        "                       [--cache DIR] [--threshold E] [--discharge T] [--threads N] [--every E]\n"
                         "  --threads N: threads of the step and the coarse-graining (default 1; N > 1: wall-clock figures)\n");
             return 0;
         } else
             throw gf::error("unknown option '" + a + "' (--help lists them)");
     }
     gf::require(o.frames > 0 && o.rounds > 0 && o.steps > 0 && o.n > 0, "--frames, --rounds, --steps, --n must be > 0");
+    gf::require(o.every > 0, "--every must be > 0, got ", o.every);
     gf::require(o.shape == "disc" || o.shape == "mix" || o.shape == "all", "--shape must be disc, mix or all, got '",
                 o.shape, "'");
     gf::set_threads(o.threads);
