@@ -33,10 +33,16 @@ L_TWO = [0, 2.5, 5, 10, 20, 40]
 # docs/accuracy.md, "Statistical accuracy of Q" (scripts/q_statistics.py)
 PHASES = {"settle": {"threshold": 1e-4, "fill_dt": 2e-4, "cache": "runs/beds"}, "discharge": {"time": 100}}
 OUTPUTS = {"timeseries_every": 0.1, "dump_every": 5, "checkpoint_every": 10}
+# the fields from the study's 2500 frames over the observers' 80 time units: a
+# frame every 0.032. Frames 0.01 apart give no smaller error: the fields'
+# point series are correlated over 0.36 to 1.2 time units, and block errors of
+# frames 0.04 apart match those of 0.01 to 1 % (docs/accuracy.md, "How often
+# to sample the fields"; benchmarks/sampling_interval.cpp)
+CG_EVERY = 0.032
 
 
 def lateral(W, xdb):
-    observers = {"region_stats": {"study_regions": True}, "coarse_grain": {"spacing": 1.0, "sample_every": 0.01}}
+    observers = {"region_stats": {"study_regions": True}, "coarse_grain": {"spacing": 1.0, "sample_every": CG_EVERY}}
     if xdb > 0:
         observers["order_parameter"] = {"study_regions": True}
     return {
@@ -58,7 +64,7 @@ def two_orifices(L, xdb):
         "geometry": {"silo": "base_orifices", "half_width": 75, "W": 20, "L": L},
         "particles": {"N": 33750, "X_db": xdb, "seed": 1, "fill": "random"},
         "phases": PHASES,
-        "observers": {"region_stats": {"study_regions": True}, "coarse_grain": {"spacing": 1.0, "sample_every": 0.01}},
+        "observers": {"region_stats": {"study_regions": True}, "coarse_grain": {"spacing": 1.0, "sample_every": CG_EVERY}},
         "outputs": OUTPUTS,
         "threads": 2,
     }
