@@ -39,16 +39,18 @@
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "common.hpp"
+
 namespace gf = grainflow;
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::num;
+using bench::seconds_since;
 using Law = gf::contact::HertzHistory;
 using Lateral = gf::boundary::LateralOrifice;
 using gf::observe::CoarseGrain;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// CPU time of this thread [s]: the machine is shared (2 cores, other jobs),
 /// so on one thread the figures are CPU time, which a busy neighbour inflates
@@ -62,12 +64,6 @@ double cpu_seconds() {
     timespec t{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-std::string num(double v) {
-    std::ostringstream os;
-    os << v;
-    return os.str();
 }
 
 struct Options {
@@ -105,9 +101,10 @@ gf::SimulationDef sim_def(const Options& o) {
     return def;
 }
 
-/// The settled bed's checkpoint (bench_step's name for the same bed), made if missing.
+/// The settled bed's checkpoint (bench_step's name for the same bed), made if
+/// missing, and the wall height of its scene.
 template <class Shape>
-std::string settled_bed(double x_db, const Options& o) {
+std::pair<std::string, double> settled_bed(double x_db, const Options& o) {
     using Sim = gf::Simulation<Shape, Law, Lateral>;
     const Shape shape{};
     gf::fill::FillDef fd;
@@ -115,21 +112,16 @@ std::string settled_bed(double x_db, const Options& o) {
     fd.dumbbell_fraction = x_db;
     fd.seed = o.seed;
     fd.method = gf::fill::Method::lattice;
-    const double hw = Lateral::Def{}.half_width;
-    const double fill_height = gf::fill::lattice_height(shape, 2 * hw, o.n, x_db, fd.gap);
-    const double wall_height = std::max(Lateral::Def{}.wall_height, std::ceil(fill_height) + 10.0);
-    fd.region = {-hw, hw, 0.0, fill_height};
-    const std::string tag = "lateral_hw" + num(hw) + "_wh" + num(wall_height) + "_" + std::string(Shape::name) +
-                            "_N" + std::to_string(o.n) + "_x" + num(x_db) + "_seed" + std::to_string(o.seed) +
-                            "_gap" + num(fd.gap) + "_dt" + num(o.dt) + "_ke" + num(o.threshold);
-    const std::string path = (o.cache / (tag + ".ckpt")).string();
-    if (fs::exists(path)) return path;
+    const auto bed = bench::lateral_lattice_bed<Shape>(o.n, x_db, o.seed, fd.gap, o.dt, o.threshold);
+    fd.region = {-bed.half_width, bed.half_width, 0.0, bed.fill_height};
+    const std::string path = (o.cache / (bed.tag + ".ckpt")).string();
+    if (fs::exists(path)) return {path, bed.wall_height};
     std::printf("  filling and settling %zu bodies (shape::%s, X_db = %g) to KE/body %g M g d ...\n", o.n,
                 std::string(Shape::name).c_str(), x_db, o.threshold);
     std::fflush(stdout);
     const auto t0 = Clock::now();
     Lateral::Def ld;
-    ld.wall_height = wall_height;
+    ld.wall_height = bed.wall_height;
     Sim sim(sim_def(o), shape, Law{}, Lateral(ld), gf::fill::place(shape, fd));
     for (;;) {
         try {
@@ -147,21 +139,18 @@ std::string settled_bed(double x_db, const Options& o) {
     fs::create_directories(o.cache);
     sim.save(path);
     std::printf("  settled in %.0f s (t = %.1f), saved to %s\n", seconds_since(t0), sim.time(), path.c_str());
-    return path;
+    return {path, bed.wall_height};
 }
 
 template <class Shape>
 void run_case(const char* id, double x_db, const Options& o) {
     std::printf("\n== %s: %zu bodies, shape::%s, X_db = %g\n", id, o.n, std::string(Shape::name).c_str(), x_db);
-    const std::string path = settled_bed<Shape>(x_db, o);
+    const auto [path, wall_height] = settled_bed<Shape>(x_db, o);
     using Bare = gf::Simulation<Shape, Law, Lateral>;
     using WithCg = gf::Simulation<Shape, Law, Lateral, CoarseGrain>;
-    // the wall height is part of the checkpoint's scene: read it back from the name's rule
     const Shape shape{};
-    const double hw = Lateral::Def{}.half_width;
-    const double fill_height = gf::fill::lattice_height(shape, 2 * hw, o.n, x_db, 0.05);
     Lateral::Def ld;
-    ld.wall_height = std::max(Lateral::Def{}.wall_height, std::ceil(fill_height) + 10.0);
+    ld.wall_height = wall_height;  // part of the checkpoint's scene
     std::vector<gf::BodyInit> one(1);
     one[0].y = 10;
     gf::observe::CoarseGrainDef every_def = gf::observe::CoarseGrainDef::lateral_study();

@@ -53,9 +53,12 @@
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "common.hpp"
+
 namespace gf = grainflow;
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::num;
 using Lateral = gf::boundary::LateralOrifice;
 using gf::contact::Hertz;
 using gf::contact::HertzHistory;
@@ -78,12 +81,6 @@ struct Options {
     double dt = 1e-4, threshold = 1e-4;
 };
 
-std::string num(double v) {
-    std::ostringstream os;
-    os << v;
-    return os.str();
-}
-
 struct Stat {
     double median = 0, min = 0, max = 0;
 };
@@ -101,18 +98,12 @@ Stat stat_of(std::vector<double> v) {
 /// bench_step's checkpoint of the settled lattice bed (its name rule) and the wall height.
 template <class Shape>
 std::pair<std::string, double> bed_checkpoint(const Options& o, double x_db) {
-    const Shape shape{};
-    const double hw = Lateral::Def{}.half_width, gap = 0.05;
-    const double fill_height = gf::fill::lattice_height(shape, 2 * hw, o.n, x_db, gap);
-    const double wall_height = std::max(Lateral::Def{}.wall_height, std::ceil(fill_height) + 10.0);
-    const std::string tag = "lateral_hw" + num(hw) + "_wh" + num(wall_height) + "_" + std::string(Shape::name) + "_N" +
-                            std::to_string(o.n) + "_x" + num(x_db) + "_seed1_gap" + num(gap) + "_dt" + num(o.dt) +
-                            "_ke" + num(o.threshold);
-    const std::string path = (o.cache / (tag + ".ckpt")).string();
+    const auto bed = bench::lateral_lattice_bed<Shape>(o.n, x_db, 1, 0.05, o.dt, o.threshold);
+    const std::string path = (o.cache / (bed.tag + ".ckpt")).string();
     if (!fs::exists(path))
         throw std::runtime_error("no cached bed " + path + " (make it with `bench_step --case bed` and --cache " +
                                  o.cache.string() + ")");
-    return {path, wall_height};
+    return {path, bed.wall_height};
 }
 
 gf::SimulationDef sim_def(const Options& o) {

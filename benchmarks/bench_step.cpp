@@ -69,23 +69,19 @@
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "common.hpp"
+
 namespace gf = grainflow;
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::seconds_since;
+using bench::num;
 using Law = gf::contact::HertzHistory;
 using Lateral = gf::boundary::LateralOrifice;
 using TwoOrifices = gf::boundary::BaseOrifices;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-    std::ostringstream os;
-    os << v;
-    return os.str();
-}
 
 // ---- options -----------------------------------------------------------------------
 

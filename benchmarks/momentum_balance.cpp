@@ -60,9 +60,12 @@
 #include <grainflow/observe/coarse_grain.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "common.hpp"
+
 namespace gf = grainflow;
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::seconds_since;
 using Shape = gf::shape::Disc;
 using Law = gf::contact::HertzHistory;
 using Lateral = gf::boundary::LateralOrifice;
@@ -70,8 +73,6 @@ using Sim = gf::Simulation<Shape, Law, Lateral>;
 using Arr = Eigen::ArrayXXd;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 struct Options {
     std::size_t n = 3000;

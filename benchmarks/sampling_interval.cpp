@@ -47,21 +47,16 @@
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "common.hpp"
+
 namespace gf = grainflow;
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::seconds_since;
 using Law = gf::contact::HertzHistory;
 using Lateral = gf::boundary::LateralOrifice;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-    std::ostringstream os;
-    os << v;
-    return os.str();
-}
 
 struct Options {
     std::string shape = "mix";
@@ -139,14 +134,10 @@ int run(const Options& o, double x_db) {
     // bench_observers' bed (its cache name and wall height)
     const std::size_t n = 15000;
     const double dt = 1e-4, gap = 0.05, threshold = 1e-4;
-    const double hw = Lateral::Def{}.half_width;
-    const double fill_height = gf::fill::lattice_height(shape, 2 * hw, n, x_db, gap);
+    const auto made = bench::lateral_lattice_bed<Shape>(n, x_db, 1, gap, dt, threshold);
     Lateral::Def ld;
-    ld.wall_height = std::max(Lateral::Def{}.wall_height, std::ceil(fill_height) + 10.0);
-    const std::string tag = "lateral_hw" + num(hw) + "_wh" + num(ld.wall_height) + "_" + std::string(Shape::name) +
-                            "_N" + std::to_string(n) + "_x" + num(x_db) + "_seed1_gap" + num(gap) + "_dt" +
-                            num(dt) + "_ke" + num(threshold);
-    const fs::path bed = o.cache / (tag + ".ckpt");
+    ld.wall_height = made.wall_height;
+    const fs::path bed = o.cache / (made.tag + ".ckpt");
     gf::require(fs::exists(bed), "no settled bed ", bed.string(),
                 ": make it with bench_observers --shape ", o.shape, " --cache ", o.cache.string());
     gf::SimulationDef def;

@@ -1,0 +1,58 @@
+// common.hpp: what the benchmark programs share: wall-clock seconds, the
+// shortest decimal form of a number for file names, and the name rule of the
+// settled lattice beds that bench_observers, bench_skip and sampling_interval
+// find in one cache (build/bench-cache; bench_step's rule for every silo is
+// the general one this follows for the closed side-wall silo).
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <sstream>
+#include <string>
+
+#include <grainflow/boundary/silos.hpp>
+#include <grainflow/fill.hpp>
+
+namespace bench {
+
+using Clock = std::chrono::steady_clock;
+
+inline double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// v as `ostream <<` writes it (6 significant digits): the form the cache names use.
+inline std::string num(double v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+}
+
+/// The settled lattice bed of N bodies in the study's side-wall silo, closed
+/// (`LateralOrifice::Def`'s half width), filled up to `fill_height` with the
+/// gap `gap` and settled at `dt` to KE/body `threshold`: its cache name
+/// (without `.ckpt`) and the wall height it was made with (10 above the fill,
+/// at least the silo's default).
+struct LateralBed {
+    std::string tag;
+    double half_width = 0, fill_height = 0, wall_height = 0;
+};
+
+template <class Shape>
+LateralBed lateral_lattice_bed(std::size_t n, double x_db, std::uint64_t seed, double gap, double dt,
+                               double threshold) {
+    using Lateral = grainflow::boundary::LateralOrifice;
+    LateralBed b;
+    b.half_width = Lateral::Def{}.half_width;
+    b.fill_height = grainflow::fill::lattice_height(Shape{}, 2 * b.half_width, n, x_db, gap);
+    b.wall_height = std::max(Lateral::Def{}.wall_height, std::ceil(b.fill_height) + 10.0);
+    b.tag = "lateral_hw" + num(b.half_width) + "_wh" + num(b.wall_height) + "_" + std::string(Shape::name) + "_N" +
+            std::to_string(n) + "_x" + num(x_db) + "_seed" + std::to_string(seed) + "_gap" + num(gap) + "_dt" +
+            num(dt) + "_ke" + num(threshold);
+    return b;
+}
+
+}  // namespace bench
