@@ -253,29 +253,23 @@ void run_case(const char* id, double x_db, const Options& o) {
 
 int main(int argc, char** argv) try {
     Options o;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        auto value = [&]() -> std::string {
-            if (k + 1 >= argc) throw gf::error("option " + a + " needs a value");
-            return argv[++k];
-        };
-        if (a == "--shape") o.shape = value();
-        else if (a == "--frames") o.frames = std::stoi(value());
-        else if (a == "--rounds") o.rounds = std::stoi(value());
-        else if (a == "--steps") o.steps = std::stoll(value());
-        else if (a == "--n") o.n = static_cast<std::size_t>(std::stoull(value()));
-        else if (a == "--cache") o.cache = value();
-        else if (a == "--threshold") o.threshold = std::stod(value());
-        else if (a == "--discharge") o.discharge = std::stod(value());
-        else if (a == "--threads") o.threads = std::stoi(value());
-        else if (a == "--every") o.every = std::stoll(value());
-        else if (a == "--help" || a == "-h") {
+    for (bench::Args args(argc, argv); args.next();) {
+        if (args.is("--shape")) o.shape = args.text();
+        else if (args.is("--frames")) o.frames = args.integer<int>();
+        else if (args.is("--rounds")) o.rounds = args.integer<int>();
+        else if (args.is("--steps")) o.steps = args.integer<std::int64_t>();
+        else if (args.is("--n")) o.n = args.integer<std::size_t>();
+        else if (args.is("--cache")) o.cache = args.text();
+        else if (args.is("--threshold")) o.threshold = args.number();
+        else if (args.is("--discharge")) o.discharge = args.number();
+        else if (args.is("--threads")) o.threads = args.integer<int>();
+        else if (args.is("--every")) o.every = args.integer<std::int64_t>();
+        else if (args.help()) {
             std::printf("usage: bench_observers [--shape disc|mix|all] [--frames F] [--rounds R] [--steps S] [--n N]\n"
                         "                       [--cache DIR] [--threshold E] [--discharge T] [--threads N] [--every E]\n"
                         "  --threads N: threads of the step and the coarse-graining (default 1; N > 1: wall-clock figures)\n");
             return 0;
-        } else
-            throw gf::error("unknown option '" + a + "' (--help lists them)");
+        } else args.unknown();
     }
     gf::require(o.frames > 0 && o.rounds > 0 && o.steps > 0 && o.n > 0, "--frames, --rounds, --steps, --n must be > 0");
     gf::require(o.every > 0, "--every must be > 0, got ", o.every);

@@ -254,26 +254,21 @@ std::pair<long, long> child_peak(const std::string& self, const Options& o, cons
 
 int main(int argc, char** argv) try {
     Options o;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        auto value = [&]() -> std::string {
-            if (k + 1 >= argc) throw std::invalid_argument("option " + a + " needs a value");
-            return argv[++k];
-        };
-        if (a == "--cache") o.cache = value();
-        else if (a == "--rounds") o.rounds = std::stoi(value());
-        else if (a == "--steps") o.steps = std::stoll(value());
-        else if (a == "--threads") o.threads = std::stoi(value());
-        else if (a == "--cases") o.cases = value();
-        else if (a == "--memory-of") o.memory_of = value();
-        else if (a == "--no-memory") o.memory = false;
-        else if (a == "--json") o.json_path = value();
-        else if (a == "-h" || a == "--help") {
+    for (bench::Args args(argc, argv); args.next();) {
+        if (args.is("--cache")) o.cache = args.text();
+        else if (args.is("--rounds")) o.rounds = args.integer<int>();
+        else if (args.is("--steps")) o.steps = args.integer<std::int64_t>();
+        else if (args.is("--threads")) o.threads = args.integer<int>();
+        else if (args.is("--cases")) o.cases = args.text();
+        else if (args.is("--memory-of")) o.memory_of = args.text();
+        else if (args.is("--no-memory")) o.memory = false;
+        else if (args.is("--json")) o.json_path = args.text();
+        else if (args.help()) {
             std::printf("usage: bench_skip [--cache DIR] [--rounds R] [--steps S] [--threads N] [--cases LIST]\n"
                         "                  [--no-memory] [--json FILE]\n"
                         "cases: disc, mix0, disc-fresh, disc-hertz, disc-flow, disc-cg (default: all)\n");
             return 0;
-        } else throw std::invalid_argument("unknown option '" + a + "'");
+        } else args.unknown();
     }
     if (o.rounds < 1) throw std::invalid_argument("--rounds must be >= 1, got " + std::to_string(o.rounds));
     if (o.steps < 1) throw std::invalid_argument("--steps must be >= 1, got " + std::to_string(o.steps));

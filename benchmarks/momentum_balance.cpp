@@ -186,29 +186,24 @@ void add_frame(Block& b, gf::observe::CoarseGrain& cg, const Sim& sim) {
 
 int main(int argc, char** argv) try {
     Options o;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        auto value = [&]() -> std::string {
-            if (k + 1 >= argc) throw gf::error("option " + a + " needs a value");
-            return argv[++k];
-        };
-        if (a == "--n") o.n = static_cast<std::size_t>(std::stoull(value()));
-        else if (a == "--half_width") o.half_width = std::stod(value());
-        else if (a == "--W") o.W = std::stod(value());
-        else if (a == "--transient") o.transient = std::stod(value());
-        else if (a == "--time") o.time = std::stod(value());
-        else if (a == "--blocks") o.blocks = std::stoi(value());
-        else if (a == "--every") o.every = std::stoll(value());
-        else if (a == "--spacing") o.spacing = std::stod(value());
-        else if (a == "--check_spacing") o.check_spacing = std::stod(value());
-        else if (a == "--bulk_phi") o.bulk_phi = std::stod(value());
-        else if (a == "--seed") o.seed = std::stoull(value());
-        else if (a == "--cache") o.cache = value();
-        else if (a == "--out") o.out = value();
-        else if (a == "-h" || a == "--help") {
+    for (bench::Args args(argc, argv); args.next();) {
+        if (args.is("--n")) o.n = args.integer<std::size_t>();
+        else if (args.is("--half_width")) o.half_width = args.number();
+        else if (args.is("--W")) o.W = args.number();
+        else if (args.is("--transient")) o.transient = args.number();
+        else if (args.is("--time")) o.time = args.number();
+        else if (args.is("--blocks")) o.blocks = args.integer<int>();
+        else if (args.is("--every")) o.every = args.integer<std::int64_t>();
+        else if (args.is("--spacing")) o.spacing = args.number();
+        else if (args.is("--check_spacing")) o.check_spacing = args.number();
+        else if (args.is("--bulk_phi")) o.bulk_phi = args.number();
+        else if (args.is("--seed")) o.seed = args.integer<std::uint64_t>();
+        else if (args.is("--cache")) o.cache = args.text();
+        else if (args.is("--out")) o.out = args.text();
+        else if (args.help()) {
             std::printf("see the comment at the top of benchmarks/momentum_balance.cpp\n");
             return 0;
-        } else throw gf::error("unknown option " + a);
+        } else args.unknown();
     }
     gf::require(o.blocks >= 2, "--blocks must be >= 2");
     gf::require(o.every > 0 && o.time > 0 && o.transient >= 0, "--every, --time must be > 0, --transient >= 0");

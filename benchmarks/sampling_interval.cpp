@@ -254,25 +254,20 @@ int run(const Options& o, double x_db) {
 
 int main(int argc, char** argv) try {
     Options o;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        auto value = [&]() -> std::string {
-            if (k + 1 >= argc) throw gf::error("option " + a + " needs a value");
-            return argv[++k];
-        };
-        if (a == "--shape") o.shape = value();
-        else if (a == "--transient") o.transient = std::stod(value());
-        else if (a == "--time") o.time = std::stod(value());
-        else if (a == "--every") o.every = std::stoll(value());
-        else if (a == "--blocks") o.blocks = std::stoi(value());
-        else if (a == "--stride") o.stride = std::stoi(value());
-        else if (a == "--threads") o.threads = std::stoi(value());
-        else if (a == "--cache") o.cache = value();
-        else if (a == "--out") o.out = value();
-        else if (a == "-h" || a == "--help") {
+    for (bench::Args args(argc, argv); args.next();) {
+        if (args.is("--shape")) o.shape = args.text();
+        else if (args.is("--transient")) o.transient = args.number();
+        else if (args.is("--time")) o.time = args.number();
+        else if (args.is("--every")) o.every = args.integer<std::int64_t>();
+        else if (args.is("--blocks")) o.blocks = args.integer<int>();
+        else if (args.is("--stride")) o.stride = args.integer<int>();
+        else if (args.is("--threads")) o.threads = args.integer<int>();
+        else if (args.is("--cache")) o.cache = args.text();
+        else if (args.is("--out")) o.out = args.text();
+        else if (args.help()) {
             std::printf("see the comment at the top of benchmarks/sampling_interval.cpp\n");
             return 0;
-        } else throw gf::error("unknown option " + a);
+        } else args.unknown();
     }
     gf::require(o.shape == "disc" || o.shape == "mix", "--shape must be disc or mix, got ", o.shape);
     gf::require(o.blocks >= 2, "--blocks must be >= 2, got ", o.blocks);

@@ -40,6 +40,9 @@ grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
 grainflow_test(dump io/dump.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
+# the benchmarks' shared helpers: their command-line reader and the cache names of the beds
+grainflow_test(bench_common bench/common.cpp)
+target_include_directories(test_bench_common PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
 grainflow_test(smoke smoke.cpp)
 grainflow_test(scene scene/scene.cpp)
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
