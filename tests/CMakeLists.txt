@@ -45,6 +45,7 @@ grainflow_test(bench_common bench/common.cpp)
 target_include_directories(test_bench_common PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
 grainflow_test(smoke smoke.cpp)
 grainflow_test(scene scene/scene.cpp)
+target_compile_definitions(test_scene PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # a user's test of a user's shape (examples/trimer_shape.hpp), its own module
 grainflow_test(user_shape shape/user_shape.cpp)
 # a user's test of a user's contact law (examples/linear_dashpot_law.hpp), its own module

@@ -4,6 +4,8 @@
 #define BOOST_TEST_MODULE scene
 #include <boost/test/unit_test.hpp>
 
+#include <cstdint>
+#include <filesystem>
 #include <string>
 
 #include <grainflow/scene.hpp>
@@ -15,6 +17,15 @@ namespace {
 std::string error_of(const std::string& text) {
     try {
         sc::read(text, "s.json");
+    } catch (const sc::SceneError& e) {
+        return e.what();
+    }
+    return "";
+}
+/// The same for a file.
+std::string error_of_file(const std::string& path) {
+    try {
+        sc::read_file(path);
     } catch (const sc::SceneError& e) {
         return e.what();
     }
@@ -145,4 +156,31 @@ BOOST_AUTO_TEST_CASE(echo_reads_back_to_the_same_scene) {
     BOOST_TEST(again.observers.region_stats.regions[1].x0 == s.observers.region_stats.regions[1].x0);
     BOOST_TEST(again.observers.cg.spacing == 2.0);
     BOOST_TEST(again.observers.cg.sample_every == 100);  // 0.01 / 1e-4 steps
+}
+
+// catches: a shipped scene that no longer reads (a key renamed in the reader,
+// a range tightened), and study scenes whose coarse-graining drifts from the
+// study's 2500 frames (docs/accuracy.md, "How often to sample the fields")
+BOOST_AUTO_TEST_CASE(shipped_scenes_read_and_the_study_s_take_2500_frames) {
+    namespace fs = std::filesystem;
+    const fs::path root = GRAINFLOW_SOURCE_DIR;
+    BOOST_TEST(error_of_file((root / "scenes" / "default.json").string()).empty());
+    std::size_t study = 0;
+    for (const auto& entry : fs::directory_iterator(root / "scenes" / "study")) {
+        if (entry.path().extension() != ".json") continue;
+        ++study;
+        BOOST_TEST_INFO("scene " << entry.path().filename().string());
+        const sc::Scene s = sc::read_file(entry.path().string());
+        const auto& ob = s.observers;
+        BOOST_TEST(ob.coarse_grain);
+        BOOST_TEST(s.phases.discharge_time == 100.0);  // the study's discharges (exact: read from "time": 100)
+        BOOST_TEST(ob.cg_from == 20.0);                // the transient rule's max(2, 0.2 x 100)
+        // the frames the run takes: one every steps(sample_every) steps from
+        // cg_from to the end (whole steps; 320 at dt = 1e-4)
+        const std::int64_t every = s.steps(ob.cg_sample_every);
+        const std::int64_t frames = (s.steps(s.phases.discharge_time) - s.steps(ob.cg_from)) / every;
+        BOOST_TEST(every == 320);
+        BOOST_TEST(frames == 2500);
+    }
+    BOOST_TEST(study == 55u);  // 25 side-wall (5 W x 5 X_db) and 30 two-orifice (6 L x 5 X_db) scenes
 }
