@@ -252,27 +252,34 @@ void run_case(const char* id, double x_db, const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) try {
+    const Options defaults;
+    bench::Args args(
+        argc, argv,
+        {{"shape", defaults.shape},
+         {"frames", std::to_string(defaults.frames)},
+         {"rounds", std::to_string(defaults.rounds)},
+         {"steps", std::to_string(defaults.steps)},
+         {"n", std::to_string(defaults.n)},
+         {"cache", defaults.cache.string()},
+         {"threshold", num(defaults.threshold)},
+         {"discharge", num(defaults.discharge)},
+         {"threads", std::to_string(defaults.threads)},
+         {"every", std::to_string(defaults.every)}},
+        {},
+        "bench_observers: the cost of observe::CoarseGrain against the step's (the comment at the top of\n"
+        "benchmarks/bench_observers.cpp). --shape disc|mix|all; --threads N: threads of the step and the\n"
+        "coarse-graining (N > 1: wall-clock figures); --every E: steps between the busy observer's frames.");
     Options o;
-    for (bench::Args args(argc, argv); args.next();) {
-        if (args.is("--shape")) o.shape = args.text();
-        else if (args.is("--frames")) o.frames = args.integer<int>();
-        else if (args.is("--rounds")) o.rounds = args.integer<int>();
-        else if (args.is("--steps")) o.steps = args.integer<std::int64_t>();
-        else if (args.is("--n")) o.n = args.integer<std::size_t>();
-        else if (args.is("--cache")) o.cache = args.text();
-        else if (args.is("--threshold")) o.threshold = args.number();
-        else if (args.is("--discharge")) o.discharge = args.number();
-        else if (args.is("--threads")) o.threads = args.integer<int>();
-        else if (args.is("--every")) o.every = args.integer<std::int64_t>();
-        else if (args.help()) {
-            std::printf("usage: bench_observers [--shape disc|mix|all] [--frames F] [--rounds R] [--steps S] [--n N]\n"
-                        "                       [--cache DIR] [--threshold E] [--discharge T] [--threads N] [--every E]\n"
-                        "  --threads N: threads of the step and the coarse-graining (default 1; N > 1: wall-clock figures)\n");
-            return 0;
-        } else args.unknown();
-    }
-    gf::require(o.frames > 0 && o.rounds > 0 && o.steps > 0 && o.n > 0, "--frames, --rounds, --steps, --n must be > 0");
-    gf::require(o.every > 0, "--every must be > 0, got ", o.every);
+    o.shape = args.str("shape");
+    o.frames = static_cast<int>(args.count("frames", 1e6));
+    o.rounds = static_cast<int>(args.count("rounds", 1e6));
+    o.steps = static_cast<std::int64_t>(args.count("steps", 1e12));
+    o.n = args.count("n", 1e8);
+    o.cache = args.str("cache");
+    o.threshold = args.positive("threshold");
+    o.discharge = args.num("discharge");
+    o.threads = static_cast<int>(args.count("threads", 1024));
+    o.every = static_cast<std::int64_t>(args.count("every", 1e12));
     gf::require(o.shape == "disc" || o.shape == "mix" || o.shape == "all", "--shape must be disc, mix or all, got '",
                 o.shape, "'");
     gf::set_threads(o.threads);

@@ -253,26 +253,29 @@ std::pair<long, long> child_peak(const std::string& self, const Options& o, cons
 }  // namespace
 
 int main(int argc, char** argv) try {
+    const Options defaults;
+    bench::Args args(
+        argc, argv,
+        {{"cache", defaults.cache.string()},
+         {"rounds", std::to_string(defaults.rounds)},
+         {"steps", std::to_string(defaults.steps)},
+         {"threads", std::to_string(defaults.threads)},
+         {"cases", defaults.cases},
+         {"memory-of", defaults.memory_of},
+         {"json", defaults.json_path}},
+        {"no-memory"},
+        "bench_skip: what a scene does not need (the comment at the top of benchmarks/bench_skip.cpp).\n"
+        "--cases LIST of disc, mix0, disc-fresh, disc-hertz, disc-flow, disc-cg (default: all);\n"
+        "--threads 0: the library's default; --memory-of ID: internal (the child measuring a case's memory).");
     Options o;
-    for (bench::Args args(argc, argv); args.next();) {
-        if (args.is("--cache")) o.cache = args.text();
-        else if (args.is("--rounds")) o.rounds = args.integer<int>();
-        else if (args.is("--steps")) o.steps = args.integer<std::int64_t>();
-        else if (args.is("--threads")) o.threads = args.integer<int>();
-        else if (args.is("--cases")) o.cases = args.text();
-        else if (args.is("--memory-of")) o.memory_of = args.text();
-        else if (args.is("--no-memory")) o.memory = false;
-        else if (args.is("--json")) o.json_path = args.text();
-        else if (args.help()) {
-            std::printf("usage: bench_skip [--cache DIR] [--rounds R] [--steps S] [--threads N] [--cases LIST]\n"
-                        "                  [--no-memory] [--json FILE]\n"
-                        "cases: disc, mix0, disc-fresh, disc-hertz, disc-flow, disc-cg (default: all)\n");
-            return 0;
-        } else args.unknown();
-    }
-    if (o.rounds < 1) throw std::invalid_argument("--rounds must be >= 1, got " + std::to_string(o.rounds));
-    if (o.steps < 1) throw std::invalid_argument("--steps must be >= 1, got " + std::to_string(o.steps));
-    if (o.threads < 0) throw std::invalid_argument("--threads must be >= 1, got " + std::to_string(o.threads));
+    o.cache = args.str("cache");
+    o.rounds = static_cast<int>(args.count("rounds", 1e6));
+    o.steps = static_cast<std::int64_t>(args.count("steps", 1e12));
+    o.threads = static_cast<int>(args.whole("threads", 1024));
+    o.cases = args.str("cases");
+    o.memory_of = args.str("memory-of");
+    o.memory = !args.flag("no-memory");
+    o.json_path = args.str("json");
     if (o.threads > 0) gf::set_threads(o.threads);
     const std::int64_t warm = std::max<std::int64_t>(1, o.steps / 10);
 

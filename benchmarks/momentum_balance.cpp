@@ -185,26 +185,36 @@ void add_frame(Block& b, gf::observe::CoarseGrain& cg, const Sim& sim) {
 }  // namespace
 
 int main(int argc, char** argv) try {
+    const Options defaults;
+    bench::Args args(argc, argv,
+                     {{"n", std::to_string(defaults.n)},
+                      {"half_width", bench::num(defaults.half_width)},
+                      {"W", bench::num(defaults.W)},
+                      {"transient", bench::num(defaults.transient)},
+                      {"time", bench::num(defaults.time)},
+                      {"blocks", std::to_string(defaults.blocks)},
+                      {"every", std::to_string(defaults.every)},
+                      {"spacing", bench::num(defaults.spacing)},
+                      {"check_spacing", bench::num(defaults.check_spacing)},
+                      {"bulk_phi", bench::num(defaults.bulk_phi)},
+                      {"seed", std::to_string(defaults.seed)},
+                      {"cache", defaults.cache},
+                      {"out", defaults.out}},
+                     {}, "momentum_balance: see the comment at the top of benchmarks/momentum_balance.cpp.");
     Options o;
-    for (bench::Args args(argc, argv); args.next();) {
-        if (args.is("--n")) o.n = args.integer<std::size_t>();
-        else if (args.is("--half_width")) o.half_width = args.number();
-        else if (args.is("--W")) o.W = args.number();
-        else if (args.is("--transient")) o.transient = args.number();
-        else if (args.is("--time")) o.time = args.number();
-        else if (args.is("--blocks")) o.blocks = args.integer<int>();
-        else if (args.is("--every")) o.every = args.integer<std::int64_t>();
-        else if (args.is("--spacing")) o.spacing = args.number();
-        else if (args.is("--check_spacing")) o.check_spacing = args.number();
-        else if (args.is("--bulk_phi")) o.bulk_phi = args.number();
-        else if (args.is("--seed")) o.seed = args.integer<std::uint64_t>();
-        else if (args.is("--cache")) o.cache = args.text();
-        else if (args.is("--out")) o.out = args.text();
-        else if (args.help()) {
-            std::printf("see the comment at the top of benchmarks/momentum_balance.cpp\n");
-            return 0;
-        } else args.unknown();
-    }
+    o.n = args.count("n", 1e8);
+    o.half_width = args.num("half_width");
+    o.W = args.num("W");
+    o.transient = args.num("transient");
+    o.time = args.num("time");
+    o.blocks = static_cast<int>(args.count("blocks", 1e6));
+    o.every = static_cast<std::int64_t>(args.count("every", 1e12));
+    o.spacing = args.num("spacing");
+    o.check_spacing = args.num("check_spacing");
+    o.bulk_phi = args.num("bulk_phi");
+    o.seed = args.whole("seed", 1e15);
+    o.cache = args.str("cache");
+    o.out = args.str("out");
     gf::require(o.blocks >= 2, "--blocks must be >= 2");
     gf::require(o.every > 0 && o.time > 0 && o.transient >= 0, "--every, --time must be > 0, --transient >= 0");
     const auto t_start = Clock::now();

@@ -253,25 +253,30 @@ int run(const Options& o, double x_db) {
 }  // namespace
 
 int main(int argc, char** argv) try {
+    const Options defaults;
+    bench::Args args(argc, argv,
+                     {{"shape", defaults.shape},
+                      {"transient", bench::num(defaults.transient)},
+                      {"time", bench::num(defaults.time)},
+                      {"every", std::to_string(defaults.every)},
+                      {"blocks", std::to_string(defaults.blocks)},
+                      {"stride", std::to_string(defaults.stride)},
+                      {"threads", std::to_string(defaults.threads)},
+                      {"cache", defaults.cache.string()},
+                      {"out", defaults.out.string()}},
+                     {}, "sampling_interval: see the comment at the top of benchmarks/sampling_interval.cpp.");
     Options o;
-    for (bench::Args args(argc, argv); args.next();) {
-        if (args.is("--shape")) o.shape = args.text();
-        else if (args.is("--transient")) o.transient = args.number();
-        else if (args.is("--time")) o.time = args.number();
-        else if (args.is("--every")) o.every = args.integer<std::int64_t>();
-        else if (args.is("--blocks")) o.blocks = args.integer<int>();
-        else if (args.is("--stride")) o.stride = args.integer<int>();
-        else if (args.is("--threads")) o.threads = args.integer<int>();
-        else if (args.is("--cache")) o.cache = args.text();
-        else if (args.is("--out")) o.out = args.text();
-        else if (args.help()) {
-            std::printf("see the comment at the top of benchmarks/sampling_interval.cpp\n");
-            return 0;
-        } else args.unknown();
-    }
+    o.shape = args.str("shape");
+    o.transient = args.num("transient");
+    o.time = args.num("time");
+    o.every = static_cast<std::int64_t>(args.count("every", 1e12));
+    o.blocks = static_cast<int>(args.count("blocks", 1e6));
+    o.stride = static_cast<int>(args.count("stride", 1e6));
+    o.threads = static_cast<int>(args.count("threads", 1024));
+    o.cache = args.str("cache");
+    o.out = args.str("out");
     gf::require(o.shape == "disc" || o.shape == "mix", "--shape must be disc or mix, got ", o.shape);
     gf::require(o.blocks >= 2, "--blocks must be >= 2, got ", o.blocks);
-    gf::require(o.stride >= 1, "--stride must be >= 1, got ", o.stride);
     gf::require(o.every > 0 && o.time > 0 && o.transient >= 0,
                 "--every and --time must be > 0 and --transient >= 0");
     gf::set_threads(o.threads);

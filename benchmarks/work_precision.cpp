@@ -53,98 +53,16 @@
 #include <grainflow/observe/flow_rate.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "common.hpp"
+
 namespace {
 namespace gf = grainflow;
 using clk = std::chrono::steady_clock;
 constexpr double base_dt = 1e-4;  // the study's step: dt = factor x base_dt
 
-// ---- command line ---------------------------------------------------------------
+// ---- command line (bench::Args, common.hpp) -------------------------------------
 
-/// `--key value` pairs against a table of known keys with defaults (the pattern
-/// of examples/discharge.hpp's Args), plus value-less flags.
-class Args {
-public:
-    Args(int argc, char** argv, std::map<std::string, std::string> defaults, std::set<std::string> flags,
-         const char* usage)
-        : values_(std::move(defaults)), flags_(std::move(flags)) {
-        for (int i = 1; i < argc; ++i) {
-            std::string key = argv[i];
-            if (key == "-h" || key == "--help") {
-                std::printf("%s\noptions (defaults):\n", usage);
-                for (const auto& [k, v] : values_) std::printf("  --%s %s\n", k.c_str(), v.c_str());
-                for (const auto& f : flags_) std::printf("  --%s (flag)\n", f.c_str());
-                std::exit(0);
-            }
-            gf::require(key.rfind("--", 0) == 0, "argument '", key, "' is not an option (--key value); try --help");
-            key = key.substr(2);
-            if (flags_.count(key) == 1) {
-                set_.insert(key);
-                continue;
-            }
-            gf::require(values_.count(key) == 1, "unknown option --", key, "; try --help");
-            gf::require(i + 1 < argc, "option --", key, " needs a value; try --help");
-            const std::string value = argv[++i];
-            gf::require(value.rfind("--", 0) != 0, "option --", key, " needs a value, got the option '", value,
-                        "'; try --help");
-            values_[key] = value;
-            given_.insert(key);
-        }
-    }
-    static double parse_number(const std::string& k, const std::string& v) {
-        std::size_t used = 0;
-        double x = 0;
-        try {
-            x = std::stod(v, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        gf::require(used == v.size() && !v.empty() && std::isfinite(x), "option --", k,
-                    " must be a finite number, got '", v, "'");
-        return x;
-    }
-    double num(const std::string& k) const { return parse_number(k, values_.at(k)); }
-    double positive(const std::string& k) const {
-        const double x = num(k);
-        gf::require(x > 0, "option --", k, " must be > 0, got ", values_.at(k));
-        return x;
-    }
-    std::size_t count(const std::string& k, double max) const {
-        const double x = num(k);
-        gf::require(x >= 1 && x <= max && x == std::floor(x), "option --", k, " must be a whole number in [1, ", max,
-                    "], got ", values_.at(k));
-        return static_cast<std::size_t>(x);
-    }
-    /// A whole number in [0, max].
-    int whole(const std::string& k, int max) const {
-        const double x = num(k);
-        gf::require(x >= 0 && x <= max && x == std::floor(x), "option --", k, " must be a whole number in [0, ", max,
-                    "], got ", values_.at(k));
-        return static_cast<int>(x);
-    }
-    /// A comma-separated list of positive numbers.
-    std::vector<double> list(const std::string& k) const {
-        std::vector<double> out;
-        std::stringstream ss(values_.at(k));
-        std::string item;
-        while (std::getline(ss, item, ',')) {
-            const double x = parse_number(k, item);
-            gf::require(x > 0, "option --", k, ": every value must be > 0, got ", item, " in '", values_.at(k), "'");
-            out.push_back(x);
-        }
-        gf::require(!out.empty(), "option --", k, " needs at least one value, got '", values_.at(k), "'");
-        return out;
-    }
-    const std::string& str(const std::string& k) const { return values_.at(k); }
-    bool flag(const std::string& k) const { return set_.count(k) == 1; }
-    bool given(const std::string& k) const { return given_.count(k) == 1; }
-    void set_default(const std::string& k, const std::string& v) {
-        if (!given(k)) values_[k] = v;
-    }
-
-private:
-    std::map<std::string, std::string> values_;
-    std::set<std::string> flags_, set_, given_;
-};
+using bench::Args;
 
 struct Options {
     std::vector<double> factors;
@@ -252,7 +170,7 @@ int& warnings() {
 }
 void count_warning(const std::string&) { ++warnings(); }
 
-double seconds_since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
+using bench::seconds_since;
 
 gf::SimulationDef free_space(const Options& o, double dt) {
     gf::SimulationDef def;
@@ -700,8 +618,8 @@ int main(int argc, char** argv) try {
                 ") must be below the smallest dt of the sweep (", o.factors.front() * base_dt, ")");
     o.min_steps = a.positive("min_steps");
     o.phases = static_cast<int>(a.count("phases", 1000));
-    o.twins = a.whole("twins", 100);
-    o.ref_twins = a.whole("ref_twins", 100);
+    o.twins = static_cast<int>(a.whole("twins", 100));
+    o.ref_twins = static_cast<int>(a.whole("ref_twins", 100));
     // the collisions' damping (the diagnostic of the order of the errors:
     // without damping no force depends on the half-step velocity but the
     // tangential spring's increment)
