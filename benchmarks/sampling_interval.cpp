@@ -44,6 +44,7 @@
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
 #include <grainflow/observe/coarse_grain.hpp>
+#include <grainflow/observe/region_stats.hpp>
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
@@ -91,34 +92,23 @@ double tau_int(const std::vector<double>& x) {
     return tau;
 }
 
-/// The mean of every m-th value from the first, and its standard error by
-/// `blocks` blocks of consecutive frames (the same blocks for every m).
-struct MeanSe {
-    double mean = 0, se = 0;
-};
-MeanSe mean_se(const std::vector<double>& x, int m, int blocks) {
-    const std::size_t n = x.size(), per = n / static_cast<std::size_t>(blocks);
-    std::vector<double> bm;
-    double all = 0;
-    std::size_t count = 0;
+/// The standard error of the mean of every m-th value from the first, by
+/// `blocks` blocks of consecutive frames (the same blocks for every m): the
+/// spread of the block means (RegionStats' standard_error over them).
+double block_se(const std::vector<double>& x, int m, int blocks) {
+    const std::size_t per = x.size() / static_cast<std::size_t>(blocks);
+    double s = 0, s2 = 0;
     for (int b = 0; b < blocks; ++b) {
-        double s = 0;
+        double sum = 0;
         std::size_t c = 0;
         for (std::size_t i = static_cast<std::size_t>(b) * per; i < static_cast<std::size_t>(b + 1) * per;
              i += static_cast<std::size_t>(m))
-            s += x[i], ++c;
-        bm.push_back(s / static_cast<double>(c));
-        all += s;
-        count += c;
+            sum += x[i], ++c;
+        const double mean = sum / static_cast<double>(c);
+        s += mean;
+        s2 += mean * mean;
     }
-    MeanSe r;
-    r.mean = all / static_cast<double>(count);
-    double v = 0, bmean = 0;
-    for (double q : bm) bmean += q;
-    bmean /= static_cast<double>(blocks);
-    for (double q : bm) v += (q - bmean) * (q - bmean);
-    r.se = std::sqrt(v / (blocks - 1) / blocks);
-    return r;
+    return gf::observe::detail::standard_error(blocks, s, s2);
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -217,12 +207,12 @@ int run(const Options& o, double x_db) {
         for (int q = 0; q < n_fields; ++q) {
             const auto& x = series[static_cast<std::size_t>(q)][p];
             const double tau = tau_int(x) * frame_dt;
-            const MeanSe base = mean_se(x, 1, o.blocks);
+            const double base = block_se(x, 1, o.blocks);
             csv << "," << tau;
             taus[0][q].push_back(tau);
             if (flowing) taus[1][q].push_back(tau);
             for (int r = 1; r < n_rates; ++r) {
-                const double ratio = base.se > 0 ? mean_se(x, rate_of[r], o.blocks).se / base.se : 1.0;
+                const double ratio = base > 0 ? block_se(x, rate_of[r], o.blocks) / base : 1.0;
                 csv << "," << ratio;
                 ratios[0][q][r].push_back(ratio);
                 if (flowing) ratios[1][q][r].push_back(ratio);
