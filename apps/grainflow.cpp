@@ -2,6 +2,9 @@
 //
 //   grainflow run SCENE.json --out DIR [--threads N]   fill, settle, discharge; outputs in DIR
 //   grainflow resume DIR [--threads N]                 continue DIR from its checkpoint
+//   grainflow run SCENE.json --out DIR --continue      the same, or skip DIR if it holds this scene's
+//                                                      complete run, or resume it if it holds a partial one
+//   grainflow settle SCENE.json [--threads N]          fill and settle the scene's bed into its cache
 //   grainflow validate SCENE.json                      check a scene, print it with its defaults
 //
 // Exit status: 0 done; 1 a failure during the run; 2 a bad scene or command
@@ -10,6 +13,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -38,10 +42,16 @@ int main(int argc, char** argv) {
     cli.require_subcommand(1);
     std::string scene_path, out, dir;
     int threads = 0;
+    bool keep_going = false;
     auto* run = cli.add_subcommand("run", "fill, settle and discharge a scene; write its outputs into --out");
     run->add_option("scene", scene_path, "the scene file (JSON)")->required();
     run->add_option("--out", out, "the run folder (new or empty)")->required();
     run->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
+    run->add_flag("--continue", keep_going,
+                  "if --out holds a run of this scene: skip it when complete, resume it otherwise (a sweep's step)");
+    auto* settle = cli.add_subcommand("settle", "fill and settle a scene's bed into its bed cache (phases.settle.cache)");
+    settle->add_option("scene", scene_path, "the scene file (JSON)")->required();
+    settle->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
     auto* resume = cli.add_subcommand("resume", "continue a run folder from its checkpoint");
     resume->add_option("dir", dir, "the run folder")->required();
     resume->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
@@ -69,7 +79,32 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "grainflow: %s is a valid scene\n", scene_path.c_str());
             return app::exit_ok;
         }
-        if (*run) {
+        if (*settle) {
+            q.settle_only = true;
+            if (q.scene.phases.cache.empty())
+                throw grainflow::scene::SceneError("settle: " + scene_path +
+                                                   " has no bed cache (phases.settle.cache is \"\"): nothing to keep");
+        }
+        if (*run && keep_going && fs::is_directory(out) && fs::exists(fs::path(out) / "scene.json")) {
+            // a sweep's step run again: the folder must hold this very scene
+            q.dir = out;
+            const auto there = grainflow::scene::read_file((fs::path(out) / "scene.json").string());
+            auto a = there.echo, b = q.scene.echo;  // a comment's wording is not the scene
+            a.erase("$comment");
+            b.erase("$comment");
+            const auto patch = nlohmann::json::diff(a, b);
+            if (!patch.empty())
+                throw grainflow::scene::SceneError("--continue: " + out + " holds a run of another scene (" +
+                                                   patch.at(0).at("path").get<std::string>() + " differs from " +
+                                                   scene_path + ")");
+            std::ifstream is(fs::path(out) / "summary.json");
+            const auto summary = is ? nlohmann::json::parse(is, nullptr, false) : nlohmann::json();
+            if (summary.is_object() && summary.value("complete", false)) {
+                std::fprintf(stderr, "grainflow: %s is complete: skipped\n", out.c_str());
+                return app::exit_ok;
+            }
+            q.resume = true;
+        } else if (*run) {
             q.dir = out;
             if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
                 throw grainflow::scene::SceneError("--out '" + out + "' exists and is not an empty folder: " +

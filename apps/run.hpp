@@ -28,6 +28,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -40,6 +41,7 @@
 #include <grainflow/io/atomic_file.hpp>
 #include <grainflow/io/events.hpp>
 #include <grainflow/io/fields.hpp>
+#include <grainflow/io/lock_file.hpp>
 #include <grainflow/io/state_stream.hpp>
 #include <grainflow/observe/coarse_grain.hpp>
 #include <grainflow/observe/flow_rate.hpp>
@@ -80,6 +82,7 @@ struct Request {
     gf::scene::Scene scene;
     std::string dir;      ///< the run folder
     bool resume = false;  ///< continue DIR/checkpoint.ckpt (or start over if there is none)
+    bool settle_only = false;  ///< fill and settle into the bed cache, nothing else (`grainflow settle`)
 };
 
 /// An observer that samples only once the orifices are open and `from`
@@ -191,6 +194,7 @@ public:
 
     int execute() {
         Sim& sim = *sim_;
+        if (q_.settle_only) return settle();
         if (q_.resume && fs::exists(path("checkpoint.state"))) {
             load_checkpoint();
             if (finished_) {
@@ -207,6 +211,7 @@ public:
             fs::create_directories(dir_);
             gf::io::write_file_atomic(path("scene.json"), sc_.echo.dump(2) + "\n");
             if (const int rc = settle(); rc != exit_ok) return rc;
+            write_bed_json();
             sim.open_orifices();  // t = 0 of the discharge
             at_step();            // the settled bed: time series row, dump, checkpoint
         }
@@ -223,10 +228,33 @@ private:
         const nlohmann::json inputs = gf::bed::inputs(settle_, Shape{}, sim.law(), sim.boundary(), def_, fill_);
         const std::string cache = sc_.phases.cache;
         const std::string bed = cache.empty() ? std::string() : gf::bed::path(cache, inputs);
-        if (gf::bed::cached(bed, inputs)) {
-            sim.load(bed);
-            progress_.note("grainflow: loaded the settled bed " + bed);
-            return exit_ok;
+        bed_ = {{"source", "settled"}, {"file", bed.empty() ? nlohmann::json(nullptr) : nlohmann::json(bed)}};
+        // One process makes a bed; another that finds it being made waits for
+        // it (the lock file names the holder), then loads it.
+        gf::io::LockFile lock;
+        if (!bed.empty()) {
+            fs::create_directories(fs::path(bed).parent_path());
+            bool told = false;
+            for (;;) {
+                if (gf::bed::cached(bed, inputs)) {
+                    sim.load(bed);
+                    bed_["source"] = "cache";
+                    progress_.note("grainflow: loaded the settled bed " + bed);
+                    return exit_ok;
+                }
+                auto [l, holder] = gf::io::LockFile::try_acquire(bed + ".lock");
+                if (l.held()) {
+                    lock = std::move(l);
+                    if (!gf::bed::cached(bed, inputs)) break;  // ours to make
+                    continue;                                  // finished just before we took the lock
+                }
+                if (!told)
+                    progress_.note("grainflow: the bed " + bed + " is being made by " + holder->describe() +
+                                   " (" + bed + ".lock); waiting for it");
+                told = true;
+                for (int k = 0; k < 10 && !stop_signal; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+                if (stop_signal) return 128 + stop_signal;
+            }
         }
         progress_.note(gf::detail::cat("grainflow: ", sc_.particles.N, " bodies placed (", gf::fill::to_string(fill_.method),
                                        ", region ", fill_.region.y_max - fill_.region.y_min, " high); settling"));
@@ -245,8 +273,9 @@ private:
             progress_.update(s);
             if (stop_signal) {
                 progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal),
-                                               " while settling (t = ", sim.time(), "); `grainflow resume ", dir_,
-                                               "` starts again from the fill"));
+                                               " while settling (t = ", sim.time(), "); ",
+                                               q_.settle_only ? std::string("`grainflow settle` starts again from the fill")
+                                                              : "`grainflow resume " + dir_ + "` starts again from the fill"));
                 return 128 + stop_signal;
             }
         }
@@ -255,11 +284,32 @@ private:
         progress_.note(gf::detail::cat("grainflow: settled in ", settler.steps(), " steps (t = ", sim.time(), ", ",
                                        static_cast<long>(wall), " s): bed ", st.height, " high, bulk area fraction ",
                                        st.area_fraction));
+        bed_["settle_wall_seconds"] = wall;
+        bed_["settle_steps"] = settler.steps();
+        bed_["settle_time"] = sim.time();
         if (!bed.empty()) {
             gf::bed::save(sim, bed, inputs);
             progress_.note("grainflow: saved the settled bed to " + bed);
         }
         return exit_ok;
+    }
+
+    /// The settled bed's statistics (fill::bed_stats) and where it came from,
+    /// written to DIR/bed.json at the opening and copied into summary.json.
+    void write_bed_json() {
+        const auto st = gf::fill::bed_stats(*sim_);
+        bed_["threads"] = gf::threads();
+        bed_["stats"] = {{"height", st.height},
+                         {"bulk_height", st.bulk_height},
+                         {"band", {st.band_bottom, st.band_top}},
+                         {"area_fraction", st.area_fraction},
+                         {"coordination", st.coordination},
+                         {"wall_coordination", st.wall_coordination},
+                         {"psi6_local", st.psi6_local},
+                         {"psi6_global", st.psi6_global},
+                         {"bodies_in_band", st.bodies_in_band},
+                         {"rattlers", st.rattlers}};
+        gf::io::write_file_atomic(path("bed.json"), bed_.dump(2) + "\n");
     }
 
     /// Steps between two looks at the signal flag and the progress line: about
@@ -455,6 +505,14 @@ private:
                               {"body_steps", body_steps_},
                               {"body_steps_per_second", wall_ > 0 ? body_steps_ / wall_ : 0.0},
                               {"threads", gf::threads()}};
+        // the silo's walls as they are now (open: with the orifices' gaps), for the figures
+        json walls = json::array();
+        for (const auto& w : sim.boundary().segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1});
+        out["walls"] = walls;
+        if (fs::exists(path("bed.json"))) {
+            std::ifstream is(path("bed.json"));
+            out["bed"] = json::parse(is, nullptr, false);
+        }
         out["scene"] = sc_.echo;
         return out;
     }
@@ -542,6 +600,7 @@ private:
     bool finished_ = false;
     double wall_ = 0, body_steps_ = 0;
     std::vector<std::array<double, 5>> series_;
+    nlohmann::json bed_ = nlohmann::json::object();  ///< the bed's source and settling (bed.json)
     Progress progress_;
     bool dump_warned_ = false;
 };
