@@ -6,6 +6,8 @@
 //                                                      complete run, or resume it if it holds a partial one
 //   grainflow settle SCENE.json [--threads N]          fill and settle the scene's bed into its cache
 //   grainflow validate SCENE.json                      check a scene, print it with its defaults
+//   grainflow sweep SWEEP.json --out DIR               a sweep's scenes, manifest and Slurm script (sweep.hpp)
+//   grainflow collect DIR... --out RESULTS             a sweep's results table, fits and report (collect.hpp)
 //
 // Exit status: 0 done; 1 a failure during the run; 2 a bad scene or command
 // line (nothing is written); 130 or 143 stopped by SIGINT or SIGTERM after
@@ -14,11 +16,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
+#include "collect.hpp"
 #include "run.hpp"
+#include "sweep.hpp"
 
 namespace {
 
@@ -57,11 +62,59 @@ int main(int argc, char** argv) {
     resume->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
     auto* validate = cli.add_subcommand("validate", "check a scene; print it with every default filled in");
     validate->add_option("scene", scene_path, "the scene file (JSON)")->required();
+    app::SweepOptions so;
+    std::string sweep_path;
+    auto* sweep = cli.add_subcommand("sweep", "expand a sweep file into DIR: scenes, manifest.txt, slurm.sh (docs/sweeps.md)");
+    sweep->add_option("sweep", sweep_path, "the sweep file (JSON)")->required();
+    sweep->add_option("--out", so.out, "the sweep folder")->required();
+    sweep->add_option("--threads", so.threads, "threads of each step in the manifest")->check(CLI::Range(1, 1024));
+    sweep->add_option("--grainflow", so.grainflow, "the program the manifest calls (default: this one)");
+    sweep->add_option("--slurm-limit", so.slurm_limit, "Slurm: at most this many runs at once (0: no limit)")
+        ->check(CLI::Range(0, 100000));
+    sweep->add_option("--slurm-time", so.slurm_time, "Slurm: each task's time limit")->check([](const std::string& t) {
+        return std::regex_match(t, std::regex("([0-9]+-)?[0-9]{1,3}(:[0-9]{2}){0,2}")) ? std::string()
+                                                                                        : "a Slurm time such as 24:00:00";
+    });
+    app::CollectOptions co;
+    auto* collect = cli.add_subcommand("collect", "gather sweep folders' runs into a results table with the study's fits");
+    collect->add_option("dirs", co.dirs, "the sweep folders")->required();
+    collect->add_option("--out", co.out, "the results folder")->required();
+    collect->add_option("--git", co.git, "the grainflow git hash the runs must have (default: the most common one)");
     try {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         const int rc = cli.exit(e);  // prints the help or the error
         return rc == 0 ? app::exit_ok : app::exit_usage;
+    }
+
+    if (*sweep) {
+        try {
+            const auto def = app::read_sweep(app::read_bytes(sweep_path), sweep_path);
+            const auto points = app::expand_sweep(def);
+            if (so.grainflow.empty()) {
+                std::error_code ec;
+                const auto self = fs::canonical("/proc/self/exe", ec);
+                so.grainflow = ec ? fs::absolute(argv[0]).string() : self.string();
+            }
+            app::write_sweep(def, points, so);
+            std::fprintf(stderr, "grainflow: %zu points of the sweep '%s' in %s (scenes/, manifest.txt, slurm.sh, sweep.json)\n",
+                         points.size(), def.name.c_str(), so.out.c_str());
+            return app::exit_ok;
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "grainflow: %s\n", e.what());
+            return app::exit_usage;
+        }
+    }
+    if (*collect) {
+        try {
+            return app::collect(co);
+        } catch (const grainflow::error& e) {
+            std::fprintf(stderr, "grainflow: %s\n", e.what());
+            return app::exit_usage;
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "grainflow: collect: %s\n", e.what());
+            return app::exit_failure;
+        }
     }
 
     app::Request q;
