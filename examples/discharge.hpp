@@ -205,7 +205,7 @@ int run(const Scene& sc, Boundary boundary, Shape shape = {}) {
                     std::string(gf::fill::to_string(sc.fill)).c_str(), h);
         std::fflush(stdout);
         // the fall at the coarser fill step to 10x the threshold, then the bed
-        // relaxed at the production step to the threshold (PHYSICS.md section 4)
+        // relaxed at the production step to the threshold (docs/physics.md, "Filling")
         gf::bed::Settler<Sim> settler(sim, settle);
         while (!settler.done()) settler.advance();
         std::printf("settled in %lld steps (t = %.1f, %.0f s wall): kinetic energy per body below %.0e M g d\n",

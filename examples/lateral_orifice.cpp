@@ -1,4 +1,4 @@
-// The study's side-wall silo (PHYSICS.md section 4, Fig. 1a): walls at x = +-50,
+// The study's side-wall silo (docs/physics.md, "Silos, opening, reinsertion"; the study's Fig. 1a): walls at x = +-50,
 // N = 15000 bodies, an orifice of width W in the right wall from y = 3.5 to
 // 3.5 + W. Fills and settles (or loads the cached bed), opens the orifice,
 // discharges with reinsertion on top and prints the mass flow rate.

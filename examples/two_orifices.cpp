@@ -1,4 +1,4 @@
-// The study's two-orifice silo (PHYSICS.md section 4, Fig. 1b): walls at
+// The study's two-orifice silo (docs/physics.md, "Silos, opening, reinsertion"; the study's Fig. 1b): walls at
 // x = +-75, N = 33750 bodies, two base orifices of width W whose inner edges are
 // L apart ([-L/2 - W, -L/2] and [L/2, L/2 + W]; L = 0 is one orifice of 2W).
 //

@@ -59,7 +59,7 @@ double reference_restitution(double v, Accel acc) {
     }
 }
 
-/// The normal law of each composition, written out (PHYSICS.md section 1),
+/// The normal law of each composition, written out (docs/physics.md, "Contact law"),
 /// as delta'' = -F_n(delta, delta') / m_eff for a head-on contact.
 template <class Law>
 double expected_restitution(double v, double m_eff, double r_eff) {

@@ -3,7 +3,7 @@
 // progress and stop between chunks), and the cache of settled beds named by a
 // hash of every input they depend on (examples/discharge.hpp, apps/grainflow).
 //
-// Settling (PHYSICS.md section 4): the fall at the coarser fill step until the
+// Settling (docs/physics.md, "Filling"): the fall at the coarser fill step until the
 // kinetic energy per body is below 10 x threshold (checked every 2500 steps,
 // after at least one time unit), then the bed relaxed at the production step
 // to the threshold (checked every 5000 steps). Each stage fails after

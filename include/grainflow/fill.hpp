@@ -1,5 +1,5 @@
 #pragma once
-// Filling a region with bodies (PHYSICS.md section 4), and the statistics of a
+// Filling a region with bodies (docs/physics.md, "Filling"), and the statistics of a
 // settled bed.
 //
 // Two placements, chosen by FillDef::method:
@@ -550,7 +550,7 @@ struct BedStats {
 /// sum of their radii (overlap > 0, the simulation's contact test); a body's
 /// contact neighbours are the bodies it touches; the bond angle theta_jk is the
 /// direction of the line from the centre of body j to that of body k, and
-/// psi6_j = (1/n_j) sum_k exp(6 i theta_jk) (PHYSICS.md section 5). Bodies whose
+/// psi6_j = (1/n_j) sum_k exp(6 i theta_jk) (docs/physics.md, "Filling"). Bodies whose
 /// centre lies in the band 0.2 to 0.8 of the bulk height are counted, away from
 /// the base layer and the free surface. Wall contacts: a circle closer to a
 /// segment than its radius.

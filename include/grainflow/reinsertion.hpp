@@ -1,5 +1,5 @@
 #pragma once
-// Reinsertion on top: the study's periodic boundary in y (PHYSICS.md section 4).
+// Reinsertion on top: the study's periodic boundary in y (docs/physics.md, "Silos, opening, reinsertion").
 //
 // A body that has left through an orifice is put back at a random free place in
 // a band above the bed: x uniform in [x_min + r_b, x_max - r_b] (r_b its

@@ -2,7 +2,7 @@
 // Simulation<Shape, Law, Boundary, Observers...>: the step, composed at compile
 // time from the policies (docs/architecture.md).
 //
-// One step (velocity Verlet, PHYSICS.md section 3):
+// One step (velocity Verlet, docs/physics.md, "Time integration"):
 //   1. half kick (gravity in the kick) and drift of the bodies;
 //   2. circle positions and velocities from the bodies (not for shape::Disc);
 //   3. neighbour lists rebuilt if some circle moved more than skin/2 since the
@@ -203,8 +203,8 @@ public:
     }
 
     /// Changes the time step from the next step on (for example a coarser step
-    /// while a fill falls and settles, then the production step; PHYSICS.md
-    /// section 4 allows it if the bed is relaxed at the production step). The
+    /// while a fill falls and settles, then the production step; docs/physics.md,
+    /// "Filling": allowed if the bed is relaxed at the production step). The
     /// clock continues: time() = time at the change + steps since * dt. The new
     /// step goes through the same contact-time check as at construction.
     void set_time_step(double dt) {
@@ -402,7 +402,7 @@ public:
     // Binary, native endianness, the same build: everything the next step reads,
     // including the contact lists with their histories and the reference
     // positions of the skin check, so that save, load and continue gives the
-    // same bits as running straight through (PITFALLS.md, LAMMPS #3022, #2424).
+    // same bits as running straight through (docs/pitfalls.md: LAMMPS #3022, #2424).
     //
     // File (format 5): "GRAINFL5", the payload's size in bytes (uint64), its
     // FNV-1a 64 checksum (uint64), the payload. The payload starts with the

@@ -1,6 +1,6 @@
 // neighbor::build_pairs against an O(N^2) brute force, the Verlet guarantee of
 // the skin criterion, contact histories across rebuilds, and when the list is
-// rebuilt (PHYSICS.md section 3).
+// rebuilt (docs/physics.md, "Neighbour search").
 #define BOOST_TEST_MODULE neighbor
 #include <algorithm>
 #include <array>

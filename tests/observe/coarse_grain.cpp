@@ -1,4 +1,4 @@
-// observe::CoarseGrain (PHYSICS.md section 6): the kernel's line integral
+// observe::CoarseGrain (docs/physics.md, "Coarse-graining"): the kernel's line integral
 // against brute-force quadrature, the fields of scenes whose answers are known
 // (a lattice's area fraction, a rigid translation's temperature, a simple
 // shear's velocity gradient), the exact identities of the coarse-grained
@@ -313,7 +313,7 @@ BOOST_AUTO_TEST_CASE(gauss_rule_is_exact_where_the_leg_is_inside_the_cut) {
     // The observer replaces the erf form by the 8-point Gauss rule at points
     // within c w of both ends of a leg no longer than gl_max_len w. There,
     // against 2000-point Gauss-Legendre: tol 2e-9 relative (the rule's error,
-    // 7e-10 at L = 2 w, 2e-12 at L = 1.25 w; PHYSICS.md asks 1e-8). A wrong
+    // 7e-10 at L = 2 w, 2e-12 at L = 1.25 w; docs/physics.md asks 1e-8). A wrong
     // node or weight, or the rule on a longer leg (4e-8 at 2.5 w), fails.
     const double w = 1.414, c = 3;
     std::mt19937_64 rng(11);

@@ -2,7 +2,7 @@
 // circle areas (closed forms and a midpoint integration written here), the
 // coordination of a triangular lattice, the granular temperature of rigid
 // motions and of a hand-computed set, the study's regions at W = 25 and 45
-// against PHYSICS.md's numbers, the JSON output read back, and bad input.
+// against docs/physics.md's numbers, the JSON output read back, and bad input.
 // The module of test_regions (order_parameter.cpp is its other suite).
 #define BOOST_TEST_MODULE regions
 #include <boost/test/unit_test.hpp>
@@ -316,8 +316,9 @@ BOOST_AUTO_TEST_CASE(temperature_of_a_hand_computed_set_with_spins) {
 // ---- the study's regions -----------------------------------------------------------------
 
 BOOST_AUTO_TEST_CASE(study_regions_at_w25_and_w45_are_physics_md_numbers) {
-    // PHYSICS.md section 4: R1 = 50 - 5 sqrt2 < x < 50, 3.5 - sqrt2 < y < 3.5 + W + sqrt2;
-    // section 5: 35<x<45 & 10<y<W-5; 15<x<25 & W-5<y<W+5; 5<x<15 & 60<y<70.
+    // docs/physics.md, "The study's regions as functions of the silo":
+    // R1 = 50 - 5 sqrt2 < x < 50, 3.5 - sqrt2 < y < 3.5 + W + sqrt2;
+    // the study's A, B, C: 35<x<45 & 10<y<W-5; 15<x<25 & W-5<y<W+5; 5<x<15 & 60<y<70.
     // 1e-13 absolute: sums of numbers below 100 (exact but for sqrt2's rounding);
     // a region tied to the wrong edge is off by >= 3.5
     for (double W : {25.0, 45.0}) {

@@ -120,7 +120,7 @@ BOOST_AUTO_TEST_CASE(inconsistent_geometry) {
                 "particles.sizes.distribution = \"uniform\": polydisperse fills are of discs only");
 }
 
-// catches: defaults that are not the study's (PHYSICS.md sections 1 and 4)
+// catches: defaults that are not the study's (docs/physics.md, "Units", "Silos, opening, reinsertion")
 BOOST_AUTO_TEST_CASE(defaults_are_the_study_s) {
     const sc::Scene s = sc::read("{}");
     BOOST_TEST(s.geometry.half_width == 50.0);

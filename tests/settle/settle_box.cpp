@@ -19,7 +19,7 @@ using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::bound
 namespace {
 /// Vertical force of the walls on the discs, recomputed here from the state
 /// (positions, velocities, the tangential springs of the wall list) with the
-/// law of PHYSICS.md section 1 written out, not read from the force arrays:
+/// law of docs/physics.md, "Contact law", written out, not read from the force arrays:
 /// normal F_n = sqrt(R delta)(K_n delta - M gamma_n v_n) along n, tangential
 /// F_t = -sqrt(R delta)(K_t xi + M gamma_t v_t) capped at mu |F_n|.
 struct WallLoad {
@@ -95,7 +95,7 @@ BOOST_AUTO_TEST_CASE(two_thousand_discs_settle_inside_the_box) {
     // = 2.8e-3 for e_max = 1e-6 and T = 1: the tolerance follows from the
     // residual kinetic energy, nothing else (measured, this build: 6.1e-4;
     // instantaneous imbalance at the end of the settling 2.0e-3).
-    // The weight is N pi/2 g from PHYSICS.md, not the masses the library
+    // The weight is N pi/2 g from docs/physics.md, not the masses the library
     // stores. The side walls hold part of the bed by friction (Janssen; the
     // bed is 2.4 widths high): measured 14.6 % on the side walls, 85.5 % on the base.
     // Bug it catches: a wall force that is not the law at the state (a wrong

@@ -1,4 +1,4 @@
-// Rigid dumbbells in motion (PHYSICS.md sections 1 to 3): the torque of a force
+// Rigid dumbbells in motion (docs/physics.md, "Contact law", "Bodies", "Time integration"): the torque of a force
 // applied through one circle, free rotation, momentum and angular momentum in
 // collisions, the Hertz static balance of a resting dumbbell, and shape::Disc
 // against shape::Mixture with no dumbbells. Linked into test_shape (the module
@@ -31,7 +31,7 @@ using DumbbellSim = gf::Simulation<gf::shape::Dumbbell, gf::contact::HertzHistor
 using MixSim = gf::Simulation<gf::shape::Mixture, gf::contact::HertzHistory, gf::boundary::Box>;
 using DiscSim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
 
-// the library's defaults (PHYSICS.md Table 1), written out for the independent formulas
+// the library's defaults (docs/physics.md, "Units": the study's Table 1), written out for the independent formulas
 constexpr double K_n = 2.0e6, K_t = 2.45e6, gamma_n = 1000.0, gamma_t = 1000.0, mu = 0.5;
 constexpr double pi = std::numbers::pi;
 const double db_mass = pi / 2, db_inertia = 3 * pi / 16, db_r = 0.5;
@@ -53,8 +53,8 @@ std::size_t circle_of(const Sim& sim, std::int64_t id, int k) {
     return static_cast<std::size_t>(sim.bodies().first_circle[sim.index_of(id)] + k);
 }
 
-/// Independent Hertz contact of a circle with the base y = 0, PHYSICS.md
-/// section 1 written out for n = (0, 1), from the circle's centre height,
+/// Independent Hertz contact of a circle with the base y = 0, docs/physics.md,
+/// "Contact law", written out for n = (0, 1), from the circle's centre height,
 /// velocity and spin and the tangential history before the step (`xi_prev`,
 /// along x; 0 on a contact's first step): returns the force (Fx, Fy) on the circle.
 std::array<double, 2> base_force(double cy, double vcx, double vcy, double w, double r, double m, double dt,
@@ -71,7 +71,7 @@ std::array<double, 2> base_force(double cy, double vcx, double vcy, double w, do
 }
 
 /// Sum over the body's circles of their own torque plus (c - X) x F_c: what the
-/// body torque must be (PHYSICS.md section 2), from the circle arrays.
+/// body torque must be (docs/physics.md, "Bodies"), from the circle arrays.
 template <class Sim>
 std::array<double, 3> reduce_by_hand(const Sim& sim, std::size_t b) {
     const gf::Bodies& B = sim.bodies();
@@ -212,7 +212,7 @@ BOOST_AUTO_TEST_CASE(both_circles_on_the_base_torques_add) {
 BOOST_AUTO_TEST_CASE(pair_force_between_a_dumbbell_circle_and_a_disc) {
     // a disc pressing obliquely on circle 1 of a dumbbell (Mixture scene, at
     // rest but for spins and a slide): the pair force acts on both bodies at
-    // their own contact points (PHYSICS.md: p_a = c_a - R_a n, p_b = c_b + R_b n)
+    // their own contact points (docs/physics.md: p_a = c_a - R_a n, p_b = c_b + R_b n)
     const double theta = 0.9, delta0 = 2e-3, dir = 2.0, dt = 1e-4;
     gf::shape::Mixture mix;
     mix.dumbbell.density = 1.7;  // unequal masses: m_eff = M_i M_j / (M_i + M_j) matters

@@ -1,6 +1,6 @@
 // Shape policies: mass, centre of mass and moment of inertia of shape::Disc,
 // shape::Dumbbell and shape::Mixture's two kinds against an independent
-// numerical area integral of the union of their circles (PHYSICS.md section 2),
+// numerical area integral of the union of their circles (docs/physics.md, "Bodies"),
 // what a Simulation stores per body, and the rejection of bad input.
 #define BOOST_TEST_MODULE shape
 #include <boost/test/unit_test.hpp>
@@ -131,7 +131,7 @@ BOOST_AUTO_TEST_CASE(default_disc_mass_pi_over_2_inertia_pi_over_8) {
     BOOST_TEST(g.offset_y[0] == 0.0);
     // radius sqrt(2)/2: one multiplication by 0.5 of the double sqrt(2), exact
     BOOST_TEST(g.radius[0] == std::numbers::sqrt2 / 2);
-    // PHYSICS.md's table: pi/2 and pi/8, up to a few roundings of r^2 = (sqrt 2/2)^2
+    // docs/physics.md's table: pi/2 and pi/8, up to a few roundings of r^2 = (sqrt 2/2)^2
     // (the double sqrt(2) squared is 2 to 2 ulp): 4 ulp relative
     BOOST_TEST(gtest::rel(g.mass, pi / 2) < 1e-15);
     BOOST_TEST(gtest::rel(g.inertia, pi / 8) < 1e-15);
@@ -214,7 +214,7 @@ BOOST_AUTO_TEST_CASE(mixture_kinds_are_the_disc_and_dumbbell_geometries) {
         BOOST_TEST(!disc.accepts(BodyKind{static_cast<std::int8_t>(k)}), "kind " << k);
         BOOST_TEST(!dumbbell.accepts(BodyKind{static_cast<std::int8_t>(k)}), "kind " << k);
     }
-    // The mixture's kinds against the values of PHYSICS.md section 2 written
+    // The mixture's kinds against the values of docs/physics.md, "Bodies", written
     // out here (not against shape::Disc and shape::Dumbbell, which call the same
     // functions and would agree with a wrong mixture as well): a disc of
     // diameter sqrt 2 at the origin, M = pi/2, I = pi/8; a dumbbell of two

@@ -1,5 +1,5 @@
 #pragma once
-// The study's two silos (PHYSICS.md section 4; origin at the centre of the base, y up):
+// The study's two silos (docs/physics.md, "Silos, opening, reinsertion"; origin at the centre of the base, y up):
 //   boundary::LateralOrifice  side walls at x = +-half_width, a base, one orifice of
 //                             width W in a side wall with its lower edge at `bottom`;
 //   boundary::BaseOrifices    side walls and a base with any number of orifices,

@@ -4,7 +4,7 @@
 //
 // One kernel for everything: circle-circle pairs, circle-wall contacts and any
 // diagnostic call go through the same `law.force(kinematics, dt, history)`, so
-// no second copy of a force can drift from the first (PITFALLS.md, LAMMPS PR #5007).
+// no second copy of a force can drift from the first (docs/pitfalls.md: LAMMPS PR #5007).
 #include <array>
 #include <cmath>
 #include <concepts>
@@ -14,7 +14,7 @@ namespace grainflow::contact {
 
 /// What a law sees of one contact. `n` points from the partner to this circle;
 /// velocities are this circle's contact point relative to the partner's
-/// (PHYSICS.md section 1): v_rel = v_a - v_b - (R_a w_i + R_b w_j) perp(n).
+/// (docs/physics.md, "Contact law"): v_rel = v_a - v_b - (R_a w_i + R_b w_j) perp(n).
 struct Kinematics {
     double nx = 0, ny = 0;    ///< unit normal, partner -> this circle
     double overlap = 0;       ///< delta = R_a + R_b - |r| > 0 in contact [d]

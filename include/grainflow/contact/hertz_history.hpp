@@ -1,7 +1,7 @@
 #pragma once
 // contact::HertzHistory and contact::HookeHistory: LAMMPS `pair gran/hertz/history`
 // and `pair gran/hooke/history` with dampflag 1 (and `fix wall/gran` for walls),
-// PHYSICS.md section 1.
+// docs/physics.md, "Contact law".
 //
 // Modelling note: HertzHistory applies the 3D sphere-sphere Hertz scaling
 // F ~ sqrt(R_eff delta) delta to discs ("sphere slice"), as the study and LAMMPS

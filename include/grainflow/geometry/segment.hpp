@@ -1,6 +1,6 @@
 #pragma once
 // Wall segments (zero thickness) and the circle-segment closest point.
-// PHYSICS.md section 3: a circle touches a segment when the distance from its
+// docs/physics.md, "Walls": a circle touches a segment when the distance from its
 // centre to the segment's closest point is below its radius; when that point is
 // an end point the contact is a corner contact and n runs from the end point to
 // the centre (orifice edges are segment ends).

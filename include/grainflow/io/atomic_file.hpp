@@ -3,7 +3,7 @@
 // temporary name beside the target ("<path>.partial") and renames it over the
 // target only after the last byte is written and the stream closed. A crash or
 // a kill mid-write leaves at most a ".partial" file, never a truncated file
-// under the real name (PITFALLS.md: half-written checkpoints that look whole).
+// under the real name (docs/pitfalls.md, "A file that looks whole but is not").
 #include <cstdio>
 #include <filesystem>
 #include <fstream>

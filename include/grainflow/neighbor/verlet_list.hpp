@@ -6,7 +6,7 @@
 // `history_size` history columns parallel to it, so the force loop reads them
 // sequentially. A rebuild carries histories over by key with a sorted lookup,
 // never a hash map, so the iteration order is fixed and results do not depend
-// on anything but the state (PITFALLS.md: contact history lost on rebuild).
+// on anything but the state (docs/pitfalls.md, "Contact history lost on a neighbour-list rebuild").
 #include <algorithm>
 #include <array>
 #include <cmath>

@@ -1,6 +1,6 @@
 #pragma once
 // The coarse-graining kernel and the exact line integral of it along a
-// straight leg (PHYSICS.md section 6; docs/physics.md, "Coarse-graining").
+// straight leg (docs/physics.md, "Coarse-graining").
 //
 // Kernel: W(r) = exp(-|r|^2 / w^2) / (pi w^2 (1 - exp(-c^2))) for |r| < c w,
 // 0 beyond; c = 3 (the study's cut at 3w), the factor 1 / (1 - exp(-c^2))
@@ -13,8 +13,8 @@
 // the foot of the perpendicular from r_p (distance d from the line):
 //   J = (w / L) int_{t_lo}^{t_hi} exp(-(d^2 + t^2)) dt,
 // t_lo = -u_par, t_hi = L - u_par (u_par = u . l/L), each clipped to
-// +-sqrt(c^2 - d^2), where the leg leaves the kernel's disc. PHYSICS.md's
-// closed form is the same integral before the clipping:
+// +-sqrt(c^2 - d^2), where the leg leaves the kernel's disc. The study's
+// closed form (docs/physics.md, "Coarse-graining") is the same integral before the clipping:
 //   exp(-d^2) (sqrt(pi)/2) [erf(t_hi) - erf(t_lo)].
 // How it is evaluated, so that it is accurate to 1e-14 or so relative (1e-8 is
 // the requirement) at every length and place:
@@ -266,7 +266,7 @@ inline double segment_integral_gl8(double ux, double uy, double lx, double ly) {
 
 // ---- the kernel ------------------------------------------------------------------------
 
-/// The Gaussian kernel of PHYSICS.md section 6: width w, cut at c w.
+/// The Gaussian kernel of docs/physics.md, "Coarse-graining": width w, cut at c w.
 struct Kernel {
     double w = 1.414;  ///< width [d]
     double cut = 3.0;  ///< cut-off radius in units of w
@@ -328,7 +328,7 @@ inline double leg_interval(double d2, double t_lo, double len, double e_lo, doub
     return half_sqrt_pi * (2.0 * std::exp(-d2) - e_lo * erfcx(-t_lo) - e_hi * erfcx(t_hi));
 }
 
-/// int_0^1 exp(-|u - s l|^2 / w^2) ds: PHYSICS.md's closed form (no cut-off).
+/// int_0^1 exp(-|u - s l|^2 / w^2) ds: the closed form of docs/physics.md (no cut-off).
 /// u = r_p - a, l = b - a [d].
 inline double segment_integral(double ux, double uy, double lx, double ly, double w) {
     const double iw = 1.0 / w;

@@ -1,6 +1,6 @@
 #pragma once
 // observe::CoarseGrain: time-averaged continuum fields on a regular grid,
-// accumulated during the run (PHYSICS.md section 6; docs/physics.md,
+// accumulated during the run (docs/physics.md,
 // "Coarse-graining"; docs/architecture.md, "Coarse-graining observer").
 //
 // Per frame, at every grid point r_p, with W the cut Gaussian (cg_kernel.hpp),
@@ -83,7 +83,7 @@ struct CoarseGrainDef {
     double x0 = -38.5, x1 = 48.5;  ///< [d]
     double y0 = 1.5, y1 = 148.5;   ///< [d]
     double spacing = 1.0;          ///< h [d]
-    double width = 1.414;          ///< kernel width w [d] (PHYSICS.md section 6)
+    double width = 1.414;          ///< kernel width w [d] (docs/physics.md, "Coarse-graining")
     double cut = 3.0;              ///< kernel cut-off radius in units of w
     std::int64_t sample_every = 100;  ///< steps between frames (100 x dt 1e-4 = the study's 0.01)
     /// A frame's point enters the ratio fields only where its phi >= phi_min
@@ -97,7 +97,7 @@ struct CoarseGrainDef {
     double log10_i_min = -4, log10_i_max = 0;  ///< bins in log10 I
     int i_bins = 16;
 
-    /// The study's grids (PHYSICS.md section 6).
+    /// The study's grids (docs/physics.md, "Coarse-graining").
     static CoarseGrainDef lateral_study() { return {}; }
     static CoarseGrainDef two_orifice_study() {
         CoarseGrainDef d;

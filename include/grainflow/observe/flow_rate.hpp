@@ -1,6 +1,6 @@
 #pragma once
 // observe::FlowRate: the mass flow rate Q from the discharge events
-// (PHYSICS.md section 5).
+// (docs/physics.md, "Mass flow rate").
 //
 // Q is the least-squares slope of the cumulative discharged mass M(t) against
 // time, M sampled on a regular grid of `samples` points over the fit window
@@ -13,7 +13,7 @@
 // std(block slopes) / sqrt(B). The block error is the one to quote.
 // Results come in total, per orifice and per body kind.
 //
-// Steady state (PHYSICS.md section 5): the two halves of the window are fitted
+// Steady state (docs/physics.md, "Mass flow rate"): the two halves of the window are fitted
 // apart, each with its own block error (B blocks per half), and the fit is
 // flagged as drifting when the half slopes differ by more than `drift_sigmas`
 // (default 2) times their combined error sqrt(e1^2 + e2^2). At 1 sigma a steady

@@ -1,6 +1,6 @@
 #pragma once
 // observe::OrderParameter: the orientational order of elongated bodies in
-// named regions (PHYSICS.md section 5; the study's section 3.1),
+// named regions (docs/physics.md, "Orientational order"; the study's section 3.1),
 //   S = 2 <cos^2 theta> - 1 = <cos 2 theta>,
 // theta the angle between a body's axis and the director. S = 1: every axis
 // along the director; -1: every axis across it; 0: isotropic.

@@ -1,7 +1,7 @@
 #pragma once
 // Named axis-aligned rectangular regions for the region observers
 // (observe::RegionStats, observe::OrderParameter), their checks, and the
-// study's regions as functions of the silo (PHYSICS.md sections 4 and 5).
+// study's regions as functions of the silo (docs/physics.md, "The study's regions as functions of the silo").
 //
 // A body belongs to a region at a sample when its centre of mass lies in the
 // half-open rectangle [x0, x1) x [y0, y1) (so adjacent regions or bins never
@@ -28,8 +28,8 @@
 //   R2  above one base orifice [lo, hi] (the right one by default) of the
 //       two-orifice silo: width (hi - lo) + 2 sqrt2 centred on it, 0 < y < 5 sqrt2.
 //
-// (The study's caption of its Fig. 11 garbles regions B and C; PHYSICS.md
-// section 5 and the text of the study's section 3.1 give the three regions above.)
+// (The study's caption of its Fig. 11 garbles regions B and C; the text of the
+// study's section 3.1 gives the three regions above, as does docs/physics.md.)
 // Profiles: R1, A, B, C bin along y with y/W (origin the base, scale W: the
 // study's y/W); R2 bins along x with x/W (origin x = 0, the silo's centre).
 #include <cmath>

@@ -1,6 +1,6 @@
 #pragma once
 // observe::RegionStats: time-averaged statistics of named rectangular regions
-// (PHYSICS.md section 5), sampled every `sample_every` steps at the force
+// (docs/physics.md, "Region statistics"), sampled every `sample_every` steps at the force
 // instant (observer.hpp).
 //
 // Per region, over the samples s = 1..S:

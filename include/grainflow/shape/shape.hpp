@@ -15,7 +15,7 @@
 // the centre of mass, mass, inertia and bounding radius computed exactly
 // (examples/trimer.cpp, tests/shape/user_shape.cpp).
 //
-// PHYSICS.md section 2. Reduced units: length d (the diameter of one circle of a
+// docs/physics.md, "Bodies" and "Units". Reduced units: length d (the diameter of one circle of a
 // dumbbell), areal density rho, so mass = rho * area. All default bodies have the
 // area pi/2: a disc of diameter sqrt(2), or a dumbbell of two touching circles of
 // diameter 1 with centres at +-1/2 along the body's axis.
