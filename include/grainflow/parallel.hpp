@@ -159,8 +159,8 @@ void move_weights(std::vector<double>& weight, Speed speed) {
 
 /// A barrier for the threads of one OpenMP region, spinning (with the CPU's
 /// pause hint, and yielding after a few thousand rounds so that a descheduled
-/// partner gets its core back). OpenMP's own barrier costs about 2.7 us on the
-/// project's VM, this one about 0.4 us (docs/performance.md, "Threads"): the
+/// partner gets its core back). It costs a fraction of OpenMP's own barrier
+/// (benchmarks/barrier_cost.cpp; docs/performance.md, "Threads"), and the
 /// step has five of them. The arrival's acq_rel and the release of the new
 /// generation make every write before the barrier visible after it.
 class SpinBarrier {

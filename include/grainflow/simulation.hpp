@@ -266,8 +266,9 @@ public:
     }
     /// Store the per-contact forces in every step (on), or only in the steps
     /// at which an observer samples (off, the default: a step whose records
-    /// nobody reads does not write them, 6 to 12 % of a one-thread step,
-    /// docs/performance.md). contacts() needs them.
+    /// nobody reads does not write them, which saves a measurable share of a
+    /// one-thread step: CHANGELOG.md, "Per-contact forces stored only when
+    /// read"). contacts() needs them.
     void keep_contact_records(bool on) { keep_records_ = on; }
     bool keeps_contact_records() const { return keep_records_; }
 
@@ -896,8 +897,8 @@ private:
     /// ranges' threads showed in the force phase since the last cut: a range's
     /// share is moved halfway to its speed's share, within [1/2, 3/2] of an
     /// equal share. The cores of a machine need not be equally fast (the
-    /// project's VM: 26 %, docs/performance.md "Threads"); the cuts do not
-    /// change the bits.
+    /// project's VM's two vCPUs are not: docs/performance.md, "The machine");
+    /// the cuts do not change the bits.
     void make_split() {
         const int R = split_.ranges;
         const auto Rs = static_cast<std::size_t>(R);
@@ -915,9 +916,8 @@ private:
         // thread evaluates the wall contacts of the circles of its bodies
         // (phase C) and adds them to those circles (phase D). Cut by equal
         // shares, a thread read the other's circles near the walls, and the
-        // other then waited for those cache lines in its own phases (lateral
-        // disc discharge on 2 threads: kick_drift of range 0 took 1.46 times
-        // range 1's; docs/performance.md "Threads").
+        // other then waited for those cache lines in its own phases (kick_drift
+        // of range 0 ran slower than range 1's: CHANGELOG.md, "Force rows").
         split_.wall.resize(Rs + 1);
         for (std::size_t r = 0; r <= Rs; ++r)
             split_.wall[r] = static_cast<std::size_t>(

@@ -53,7 +53,7 @@ std::string run_at_step_factor(double f, double k_n, double& ke_end, double& t_e
 
 }  // namespace
 
-// Measured (2026-12-16, this build): at the study's k_n = 2e6 and at 100 times
+// Measured when this test was written (CHANGELOG.md): at the study's k_n = 2e6 and at 100 times
 // it, the run is stable up to dt = 0.4 t_c and goes unstable from 0.5 t_c
 // (the guard stops it at t = 3.7 and 3.2); velocity Verlet on a linear
 // spring is stable below dt = (2 / pi) t_c = 0.64 t_c, and the Hertz spring

@@ -2,8 +2,8 @@
 // The pair loop from circle rows: what the pair kernel reads of a circle in
 // one 64-byte row (x, y, vx, vy, R w, R), and the pairs taken 64 at a time.
 //
-// Why (profile and measurements: docs/performance.md, "The pair kernel from
-// circle rows"): on the project's VM (AMD EPYC, Zen 5, AVX-512) the gathering
+// Why (profile and measurements: CHANGELOG.md, "The pair kernel from circle
+// rows"): on the project's VM (AMD EPYC, Zen 5, AVX-512) the gathering
 // kernel (detail::pair_kernel, kept as the reference of the tests) spent
 // about half its time in its ten gathers, a third of the pairs it computed
 // did not touch, and the scatter was a separate pass over all pairs. Here,

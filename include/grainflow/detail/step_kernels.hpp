@@ -16,13 +16,11 @@
 
 // Loops kept scalar on purpose (GRAINFLOW_SCALAR_LOOP): where each element
 // gathers a few values through an index and does little arithmetic with them,
-// AMD's vector gathers cost more than scalar loads. Measured on the project's
-// VM (AMD EPYC, AVX-512; bench_step --case lateral-mix-0.5,two-mix-0.5
-// --threads 1, pinned to one vCPU, 4 alternating rounds, 2026-12-21):
-// place_circles and reduce_to_bodies scalar step the X_db = 0.5 discharges
-// 1.02 to 1.06 (lateral) and 1.02 to 1.05 (two orifices) times faster than
-// vectorised, with the same bits; the pair kernel scalar is 1.8 times slower
-// (it has the arithmetic to pay for its gathers).
+// AMD's vector gathers cost more than scalar loads: place_circles and
+// reduce_to_bodies, scalar, step the X_db = 0.5 discharges faster than
+// vectorised, with the same bits, where the pair kernel has the arithmetic to
+// pay for its gathers and stays vectorised (the A/B figures: CHANGELOG.md,
+// "Scalar place_circles and reduce_to_bodies").
 #if defined(__clang__)
 #define GRAINFLOW_SCALAR_LOOP
 #define GRAINFLOW_SCALAR_LOOP_PRAGMA _Pragma("clang loop vectorize(disable)")
@@ -221,7 +219,7 @@ template <class Law, std::size_t H>
 
 /// The loads and stores around contact_response, in the loop of each kernel
 /// (no restrict of its own: with restrict on an inlined function's parameters
-/// GCC 12 gives up vectorising the loop, measured at 2x the time a pair).
+/// GCC 12 gives up vectorising the loop; CHANGELOG.md, "Contact records").
 template <class Law, std::size_t H>
 [[gnu::always_inline]] inline void store_response(const ContactOut& o, const std::array<double, H>& h, std::size_t k,
                                                   double* ofx, double* ofy, double* onxft,

@@ -124,8 +124,8 @@ struct ContactList {
             // consecutive. With dense keys (the usual case: body ids 0 .. N-1)
             // an array by the high half finds a key's few candidates at once,
             // instead of a binary search over all old keys for each contact
-            // (which was the rebuild's own hottest loop: 1.8 % of a one-thread
-            // disc step). The same slots, so the same histories.
+            // (which was the rebuild's own hottest loop; CHANGELOG.md, "The
+            // history carry-over"). The same slots, so the same histories.
             const std::uint64_t top = old_keys.back() >> 32;
             const bool indexed = top < 8 * (n + old_keys.size()) + 1024 && old_keys.size() < (std::uint64_t{1} << 32);
             if (indexed) {
@@ -157,8 +157,8 @@ struct ContactList {
     /// Contact indices `idx` sorted by key (the keys are distinct). With dense
     /// high halves (a pair's circle a; the usual case, body ids 0 .. N-1): a
     /// counting sort by the high half, then an insertion sort, which only
-    /// has to order each circle's few entries. It was std::sort, and took 36 %
-    /// of a rebuild: 1.2 ms of 3.3 on the lateral disc discharge, N = 15000.
+    /// has to order each circle's few entries. It was std::sort, the largest
+    /// part of a rebuild (CHANGELOG.md, "Force rows").
     void sort_by_key(std::vector<std::size_t>& idx) const {
         std::uint64_t top = 0;
         for (const std::size_t k : idx) top = std::max(top, key[k] >> 32);

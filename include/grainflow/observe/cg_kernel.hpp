@@ -230,7 +230,7 @@ inline double exp_poly(double x) {
     for (double c : E::inv_fact) p = p * r + c;
     const int k = static_cast<int>(n);
     // 2^k from its bits where it is a normal number (std::ldexp is a call to
-    // libm's scalbn: 1.6 % of a coarse-graining frame); p in [0.7, 1.5]
+    // libm's scalbn, a visible share of a coarse-graining frame); p in [0.7, 1.5]
     if (k >= -1021 && k <= 1022) return p * std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
     return std::ldexp(p, k);
 }
@@ -298,9 +298,9 @@ inline constexpr double point_leg = 1e-8;
 inline constexpr double short_interval = 0.1;
 /// Inside the cut circle (cut_interval), interval lengths below which the
 /// Gauss rule replaces the erf difference: at c = 3 the difference keeps a
-/// relative error below 1e-15 / (1.13 e^-9 0.01) = 6e-10 down to this length
-/// (it was 0.1 until 2026-12-22: a tenth of the capsule's rim points then took
-/// the rule's four exp, 12 % of a frame's contact stress).
+/// relative error below 1e-15 / (1.13 e^-9 0.01) = 6e-10 down to this length,
+/// so the rule, with its four exp, is left to the few rim points that need it
+/// (it was 0.1: CHANGELOG.md, "Aligned blocks and stress planes").
 inline constexpr double cut_short_interval = 0.01;
 
 /// int_{t_lo}^{t_lo + len} exp(-(d2 + t^2)) dt for len >= 0, given the ends'

@@ -143,8 +143,8 @@ void append_legs(const ContactRecord& r, bool one_leg, Out& out) {
 }
 
 namespace detail {
-/// The grid rows of a band of CoarseGrain::legs_of_rows (48 and 64 measured no
-/// faster on the study's grid, 2026-12-22).
+/// The grid rows of a band of CoarseGrain::legs_of_rows (a band holds most
+/// legs whole; larger bands were no faster on the study's grid: CHANGELOG.md).
 inline constexpr int band_rows = 32;
 
 /// Where a stream point of a leg in a band is: point first + row stride + col,
@@ -404,9 +404,9 @@ GRAINFLOW_CG_KERNEL inline std::size_t leg_band_avx512(const double* x, int nb, 
             {
                 // compressed in registers and stored whole (the stream has 8
                 // lanes of slack): the compressing stores to memory are
-                // microcoded on Zen 4 and 5 (perf put 16 % of this loop on the
-                // instructions after them); no branch on an empty rim (it
-                // mispredicted)
+                // microcoded on Zen 4 and 5 (perf put a large share of this
+                // loop on the instructions after them); no branch on an empty
+                // rim (it mispredicted)
                 _mm512_storeu_pd(sx + n, _mm512_maskz_compress_pd(rim, ux));
                 _mm512_storeu_pd(suy + n, _mm512_set1_pd(uys[r]));  // (the row's uy in every lane: no compress)
                 // (the points are not stored: leg_row_avx512 finds them from
@@ -1030,9 +1030,9 @@ private:
         }
         // phase 2 by bands of band_rows grid rows from jlo: a leg's Gauss-rule
         // tables are made once per band it reaches, so a band holds most legs
-        // whole (a leg reaches ~10 rows at spacing 1; bands of 8 took 21.3 ms
-        // a disc frame, 16 rows 17.7, 32 rows 16.4, 64 rows 16.5 in one
-        // loaded run)
+        // whole (a leg reaches ~10 rows at spacing 1; smaller bands remake
+        // the tables more often: the timings by band size are in CHANGELOG.md,
+        // "the Gauss rule inside the cut circle")
         constexpr int band = detail::band_rows;
         const int nbands = (jhi - jlo + band - 1) / band;
         build_lists(W.items.size(), static_cast<std::size_t>(nbands), [&](std::size_t k) {  // the legs of each band
