@@ -1,6 +1,6 @@
 #pragma once
 // The coarse-graining kernel and the exact line integral of it along a
-// straight leg (PHYSICS.md section 6; docs/physics.md, "Coarse-graining").
+// straight leg (docs/physics.md, "Coarse-graining").
 //
 // Kernel: W(r) = exp(-|r|^2 / w^2) / (pi w^2 (1 - exp(-c^2))) for |r| < c w,
 // 0 beyond; c = 3 (the study's cut at 3w), the factor 1 / (1 - exp(-c^2))
@@ -13,8 +13,8 @@
 // the foot of the perpendicular from r_p (distance d from the line):
 //   J = (w / L) int_{t_lo}^{t_hi} exp(-(d^2 + t^2)) dt,
 // t_lo = -u_par, t_hi = L - u_par (u_par = u . l/L), each clipped to
-// +-sqrt(c^2 - d^2), where the leg leaves the kernel's disc. PHYSICS.md's
-// closed form is the same integral before the clipping:
+// +-sqrt(c^2 - d^2), where the leg leaves the kernel's disc. The study's
+// closed form (docs/physics.md, "Coarse-graining") is the same integral before the clipping:
 //   exp(-d^2) (sqrt(pi)/2) [erf(t_hi) - erf(t_lo)].
 // How it is evaluated, so that it is accurate to 1e-14 or so relative (1e-8 is
 // the requirement) at every length and place:
@@ -230,7 +230,7 @@ inline double exp_poly(double x) {
     for (double c : E::inv_fact) p = p * r + c;
     const int k = static_cast<int>(n);
     // 2^k from its bits where it is a normal number (std::ldexp is a call to
-    // libm's scalbn: 1.6 % of a coarse-graining frame); p in [0.7, 1.5]
+    // libm's scalbn, a visible share of a coarse-graining frame); p in [0.7, 1.5]
     if (k >= -1021 && k <= 1022) return p * std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
     return std::ldexp(p, k);
 }
@@ -266,7 +266,7 @@ inline double segment_integral_gl8(double ux, double uy, double lx, double ly) {
 
 // ---- the kernel ------------------------------------------------------------------------
 
-/// The Gaussian kernel of PHYSICS.md section 6: width w, cut at c w.
+/// The Gaussian kernel of docs/physics.md, "Coarse-graining": width w, cut at c w.
 struct Kernel {
     double w = 1.414;  ///< width [d]
     double cut = 3.0;  ///< cut-off radius in units of w
@@ -298,9 +298,9 @@ inline constexpr double point_leg = 1e-8;
 inline constexpr double short_interval = 0.1;
 /// Inside the cut circle (cut_interval), interval lengths below which the
 /// Gauss rule replaces the erf difference: at c = 3 the difference keeps a
-/// relative error below 1e-15 / (1.13 e^-9 0.01) = 6e-10 down to this length
-/// (it was 0.1 until 2026-12-22: a tenth of the capsule's rim points then took
-/// the rule's four exp, 12 % of a frame's contact stress).
+/// relative error below 1e-15 / (1.13 e^-9 0.01) = 6e-10 down to this length,
+/// so the rule, with its four exp, is left to the few rim points that need it
+/// (it was 0.1: CHANGELOG.md, "Aligned blocks and stress planes").
 inline constexpr double cut_short_interval = 0.01;
 
 /// int_{t_lo}^{t_lo + len} exp(-(d2 + t^2)) dt for len >= 0, given the ends'
@@ -328,7 +328,7 @@ inline double leg_interval(double d2, double t_lo, double len, double e_lo, doub
     return half_sqrt_pi * (2.0 * std::exp(-d2) - e_lo * erfcx(-t_lo) - e_hi * erfcx(t_hi));
 }
 
-/// int_0^1 exp(-|u - s l|^2 / w^2) ds: PHYSICS.md's closed form (no cut-off).
+/// int_0^1 exp(-|u - s l|^2 / w^2) ds: the closed form of docs/physics.md (no cut-off).
 /// u = r_p - a, l = b - a [d].
 inline double segment_integral(double ux, double uy, double lx, double ly, double w) {
     const double iw = 1.0 / w;
