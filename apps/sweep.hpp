@@ -11,7 +11,9 @@
 //
 // It schedules nothing: `parallel -j 2 < DIR/manifest.txt` on one machine,
 // `bash DIR/slurm.sh` on a cluster.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <regex>
@@ -123,7 +125,11 @@ inline std::string value_text(const json& v, const std::string& format) {
         std::snprintf(buf, sizeof buf, format.c_str(), x);
         return buf;
     }
-    for (int prec = 1; prec <= 17; ++prec) {
+    if (x == std::floor(x) && std::fabs(x) < 1e15) {  // a whole number: its digits (30, not 3e+01)
+        std::snprintf(buf, sizeof buf, "%.0f", x);
+        return buf;
+    }
+    for (int prec = 1; prec <= 17; ++prec) {  // the fewest digits that read back the same number
         std::snprintf(buf, sizeof buf, "%.*g", prec, x);
         if (std::strtod(buf, nullptr) == x) break;
     }

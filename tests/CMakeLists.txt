@@ -40,6 +40,9 @@ grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
 grainflow_test(dump io/dump.cpp)
 grainflow_test(input_checks input/input_checks.cpp)
+# grainflow collect's fits (apps/fits.hpp) against exact answers
+grainflow_test(fits app/fits.cpp)
+target_include_directories(test_fits PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 # the benchmarks' shared helpers: their command-line reader and the cache names of the beds
 grainflow_test(bench_common bench/common.cpp)
 target_include_directories(test_bench_common PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
@@ -107,6 +110,14 @@ if(GRAINFLOW_BUILD_APPS)
     add_dependencies(test_app_run grainflow_app)
     # four runs of a 300-body scene: 11 s in Release, many minutes under the sanitizers
     set_tests_properties(app_run PROPERTIES LABELS slow)
+    # grainflow sweep, the manifests under GNU parallel, grainflow collect and
+    # its fits redone by other means, bad grids, collect's states, one bed
+    # made by one of two processes (tests/sweep/check_sweep.py): 20 runs of
+    # 400 to 500 bodies, two at a time
+    add_test(NAME sweep_tools
+             COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_sweep.py $<TARGET_FILE:grainflow_app>
+                     ${CMAKE_CURRENT_SOURCE_DIR}/sweep ${CMAKE_CURRENT_BINARY_DIR}/sweep_tools)
+    set_tests_properties(sweep_tools PROPERTIES LABELS slow ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
