@@ -42,6 +42,9 @@ struct CollectOptions {
     std::vector<std::string> dirs;
     std::string out;
     std::string git;  ///< the git hash every run must carry ("" : the most common among the complete runs)
+    /// KEY=VALUE grid conditions (e.g. particles.X_db=0.5): the complete runs
+    /// that meet all of them keep their fields for the panels (fields_panel.csv)
+    std::vector<std::string> fields_where;
 };
 
 namespace collect_detail {
@@ -186,6 +189,32 @@ inline json derive(const fs::path& run, const json& summary) {
         d["fields_in_regions"] = mu;
     }
     return d;
+}
+
+/// The fields the study's panels show, from a run's fields.csv: x, y and
+/// phi, Omega, Omega_fl, |V|, V_x, V_y, T_g, P, |tau| to 5 digits.
+inline std::string panel_fields(const Table& f) {
+    static const char* cols[] = {"x", "y", "phi", "omega", "omega_fluct", "speed", "velocity_x", "velocity_y",
+                                 "granular_temperature", "pressure", "shear_stress"};
+    std::vector<int> idx;
+    std::string out;
+    for (const char* c : cols) {
+        idx.push_back(f.column(c));
+        out += std::string(out.empty() ? "" : ",") + c;
+    }
+    out += "\n";
+    char b[32];
+    for (const auto& r : f.rows) {
+        for (std::size_t k = 0; k < idx.size(); ++k) {
+            if (k) out += ',';
+            if (idx[k] >= 0 && std::isfinite(r[static_cast<std::size_t>(idx[k])])) {
+                std::snprintf(b, sizeof b, "%.5g", r[static_cast<std::size_t>(idx[k])]);
+                out += b;
+            }
+        }
+        out += '\n';
+    }
+    return out;
 }
 
 /// One point's row.
@@ -416,6 +445,23 @@ inline int collect(const CollectOptions& opt) {
                 grainflow::io::write_file_atomic((keep / f).string(), slurp(from));
         }
         grainflow::io::write_file_atomic((keep / "derived.json").string(), r.derived.dump(2) + "\n");
+        bool panel = r.state == "complete" && !opt.fields_where.empty();
+        for (const auto& cond : opt.fields_where) {
+            const auto eq = cond.find('=');
+            if (eq == std::string::npos) throw SceneError("collect: --fields-where '" + cond + "' is not KEY=VALUE");
+            const json want = json::parse(cond.substr(eq + 1), nullptr, false);
+            const std::string key = cond.substr(0, eq);
+            panel = panel && r.grid.contains(key) && !want.is_discarded() && r.grid[key] == want;
+        }
+        if (panel) {
+            std::string dir;
+            for (const auto& d : opt.dirs) {
+                const auto sw = read_json(fs::path(d) / "sweep.json");
+                if (sw && (*sw)["sweep"].value("name", "") == r.sweep) dir = d;
+            }
+            if (const auto f = read_csv(fs::path(dir) / "runs" / r.name / "fields.csv"))
+                grainflow::io::write_file_atomic((keep / "fields_panel.csv").string(), panel_fields(*f));
+        }
     }
 
     // the fits over the complete runs

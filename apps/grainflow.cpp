@@ -80,6 +80,8 @@ int main(int argc, char** argv) {
     collect->add_option("dirs", co.dirs, "the sweep folders")->required();
     collect->add_option("--out", co.out, "the results folder")->required();
     collect->add_option("--git", co.git, "the grainflow git hash the runs must have (default: the most common one)");
+    collect->add_option("--fields-where", co.fields_where,
+                        "KEY=VALUE: complete runs at these grid values keep their panel fields (e.g. particles.X_db=0.5)");
     try {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
