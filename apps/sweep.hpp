@@ -6,7 +6,8 @@
 //   scenes/<point>.json  the points' scenes
 //   sweep.json           the sweep, its points (grid values, bed), the manifest's layout
 //   manifest.txt         one shell command a line: one `grainflow settle` per
-//                        distinct bed, then one `grainflow run --continue` per point
+//                        distinct bed (but a bed whose runs are all complete in
+//                        DIR), then one `grainflow run --continue` per point
 //   slurm.sh             the same lines as two Slurm job arrays, the runs after the beds
 //
 // It schedules nothing: `parallel -j 2 < DIR/manifest.txt` on one machine,
@@ -15,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <regex>
 #include <string>
@@ -346,10 +348,21 @@ inline std::vector<std::string> manifest_lines(const std::vector<SweepPoint>& po
         const std::string l = shell_word((fs::path(dir) / "logs" / log).string());
         return cmd + " >> " + l + ".log 2>&1; rc=$?; echo $rc > " + l + ".status; exit $rc";
     };
+    // a bed whose every run is already complete in DIR (restored from the
+    // repository, say) is not made again
+    auto complete = [&](const SweepPoint& p) {
+        std::ifstream is(fs::path(dir) / "runs" / p.name / "summary.json");
+        if (!is) return false;
+        const auto j = nlohmann::json::parse(is, nullptr, false);
+        return j.is_object() && j.value("complete", false);
+    };
+    std::map<std::string, bool> needed;
+    for (const SweepPoint& p : points)
+        if (!p.bed.empty()) needed[p.bed] = needed[p.bed] || !complete(p);
     std::vector<std::string> lines;
     std::map<std::string, bool> made;
     for (const SweepPoint& p : points) {
-        if (p.bed.empty() || made[p.bed]) continue;
+        if (p.bed.empty() || made[p.bed] || !needed[p.bed]) continue;
         made[p.bed] = true;
         lines.push_back(step("settle_" + p.name,
                              bin + " settle " + shell_word((fs::path(dir) / "scenes" / (p.name + ".json")).string()) +

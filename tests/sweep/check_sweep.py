@@ -180,6 +180,22 @@ check(rel(bc, b_best) < 1e-4 and abs(col["c"]["value"] - c_best) < 1e-4,
       f"collapse (b, c) = ({bc}, {col['c']['value']}) vs ({b_best}, {c_best})")
 check(len(col["points"]) == 6, "6 collapse points (L > 0 at two X_db)")
 
+# --- restored from the kept files: the same rows, no bed made again ------------------
+p = run([GF, "sweep", str(lat_file), "--out", "lat_restored"])
+check(p.returncode == 0, "sweep into a fresh folder")
+p = subprocess.run([str(SRC.parent.parent / "scripts" / "restore_runs.sh"), "res/tiny_lateral", "lat_restored"],
+                   cwd=WORK, capture_output=True, text=True)
+check(p.returncode == 0 and "12 runs restored" in p.stdout, f"restore_runs: {p.returncode} {p.stdout} {p.stderr}")
+p = run([GF, "sweep", str(lat_file), "--out", "lat_restored"])  # again, now that the runs are there
+man = (WORK / "lat_restored/manifest.txt").read_text().splitlines()
+check([l.split()[1] for l in man] == ["run"] * 12, "every run restored: no settle step left in the manifest")
+p = run(["parallel", "-j", "2"], input="\n".join(man) + "\n")
+check(p.returncode == 0, "the restored sweep's manifest")
+p = run([GF, "collect", "lat_restored", "--out", "res_restored"])
+a = {r["name"]: r for r in csv.DictReader(open(WORK / "res/results.csv")) if r["sweep"] == "tiny_lateral"}
+b = {r["name"]: r for r in csv.DictReader(open(WORK / "res_restored/results.csv"))}
+check(a == b, "a restored sweep collects to the same rows, every column")
+
 # --- bad input ------------------------------------------------------------------
 def bad_sweep(edit, out, expect, base=lat_file):
     sw = json.loads(base.read_text())
