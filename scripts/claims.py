@@ -4,9 +4,10 @@
 verdict, as a Markdown table.
 
   scripts/claims.py RESULTS                    print the table
-  scripts/claims.py RESULTS --update DOC.md    replace the table between the
+  scripts/claims.py RESULTS --update DOC.md    replace the tables between the
                                                markers <!-- claims:begin --> and
-                                               <!-- claims:end --> in DOC.md
+                                               <!-- claims:end -->, <!-- runs:begin -->
+                                               and <!-- runs:end --> in DOC.md
 
 The verdicts follow fixed rules, so that they can be checked and rerun:
 - a trend ("Q decreases with X_db"): the weighted least-squares slope of the
@@ -299,6 +300,35 @@ def table(rows, fits):
     return "\n".join(lines)
 
 
+def runs_table(rows):
+    """One line per run: its state, Q with its block error, the drift and trend
+    tests, where the flow is steady from, the discharge's wall time."""
+    lines = ["| run | state | Q ± block error | halves differ (sigmas) | trend t | steady from | bed height | discharge wall time | body-steps/s |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    total = 0.0
+    for r in rows:
+        w = num(r, "discharge_wall_s")
+        total += w or 0
+        q = fmt(num(r, "Q"), num(r, "Q_err"), 4) if num(r, "Q") is not None else "–"
+        drift = num(r, "drift_sig")
+        lines.append(f"| {r['name']} | {r['state']}{' (' + r['note'] + ')' if r['note'] else ''} | {q} | "
+                     f"{'–' if drift is None else f'{drift:+.1f}'}{' drift' if r.get('drift') == '1' else ''} | "
+                     f"{fmt(num(r, 'trend_t'), None, 2)}{' trend' if r.get('trend') == '1' else ''} | "
+                     f"{fmt(num(r, 'steady_from'))} | {fmt(num(r, 'bed_height'))} | "
+                     f"{'–' if w is None else f'{w / 60:.1f} min'} | {fmt(num(r, 'body_steps_per_s'), None, 3)} |")
+    lines.append("")
+    lines.append(f"Discharge wall time of the runs above: {total / 3600:.2f} h of one core each.")
+    return "\n".join(lines)
+
+
+def replace_block(text, name, body, doc):
+    new, n = re.subn(rf"(<!-- {name}:begin -->\n)(?:.*?\n)?(<!-- {name}:end -->)",
+                     lambda m: m.group(1) + body + "\n" + m.group(2), text, flags=re.S)
+    if n != 1:
+        sys.exit(f"claims: {doc} has no <!-- {name}:begin --> ... <!-- {name}:end --> block")
+    return new
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
@@ -309,14 +339,13 @@ def main():
     t = table(rows, fits)
     if len(sys.argv) >= 4 and sys.argv[2] == "--update":
         doc = pathlib.Path(sys.argv[3])
-        text = doc.read_text()
-        new, n = re.subn(r"(<!-- claims:begin -->\n).*?(\n<!-- claims:end -->)", lambda m: m.group(1) + t + m.group(2), text,
-                         flags=re.S)
-        if n != 1:
-            sys.exit(f"claims: {doc} has no <!-- claims:begin --> ... <!-- claims:end --> block")
-        doc.write_text(new)
+        text = replace_block(doc.read_text(), "claims", t, doc)
+        text = replace_block(text, "runs", runs_table(rows), doc)
+        doc.write_text(text)
     else:
         print(t)
+        print()
+        print(runs_table(rows))
 
 
 if __name__ == "__main__":
