@@ -24,6 +24,7 @@ The verdicts follow fixed rules, so that they can be checked and rerun:
 - fewer than the points a test needs: pending.
 """
 import csv
+import gzip
 import json
 import math
 import pathlib
@@ -288,9 +289,117 @@ def claims(rows, fits):
     return out
 
 
-def table(rows, fits):
+def panel(results, r):
+    """A run's kept panel fields as {column: [values]}, or None."""
+    base = results / r["sweep"] / r["name"]
+    for f, opener in ((base / "fields_panel.csv.gz", gzip.open), (base / "fields_panel.csv", open)):
+        if f.exists():
+            with opener(f, "rt") as fh:
+                rd = csv.reader(fh)
+                head = next(rd)
+                cols = {h: [] for h in head}
+                for row in rd:
+                    for h, v in zip(head, row):
+                        cols[h].append(float(v) if v else math.nan)
+                return cols
+    return None
+
+
+def box_mean(F, field, x0, x1, y0, y1):
+    v = [f for x, y, f in zip(F["x"], F["y"], F[field]) if x0 <= x <= x1 and y0 <= y <= y1 and math.isfinite(f)]
+    return sum(v) / len(v) if v else None
+
+
+def field_claims(results, rows):
+    """The claims the study reads off its field panels (X_db = 0.5), each as a
+    comparison of means over boxes of the grid (the boxes are in the test
+    column; lengths in d, the origin at the centre of the base)."""
+    out = []
+    done = [r for r in rows if r["state"] == "complete" and num(r, "X_db") == 0.5]
+    lat = sorted((r for r in done if r["silo"] == "lateral"), key=lambda r: num(r, "W"))
+    two = sorted((r for r in done if r["silo"] == "base_orifices"), key=lambda r: num(r, "L"))
+    S = "side wall, fields"
+    F = [(r, panel(results, r)) for r in lat]
+    F = [(r, f) for r, f in F if f]
+
+    def each(test, fn, claim, box):
+        parts, verdicts = [], []
+        for r, f in F:
+            ok, txt = fn(r, f)
+            if ok is None:
+                continue
+            verdicts.append("agree" if ok else "disagree")
+            parts.append(f"W {num(r, 'W'):g}: {txt}")
+        out.append((S, claim, box, "; ".join(parts) or "no panel fields yet", combine(verdicts) if verdicts else "pending", test))
+
+    def dilation(r, f):
+        W = num(r, "W")
+        a, b = box_mean(f, "phi", 42, 48.5, 3.5, 3.5 + W), box_mean(f, "phi", -20, 0, 60, 100)
+        return (None, "") if a is None or b is None else (b - a > 0.02, f"beside {a:.3f}, bulk {b:.3f}")
+    each("lower by more than 0.02", dilation, "area fraction lowest beside the orifice (dilation)",
+         "phi over x 42..48.5, y 3.5..3.5+W against x -20..0, y 60..100")
+
+    def pressure(r, f):
+        W = num(r, "W")
+        left, mid, near = (box_mean(f, "pressure", -38.5, -30, 20, 100), box_mean(f, "pressure", -10, 10, 20, 100),
+                           box_mean(f, "pressure", 42, 48.5, 3.5, 3.5 + W))
+        if None in (left, mid, near):
+            return None, ""
+        return left > mid > near, f"left {left:.3g}, middle {mid:.3g}, beside {near:.3g}"
+    each("left > middle > beside", pressure, "pressure highest toward the left wall, least beside the orifice",
+         "P over x -38.5..-30 / -10..10 (y 20..100) / x 42..48.5, y 3.5..3.5+W")
+
+    def shear(r, f):
+        W = num(r, "W")
+        left, near = box_mean(f, "shear_stress", -38.5, -30, 20, 100), box_mean(f, "shear_stress", 42, 48.5, 3.5, 3.5 + W)
+        mx = max((v for v in f["shear_stress"] if math.isfinite(v)), default=None)
+        if None in (left, near, mx):
+            return None, ""
+        xs = [x for x, v in zip(f["x"], f["shear_stress"]) if v == mx]
+        return left > near and xs[0] < 0, f"left {left:.3g}, beside {near:.3g}, maximum at x = {xs[0]:g}"
+    each("left > beside, and the grid's maximum in the left half", shear,
+         "shear stress largest near the left wall, least beside the orifice", "|tau| over the same boxes")
+
+    def stagnant(r, f):
+        corner, top = box_mean(f, "speed", -38.5, -25, 1.5, 15), max((v for v in f["speed"] if math.isfinite(v)), default=None)
+        return (None, "") if corner is None or not top else (corner < 0.05 * top, f"corner {corner:.3g}, fastest {top:.3g}")
+    each("mean |V| in the corner below 5 % of the fastest point", stagnant,
+         "a stagnant zone at the left of the base", "|V| over x -38.5..-25, y 1.5..15")
+
+    def omega(r, f):
+        W = num(r, "W")
+        pts = sorted(((abs(v), x, y) for x, y, v in zip(f["x"], f["y"], f["omega"]) if math.isfinite(v)), reverse=True)[:10]
+        if not pts:
+            return None, ""
+        near = sum(1 for _, x, y in pts if x > 42 and (abs(y - 3.5) < 5 or abs(y - 3.5 - W) < 5))
+        return near >= 5, f"{near} of the 10 largest |Omega| within 5 of an orifice edge"
+    each("at least 5 of the 10 largest |Omega| within 5 d of an edge", omega,
+         "rotation largest at the orifice's two edges", "the grid points of largest |Omega|")
+
+    S = "two orifices, fields"
+    F2 = [(r, panel(results, r)) for r in two]
+    F2 = [(r, f) for r, f in F2 if f]
+    for field, word, claim, sign in (("speed", "speed in the bulk", "the bulk's velocity decreases with L", -1),
+                                     ("shear_stress", "|tau| between the orifices", "shear stress between the orifices grows with L", +1),
+                                     ("pressure", "P between the orifices", "pressure between the orifices grows with L", +1)):
+        box = (-20, 20, 80, 140) if field == "speed" else (-5, 5, 1.5, 15)
+        xs, ys = [], []
+        for r, f in F2:
+            v = box_mean(f, field, *box)
+            if v is not None:
+                xs.append(num(r, "L"))
+                ys.append(v)
+        s = slope(xs, ys, [1e-9] * len(xs)) if len(xs) >= 3 else None
+        out.append((S, claim, f"slope of the mean {word} (x {box[0]}..{box[1]}, y {box[2]}..{box[3]}) against L, X_db 0.5",
+                    ", ".join(f"L {x:g}: {y:.3g}" for x, y in zip(xs, ys)) + (f"; slope {fmt(s[0], s[1])}" if s else "") or "no panel fields yet",
+                    trend_verdict(s, sign) if s else "pending", "unweighted: the slope's error from the scatter"))
+    return out
+
+
+def table(rows, fits, results=None):
     lines = ["| # | silo | the study says | our test | our numbers | verdict | note |", "|---|---|---|---|---|---|---|"]
-    for k, (section, claim, test, ours, verdict, why) in enumerate(claims(rows, fits), 1):
+    extra = field_claims(results, rows) if results is not None else []
+    for k, (section, claim, test, ours, verdict, why) in enumerate(claims(rows, fits) + extra, 1):
         lines.append(f"| {k} | {section} | {claim} | {test} | {ours} | **{verdict}** | {why} |")
     states = {}
     for r in rows:
@@ -336,7 +445,7 @@ def main():
     if not (res / "results.csv").exists():
         sys.exit(f"claims: {res} has no results.csv (run grainflow collect first)")
     rows, fits = load(res)
-    t = table(rows, fits)
+    t = table(rows, fits, res)
     if len(sys.argv) >= 4 and sys.argv[2] == "--update":
         doc = pathlib.Path(sys.argv[3])
         text = replace_block(doc.read_text(), "claims", t, doc)
