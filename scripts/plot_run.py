@@ -6,8 +6,10 @@
 Reads what the run folder holds and writes PNGs to RUN_DIR/figures/ (or --out):
 
   snapshot.png        the last dump (dumps/dump.<step>.lammpstrj): every circle
-                      to scale, coloured by its body's speed, with the silo walls
-                      when summary.json or scene.json lists them
+                      to scale, coloured by its body's speed, with the open
+                      silo's walls from summary.json's "walls" ([x0, y0, x1, y1]
+                      a segment, apps/run.hpp), else from scene.json's geometry
+                      (said so), and the orifices (the walls' gaps) in red
   discharge.png       discharged mass against time (discharge.csv, else the
                       discharged mass of timeseries.csv), with the fitted line of
                       summary.json's Q over its fit window
@@ -156,53 +158,78 @@ def read_dump(path):
     return frame
 
 
-def find_walls(*docs):
-    """Wall segments [(x0, y0, x1, y1)] from the first document that lists them:
-    a key "walls" (at any depth, "silo" first) holding [x0, y0, x1, y1, ...]
-    lists or {"x0","y0","x1","y1"} objects."""
-
-    def segments(v):
-        out = []
-        if not isinstance(v, list):
-            return None
-        for s in v:
-            if isinstance(s, list) and len(s) >= 4 and all(isinstance(t, (int, float)) for t in s[:4]):
-                out.append(tuple(float(t) for t in s[:4]))
-            elif isinstance(s, dict) and all(k in s for k in ("x0", "y0", "x1", "y1")):
-                out.append(tuple(float(s[k]) for k in ("x0", "y0", "x1", "y1")))
-            else:
-                return None
-        return out or None
-
-    def search(d, depth=0):
-        if depth > 6:
-            return None
-        if isinstance(d, dict):
-            if isinstance(d.get("silo"), dict) and "walls" in d["silo"]:
-                w = segments(d["silo"]["walls"])
-                if w:
-                    return w
-            if "walls" in d:
-                w = segments(d["walls"])
-                if w:
-                    return w
-            for v in d.values():
-                w = search(v, depth + 1)
-                if w:
-                    return w
-        elif isinstance(d, list):
-            for v in d:
-                w = search(v, depth + 1)
-                if w:
-                    return w
+def wall_segments(v):
+    """[(x0, y0, x1, y1)] of a list of [x0, y0, x1, y1, ...] lists or
+    {"x0", "y0", "x1", "y1"} objects; None if v is not such a list."""
+    if not isinstance(v, list) or not v:
         return None
+    out = []
+    for s in v:
+        if isinstance(s, list) and len(s) >= 4 and all(isinstance(t, (int, float)) for t in s[:4]):
+            out.append(tuple(float(t) for t in s[:4]))
+        elif isinstance(s, dict) and all(isinstance(s.get(k), (int, float)) for k in ("x0", "y0", "x1", "y1")):
+            out.append(tuple(float(s[k]) for k in ("x0", "y0", "x1", "y1")))
+        else:
+            return None
+    return out
 
-    for d in docs:
-        if d is not None:
-            w = search(d)
-            if w:
-                return w
+
+def summary_walls(summary):
+    """The walls summary.json lists: "walls", one [x0, y0, x1, y1] per segment
+    of the open silo, as apps/run.hpp writes them (or under "silo")."""
+    if not isinstance(summary, dict):
+        return None
+    w = wall_segments(summary.get("walls"))
+    if w is None and isinstance(summary.get("silo"), dict):
+        w = wall_segments(summary["silo"].get("walls"))
+    return w
+
+
+def scene_walls(scene):
+    """The open silo's walls from scene.json's "geometry" (docs/scenes.md: the
+    lateral silo's orifice from `bottom` to `bottom + W` in the `side` wall; the
+    two base orifices [-L/2 - W, -L/2] and [L/2, L/2 + W]); None for another
+    silo or a geometry without its sizes."""
+    g = scene.get("geometry") if isinstance(scene, dict) else None
+    if not isinstance(g, dict):
+        return None
+    silo = g.get("silo", "lateral")
+    hw, top, W = get_number(g, "half_width"), get_number(g, "wall_height"), get_number(g, "W")
+    if hw is None or top is None or W is None:
+        return None
+    if silo == "lateral":
+        b = get_number(g, "bottom")
+        b = 3.5 if b is None else b
+        xo = -hw if g.get("side") == "left" else hw
+        return [(-hw, 0.0, hw, 0.0), (-xo, 0.0, -xo, top), (xo, 0.0, xo, b), (xo, b + W, xo, top)]
+    if silo == "base_orifices":
+        L = get_number(g, "L")
+        L = 10.0 if L is None else L
+        walls = [(-hw, 0.0, -hw, top), (hw, 0.0, hw, top), (-hw, 0.0, -L / 2 - W, 0.0), (L / 2 + W, 0.0, hw, 0.0)]
+        if L > 0:
+            walls.append((-L / 2, 0.0, L / 2, 0.0))
+        return walls
     return None
+
+
+def orifice_gaps(walls):
+    """The orifices: the gaps between segments that lie on one vertical or
+    horizontal line, as [(x0, y0, x1, y1)]."""
+    lines = {}
+    for x0, y0, x1, y1 in walls:
+        if abs(x0 - x1) < 1e-9:
+            lines.setdefault(("v", round(x0, 9)), []).append((min(y0, y1), max(y0, y1)))
+        elif abs(y0 - y1) < 1e-9:
+            lines.setdefault(("h", round(y0, 9)), []).append((min(x0, x1), max(x0, x1)))
+    gaps = []
+    for (kind, c), spans in lines.items():
+        spans.sort()
+        reach = spans[0][1]
+        for lo, hi in spans[1:]:
+            if lo > reach + 1e-9:
+                gaps.append((c, reach, c, lo) if kind == "v" else (reach, c, lo, c))
+            reach = max(reach, hi)
+    return gaps
 
 
 def get_number(d, *keys):
@@ -272,7 +299,11 @@ def plot_snapshot(run, out, dpi, summary, scene):
         speed, label = np.hypot(a["vx"], a["vy"]), "circle speed [sqrt(g d)]"
     else:
         speed, label = np.zeros_like(x), "speed (no velocity columns)"
-    walls = find_walls(summary, scene)
+    walls, source = summary_walls(summary), "summary.json"
+    if walls is None:
+        walls, source = scene_walls(scene), "scene.json's geometry"
+        if walls is not None:
+            note("snapshot.png: no walls in summary.json: drawn from scene.json's geometry")
     # the view: the container's width, from its base to a little above the
     # highest circle (the walls often reach far above the bed), and every circle
     x0, x1 = box[0]
@@ -293,8 +324,15 @@ def plot_snapshot(run, out, dpi, summary, scene):
     ec.set_array(speed)
     ax.add_collection(ec)
     if walls:
-        ax.add_collection(LineCollection([[(s[0], s[1]), (s[2], s[3])] for s in walls], colors="k", linewidths=1.5))
+        ax.add_collection(LineCollection([[(s[0], s[1]), (s[2], s[3])] for s in walls], colors="k", linewidths=1.5,
+                                         zorder=3))
+        ax.plot([], [], "k-", lw=1.5, label="walls (%s)" % source)
+        for k, g in enumerate(orifice_gaps(walls)):  # above the circles passing through it
+            ax.plot([g[0], g[2]], [g[1], g[3]], "--", color="red", lw=2.0, zorder=4,
+                    label="orifice" if k == 0 else None)
+        ax.legend(loc="upper right", fontsize="small")
     else:
+        note("snapshot.png: no walls in summary.json nor a known geometry in scene.json: the container drawn")
         ax.plot([box[0][0], box[0][0], box[0][1], box[0][1]], [box[1][1], box[1][0], box[1][0], box[1][1]], "k--",
                 lw=0.8, label="container (no walls in summary.json/scene.json)")
         ax.legend(loc="upper right", fontsize="small")

@@ -14,6 +14,8 @@ the statistics of those figures are taken over the left three quarters.
 Exit status 1 with one line per failed check.
 """
 
+import importlib.util
+import json
 import os
 import sys
 
@@ -72,6 +74,15 @@ def rows_spanned(mask):
     return (rows[-1] - rows[0] + 1) / mask.shape[0] if len(rows) else 0.0
 
 
+def load_plot_run():
+    """scripts/plot_run.py as a module (beside this file's tests/scripts/)."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "plot_run.py")
+    spec = importlib.util.spec_from_file_location("plot_run", path)
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    return m
+
+
 def read_dump_circles(path):
     with open(path) as f:
         lines = f.read().splitlines()
@@ -120,6 +131,35 @@ def main(run):
         check(0.4 < frac / covered < 1.3,
               "snapshot: coloured fraction / circles' area fraction = %.3f / %.3f = %.2f, in (0.4, 1.3)"
               % (frac, covered, frac / covered))
+
+        # the walls and the orifice: make_tiny_run writes summary.json's
+        # "walls" as apps/run.hpp does, so the orifice, the gap of W = 14 in
+        # the right wall, is drawn as a red dashed line (viridis has no red):
+        # 14 d at ~28 pixels per d, ~3 pixels wide, dashed, with the legend's
+        # sample: 888 measured. Counted over the whole image: the right wall
+        # lies near the left three quarters' edge, and the colorbar has no red.
+        # Below 150: no orifice drawn.
+        red = (img[..., 0] > 0.8) & (img[..., 1] < 0.3) & (img[..., 2] < 0.3)
+        check(red.sum() > 150, "snapshot: %d pixels of the orifice's red line (> 150)" % red.sum())
+        # the orifice from the walls: the gap of the right wall, x = 10 from
+        # y = 0.5 to 14.5 (make_tiny_run's silo: bottom 0.5, W = 14), to 1e-9
+        # (the segments' end points are those numbers computed in double)
+        pr = load_plot_run()
+        with open(os.path.join(run, "summary.json")) as f:
+            walls = pr.summary_walls(json.load(f))
+        gaps = pr.orifice_gaps(walls or [])
+        check(len(gaps) == 1 and max(abs(a - b) for a, b in zip(gaps[0], (10, 0.5, 10, 14.5))) < 1e-9,
+              "snapshot: the walls' one gap is the orifice x = 10, y = 0.5 .. 14.5 (got %s)" % gaps)
+        # the fallback: the same silo's walls from a scene's geometry
+        # (docs/scenes.md) are the library's segments, to 1e-9
+        top = max(max(w[1], w[3]) for w in walls)
+        geo = pr.scene_walls({"geometry": {"silo": "lateral", "half_width": 10, "wall_height": top, "W": 14,
+                                           "bottom": 0.5, "side": "right"}})
+        key = lambda w: tuple(round(v, 3) for v in w)
+        same = (geo is not None and len(geo) == len(walls)
+                and max(abs(a - b) for g, w in zip(sorted(geo, key=key), sorted(walls, key=key))
+                        for a, b in zip(g, w)) < 1e-9)
+        check(same, "snapshot: scene_walls of the tiny silo's geometry = summary.json's walls (%s)" % geo)
 
     # discharge.png: the staircase (C0 blue) rising, and the fit line (C1
     # orange; the kinds' curves use neither colour)

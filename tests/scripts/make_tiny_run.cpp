@@ -4,7 +4,7 @@
 // program. 200 discs and dumbbells (X_db 0.5) placed at random in a side-wall silo
 // 20 d wide, fallen for 8 time units, then 6 time units of discharge through
 // an orifice of W = 14 (from y = 0.5) in the right wall, with reinsertion on top. Writes
-//   scene.json, summary.json (flow_rate.total.Q as the program writes it, and the silo's walls), discharge.csv,
+//   scene.json, summary.json (flow_rate.total.Q and "walls" as the program writes them), discharge.csv,
 //   timeseries.csv, fields.csv and fields.vti (observe::CoarseGrain over the
 //   discharge), dumps/dump.<step>.lammpstrj (at the opening, mid-way, the end).
 //
@@ -105,7 +105,8 @@ int main(int argc, char** argv) try {
 
     const auto q = sim.observer<0>().total(sim.time());
     nlohmann::json walls = nlohmann::json::array();
-    for (const auto& w : sim.boundary().segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1, w.wall_id});
+    // as apps/run.hpp writes them: one [x0, y0, x1, y1] per segment of the open silo
+    for (const auto& w : sim.boundary().segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1});
     const auto box = sim.boundary().container();
     // the grainflow program's layout (apps/run.hpp): flow_rate.total.Q
     const nlohmann::json summary = {
@@ -118,8 +119,8 @@ int main(int argc, char** argv) try {
           {"t_begin", q.t_begin},
           {"t_end", q.t_end},
           {"events", q.events}}}}},
-        {"silo",
-         {{"name", Silo::name}, {"container", {box.x_min, box.x_max, box.y_min, box.y_max}}, {"walls", walls}}},
+        {"silo", {{"name", Silo::name}, {"container", {box.x_min, box.x_max, box.y_min, box.y_max}}}},
+        {"walls", walls},
         {"N", n},
         {"X_db", xdb},
         {"discharged", sim.discharges().size()},
