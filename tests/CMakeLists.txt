@@ -100,6 +100,14 @@ add_test(NAME plot_run
 add_test(NAME q_statistics
          COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_q_statistics.py ${GRAINFLOW_PYTHON3}
                  ${PROJECT_SOURCE_DIR}/scripts/q_statistics.py ${CMAKE_CURRENT_BINARY_DIR}/q_statistics)
+# The study's figures (scripts/plot_study.py) on a results folder written by
+# the test with known values, failed, missing, incomplete and foreign rows:
+# each PNG checked by its pixels, every row that is not a result named, the
+# script's Q/Q_0, y/W, fields and V_y row checked against the fixture's
+# (tests/scripts/check_plot_study.py).
+add_test(NAME plot_study
+         COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_plot_study.py ${GRAINFLOW_PYTHON3}
+                 ${PROJECT_SOURCE_DIR}/scripts/plot_study.py ${CMAKE_CURRENT_BINARY_DIR}/plot_study)
 # The grainflow program end to end (a C++ test that spawns it: exit statuses,
 # outputs, SIGINT/SIGTERM and resume).
 if(GRAINFLOW_BUILD_APPS)
