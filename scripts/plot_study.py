@@ -21,7 +21,7 @@ fields_panel.csv.gz), and writes PNGs to RESULTS/figures/ (or --out):
                           (summary.json's region profile): every W at X_db 0.5,
                           every X_db at W 25 (the nearest values present otherwise)
   vmax_r1.png             R1_Vx_max (the study's V_max) and R1_Vy_max against X_db
-  order_abc.png           S (+- S_err) in regions A, B, C against X_db, a line per W
+  order_abc.png           S (+- S_err) in regions A, B, C against X_db > 0, a line per W
   coordination_abc.png    A_z, B_z, C_z against W/d, a line per X_db
   q_two_orifices.png      Q/Q_0 against L/d, a line per X_db, with the study's
                           exp(-0.1 (1 + X_db) (L/d)^0.1); the collapse against
@@ -353,7 +353,7 @@ def fig_q_scaling(rows, fits, out, dpi):
         axes[2].plot(ww, pv(bev, "C")[0] * np.clip(ww - k[0], 0, None) ** 1.5, "k--", lw=1,
                      label="Beverloo, discs: k = %.3g +- %.2g (study 1)" % k)
     axes[0].set_ylabel("Q / (W/d)^(1.5 + X_db/2) [%s]" % Q_UNIT)
-    axes[0].set_title("the study's Q ~ (W/d)^(1.5 + X_db/2):\nflat and together if it holds")
+    axes[0].set_title("the study's Q ~ (W/d)^(1.5 + X_db/2):\neach X_db flat in W if it holds")
     axes[1].set_ylabel("Q / (1 - 0.65 X_db) [%s]" % Q_UNIT)
     axes[1].set_title("the study's Q ~ 1 - 0.65 X_db:\nthe X_db on top of each other if it holds")
     axes[2].set_ylabel("Q [%s]" % Q_UNIT)
@@ -761,11 +761,12 @@ def main(argv):
                                         ("R1_Vy_max", None, "max |V_y| of R1's profile [sqrt(g d)]")],
                                        "the largest bin velocity in R1 against X_db", "dumbbell fraction X_db",
                                        "W/d = %g", {"R1_Vx_max": "V_max falls with X_db"}),
-            lambda: fig_panels_against(lat, out, a.dpi, "order_abc.png", "X_db", "W",
+            # S measures the dumbbells: none at X_db = 0 (said in the title)
+            lambda: fig_panels_against([r for r in lat if not r["X_db"] == 0], out, a.dpi, "order_abc.png", "X_db", "W",
                                        [("A_S", "A_S_err", "order parameter S in A (beside the orifice)"),
                                         ("B_S", "B_S_err", "order parameter S in B (slightly away)"),
                                         ("C_S", "C_S_err", "order parameter S in C (bulk)")],
-                                       "orientational order of the dumbbells against X_db (S undefined at X_db = 0)",
+                                       "orientational order of the dumbbells against X_db (no dumbbells, no S, at X_db = 0)",
                                        "dumbbell fraction X_db", "W/d = %g",
                                        {"A_S": "falls with X_db", "B_S": "almost unaffected by X_db",
                                         "C_S": "rises with X_db"}),

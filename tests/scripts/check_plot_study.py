@@ -408,9 +408,11 @@ def main():
           "q_vs_xdb.png's note lists the missing W=35 X_db=1 and the failed W=30 X_db=1")
     check("fields_lateral_phi.png: not shown: incomplete: stopped at t = 50 (1): W=35 X_db=0.5" in p.stdout,
           "the lateral field panels name the incomplete W=35 X_db=0.5")
-    # order_abc: S is empty at X_db = 0 (no dumbbells): named, not drawn
-    check("complete, no A_S / B_S / C_S" in p.stdout and "W=25 X_db=0" in p.stdout,
-          "order_abc.png names the X_db = 0 rows without S")
+    # order_abc: S is empty at X_db = 0 (no dumbbells): left out by
+    # definition (its title says so), not listed as lacking a value
+    order = [l for l in p.stdout.splitlines() if l.startswith("plot_study.py: order_abc.png: not shown:")]
+    check(len(order) == 1 and "W=35 X_db=1" in order[0] and "X_db=0;" not in order[0] and "X_db=0," not in order[0]
+          and "no A_S" not in order[0], "order_abc.png's note lists W=35 X_db=1 and no X_db = 0 row")
 
     check_numbers(load_module(script), root, rows)
 
