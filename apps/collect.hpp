@@ -386,7 +386,7 @@ inline int collect(const CollectOptions& opt) {
                     r.note = "exit status " + std::to_string(status) + " (" + (fs::path(d) / "logs" / (r.name + ".log")).string() + ")";
                 } else {
                     r.state = "incomplete";
-                    r.note = summary ? "stopped at t = " + fmt(num(*summary, {"time"})) : "no summary yet";
+                    r.note = summary ? "last written at t = " + fmt(num(*summary, {"time"})) : "no summary yet";
                 }
             }
             if (r.summary.is_object()) {

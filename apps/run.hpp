@@ -117,7 +117,10 @@ inline nlohmann::json to_json(const gf::observe::FlowFit& f) {
             {"second_half", {{"Q", f.second_half_rate}, {"block_error", f.second_half_error}}},
             {"drift_significance", f.drift_significance()},
             {"drift_sigmas", f.drift_sigmas},
-            {"drift", f.drift}};
+            {"drift", f.drift},
+            // trend_t is null when the block slopes lie exactly on a sloped line (infinite)
+            {"trend", {{"slope", f.trend_slope}, {"slope_error", f.trend_error}, {"t", f.trend_t},
+                       {"t_critical", f.trend_t_critical}, {"trend", f.trend}}}};
 }
 
 /// The step count after `s` that is a multiple of `every` (every > 0).
@@ -417,7 +420,8 @@ private:
                                         " bodies discharged");
         if (q)
             m += gf::detail::cat("; Q = ", q->rate, " +- ", q->block_error, " (block error), ",
-                                 q->drift ? "DRIFT: not steady over the window" : "no drift");
+                                 q->drift ? "DRIFT: not steady over the window" : "no drift",
+                                 q->trend ? "; TREND over the blocks (t = " + std::to_string(q->trend_t) + ")" : "");
         progress_.note(m + "\ngrainflow: results in " + dir_ + " (summary.json, discharge.csv, timeseries.csv" +
                        (CoarseGraining && sc_.outputs.fields ? ", fields.csv, fields.vti" : "") +
                        (sc_.outputs.dump_every > 0 ? ", dumps/" : "") + "); figures: python3 scripts/plot_run.py " +

@@ -81,3 +81,58 @@ BOOST_AUTO_TEST_CASE(the_threshold_is_the_one_asked_for_and_bad_arguments_are_na
     gtest::expect_error([] { gf::observe::FlowRate(gf::observe::FlowRateDef{.drift_sigmas = -1}); },
                         {"drift_sigmas", "-1"});
 }
+
+namespace {
+/// Unit-mass discharges evenly spaced at rate rates[b] in block b of
+/// [t0, t1] (a clockwork stream: no noise, the block slopes are the rates to
+/// the staircase's discretisation).
+std::vector<std::pair<double, double>> clockwork(const std::vector<double>& rates, double t0, double t1) {
+    std::vector<std::pair<double, double>> ev;
+    const double h = (t1 - t0) / static_cast<double>(rates.size());
+    double t = t0;
+    for (std::size_t b = 0; b < rates.size(); ++b)
+        while ((t += 1.0 / rates[b]) < t0 + h * static_cast<double>(b + 1)) ev.emplace_back(t, 1.0);
+    return ev;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(the_trend_test_flags_a_rising_flow_the_halves_miss) {
+    // The rise an outside reviewer found unflagged: blocks 42, 44, 46, 45, 50
+    // over t = 8..25. By hand: slope 1.7 per block, residuals 0, 0.3, 0.6,
+    // -2.1, 1.2, s^2 = 6.3/3, standard error sqrt(2.1/10) = 0.458, t = 3.71,
+    // beyond the 5 % point of t with 3 degrees of freedom, 3.182. The clockwork
+    // stream's block slopes differ from the rates by the staircase (80 samples
+    // of M(t) a block, events 1/42 apart: under 1 %), which moves t by a few
+    // per cent: 10 % tolerance
+    const auto f = gf::observe::fit_flow_rate(clockwork({42, 44, 46, 45, 50}, 8, 25), 8, 25);
+    BOOST_TEST(f.trend);
+    BOOST_TEST(f.trend_t_critical == 3.182);
+    BOOST_TEST(f.trend_t == 3.71, boost::test_tools::tolerance(0.10));
+    BOOST_TEST(f.trend_slope == 1.7 / 3.4, boost::test_tools::tolerance(0.05));  // per time unit: blocks 3.4 long
+    // a flat clockwork stream has no trend
+    const auto g = gf::observe::fit_flow_rate(clockwork({45, 45, 45, 45, 45}, 8, 25), 8, 25);
+    BOOST_TEST(!g.trend);
+}
+
+BOOST_AUTO_TEST_CASE(the_trend_test_s_false_flag_rate_is_its_level) {
+    // 1000 steady Poisson runs at Q = 60 over t = 5..25, B = 5: the block
+    // slopes are independent and near normal (about 240 events each), so
+    // the trend's t is Student's with 3 degrees of freedom and its 5 % point
+    // flags 5 % of them; from 1000 runs that estimate has a standard
+    // deviation of 0.7 %. Bounds [2.5 %, 8 %]: a threshold of the normal's
+    // 1.96 (flags 15 %) or of a t with 1 degree of freedom (12.7: flags 0.5 %) fail.
+    int flags = 0;
+    for (std::uint64_t seed = 1; seed <= 1000; ++seed)
+        flags += gf::observe::fit_flow_rate(poisson(60, 0, 25, 5000 + seed), 5, 25).trend;
+    BOOST_TEST_MESSAGE("trend false flags " << flags << "/1000");
+    BOOST_TEST(flags >= 25);
+    BOOST_TEST(flags <= 80);
+    // and a creep from 40 to 80 over the window (slope 2 against a block
+    // slope error of about sqrt(1.2 x 60 / 4) = 4.2 and 4-unit blocks: t about
+    // 6) is flagged in most runs: measured 195 of 200; bound 0.6
+    int ramp = 0;
+    for (std::uint64_t seed = 1; seed <= 200; ++seed)
+        ramp += gf::observe::fit_flow_rate(poisson(30, 2.0, 25, 9000 + seed), 5, 25).trend;
+    BOOST_TEST_MESSAGE("ramp flagged by the trend " << ramp << "/200");
+    BOOST_TEST(ramp >= 120);
+}

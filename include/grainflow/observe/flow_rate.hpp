@@ -18,8 +18,15 @@
 // flagged as drifting when the half slopes differ by more than `drift_sigmas`
 // (default 2) times their combined error sqrt(e1^2 + e2^2). At 1 sigma a steady
 // discharge would be flagged about one time in three; at 2, one time in twenty.
+// Beside the halves, a trend test over the B blocks: the block slopes fitted
+// by a straight line against the blocks' mid-times; the line's slope over its
+// standard error (from the block slopes' scatter about the line) is a Student
+// t with B - 2 degrees of freedom, flagged beyond its two-sided 5 % point. It
+// sees a steady rise that the halves, each averaging over half the rise, can
+// miss (tests/observe/flow_drift.cpp).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -39,6 +46,12 @@ struct FlowFit {
     double second_half_rate = 0, second_half_error = 0;
     double drift_sigmas = 2;  ///< the threshold the flag was set with
     bool drift = false;       ///< |second - first| > drift_sigmas * sqrt(e1^2 + e2^2)
+    // the trend over the blocks: block slopes against the blocks' mid-times
+    double trend_slope = 0;       ///< [Q per time unit]
+    double trend_error = 0;       ///< its standard error from the scatter about the line
+    double trend_t = 0;           ///< trend_slope / trend_error (+-infinity when the blocks lie on a sloped line)
+    double trend_t_critical = 0;  ///< the two-sided 5 % point of Student's t with B - 2 degrees of freedom
+    bool trend = false;           ///< |trend_t| > trend_t_critical
     /// (second - first) / combined error: how many sigmas the halves differ by.
     double drift_significance() const {
         const double e = std::hypot(first_half_error, second_half_error);
@@ -87,6 +100,19 @@ inline Line fit_line(const std::vector<double>& t, const std::vector<double>& m,
 }  // namespace detail
 
 namespace detail {
+/// The two-sided 5 % point of Student's t with `dof` degrees of freedom: a
+/// table to 30, then the Cornish-Fisher expansion about the normal's 1.96
+/// (accurate to 1e-3 there); infinity for dof < 1.
+inline double student_t_5pc(int dof) {
+    static constexpr double table[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                                       2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+                                       2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+    if (dof < 1) return std::numeric_limits<double>::infinity();
+    if (dof <= 30) return table[dof - 1];
+    const double z = 1.959964, v = dof;
+    return z + (z * z * z + z) / (4 * v) + (5 * std::pow(z, 5) + 16 * z * z * z + 3 * z) / (96 * v * v);
+}
+
 /// One window: the slope over [t_begin, t_end] of the cumulative mass of the
 /// sorted events, its standard error and its block error.
 inline FlowFit fit_window(const std::vector<std::pair<double, double>>& events, double t_begin, double t_end,
@@ -124,6 +150,24 @@ inline FlowFit fit_window(const std::vector<std::pair<double, double>>& events, 
     for (double s : slopes) var += (s - mean) * (s - mean);
     var /= static_cast<double>(slopes.size() - 1);
     f.block_error = std::sqrt(var / static_cast<double>(slopes.size()));
+    // the trend: the block slopes against the blocks' mid-times
+    std::vector<double> mid;
+    for (int b = 0; b < blocks; ++b) {
+        const std::size_t lo = static_cast<std::size_t>(b) * per;
+        const std::size_t hi = (b == blocks - 1) ? t.size() : lo + per;
+        mid.push_back(0.5 * (t[lo] + t[hi - 1]));
+    }
+    if (blocks >= 3) {
+        const Line tr = fit_line(mid, slopes, 0, slopes.size());
+        f.trend_slope = tr.slope;
+        f.trend_error = tr.standard_error;
+        // block slopes exactly on a line (a clockwork stream): any slope is a trend
+        f.trend_t = tr.standard_error > 0 ? tr.slope / tr.standard_error
+                    : tr.slope != 0     ? std::copysign(std::numeric_limits<double>::infinity(), tr.slope)
+                                        : 0.0;
+        f.trend_t_critical = student_t_5pc(blocks - 2);
+        f.trend = std::fabs(f.trend_t) > f.trend_t_critical;
+    }
     return f;
 }
 }  // namespace detail
