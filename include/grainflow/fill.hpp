@@ -101,6 +101,12 @@ struct SizeDistribution {
     void validate() const {
         require(std::isfinite(spread) && spread >= 0, "size distribution spread must be >= 0, got ", spread);
         require(std::isfinite(cutoff) && cutoff > 0, "size distribution cutoff must be > 0, got ", cutoff);
+        // draw() redraws beyond the cut-off: at cutoff c it keeps P(|z| <= c)
+        // of its draws, 8 % at c = 0.1 (about 2 c / sqrt(2 pi) below), so that
+        // a smaller c would spend most of a fill redrawing
+        require(kind != Kind::gaussian || mono() || cutoff >= min_cutoff,
+                "size distribution cutoff must be >= ", min_cutoff, " (a gaussian keeps the fraction erf(cutoff / sqrt 2) "
+                "of its draws), got ", cutoff);
         require(mono() || 1 - (kind == Kind::uniform ? spread : cutoff * spread) >= 0.1,
                 "size distribution: the smallest scale 1 - ", kind == Kind::uniform ? "spread" : "cutoff x spread",
                 " = ", 1 - (kind == Kind::uniform ? spread : cutoff * spread), " must be >= 0.1");
@@ -110,12 +116,18 @@ struct SizeDistribution {
     double draw(Random& rng) const {
         if (mono()) return 1.0;
         if (kind == Kind::uniform) return 1 + spread * (2 * rng.uniform() - 1);
-        for (;;) {
+        // bounded: at cutoff >= min_cutoff a draw is kept with probability
+        // >= 0.079, so max_draws redraws all fail with probability below 1e-35000
+        for (int k = 0; k < max_draws; ++k) {
             const double u1 = 1 - rng.uniform(), u2 = rng.uniform();
             const double z = std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
             if (std::fabs(z) <= cutoff) return 1 + spread * z;
         }
+        throw error(grainflow::detail::cat("size distribution: ", max_draws, " gaussian draws all beyond the cutoff ", cutoff,
+                                " (validate() requires cutoff >= ", min_cutoff, ")"));
     }
+    static constexpr double min_cutoff = 0.1;
+    static constexpr int max_draws = 1000000;
 };
 
 struct FillDef {

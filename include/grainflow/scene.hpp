@@ -28,6 +28,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include "boundary/hopper.hpp"
 #include "boundary/silos.hpp"
 #include "contact/hertz_history.hpp"
@@ -119,6 +121,9 @@ struct Scene {
     Outputs outputs;
     int threads = 1;
     nlohmann::json echo;  ///< the scene with every default filled in
+    /// The memory a run may take [bytes] (memory_estimate() must stay below
+    /// it); 0: this machine's (machine_memory()). Not part of the scene.
+    double memory_limit = 0;
 
     /// A time in steps of dt (every interval of a scene is a whole number of steps).
     std::int64_t steps(double t) const { return static_cast<std::int64_t>(std::llround(t / dt)); }
@@ -229,8 +234,12 @@ public:
             const double d = v->get<double>();
             if (!v->is_number_integer() && d != std::floor(d))
                 fail(at(key), grainflow::detail::cat("= ", v->dump(), ": must be a whole number"));
-            if (!(d >= static_cast<double>(lo) && d <= static_cast<double>(hi)))
-                fail(at(key), grainflow::detail::cat("= ", v->dump(), ": must be in [", lo, ", ", hi, "]"));
+            // whole numbers compared as integers: 2^53 + 1 is 2^53 as a double
+            const bool in = v->is_number_unsigned() ? v->get<std::uint64_t>() <= static_cast<std::uint64_t>(hi) &&
+                                                          (lo <= 0 || v->get<std::uint64_t>() >= static_cast<std::uint64_t>(lo))
+                            : v->is_number_integer() ? v->get<std::int64_t>() >= lo && v->get<std::int64_t>() <= hi
+                                                     : d >= static_cast<double>(lo) && d <= static_cast<double>(hi);
+            if (!in) fail(at(key), grainflow::detail::cat("= ", v->dump(), ": must be in [", lo, ", ", hi, "]"));
             x = v->is_number_unsigned() ? static_cast<std::int64_t>(v->get<std::uint64_t>())
                                         : (v->is_number_integer() ? v->get<std::int64_t>()
                                                                   : static_cast<std::int64_t>(d));
@@ -353,6 +362,106 @@ inline nlohmann::json region_json(const observe::Region& r) {
             {"origin", r.profile.origin}, {"scale", r.profile.scale}};
 }
 
+/// The deepest nesting of objects and arrays a scene may have (its own keys
+/// go 5 deep; a "$comment" holds free text): deeper is refused before the
+/// document is copied, since copying and printing a JSON value recurse.
+inline constexpr std::size_t max_depth = 64;
+/// The largest scene file read [bytes] (a scene of 1000 regions is 200 kB):
+/// /dev/zero or a binary file is refused, not read until memory runs out.
+inline constexpr std::size_t max_file_bytes = std::size_t{16} << 20;
+
+/// A SAX handler that builds the document (as nlohmann's DOM parser does)
+/// and refuses what that parser takes silently or fails on: a key given
+/// twice in one object (the last would win), nesting deeper than max_depth.
+/// Its first error is kept with the key path it was found at.
+class SceneSax {
+public:
+    using json = nlohmann::json;
+    json root;
+    std::string error;          ///< the first problem ("" if none)
+    std::string where;          ///< a key problem: the key path it is at ("" for a parse error)
+    std::size_t error_pos = 0;  ///< a parse error: the byte count read
+
+    bool null() { return value(json(nullptr)); }
+    bool boolean(bool v) { return value(json(v)); }
+    bool number_integer(json::number_integer_t v) { return value(json(v)); }
+    bool number_unsigned(json::number_unsigned_t v) { return value(json(v)); }
+    bool number_float(json::number_float_t v, const json::string_t&) { return value(json(v)); }
+    bool string(json::string_t& v) { return value(json(v)); }
+    bool binary(json::binary_t& v) { return value(json(v)); }
+    bool start_object(std::size_t) { return open(json::object()); }
+    bool start_array(std::size_t) { return open(json::array()); }
+    bool end_object() { return close(); }
+    bool end_array() { return close(); }
+    bool key(json::string_t& k) {
+        if (stack_.back()->contains(k)) {
+            key_ = k;
+            return fail(path_of(k), "duplicate key (the object gives it twice; a scene gives each key once)");
+        }
+        key_ = k;
+        return true;
+    }
+    bool parse_error(std::size_t pos, const std::string&, const nlohmann::json::exception& e) {
+        error_pos = pos;
+        error = e.what();
+        return false;
+    }
+    /// The key path of `leaf` inside the open containers ("geometry.W", "regions[2]").
+    std::string path_of(const std::string& leaf) const {
+        std::string p;
+        for (const auto& s : path_) p += s;
+        if (!stack_.empty() && stack_.back()->is_object()) p += (p.empty() ? "" : ".") + leaf;
+        if (!stack_.empty() && stack_.back()->is_array())
+            p += grainflow::detail::cat('[', stack_.back()->size(), ']');
+        return p.empty() ? std::string("(the scene)") : p;
+    }
+
+private:
+    bool fail(std::string at, std::string what) {
+        where = std::move(at);
+        error = std::move(what);
+        return false;
+    }
+    json* put(json&& v) {
+        if (stack_.empty()) {
+            root = std::move(v);
+            return &root;
+        }
+        json& top = *stack_.back();
+        if (top.is_array()) {
+            top.push_back(std::move(v));
+            return &top.back();
+        }
+        json& slot = top[key_];
+        slot = std::move(v);
+        return &slot;
+    }
+    bool value(json&& v) {
+        put(std::move(v));
+        return true;
+    }
+    bool open(json&& v) {
+        if (stack_.size() >= max_depth)
+            return fail(path_of(key_), grainflow::detail::cat("nested more than ", max_depth,
+                                                              " levels deep (objects and arrays)"));
+        const std::string seg = stack_.empty()            ? std::string()
+                                : stack_.back()->is_array() ? grainflow::detail::cat('[', stack_.back()->size(), ']')
+                                : path_.empty() || path_.back().empty() ? key_
+                                                                         : "." + key_;
+        stack_.push_back(put(std::move(v)));
+        path_.push_back(seg);
+        return true;
+    }
+    bool close() {
+        stack_.pop_back();
+        path_.pop_back();
+        return true;
+    }
+    std::vector<json*> stack_;
+    std::vector<std::string> path_;
+    std::string key_;
+};
+
 /// Line and column (from 1) of byte `pos` of `text`.
 inline std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t pos) {
     pos = std::min(pos, text.size());
@@ -418,6 +527,111 @@ inline fill::FillDef fill_def(const Scene& sc) {
 /// Whether the scene runs the disc-only code (shape::Disc): no dumbbells.
 inline bool discs_only(const Scene& sc) { return sc.particles.X_db == 0; }
 
+// ---- resources ----------------------------------------------------------------------
+
+/// This machine's physical memory [bytes] (sysconf; 0 if it cannot be read).
+inline double machine_memory() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+}
+
+/// One part of a run's memory: the key that decides it, what it is, its bytes.
+struct MemoryItem {
+    std::string key;
+    std::string what;
+    double bytes = 0;
+};
+
+/// Bytes per unit of what a run holds at its peak (the checkpoint and the
+/// outputs built in memory included), from the allocations counted in
+/// tests/scene/scene.cpp ("memory_estimate_covers_what_is_allocated"):
+namespace memory {
+/// a body's circle: its arrays, the neighbour list and contact records of a
+/// settled bed, and the checkpoint's copy (a loose fill holds 300 to 370)
+inline constexpr double per_circle = 1000;
+/// a velocity-profile bin of a region: its accumulator (80), its two JSON
+/// copies in the summary (1750 each) and their text (630)
+inline constexpr double per_bin = 4500;
+/// a region's sample of RegionStats (15 doubles), kept for the block errors, and the checkpoint's two copies
+inline constexpr double per_region_sample = 3 * 120;
+/// a coarse-graining point beyond the constructor's arrays: the checkpoint's
+/// three copies of its 25 accumulators (save_state), the 27 components of
+/// fields() and their text in fields.csv (about 22 characters each)
+inline constexpr double per_point_fields = 27 * 8 + 27 * 22;
+/// a row of the time series: 5 doubles, its text and the checkpoint's copies
+inline constexpr double per_series_row = 200;
+}  // namespace memory
+
+/// What a run of `sc` allocates at its peak, by the key that decides each
+/// part; `cg` the coarse-graining grid (nullptr: sc's, if it has one).
+inline std::vector<MemoryItem> memory_estimate(const Scene& sc, const observe::CoarseGrainDef* cg = nullptr) {
+    using grainflow::detail::cat;
+    std::vector<MemoryItem> out;
+    const auto& p = sc.particles;
+    const double circles = static_cast<double>(p.N) * (1 + p.X_db);
+    out.push_back({"particles.N", cat(p.N, " bodies"), circles * memory::per_circle});
+    const double total = static_cast<double>(sc.steps(sc.phases.discharge_time));
+    out.push_back({"outputs.timeseries_every", "the time series",
+                   (total / std::max(1.0, static_cast<double>(sc.steps(sc.outputs.timeseries_every))) + 1) *
+                       memory::per_series_row});
+    const auto regions = [&](const RegionObserver& ro, const char* name, bool series) {
+        if (!ro.enabled) return;
+        double bins = 0;
+        for (const auto& r : ro.regions) bins += r.profile.bins;
+        out.push_back({cat("observers.", name, ".regions"), cat(ro.regions.size(), " regions of ", bins, " bins"),
+                       bins * memory::per_bin});
+        if (series) {
+            const double every = std::max(1.0, static_cast<double>(sc.steps(ro.sample_every)));
+            const double samples = std::max(0.0, total - static_cast<double>(sc.steps(ro.from))) / every + 1;
+            out.push_back({cat("observers.", name, ".sample_every"),
+                           cat(samples, " samples of ", ro.regions.size(), " regions"),
+                           samples * static_cast<double>(ro.regions.size()) * memory::per_region_sample});
+        }
+    };
+    regions(sc.observers.region_stats, "region_stats", true);
+    regions(sc.observers.order_parameter, "order_parameter", false);
+    if (!cg && sc.observers.coarse_grain) cg = &sc.observers.cg;
+    if (cg) {
+        const auto [nx, ny] = observe::CoarseGrain::grid_points(*cg);
+        out.push_back({"observers.coarse_grain.spacing", cat("the coarse-graining grid of ", nx, " x ", ny, " points"),
+                       observe::CoarseGrain::storage_bytes(*cg) + 3 * observe::CoarseGrain::accumulator_bytes(*cg) +
+                           nx * ny * memory::per_point_fields});
+    }
+    return out;
+}
+
+namespace detail {
+/// memory_estimate() against sc.memory_limit (or this machine's memory): a
+/// SceneError naming the largest part's key, and every part, if it cannot fit.
+inline void check_memory(const Scene& sc, const observe::CoarseGrainDef* cg = nullptr) {
+    using grainflow::detail::cat;
+    const double limit = sc.memory_limit > 0 ? sc.memory_limit : machine_memory();
+    if (!(limit > 0)) return;  // unknown: nothing to compare with
+    const auto items = memory_estimate(sc, cg);
+    double sum = 0;
+    const MemoryItem* big = &items.front();
+    for (const auto& i : items) {
+        sum += i.bytes;
+        if (i.bytes > big->bytes) big = &i;
+    }
+    if (sum <= limit) return;
+    const auto gb = [](double b) { return cat(std::round(b / 1e7) / 100, " GB"); };
+    std::string parts;
+    for (const auto& i : items)
+        if (i.bytes >= 0.01 * sum) parts += cat(parts.empty() ? "" : "; ", i.key, ": ", i.what, ", ", gb(i.bytes));
+    // the key's value as the echo holds it (none for the regions, an array)
+    const auto ptr = nlohmann::json::json_pointer("/" + [&] {
+        std::string k = big->key;
+        for (auto& c : k)
+            if (c == '.') c = '/';
+        return k;
+    }());
+    const std::string value = sc.echo.contains(ptr) && !sc.echo.at(ptr).is_array() ? " = " + sc.echo.at(ptr).dump() : "";
+    throw SceneError(cat(big->key, value, ": the run would need an estimated ", gb(sum), " of memory (", parts,
+                         "), more than ", sc.memory_limit > 0 ? "the limit's " : "this machine's ", gb(limit)));
+}
+}  // namespace detail
+
 // ---- reading ----------------------------------------------------------------------
 
 namespace detail {
@@ -466,7 +680,14 @@ inline void read_particles(Obj o, Scene& sc) {
                    : dist == "uniform" ? fill::SizeDistribution::Kind::uniform
                                        : fill::SizeDistribution::Kind::gaussian;
     p.sizes.spread = s.number("spread", 0, non_negative());
-    p.sizes.cutoff = s.number("cutoff", 2, positive());
+    p.sizes.cutoff = s.number("cutoff", 2, {fill::SizeDistribution::min_cutoff, std::numeric_limits<double>::infinity()});
+    // a key that the distribution does not use is a mistake, not a default
+    if (dist == "mono" && p.sizes.spread != 0)
+        Obj::fail(s.at("spread"), cat("= ", p.sizes.spread, ": particles.sizes.distribution is \"mono\" (every body "
+                                      "of scale 1): a spread needs \"uniform\" or \"gaussian\""));
+    if (dist != "gaussian" && p.sizes.cutoff != 2)  // (the echo holds the default 2 for every distribution)
+        Obj::fail(s.at("cutoff"), cat("= ", p.sizes.cutoff, ": only a \"gaussian\" distribution has a cutoff "
+                                      "(particles.sizes.distribution is \"", dist, "\")"));
     s.finish();
     at_path(s.path(), [&] { p.sizes.validate(); });
     if (!p.sizes.mono() && p.X_db > 0)
@@ -615,6 +836,8 @@ inline void read_observers(Obj o, Scene& sc) {
         d.sample_every = sc.steps(ob.cg_sample_every);
         if (d.x1 <= d.x0) Obj::fail(c.at("x1"), cat("= ", d.x1, ": must exceed x0 = ", d.x0));
         if (d.y1 <= d.y0) Obj::fail(c.at("y1"), cat("= ", d.y1, ": must exceed y0 = ", d.y0));
+        // the grid's memory before the probe allocates it (spacing 0.0028: 9.7e7 points, 33 GB)
+        check_memory(sc, &d);
         at_path(c.path(), [&] { observe::CoarseGrain probe(observe::CoarseGrainDef{d}); (void)probe; });
         ob.cg = d;
         c.finish();
@@ -693,22 +916,34 @@ inline void check_scene(Scene& sc) {
 }  // namespace detail
 
 /// Reads a scene from JSON text; `source` names it in messages (a file name).
-inline Scene read(const std::string& text, const std::string& source = "scene") {
+inline Scene read(const std::string& text, const std::string& source = "scene", double memory_limit = 0) {
     using namespace detail;
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        // nlohmann gives the byte count read when the error was found: the
-        // last character of the rejected token (from 1)
-        const auto [line, col] = line_column(text, e.byte > 0 ? e.byte - 1 : 0);
-        std::string what = e.what();
-        const auto cut = what.find("syntax error");
-        throw SceneError(grainflow::detail::cat(source, ':', line, ':', col, ": malformed JSON: ",
-                                                cut == std::string::npos ? what : what.substr(cut)));
+    // a NUL byte ends nlohmann's input: what follows it would be ignored
+    if (const auto nul = text.find('\0'); nul != std::string::npos) {
+        const auto [line, col] = line_column(text, nul);
+        throw SceneError(grainflow::detail::cat(source, ':', line, ':', col,
+                                                ": a NUL byte: a scene is JSON text (is this a scene file?)"));
     }
+    SceneSax sax;
+    if (!nlohmann::json::sax_parse(text, &sax)) {
+        if (!sax.where.empty()) throw SceneError(sax.where + ": " + sax.error);
+        // nlohmann gives the byte count read when the error was found: the
+        // last character of the rejected token (from 1); a number beyond the
+        // doubles (1e400) is nlohmann's out_of_range 406, also with its place
+        const auto [line, col] = line_column(text, sax.error_pos > 0 ? sax.error_pos - 1 : 0);
+        const std::string& what = sax.error;
+        const auto cut = what.find("syntax error");
+        const auto big = what.find("number overflow");
+        throw SceneError(grainflow::detail::cat(
+            source, ':', line, ':', col, ": malformed JSON: ",
+            cut != std::string::npos ? what.substr(cut)
+            : big != std::string::npos ? what.substr(big) + " (beyond the largest double, 1.8e308)"
+                                       : what));
+    }
+    nlohmann::json j = std::move(sax.root);
     if (!j.is_object()) throw SceneError(source + ": a scene is a JSON object, got " + type_name(j));
     Scene sc;
+    sc.memory_limit = memory_limit;
     sc.echo = nlohmann::json::object();
     Obj root(&j, "", sc.echo);
     // order: what later checks depend on first (dt before the intervals; the fill before the regions)
@@ -724,6 +959,7 @@ inline Scene read(const std::string& text, const std::string& source = "scene") 
     root.raw("$comment");  // free text, kept in the echo
     if (j.contains("$comment")) sc.echo["$comment"] = j["$comment"];
     root.finish();
+    check_memory(sc);
     return sc;
 }
 
@@ -731,9 +967,14 @@ inline Scene read(const std::string& text, const std::string& source = "scene") 
 inline Scene read_file(const std::string& path) {
     std::ifstream is(path, std::ios::binary);
     if (!is) throw SceneError("cannot open the scene file '" + path + "'");
-    std::ostringstream ss;
-    ss << is.rdbuf();
-    return read(ss.str(), path);
+    // at most max_file_bytes + 1 (to know it is larger): /dev/zero is finite here
+    std::string text(detail::max_file_bytes + 1, '\0');
+    is.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(is.gcount()));
+    if (text.size() > detail::max_file_bytes)
+        throw SceneError(grainflow::detail::cat("the scene file '", path, "' is larger than ",
+                                                detail::max_file_bytes >> 20, " MiB: not a scene"));
+    return read(text, path);
 }
 
 }  // namespace grainflow::scene

@@ -4,6 +4,9 @@
 #define BOOST_TEST_MODULE scene
 #include <boost/test/unit_test.hpp>
 
+#include <malloc.h>
+
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -186,4 +189,163 @@ BOOST_AUTO_TEST_CASE(shipped_scenes_read_and_the_study_s_take_2500_intervals) {
         BOOST_TEST(frames == 2501);
     }
     BOOST_TEST(study == 55u);  // 25 side-wall (5 W x 5 X_db) and 30 two-orifice (6 L x 5 X_db) scenes
+}
+
+// ---- hostile input (issue 31) -------------------------------------------------------
+
+// catches: a number beyond the doubles aborting the program with nlohmann's
+// uncaught out_of_range (exit 134), not a scene error with its place
+BOOST_AUTO_TEST_CASE(a_number_beyond_the_doubles_is_a_scene_error) {
+    // line 2 is '  "dt": 1e400': the token ends at column 13
+    check_error("{\n  \"dt\": 1e400\n}", "s.json:2:13: malformed JSON: number overflow parsing '1e400'");
+    check_error(R"({"particles": {"N": -1e999}})", "number overflow parsing '-1e999'");
+}
+
+// catches: "$comment" nested 1e5 deep crashing the copy into the echo (a
+// recursion per level), and deep nesting anywhere else taking the stack
+BOOST_AUTO_TEST_CASE(deep_nesting_is_refused_with_its_key_path) {
+    const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+    check_error("{\"$comment\": " + deep + "}", "$comment[0][0]");
+    check_error("{\"$comment\": " + deep + "}", "nested more than 64 levels deep");
+    check_error("{\"geometry\": {\"W\": " + deep + "}}", "geometry.W[0]");
+    // 64 levels (the root and 63 below it) are read: a comment may hold structured notes
+    const std::string ok = std::string(63, '[') + std::string(63, ']');
+    BOOST_TEST(error_of("{\"$comment\": " + ok + "}").empty());
+    BOOST_TEST(!error_of("{\"$comment\": [" + ok + "]}").empty());
+}
+
+// catches: a key given twice (nlohmann keeps the last: the first silently
+// lost) and garbage after a NUL byte (nlohmann stops reading at a NUL)
+BOOST_AUTO_TEST_CASE(duplicate_keys_and_nul_bytes_are_refused) {
+    check_error(R"({"dt": 1e-4, "dt": 2e-4})", "dt: duplicate key");
+    check_error(R"({"geometry": {"W": 10, "half_width": 20, "W": 12}})", "geometry.W: duplicate key");
+    check_error(R"({"observers": {"region_stats": {"regions": [{"name": "a", "name": "b"}]}}})",
+                "observers.region_stats.regions[0].name: duplicate key");
+    // the same key in two objects is not a duplicate
+    BOOST_TEST(error_of(R"({"observers": {"region_stats": {"from": 5}, "coarse_grain": {"from": 5}}})").empty());
+    // a NUL at line 2, column 2, then garbage
+    check_error(std::string("{}\n \0 garbage", 14), "s.json:2:2: a NUL byte: a scene is JSON text");
+}
+
+// catches: /dev/zero read until memory runs out (std::bad_alloc, an abort)
+BOOST_AUTO_TEST_CASE(an_endless_file_is_refused_after_16_MiB) {
+    const std::string got = error_of_file("/dev/zero");
+    BOOST_TEST_INFO(got);
+    BOOST_TEST((got == "the scene file '/dev/zero' is larger than 16 MiB: not a scene"));
+    BOOST_TEST(error_of_file("/dev/urandom").find("is larger than 16 MiB") != std::string::npos);
+}
+
+// catches: 2^53 + 1 taken for 2^53 (a whole number compared as a double)
+BOOST_AUTO_TEST_CASE(whole_numbers_are_compared_exactly) {
+    check_error(R"({"particles": {"seed": 9007199254740993}})",
+                "particles.seed = 9007199254740993: must be in [1, 9007199254740992]");
+    check_error(R"({"particles": {"seed": 18446744073709551615}})", "must be in [1, 9007199254740992]");
+    check_error(R"({"particles": {"seed": -5}})", "particles.seed = -5: must be in [1, 9007199254740992]");
+    const sc::Scene s = sc::read(R"({"particles": {"seed": 9007199254740992}})");
+    BOOST_TEST(s.particles.seed == std::uint64_t{1} << 53);
+}
+
+// catches: a gaussian cutoff so small that the fill redraws forever (1e-9
+// keeps 8e-10 of its draws), and a spread that mono ignores
+BOOST_AUTO_TEST_CASE(size_distribution_keys_that_cannot_work) {
+    check_error(R"({"particles": {"X_db": 0, "sizes": {"distribution": "gaussian", "spread": 0.1, "cutoff": 1e-9}}})",
+                "particles.sizes.cutoff = 1e-09: must be >= 0.1");
+    check_error(R"({"particles": {"X_db": 0, "sizes": {"spread": 0.3}}})",
+                "particles.sizes.spread = 0.3: particles.sizes.distribution is \"mono\"");
+    check_error(R"({"particles": {"X_db": 0, "sizes": {"distribution": "uniform", "spread": 0.1, "cutoff": 3}}})",
+                "particles.sizes.cutoff = 3: only a \"gaussian\" distribution has a cutoff");
+    // the library refuses it too, and its draw is bounded (a Box-Muller z
+    // beyond 0.1 a million times in a row: never, with the check bypassed)
+    grainflow::fill::SizeDistribution d{grainflow::fill::SizeDistribution::Kind::gaussian, 0.1, 1e-9};
+    BOOST_CHECK_THROW(d.validate(), grainflow::error);
+    grainflow::Random rng(1);
+    BOOST_CHECK_THROW(d.draw(rng), grainflow::error);
+    d.cutoff = 0.1;
+    const double s = d.draw(rng);
+    BOOST_TEST(std::fabs(s - 1) <= 0.01);  // within cutoff x spread = 0.01 of 1 by construction
+}
+
+namespace {
+/// Bytes in use by malloc (small blocks and mmapped ones).
+double heap_in_use() {
+    const auto m = mallinfo2();
+    return static_cast<double>(m.uordblks + m.hblkhd);
+}
+}  // namespace
+
+// catches: a coarse-graining grid (or region bins) that the reader itself, or
+// the run, allocates beyond the machine's memory: validate killed by the
+// kernel at 24 GB (spacing 0.0028), bad_alloc after 41 s (1000 x 1e5 bins)
+BOOST_AUTO_TEST_CASE(a_scene_that_cannot_fit_in_memory_is_refused_before_allocating) {
+    // the default grid (x -38.5..48.5, y 1.5..148.5) at 0.0028: 31072 x 52501 points
+    // (under the library's 1e8 cap), 43 doubles each in the constructor alone
+    const std::string fine = R"({"observers": {"coarse_grain": {"spacing": 0.0028}}})";
+    const double before = heap_in_use();
+    std::string got;
+    try {
+        sc::read(fine, "s.json", 24e9);
+    } catch (const sc::SceneError& e) {
+        got = e.what();
+    }
+    BOOST_TEST_INFO(got);
+    BOOST_TEST(got.rfind("observers.coarse_grain.spacing = 0.0028: the run would need an estimated ", 0) == 0);
+    BOOST_TEST(got.find("the coarse-graining grid of 31072 x 52501 points") != std::string::npos);
+    BOOST_TEST(got.find("more than the limit's 24 GB") != std::string::npos);
+    // refused before the grid: nothing near its 56 GB is held (1 MB: the strings of the message)
+    BOOST_TEST(heap_in_use() - before < 1e6);
+    // the estimate: 31072 x 52501 points x (345 + 600 + 810) bytes = 2.86e12... as summed here
+    const sc::Scene ok = sc::read(R"({"observers": {"coarse_grain": {"spacing": 1}}})");
+    auto cg = ok.observers.cg;
+    cg.spacing = 0.0028;
+    const auto items = sc::memory_estimate(ok, &cg);
+    BOOST_TEST(items.back().key == "observers.coarse_grain.spacing");
+    const double points = 31072.0 * 52501.0;
+    // the constructor's 18 planes padded to 31072 columns (a multiple of 8) and 25 accumulators
+    BOOST_TEST(grainflow::observe::CoarseGrain::storage_bytes(cg) == 8 * 43 * points);
+    BOOST_TEST(items.back().bytes == 8 * 43 * points + 3 * 8 * 25 * points + points * (27 * 8 + 27 * 22));
+
+    // 1000 regions of 1e5 bins: 1e8 bins, 450 GB of summary
+    std::string regions = R"({"observers": {"region_stats": {"study_regions": false, "regions": [)";
+    for (int k = 0; k < 1000; ++k)
+        regions += grainflow::detail::cat(k ? "," : "", R"({"name": "r)", k, R"(", "x0": -10, "x1": 10, "y0": 0, "y1": 10, "bins": 100000})");
+    regions += "]}}}";
+    check_error(regions, "observers.region_stats.regions: the run would need an estimated ");
+    check_error(regions, "1000 regions of 100000000 bins, 450 GB");
+}
+
+// catches: an estimate below what is really allocated (a scene that passes
+// the check and still runs out), or so far above it that it refuses what fits
+BOOST_AUTO_TEST_CASE(memory_estimate_covers_what_is_allocated) {
+    namespace ob = grainflow::observe;
+    // the coarse-graining constructor: storage_bytes exactly, but the column
+    // tables (2 x 456 doubles) and malloc's headers, well under 0.1 %
+    auto def = ob::CoarseGrainDef::lateral_study();
+    def.spacing = 0.25;  // 349 x 589 points, 70 MB
+    const double before = heap_in_use();
+    {
+        const ob::CoarseGrain cg(def);
+        const double used = heap_in_use() - before;
+        BOOST_TEST(used == ob::CoarseGrain::storage_bytes(def), boost::test_tools::tolerance(1e-3));
+        // its fields: 27 doubles a point (the estimate's per_point_fields counts them)
+        const double f0 = heap_in_use();
+        const auto f = cg.fields();
+        BOOST_TEST(heap_in_use() - f0 <= 27 * 8 * double(cg.grid().size()) * 1.01);
+        BOOST_TEST(heap_in_use() - f0 >= 26 * 8 * double(cg.grid().size()));
+    }
+    // region bins: the accumulator and the summary's JSON of 2 x 1e5 bins (the
+    // run holds that JSON twice, summary() copies the observers into it, and its text)
+    ob::Region r{"a", -10, 10, 0, 10, {}};
+    r.profile.bins = 100000;
+    auto r2 = r;
+    r2.name = "b";
+    const double b0 = heap_in_use();
+    const ob::RegionStats rs({{r, r2}, 1});
+    const double acc = heap_in_use() - b0;
+    const auto j = rs.json();
+    const double js = heap_in_use() - b0 - acc;
+    const std::string text = j.dump(2);
+    const double held = acc + 2 * js + double(text.size());
+    BOOST_TEST_INFO("bytes per bin: " << held / 2e5);
+    BOOST_TEST(held <= 2e5 * sc::memory::per_bin);
+    BOOST_TEST(held >= 0.7 * 2e5 * sc::memory::per_bin);  // not an estimate far above the truth
 }

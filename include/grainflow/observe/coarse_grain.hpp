@@ -449,8 +449,7 @@ public:
         require(def.log10_i_max > def.log10_i_min, "CoarseGrain log10_i_max (", def.log10_i_max,
                 ") must be > log10_i_min (", def.log10_i_min, ")");
         require(def.i_bins > 0 && def.i_bins <= 10000, "CoarseGrain i_bins must be in [1, 10000], got ", def.i_bins);
-        const double nxd = std::floor((def.x1 - def.x0) / def.spacing * (1 + 1e-12)) + 1;
-        const double nyd = std::floor((def.y1 - def.y0) / def.spacing * (1 + 1e-12)) + 1;
+        const auto [nxd, nyd] = grid_points(def);
         require(nxd * nyd <= 1e8, "CoarseGrain grid of ", nxd, " x ", nyd, " points is too large (at most 1e8)");
         grid_ = {def.x0, def.y0, def.spacing, static_cast<int>(nxd), static_cast<int>(nyd)};
         kernel_ = {def.width, def.cut};
@@ -466,6 +465,26 @@ public:
         }
         stress_.setZero(static_cast<Eigen::Index>(stress_plane()), n_stress);
         acc_.setZero(n_acc, np);
+    }
+
+    /// The grid's columns and rows for `def` (as doubles: before the 1e8 cap is checked).
+    static std::pair<double, double> grid_points(const CoarseGrainDef& def) {
+        return {std::floor((def.x1 - def.x0) / def.spacing * (1 + 1e-12)) + 1,
+                std::floor((def.y1 - def.y0) / def.spacing * (1 + 1e-12)) + 1};
+    }
+    /// What the constructor allocates for `def`'s grid [bytes]: the frame and
+    /// stress planes (rows padded to a multiple of 8 points) and the
+    /// accumulators; before any allocation (a memory estimate, scene.hpp).
+    static double storage_bytes(const CoarseGrainDef& def) {
+        const auto [nx, ny] = grid_points(def);
+        const double stride = std::ceil(nx / 8) * 8;
+        const double planes = static_cast<int>(n_frame) + static_cast<int>(n_stress), acc = static_cast<int>(n_acc);
+        return 8 * (planes * stride * ny + acc * nx * ny);
+    }
+    /// The accumulators' share of storage_bytes() (what save_state copies).
+    static double accumulator_bytes(const CoarseGrainDef& def) {
+        const auto [nx, ny] = grid_points(def);
+        return 8.0 * static_cast<int>(n_acc) * nx * ny;
     }
 
     std::int64_t sample_every() const { return def_.sample_every; }
