@@ -163,30 +163,35 @@ BOOST_AUTO_TEST_CASE(echo_reads_back_to_the_same_scene) {
 
 // catches: a shipped scene that no longer reads (a key renamed in the reader,
 // a range tightened), and study scenes whose coarse-graining drifts from the
-// study's 2500 frames (here 2500 intervals, 2501 frames with both ends) (docs/accuracy.md, "How often to sample the fields")
+// study's 2500 frames (docs/accuracy.md, "How often to sample the fields")
 BOOST_AUTO_TEST_CASE(shipped_scenes_read_and_the_study_s_take_2500_intervals) {
     namespace fs = std::filesystem;
     const fs::path root = GRAINFLOW_SOURCE_DIR;
     BOOST_TEST(error_of_file((root / "scenes" / "default.json").string()).empty());
     std::size_t study = 0;
     for (const auto& entry : fs::directory_iterator(root / "scenes" / "study")) {
-        if (entry.path().extension() != ".json") continue;
+        const std::string name = entry.path().filename().string();
+        // (the sweep files, *.sweep.json, are what the scenes are made from, not scenes)
+        if (entry.path().extension() != ".json" || name.ends_with(".sweep.json")) continue;
         ++study;
-        BOOST_TEST_INFO("scene " << entry.path().filename().string());
+        BOOST_TEST_INFO("scene " << name);
         const sc::Scene s = sc::read_file(entry.path().string());
         const auto& ob = s.observers;
+        const bool lateral = s.geometry.silo == sc::Silo::lateral;
         BOOST_TEST(ob.coarse_grain);
-        BOOST_TEST(s.phases.discharge_time == 100.0);  // the study's discharges (exact: read from "time": 100)
-        BOOST_TEST(ob.cg_from == 20.0);                // the transient rule's max(2, 0.2 x 100)
+        // the study's discharges: 110 time units (lateral), 100 (two orifices),
+        // observed from t = 40 (exact: read from "time" and "fit_from")
+        BOOST_TEST(s.phases.discharge_time == (lateral ? 110.0 : 100.0));
+        BOOST_TEST(ob.cg_from == 40.0);
         // the frames the run takes (apps/run.hpp's Gated: the discharge's
         // steps that are multiples of steps(sample_every), from steps(cg_from)
-        // to the last, both included): 2501 frames 320 steps apart, the
-        // study's 2500 intervals of 0.032 over t = 20..100
+        // to the last, both included): 2500 frames 280 (240) steps apart over
+        // t = 40..110 (40..100), neither end a multiple of 0.028 (0.024)
         const std::int64_t every = s.steps(ob.cg_sample_every), first = s.steps(ob.cg_from);
         const std::int64_t last = s.steps(s.phases.discharge_time);
         const std::int64_t frames = last / every - (first + every - 1) / every + 1;
-        BOOST_TEST(every == 320);
-        BOOST_TEST(frames == 2501);
+        BOOST_TEST(every == (lateral ? 280 : 240));
+        BOOST_TEST(frames == 2500);
     }
     BOOST_TEST(study == 55u);  // 25 side-wall (5 W x 5 X_db) and 30 two-orifice (6 L x 5 X_db) scenes
 }
