@@ -330,6 +330,8 @@ inline std::vector<observe::Region> user_regions(Obj& o) {
     nlohmann::json echo = nlohmann::json::array();
     if (v) {
         if (!v->is_array()) Obj::fail(o.at("regions"), "expected an array of rectangles, got " + type_name(*v));
+        if (v->size() > 10000)  // (validate_regions compares every pair of names)
+            Obj::fail(o.at("regions"), grainflow::detail::cat("= an array of ", v->size(), " rectangles: at most 10000"));
         for (std::size_t k = 0; k < v->size(); ++k) {
             nlohmann::json e;
             Obj r(&(*v)[k], grainflow::detail::cat(o.at("regions"), '[', k, ']'), e);
@@ -636,6 +638,27 @@ inline void check_memory(const Scene& sc, const observe::CoarseGrainDef* cg = nu
 
 namespace detail {
 
+/// An interval below dt (a relative 1e-9 below it: the same double written
+/// another way): steps() would round [dt/2, dt) up to one step.
+inline bool shorter_than_a_step(const Scene& sc, double t) { return t < sc.dt * (1 - 1e-9); }
+
+/// The samples an observer takes every `every` from `from` to the end of the
+/// discharge: the multiples of steps(every) in [max(1, steps(from)), steps(time)].
+inline std::int64_t samples_in(const Scene& sc, double every, double from) {
+    const std::int64_t e = std::max<std::int64_t>(1, sc.steps(every));
+    const std::int64_t first = std::max<std::int64_t>(1, sc.steps(from)), last = sc.steps(sc.phases.discharge_time);
+    return last < first ? 0 : last / e - (first + e - 1) / e + 1;
+}
+
+/// A rectangle of an observer that does not meet the silo's interior
+/// [-half_width, half_width] x [0, wall_height] sees no body: an error.
+inline void inside_the_silo(const Scene& sc, const std::string& what, double x0, double x1, double y0, double y1) {
+    const double hw = sc.geometry.half_width, top = sc.geometry.wall_height;
+    if (x1 <= -hw || x0 >= hw || y1 <= 0 || y0 >= top)
+        throw error(cat(what, " (x ", x0, " to ", x1, ", y ", y0, " to ", y1, ") lies outside the silo (x ", -hw, " to ",
+                        hw, ", y 0 to ", top, "): it sees no body"));
+}
+
 inline void read_geometry(Obj o, Scene& sc) {
     Geometry& g = sc.geometry;
     const std::string silo = o.choice("silo", "lateral", {"lateral", "base_orifices", "hopper"});
@@ -714,7 +737,9 @@ inline void read_phases(Obj o, Scene& sc) {
     Phases& ph = sc.phases;
     {
         Obj s = o.object("settle");
-        ph.settle_threshold = s.number("threshold", 1e-4, positive());
+        // at most 1e-2 M g d: the fall ends at 10 x threshold, and above 0.1 M g d
+        // (the energy of a fall of 0.1 d) bodies still falling pass for settled
+        ph.settle_threshold = s.number("threshold", 1e-4, {0, 1e-2, true, false});
         ph.fill_dt = s.number("fill_dt", 2e-4, {0, 1e-2, true, false});
         ph.settle_max_time = s.number("max_time", 400, positive());
         ph.cache = s.string("cache", "runs/beds");
@@ -729,6 +754,17 @@ inline void read_phases(Obj o, Scene& sc) {
             Obj::fail(d.at("fit_from"), cat("= ", ph.fit_from, ": must be before the end of the discharge "
                                             "(phases.discharge.time = ", ph.discharge_time, ")"));
         ph.fit_blocks = static_cast<int>(d.integer("fit_blocks", 5, 2, 50));
+        // each block of the fit window at least half a time unit (the time a
+        // body takes to fall 1/8 d from rest): a flowing orifice puts events
+        // in it; 50 blocks over 0.01 fit noise (Q = -7e-24)
+        const double from = given ? ph.fit_from : std::max(2.0, 0.2 * ph.discharge_time);
+        if ((ph.discharge_time - from) / ph.fit_blocks < 0.5)
+            Obj::fail(d.at(given ? "fit_from" : "fit_blocks"),
+                      cat("= ", given ? ph.fit_from : ph.fit_blocks, ": the fit window (from ", from, " to ",
+                          ph.discharge_time, ") gives its ", ph.fit_blocks, " blocks ",
+                          (ph.discharge_time - from) / ph.fit_blocks,
+                          " time units each, fewer than 0.5: too short to hold discharge events (an earlier "
+                          "fit_from, fewer fit_blocks or a longer phases.discharge.time)"));
         ph.drift_sigmas = d.number("drift_sigmas", 2, positive());
         Obj r = d.object("reinsertion");
         ph.reinsertion.speed_factor = r.number("speed_factor", 0, non_negative());
@@ -761,8 +797,15 @@ void read_region_observer(Obj& o, Scene& sc, RegionObserver& ro, bool study_defa
     if (ro.from >= sc.phases.discharge_time)
         Obj::fail(o.at("from"), cat("= ", ro.from, ": must be before the end of the discharge (phases.discharge.time = ",
                                     sc.phases.discharge_time, ")"));
-    if (sc.steps(ro.sample_every) < 1)
+    if (shorter_than_a_step(sc, ro.sample_every))
         Obj::fail(o.at("sample_every"), cat("= ", ro.sample_every, ": shorter than one time step (dt = ", sc.dt, ")"));
+    if (samples_in(sc, ro.sample_every, ro.from) < 1)
+        Obj::fail(o.at("sample_every"), cat("= ", ro.sample_every, ": no sample between from = ", ro.from,
+                                            " and the end of the discharge (phases.discharge.time = ",
+                                            sc.phases.discharge_time, ")"));
+    at_path(o.path(), [&] {
+        for (const auto& r : ro.regions) inside_the_silo(sc, "region '" + r.name + "'", r.x0, r.x1, r.y0, r.y1);
+    });
     // the echo lists every region, the study's resolved: read again, it is the same scene
     nlohmann::json all = nlohmann::json::array();
     for (const auto& r : ro.regions) all.push_back(region_json(r));
@@ -831,11 +874,25 @@ inline void read_observers(Obj o, Scene& sc) {
         if (ob.cg_from >= sc.phases.discharge_time)
             Obj::fail(c.at("from"), cat("= ", ob.cg_from, ": must be before the end of the discharge "
                                         "(phases.discharge.time = ", sc.phases.discharge_time, ")"));
-        if (sc.steps(ob.cg_sample_every) < 1)
+        if (shorter_than_a_step(sc, ob.cg_sample_every))
             Obj::fail(c.at("sample_every"), cat("= ", ob.cg_sample_every, ": shorter than one time step (dt = ", sc.dt, ")"));
+        if (samples_in(sc, ob.cg_sample_every, ob.cg_from) < 1)
+            Obj::fail(c.at("sample_every"), cat("= ", ob.cg_sample_every, ": no frame between from = ", ob.cg_from,
+                                                " and the end of the discharge (phases.discharge.time = ",
+                                                sc.phases.discharge_time, "): no fields"));
         d.sample_every = sc.steps(ob.cg_sample_every);
         if (d.x1 <= d.x0) Obj::fail(c.at("x1"), cat("= ", d.x1, ": must exceed x0 = ", d.x0));
         if (d.y1 <= d.y0) Obj::fail(c.at("y1"), cat("= ", d.y1, ": must exceed y0 = ", d.y0));
+        at_path(c.path(), [&] { inside_the_silo(sc, "the grid", d.x0, d.x1, d.y0, d.y1); });
+        // a kernel narrower than half the spacing sees a body between the grid's
+        // points at below exp(-2) of its peak (1e-9: at none); one wider than
+        // the silo's half width spreads every body over the whole silo (phi -> 0)
+        if (d.width < 0.5 * d.spacing)
+            Obj::fail(c.at("width"), cat("= ", d.width, ": narrower than half the grid spacing (spacing = ", d.spacing,
+                                         "): bodies between the points are not seen"));
+        if (d.width > g.half_width)
+            Obj::fail(c.at("width"), cat("= ", d.width, ": wider than the silo's half width (geometry.half_width = ",
+                                         g.half_width, "): every field is a blur of the whole silo"));
         // the grid's memory before the probe allocates it (spacing 0.0028: 9.7e7 points, 33 GB)
         check_memory(sc, &d);
         at_path(c.path(), [&] { observe::CoarseGrain probe(observe::CoarseGrainDef{d}); (void)probe; });
@@ -856,7 +913,7 @@ inline void read_outputs(Obj o, Scene& sc) {
     out.fields = o.boolean("fields", true);
     for (const auto& [key, t] : {std::pair<const char*, double>{"timeseries_every", out.timeseries_every},
                                  {"dump_every", out.dump_every}, {"checkpoint_every", out.checkpoint_every}})
-        if (t > 0 && sc.steps(t) < 1)
+        if (t > 0 && shorter_than_a_step(sc, t))
             Obj::fail(o.at(key), cat("= ", t, ": shorter than one time step (dt = ", sc.dt, ")"));
     o.finish();
 }
@@ -911,6 +968,19 @@ inline void check_scene(Scene& sc) {
                                  " below y = ", y0, "); reinsertion needs the bed to reach above it"));
     }
     at_path("phases.discharge.reinsertion", [&] { sc.phases.reinsertion.validate(); });
+    {
+        // the band starts gap above the settled bed's top, which is at least
+        // the bodies' area over the width at the densest packing of discs
+        const auto& r = sc.phases.reinsertion;
+        // (shape::Disc: diameter sqrt 2; the mixture's circles: diameter 1)
+        const double body = discs_only(sc) ? std::numbers::pi / 2 : (std::numbers::pi / 4) * (1 + p.X_db);
+        const double area = static_cast<double>(p.N) * body * p.sizes.mean_square();
+        const double lowest_top = std::max(y0, area / (width * std::numbers::pi / (2 * std::sqrt(3.0))));
+        if (lowest_top + r.gap + r.band_height > g.wall_height)
+            throw SceneError(cat("phases.discharge.reinsertion.gap = ", r.gap, ": the reinsertion band (gap ", r.gap,
+                                 " + band_height ", r.band_height, " above the settled bed, whose top is at least ",
+                                 lowest_top, ") reaches above the walls (geometry.wall_height = ", g.wall_height, ")"));
+    }
 }
 
 }  // namespace detail

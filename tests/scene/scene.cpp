@@ -354,3 +354,66 @@ BOOST_AUTO_TEST_CASE(memory_estimate_covers_what_is_allocated) {
     BOOST_TEST(held <= 2e5 * sc::memory::per_bin);
     BOOST_TEST(held >= 0.7 * 2e5 * sc::memory::per_bin);  // not an estimate far above the truth
 }
+
+// catches: a settle threshold so high (1e308) that the loose fill is called
+// settled at its first check, and a reinsertion band far above the walls
+// (gap 1e6: bodies put back at y = 1e6, exit 0)
+BOOST_AUTO_TEST_CASE(settling_and_reinsertion_values_that_cannot_work) {
+    check_error(R"({"phases": {"settle": {"threshold": 1e308}}})",
+                "phases.settle.threshold = 1e+308: must be in (0, 0.01]");
+    BOOST_TEST(error_of(R"({"phases": {"settle": {"threshold": 1e-2}}})").empty());
+    check_error(R"({"phases": {"discharge": {"reinsertion": {"gap": 1e6}}}})",
+                "phases.discharge.reinsertion.gap = 1000000: the reinsertion band (gap 1000000 + band_height 4 above "
+                "the settled bed, whose top is at least ");
+    check_error(R"({"phases": {"discharge": {"reinsertion": {"gap": 1e6}}}})", "reaches above the walls (geometry.wall_height = ");
+    // the bound is the densest packing: 300 discs (diameter sqrt 2) in a width of 24 (tests/app/tiny.json's
+    // silo) are at least 300 pi/2 / (24 x 0.9069) = 21.65 high; walls at 60 leave 60 - 21.65 - 4 = 34.35 for the gap
+    const std::string walls = R"({"geometry": {"half_width": 12, "W": 5, "bottom": 0.5, "wall_height": 60},
+        "particles": {"N": 300, "X_db": 0}, "phases": {"discharge": {"reinsertion": {"gap": )";
+    BOOST_TEST(error_of(walls + "34.34}}}}").empty());
+    check_error(walls + "34.36}}}}", "whose top is at least 21.650");
+}
+
+// catches: intervals in [dt/2, dt) rounded up to one step although the
+// documented range is >= dt (dump_every 5e-5 wrote a dump every step:
+// 50001 dumps, 5.8 GB in 34 s)
+BOOST_AUTO_TEST_CASE(intervals_below_one_step_are_refused) {
+    check_error(R"({"outputs": {"dump_every": 5e-5}})", "outputs.dump_every = 0.00005: shorter than one time step (dt = 0.0001)");
+    check_error(R"({"outputs": {"checkpoint_every": 9.9e-5}})", "outputs.checkpoint_every = 0.000099: shorter than one time step");
+    check_error(R"({"observers": {"region_stats": {"sample_every": 6e-5}}})",
+                "observers.region_stats.sample_every = 0.00006: shorter than one time step");
+    check_error(R"({"observers": {"coarse_grain": {"sample_every": 5e-5}}})",
+                "observers.coarse_grain.sample_every = 0.00005: shorter than one time step");
+    // one step is allowed, however it is written
+    BOOST_TEST(error_of(R"({"outputs": {"dump_every": 0.0001}, "dt": 1e-4})").empty());
+    BOOST_TEST(error_of(R"({"outputs": {"dump_every": 3e-3}, "dt": 3e-3})").empty());
+}
+
+// catches: values inside the ranges that give meaningless results with
+// exit 0 (phi 0 everywhere, zeros with error 0, no frames, Q = 0 +- 1e-20)
+BOOST_AUTO_TEST_CASE(values_in_range_that_make_no_sense_are_refused) {
+    // a kernel that sees no body, or blurs the whole silo
+    check_error(R"({"observers": {"coarse_grain": {"width": 1e-9}}})",
+                "observers.coarse_grain.width = 1e-09: narrower than half the grid spacing (spacing = 1)");
+    check_error(R"({"observers": {"coarse_grain": {"width": 1e6}}})",
+                "observers.coarse_grain.width = 1000000: wider than the silo's half width (geometry.half_width = 50)");
+    // a grid or a region outside the silo (x -50 to 50, y 0 to the walls)
+    check_error(R"({"observers": {"coarse_grain": {"x0": 60, "x1": 90}}})",
+                "observers.coarse_grain: the grid (x 60 to 90, y 1.5 to 148.5) lies outside the silo (x -50 to 50");
+    check_error(R"({"observers": {"region_stats": {"study_regions": false, "regions": [{"name": "sky", "x0": -5, "x1": 5, "y0": 1e4, "y1": 2e4}]}}})",
+                "observers.region_stats: region 'sky' (x -5 to 5, y 10000 to 20000) lies outside the silo");
+    // an observer that takes no sample (every 1e9: no frame, no fields file)
+    check_error(R"({"observers": {"coarse_grain": {"sample_every": 1e9}}})",
+                "observers.coarse_grain.sample_every = 1000000000: no frame between from = 4 and the end of the "
+                "discharge (phases.discharge.time = 20)");
+    check_error(R"({"observers": {"region_stats": {"sample_every": 21}}})",
+                "observers.region_stats.sample_every = 21: no sample between from = 4 and the end");
+    // every 16 from t = 4 to 20: one sample, at t = 16
+    BOOST_TEST(error_of(R"({"observers": {"region_stats": {"sample_every": 16}}})").empty());
+    // a fit window too short for its blocks
+    check_error(R"({"phases": {"discharge": {"time": 5, "fit_from": 4.9999}}})",
+                "phases.discharge.fit_from = 4.9999: the fit window (from 4.9999 to 5) gives its 5 blocks");
+    check_error(R"({"phases": {"discharge": {"time": 5, "fit_blocks": 50}}})",
+                "phases.discharge.fit_blocks = 50: the fit window (from 2 to 5) gives its 50 blocks 0.06 time units each");
+    BOOST_TEST(error_of(R"({"phases": {"discharge": {"time": 5, "fit_blocks": 6}}})").empty());  // 0.5 each
+}
