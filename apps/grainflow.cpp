@@ -10,8 +10,10 @@
 // Exit status: 0 done; 1 a failure during the run; 2 a bad scene or command
 // line (nothing is written); 130 or 143 stopped by SIGINT or SIGTERM after
 // writing a checkpoint and every output so far (`grainflow resume DIR`).
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -74,11 +76,7 @@ int main(int argc, char** argv) {
                 throw grainflow::scene::SceneError("resume: '" + dir + "' is not a run folder");
         }
         q.scene = grainflow::scene::read_file(scene_path);
-        if (*validate) {
-            std::printf("%s\n", q.scene.echo.dump(2).c_str());
-            std::fprintf(stderr, "grainflow: %s is a valid scene\n", scene_path.c_str());
-            return app::exit_ok;
-        }
+        q.validate_only = validate->parsed();  // the run is built and checked (run.hpp, drive), then printed
         if (*settle) {
             q.settle_only = true;
             if (q.scene.phases.cache.empty())
@@ -106,6 +104,9 @@ int main(int argc, char** argv) {
             q.resume = true;
         } else if (*run) {
             q.dir = out;
+            if (fs::is_directory(out)) app::check_folder_free(out);
+            if (fs::exists(out) && !fs::is_directory(out))
+                throw grainflow::scene::SceneError("--out '" + out + "' is a file, not a folder: choose another --out");
             if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
                 throw grainflow::scene::SceneError("--out '" + out + "' exists and is not an empty folder: " +
                                                    "continue it with `grainflow resume " + out +
@@ -116,12 +117,25 @@ int main(int argc, char** argv) {
     } catch (const grainflow::error& e) {
         std::fprintf(stderr, "grainflow: %s\n", e.what());
         return app::exit_usage;
+    } catch (const fs::filesystem_error& e) {  // --out or DIR under /proc, unreadable, ...
+        std::fprintf(stderr, "grainflow: %s\n", e.what());
+        return app::exit_usage;
     }
 
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(s, on_signal);
     try {
-        return dispatch(q);
+        const int rc = dispatch(q);
+        if (q.validate_only && rc == app::exit_ok) {
+            // a full disk or a closed pipe: not a valid scene printed half
+            std::printf("%s\n", q.scene.echo.dump(2).c_str());
+            if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+                std::fprintf(stderr, "grainflow: cannot write the scene to the standard output: %s\n",
+                             std::strerror(errno));
+                return app::exit_failure;
+            }
+            std::fprintf(stderr, "grainflow: %s is a valid scene\n", scene_path.c_str());
+        }
+        return rc;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "\ngrainflow: %s\n", e.what());
         return app::exit_failure;

@@ -31,6 +31,9 @@
 #include <thread>
 #include <vector>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include <grainflow/bed.hpp>
@@ -83,7 +86,53 @@ struct Request {
     std::string dir;      ///< the run folder
     bool resume = false;  ///< continue DIR/checkpoint.ckpt (or start over if there is none)
     bool settle_only = false;  ///< fill and settle into the bed cache, nothing else (`grainflow settle`)
+    bool validate_only = false;  ///< build the run and make its checks, nothing else (`grainflow validate`)
 };
+
+/// What stops a run before it writes anything but is not the scene's fault
+/// (a run folder in use or not writable, a bed cache that cannot be used): exit 2.
+class Refused : public gf::error {
+public:
+    using gf::error::error;
+};
+
+/// Whether a file can be created in `dir` (tried: permissions, a read-only or
+/// virtual file system such as /proc; root passes every permission check).
+inline bool can_create_in(const fs::path& dir) {
+    const std::string probe = (dir / (".grainflow-probe." + std::to_string(::getpid()))).string();
+    const int fd = ::open(probe.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+    if (fd < 0) return false;
+    ::close(fd);
+    ::unlink(probe.c_str());
+    return true;
+}
+
+/// The run folder's lock file (io/lock_file.hpp): one process per folder.
+inline std::string folder_lock(const std::string& dir) { return (fs::path(dir) / "grainflow.lock").string(); }
+
+/// A Refused naming the live process that holds `dir`'s lock, if one does.
+inline void check_folder_free(const std::string& dir) {
+    const auto h = gf::io::read_lock(folder_lock(dir));
+    if (h && h->alive())
+        throw Refused("'" + dir + "' is in use by " + h->describe() + " (" + folder_lock(dir) +
+                      "): wait for it to finish, or stop it");
+}
+
+/// Creates the run folder if needed and takes its lock; a Refused naming the
+/// folder and the reason (or the holder) otherwise.
+inline gf::io::LockFile lock_folder(const std::string& dir) {
+    if (dir.empty()) throw Refused("--out is \"\": name a folder");
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir))
+        throw Refused("cannot make the run folder '" + dir + "': " + (ec ? ec.message() : "not a folder"));
+    auto [lock, holder] = gf::io::LockFile::try_acquire(folder_lock(dir));
+    if (lock.held()) return std::move(lock);
+    if (holder->error != 0)
+        throw Refused("cannot write in the run folder '" + dir + "': " + std::strerror(holder->error));
+    throw Refused("'" + dir + "' is in use by " + holder->describe() + " (" + folder_lock(dir) +
+                  "): wait for it to finish, or stop it");
+}
 
 /// An observer that samples only once the orifices are open and `from`
 /// steps of the discharge have passed (not while the bed settles, not in the
@@ -190,6 +239,51 @@ public:
         settle_.fill_dt = sc_.phases.fill_dt;
         settle_.max_time = sc_.phases.settle_max_time;
         total_ = sc_.steps(sc_.phases.discharge_time);
+        // the fall's step against the contact time, as the Settler will set it:
+        // refused here, not after scene.json is written (at step 0 setting a
+        // step and setting dt back changes nothing: the time origin stays 0)
+        if (settle_.fill_dt != sc_.dt) {
+            gf::scene::detail::at_path("phases.settle.fill_dt", [&] { sim_->set_time_step(settle_.fill_dt); });
+            sim_->set_time_step(sc_.dt);
+        }
+    }
+
+    /// The checks that need the files: the bed cache (writable, its bed the
+    /// one saved for these inputs), the run folder to resume. A gf::error
+    /// (exit 2) before anything is written; `grainflow validate` makes them too.
+    void preflight() {
+        const std::string cache = sc_.phases.cache;
+        const bool from_fill = !(q_.resume && fs::exists(path("checkpoint.state")));
+        if (!cache.empty() && from_fill) {
+            // the nearest folder that exists must take the bed: a read-only
+            // cache found after the settling loses the settling
+            fs::path p = fs::absolute(cache);
+            while (!fs::exists(p) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+            if (!fs::is_directory(p) || !can_create_in(p))
+                throw Refused("phases.settle.cache = \"" + cache + "\": '" + p.string() +
+                              "' is not a folder this process can write in (" + std::strerror(errno) + ")");
+            const auto inputs = bed_inputs();
+            const std::string bed = gf::bed::path(cache, inputs);
+            if (gf::bed::cached(bed, inputs)) {
+                try {
+                    gf::bed::verify(bed, inputs);
+                } catch (const gf::error& e) {
+                    throw Refused(std::string("phases.settle.cache: ") + e.what());
+                }
+            } else {
+                // room for the bed: its checkpoint is the run's, about as large as one
+                const double need = 2 * static_cast<double>(sim_->size()) * 400;
+                std::error_code ec;
+                const auto sp = fs::space(p, ec);
+                if (!ec && static_cast<double>(sp.available) < need)
+                    throw Refused(gf::detail::cat("phases.settle.cache = \"", cache, "\": ", sp.available / 1000000,
+                                                  " MB free in '", p.string(), "', the bed needs about ",
+                                                  need / 1e6, " MB"));
+            }
+        }
+        if (q_.resume && !fs::exists(path("checkpoint.state")) && fs::exists(path("checkpoint.ckpt")))
+            throw Refused("'" + dir_ + "' has a checkpoint.ckpt but no checkpoint.state (the program's state "
+                          "that belongs to it): it cannot be resumed; remove checkpoint.ckpt to run it again from the fill");
     }
 
     int execute() {
@@ -220,12 +314,15 @@ public:
 
 private:
     std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+    nlohmann::json bed_inputs() const {
+        return gf::bed::inputs(settle_, Shape{}, sim_->law(), sim_->boundary(), def_, fill_);
+    }
 
     // ---- fill and settle --------------------------------------------------------------
 
     int settle() {
         Sim& sim = *sim_;
-        const nlohmann::json inputs = gf::bed::inputs(settle_, Shape{}, sim.law(), sim.boundary(), def_, fill_);
+        const nlohmann::json inputs = bed_inputs();
         const std::string cache = sc_.phases.cache;
         const std::string bed = cache.empty() ? std::string() : gf::bed::path(cache, inputs);
         bed_ = {{"source", "settled"}, {"file", bed.empty() ? nlohmann::json(nullptr) : nlohmann::json(bed)}};
@@ -237,12 +334,17 @@ private:
             bool told = false;
             for (;;) {
                 if (gf::bed::cached(bed, inputs)) {
+                    const bool checked = gf::bed::verify(bed, inputs);
                     sim.load(bed);
                     bed_["source"] = "cache";
-                    progress_.note("grainflow: loaded the settled bed " + bed);
+                    progress_.note("grainflow: loaded the settled bed " + bed +
+                                   (checked ? std::string() : " (saved without a sum file: its bytes are not checked)"));
                     return exit_ok;
                 }
                 auto [l, holder] = gf::io::LockFile::try_acquire(bed + ".lock");
+                if (holder && holder->error != 0)
+                    throw gf::error("phases.settle.cache = \"" + cache + "\": cannot create the bed's lock file: " +
+                                    holder->host);
                 if (l.held()) {
                     lock = std::move(l);
                     if (!gf::bed::cached(bed, inputs)) break;  // ours to make
@@ -284,6 +386,14 @@ private:
         progress_.note(gf::detail::cat("grainflow: settled in ", settler.steps(), " steps (t = ", sim.time(), ", ",
                                        static_cast<long>(wall), " s): bed ", st.height, " high, bulk area fraction ",
                                        st.area_fraction));
+        // a bed whose bodies touch almost nothing did not settle (a threshold
+        // the loose fill is already below: dt = fill_dt = 1e-6 checks it after
+        // 0.005 time units of fall); never cached, never discharged
+        if (st.bodies_in_band > 0 && st.coordination < 1)
+            throw gf::error(gf::detail::cat(
+                "the bed did not settle: its bodies touch ", st.coordination, " others on average (a settled bed: about ",
+                "3 or 4) when its kinetic energy per body fell below phases.settle.threshold = ", settle_.threshold,
+                " after ", settler.steps(), " steps (t = ", sim.time(), "); not saved to the bed cache"));
         bed_["settle_wall_seconds"] = wall;
         bed_["settle_steps"] = settler.steps();
         bed_["settle_time"] = sim.time();
@@ -610,8 +720,15 @@ private:
 template <class R>
 int drive(const Request& q) {
     std::optional<R> r;
+    gf::io::LockFile lock;  // the run folder's, held to the end
     try {
         r.emplace(q);
+        r->preflight();
+        if (q.validate_only) return exit_ok;
+        if (!q.settle_only) lock = lock_folder(q.dir);
+    } catch (const Refused& e) {
+        std::fprintf(stderr, "grainflow: %s\n", e.what());
+        return exit_usage;
     } catch (const gf::error& e) {
         std::fprintf(stderr, "grainflow: invalid scene: %s\n", e.what());
         return exit_usage;

@@ -107,6 +107,12 @@ if(GRAINFLOW_BUILD_APPS)
     add_dependencies(test_app_run grainflow_app)
     # four runs of a 300-body scene: 11 s in Release, many minutes under the sanitizers
     set_tests_properties(app_run PROPERTIES LABELS slow)
+    # the program's command lines against hostile scenes and folders: each
+    # refused before any work (a CMake script, tests/cli/grainflow_cli.cmake)
+    add_test(NAME grainflow_cli
+             COMMAND ${CMAKE_COMMAND} -DGRAINFLOW=$<TARGET_FILE:grainflow_app> -DTINY=${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json
+                     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/grainflow_cli -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/grainflow_cli.cmake)
+    set_tests_properties(grainflow_cli PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take

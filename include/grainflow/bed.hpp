@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -201,11 +202,61 @@ inline bool cached(const std::string& bed, const nlohmann::json& inputs) {
     return saved == inputs;
 }
 
-/// Saves a settled bed and its inputs into the cache (both written whole or not at all).
+/// The sum file beside a bed: the same name with .sum. It ties the .ckpt to
+/// its inputs, as a run folder's checkpoint.state ties its .ckpt: the hash of
+/// the inputs and the hash of the .ckpt's bytes, "grainflow-bed 1 <inputs>
+/// <ckpt>" (hexadecimal fnv1a64). Beds saved before sum files have none.
+inline std::string sum_path(const std::string& bed) { return bed.substr(0, bed.size() - 5) + ".sum"; }
+
+/// A hash as 16 hexadecimal digits (the sum file's).
+inline std::string hex64(std::uint64_t h) {
+    char b[17];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+    return b;
+}
+/// The bytes of a file (a grainflow::error if it cannot be read).
+inline std::string file_bytes(const std::string& path) {
+    std::ifstream is(path, std::ios::binary);
+    require(static_cast<bool>(is), "cannot read '", path, "'");
+    std::ostringstream ss;
+    ss << is.rdbuf();
+    return ss.str();
+}
+
+/// Checks a cached bed (cached() true) against its sum file: a grainflow::error
+/// naming the files when the .ckpt is not the one saved for these inputs (a
+/// bed of another seed copied over it, a damaged file). Returns false for a
+/// bed without a sum file (saved before them: its .ckpt cannot be checked).
+inline bool verify(const std::string& bed, const nlohmann::json& inputs) {
+    std::ifstream is(sum_path(bed));
+    if (!is) return false;
+    std::string magic, in, ck;
+    int version = 0;
+    is >> magic >> version >> in >> ck;
+    const std::string fix = detail::cat("; remove '", bed, "', '", inputs_path(bed), "' and '", sum_path(bed),
+                                        "' to settle it again");
+    require(magic == "grainflow-bed" && version == 1 && in.size() == 16 && ck.size() == 16, "'", sum_path(bed),
+            "' is not a bed's sum file", fix);
+    require(in == hex64(io::fnv1a64(inputs.dump())), "the bed '", bed, "' was saved for other inputs than '",
+            inputs_path(bed), "' holds (its sum file '", sum_path(bed), "' says so)", fix);
+    const std::string got = hex64(io::fnv1a64(file_bytes(bed)));
+    require(ck == got, "the bed '", bed, "' is not the bed saved with '", inputs_path(bed), "' (its bytes hash to ",
+            got, ", its sum file '", sum_path(bed), "' holds ", ck, ": another bed copied over it, or damaged)", fix);
+    return true;
+}
+
+/// Saves a settled bed and its inputs into the cache (each file written whole
+/// or not at all): the sum file first, the inputs file last (cached() looks
+/// for it), so that a stop between them leaves no bed that seems whole.
 template <class Sim>
 void save(const Sim& sim, const std::string& bed, const nlohmann::json& inputs) {
     std::filesystem::create_directories(std::filesystem::path(bed).parent_path());
-    sim.save(bed);
+    std::filesystem::remove(inputs_path(bed));  // (a bed of these inputs being replaced: not whole meanwhile)
+    const std::string tmp = bed + ".next";
+    sim.save(tmp);
+    io::write_file_atomic(sum_path(bed), "grainflow-bed 1 " + hex64(io::fnv1a64(inputs.dump())) + " " +
+                                             hex64(io::fnv1a64(file_bytes(tmp))) + "\n");
+    std::filesystem::rename(tmp, bed);
     io::write_file_atomic(inputs_path(bed), inputs.dump(1) + "\n");
 }
 

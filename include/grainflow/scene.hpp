@@ -936,6 +936,14 @@ inline void check_scene(Scene& sc) {
                                               : fill::lattice_height(mix, width, p.N, p.X_db);
     });
     if (!p.sizes.mono()) p.loose_height *= p.sizes.mean_square() * p.sizes.max_scale();  // room for the larger discs
+    {
+        // a region lower than one body places none (fill::place's "does not fit in the fill region")
+        const double body = 2 * (discs_only(sc) ? std::numbers::sqrt2 / 2 : 1.0) * p.sizes.max_scale();
+        if (p.loose_height < body)
+            throw SceneError(cat("geometry.half_width = ", g.half_width, ": the loose fill of ", p.N,
+                                 " bodies across the silo is ", p.loose_height, " high, lower than one body (", body,
+                                 "): a narrower silo or more bodies"));
+    }
     const double y0 = fill_bottom(sc);
     if (!g.wall_height_given) {
         // the walls 10 above the loose fill, whatever the orifice: one settled bed serves a sweep over W or L

@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -243,4 +244,100 @@ BOOST_AUTO_TEST_CASE(sigterm_while_settling_then_resume_equals_straight) {
     BOOST_TEST(slurp(d / "log").find("while settling") != std::string::npos);
     BOOST_TEST(run({"resume", out.string()}, d / "log2") == 0);
     check_same_as_straight(out);
+}
+
+// ---- hostile input (issue 31) -------------------------------------------------------
+
+namespace {
+/// tests/app/tiny.json with `edit` applied to its JSON, written to `path`.
+void tiny_with(const fs::path& path, const std::function<void(nlohmann::json&)>& edit) {
+    auto j = nlohmann::json::parse(slurp(tiny));
+    edit(j);
+    std::ofstream(path) << j.dump(2);
+}
+}  // namespace
+
+// catches: a second process on a run folder (two `resume`: one died with a
+// raw "filesystem error: cannot rename"), and an empty --out (a raw
+// filesystem error, exit 1)
+BOOST_AUTO_TEST_CASE(a_run_folder_in_use_is_refused_naming_its_holder) {
+    const fs::path d = scratch("locked");
+    const fs::path out = d / "run";
+    const pid_t pid = spawn({"run", tiny, "--out", out.string()}, d / "log");
+    BOOST_REQUIRE(appears(out / "scene.json", 60));  // the lock is taken before scene.json is written
+    BOOST_TEST(run({"resume", out.string()}, d / "log2") == 2);
+    const std::string said = slurp(d / "log2");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(said.find("is in use by process " + std::to_string(pid) + " on ") != std::string::npos);
+    BOOST_TEST(run({"run", tiny, "--out", out.string(), "--continue"}, d / "log3") == 2);
+    BOOST_TEST(slurp(d / "log3").find("is in use by process " + std::to_string(pid)) != std::string::npos);
+    kill(pid, SIGINT);
+    BOOST_TEST(wait_for(pid) == 130);
+    BOOST_TEST(!fs::exists(out / "grainflow.lock"));  // released on the way out
+    BOOST_TEST(run({"run", tiny, "--out", ""}, d / "log4") == 2);
+    BOOST_TEST(slurp(d / "log4").find("--out is \"\": name a folder") != std::string::npos);
+}
+
+// catches: a bed cache's .ckpt swapped for another seed's (its .json kept)
+// loaded without complaint; a bed saved before sum files no longer loading
+BOOST_AUTO_TEST_CASE(a_bed_swapped_for_another_seeds_is_refused) {
+    const fs::path d = scratch("bed_swap");
+    const fs::path beds = d / "beds";
+    for (int seed : {3, 4})
+        tiny_with(d / ("seed" + std::to_string(seed) + ".json"), [&](nlohmann::json& j) {
+            j["particles"]["seed"] = seed;
+            j["phases"]["settle"]["cache"] = beds.string();
+        });
+    BOOST_REQUIRE(run({"settle", (d / "seed3.json").string()}, d / "log3") == 0);
+    BOOST_REQUIRE(run({"settle", (d / "seed4.json").string()}, d / "log4") == 0);
+    fs::path bed3, bed4;
+    for (const auto& e : fs::directory_iterator(beds)) {
+        const std::string n = e.path().filename().string();
+        if (e.path().extension() != ".ckpt") continue;
+        (n.find("_seed3_") != std::string::npos ? bed3 : bed4) = e.path();
+    }
+    BOOST_REQUIRE(!bed3.empty());
+    BOOST_REQUIRE(!bed4.empty());
+    BOOST_TEST(fs::exists(fs::path(bed3).replace_extension(".sum")));
+    // the same bed loads (its sum file checked)
+    BOOST_TEST(run({"run", (d / "seed3.json").string(), "--out", (d / "ok").string()}, d / "log_ok") == 0);
+    BOOST_TEST(slurp(d / "log_ok").find("loaded the settled bed " + bed3.string() + "\n") != std::string::npos);
+    // seed 4's bed copied over seed 3's: refused before anything is written, by validate too
+    fs::copy_file(bed4, bed3, fs::copy_options::overwrite_existing);
+    BOOST_TEST(run({"validate", (d / "seed3.json").string()}, d / "log_v") == 2);
+    BOOST_TEST(run({"run", (d / "seed3.json").string(), "--out", (d / "swapped").string()}, d / "log_s") == 2);
+    const std::string said = slurp(d / "log_s");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(said.find("phases.settle.cache: the bed '" + bed3.string() + "' is not the bed saved with") !=
+               std::string::npos);
+    BOOST_TEST(said.find("to settle it again") != std::string::npos);
+    BOOST_TEST(!fs::exists(d / "swapped"));
+    // a bed saved before sum files (none beside it): loaded, and said to be unchecked
+    fs::remove(fs::path(bed4).replace_extension(".sum"));
+    BOOST_TEST(run({"run", (d / "seed4.json").string(), "--out", (d / "old").string()}, d / "log_old") == 0);
+    BOOST_TEST(slurp(d / "log_old").find("(saved without a sum file: its bytes are not checked)") != std::string::npos);
+}
+
+// catches: a loose fill called settled (the threshold above its energy at
+// the first check) discharged and saved to the bed cache as settled
+BOOST_AUTO_TEST_CASE(a_bed_that_did_not_settle_is_not_cached) {
+    const fs::path d = scratch("unsettled");
+    // dt = fill_dt = 1e-6: no fall stage; the first check, after 5000 steps
+    // (0.005 time units of fall from rest: v = 0.005, kinetic energy 1.25e-5
+    // per body), is below the threshold 1e-3 with every body still in the air
+    tiny_with(d / "scene.json", [&](nlohmann::json& j) {
+        j["dt"] = 1e-6;
+        j["phases"]["settle"]["fill_dt"] = 1e-6;
+        j["phases"]["settle"]["cache"] = (d / "beds").string();
+    });
+    BOOST_TEST(run({"run", (d / "scene.json").string(), "--out", (d / "run").string()}, d / "log") == 1);
+    const std::string said = slurp(d / "log");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(said.find("the bed did not settle: its bodies touch 0 others on average") != std::string::npos);
+    BOOST_TEST(said.find("after 5000 steps") != std::string::npos);
+    BOOST_TEST(said.find("not saved to the bed cache") != std::string::npos);
+    std::size_t beds = 0;
+    for (const auto& e : fs::directory_iterator(d / "beds")) beds += e.path().extension() == ".ckpt";
+    BOOST_TEST(beds == 0u);
+    BOOST_TEST(!fs::exists(d / "run" / "checkpoint.state"));  // nothing discharged
 }

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -30,6 +31,7 @@ inline std::string host_name() {
 struct LockHolder {
     long pid = 0;
     std::string host;
+    int error = 0;  ///< the errno when the lock file could not be created (then no holder: pid 0)
     /// Whether the holder may still be running (false only when it is a
     /// process of this host that does not exist).
     bool alive() const {
@@ -87,13 +89,16 @@ public:
                 l.path_ = path;
                 return {std::move(l), std::nullopt};
             }
-            if (errno != EEXIST) return {LockFile{}, LockHolder{0, "(cannot create " + path + ")"}};
+            if (errno != EEXIST) {
+                const int e = errno;
+                return {LockFile{}, LockHolder{0, "(cannot create " + path + ": " + std::strerror(e) + ")", e}};
+            }
             const auto h = read_lock(path);
-            if (!h) return {LockFile{}, LockHolder{0, "(a holder writing " + path + ")"}};
+            if (!h) return {LockFile{}, LockHolder{0, "(a holder writing " + path + ")", 0}};
             if (h->alive()) return {LockFile{}, *h};
             ::unlink(path.c_str());  // stale: its holder is gone
         }
-        return {LockFile{}, read_lock(path).value_or(LockHolder{0, "?"})};
+        return {LockFile{}, read_lock(path).value_or(LockHolder{0, "?", 0})};
     }
 
 private:
