@@ -5,6 +5,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <malloc.h>
+#include <sys/resource.h>
 
 #include <cmath>
 #include <cstdint>
@@ -271,6 +272,21 @@ BOOST_AUTO_TEST_CASE(size_distribution_keys_that_cannot_work) {
 }
 
 namespace {
+/// The message of the SceneError that reading `text` under a memory limit throws ("" if none).
+std::string error_of_limit(const std::string& text, double limit) {
+    try {
+        sc::read(text, "s.json", limit);
+    } catch (const sc::SceneError& e) {
+        return e.what();
+    }
+    return "";
+}
+/// The process's peak resident memory so far [bytes] (getrusage).
+double peak_resident() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return 1024.0 * static_cast<double>(u.ru_maxrss);
+}
 /// Bytes in use by malloc (small blocks and mmapped ones).
 double heap_in_use() {
     const auto m = mallinfo2();
@@ -282,10 +298,21 @@ double heap_in_use() {
 // the run, allocates beyond the machine's memory: validate killed by the
 // kernel at 24 GB (spacing 0.0028), bad_alloc after 41 s (1000 x 1e5 bins)
 BOOST_AUTO_TEST_CASE(a_scene_that_cannot_fit_in_memory_is_refused_before_allocating) {
-    // the default grid (x -38.5..48.5, y 1.5..148.5) at 0.0028: 31072 x 52501 points
-    // (under the library's 1e8 cap), 43 doubles each in the constructor alone
-    const std::string fine = R"({"observers": {"coarse_grain": {"spacing": 0.0028}}})";
-    const double before = heap_in_use();
+    // refused before the grid is allocated: with a limit of 100 MB, a grid of
+    // 1000 x 1001 points (the observer's 344 MB, written whole by its
+    // constructor) leaves the process's peak resident memory where it was
+    // (100 MB of slack: the peak of the cases before is below it)
+    const double peak = peak_resident();
+    const std::string small = R"({"observers": {"coarse_grain": {"x0": -40, "x1": -20.02, "y0": 1, "y1": 21, "spacing": 0.02, "width": 0.02}}})";
+    BOOST_TEST(error_of_limit(small, 1e8).find("observers.coarse_grain.spacing = 0.02: the run would need") == 0u);
+    // (required: without the check before the grid, the grid below would take 33 GB, beyond this machine)
+    BOOST_REQUIRE(peak_resident() - std::max(peak, 1e8) < 1e8);
+
+    // the default grid's x (-38.5..48.5) and y from 1.5 to 10.25 at 0.0028:
+    // 31072 x 3126 points, 9.7e7 (under the library's 1e8 cap), 43 doubles
+    // each in the constructor alone (33 GB)
+    const std::string fine = R"({"observers": {"coarse_grain": {"spacing": 0.0028, "y1": 10.25}}})";
+    const double points = 31072.0 * 3126.0;
     std::string got;
     try {
         sc::read(fine, "s.json", 24e9);
@@ -293,22 +320,20 @@ BOOST_AUTO_TEST_CASE(a_scene_that_cannot_fit_in_memory_is_refused_before_allocat
         got = e.what();
     }
     BOOST_TEST_INFO(got);
-    BOOST_TEST(got.rfind("observers.coarse_grain.spacing = 0.0028: the run would need an estimated ", 0) == 0);
-    BOOST_TEST(got.find("the coarse-graining grid of 31072 x 52501 points") != std::string::npos);
+    // the run's estimate: 1754 bytes a point (344 in the observer, 600 in its
+    // checkpoint's copies, 810 in its fields and their text), 170 GB
+    BOOST_TEST(got.rfind("observers.coarse_grain.spacing = 0.0028: the run would need an estimated 170.", 0) == 0);
+    BOOST_TEST(got.find("the coarse-graining grid of 31072 x 3126 points, 170.") != std::string::npos);
     BOOST_TEST(got.find("more than the limit's 24 GB") != std::string::npos);
-    // refused before the grid: nothing near its 56 GB is held (1 MB: the strings of the message)
-    BOOST_TEST(heap_in_use() - before < 1e6);
-    // the estimate: 31072 x 52501 points x (345 + 600 + 810) bytes = 2.86e12... as summed here
     const sc::Scene ok = sc::read(R"({"observers": {"coarse_grain": {"spacing": 1}}})");
     auto cg = ok.observers.cg;
     cg.spacing = 0.0028;
+    cg.y1 = 10.25;
     const auto items = sc::memory_estimate(ok, &cg);
     BOOST_TEST(items.back().key == "observers.coarse_grain.spacing");
-    const double points = 31072.0 * 52501.0;
     // the constructor's 18 planes padded to 31072 columns (a multiple of 8) and 25 accumulators
     BOOST_TEST(grainflow::observe::CoarseGrain::storage_bytes(cg) == 8 * 43 * points);
     BOOST_TEST(items.back().bytes == 8 * 43 * points + 3 * 8 * 25 * points + points * (27 * 8 + 27 * 22));
-
     // 1000 regions of 1e5 bins: 1e8 bins, 450 GB of summary
     std::string regions = R"({"observers": {"region_stats": {"study_regions": false, "regions": [)";
     for (int k = 0; k < 1000; ++k)
