@@ -281,6 +281,7 @@ public:
                                                   need / 1e6, " MB"));
             }
         }
+        if (!q_.resume && !q_.validate_only && !q_.settle_only) check_disk();
         if (q_.resume && !fs::exists(path("checkpoint.state")) && fs::exists(path("checkpoint.ckpt")))
             throw Refused("'" + dir_ + "' has a checkpoint.ckpt but no checkpoint.state (the program's state "
                           "that belongs to it): it cannot be resumed; remove checkpoint.ckpt to run it again from the fill");
@@ -314,6 +315,40 @@ public:
 
 private:
     std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+
+    /// The run folder's files against the free space where it goes: the
+    /// dumps (170 bytes a circle each, io/dump.hpp's lines), the checkpoint
+    /// pair (300 bytes a body, twice while one replaces the other), the fields
+    /// (27 numbers a point, in fields.csv and fields.vti). A Refused naming
+    /// the key of the largest part when they cannot fit.
+    void check_disk() const {
+        const double circles = static_cast<double>(sc_.particles.N) * (1 + sc_.particles.X_db);
+        double dumps = 0;
+        if (sc_.outputs.dump_every > 0)
+            dumps = std::floor(static_cast<double>(total_) / static_cast<double>(sc_.steps(sc_.outputs.dump_every))) + 1;
+        const double dump_bytes = dumps * circles * 170, ckpt = 2 * 2 * 300 * static_cast<double>(sim_->size());
+        double fields = 0;
+        if (sc_.observers.coarse_grain && sc_.outputs.fields) {
+            const auto [nx, ny] = gf::observe::CoarseGrain::grid_points(sc_.observers.cg);
+            fields = 2 * nx * ny * 27 * 22;
+        }
+        fs::path p = fs::absolute(dir_);
+        while (!fs::exists(p) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+        std::error_code ec;
+        const auto sp = fs::space(p, ec);
+        const double need = dump_bytes + ckpt + fields;
+        // (a virtual file system, /proc: no capacity; lock_folder() says it cannot take a folder)
+        if (ec || sp.capacity == 0 || static_cast<double>(sp.available) >= need) return;
+        const std::string key = dump_bytes >= fields && dump_bytes >= ckpt ? gf::detail::cat("outputs.dump_every = ", sc_.outputs.dump_every)
+                                : fields >= ckpt ? std::string("observers.coarse_grain.spacing")
+                                                 : gf::detail::cat("particles.N = ", sc_.particles.N);
+        throw Refused(gf::detail::cat(key, ": the run folder would take an estimated ", std::round(need / 1e7) / 100,
+                                      " GB (", dumps, " dumps of ", std::round(circles * 170 / 1e4) / 100, " MB, ",
+                                      "the checkpoints ", std::round(ckpt / 1e4) / 100, " MB, the fields ",
+                                      std::round(fields / 1e4) / 100, " MB), more than the ",
+                                      std::round(static_cast<double>(sp.available) / 1e7) / 100, " GB free in '",
+                                      p.string(), "'"));
+    }
     nlohmann::json bed_inputs() const {
         return gf::bed::inputs(settle_, Shape{}, sim_->law(), sim_->boundary(), def_, fill_);
     }

@@ -71,6 +71,20 @@ endif()
 file(WRITE "${WORK}/fine.json" [=[{"observers": {"coarse_grain": {"spacing": 0.0028}}, "phases": {"settle": {"cache": ""}}}]=])
 expect(2 "observers.coarse_grain.spacing = 0.0028: the run would need an estimated" ARGS validate "${WORK}/fine.json")
 
+# ---- the disk a run folder needs (hole 13: dump_every 5e-5 wrote 5.8 GB in 34 s) -------
+# tiny.json's 450 circles dumped every step for 1e5 time units: 1e9 dumps of
+# 76.5 kB (170 bytes a circle), 76500 GB, beyond any disk here
+file(READ "${TINY}" tiny_text)
+string(REGEX REPLACE "\"region_stats\"[^\n]*\n" "" dumpy "${tiny_text}")
+string(REGEX REPLACE "\"order_parameter\"[^\n]*\n" "" dumpy "${dumpy}")
+string(REPLACE "\"time\": 6" "\"time\": 1e5" dumpy "${dumpy}")
+string(REPLACE "\"dump_every\": 1" "\"dump_every\": 1e-4" dumpy "${dumpy}")
+file(WRITE "${WORK}/dumpy.json" "${dumpy}")
+expect(0 "is a valid scene" ARGS validate "${WORK}/dumpy.json")
+expect(2 "outputs.dump_every = 0.0001: the run folder would take an estimated 76500" ARGS run "${WORK}/dumpy.json" --out "${WORK}/dumpy")
+expect(2 "1000000001 dumps of 0.08 MB" ARGS run "${WORK}/dumpy.json" --out "${WORK}/dumpy")
+nothing("${WORK}/dumpy")
+
 # ---- --out that cannot be a run folder (hole 16) -----------------------------------
 # (an empty argument, --out "", is refused with `--out is "": name a folder`: tests/app/app_run.cpp; CMake drops it)
 expect(2 "--out: 1 required TEXT missing" ARGS run "${TINY}" --out=)
@@ -102,8 +116,6 @@ expect(2 "has a checkpoint.ckpt but no checkpoint.state" ARGS resume "${WORK}/st
 nothing("${WORK}/stateless/summary.json")
 
 # ---- a bed cache that cannot take the bed (hole 17) --------------------------------
-string(REPLACE "\"cache\": \"\"" "\"cache\": \"/proc/grainflow_beds\"" ro_scene "${small}")
-file(READ "${TINY}" tiny_text)
 string(REPLACE "\"cache\": \"\"" "\"cache\": \"/proc/grainflow_beds\"" ro_tiny "${tiny_text}")
 file(WRITE "${WORK}/ro_cache.json" "${ro_tiny}")
 expect(2 "phases.settle.cache = \"/proc/grainflow_beds\": '/proc' is not a folder this process can write in"
