@@ -211,7 +211,22 @@ public:
         fill_ = gf::scene::fill_def(sc_);
         Law law;
         law.params = sc_.law;
+        // the placement shows its progress and stops on a signal (N = 1e7 takes a minute)
+        const auto t_fill = std::chrono::steady_clock::now();
+        fill_.progress = [&](std::size_t placed, std::size_t n) {
+            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_fill).count();
+            if (wall > 1) {
+                Status st;
+                st.phase = "fill";
+                st.fraction = static_cast<double>(placed) / static_cast<double>(n);
+                st.rate = 0;
+                st.detail = std::to_string(placed) + " of " + std::to_string(n) + " bodies placed";
+                progress_.update(st);
+            }
+            return stop_signal == 0;
+        };
         const auto bodies = gf::fill::place(Shape{}, fill_);  // the checkpoint or the bed replaces them
+        fill_.progress = nullptr;
         gf::observe::FlowRateDef frd;
         frd.t_begin = sc_.phases.fit_from;
         frd.blocks = sc_.phases.fit_blocks;
@@ -246,6 +261,14 @@ public:
             gf::scene::detail::at_path("phases.settle.fill_dt", [&] { sim_->set_time_step(settle_.fill_dt); });
             sim_->set_time_step(sc_.dt);
         }
+        // a scene that cannot finish in reasonable time: said before the work
+        // (at 1e7 body-steps a second and thread, about the library's speed)
+        const double days = static_cast<double>(total_) * static_cast<double>(sc_.particles.N) /
+                            (1e7 * std::max(1, sc_.threads)) / 86400;
+        if (days > 1 && !q_.validate_only)
+            progress_.note(gf::detail::cat("grainflow: warning: the discharge alone is ", static_cast<double>(total_) *
+                                           static_cast<double>(sc_.particles.N), " body-steps, about ",
+                                           std::round(days * 10) / 10, " days at 1e7 body-steps a second and thread"));
     }
 
     /// The checks that need the files: the bed cache (writable, its bed the
@@ -761,6 +784,10 @@ int drive(const Request& q) {
         r->preflight();
         if (q.validate_only) return exit_ok;
         if (!q.settle_only) lock = lock_folder(q.dir);
+    } catch (const gf::fill::Stopped& e) {
+        std::fprintf(stderr, "\ngrainflow: stopped by signal %d while placing the bodies: %s (nothing written)\n",
+                     static_cast<int>(stop_signal), e.what());
+        return 128 + stop_signal;
     } catch (const Refused& e) {
         std::fprintf(stderr, "grainflow: %s\n", e.what());
         return exit_usage;

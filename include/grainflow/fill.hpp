@@ -37,9 +37,11 @@
 #include <cmath>
 #include <complex>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <span>
+#include <stdexcept>
 #include <string_view>
 #include <vector>
 
@@ -130,6 +132,12 @@ struct SizeDistribution {
     static constexpr int max_draws = 1000000;
 };
 
+/// Thrown by place() when FillDef::progress asks it to stop (a signal).
+class Stopped : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 struct FillDef {
     boundary::Rect region{};       ///< where the bodies go [d]
     std::size_t count = 0;         ///< N
@@ -144,6 +152,10 @@ struct FillDef {
     double clearance = 0.0;            ///< random: least surface distance between circles of two bodies [d]
     std::size_t max_attempts = 100000; ///< random: trials for one body before the fill gives up
     SizeDistribution sizes{};          ///< random, one-circle shapes: polydisperse bodies
+    /// Called with (bodies placed, N) every 4096 bodies of a random fill; false
+    /// stops the fill (place() throws Stopped). Not an input of the bodies:
+    /// it draws nothing, the fill is the same with or without it.
+    std::function<bool(std::size_t, std::size_t)> progress{};
 };
 
 namespace detail {
@@ -462,6 +474,8 @@ std::vector<BodyInit> place_random(const Shape& shape, const FillDef& def) {
     out.reserve(def.count);
     double placed_area = 0;
     for (std::size_t i = 0; i < def.count; ++i) {
+        if (def.progress && i % 4096 == 0 && !def.progress(i, def.count))
+            throw Stopped(grainflow::detail::cat("the fill was stopped after ", i, " of ", def.count, " bodies"));
         const BodyGeometry g = detail::scaled(geo[static_cast<std::size_t>(kinds[i])], scale[i]);
         bool done = false;
         for (std::size_t attempt = 0; attempt < def.max_attempts && !done; ++attempt) {

@@ -341,3 +341,27 @@ BOOST_AUTO_TEST_CASE(a_bed_that_did_not_settle_is_not_cached) {
     BOOST_TEST(beds == 0u);
     BOOST_TEST(!fs::exists(d / "run" / "checkpoint.state"));  // nothing discharged
 }
+
+// catches: a placement of millions of bodies in silence that ignores SIGINT
+// (N = 1e7 in a silo 20 wide: 70 s placing, SIGINT ignored for 56 s)
+BOOST_AUTO_TEST_CASE(a_long_placement_shows_progress_and_stops_on_sigint) {
+    const fs::path d = scratch("placement");
+    // 3e6 discs across 20: about 20 s of placement (1e5 a second or more),
+    // under a second of it between two looks at the signal (every 4096 bodies)
+    std::ofstream(d / "scene.json") << R"({"geometry": {"half_width": 10, "W": 5}, "particles": {"N": 3000000, "X_db": 0},
+        "phases": {"settle": {"cache": ""}}})";
+    const pid_t pid = spawn({"run", (d / "scene.json").string(), "--out", (d / "out").string()}, d / "log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    const auto t0 = std::chrono::steady_clock::now();
+    kill(pid, SIGINT);
+    const int rc = wait_for(pid);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string said = slurp(d / "log");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(rc == 130);
+    BOOST_TEST(took < 1.0);  // the issue's bound: a signal answered within a second
+    BOOST_TEST(said.find("fill  t = 0.00") != std::string::npos);  // the progress line (after 1 s of placing)
+    BOOST_TEST(said.find(" of 3000000 bodies placed") != std::string::npos);
+    BOOST_TEST(said.find("stopped by signal 2 while placing the bodies") != std::string::npos);
+    BOOST_TEST(!fs::exists(d / "out"));  // placed before anything is written
+}
