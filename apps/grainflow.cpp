@@ -8,8 +8,9 @@
 //   grainflow validate SCENE.json                      check a scene, print it with its defaults
 //
 // Exit status: 0 done; 1 a failure during the run; 2 a bad scene or command
-// line (nothing is written); 130 or 143 stopped by SIGINT or SIGTERM after
-// writing a checkpoint and every output so far (`grainflow resume DIR`).
+// line, or a run folder or bed cache that cannot be used (nothing is
+// written); 129, 130, 131 or 143 stopped by SIGHUP, SIGINT, SIGQUIT or SIGTERM
+// after writing a checkpoint and every output so far (`grainflow resume DIR`).
 #include <cerrno>
 #include <csignal>
 #include <cstdio>

@@ -345,6 +345,7 @@ private:
     /// (27 numbers a point, in fields.csv and fields.vti). A Refused naming
     /// the key of the largest part when they cannot fit.
     void check_disk() const {
+        if (dir_.empty()) return;  // (lock_folder() refuses it)
         const double circles = static_cast<double>(sc_.particles.N) * (1 + sc_.particles.X_db);
         double dumps = 0;
         if (sc_.outputs.dump_every > 0)
@@ -586,6 +587,12 @@ private:
         if (q)
             m += gf::detail::cat("; Q = ", q->rate, " +- ", q->block_error, " (block error), ",
                                  q->drift ? "DRIFT: not steady over the window" : "no drift");
+        // a fit of fewer events than two a block is noise, whatever its error says
+        if (q && q->events < 2 * static_cast<std::size_t>(sc_.phases.fit_blocks))
+            m += gf::detail::cat("\ngrainflow: warning: only ", q->events, " discharge events in the fit window (t = ",
+                                 q->t_begin, " .. ", q->t_end, ") for ", sc_.phases.fit_blocks,
+                                 " blocks: Q and its error mean little (a wider orifice, a longer discharge, an "
+                                 "earlier phases.discharge.fit_from)");
         progress_.note(m + "\ngrainflow: results in " + dir_ + " (summary.json, discharge.csv, timeseries.csv" +
                        (CoarseGraining && sc_.outputs.fields ? ", fields.csv, fields.vti" : "") +
                        (sc_.outputs.dump_every > 0 ? ", dumps/" : "") + "); figures: python3 scripts/plot_run.py " +
@@ -789,6 +796,9 @@ int drive(const Request& q) {
                      static_cast<int>(stop_signal), e.what());
         return 128 + stop_signal;
     } catch (const Refused& e) {
+        std::fprintf(stderr, "grainflow: %s\n", e.what());
+        return exit_usage;
+    } catch (const fs::filesystem_error& e) {  // a folder or cache path that cannot be looked at
         std::fprintf(stderr, "grainflow: %s\n", e.what());
         return exit_usage;
     } catch (const gf::error& e) {

@@ -142,7 +142,21 @@ inline Scene scene_from(const Args& a) {
                 sc.duration);
     gf::require(sc.duration <= 1e6, "--time must be at most 1e6 time units (1e10 steps), got ", a.str("time"));
     gf::require_positive("--settle", sc.settle_threshold);
+    // (the fall ends at 10 x the threshold: above 1e-2, bodies still falling pass for settled; docs/scenes.md)
+    gf::require(sc.settle_threshold <= 1e-2, "--settle must be at most 1e-2 M g d (above it the loose fill passes "
+                "for settled), got ", a.str("settle"));
     gf::require_positive("--half_width", sc.half_width);
+    gf::require(sc.half_width <= 1e5, "--half_width must be at most 1e5 d, got ", a.str("half_width"));
+    if (!sc.events.empty()) {
+        // the events file is written at the end: its folder must take it now, not after the run
+        namespace fs = std::filesystem;
+        const fs::path dir = fs::path(sc.events).has_parent_path() ? fs::path(sc.events).parent_path() : fs::path(".");
+        const std::string probe = (dir / ".events-probe").string();
+        std::error_code ec;
+        const bool ok = fs::is_directory(dir, ec) && std::ofstream(probe).good();
+        fs::remove(probe, ec);
+        gf::require(ok, "--events ", sc.events, ": cannot write a file in '", dir.string(), "'");
+    }
     return sc;
 }
 

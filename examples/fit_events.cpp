@@ -3,9 +3,13 @@
 // errors and the steady-state check, in total, per orifice and per kind.
 //
 //   fit_events FILE.csv [--from 8] [--to 25] [--blocks 5] [--drift_sigmas 2]
+#include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -27,16 +31,48 @@ std::vector<Row> read_events(const std::string& path) {
     grainflow::require(line == "time,body,kind,mass,orifice,x,y,vx,vy", "'", path,
                        "' is not a discharge-events file (its header is '", line, "')");
     std::vector<Row> rows;
+    // every value checked as io/events.hpp writes it: a time in [0, 1e9] in
+    // order, a mass in (0, 1e6] (the largest body of the library, scale 10,
+    // has 100 times a disc's), a body and an orifice that are whole numbers
+    // >= 0, a kind's name; a body leaves once at a time (a repeated row would
+    // count its mass twice)
+    std::set<std::pair<double, long long>> seen;
+    double last = 0;
     for (std::size_t n = 2; std::getline(is, line); ++n) {
         std::stringstream ss(line);
         std::vector<std::string> f;
         for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
         grainflow::require(f.size() == 9, "'", path, "' line ", n, " has ", f.size(), " fields, expected 9");
-        try {
-            rows.push_back({std::stod(f[0]), std::stod(f[3]), f[2], std::stoi(f[4])});
-        } catch (const std::exception&) {
-            throw grainflow::error(grainflow::detail::cat("'", path, "' line ", n, " is not numbers: '", line, "'"));
-        }
+        const auto where = [&](const char* field) { return grainflow::detail::cat("'", path, "' line ", n, " ", field); };
+        const auto number = [&](std::size_t k, const char* field) {
+            double v = 0;
+            const auto [end, ec] = std::from_chars(f[k].data(), f[k].data() + f[k].size(), v);
+            grainflow::require(ec == std::errc() && end == f[k].data() + f[k].size() && std::isfinite(v), where(field),
+                               " = '", f[k], "': not a finite number");
+            return v;
+        };
+        const auto whole = [&](std::size_t k, const char* field) {
+            long long v = 0;
+            const auto [end, ec] = std::from_chars(f[k].data(), f[k].data() + f[k].size(), v);
+            grainflow::require(ec == std::errc() && end == f[k].data() + f[k].size() && v >= 0, where(field), " = '",
+                               f[k], "': must be a whole number >= 0");
+            return v;
+        };
+        Row r{number(0, "time"), number(3, "mass"), f[2], static_cast<int>(std::min(whole(4, "orifice"), 1000000LL))};
+        const long long body = whole(1, "body");
+        for (std::size_t k : {5u, 6u, 7u, 8u}) number(k, "x, y, vx or vy");
+        grainflow::require(r.time >= 0 && r.time <= 1e9, where("time"), " = ", r.time, ": must be in [0, 1e9]");
+        grainflow::require(r.time >= last, where("time"), " = ", r.time, ": before the line above's ", last,
+                           " (the events are in time order)");
+        grainflow::require(r.mass > 0 && r.mass <= 1e6, where("mass"), " = ", r.mass, ": must be in (0, 1e6]");
+        grainflow::require(!r.kind.empty() && std::all_of(r.kind.begin(), r.kind.end(), [](char c) {
+                               return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+                           }),
+                           where("kind"), " = '", r.kind, "': not a kind's name (disc, dumbbell, ...)");
+        grainflow::require(seen.emplace(r.time, body).second, where(""), "repeats body ", body, " at t = ", r.time,
+                           " (a row given twice)");
+        last = r.time;
+        rows.push_back(r);
     }
     return rows;
 }

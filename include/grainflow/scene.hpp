@@ -958,7 +958,8 @@ inline void check_scene(Scene& sc) {
     if (g.silo == Silo::lateral && g.bottom + g.W > g.wall_height)
         throw SceneError(cat("geometry.W = ", g.W, ": the orifice top (bottom + W = ", g.bottom + g.W,
                              ") is above the wall top (geometry.wall_height = ", g.wall_height, ")"));
-    const double largest = 2 * 0.5 * (p.sizes.mono() ? 1.0 : p.sizes.max_scale());  // circle diameter 1
+    // the largest circle (shape/shape.hpp): a disc's diameter is sqrt 2, a dumbbell's circles' 1
+    const double largest = (p.X_db < 1 ? std::numbers::sqrt2 : 1.0) * (p.sizes.mono() ? 1.0 : p.sizes.max_scale());
     at_path("geometry", [&] {
         switch (g.silo) {
             case Silo::lateral: boundary::LateralOrifice(lateral_def(g)).validate(largest); break;
@@ -980,9 +981,8 @@ inline void check_scene(Scene& sc) {
         // the band starts gap above the settled bed's top, which is at least
         // the bodies' area over the width at the densest packing of discs
         const auto& r = sc.phases.reinsertion;
-        // (shape::Disc: diameter sqrt 2; the mixture's circles: diameter 1)
-        const double body = discs_only(sc) ? std::numbers::pi / 2 : (std::numbers::pi / 4) * (1 + p.X_db);
-        const double area = static_cast<double>(p.N) * body * p.sizes.mean_square();
+        // (every body has area pi/2: a disc of diameter sqrt 2, a dumbbell of two circles of diameter 1)
+        const double area = static_cast<double>(p.N) * (std::numbers::pi / 2) * p.sizes.mean_square();
         const double lowest_top = std::max(y0, area / (width * std::numbers::pi / (2 * std::sqrt(3.0))));
         if (lowest_top + r.gap + r.band_height > g.wall_height)
             throw SceneError(cat("phases.discharge.reinsertion.gap = ", r.gap, ": the reinsertion band (gap ", r.gap,

@@ -365,3 +365,38 @@ BOOST_AUTO_TEST_CASE(a_long_placement_shows_progress_and_stops_on_sigint) {
     BOOST_TEST(said.find("stopped by signal 2 while placing the bodies") != std::string::npos);
     BOOST_TEST(!fs::exists(d / "out"));  // placed before anything is written
 }
+
+// catches: SIGHUP (a closed terminal) and SIGQUIT killing the run without a
+// word (their default action) instead of stopping it as SIGTERM does
+BOOST_AUTO_TEST_CASE(sighup_and_sigquit_stop_like_sigterm) {
+    for (int sig : {SIGHUP, SIGQUIT}) {
+        const fs::path d = scratch("signal" + std::to_string(sig));
+        const fs::path out = d / "run";
+        const pid_t pid = spawn({"run", tiny, "--out", out.string()}, d / "log");
+        BOOST_REQUIRE(appears(out / "scene.json", 60));
+        kill(pid, sig);
+        BOOST_TEST(wait_for(pid) == 128 + sig);  // 129, 131
+        BOOST_TEST(slurp(d / "log").find("stopped by signal " + std::to_string(sig)) != std::string::npos);
+        BOOST_TEST(!fs::exists(out / "grainflow.lock"));
+    }
+}
+
+// catches: a fit over a window with (almost) no events reported as a flow
+// rate like any other (Q = 0 +- 1e-20, "no drift", exit 0)
+BOOST_AUTO_TEST_CASE(a_fit_of_too_few_events_is_warned_about) {
+    const fs::path d = scratch("few_events");
+    // an orifice of 1.1 disc diameters (1.55): it clogs at once (8 blocks want 16 events)
+    tiny_with(d / "scene.json", [&](nlohmann::json& j) {
+        j["geometry"]["W"] = 1.55;
+        j["phases"]["discharge"]["fit_blocks"] = 8;
+        j["observers"] = nlohmann::json::object();
+    });
+    BOOST_TEST(run({"run", (d / "scene.json").string(), "--out", (d / "run").string()}, d / "log") == 0);
+    const std::string said = slurp(d / "log");
+    BOOST_TEST_INFO(said);
+    const auto s = nlohmann::json::parse(slurp(d / "run" / "summary.json"));
+    const auto events = s["flow_rate"]["total"]["events"].get<std::size_t>();
+    BOOST_TEST(events < 16u);
+    BOOST_TEST(said.find("grainflow: warning: only " + std::to_string(events) +
+                         " discharge events in the fit window (t = 2 .. 6) for 8 blocks") != std::string::npos);
+}

@@ -65,6 +65,37 @@ expect(${FIT_EVENTS} 1 stderr "cannot open the events file 'no/such.csv'" ARGS n
 expect(${FIT_EVENTS} 1 stderr "is not a discharge-events file" ARGS ${CMAKE_CURRENT_LIST_FILE})
 expect(${FIT_EVENTS} 1 stderr "unknown option --form" ARGS "${events}" --form 2)
 file(REMOVE "${events}")
+# fit_events on hostile rows (issue 31, hole 21): each was fitted with exit 0
+# (mass 1e308: Q = -nan; a repeated row: Q doubled; t = 1e308: Q = 0)
+set(bad "${CMAKE_CURRENT_BINARY_DIR}/examples_cli_bad_events.csv")
+set(head "time,body,kind,mass,orifice,x,y,vx,vy\n")
+set(ok1 "1.5,7,disc,0.785,0,10,2,1,0\n")
+set(ok2 "2.5,8,dumbbell,1.57,0,10,2,1,0\n")
+foreach(case
+        "2.5,8,disc,1e308,0,10,2,1,0|line 3 mass = 1e+308: must be in (0, 1e6]"
+        "2.5,8,disc,-1,0,10,2,1,0|line 3 mass = -1: must be in (0, 1e6]"
+        "1.5,7,disc,0.785,0,10,2,1,0|line 3 repeats body 7 at t = 1.5 (a row given twice)"
+        "1e308,8,disc,0.785,0,10,2,1,0|line 3 time = 1e+308: must be in [0, 1e9]"
+        "2.5,8,disc,0.785,-1,10,2,1,0|line 3 orifice = '-1': must be a whole number >= 0"
+        "2.5,8,disc,0.785,0.5,10,2,1,0|line 3 orifice = '0.5': must be a whole number >= 0"
+        "2.5,8,,0.785,0,10,2,1,0|line 3 kind = '': not a kind's name"
+        "2.5,8,Disc!,0.785,0,10,2,1,0|line 3 kind = 'Disc!': not a kind's name"
+        "1.0,8,disc,0.785,0,10,2,1,0|line 3 time = 1: before the line above's 1.5"
+        "2.5,8,disc,0.785,0,nan,2,1,0|line 3 x, y, vx or vy = 'nan': not a finite number")
+    string(REPLACE "|" ";" parts "${case}")
+    list(GET parts 0 row)
+    list(GET parts 1 said)
+    file(WRITE "${bad}" "${head}${ok1}${row}\n")
+    expect(${FIT_EVENTS} 1 stderr "${said}" ARGS "${bad}")
+endforeach()
+file(WRITE "${bad}" "${head}${ok1}${ok2}")
+expect(${FIT_EVENTS} 0 stdout "2 events" ARGS "${bad}" --from 0 --to 3)
+file(REMOVE "${bad}")
+# the examples' values that made no sense (issue 31, holes 6 and 21): refused before any work
+expect(${LATERAL_ORIFICE} 1 stderr "--settle must be at most 1e-2 M g d" ARGS --settle 1e308)
+expect(${LATERAL_ORIFICE} 1 stderr "--half_width must be at most 1e5 d, got 1.8e19" ARGS --half_width 1.8e19)
+expect(${LATERAL_ORIFICE} 1 stderr "--events /proc/no/events.csv: cannot write a file in '/proc/no'"
+       ARGS --events /proc/no/events.csv)
 foreach(program ${LATERAL_ORIFICE} ${TWO_ORIFICES} ${HOPPER})
     expect(${program} 0 stdout "options (defaults):" ARGS --help)
     expect(${program} 0 stdout "--time 20" ARGS --help)

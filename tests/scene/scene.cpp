@@ -108,7 +108,13 @@ BOOST_AUTO_TEST_CASE(inconsistent_geometry) {
                 "geometry.W = 10: the orifice is not narrower than the hopper (2 half_width = 10)");
     // the library's own check (boundary validate()), with the path in front
     check_error(R"({"geometry": {"W": 0.8}, "particles": {"N": 100}})",
-                "geometry: orifice width W (0.8) must exceed the largest circle diameter (1)");
+                "geometry: orifice width W (0.8) must exceed the largest circle diameter (1.4142135623730951)");
+    // the mixture's discs are sqrt 2 across too: W = 1.2 passed the reader
+    // (it took diameter 1) and failed when the run was built; all dumbbells
+    // (circles of diameter 1) pass
+    check_error(R"({"geometry": {"W": 1.2}, "particles": {"N": 100, "X_db": 0.5}})",
+                "geometry: orifice width W (1.2) must exceed the largest circle diameter (1.4142135623730951)");
+    BOOST_TEST(error_of(R"({"geometry": {"W": 1.2}, "particles": {"N": 100, "X_db": 1}})").empty());
     // an N that cannot fit below given walls: 15000 bodies at 0.34 in a width of 100 need about 520
     check_error(R"({"geometry": {"wall_height": 100}})",
                 "particles.N = 15000: the loose fill (random at fill_phi 0.34) reaches y = ");
