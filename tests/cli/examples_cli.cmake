@@ -86,7 +86,7 @@ foreach(case
     list(GET parts 0 row)
     list(GET parts 1 said)
     file(WRITE "${bad}" "${head}${ok1}${row}\n")
-    expect(${FIT_EVENTS} 1 stderr "${said}" ARGS "${bad}")
+    expect(${FIT_EVENTS} 1 stderr "${said}" ARGS "${bad}" --from 0 --to 3)
 endforeach()
 file(WRITE "${bad}" "${head}${ok1}${ok2}")
 expect(${FIT_EVENTS} 0 stdout "2 events" ARGS "${bad}" --from 0 --to 3)
