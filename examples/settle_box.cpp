@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -68,6 +69,10 @@ int main(int argc, char** argv) try {
     fill.seed = seed;
     // random sequential placement (the default) at the study-like loose area fraction 0.34
     const double h = gf::fill::region_height(shape, width, n, 0.0);
+    // a width so large for N that the fill is lower than a disc places none: said by the arguments' names
+    gf::require(h > 2 * shape.geometry(gf::BodyKind::disc).bounding_radius, "width ", width, " is too wide for N = ", n,
+                ": the loose fill across it is ", h, " high, lower than a disc (", std::numbers::sqrt2,
+                "); a narrower box or more discs");
     fill.region = {-0.5 * width, 0.5 * width, 0.0, h};
     const auto bodies = gf::fill::place(shape, fill);
 

@@ -49,6 +49,8 @@ expect(${SETTLE_BOX} 1 stderr "width must be a finite number, got 'nan'" ARGS 10
 expect(${SETTLE_BOX} 1 stderr "width must be a finite number, got '40x'" ARGS 100 40x)
 expect(${SETTLE_BOX} 1 stderr "width must be in [2, 100000] (more than a disc diameter), got 1e9" ARGS 100 1e9)
 expect(${SETTLE_BOX} 1 stderr "seed must be a whole number (digits only), got '-3'" ARGS 100 40 -3)
+# a width inside its range that N cannot fill (issue 31, hole 21): named, not "a disc does not fit"
+expect(${SETTLE_BOX} 1 stderr "width 100000 is too wide for N = 2000: the loose fill across it is " ARGS 2000 100000)
 expect(${SETTLE_BOX} 1 stderr "at most three arguments (N, width, seed), got 4" ARGS 1 2 3 4)
 
 # the silo examples: --key value
