@@ -133,6 +133,12 @@ if(GRAINFLOW_BUILD_APPS)
              COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_reduced.py $<TARGET_FILE:grainflow_app>
                      ${CMAKE_CURRENT_SOURCE_DIR}/sweep ${CMAKE_CURRENT_BINARY_DIR}/reduced_sweep)
     set_tests_properties(reduced_sweep PROPERTIES LABELS long ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2 TIMEOUT 1800)
+    # the program's command lines against hostile scenes and folders: each
+    # refused before any work (a CMake script, tests/cli/grainflow_cli.cmake)
+    add_test(NAME grainflow_cli
+             COMMAND ${CMAKE_COMMAND} -DGRAINFLOW=$<TARGET_FILE:grainflow_app> -DTINY=${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json
+                     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/grainflow_cli -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/grainflow_cli.cmake)
+    set_tests_properties(grainflow_cli PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take

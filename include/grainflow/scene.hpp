@@ -28,6 +28,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include "boundary/hopper.hpp"
 #include "boundary/silos.hpp"
 #include "contact/hertz_history.hpp"
@@ -119,6 +121,9 @@ struct Scene {
     Outputs outputs;
     int threads = 1;
     nlohmann::json echo;  ///< the scene with every default filled in
+    /// The memory a run may take [bytes] (memory_estimate() must stay below
+    /// it); 0: this machine's (machine_memory()). Not part of the scene.
+    double memory_limit = 0;
 
     /// A time in steps of dt (every interval of a scene is a whole number of steps).
     std::int64_t steps(double t) const { return static_cast<std::int64_t>(std::llround(t / dt)); }
@@ -229,8 +234,12 @@ public:
             const double d = v->get<double>();
             if (!v->is_number_integer() && d != std::floor(d))
                 fail(at(key), grainflow::detail::cat("= ", v->dump(), ": must be a whole number"));
-            if (!(d >= static_cast<double>(lo) && d <= static_cast<double>(hi)))
-                fail(at(key), grainflow::detail::cat("= ", v->dump(), ": must be in [", lo, ", ", hi, "]"));
+            // whole numbers compared as integers: 2^53 + 1 is 2^53 as a double
+            const bool in = v->is_number_unsigned() ? v->get<std::uint64_t>() <= static_cast<std::uint64_t>(hi) &&
+                                                          (lo <= 0 || v->get<std::uint64_t>() >= static_cast<std::uint64_t>(lo))
+                            : v->is_number_integer() ? v->get<std::int64_t>() >= lo && v->get<std::int64_t>() <= hi
+                                                     : d >= static_cast<double>(lo) && d <= static_cast<double>(hi);
+            if (!in) fail(at(key), grainflow::detail::cat("= ", v->dump(), ": must be in [", lo, ", ", hi, "]"));
             x = v->is_number_unsigned() ? static_cast<std::int64_t>(v->get<std::uint64_t>())
                                         : (v->is_number_integer() ? v->get<std::int64_t>()
                                                                   : static_cast<std::int64_t>(d));
@@ -321,6 +330,8 @@ inline std::vector<observe::Region> user_regions(Obj& o) {
     nlohmann::json echo = nlohmann::json::array();
     if (v) {
         if (!v->is_array()) Obj::fail(o.at("regions"), "expected an array of rectangles, got " + type_name(*v));
+        if (v->size() > 10000)  // (validate_regions compares every pair of names)
+            Obj::fail(o.at("regions"), grainflow::detail::cat("= an array of ", v->size(), " rectangles: at most 10000"));
         for (std::size_t k = 0; k < v->size(); ++k) {
             nlohmann::json e;
             Obj r(&(*v)[k], grainflow::detail::cat(o.at("regions"), '[', k, ']'), e);
@@ -352,6 +363,106 @@ inline nlohmann::json region_json(const observe::Region& r) {
             {"axis", std::string(observe::to_string(r.profile.axis))}, {"bins", r.profile.bins},
             {"origin", r.profile.origin}, {"scale", r.profile.scale}};
 }
+
+/// The deepest nesting of objects and arrays a scene may have (its own keys
+/// go 5 deep; a "$comment" holds free text): deeper is refused before the
+/// document is copied, since copying and printing a JSON value recurse.
+inline constexpr std::size_t max_depth = 64;
+/// The largest scene file read [bytes] (a scene of 1000 regions is 200 kB):
+/// /dev/zero or a binary file is refused, not read until memory runs out.
+inline constexpr std::size_t max_file_bytes = std::size_t{16} << 20;
+
+/// A SAX handler that builds the document (as nlohmann's DOM parser does)
+/// and refuses what that parser takes silently or fails on: a key given
+/// twice in one object (the last would win), nesting deeper than max_depth.
+/// Its first error is kept with the key path it was found at.
+class SceneSax {
+public:
+    using json = nlohmann::json;
+    json root;
+    std::string error;          ///< the first problem ("" if none)
+    std::string where;          ///< a key problem: the key path it is at ("" for a parse error)
+    std::size_t error_pos = 0;  ///< a parse error: the byte count read
+
+    bool null() { return value(json(nullptr)); }
+    bool boolean(bool v) { return value(json(v)); }
+    bool number_integer(json::number_integer_t v) { return value(json(v)); }
+    bool number_unsigned(json::number_unsigned_t v) { return value(json(v)); }
+    bool number_float(json::number_float_t v, const json::string_t&) { return value(json(v)); }
+    bool string(json::string_t& v) { return value(json(v)); }
+    bool binary(json::binary_t& v) { return value(json(v)); }
+    bool start_object(std::size_t) { return open(json::object()); }
+    bool start_array(std::size_t) { return open(json::array()); }
+    bool end_object() { return close(); }
+    bool end_array() { return close(); }
+    bool key(json::string_t& k) {
+        if (stack_.back()->contains(k)) {
+            key_ = k;
+            return fail(path_of(k), "duplicate key (the object gives it twice; a scene gives each key once)");
+        }
+        key_ = k;
+        return true;
+    }
+    bool parse_error(std::size_t pos, const std::string&, const nlohmann::json::exception& e) {
+        error_pos = pos;
+        error = e.what();
+        return false;
+    }
+    /// The key path of `leaf` inside the open containers ("geometry.W", "regions[2]").
+    std::string path_of(const std::string& leaf) const {
+        std::string p;
+        for (const auto& s : path_) p += s;
+        if (!stack_.empty() && stack_.back()->is_object()) p += (p.empty() ? "" : ".") + leaf;
+        if (!stack_.empty() && stack_.back()->is_array())
+            p += grainflow::detail::cat('[', stack_.back()->size(), ']');
+        return p.empty() ? std::string("(the scene)") : p;
+    }
+
+private:
+    bool fail(std::string at, std::string what) {
+        where = std::move(at);
+        error = std::move(what);
+        return false;
+    }
+    json* put(json&& v) {
+        if (stack_.empty()) {
+            root = std::move(v);
+            return &root;
+        }
+        json& top = *stack_.back();
+        if (top.is_array()) {
+            top.push_back(std::move(v));
+            return &top.back();
+        }
+        json& slot = top[key_];
+        slot = std::move(v);
+        return &slot;
+    }
+    bool value(json&& v) {
+        put(std::move(v));
+        return true;
+    }
+    bool open(json&& v) {
+        if (stack_.size() >= max_depth)
+            return fail(path_of(key_), grainflow::detail::cat("nested more than ", max_depth,
+                                                              " levels deep (objects and arrays)"));
+        const std::string seg = stack_.empty()            ? std::string()
+                                : stack_.back()->is_array() ? grainflow::detail::cat('[', stack_.back()->size(), ']')
+                                : path_.empty() || path_.back().empty() ? key_
+                                                                         : "." + key_;
+        stack_.push_back(put(std::move(v)));
+        path_.push_back(seg);
+        return true;
+    }
+    bool close() {
+        stack_.pop_back();
+        path_.pop_back();
+        return true;
+    }
+    std::vector<json*> stack_;
+    std::vector<std::string> path_;
+    std::string key_;
+};
 
 /// Line and column (from 1) of byte `pos` of `text`.
 inline std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t pos) {
@@ -418,9 +529,135 @@ inline fill::FillDef fill_def(const Scene& sc) {
 /// Whether the scene runs the disc-only code (shape::Disc): no dumbbells.
 inline bool discs_only(const Scene& sc) { return sc.particles.X_db == 0; }
 
+// ---- resources ----------------------------------------------------------------------
+
+/// This machine's physical memory [bytes] (sysconf; 0 if it cannot be read).
+inline double machine_memory() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+}
+
+/// One part of a run's memory: the key that decides it, what it is, its bytes.
+struct MemoryItem {
+    std::string key;
+    std::string what;
+    double bytes = 0;
+};
+
+/// Bytes per unit of what a run holds at its peak (the checkpoint and the
+/// outputs built in memory included), from the allocations counted in
+/// tests/scene/scene.cpp ("memory_estimate_covers_what_is_allocated"):
+namespace memory {
+/// a body's circle: its arrays, the neighbour list and contact records of a
+/// settled bed, and the checkpoint's copy (a loose fill holds 300 to 370)
+inline constexpr double per_circle = 1000;
+/// a velocity-profile bin of a region: its accumulator (80), its two JSON
+/// copies in the summary (1750 each) and their text (630)
+inline constexpr double per_bin = 4500;
+/// a region's sample of RegionStats (15 doubles), kept for the block errors, and the checkpoint's two copies
+inline constexpr double per_region_sample = 3 * 120;
+/// a coarse-graining point beyond the constructor's arrays: the checkpoint's
+/// three copies of its 25 accumulators (save_state), the 27 components of
+/// fields() and their text in fields.csv (about 22 characters each)
+inline constexpr double per_point_fields = 27 * 8 + 27 * 22;
+/// a row of the time series: 5 doubles, its text and the checkpoint's copies
+inline constexpr double per_series_row = 200;
+}  // namespace memory
+
+/// What a run of `sc` allocates at its peak, by the key that decides each
+/// part; `cg` the coarse-graining grid (nullptr: sc's, if it has one).
+inline std::vector<MemoryItem> memory_estimate(const Scene& sc, const observe::CoarseGrainDef* cg = nullptr) {
+    using grainflow::detail::cat;
+    std::vector<MemoryItem> out;
+    const auto& p = sc.particles;
+    const double circles = static_cast<double>(p.N) * (1 + p.X_db);
+    out.push_back({"particles.N", cat(p.N, " bodies"), circles * memory::per_circle});
+    const double total = static_cast<double>(sc.steps(sc.phases.discharge_time));
+    out.push_back({"outputs.timeseries_every", "the time series",
+                   (total / std::max(1.0, static_cast<double>(sc.steps(sc.outputs.timeseries_every))) + 1) *
+                       memory::per_series_row});
+    const auto regions = [&](const RegionObserver& ro, const char* name, bool series) {
+        if (!ro.enabled) return;
+        double bins = 0;
+        for (const auto& r : ro.regions) bins += r.profile.bins;
+        out.push_back({cat("observers.", name, ".regions"), cat(ro.regions.size(), " regions of ", bins, " bins"),
+                       bins * memory::per_bin});
+        if (series) {
+            const double every = std::max(1.0, static_cast<double>(sc.steps(ro.sample_every)));
+            const double samples = std::max(0.0, total - static_cast<double>(sc.steps(ro.from))) / every + 1;
+            out.push_back({cat("observers.", name, ".sample_every"),
+                           cat(samples, " samples of ", ro.regions.size(), " regions"),
+                           samples * static_cast<double>(ro.regions.size()) * memory::per_region_sample});
+        }
+    };
+    regions(sc.observers.region_stats, "region_stats", true);
+    regions(sc.observers.order_parameter, "order_parameter", false);
+    if (!cg && sc.observers.coarse_grain) cg = &sc.observers.cg;
+    if (cg) {
+        const auto [nx, ny] = observe::CoarseGrain::grid_points(*cg);
+        out.push_back({"observers.coarse_grain.spacing", cat("the coarse-graining grid of ", nx, " x ", ny, " points"),
+                       observe::CoarseGrain::storage_bytes(*cg) + 3 * observe::CoarseGrain::accumulator_bytes(*cg) +
+                           nx * ny * memory::per_point_fields});
+    }
+    return out;
+}
+
+namespace detail {
+/// memory_estimate() against sc.memory_limit (or this machine's memory): a
+/// SceneError naming the largest part's key, and every part, if it cannot fit.
+inline void check_memory(const Scene& sc, const observe::CoarseGrainDef* cg = nullptr) {
+    using grainflow::detail::cat;
+    const double limit = sc.memory_limit > 0 ? sc.memory_limit : machine_memory();
+    if (!(limit > 0)) return;  // unknown: nothing to compare with
+    const auto items = memory_estimate(sc, cg);
+    double sum = 0;
+    const MemoryItem* big = &items.front();
+    for (const auto& i : items) {
+        sum += i.bytes;
+        if (i.bytes > big->bytes) big = &i;
+    }
+    if (sum <= limit) return;
+    const auto gb = [](double b) { return cat(std::round(b / 1e7) / 100, " GB"); };
+    std::string parts;
+    for (const auto& i : items)
+        if (i.bytes >= 0.01 * sum) parts += cat(parts.empty() ? "" : "; ", i.key, ": ", i.what, ", ", gb(i.bytes));
+    // the key's value as the echo holds it (none for the regions, an array)
+    const auto ptr = nlohmann::json::json_pointer("/" + [&] {
+        std::string k = big->key;
+        for (auto& c : k)
+            if (c == '.') c = '/';
+        return k;
+    }());
+    const std::string value = sc.echo.contains(ptr) && !sc.echo.at(ptr).is_array() ? " = " + sc.echo.at(ptr).dump() : "";
+    throw SceneError(cat(big->key, value, ": the run would need an estimated ", gb(sum), " of memory (", parts,
+                         "), more than ", sc.memory_limit > 0 ? "the limit's " : "this machine's ", gb(limit)));
+}
+}  // namespace detail
+
 // ---- reading ----------------------------------------------------------------------
 
 namespace detail {
+
+/// An interval below dt (a relative 1e-9 below it: the same double written
+/// another way): steps() would round [dt/2, dt) up to one step.
+inline bool shorter_than_a_step(const Scene& sc, double t) { return t < sc.dt * (1 - 1e-9); }
+
+/// The samples an observer takes every `every` from `from` to the end of the
+/// discharge: the multiples of steps(every) in [max(1, steps(from)), steps(time)].
+inline std::int64_t samples_in(const Scene& sc, double every, double from) {
+    const std::int64_t e = std::max<std::int64_t>(1, sc.steps(every));
+    const std::int64_t first = std::max<std::int64_t>(1, sc.steps(from)), last = sc.steps(sc.phases.discharge_time);
+    return last < first ? 0 : last / e - (first + e - 1) / e + 1;
+}
+
+/// A rectangle of an observer that does not meet the silo's interior
+/// [-half_width, half_width] x [0, wall_height] sees no body: an error.
+inline void inside_the_silo(const Scene& sc, const std::string& what, double x0, double x1, double y0, double y1) {
+    const double hw = sc.geometry.half_width, top = sc.geometry.wall_height;
+    if (x1 <= -hw || x0 >= hw || y1 <= 0 || y0 >= top)
+        throw error(cat(what, " (x ", x0, " to ", x1, ", y ", y0, " to ", y1, ") lies outside the silo (x ", -hw, " to ",
+                        hw, ", y 0 to ", top, "): it sees no body"));
+}
 
 inline void read_geometry(Obj o, Scene& sc) {
     Geometry& g = sc.geometry;
@@ -466,7 +703,14 @@ inline void read_particles(Obj o, Scene& sc) {
                    : dist == "uniform" ? fill::SizeDistribution::Kind::uniform
                                        : fill::SizeDistribution::Kind::gaussian;
     p.sizes.spread = s.number("spread", 0, non_negative());
-    p.sizes.cutoff = s.number("cutoff", 2, positive());
+    p.sizes.cutoff = s.number("cutoff", 2, {fill::SizeDistribution::min_cutoff, std::numeric_limits<double>::infinity()});
+    // a key that the distribution does not use is a mistake, not a default
+    if (dist == "mono" && p.sizes.spread != 0)
+        Obj::fail(s.at("spread"), cat("= ", p.sizes.spread, ": particles.sizes.distribution is \"mono\" (every body "
+                                      "of scale 1): a spread needs \"uniform\" or \"gaussian\""));
+    if (dist != "gaussian" && p.sizes.cutoff != 2)  // (the echo holds the default 2 for every distribution)
+        Obj::fail(s.at("cutoff"), cat("= ", p.sizes.cutoff, ": only a \"gaussian\" distribution has a cutoff "
+                                      "(particles.sizes.distribution is \"", dist, "\")"));
     s.finish();
     at_path(s.path(), [&] { p.sizes.validate(); });
     if (!p.sizes.mono() && p.X_db > 0)
@@ -493,7 +737,9 @@ inline void read_phases(Obj o, Scene& sc) {
     Phases& ph = sc.phases;
     {
         Obj s = o.object("settle");
-        ph.settle_threshold = s.number("threshold", 1e-4, positive());
+        // at most 1e-2 M g d: the fall ends at 10 x threshold, and above 0.1 M g d
+        // (the energy of a fall of 0.1 d) bodies still falling pass for settled
+        ph.settle_threshold = s.number("threshold", 1e-4, {0, 1e-2, true, false});
         ph.fill_dt = s.number("fill_dt", 2e-4, {0, 1e-2, true, false});
         ph.settle_max_time = s.number("max_time", 400, positive());
         ph.cache = s.string("cache", "runs/beds");
@@ -508,6 +754,17 @@ inline void read_phases(Obj o, Scene& sc) {
             Obj::fail(d.at("fit_from"), cat("= ", ph.fit_from, ": must be before the end of the discharge "
                                             "(phases.discharge.time = ", ph.discharge_time, ")"));
         ph.fit_blocks = static_cast<int>(d.integer("fit_blocks", 5, 2, 50));
+        // each block of the fit window at least half a time unit (the time a
+        // body takes to fall 1/8 d from rest): a flowing orifice puts events
+        // in it; 50 blocks over 0.01 fit noise (Q = -7e-24)
+        const double from = given ? ph.fit_from : std::max(2.0, 0.2 * ph.discharge_time);
+        if ((ph.discharge_time - from) / ph.fit_blocks < 0.5)
+            Obj::fail(d.at(given ? "fit_from" : "fit_blocks"),
+                      cat("= ", given ? ph.fit_from : ph.fit_blocks, ": the fit window (from ", from, " to ",
+                          ph.discharge_time, ") gives its ", ph.fit_blocks, " blocks ",
+                          (ph.discharge_time - from) / ph.fit_blocks,
+                          " time units each, fewer than 0.5: too short to hold discharge events (an earlier "
+                          "fit_from, fewer fit_blocks or a longer phases.discharge.time)"));
         ph.drift_sigmas = d.number("drift_sigmas", 2, positive());
         Obj r = d.object("reinsertion");
         ph.reinsertion.speed_factor = r.number("speed_factor", 0, non_negative());
@@ -540,8 +797,15 @@ void read_region_observer(Obj& o, Scene& sc, RegionObserver& ro, bool study_defa
     if (ro.from >= sc.phases.discharge_time)
         Obj::fail(o.at("from"), cat("= ", ro.from, ": must be before the end of the discharge (phases.discharge.time = ",
                                     sc.phases.discharge_time, ")"));
-    if (sc.steps(ro.sample_every) < 1)
+    if (shorter_than_a_step(sc, ro.sample_every))
         Obj::fail(o.at("sample_every"), cat("= ", ro.sample_every, ": shorter than one time step (dt = ", sc.dt, ")"));
+    if (samples_in(sc, ro.sample_every, ro.from) < 1)
+        Obj::fail(o.at("sample_every"), cat("= ", ro.sample_every, ": no sample between from = ", ro.from,
+                                            " and the end of the discharge (phases.discharge.time = ",
+                                            sc.phases.discharge_time, ")"));
+    at_path(o.path(), [&] {
+        for (const auto& r : ro.regions) inside_the_silo(sc, "region '" + r.name + "'", r.x0, r.x1, r.y0, r.y1);
+    });
     // the echo lists every region, the study's resolved: read again, it is the same scene
     nlohmann::json all = nlohmann::json::array();
     for (const auto& r : ro.regions) all.push_back(region_json(r));
@@ -610,11 +874,27 @@ inline void read_observers(Obj o, Scene& sc) {
         if (ob.cg_from >= sc.phases.discharge_time)
             Obj::fail(c.at("from"), cat("= ", ob.cg_from, ": must be before the end of the discharge "
                                         "(phases.discharge.time = ", sc.phases.discharge_time, ")"));
-        if (sc.steps(ob.cg_sample_every) < 1)
+        if (shorter_than_a_step(sc, ob.cg_sample_every))
             Obj::fail(c.at("sample_every"), cat("= ", ob.cg_sample_every, ": shorter than one time step (dt = ", sc.dt, ")"));
+        if (samples_in(sc, ob.cg_sample_every, ob.cg_from) < 1)
+            Obj::fail(c.at("sample_every"), cat("= ", ob.cg_sample_every, ": no frame between from = ", ob.cg_from,
+                                                " and the end of the discharge (phases.discharge.time = ",
+                                                sc.phases.discharge_time, "): no fields"));
         d.sample_every = sc.steps(ob.cg_sample_every);
         if (d.x1 <= d.x0) Obj::fail(c.at("x1"), cat("= ", d.x1, ": must exceed x0 = ", d.x0));
         if (d.y1 <= d.y0) Obj::fail(c.at("y1"), cat("= ", d.y1, ": must exceed y0 = ", d.y0));
+        at_path(c.path(), [&] { inside_the_silo(sc, "the grid", d.x0, d.x1, d.y0, d.y1); });
+        // a kernel narrower than half the spacing sees a body between the grid's
+        // points at below exp(-2) of its peak (1e-9: at none); one wider than
+        // the silo's half width spreads every body over the whole silo (phi -> 0)
+        if (d.width < 0.5 * d.spacing)
+            Obj::fail(c.at("width"), cat("= ", d.width, ": narrower than half the grid spacing (spacing = ", d.spacing,
+                                         "): bodies between the points are not seen"));
+        if (d.width > g.half_width)
+            Obj::fail(c.at("width"), cat("= ", d.width, ": wider than the silo's half width (geometry.half_width = ",
+                                         g.half_width, "): every field is a blur of the whole silo"));
+        // the grid's memory before the probe allocates it (spacing 0.0028: 9.7e7 points, 33 GB)
+        check_memory(sc, &d);
         at_path(c.path(), [&] { observe::CoarseGrain probe(observe::CoarseGrainDef{d}); (void)probe; });
         ob.cg = d;
         c.finish();
@@ -633,7 +913,7 @@ inline void read_outputs(Obj o, Scene& sc) {
     out.fields = o.boolean("fields", true);
     for (const auto& [key, t] : {std::pair<const char*, double>{"timeseries_every", out.timeseries_every},
                                  {"dump_every", out.dump_every}, {"checkpoint_every", out.checkpoint_every}})
-        if (t > 0 && sc.steps(t) < 1)
+        if (t > 0 && shorter_than_a_step(sc, t))
             Obj::fail(o.at(key), cat("= ", t, ": shorter than one time step (dt = ", sc.dt, ")"));
     o.finish();
 }
@@ -656,6 +936,14 @@ inline void check_scene(Scene& sc) {
                                               : fill::lattice_height(mix, width, p.N, p.X_db);
     });
     if (!p.sizes.mono()) p.loose_height *= p.sizes.mean_square() * p.sizes.max_scale();  // room for the larger discs
+    {
+        // a region lower than one body places none (fill::place's "does not fit in the fill region")
+        const double body = 2 * (discs_only(sc) ? std::numbers::sqrt2 / 2 : 1.0) * p.sizes.max_scale();
+        if (p.loose_height < body)
+            throw SceneError(cat("geometry.half_width = ", g.half_width, ": the loose fill of ", p.N,
+                                 " bodies across the silo is ", p.loose_height, " high, lower than one body (", body,
+                                 "): a narrower silo or more bodies"));
+    }
     const double y0 = fill_bottom(sc);
     if (!g.wall_height_given) {
         // the walls 10 above the loose fill, whatever the orifice: one settled bed serves a sweep over W or L
@@ -670,7 +958,8 @@ inline void check_scene(Scene& sc) {
     if (g.silo == Silo::lateral && g.bottom + g.W > g.wall_height)
         throw SceneError(cat("geometry.W = ", g.W, ": the orifice top (bottom + W = ", g.bottom + g.W,
                              ") is above the wall top (geometry.wall_height = ", g.wall_height, ")"));
-    const double largest = 2 * 0.5 * (p.sizes.mono() ? 1.0 : p.sizes.max_scale());  // circle diameter 1
+    // the largest circle (shape/shape.hpp): a disc's diameter is sqrt 2, a dumbbell's circles' 1
+    const double largest = (p.X_db < 1 ? std::numbers::sqrt2 : 1.0) * (p.sizes.mono() ? 1.0 : p.sizes.max_scale());
     at_path("geometry", [&] {
         switch (g.silo) {
             case Silo::lateral: boundary::LateralOrifice(lateral_def(g)).validate(largest); break;
@@ -688,27 +977,51 @@ inline void check_scene(Scene& sc) {
                                  " below y = ", y0, "); reinsertion needs the bed to reach above it"));
     }
     at_path("phases.discharge.reinsertion", [&] { sc.phases.reinsertion.validate(); });
+    {
+        // the band starts gap above the settled bed's top, which is at least
+        // the bodies' area over the width at the densest packing of discs
+        const auto& r = sc.phases.reinsertion;
+        // (every body has area pi/2: a disc of diameter sqrt 2, a dumbbell of two circles of diameter 1)
+        const double area = static_cast<double>(p.N) * (std::numbers::pi / 2) * p.sizes.mean_square();
+        const double lowest_top = std::max(y0, area / (width * std::numbers::pi / (2 * std::sqrt(3.0))));
+        if (lowest_top + r.gap + r.band_height > g.wall_height)
+            throw SceneError(cat("phases.discharge.reinsertion.gap = ", r.gap, ": the reinsertion band (gap ", r.gap,
+                                 " + band_height ", r.band_height, " above the settled bed, whose top is at least ",
+                                 lowest_top, ") reaches above the walls (geometry.wall_height = ", g.wall_height, ")"));
+    }
 }
 
 }  // namespace detail
 
 /// Reads a scene from JSON text; `source` names it in messages (a file name).
-inline Scene read(const std::string& text, const std::string& source = "scene") {
+inline Scene read(const std::string& text, const std::string& source = "scene", double memory_limit = 0) {
     using namespace detail;
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        // nlohmann gives the byte count read when the error was found: the
-        // last character of the rejected token (from 1)
-        const auto [line, col] = line_column(text, e.byte > 0 ? e.byte - 1 : 0);
-        std::string what = e.what();
-        const auto cut = what.find("syntax error");
-        throw SceneError(grainflow::detail::cat(source, ':', line, ':', col, ": malformed JSON: ",
-                                                cut == std::string::npos ? what : what.substr(cut)));
+    // a NUL byte ends nlohmann's input: what follows it would be ignored
+    if (const auto nul = text.find('\0'); nul != std::string::npos) {
+        const auto [line, col] = line_column(text, nul);
+        throw SceneError(grainflow::detail::cat(source, ':', line, ':', col,
+                                                ": a NUL byte: a scene is JSON text (is this a scene file?)"));
     }
+    SceneSax sax;
+    if (!nlohmann::json::sax_parse(text, &sax)) {
+        if (!sax.where.empty()) throw SceneError(sax.where + ": " + sax.error);
+        // nlohmann gives the byte count read when the error was found: the
+        // last character of the rejected token (from 1); a number beyond the
+        // doubles (1e400) is nlohmann's out_of_range 406, also with its place
+        const auto [line, col] = line_column(text, sax.error_pos > 0 ? sax.error_pos - 1 : 0);
+        const std::string& what = sax.error;
+        const auto cut = what.find("syntax error");
+        const auto big = what.find("number overflow");
+        throw SceneError(grainflow::detail::cat(
+            source, ':', line, ':', col, ": malformed JSON: ",
+            cut != std::string::npos ? what.substr(cut)
+            : big != std::string::npos ? what.substr(big) + " (beyond the largest double, 1.8e308)"
+                                       : what));
+    }
+    nlohmann::json j = std::move(sax.root);
     if (!j.is_object()) throw SceneError(source + ": a scene is a JSON object, got " + type_name(j));
     Scene sc;
+    sc.memory_limit = memory_limit;
     sc.echo = nlohmann::json::object();
     Obj root(&j, "", sc.echo);
     // order: what later checks depend on first (dt before the intervals; the fill before the regions)
@@ -724,6 +1037,7 @@ inline Scene read(const std::string& text, const std::string& source = "scene") 
     root.raw("$comment");  // free text, kept in the echo
     if (j.contains("$comment")) sc.echo["$comment"] = j["$comment"];
     root.finish();
+    check_memory(sc);
     return sc;
 }
 
@@ -731,9 +1045,14 @@ inline Scene read(const std::string& text, const std::string& source = "scene") 
 inline Scene read_file(const std::string& path) {
     std::ifstream is(path, std::ios::binary);
     if (!is) throw SceneError("cannot open the scene file '" + path + "'");
-    std::ostringstream ss;
-    ss << is.rdbuf();
-    return read(ss.str(), path);
+    // at most max_file_bytes + 1 (to know it is larger): /dev/zero is finite here
+    std::string text(detail::max_file_bytes + 1, '\0');
+    is.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(is.gcount()));
+    if (text.size() > detail::max_file_bytes)
+        throw SceneError(grainflow::detail::cat("the scene file '", path, "' is larger than ",
+                                                detail::max_file_bytes >> 20, " MiB: not a scene"));
+    return read(text, path);
 }
 
 }  // namespace grainflow::scene

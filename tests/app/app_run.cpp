@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -243,4 +244,159 @@ BOOST_AUTO_TEST_CASE(sigterm_while_settling_then_resume_equals_straight) {
     BOOST_TEST(slurp(d / "log").find("while settling") != std::string::npos);
     BOOST_TEST(run({"resume", out.string()}, d / "log2") == 0);
     check_same_as_straight(out);
+}
+
+// ---- hostile input (issue 31) -------------------------------------------------------
+
+namespace {
+/// tests/app/tiny.json with `edit` applied to its JSON, written to `path`.
+void tiny_with(const fs::path& path, const std::function<void(nlohmann::json&)>& edit) {
+    auto j = nlohmann::json::parse(slurp(tiny));
+    edit(j);
+    std::ofstream(path) << j.dump(2);
+}
+}  // namespace
+
+// catches: a second process on a run folder (two `resume`: one died with a
+// raw "filesystem error: cannot rename"), and an empty --out (a raw
+// filesystem error, exit 1)
+BOOST_AUTO_TEST_CASE(a_run_folder_in_use_is_refused_naming_its_holder) {
+    const fs::path d = scratch("locked");
+    const fs::path out = d / "run";
+    const pid_t pid = spawn({"run", tiny, "--out", out.string()}, d / "log");
+    BOOST_REQUIRE(appears(out / "scene.json", 60));  // the lock is taken before scene.json is written
+    BOOST_TEST(run({"resume", out.string()}, d / "log2") == 2);
+    const std::string said = slurp(d / "log2");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(said.find("is in use by process " + std::to_string(pid) + " on ") != std::string::npos);
+    BOOST_TEST(run({"run", tiny, "--out", out.string(), "--continue"}, d / "log3") == 2);
+    BOOST_TEST(slurp(d / "log3").find("is in use by process " + std::to_string(pid)) != std::string::npos);
+    kill(pid, SIGINT);
+    BOOST_TEST(wait_for(pid) == 130);
+    BOOST_TEST(!fs::exists(out / "grainflow.lock"));  // released on the way out
+    BOOST_TEST(run({"run", tiny, "--out", ""}, d / "log4") == 2);
+    BOOST_TEST(slurp(d / "log4").find("--out is \"\": name a folder") != std::string::npos);
+}
+
+// catches: a bed cache's .ckpt swapped for another seed's (its .json kept)
+// loaded without complaint; a bed saved before sum files no longer loading
+BOOST_AUTO_TEST_CASE(a_bed_swapped_for_another_seeds_is_refused) {
+    const fs::path d = scratch("bed_swap");
+    const fs::path beds = d / "beds";
+    for (int seed : {3, 4})
+        tiny_with(d / ("seed" + std::to_string(seed) + ".json"), [&](nlohmann::json& j) {
+            j["particles"]["seed"] = seed;
+            j["phases"]["settle"]["cache"] = beds.string();
+        });
+    BOOST_REQUIRE(run({"settle", (d / "seed3.json").string()}, d / "log3") == 0);
+    BOOST_REQUIRE(run({"settle", (d / "seed4.json").string()}, d / "log4") == 0);
+    fs::path bed3, bed4;
+    for (const auto& e : fs::directory_iterator(beds)) {
+        const std::string n = e.path().filename().string();
+        if (e.path().extension() != ".ckpt") continue;
+        (n.find("_seed3_") != std::string::npos ? bed3 : bed4) = e.path();
+    }
+    BOOST_REQUIRE(!bed3.empty());
+    BOOST_REQUIRE(!bed4.empty());
+    BOOST_TEST(fs::exists(fs::path(bed3).replace_extension(".sum")));
+    // the same bed loads (its sum file checked)
+    BOOST_TEST(run({"run", (d / "seed3.json").string(), "--out", (d / "ok").string()}, d / "log_ok") == 0);
+    BOOST_TEST(slurp(d / "log_ok").find("loaded the settled bed " + bed3.string() + "\n") != std::string::npos);
+    // seed 4's bed copied over seed 3's: refused before anything is written, by validate too
+    fs::copy_file(bed4, bed3, fs::copy_options::overwrite_existing);
+    BOOST_TEST(run({"validate", (d / "seed3.json").string()}, d / "log_v") == 2);
+    BOOST_TEST(run({"run", (d / "seed3.json").string(), "--out", (d / "swapped").string()}, d / "log_s") == 2);
+    const std::string said = slurp(d / "log_s");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(said.find("phases.settle.cache: the bed '" + bed3.string() + "' is not the bed saved with") !=
+               std::string::npos);
+    BOOST_TEST(said.find("to settle it again") != std::string::npos);
+    BOOST_TEST(!fs::exists(d / "swapped"));
+    // a bed saved before sum files (none beside it): loaded, and said to be unchecked
+    fs::remove(fs::path(bed4).replace_extension(".sum"));
+    BOOST_TEST(run({"run", (d / "seed4.json").string(), "--out", (d / "old").string()}, d / "log_old") == 0);
+    BOOST_TEST(slurp(d / "log_old").find("(saved without a sum file: its bytes are not checked)") != std::string::npos);
+}
+
+// catches: a loose fill called settled (the threshold above its energy at
+// the first check) discharged and saved to the bed cache as settled
+BOOST_AUTO_TEST_CASE(a_bed_that_did_not_settle_is_not_cached) {
+    const fs::path d = scratch("unsettled");
+    // dt = fill_dt = 1e-6: no fall stage; the first check, after 5000 steps
+    // (0.005 time units of fall from rest: v = 0.005, kinetic energy 1.25e-5
+    // per body), is below the threshold 1e-3 with every body still in the air
+    tiny_with(d / "scene.json", [&](nlohmann::json& j) {
+        j["dt"] = 1e-6;
+        j["phases"]["settle"]["fill_dt"] = 1e-6;
+        j["phases"]["settle"]["cache"] = (d / "beds").string();
+    });
+    BOOST_TEST(run({"run", (d / "scene.json").string(), "--out", (d / "run").string()}, d / "log") == 1);
+    const std::string said = slurp(d / "log");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(said.find("the bed did not settle: its bodies touch 0 others on average") != std::string::npos);
+    BOOST_TEST(said.find("after 5000 steps") != std::string::npos);
+    BOOST_TEST(said.find("not saved to the bed cache") != std::string::npos);
+    std::size_t beds = 0;
+    for (const auto& e : fs::directory_iterator(d / "beds")) beds += e.path().extension() == ".ckpt";
+    BOOST_TEST(beds == 0u);
+    BOOST_TEST(!fs::exists(d / "run" / "checkpoint.state"));  // nothing discharged
+}
+
+// catches: a placement of millions of bodies in silence that ignores SIGINT
+// (N = 1e7 in a silo 20 wide: 70 s placing, SIGINT ignored for 56 s)
+BOOST_AUTO_TEST_CASE(a_long_placement_shows_progress_and_stops_on_sigint) {
+    const fs::path d = scratch("placement");
+    // 3e6 discs across 20: about 20 s of placement (1e5 a second or more),
+    // under a second of it between two looks at the signal (every 4096 bodies)
+    std::ofstream(d / "scene.json") << R"({"geometry": {"half_width": 10, "W": 5}, "particles": {"N": 3000000, "X_db": 0},
+        "phases": {"settle": {"cache": ""}}})";
+    const pid_t pid = spawn({"run", (d / "scene.json").string(), "--out", (d / "out").string()}, d / "log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    const auto t0 = std::chrono::steady_clock::now();
+    kill(pid, SIGINT);
+    const int rc = wait_for(pid);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string said = slurp(d / "log");
+    BOOST_TEST_INFO(said);
+    BOOST_TEST(rc == 130);
+    BOOST_TEST(took < 1.0);  // the issue's bound: a signal answered within a second
+    BOOST_TEST(said.find("fill  t = 0.00") != std::string::npos);  // the progress line (after 1 s of placing)
+    BOOST_TEST(said.find(" of 3000000 bodies placed") != std::string::npos);
+    BOOST_TEST(said.find("stopped by signal 2 while placing the bodies") != std::string::npos);
+    BOOST_TEST(!fs::exists(d / "out"));  // placed before anything is written
+}
+
+// catches: SIGHUP (a closed terminal) and SIGQUIT killing the run without a
+// word (their default action) instead of stopping it as SIGTERM does
+BOOST_AUTO_TEST_CASE(sighup_and_sigquit_stop_like_sigterm) {
+    for (int sig : {SIGHUP, SIGQUIT}) {
+        const fs::path d = scratch("signal" + std::to_string(sig));
+        const fs::path out = d / "run";
+        const pid_t pid = spawn({"run", tiny, "--out", out.string()}, d / "log");
+        BOOST_REQUIRE(appears(out / "scene.json", 60));
+        kill(pid, sig);
+        BOOST_TEST(wait_for(pid) == 128 + sig);  // 129, 131
+        BOOST_TEST(slurp(d / "log").find("stopped by signal " + std::to_string(sig)) != std::string::npos);
+        BOOST_TEST(!fs::exists(out / "grainflow.lock"));
+    }
+}
+
+// catches: a fit over a window with (almost) no events reported as a flow
+// rate like any other (Q = 0 +- 1e-20, "no drift", exit 0)
+BOOST_AUTO_TEST_CASE(a_fit_of_too_few_events_is_warned_about) {
+    const fs::path d = scratch("few_events");
+    // an orifice of 1.1 disc diameters (1.55): it clogs at once (8 blocks want 16 events)
+    tiny_with(d / "scene.json", [&](nlohmann::json& j) {
+        j["geometry"]["W"] = 1.55;
+        j["phases"]["discharge"]["fit_blocks"] = 8;
+        j["observers"] = nlohmann::json::object();
+    });
+    BOOST_TEST(run({"run", (d / "scene.json").string(), "--out", (d / "run").string()}, d / "log") == 0);
+    const std::string said = slurp(d / "log");
+    BOOST_TEST_INFO(said);
+    const auto s = nlohmann::json::parse(slurp(d / "run" / "summary.json"));
+    const auto events = s["flow_rate"]["total"]["events"].get<std::size_t>();
+    BOOST_TEST(events < 16u);
+    BOOST_TEST(said.find("grainflow: warning: only " + std::to_string(events) +
+                         " discharge events in the fit window (t = 2 .. 6) for 8 blocks") != std::string::npos);
 }
