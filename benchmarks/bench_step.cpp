@@ -66,6 +66,7 @@
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
+#include <grainflow/io/lammps.hpp>
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
@@ -515,48 +516,6 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
 
 // ---- LAMMPS export (benchmarks/lammps) ---------------------------------------------------
 
-/// The density that gives `mass` in LAMMPS' atom_style sphere, which (this
-/// version, also in 2D) sets mass = density * 4/3 pi r^3 from the data file.
-/// The products do not reach every double: for the study's disc LAMMPS' mass
-/// is pi/2 rounded, 1 ulp below grainflow's pi r^2.
-double lammps_density(double mass, double r) {
-    const double volume = 4.0 * std::numbers::pi / 3.0 * r * r * r;  // LAMMPS' order of operations
-    double rho = mass / volume;
-    for (double c : {std::nextafter(rho, 0.0), std::nextafter(rho, 2 * rho)})
-        if (std::fabs(c * volume - mass) < std::fabs(rho * volume - mass)) rho = c;
-    return rho;
-}
-
-/// Writes the bed (one circle per body) as a LAMMPS data file: atom_style sphere,
-/// z = 0, ids = body id + 1, the box around the silo's walls and the bed's top
-/// with a margin; every number with 17 digits, so that LAMMPS reads the same doubles.
-template <class Sim>
-void write_lammps_data(const Sim& sim, const std::string& path, const std::string& id) {
-    const gf::Bodies& b = sim.bodies();
-    const double hw = sim.boundary().def().half_width, margin = 2.0;
-    double top = 0;
-    for (std::size_t k = 0; k < b.size(); ++k) top = std::max(top, b.y[k] + b.radius[k]);
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) throw std::runtime_error("cannot write " + path);
-    std::fprintf(f,
-                 "LAMMPS data file from grainflow bench_step: %s, %zu discs at t = %.17g; walls x = %g and %g, "
-                 "base y = 0 (benchmarks/lammps/bed.in)\n\n",
-                 id.c_str(), b.size(), sim.time(), -hw, hw);
-    std::fprintf(f, "%zu atoms\n1 atom types\n\n", b.size());
-    std::fprintf(f, "%g %g xlo xhi\n%g %g ylo yhi\n-0.5 0.5 zlo zhi\n\n", -hw - margin, hw + margin, -margin,
-                 std::ceil(top) + 10.0);
-    std::fprintf(f, "Atoms # sphere\n\n");  // id type diameter density x y z
-    for (std::size_t k = 0; k < b.size(); ++k)
-        std::fprintf(f, "%lld 1 %.17g %.17g %.17g %.17g 0\n", static_cast<long long>(b.id[k] + 1), 2 * b.radius[k],
-                     lammps_density(b.mass[k], b.radius[k]), b.x[k], b.y[k]);
-    std::fprintf(f, "\nVelocities\n\n");  // id vx vy vz wx wy wz
-    for (std::size_t k = 0; k < b.size(); ++k)
-        std::fprintf(f, "%lld %.17g %.17g 0 0 0 %.17g\n", static_cast<long long>(b.id[k] + 1), b.vx[k], b.vy[k],
-                     b.omega[k]);
-    const bool ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + path + " failed");
-}
-
 /// --export-lammps: the data file and, with --lammps-check K, K steps of a new
 /// simulation built from what the file holds (positions, velocities, spins), so
 /// with no contact history: the state LAMMPS runs from after read_data. Neither
@@ -565,21 +524,16 @@ template <class Sim>
 json export_lammps(const Sim& sim, const std::string& id, const Options& o) {
     fs::create_directories(o.export_dir);
     const std::string path = (o.export_dir / (id + ".data")).string();
-    write_lammps_data(sim, path, id);
+    gf::io::LammpsDataDef dd;  // the box: the silo's walls and the bed's top with a margin
+    const double hw = sim.boundary().def().half_width;
+    dd.title = "LAMMPS data file from grainflow bench_step: " + id + ", " + std::to_string(sim.size()) +
+               " discs at t = " + num(sim.time()) + "; walls x = " + num(-hw) + " and " + num(hw) +
+               ", base y = 0 (benchmarks/lammps/bed.in)";
+    gf::io::write_lammps_data(sim, path, dd);
     std::printf("  LAMMPS data file written to %s\n", path.c_str());
     json j = {{"data", path}};
     if (o.lammps_check > 0) {
-        const gf::Bodies& b = sim.bodies();
-        std::vector<gf::BodyInit> init(b.size());
-        for (std::size_t k = 0; k < b.size(); ++k) {
-            init[k].kind = static_cast<gf::BodyKind>(b.kind[k]);
-            init[k].x = b.x[k];
-            init[k].y = b.y[k];
-            init[k].theta = b.theta[k];
-            init[k].vx = b.vx[k];
-            init[k].vy = b.vy[k];
-            init[k].omega = b.omega[k];
-        }
+        const std::vector<gf::BodyInit> init = gf::io::lammps_state(sim);  // what the file holds
         Sim fresh(sim.def(), sim.shape(), sim.law(), sim.boundary(), init);
         const auto t0 = Clock::now();
         fresh.run(o.lammps_check);
@@ -610,53 +564,19 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
     fs::create_directories(o.export_dir);
     const std::string data = (o.export_dir / (id + ".data")).string();
     const std::string scene = (o.export_dir / (id + ".scene")).string();
-    const gf::Bodies& b = sim.bodies();
     const auto box = sim.boundary().container();
-    struct Atom {
-        long long id, mol;
-        int type;
-        double d, rho, x, y, vx, vy, w;
-    };
-    std::vector<Atom> atoms;
-    double top = 0;
-    std::size_t rigid = 0;
-    for (std::size_t k = 0; k < b.size(); ++k) {
-        const gf::BodyGeometry g = sim.shape().geometry(static_cast<gf::BodyKind>(b.kind[k]));
-        double r2 = 0;
-        for (int c = 0; c < g.n_circles; ++c) r2 += g.radius[static_cast<std::size_t>(c)] * g.radius[static_cast<std::size_t>(c)];
-        const double cs = std::cos(b.theta[k]), sn = std::sin(b.theta[k]);
-        rigid += g.n_circles > 1;
-        for (int c = 0; c < g.n_circles; ++c) {
-            const auto cc = static_cast<std::size_t>(c);
-            const double r = g.radius[cc];
-            const double ox = cs * g.offset_x[cc] - sn * g.offset_y[cc], oy = sn * g.offset_x[cc] + cs * g.offset_y[cc];
-            const double m = b.mass[k] * r * r / r2;  // the circle's share of the body's (uniform) areal density
-            atoms.push_back({static_cast<long long>(atoms.size() + 1),
-                             g.n_circles > 1 ? static_cast<long long>(b.id[k] + 1) : 0LL, g.n_circles > 1 ? 2 : 1,
-                             2 * r, lammps_density(m, r), b.x[k] + ox, b.y[k] + oy, b.vx[k] - b.omega[k] * oy,
-                             b.vy[k] + b.omega[k] * ox, b.omega[k]});
-            top = std::max(top, b.y[k] + oy + r);
-        }
-    }
-    std::FILE* f = std::fopen(data.c_str(), "w");
-    if (!f) throw std::runtime_error("cannot write " + data);
-    std::fprintf(f, "LAMMPS data file from grainflow bench_step: %s, %zu bodies (%zu rigid), %zu circles at t = %.17g\n\n",
-                 id.c_str(), b.size(), rigid, atoms.size(), sim.time());
-    std::fprintf(f, "%zu atoms\n2 atom types\n\n", atoms.size());
-    // room for bodies that left (reinsert.py moves them every K steps, not at once); the
-    // top is shrink-wrapped in discharge.in (boundary f fm p): the band is above the bed
-    const double margin = 5.0;
-    std::fprintf(f, "%g %g xlo xhi\n%g %g ylo yhi\n-0.5 0.5 zlo zhi\n\n", box.x_min - margin, box.x_max + margin,
-                 -margin, std::ceil(top) + 20.0);
-    std::fprintf(f, "Atoms # sphere\n\n");
-    for (const Atom& a : atoms)
-        std::fprintf(f, "%lld %d %.17g %.17g %.17g %.17g 0\n", a.id, a.type, a.d, a.rho, a.x, a.y);
-    std::fprintf(f, "\nVelocities\n\n");
-    for (const Atom& a : atoms) std::fprintf(f, "%lld %.17g %.17g 0 0 0 %.17g\n", a.id, a.vx, a.vy, a.w);
-    std::fprintf(f, "\nMolecules\n\n");
-    for (const Atom& a : atoms) std::fprintf(f, "%lld %lld\n", a.id, a.mol);
-    bool ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + data + " failed");
+    // one atom a circle, with molecules; room for bodies that left (reinsert.py
+    // moves them every K steps, not at once); the top is shrink-wrapped in
+    // discharge.in (boundary f fm p): the band is above the bed
+    gf::io::LammpsDataDef dd;
+    dd.title = "LAMMPS data file from grainflow bench_step: " + id + ", " + std::to_string(sim.size()) +
+               " bodies at t = " + num(sim.time());
+    dd.side_margin = dd.bottom_margin = 5.0;
+    dd.top_room = 20.0;
+    dd.molecules = true;
+    const gf::io::LammpsExport ex = gf::io::write_lammps_data(sim, data, dd);
+    std::FILE* f = nullptr;
+    bool ok = true;
 
     // the walls of the open silo
     auto open = sim.boundary();
@@ -716,8 +636,8 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
                  sim.boundary().is_open() ? sim.reinsertion_band_bottom() : -1.0);
     ok = std::ferror(f) == 0;
     if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + scene + " failed");
-    std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), atoms.size(), scene.c_str());
-    return {{"data", data}, {"scene", scene}, {"atoms", atoms.size()}, {"rigid_bodies", rigid}};
+    std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), ex.atoms, scene.c_str());
+    return {{"data", data}, {"scene", scene}, {"atoms", ex.atoms}, {"rigid_bodies", ex.rigid_bodies}};
 }
 
 // ---- --overlaps --------------------------------------------------------------------------

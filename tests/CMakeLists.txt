@@ -127,3 +127,61 @@ set_tests_properties(stability_scenes PROPERTIES LABELS slow)
 # release and debug test presets (CMakePresets.json); `ctest --preset long` runs it.
 grainflow_test(stability_long stability/long_run.cpp)
 set_tests_properties(stability_long PROPERTIES LABELS long)
+
+# LAMMPS as a test oracle (tests/lammps/oracle.cpp): grainflow and Debian's
+# LAMMPS (`lmp`, the `lammps` package: a test-only dependency, the library
+# never links it) run from the same exported state, with the benchmarks' input
+# benchmarks/lammps/bed.in. Label `lammps`, in the default release test preset.
+# GRAINFLOW_TEST_LAMMPS: AUTO (default) registers them when an lmp with the
+# GRANULAR and RIGID packages is found and says loudly that they are off when
+# not; ON makes a missing lmp a configure error (CI); OFF leaves them out.
+set(GRAINFLOW_TEST_LAMMPS AUTO CACHE STRING "the LAMMPS oracle tests: AUTO, ON (lmp required) or OFF")
+set_property(CACHE GRAINFLOW_TEST_LAMMPS PROPERTY STRINGS AUTO ON OFF)
+if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
+    find_program(GRAINFLOW_LMP lmp)
+    set(lammps_missing "")
+    if(NOT GRAINFLOW_LMP)
+        set(lammps_missing "no lmp on PATH")
+    else()
+        execute_process(COMMAND ${GRAINFLOW_LMP} -h OUTPUT_VARIABLE lmp_help ERROR_QUIET RESULT_VARIABLE lmp_rc)
+        foreach(pkg GRANULAR RIGID)
+            if(NOT lmp_help MATCHES "Installed packages:[^*]* ${pkg}[ \n]")
+                string(APPEND lammps_missing "${GRAINFLOW_LMP} lacks the ${pkg} package; ")
+            endif()
+        endforeach()
+    endif()
+    if(lammps_missing)
+        if(GRAINFLOW_TEST_LAMMPS STREQUAL "ON")
+            message(FATAL_ERROR "GRAINFLOW_TEST_LAMMPS=ON but ${lammps_missing} (apt-get install lammps)")
+        endif()
+        message(WARNING "the `lammps` tests are OFF: ${lammps_missing} (apt-get install lammps; "
+                        "-DGRAINFLOW_TEST_LAMMPS=ON makes this an error)")
+    else()
+        message(STATUS "the `lammps` tests are on: ${GRAINFLOW_LMP}")
+        add_executable(test_lammps lammps/oracle.cpp)
+        target_link_libraries(test_lammps PRIVATE grainflow::grainflow grainflow_project_options
+                              Boost::unit_test_framework)
+        target_compile_definitions(test_lammps PRIVATE BOOST_TEST_DYN_LINK GRAINFLOW_LMP="${GRAINFLOW_LMP}"
+                                   GRAINFLOW_LAMMPS_INPUTS="${PROJECT_SOURCE_DIR}/benchmarks/lammps"
+                                   GRAINFLOW_LAMMPS_WORK="${CMAKE_CURRENT_BINARY_DIR}/lammps")
+        # the beds first (fixtures), then the comparisons that load them
+        foreach(t IN ITEMS bed_disc:beds/disc bed_disc_hooke:beds/disc_hooke bed_dumbbell:beds/dumbbell
+                           hertz_discs:hertz_discs
+                           hooke_discs:hooke_discs dumbbells_short:dumbbells_short
+                           dumbbells_averages:dumbbells_averages)
+            string(REPLACE ":" ";" t ${t})
+            list(GET t 0 name)
+            list(GET t 1 case)
+            add_test(NAME lammps_${name} COMMAND test_lammps --run_test=${case} --log_level=message
+                     --report_level=short)
+            set_tests_properties(lammps_${name} PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1)
+        endforeach()
+        set_tests_properties(lammps_bed_disc PROPERTIES FIXTURES_SETUP lammps_disc_bed)
+        set_tests_properties(lammps_bed_disc_hooke PROPERTIES FIXTURES_SETUP lammps_disc_hooke_bed)
+        set_tests_properties(lammps_bed_dumbbell PROPERTIES FIXTURES_SETUP lammps_dumbbell_bed)
+        set_tests_properties(lammps_hertz_discs PROPERTIES FIXTURES_REQUIRED lammps_disc_bed)
+        set_tests_properties(lammps_hooke_discs PROPERTIES FIXTURES_REQUIRED lammps_disc_hooke_bed)
+        set_tests_properties(lammps_dumbbells_short lammps_dumbbells_averages PROPERTIES
+                             FIXTURES_REQUIRED lammps_dumbbell_bed)
+    endif()
+endif()
