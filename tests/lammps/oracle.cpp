@@ -332,18 +332,30 @@ BOOST_AUTO_TEST_CASE(dumbbell) { make_bed<gf::shape::Dumbbell>(n_dumbbells, 1.0,
 BOOST_AUTO_TEST_CASE(disc_hooke) { make_bed<gf::shape::Disc, gf::contact::HookeHistory>(n_discs, 0.0, "disc_hooke"); }
 BOOST_AUTO_TEST_SUITE_END()
 
+// Round-off is the only difference: after one step the positions are equal and
+// the velocities within 1e-16 (the two codes sum a body's contact forces in
+// different orders); the bed then amplifies those last digits (measured, Hertz:
+// KE 6e-16 after 10 steps, 1.6e-13 after 1000, 5.9e-13 after 3000). The
+// tolerances are 5 to 10 times the differences measured after 1000 steps
+// (docs/accuracy.md), so that another CPU's summation (the scalar instead of
+// the AVX-512 pair kernel) passes; a change of a force by a relative 1e-9 or
+// more does not (a Hertz factor changed by 1e-6: KE differs by ...).
 BOOST_AUTO_TEST_CASE(hertz_discs) {
     const Diff d = disc_bed_run<gf::contact::HertzHistory>("hertz/history", steps_or_env(1000));
-    BOOST_TEST(d.ke < 1e-12);
-    BOOST_TEST(d.mean_y < 1e-15);
-    BOOST_TEST(d.pos < 1e-12);
+    BOOST_TEST(d.ke < 1e-12);     // measured 1.6e-13
+    BOOST_TEST(d.mean_y < 2e-15);  // measured 2.6e-16: 2 ulp of 27 d
+    BOOST_TEST(d.pos < 1e-13);    // measured 1.4e-14 d: 4 ulp of a coordinate near 50 d
 }
 
+// Hooke's contacts are stiffer at the settled bed's overlaps (k_n against
+// Hertz's 3/2 k_n sqrt(R delta)), shorter and more of them per time unit, and the
+// bed amplifies the last digits faster (KE 2e-14 after 100 steps, 3e-13 after
+// 300, 1.4e-11 after 1000): the same rule, 5 to 10 times the measured.
 BOOST_AUTO_TEST_CASE(hooke_discs) {
     const Diff d = disc_bed_run<gf::contact::HookeHistory>("hooke/history", steps_or_env(1000));
-    BOOST_TEST(d.ke < 1e-12);
-    BOOST_TEST(d.mean_y < 1e-15);
-    BOOST_TEST(d.pos < 1e-12);
+    BOOST_TEST(d.ke < 1e-10);     // measured 1.4e-11
+    BOOST_TEST(d.mean_y < 2e-15);  // measured 3.9e-16
+    BOOST_TEST(d.pos < 3e-12);    // measured 2.9e-13 d
 }
 
 BOOST_AUTO_TEST_CASE(dumbbells_short) {
@@ -379,9 +391,9 @@ BOOST_AUTO_TEST_CASE(dumbbells_averages) {
     // drift (dumbbells_short) and grow with the bed's sensitivity to a
     // perturbation (the largest circle difference 5.4e-13 d after 1000 steps,
     // 2.3e-11 d after 30000, beyond the drift bound: the growth, not the drift,
-    // sets them here), so the tolerances are 10 times the differences measured
-    // at this horizon (docs/accuracy.md): the time-averaged KE 9.5e-12, the
-    // mean height 3.9e-15, a sample's KE 1.8e-10 of the mean. A physics
+    // sets them here), so the tolerances are 5 to 10 times the differences
+    // measured at this horizon (docs/accuracy.md): the time-averaged KE 9.5e-12,
+    // the mean height 3.9e-15, a sample's KE 3.8e-10 of the mean. A physics
     // difference between the codes gives 1e-6 and more (tests/lammps/oracle.cpp's
     // mutations, docs/accuracy.md); decorrelated runs would need a percent.
     BOOST_TEST(dke < 1e-10);

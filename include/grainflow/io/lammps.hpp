@@ -13,10 +13,10 @@
 //       Circle velocities are the body's v + omega x offset, circle spins the body's.
 //   write_lammps_rigid_bodies(sim, path)   the multi-circle bodies as a
 //       `fix rigid/small ... infile` file: mass, centre of mass, inertia tensor,
-//       velocity and angular momentum of each body, as grainflow has them; so
-//       LAMMPS integrates grainflow's 2D inertia, not the sum of its circles'
-//       3D sphere inertias that it computes without the file (for the study's
-//       dumbbell 0.550 against the exact 2D 0.589, docs/physics.md).
+//       velocity and angular momentum of each body; so LAMMPS integrates the
+//       exact 2D inertia of the circles, not the sum of their 3D sphere
+//       inertias that it computes without the file (for the study's dumbbell
+//       0.550 against the exact 2D 0.589).
 //   lammps_state(sim)   the state those files hold, in their order, as
 //       BodyInit: a Simulation made from it starts where LAMMPS starts after
 //       read_data (no contact history; the body ids are the positions in it).
@@ -186,10 +186,13 @@ LammpsExport write_lammps_data(const Sim& sim, const std::string& path, const La
 /// Writes the multi-circle bodies as a `fix rigid/small molecule infile` file
 /// (one line a body: molecule id, mass, x y z of the centre of mass, the
 /// inertia tensor ixx iyy izz ixy ixz iyz about it, v, angular momentum, image
-/// flags). izz is grainflow's inertia (the only component a 2D run uses); the
+/// flags). izz, the only component a 2D run uses, is the sum over the body's
+/// circles, as uniform discs, of m r^2 / 2 + m |c|^2 (c the circle's offset):
+/// worked out here from the circles, not taken from the shape, so that a
+/// shape's wrong inertia shows as a difference from LAMMPS (tests/lammps). The
 /// in-plane components are what LAMMPS computes itself (its circles as 3D
-/// spheres), so that the principal axes it finds are the body's. Returns the
-/// number of bodies written.
+/// spheres), so that the principal axes it finds are the body's. The angular
+/// momentum is izz omega. Returns the number of bodies written.
 template <class Sim>
 std::size_t write_lammps_rigid_bodies(const Sim& sim, const std::string& path) {
     const Bodies& b = sim.bodies();
@@ -202,16 +205,17 @@ std::size_t write_lammps_rigid_bodies(const Sim& sim, const std::string& path) {
                     "ixx iyy izz ixy ixz iyz vxcm vycm vzcm lx ly lz ixcm iycm izcm\n");
     std::fprintf(f, "%zu\n", rigid.size());
     for (const std::size_t k : rigid) {
-        double ixx = 0, iyy = 0, ixy = 0;
+        double ixx = 0, iyy = 0, izz = 0, ixy = 0;
         for (const auto& a : lammps_detail::lammps_atoms(sim, k)) {
             const double dx = a.x - b.x[k], dy = a.y - b.y[k], s = 0.4 * a.mass * a.r * a.r;
             ixx += a.mass * dy * dy + s;
             iyy += a.mass * dx * dx + s;
+            izz += 0.5 * a.mass * a.r * a.r + a.mass * (dx * dx + dy * dy);
             ixy -= a.mass * dx * dy;
         }
         std::fprintf(f, "%lld %.17g %.17g %.17g 0 %.17g %.17g %.17g %.17g 0 0 %.17g %.17g 0 0 0 %.17g 0 0 0\n",
-                     static_cast<long long>(b.id[k] + 1), b.mass[k], b.x[k], b.y[k], ixx, iyy, b.inertia[k], ixy,
-                     b.vx[k], b.vy[k], b.inertia[k] * b.omega[k]);
+                     static_cast<long long>(b.id[k] + 1), b.mass[k], b.x[k], b.y[k], ixx, iyy, izz, ixy,
+                     b.vx[k], b.vy[k], izz * b.omega[k]);
     }
     lammps_detail::lammps_close(f, path);
     return rigid.size();
