@@ -174,7 +174,7 @@ if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
             list(GET t 1 case)
             add_test(NAME lammps_${name} COMMAND test_lammps --run_test=${case} --log_level=message
                      --report_level=short)
-            set_tests_properties(lammps_${name} PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1)
+            set_tests_properties(lammps_${name} PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 300)
         endforeach()
         set_tests_properties(lammps_bed_disc PROPERTIES FIXTURES_SETUP lammps_disc_bed)
         set_tests_properties(lammps_bed_disc_hooke PROPERTIES FIXTURES_SETUP lammps_disc_hooke_bed)

@@ -66,7 +66,8 @@ gf::SimulationDef sim_def() {
 fs::path bed_path(const char* kind) { return work / (std::string(kind) + "_bed.ckpt"); }
 
 /// The settled bed: the lattice fill (gap 0.05) of the bodies, settled to a
-/// kinetic energy per body below 1e-4 M g d (grainflow::bed::Settler).
+/// kinetic energy per body below 1e-4 M g d (grainflow::bed::Settler; each
+/// stage fails after 60 time units, where these beds settle in 12 to 19).
 template <class Shape, class Law = gf::contact::HertzHistory>
 void make_bed(std::size_t n, double x_db, const char* kind) {
     const Shape shape{};
@@ -77,7 +78,9 @@ void make_bed(std::size_t n, double x_db, const char* kind) {
     fd.method = gf::fill::Method::lattice;
     fd.region = {-hw, hw, 0.0, gf::fill::lattice_height(shape, 2 * hw, n, x_db, fd.gap)};
     Sim<Shape, Law> sim(sim_def(), shape, Law{}, Silo{}, gf::fill::place(shape, fd));
-    gf::bed::Settler settler(sim, gf::bed::SettleDef{});
+    gf::bed::SettleDef sd;
+    sd.max_time = 60;
+    gf::bed::Settler settler(sim, sd);
     while (!settler.done()) settler.advance();
     fs::create_directories(work);
     sim.save(bed_path(kind).string());
@@ -344,7 +347,7 @@ BOOST_AUTO_TEST_CASE(hertz_discs) {
     const Diff d = disc_bed_run<gf::contact::HertzHistory>("hertz/history", steps_or_env(1000));
     BOOST_TEST(d.ke < 1e-12);     // measured 1.6e-13
     BOOST_TEST(d.mean_y < 2e-15);  // measured 2.6e-16: 2 ulp of 27 d
-    BOOST_TEST(d.pos < 1e-13);    // measured 1.4e-14 d: 4 ulp of a coordinate near 50 d
+    BOOST_TEST(d.pos < 1e-13);    // measured 1.4e-14 d: 2 ulp of a coordinate in [32, 64)
 }
 
 // Hooke's contacts are stiffer at the settled bed's overlaps (k_n against
