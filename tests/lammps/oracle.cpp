@@ -368,11 +368,12 @@ BOOST_AUTO_TEST_CASE(dumbbells_short) {
     // and back; measured up to 1.35 times the bound) plus the disc bed's
     // round-off allowance (hertz_discs)
     BOOST_TEST(run.end.pos < 3 * run.drift + 1e-13);
-    // the bodies' KE and mean height, with 5 times the measured differences
-    // (docs/accuracy.md): the KE follows the velocities, which the drift of the
-    // fastest-spinning bodies perturbs (KE 1.8e-12 after 1000 steps, where the
-    // disc bed's round-off alone gives 1.6e-13); the mean height is equal but
-    // for the last digit (1 ulp is 1.8e-16 relative at 20 d)
+    // the bodies' KE and mean height, with 4 to 10 times the measured
+    // differences (docs/accuracy.md): the KE follows the velocities, which the
+    // drift of the fastest-spinning bodies perturbs (KE 9.6e-13 after 1000
+    // steps, where the disc bed's round-off alone gives 1.6e-13); the mean
+    // height is equal but for the last digits (5.3e-16; 1 ulp is 1.8e-16
+    // relative at 20 d)
     BOOST_TEST(run.end.ke < 1e-11);
     BOOST_TEST(run.end.mean_y < 2e-15);
 }
