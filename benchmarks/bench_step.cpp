@@ -564,7 +564,6 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
     fs::create_directories(o.export_dir);
     const std::string data = (o.export_dir / (id + ".data")).string();
     const std::string scene = (o.export_dir / (id + ".scene")).string();
-    const auto box = sim.boundary().container();
     // one atom a circle, with molecules; room for bodies that left (reinsert.py
     // moves them every K steps, not at once); the top is shrink-wrapped in
     // discharge.in (boundary f fm p): the band is above the bed
@@ -575,67 +574,7 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
     dd.top_room = 20.0;
     dd.molecules = true;
     const gf::io::LammpsExport ex = gf::io::write_lammps_data(sim, data, dd);
-    std::FILE* f = nullptr;
-    bool ok = true;
-
-    // the walls of the open silo
-    auto open = sim.boundary();
-    if (!open.is_open()) open.open();
-    std::vector<double> xplanes;  // whole side walls
-    bool base_plane = false;
-    std::vector<std::string> blocks;
-    const double eps = 1e-12;
-    for (const auto& sg : open.segments()) {
-        char buf[256];
-        if (std::fabs(sg.x0 - sg.x1) < eps) {  // vertical
-            const double lo = std::min(sg.y0, sg.y1), hi = std::max(sg.y0, sg.y1), x = sg.x0;
-            if (lo <= box.y_min + eps && hi >= box.y_max - eps) {
-                xplanes.push_back(x);
-                continue;
-            }
-            const double x0 = x > 0 ? x : x - thickness, x1 = x > 0 ? x + thickness : x;
-            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", x0, x1, lo, hi);
-        } else if (std::fabs(sg.y0 - sg.y1) < eps) {  // horizontal: the base
-            const double lo = std::min(sg.x0, sg.x1), hi = std::max(sg.x0, sg.x1), y = sg.y0;
-            if (lo <= box.x_min + eps && hi >= box.x_max - eps && std::fabs(y - box.y_min) < eps) {
-                base_plane = true;
-                continue;
-            }
-            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", lo, hi, y - thickness, y);
-        } else {
-            throw std::runtime_error("export-lammps: a sloped wall segment has no LAMMPS counterpart here");
-        }
-        blocks.emplace_back(buf);
-    }
-    std::sort(xplanes.begin(), xplanes.end());
-    f = std::fopen(scene.c_str(), "w");
-    if (!f) throw std::runtime_error("cannot write " + scene);
-    std::fprintf(f, "# %s: the walls of the open silo, from grainflow's segments (bench_step --export-lammps)\n",
-                 id.c_str());
-    const char* law = "hertz/history ${kn} ${kt} ${gamman} ${gammat} ${mu} 1";  // discharge.in's variables
-    if (!xplanes.empty())
-        std::fprintf(f, "fix wall_x all wall/gran %s xplane %s %s\n", law,
-                     xplanes.front() < 0 ? num(xplanes.front()).c_str() : "NULL",
-                     xplanes.back() > 0 ? num(xplanes.back()).c_str() : "NULL");
-    if (base_plane) std::fprintf(f, "fix wall_y all wall/gran %s yplane %s NULL\n", law, num(box.y_min).c_str());
-    // one fix a block: fix wall/gran/region on a union of blocks with `side out` gave NaN
-    // forces in the first step with this LAMMPS (2022); each block on its own works
-    for (std::size_t k = 0; k < blocks.size(); ++k) {
-        std::fprintf(f, "region wall_b%zu block %s -0.5 0.5 side out units box\n", k, blocks[k].c_str());
-        std::fprintf(f, "fix wall_r%zu all wall/gran/region %s region wall_b%zu\n", k, law, k);
-    }
-    // what the reinsertion (reinsert.py) needs
-    const bool lateral = std::string(std::decay_t<decltype(open)>::name) == "lateral_orifice";
-    std::fprintf(f, "variable exit_rule equal %d   # 1: centre and every circle beyond x = half_width; 2: below y = 0\n",
-                 lateral ? 1 : 2);
-    std::fprintf(f, "variable half_width equal %.17g\n", box.x_max);
-    std::fprintf(f, "variable wall_thickness equal %.17g\n", thickness);
-    // the band of reinsertion: grainflow's when the state is a flowing discharge (it
-    // was fixed at the opening), else < 0: reinsert.py fixes it at LAMMPS' opening
-    std::fprintf(f, "variable band_bottom equal %.17g\n",
-                 sim.boundary().is_open() ? sim.reinsertion_band_bottom() : -1.0);
-    ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + scene + " failed");
+    gf::io::write_lammps_walls(sim, scene, id + ": the walls of the open silo, from grainflow's segments (bench_step --export-lammps)", thickness);
     std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), ex.atoms, scene.c_str());
     return {{"data", data}, {"scene", scene}, {"atoms", ex.atoms}, {"rigid_bodies", ex.rigid_bodies}};
 }

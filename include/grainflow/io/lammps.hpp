@@ -17,6 +17,8 @@
 //       exact 2D inertia of the circles, not the sum of their 3D sphere
 //       inertias that it computes without the file (for the study's dumbbell
 //       0.550 against the exact 2D 0.589).
+//   write_lammps_walls(sim, path, title)   the open silo's walls as LAMMPS
+//       commands, and the reinsertion's parameters, for benchmarks/lammps/discharge.in.
 //   lammps_state(sim)   the state those files hold, in their order, as
 //       BodyInit: a Simulation made from it starts where LAMMPS starts after
 //       read_data (no contact history; the body ids are the positions in it).
@@ -27,6 +29,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "../shape/shape.hpp"
@@ -219,6 +222,83 @@ std::size_t write_lammps_rigid_bodies(const Sim& sim, const std::string& path) {
     }
     lammps_detail::lammps_close(f, path);
     return rigid.size();
+}
+
+
+/// Writes the LAMMPS commands for the walls of the *open* silo (the state's
+/// boundary, opened if it is not) and what benchmarks/lammps/reinsert.py
+/// needs (benchmarks/lammps/discharge.in includes the file): a wall segment
+/// along a whole side or the whole base is a `fix wall/gran` plane; the others
+/// (the pieces of a wall with an orifice) are blocks `thickness` thick on the
+/// outer side of their segment, a `fix wall/gran/region` each. The law is
+/// `lammps_law` (gran/<law> of the input) with the input's variables kn kt
+/// gamman gammat mu. Then the exit rule, the half width, and the reinsertion
+/// band's bottom: grainflow's when the state is an open discharge (it was fixed
+/// at the opening), else -1 (reinsert.py fixes it at LAMMPS' opening).
+template <class Sim>
+void write_lammps_walls(const Sim& sim, const std::string& path, const std::string& title, double thickness = 0.01,
+                        const std::string& lammps_law = "hertz/history") {
+    const auto box = sim.boundary().container();
+    auto g17 = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.17g", v);
+        return std::string(b);
+    };
+    auto open = sim.boundary();
+    if (!open.is_open()) open.open();
+    std::vector<double> xplanes;  // whole side walls
+    bool base_plane = false;
+    std::vector<std::string> blocks;
+    const double eps = 1e-12;
+    for (const auto& sg : open.segments()) {
+        char buf[256];
+        if (std::fabs(sg.x0 - sg.x1) < eps) {  // vertical
+            const double lo = std::min(sg.y0, sg.y1), hi = std::max(sg.y0, sg.y1), x = sg.x0;
+            if (lo <= box.y_min + eps && hi >= box.y_max - eps) {
+                xplanes.push_back(x);
+                continue;
+            }
+            const double x0 = x > 0 ? x : x - thickness, x1 = x > 0 ? x + thickness : x;
+            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", x0, x1, lo, hi);
+        } else if (std::fabs(sg.y0 - sg.y1) < eps) {  // horizontal: the base
+            const double lo = std::min(sg.x0, sg.x1), hi = std::max(sg.x0, sg.x1), y = sg.y0;
+            if (lo <= box.x_min + eps && hi >= box.x_max - eps && std::fabs(y - box.y_min) < eps) {
+                base_plane = true;
+                continue;
+            }
+            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", lo, hi, y - thickness, y);
+        } else {
+            throw std::runtime_error("export-lammps: a sloped wall segment has no LAMMPS counterpart here");
+        }
+        blocks.emplace_back(buf);
+    }
+    std::sort(xplanes.begin(), xplanes.end());
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) throw std::runtime_error("cannot write " + path);
+    std::fprintf(f, "# %s\n", title.c_str());
+    const std::string law = lammps_law + " ${kn} ${kt} ${gamman} ${gammat} ${mu} 1";  // the input's variables
+    if (!xplanes.empty())
+        std::fprintf(f, "fix wall_x all wall/gran %s xplane %s %s\n", law.c_str(),
+                     xplanes.front() < 0 ? g17(xplanes.front()).c_str() : "NULL",
+                     xplanes.back() > 0 ? g17(xplanes.back()).c_str() : "NULL");
+    if (base_plane) std::fprintf(f, "fix wall_y all wall/gran %s yplane %s NULL\n", law.c_str(), g17(box.y_min).c_str());
+    // one fix a block: fix wall/gran/region on a union of blocks with `side out` gave NaN
+    // forces in the first step with this LAMMPS (2022); each block on its own works
+    for (std::size_t k = 0; k < blocks.size(); ++k) {
+        std::fprintf(f, "region wall_b%zu block %s -0.5 0.5 side out units box\n", k, blocks[k].c_str());
+        std::fprintf(f, "fix wall_r%zu all wall/gran/region %s region wall_b%zu\n", k, law.c_str(), k);
+    }
+    // what the reinsertion (reinsert.py) needs
+    const bool lateral = std::string(std::decay_t<decltype(open)>::name) == "lateral_orifice";
+    std::fprintf(f, "variable exit_rule equal %d   # 1: centre and every circle beyond x = half_width; 2: below y = 0\n",
+                 lateral ? 1 : 2);
+    std::fprintf(f, "variable half_width equal %.17g\n", box.x_max);
+    std::fprintf(f, "variable wall_thickness equal %.17g\n", thickness);
+    // the band of reinsertion: grainflow's when the state is a flowing discharge (it
+    // was fixed at the opening), else < 0: reinsert.py fixes it at LAMMPS' opening
+    std::fprintf(f, "variable band_bottom equal %.17g\n",
+                 sim.boundary().is_open() ? sim.reinsertion_band_bottom() : -1.0);
+    lammps_detail::lammps_close(f, path);
 }
 
 }  // namespace grainflow::io
