@@ -3,13 +3,18 @@
 // LAMMPS input of the benchmarks (benchmarks/lammps/bed.in), and their results
 // are compared body by body.
 //
-//   beds/disc, beds/dumbbell   the fixtures: a settled bed of 3000 discs and one
-//       of 2000 dumbbells in the study's closed lateral silo (walls x = +-50),
-//       saved as checkpoints in the work directory;
+//   beds/disc, beds/disc_hooke, beds/dumbbell   the fixtures: settled beds of
+//       3000 discs (HertzHistory; HookeHistory) and of 2000 dumbbells in the
+//       study's closed lateral silo (walls x = +-50), saved as checkpoints in
+//       the work directory;
 //   hertz_discs, hooke_discs   1000 steps of the disc bed with HertzHistory
 //       (gran/hertz/history) and HookeHistory (gran/hooke/history);
 //   dumbbells_short            1000 steps of the dumbbell bed (fix rigid/small);
-//   dumbbells_averages         20000 steps of it, time averages.
+//   dumbbells_averages         30000 steps of it, time averages;
+//   discharge_run -- SEED      the disc bed opened (the study's lateral orifice,
+//       W = 25) and run 6 time units by both codes with the same reinsertion
+//       rule, from a seeded perturbation of the bed; discharge_compare -- SEEDS
+//       compares the discharged counts of the seeds' runs.
 //
 // Each code starts from the file's state (no contact history): LAMMPS reads the
 // data file, grainflow builds a Simulation from io::lammps_state, the same
@@ -33,6 +38,7 @@
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
 #include <grainflow/io/lammps.hpp>
+#include <grainflow/random.hpp>
 #include <grainflow/simulation.hpp>
 
 namespace gf = grainflow;
@@ -403,4 +409,137 @@ BOOST_AUTO_TEST_CASE(dumbbells_averages) {
     BOOST_TEST(dke < 1e-10);
     BOOST_TEST(dy < 4e-14);
     BOOST_TEST(worst < 2e-9);
+}
+
+
+// ---- lateral discharge ------------------------------------------------------------------
+
+namespace {
+
+/// The seed of a discharge run: the first argument after `--` (tests/CMakeLists.txt).
+int seed_argument() {
+    const auto& m = boost::unit_test::framework::master_test_suite();
+    BOOST_TEST_REQUIRE(m.argc >= 2, "discharge_run needs the seed: test_lammps --run_test=discharge_run -- SEED");
+    return std::stoi(m.argv[m.argc - 1]);
+}
+
+fs::path discharge_result(int seed) { return work / ("discharge_" + std::to_string(seed) + ".txt"); }
+
+/// The total of the last line of reinsert.py's log: step time exits total wall.
+double lammps_discharged(const fs::path& rlog) {
+    std::ifstream is(rlog);
+    std::string line;
+    double total = -1;
+    while (std::getline(is, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        std::istringstream ls(line);
+        double step, t, exits;
+        ls >> step >> t >> exits >> total;
+    }
+    return total;
+}
+
+constexpr std::int64_t discharge_steps = 60000;  ///< 6 time units from the opening
+constexpr std::int64_t discharge_chunk = 500;    ///< LAMMPS: steps between reinsertions
+/// The upper 99 % confidence bound of the standard deviation of grainflow's
+/// count over seeds (discharge_run with GRAINFLOW_LAMMPS_GRAINFLOW_ONLY set,
+/// seeds 1 to 20, docs/accuracy.md): s = 1.94 (mean 78.2), and s sqrt(19 /
+/// chi2_{0.01, 19}) = s sqrt(19 / 7.633) = 3.05.
+constexpr double discharge_sigma = 3.05;
+
+}  // namespace
+
+// One realisation: the disc bed with its velocities perturbed by a seeded
+// 1e-6 sqrt(g d) (so that the seeds give independent runs: the reinsertion's
+// seed alone does not reach the orifice in 6 time units), opened, run 6 time
+// units by both codes from that same state with the same reinsertion rule
+// (grainflow's ReinsertionDef defaults; LAMMPS: benchmarks/lammps/discharge.in
+// and reinsert.py, every 500 steps, numpy's stream with the same seed). Writes
+// the bodies each code discharged for discharge_compare.
+BOOST_AUTO_TEST_CASE(discharge_run) {
+    const int seed = seed_argument();
+    const auto bed = load_bed<gf::shape::Disc>("disc");
+    auto init = gf::io::lammps_state(*bed);
+    gf::Random rng(static_cast<std::uint64_t>(seed));
+    for (auto& b : init) {
+        b.vx += 1e-6 * (2 * rng.uniform() - 1);
+        b.vy += 1e-6 * (2 * rng.uniform() - 1);
+    }
+    gf::SimulationDef def = bed->def();
+    def.seed = static_cast<std::uint64_t>(seed);
+    Sim<gf::shape::Disc> g(def, bed->shape(), {}, bed->boundary(), init);
+    const std::string tag = "discharge_" + std::to_string(seed);
+    gf::io::LammpsDataDef dd;
+    dd.title = "grainflow tests/lammps/oracle.cpp: " + tag;
+    dd.side_margin = dd.bottom_margin = 5.0;  // room for the bodies that left, until reinsert.py moves them
+    dd.top_room = 20.0;
+    dd.molecules = true;  // discharge.in reads them
+    const fs::path data = work / (tag + ".data"), scene = work / (tag + ".scene"), log = work / (tag + ".log"),
+                   rlog = work / (tag + ".rlog");
+    gf::io::write_lammps_data(g, data.string(), dd);
+    gf::io::write_lammps_walls(g, scene.string(), tag + ": the open silo's walls");
+    g.open_orifices();
+    g.run(discharge_steps);
+    const double ng = static_cast<double>(g.discharges().size());
+    if (std::getenv("GRAINFLOW_LAMMPS_GRAINFLOW_ONLY")) {  // to measure grainflow's scatter (discharge_sigma)
+        BOOST_TEST_MESSAGE("  seed " << seed << ": discharged in 6 time units: grainflow " << ng);
+        return;
+    }
+    const std::string cmd = "cd '" + work.string() + "' && OMP_NUM_THREADS=1 '" + lmp + "' -in '" +
+                            (fs::path(GRAINFLOW_LAMMPS_INPUTS) / "discharge.in").string() + "' -log '" + log.string() +
+                            "' -screen none -nocite -var data '" + data.string() + "' -var scene '" + scene.string() +
+                            "' -var here '" + GRAINFLOW_LAMMPS_INPUTS + "' -var chunk " +
+                            std::to_string(discharge_chunk) + " -var warm_chunks 1 -var blocks 1 -var block_chunks " +
+                            std::to_string(discharge_steps / discharge_chunk - 1) + " -var seed " +
+                            std::to_string(seed) + " -var rlog '" + rlog.string() + "' > /dev/null";
+    const int status = std::system(cmd.c_str());
+    BOOST_TEST_REQUIRE(status == 0, "LAMMPS failed (" << status << "): " << cmd << "; see " << log);
+    const double nl = lammps_discharged(rlog);
+    BOOST_TEST_REQUIRE(nl >= 0, "no reinsertion log " << rlog);
+    BOOST_TEST_MESSAGE("  seed " << seed << ": discharged in 6 time units: grainflow " << ng << ", LAMMPS " << nl);
+    std::ofstream(discharge_result(seed)) << ng << ' ' << nl << '\n';
+}
+
+// The discharged counts of the seeds' runs (discharge_run) compared. Under the
+// hypothesis that both codes compute the same discharge, each code's counts are
+// independent draws of one distribution (the two codes' runs of one seed start
+// from the same state, which if anything correlates them and makes the
+// difference smaller), of standard deviation sigma per run. The statistic is
+// the difference of the means over its combined error, sigma sqrt(2 / n), and
+// the test fails beyond 3.29: for normal counts a false failure once in 1000
+// runs when sigma is right. sigma is the larger of the pooled standard
+// deviation of this test's 2 n runs and discharge_sigma, the upper 99 %
+// confidence bound of grainflow's, measured once over 20 seeds
+// (docs/accuracy.md): the false-failure rate is below 1e-3 as long as the true
+// sigma is below that bound, and a code whose counts scatter more widens its
+// own threshold rather than failing at random.
+BOOST_AUTO_TEST_CASE(discharge_compare) {
+    const auto& m = boost::unit_test::framework::master_test_suite();
+    BOOST_TEST_REQUIRE(m.argc >= 2, "discharge_compare needs the seeds: -- 1,2,3,4");
+    std::vector<double> g, l;
+    std::stringstream list(m.argv[m.argc - 1]);
+    for (std::string s; std::getline(list, s, ',');) {
+        std::ifstream is(discharge_result(std::stoi(s)));
+        double a = -1, b = -1;
+        is >> a >> b;
+        BOOST_TEST_REQUIRE(a >= 0, "no result of seed " << s << " (" << discharge_result(std::stoi(s)) << ")");
+        g.push_back(a);
+        l.push_back(b);
+    }
+    const double n = static_cast<double>(g.size());
+    auto mean = [](const std::vector<double>& v) {
+        double s = 0;
+        for (const double x : v) s += x;
+        return s / static_cast<double>(v.size());
+    };
+    const double mg = mean(g), ml = mean(l);
+    double ss = 0;
+    for (std::size_t k = 0; k < g.size(); ++k) ss += (g[k] - mg) * (g[k] - mg) + (l[k] - ml) * (l[k] - ml);
+    const double pooled = std::sqrt(ss / (2 * n - 2));
+    const double sigma = std::max(discharge_sigma, pooled);
+    const double z = std::fabs(mg - ml) / (sigma * std::sqrt(2 / n));
+    BOOST_TEST_MESSAGE("  discharged in 6 time units, mean of " << n << " seeds: grainflow " << mg << ", LAMMPS " << ml
+                                                              << "; pooled sigma " << pooled << ", used " << sigma
+                                                              << "; z = " << z);
+    BOOST_TEST(z < 3.29);  // two-sided normal tail 1e-3
 }
