@@ -140,8 +140,8 @@ set_property(CACHE GRAINFLOW_TEST_LAMMPS PROPERTY STRINGS AUTO ON OFF)
 if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
     find_program(GRAINFLOW_LMP lmp)
     set(lammps_missing "")
-    if(NOT GRAINFLOW_LMP)
-        set(lammps_missing "no lmp on PATH")
+    if(NOT GRAINFLOW_LMP OR NOT EXISTS "${GRAINFLOW_LMP}")
+        set(lammps_missing "no lmp (GRAINFLOW_LMP: '${GRAINFLOW_LMP}')")
     else()
         execute_process(COMMAND ${GRAINFLOW_LMP} -h OUTPUT_VARIABLE lmp_help ERROR_QUIET RESULT_VARIABLE lmp_rc)
         foreach(pkg GRANULAR RIGID)
@@ -184,17 +184,30 @@ if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
         set_tests_properties(lammps_dumbbells_short lammps_dumbbells_averages PROPERTIES
                              FIXTURES_REQUIRED lammps_dumbbell_bed)
         # the lateral discharge: one test a seed (both codes, a realisation each),
-        # then the comparison of the discharged counts
-        set(lammps_discharge_seeds 1 2 3 4)
-        foreach(s IN LISTS lammps_discharge_seeds)
-            add_test(NAME lammps_discharge_${s} COMMAND test_lammps --run_test=discharge_run --log_level=message
-                     --report_level=short -- ${s})
-            set_tests_properties(lammps_discharge_${s} PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1
-                                 TIMEOUT 300 FIXTURES_REQUIRED lammps_disc_bed FIXTURES_SETUP lammps_discharges)
-        endforeach()
-        string(REPLACE ";" "," lammps_discharge_seeds "${lammps_discharge_seeds}")
-        add_test(NAME lammps_discharge_compare COMMAND test_lammps --run_test=discharge_compare --log_level=message
-                 --report_level=short -- ${lammps_discharge_seeds})
-        set_tests_properties(lammps_discharge_compare PROPERTIES LABELS lammps FIXTURES_REQUIRED lammps_discharges)
+        # then the comparison of the discharged counts. LAMMPS reinserts with
+        # benchmarks/lammps/reinsert.py through its PYTHON package, which imports
+        # the `lammps` module (Debian's python3-lammps)
+        execute_process(COMMAND ${GRAINFLOW_PYTHON3} -c "import lammps" RESULT_VARIABLE lammps_py_rc
+                        OUTPUT_QUIET ERROR_QUIET)
+        if(NOT lmp_help MATCHES "Installed packages:[^*]* PYTHON[ \n]" OR NOT lammps_py_rc EQUAL 0)
+            if(GRAINFLOW_TEST_LAMMPS STREQUAL "ON")
+                message(FATAL_ERROR "GRAINFLOW_TEST_LAMMPS=ON but ${GRAINFLOW_PYTHON3} cannot import lammps or lmp "
+                                    "lacks the PYTHON package (apt-get install python3-lammps)")
+            endif()
+            message(WARNING "the `lammps` discharge tests are OFF: ${GRAINFLOW_PYTHON3} cannot import lammps or lmp "
+                            "lacks the PYTHON package (apt-get install python3-lammps)")
+        else()
+            set(lammps_discharge_seeds 1 2 3 4)
+            foreach(s IN LISTS lammps_discharge_seeds)
+                add_test(NAME lammps_discharge_${s} COMMAND test_lammps --run_test=discharge_run --log_level=message
+                         --report_level=short -- ${s})
+                set_tests_properties(lammps_discharge_${s} PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1
+                                     TIMEOUT 300 FIXTURES_REQUIRED lammps_disc_bed FIXTURES_SETUP lammps_discharges)
+            endforeach()
+            string(REPLACE ";" "," lammps_discharge_seeds "${lammps_discharge_seeds}")
+            add_test(NAME lammps_discharge_compare COMMAND test_lammps --run_test=discharge_compare --log_level=message
+                     --report_level=short -- ${lammps_discharge_seeds})
+            set_tests_properties(lammps_discharge_compare PROPERTIES LABELS lammps FIXTURES_REQUIRED lammps_discharges)
+        endif()
     endif()
 endif()
