@@ -346,9 +346,11 @@ BOOST_AUTO_TEST_SUITE_END()
 // different orders); the bed then amplifies those last digits (measured, Hertz:
 // KE 6e-16 after 10 steps, 1.6e-13 after 1000, 5.9e-13 after 3000). The
 // tolerances are 5 to 10 times the differences measured after 1000 steps
-// (docs/accuracy.md), so that another CPU's summation (the scalar instead of
-// the AVX-512 pair kernel) passes; a change of a force by a relative 1e-9 or
-// more does not (a Hertz factor changed by 1e-6: KE differs by ...).
+// (docs/accuracy.md), so that another compiler's or LAMMPS build's round-off
+// passes (a CPU without AVX-512 gives grainflow the same bits: its scalar pair
+// kernel, measured with GRAINFLOW_NO_AVX512); a force changed by a relative 1e-9 or more
+// does not (the Hertz factor sqrt(R delta) times 1 + 1e-6: KE differs by
+// 1.4e-6, positions by 5.8e-9 d; docs/accuracy.md lists the mutations).
 BOOST_AUTO_TEST_CASE(hertz_discs) {
     const Diff d = disc_bed_run<gf::contact::HertzHistory>("hertz/history", steps_or_env(1000));
     BOOST_TEST(d.ke < 1e-12);     // measured 1.6e-13
@@ -371,8 +373,8 @@ BOOST_AUTO_TEST_CASE(dumbbells_short) {
     const DumbbellRun run = dumbbell_run("dumbbells_short", steps_or_env(1000), 100);
     // every circle within 3 times the Richardson drift bound (the integrators'
     // difference: the contacts pass a drifted circle's error to its neighbours
-    // and back; measured up to 1.35 times the bound) plus the disc bed's
-    // round-off allowance (hertz_discs)
+    // and back; measured up to 1.23 times the bound after 100 to 1000 steps)
+    // plus the disc bed's round-off allowance (hertz_discs)
     BOOST_TEST(run.end.pos < 3 * run.drift + 1e-13);
     // the bodies' KE and mean height, with 4 to 10 times the measured
     // differences (docs/accuracy.md): the KE follows the velocities, which the
