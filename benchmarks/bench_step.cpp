@@ -574,7 +574,9 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
     dd.top_room = 20.0;
     dd.molecules = true;
     const gf::io::LammpsExport ex = gf::io::write_lammps_data(sim, data, dd);
-    gf::io::write_lammps_walls(sim, scene, id + ": the walls of the open silo, from grainflow's segments (bench_step --export-lammps)", thickness);
+    gf::io::write_lammps_walls(
+        sim, scene, id + ": the walls of the open silo, from grainflow's segments (bench_step --export-lammps)",
+        thickness);
     std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), ex.atoms, scene.c_str());
     return {{"data", data}, {"scene", scene}, {"atoms", ex.atoms}, {"rigid_bodies", ex.rigid_bodies}};
 }

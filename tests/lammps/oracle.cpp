@@ -46,9 +46,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string lmp = GRAINFLOW_LMP;                                         // Debian's lammps: lmp
-const fs::path bed_in = fs::path(GRAINFLOW_LAMMPS_INPUTS) / "bed.in";           // benchmarks/lammps
-const fs::path work = GRAINFLOW_LAMMPS_WORK;                                    // scratch, under build/
+const std::string lmp = GRAINFLOW_LMP;                                 // Debian's lammps: lmp
+const fs::path bed_in = fs::path(GRAINFLOW_LAMMPS_INPUTS) / "bed.in";  // benchmarks/lammps
+const fs::path work = GRAINFLOW_LAMMPS_WORK;                           // scratch, under build/
 
 using Silo = gf::boundary::LateralOrifice;  // closed: the study's silo, walls x = +-50
 template <class Shape, class Law = gf::contact::HertzHistory>
@@ -101,8 +101,8 @@ std::unique_ptr<Sim<Shape, Law>> load_bed(const char* kind) {
     one[0].y = 10;
     one[0].kind = Shape{}.accepts(gf::BodyKind::disc) ? gf::BodyKind::disc : gf::BodyKind::dumbbell;
     auto sim = std::make_unique<Sim<Shape, Law>>(sim_def(), Shape{}, Law{}, Silo{}, one);
-    BOOST_TEST_REQUIRE(fs::exists(bed_path(kind)), "no bed " << bed_path(kind) << ": the fixture test lammps_bed_"
-                                                              << kind << " makes it");
+    BOOST_TEST_REQUIRE(fs::exists(bed_path(kind)),
+                       "no bed " << bed_path(kind) << ": the fixture test lammps_bed_" << kind << " makes it");
     sim->load(bed_path(kind).string());
     return sim;
 }
@@ -128,7 +128,8 @@ Snapshot snapshot(const S& sim) {
     std::vector<std::size_t> at(b.size());
     for (std::size_t k = 0; k < b.size(); ++k) at[static_cast<std::size_t>(b.id[k])] = k;
     for (const std::size_t k : at) {
-        s.ke += 0.5 * b.mass[k] * (b.vx[k] * b.vx[k] + b.vy[k] * b.vy[k]) + 0.5 * b.inertia[k] * b.omega[k] * b.omega[k];
+        s.ke +=
+            0.5 * b.mass[k] * (b.vx[k] * b.vx[k] + b.vy[k] * b.vy[k]) + 0.5 * b.inertia[k] * b.omega[k] * b.omega[k];
         s.vx.push_back(b.vx[k]);  // the circles' own velocities are the mid-step ones (simulation.hpp)
         s.vy.push_back(b.vy[k]);
         if constexpr (S::one_circle) {
@@ -241,8 +242,8 @@ Diff compare(const Snapshot& g, const Snapshot& l) {
         d.vel = std::max({d.vel, std::fabs(g.vx[i] - l.vx[i]), std::fabs(g.vy[i] - l.vy[i])});
     BOOST_TEST_MESSAGE("  KE: grainflow " << g.ke << ", LAMMPS " << l.ke << ", rel. diff " << d.ke);
     BOOST_TEST_MESSAGE("  mean y: grainflow " << g.mean_y << ", LAMMPS " << l.mean_y << ", rel. diff " << d.mean_y);
-    BOOST_TEST_MESSAGE("  largest position difference " << d.pos << " d (circle " << d.worst + 1
-                                                        << "), body velocity " << d.vel << " sqrt(g d)");
+    BOOST_TEST_MESSAGE("  largest position difference " << d.pos << " d (circle " << d.worst + 1 << "), body velocity "
+                                                        << d.vel << " sqrt(g d)");
     return d;
 }
 
@@ -276,13 +277,12 @@ Diff disc_bed_run(const std::string& lammps_law, std::int64_t steps) {
     return compare(snapshot(g), run_lammps("discs_" + std::string(L::name), vars, 1));
 }
 
-
 /// What a dumbbell run of both codes gives.
 struct DumbbellRun {
-    Diff end;                    ///< at the end
-    double drift = 0;            ///< the bound on the Richardson rotation's drift [d]
-    double w_max = 0;            ///< the largest spin during the run
-    std::vector<Thermo> g, l;    ///< KE and mean height every `every` steps: grainflow, LAMMPS
+    Diff end;                  ///< at the end
+    double drift = 0;          ///< the bound on the Richardson rotation's drift [d]
+    double w_max = 0;          ///< the largest spin during the run
+    std::vector<Thermo> g, l;  ///< KE and mean height every `every` steps: grainflow, LAMMPS
 };
 
 /// K steps of the dumbbell bed in both codes (LAMMPS: fix rigid/small with the
@@ -304,7 +304,8 @@ DumbbellRun dumbbell_run(const std::string& tag, std::int64_t steps, std::int64_
     const auto bed = load_bed<gf::shape::Dumbbell>("dumbbell");
     auto vars = export_bed(*bed, tag);
     Sim<gf::shape::Dumbbell> g(bed->def(), bed->shape(), {}, bed->boundary(), gf::io::lammps_state(*bed));
-    const double r = bed->shape().dumbbell.circle_diameter / 2, dt = g.def().dt;  // the circles' distance from the centre
+    const double r = bed->shape().dumbbell.circle_diameter / 2,
+                 dt = g.def().dt;  // the circles' distance from the centre
     DumbbellRun out;
     auto sample = [&] {
         const Snapshot s = snapshot(g);
@@ -353,9 +354,9 @@ BOOST_AUTO_TEST_SUITE_END()
 // 1.4e-6, positions by 5.8e-9 d; docs/accuracy.md lists the mutations).
 BOOST_AUTO_TEST_CASE(hertz_discs) {
     const Diff d = disc_bed_run<gf::contact::HertzHistory>("hertz/history", steps_or_env(1000));
-    BOOST_TEST(d.ke < 1e-12);     // measured 1.6e-13
+    BOOST_TEST(d.ke < 1e-12);      // measured 1.6e-13
     BOOST_TEST(d.mean_y < 2e-15);  // measured 2.6e-16: 2 ulp of 27 d
-    BOOST_TEST(d.pos < 1e-13);    // measured 1.4e-14 d: 2 ulp of a coordinate in [32, 64)
+    BOOST_TEST(d.pos < 1e-13);     // measured 1.4e-14 d: 2 ulp of a coordinate in [32, 64)
 }
 
 // Hooke's contacts are stiffer at the settled bed's overlaps (k_n against
@@ -364,9 +365,9 @@ BOOST_AUTO_TEST_CASE(hertz_discs) {
 // 300, 1.4e-11 after 1000): the same rule, 5 to 10 times the measured.
 BOOST_AUTO_TEST_CASE(hooke_discs) {
     const Diff d = disc_bed_run<gf::contact::HookeHistory>("hooke/history", steps_or_env(1000));
-    BOOST_TEST(d.ke < 1e-10);     // measured 1.4e-11
+    BOOST_TEST(d.ke < 1e-10);      // measured 1.4e-11
     BOOST_TEST(d.mean_y < 2e-15);  // measured 3.9e-16
-    BOOST_TEST(d.pos < 3e-12);    // measured 2.9e-13 d
+    BOOST_TEST(d.pos < 3e-12);     // measured 2.9e-13 d
 }
 
 BOOST_AUTO_TEST_CASE(dumbbells_short) {
@@ -412,7 +413,6 @@ BOOST_AUTO_TEST_CASE(dumbbells_averages) {
     BOOST_TEST(dy < 4e-14);
     BOOST_TEST(worst < 2e-9);
 }
-
 
 // ---- lateral discharge ------------------------------------------------------------------
 
@@ -541,7 +541,7 @@ BOOST_AUTO_TEST_CASE(discharge_compare) {
     const double sigma = std::max(discharge_sigma, pooled);
     const double z = std::fabs(mg - ml) / (sigma * std::sqrt(2 / n));
     BOOST_TEST_MESSAGE("  discharged in 6 time units, mean of " << n << " seeds: grainflow " << mg << ", LAMMPS " << ml
-                                                              << "; pooled sigma " << pooled << ", used " << sigma
-                                                              << "; z = " << z);
+                                                                << "; pooled sigma " << pooled << ", used " << sigma
+                                                                << "; z = " << z);
     BOOST_TEST(z < 3.29);  // two-sided normal tail 1e-3
 }

@@ -96,7 +96,8 @@ std::vector<LammpsAtom> lammps_atoms(const Sim& sim, std::size_t k) {
     const BodyGeometry g = sim.shape().geometry(static_cast<BodyKind>(b.kind[k]));
     const double sc = b.radius[k] / lammps_base_radius<Sim>(g);  // the body's scale (polydisperse discs)
     double r2 = 0;
-    for (int c = 0; c < g.n_circles; ++c) r2 += g.radius[static_cast<std::size_t>(c)] * g.radius[static_cast<std::size_t>(c)];
+    for (int c = 0; c < g.n_circles; ++c)
+        r2 += g.radius[static_cast<std::size_t>(c)] * g.radius[static_cast<std::size_t>(c)];
     const double cs = std::cos(b.theta[k]), sn = std::sin(b.theta[k]);
     std::vector<LammpsAtom> out;
     for (int c = 0; c < g.n_circles; ++c) {
@@ -169,8 +170,8 @@ LammpsExport write_lammps_data(const Sim& sim, const std::string& path, const La
     std::fprintf(f, "Atoms # sphere\n\n");  // id type diameter density x y z
     for (std::size_t i = 0; i < atoms.size(); ++i) {
         const auto& a = atoms[i];
-        std::fprintf(f, "%zu %d %.17g %.17g %.17g %.17g 0\n", i + 1, a.type, 2 * a.r, lammps_density(a.mass, a.r),
-                     a.x, a.y);
+        std::fprintf(f, "%zu %d %.17g %.17g %.17g %.17g 0\n", i + 1, a.type, 2 * a.r, lammps_density(a.mass, a.r), a.x,
+                     a.y);
     }
     std::fprintf(f, "\nVelocities\n\n");  // id vx vy vz wx wy wz
     for (std::size_t i = 0; i < atoms.size(); ++i)
@@ -204,8 +205,9 @@ std::size_t write_lammps_rigid_bodies(const Sim& sim, const std::string& path) {
         if (sim.shape().geometry(static_cast<BodyKind>(b.kind[k])).n_circles > 1) rigid.push_back(k);
     std::FILE* f = std::fopen(path.c_str(), "w");
     if (!f) throw std::runtime_error("cannot write " + path);
-    std::fprintf(f, "# fix rigid/small infile from grainflow (grainflow/io/lammps.hpp): id masstotal xcm ycm zcm "
-                    "ixx iyy izz ixy ixz iyz vxcm vycm vzcm lx ly lz ixcm iycm izcm\n");
+    std::fprintf(f,
+                 "# fix rigid/small infile from grainflow (grainflow/io/lammps.hpp): id masstotal xcm ycm zcm "
+                 "ixx iyy izz ixy ixz iyz vxcm vycm vzcm lx ly lz ixcm iycm izcm\n");
     std::fprintf(f, "%zu\n", rigid.size());
     for (const std::size_t k : rigid) {
         double ixx = 0, iyy = 0, izz = 0, ixy = 0;
@@ -217,13 +219,12 @@ std::size_t write_lammps_rigid_bodies(const Sim& sim, const std::string& path) {
             ixy -= a.mass * dx * dy;
         }
         std::fprintf(f, "%lld %.17g %.17g %.17g 0 %.17g %.17g %.17g %.17g 0 0 %.17g %.17g 0 0 0 %.17g 0 0 0\n",
-                     static_cast<long long>(b.id[k] + 1), b.mass[k], b.x[k], b.y[k], ixx, iyy, izz, ixy,
-                     b.vx[k], b.vy[k], izz * b.omega[k]);
+                     static_cast<long long>(b.id[k] + 1), b.mass[k], b.x[k], b.y[k], ixx, iyy, izz, ixy, b.vx[k],
+                     b.vy[k], izz * b.omega[k]);
     }
     lammps_detail::lammps_close(f, path);
     return rigid.size();
 }
-
 
 /// Writes the LAMMPS commands for the walls of the *open* silo (the state's
 /// boundary, opened if it is not) and what benchmarks/lammps/reinsert.py
@@ -281,7 +282,8 @@ void write_lammps_walls(const Sim& sim, const std::string& path, const std::stri
         std::fprintf(f, "fix wall_x all wall/gran %s xplane %s %s\n", law.c_str(),
                      xplanes.front() < 0 ? g17(xplanes.front()).c_str() : "NULL",
                      xplanes.back() > 0 ? g17(xplanes.back()).c_str() : "NULL");
-    if (base_plane) std::fprintf(f, "fix wall_y all wall/gran %s yplane %s NULL\n", law.c_str(), g17(box.y_min).c_str());
+    if (base_plane)
+        std::fprintf(f, "fix wall_y all wall/gran %s yplane %s NULL\n", law.c_str(), g17(box.y_min).c_str());
     // one fix a block: fix wall/gran/region on a union of blocks with `side out` gave NaN
     // forces in the first step with this LAMMPS (2022); each block on its own works
     for (std::size_t k = 0; k < blocks.size(); ++k) {
@@ -290,7 +292,8 @@ void write_lammps_walls(const Sim& sim, const std::string& path, const std::stri
     }
     // what the reinsertion (reinsert.py) needs
     const bool lateral = std::string(std::decay_t<decltype(open)>::name) == "lateral_orifice";
-    std::fprintf(f, "variable exit_rule equal %d   # 1: centre and every circle beyond x = half_width; 2: below y = 0\n",
+    std::fprintf(f,
+                 "variable exit_rule equal %d   # 1: centre and every circle beyond x = half_width; 2: below y = 0\n",
                  lateral ? 1 : 2);
     std::fprintf(f, "variable half_width equal %.17g\n", box.x_max);
     std::fprintf(f, "variable wall_thickness equal %.17g\n", thickness);
