@@ -502,7 +502,8 @@ BOOST_AUTO_TEST_CASE(discharge_run) {
     std::ofstream(discharge_result(seed)) << ng << ' ' << nl << '\n';
 }
 
-// The discharged counts of the seeds' runs (discharge_run) compared. Under the
+// The discharged counts of the seeds' runs (discharge_run) compared (the
+// discharged mass is the count times the discs' one mass, pi/2). Under the
 // hypothesis that both codes compute the same discharge, each code's counts are
 // independent draws of one distribution (the two codes' runs of one seed start
 // from the same state, which if anything correlates them and makes the
