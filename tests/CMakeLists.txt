@@ -183,6 +183,7 @@ if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
         set_tests_properties(lammps_hooke_discs PROPERTIES FIXTURES_REQUIRED lammps_disc_hooke_bed)
         set_tests_properties(lammps_dumbbells_short lammps_dumbbells_averages PROPERTIES
                              FIXTURES_REQUIRED lammps_dumbbell_bed)
+        set_tests_properties(lammps_dumbbells_averages PROPERTIES LABELS "lammps;slow")  # 30000 steps
         # the lateral discharge: one test a seed (both codes, a realisation each),
         # then the comparison of the discharged counts. LAMMPS reinserts with
         # benchmarks/lammps/reinsert.py through its PYTHON package, which imports
@@ -201,13 +202,16 @@ if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
             foreach(s IN LISTS lammps_discharge_seeds)
                 add_test(NAME lammps_discharge_${s} COMMAND test_lammps --run_test=discharge_run --log_level=message
                          --report_level=short -- ${s})
-                set_tests_properties(lammps_discharge_${s} PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1
-                                     TIMEOUT 300 FIXTURES_REQUIRED lammps_disc_bed FIXTURES_SETUP lammps_discharges)
+                # also `slow` (out of the sanitizers' preset): LAMMPS' 3000 discs x 60000 steps
+                set_tests_properties(lammps_discharge_${s} PROPERTIES LABELS "lammps;slow"
+                                     ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 300 FIXTURES_REQUIRED lammps_disc_bed
+                                     FIXTURES_SETUP lammps_discharges)
             endforeach()
             string(REPLACE ";" "," lammps_discharge_seeds "${lammps_discharge_seeds}")
             add_test(NAME lammps_discharge_compare COMMAND test_lammps --run_test=discharge_compare --log_level=message
                      --report_level=short -- ${lammps_discharge_seeds})
-            set_tests_properties(lammps_discharge_compare PROPERTIES LABELS lammps FIXTURES_REQUIRED lammps_discharges)
+            set_tests_properties(lammps_discharge_compare PROPERTIES LABELS "lammps;slow"
+                                 FIXTURES_REQUIRED lammps_discharges)
         endif()
     endif()
 endif()
