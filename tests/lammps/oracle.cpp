@@ -88,6 +88,7 @@ void make_bed(std::size_t n, double x_db, const char* kind) {
     sd.max_time = 60;
     gf::bed::Settler settler(sim, sd);
     while (!settler.done()) settler.advance();
+    BOOST_TEST(sim.kinetic_energy_per_body() < sd.threshold);
     fs::create_directories(work);
     sim.save(bed_path(kind).string());
     BOOST_TEST_MESSAGE(kind << " bed: " << n << " bodies settled in " << sim.time() << " time units, KE/body "
