@@ -66,6 +66,7 @@
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
+#include <grainflow/io/lammps.hpp>
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
@@ -515,48 +516,6 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
 
 // ---- LAMMPS export (benchmarks/lammps) ---------------------------------------------------
 
-/// The density that gives `mass` in LAMMPS' atom_style sphere, which (this
-/// version, also in 2D) sets mass = density * 4/3 pi r^3 from the data file.
-/// The products do not reach every double: for the study's disc LAMMPS' mass
-/// is pi/2 rounded, 1 ulp below grainflow's pi r^2.
-double lammps_density(double mass, double r) {
-    const double volume = 4.0 * std::numbers::pi / 3.0 * r * r * r;  // LAMMPS' order of operations
-    double rho = mass / volume;
-    for (double c : {std::nextafter(rho, 0.0), std::nextafter(rho, 2 * rho)})
-        if (std::fabs(c * volume - mass) < std::fabs(rho * volume - mass)) rho = c;
-    return rho;
-}
-
-/// Writes the bed (one circle per body) as a LAMMPS data file: atom_style sphere,
-/// z = 0, ids = body id + 1, the box around the silo's walls and the bed's top
-/// with a margin; every number with 17 digits, so that LAMMPS reads the same doubles.
-template <class Sim>
-void write_lammps_data(const Sim& sim, const std::string& path, const std::string& id) {
-    const gf::Bodies& b = sim.bodies();
-    const double hw = sim.boundary().def().half_width, margin = 2.0;
-    double top = 0;
-    for (std::size_t k = 0; k < b.size(); ++k) top = std::max(top, b.y[k] + b.radius[k]);
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) throw std::runtime_error("cannot write " + path);
-    std::fprintf(f,
-                 "LAMMPS data file from grainflow bench_step: %s, %zu discs at t = %.17g; walls x = %g and %g, "
-                 "base y = 0 (benchmarks/lammps/bed.in)\n\n",
-                 id.c_str(), b.size(), sim.time(), -hw, hw);
-    std::fprintf(f, "%zu atoms\n1 atom types\n\n", b.size());
-    std::fprintf(f, "%g %g xlo xhi\n%g %g ylo yhi\n-0.5 0.5 zlo zhi\n\n", -hw - margin, hw + margin, -margin,
-                 std::ceil(top) + 10.0);
-    std::fprintf(f, "Atoms # sphere\n\n");  // id type diameter density x y z
-    for (std::size_t k = 0; k < b.size(); ++k)
-        std::fprintf(f, "%lld 1 %.17g %.17g %.17g %.17g 0\n", static_cast<long long>(b.id[k] + 1), 2 * b.radius[k],
-                     lammps_density(b.mass[k], b.radius[k]), b.x[k], b.y[k]);
-    std::fprintf(f, "\nVelocities\n\n");  // id vx vy vz wx wy wz
-    for (std::size_t k = 0; k < b.size(); ++k)
-        std::fprintf(f, "%lld %.17g %.17g 0 0 0 %.17g\n", static_cast<long long>(b.id[k] + 1), b.vx[k], b.vy[k],
-                     b.omega[k]);
-    const bool ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + path + " failed");
-}
-
 /// --export-lammps: the data file and, with --lammps-check K, K steps of a new
 /// simulation built from what the file holds (positions, velocities, spins), so
 /// with no contact history: the state LAMMPS runs from after read_data. Neither
@@ -565,21 +524,16 @@ template <class Sim>
 json export_lammps(const Sim& sim, const std::string& id, const Options& o) {
     fs::create_directories(o.export_dir);
     const std::string path = (o.export_dir / (id + ".data")).string();
-    write_lammps_data(sim, path, id);
+    gf::io::LammpsDataDef dd;  // the box: the silo's walls and the bed's top with a margin
+    const double hw = sim.boundary().def().half_width;
+    dd.title = "LAMMPS data file from grainflow bench_step: " + id + ", " + std::to_string(sim.size()) +
+               " discs at t = " + num(sim.time()) + "; walls x = " + num(-hw) + " and " + num(hw) +
+               ", base y = 0 (benchmarks/lammps/bed.in)";
+    gf::io::write_lammps_data(sim, path, dd);
     std::printf("  LAMMPS data file written to %s\n", path.c_str());
     json j = {{"data", path}};
     if (o.lammps_check > 0) {
-        const gf::Bodies& b = sim.bodies();
-        std::vector<gf::BodyInit> init(b.size());
-        for (std::size_t k = 0; k < b.size(); ++k) {
-            init[k].kind = static_cast<gf::BodyKind>(b.kind[k]);
-            init[k].x = b.x[k];
-            init[k].y = b.y[k];
-            init[k].theta = b.theta[k];
-            init[k].vx = b.vx[k];
-            init[k].vy = b.vy[k];
-            init[k].omega = b.omega[k];
-        }
+        const std::vector<gf::BodyInit> init = gf::io::lammps_state(sim);  // what the file holds
         Sim fresh(sim.def(), sim.shape(), sim.law(), sim.boundary(), init);
         const auto t0 = Clock::now();
         fresh.run(o.lammps_check);
@@ -610,114 +564,21 @@ json export_lammps_scene(const Sim& sim, const std::string& id, const Options& o
     fs::create_directories(o.export_dir);
     const std::string data = (o.export_dir / (id + ".data")).string();
     const std::string scene = (o.export_dir / (id + ".scene")).string();
-    const gf::Bodies& b = sim.bodies();
-    const auto box = sim.boundary().container();
-    struct Atom {
-        long long id, mol;
-        int type;
-        double d, rho, x, y, vx, vy, w;
-    };
-    std::vector<Atom> atoms;
-    double top = 0;
-    std::size_t rigid = 0;
-    for (std::size_t k = 0; k < b.size(); ++k) {
-        const gf::BodyGeometry g = sim.shape().geometry(static_cast<gf::BodyKind>(b.kind[k]));
-        double r2 = 0;
-        for (int c = 0; c < g.n_circles; ++c) r2 += g.radius[static_cast<std::size_t>(c)] * g.radius[static_cast<std::size_t>(c)];
-        const double cs = std::cos(b.theta[k]), sn = std::sin(b.theta[k]);
-        rigid += g.n_circles > 1;
-        for (int c = 0; c < g.n_circles; ++c) {
-            const auto cc = static_cast<std::size_t>(c);
-            const double r = g.radius[cc];
-            const double ox = cs * g.offset_x[cc] - sn * g.offset_y[cc], oy = sn * g.offset_x[cc] + cs * g.offset_y[cc];
-            const double m = b.mass[k] * r * r / r2;  // the circle's share of the body's (uniform) areal density
-            atoms.push_back({static_cast<long long>(atoms.size() + 1),
-                             g.n_circles > 1 ? static_cast<long long>(b.id[k] + 1) : 0LL, g.n_circles > 1 ? 2 : 1,
-                             2 * r, lammps_density(m, r), b.x[k] + ox, b.y[k] + oy, b.vx[k] - b.omega[k] * oy,
-                             b.vy[k] + b.omega[k] * ox, b.omega[k]});
-            top = std::max(top, b.y[k] + oy + r);
-        }
-    }
-    std::FILE* f = std::fopen(data.c_str(), "w");
-    if (!f) throw std::runtime_error("cannot write " + data);
-    std::fprintf(f, "LAMMPS data file from grainflow bench_step: %s, %zu bodies (%zu rigid), %zu circles at t = %.17g\n\n",
-                 id.c_str(), b.size(), rigid, atoms.size(), sim.time());
-    std::fprintf(f, "%zu atoms\n2 atom types\n\n", atoms.size());
-    // room for bodies that left (reinsert.py moves them every K steps, not at once); the
-    // top is shrink-wrapped in discharge.in (boundary f fm p): the band is above the bed
-    const double margin = 5.0;
-    std::fprintf(f, "%g %g xlo xhi\n%g %g ylo yhi\n-0.5 0.5 zlo zhi\n\n", box.x_min - margin, box.x_max + margin,
-                 -margin, std::ceil(top) + 20.0);
-    std::fprintf(f, "Atoms # sphere\n\n");
-    for (const Atom& a : atoms)
-        std::fprintf(f, "%lld %d %.17g %.17g %.17g %.17g 0\n", a.id, a.type, a.d, a.rho, a.x, a.y);
-    std::fprintf(f, "\nVelocities\n\n");
-    for (const Atom& a : atoms) std::fprintf(f, "%lld %.17g %.17g 0 0 0 %.17g\n", a.id, a.vx, a.vy, a.w);
-    std::fprintf(f, "\nMolecules\n\n");
-    for (const Atom& a : atoms) std::fprintf(f, "%lld %lld\n", a.id, a.mol);
-    bool ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + data + " failed");
-
-    // the walls of the open silo
-    auto open = sim.boundary();
-    if (!open.is_open()) open.open();
-    std::vector<double> xplanes;  // whole side walls
-    bool base_plane = false;
-    std::vector<std::string> blocks;
-    const double eps = 1e-12;
-    for (const auto& sg : open.segments()) {
-        char buf[256];
-        if (std::fabs(sg.x0 - sg.x1) < eps) {  // vertical
-            const double lo = std::min(sg.y0, sg.y1), hi = std::max(sg.y0, sg.y1), x = sg.x0;
-            if (lo <= box.y_min + eps && hi >= box.y_max - eps) {
-                xplanes.push_back(x);
-                continue;
-            }
-            const double x0 = x > 0 ? x : x - thickness, x1 = x > 0 ? x + thickness : x;
-            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", x0, x1, lo, hi);
-        } else if (std::fabs(sg.y0 - sg.y1) < eps) {  // horizontal: the base
-            const double lo = std::min(sg.x0, sg.x1), hi = std::max(sg.x0, sg.x1), y = sg.y0;
-            if (lo <= box.x_min + eps && hi >= box.x_max - eps && std::fabs(y - box.y_min) < eps) {
-                base_plane = true;
-                continue;
-            }
-            std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g", lo, hi, y - thickness, y);
-        } else {
-            throw std::runtime_error("export-lammps: a sloped wall segment has no LAMMPS counterpart here");
-        }
-        blocks.emplace_back(buf);
-    }
-    std::sort(xplanes.begin(), xplanes.end());
-    f = std::fopen(scene.c_str(), "w");
-    if (!f) throw std::runtime_error("cannot write " + scene);
-    std::fprintf(f, "# %s: the walls of the open silo, from grainflow's segments (bench_step --export-lammps)\n",
-                 id.c_str());
-    const char* law = "hertz/history ${kn} ${kt} ${gamman} ${gammat} ${mu} 1";  // discharge.in's variables
-    if (!xplanes.empty())
-        std::fprintf(f, "fix wall_x all wall/gran %s xplane %s %s\n", law,
-                     xplanes.front() < 0 ? num(xplanes.front()).c_str() : "NULL",
-                     xplanes.back() > 0 ? num(xplanes.back()).c_str() : "NULL");
-    if (base_plane) std::fprintf(f, "fix wall_y all wall/gran %s yplane %s NULL\n", law, num(box.y_min).c_str());
-    // one fix a block: fix wall/gran/region on a union of blocks with `side out` gave NaN
-    // forces in the first step with this LAMMPS (2022); each block on its own works
-    for (std::size_t k = 0; k < blocks.size(); ++k) {
-        std::fprintf(f, "region wall_b%zu block %s -0.5 0.5 side out units box\n", k, blocks[k].c_str());
-        std::fprintf(f, "fix wall_r%zu all wall/gran/region %s region wall_b%zu\n", k, law, k);
-    }
-    // what the reinsertion (reinsert.py) needs
-    const bool lateral = std::string(std::decay_t<decltype(open)>::name) == "lateral_orifice";
-    std::fprintf(f, "variable exit_rule equal %d   # 1: centre and every circle beyond x = half_width; 2: below y = 0\n",
-                 lateral ? 1 : 2);
-    std::fprintf(f, "variable half_width equal %.17g\n", box.x_max);
-    std::fprintf(f, "variable wall_thickness equal %.17g\n", thickness);
-    // the band of reinsertion: grainflow's when the state is a flowing discharge (it
-    // was fixed at the opening), else < 0: reinsert.py fixes it at LAMMPS' opening
-    std::fprintf(f, "variable band_bottom equal %.17g\n",
-                 sim.boundary().is_open() ? sim.reinsertion_band_bottom() : -1.0);
-    ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) throw std::runtime_error("writing " + scene + " failed");
-    std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), atoms.size(), scene.c_str());
-    return {{"data", data}, {"scene", scene}, {"atoms", atoms.size()}, {"rigid_bodies", rigid}};
+    // one atom a circle, with molecules; room for bodies that left (reinsert.py
+    // moves them every K steps, not at once); the top is shrink-wrapped in
+    // discharge.in (boundary f fm p): the band is above the bed
+    gf::io::LammpsDataDef dd;
+    dd.title = "LAMMPS data file from grainflow bench_step: " + id + ", " + std::to_string(sim.size()) +
+               " bodies at t = " + num(sim.time());
+    dd.side_margin = dd.bottom_margin = 5.0;
+    dd.top_room = 20.0;
+    dd.molecules = true;
+    const gf::io::LammpsExport ex = gf::io::write_lammps_data(sim, data, dd);
+    gf::io::write_lammps_walls(
+        sim, scene, id + ": the walls of the open silo, from grainflow's segments (bench_step --export-lammps)",
+        thickness);
+    std::printf("  LAMMPS data file %s (%zu atoms), walls %s\n", data.c_str(), ex.atoms, scene.c_str());
+    return {{"data", data}, {"scene", scene}, {"atoms", ex.atoms}, {"rigid_bodies", ex.rigid_bodies}};
 }
 
 // ---- --overlaps --------------------------------------------------------------------------
