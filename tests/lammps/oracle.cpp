@@ -290,7 +290,7 @@ struct DumbbellRun {
 /// bodies' file), the thermo every `every` steps.
 ///
 /// The integrators differ in the rotation. grainflow (simulation.hpp, phase A;
-/// PHYSICS.md section 3) is velocity Verlet in (x, y, theta, omega): the spin
+/// docs/physics.md, "Time integration") is velocity Verlet in (x, y, theta, omega): the spin
 /// kicked by the torque, theta += omega dt and the body axes turned by exactly
 /// that angle. LAMMPS' rigid/small kicks the angular momentum, omega = L / I,
 /// and advances the quaternion with MathExtra::richardson: q + dt/2 omega x q,
