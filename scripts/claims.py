@@ -17,8 +17,10 @@ The verdicts follow fixed rules, so that they can be checked and rerun:
   2 sigma; disagree: the opposite sign at more than 2 sigma; inconclusive
   otherwise. A claim made "at every W" (or L) is tested at each and agrees
   only if every one agrees; any disagreement makes it disagree.
-- a value ("n = 1.5 + X_db/2"): z = (ours - study) / our error. agree:
-  |z| <= 2; disagree: |z| > 3; inconclusive between.
+- a value ("n = 1.5 + X_db/2"): z = (ours - study) / our error, the error
+  widened by sqrt(chi^2/dof) when that exceeds 1. agree: |z| <= 2;
+  disagree: |z| > 3; inconclusive between. A fit with chi^2/dof > 3 is
+  said not to describe its points, whatever its parameter.
 - "almost unaffected" / "varies slightly": agree if the change over the
   range is below the stated threshold or not significant at 2 sigma.
 - fewer than the points a test needs: pending.
@@ -104,9 +106,13 @@ def combine(verdicts):
     return "inconclusive"
 
 
-def value_verdict(ours, err, study):
+def value_verdict(ours, err, study, chi2_per_dof=None):
+    """z against the study's value, our error widened by sqrt(chi^2/dof) when
+    the points scatter beyond their errors (as the trends' are)."""
     if ours is None or err is None or not err > 0:
         return "pending", None
+    if chi2_per_dof is not None and chi2_per_dof > 1:
+        err *= math.sqrt(chi2_per_dof)
     z = (ours - study) / err
     return ("agree" if abs(z) <= 2 else "disagree" if abs(z) > 3 else "inconclusive"), z
 
@@ -140,15 +146,15 @@ def claims(rows, fits):
     # the power law
     parts, verdicts = [], []
     for law in fits.get("power_law_in_W", []):
-        vv, z = value_verdict(law["n"]["value"], law["n"]["error"], law["n_study"])
-        verdicts.append(vv)
+        vv, z = value_verdict(law["n"]["value"], law["n"]["error"], law["n_study"], law["chi2_per_dof"])
+        verdicts.append("inconclusive" if law["chi2_per_dof"] > 3 and vv == "agree" else vv)
         parts.append(f"X_db {law['X_db']:g}: n = {fmt(law['n']['value'], law['n']['error'])} vs {law['n_study']:g} "
                      f"(z = {z:+.1f}, chi²/dof {law['chi2_per_dof']:.2g})" if z is not None else f"X_db {law['X_db']:g}: –")
     add(S1, "Q ∝ (W/d)^(1.5 + X_db/2) at every X_db", "n of Q = C (W/d)^n per X_db against 1.5 + X_db/2",
         "; ".join(parts) or "fewer than 3 widths per X_db", combine(verdicts) if verdicts else "pending")
     bev = fits.get("beverloo_discs")
     if bev:
-        vv, z = value_verdict(bev["k"]["value"], bev["k"]["error"], 1.0)
+        vv, z = value_verdict(bev["k"]["value"], bev["k"]["error"], 1.0, bev["chi2_per_dof"])
         add(S1, "discs follow Beverloo's (W/d - k)^(3/2) with k = 1", "k of the Beverloo fit, X_db = 0",
             f"k = {fmt(bev['k']['value'], bev['k']['error'])} (z = {z:+.1f}), chi²/dof {bev['chi2_per_dof']:.2g}", vv)
     else:
@@ -156,12 +162,14 @@ def claims(rows, fits):
             "fewer than 3 disc widths", "pending")
     parts, verdicts = [], []
     for law in fits.get("linear_in_X_db", []):
-        vv, z = value_verdict(law["a"]["value"], law["a"]["error"], 0.65)
-        verdicts.append(vv)
+        vv, z = value_verdict(law["a"]["value"], law["a"]["error"], 0.65, law["chi2_per_dof"])
+        poor = law["chi2_per_dof"] > 3
+        verdicts.append("inconclusive" if poor and vv == "agree" else vv)
         parts.append(f"W {law['W']:g}: a = {fmt(law['a']['value'], law['a']['error'])} (z = {z:+.1f}, "
-                     f"chi²/dof {law['chi2_per_dof']:.2g})")
+                     f"chi²/dof {law['chi2_per_dof']:.2g}{': the points are not on a line, or their errors are understated' if poor else ''})")
+    v = combine(verdicts) if verdicts else "pending"
     add(S1, "Q ∝ 1 - 0.65 X_db at every W", "a of Q = Q0 (1 - a X_db) per W against 0.65",
-        "; ".join(parts) or "fewer than 3 fractions per W", combine(verdicts) if verdicts else "pending")
+        "; ".join(parts) or "fewer than 3 fractions per W", v + (" (so far)" if v == "agree" and len(verdicts) < 5 else ""))
     v, t = per(lat, "W", "X_db", "R1_mu_bar", None, +1)
     add(S1, "mu_bar in R1 increases with X_db", "slope of <|tau|>/<P> over R1's grid points per W", t, v,
         "unweighted: the slope's error from the scatter about the line")
@@ -244,8 +252,8 @@ def claims(rows, fits):
     add(S2, "Q decreases with X_db at every L", "slope dQ/dX_db per L", t, v)
     col = fits.get("two_orifice_collapse")
     if col:
-        vb, zb = value_verdict(col["b"]["value"], col["b"]["error"], 0.1)
-        vc, zc = value_verdict(col["c"]["value"], col["c"]["error"], 0.1)
+        vb, zb = value_verdict(col["b"]["value"], col["b"]["error"], 0.1, col["chi2_per_dof"])
+        vc, zc = value_verdict(col["c"]["value"], col["c"]["error"], 0.1, col["chi2_per_dof"])
         add(S2, "Q/Q0 = exp(-0.1 (1 + X_db) (L/d)^0.1)", "b and c of the collapse fit against 0.1",
             f"b = {fmt(col['b']['value'], col['b']['error'])} (z = {zb:+.1f}), c = {fmt(col['c']['value'], col['c']['error'])} "
             f"(z = {zc:+.1f}), chi²/dof {col['chi2_per_dof']:.2g}", combine([vb, vc]))
