@@ -16,7 +16,7 @@ for d in runs/study/lateral runs/study/two_orifices; do
 done
 [ ${#dirs[@]} -gt 0 ] || { echo "collect_study: no sweep folder under runs/study (run grainflow sweep first)" >&2; exit 2; }
 "$G" collect "${dirs[@]}" --out results/study --fields-where particles.X_db=0.5
-find results/study -name fields_panel.csv -exec gzip -9 -f {} \;
+find results/study -name fields_panel.csv -exec gzip -9 -n -f {} \;
 python3 scripts/claims.py results/study --update docs/reproduction.md
 python3 scripts/plot_study.py results/study --out docs/figures/study > /dev/null
 du -sh results/study docs/figures/study
