@@ -126,7 +126,7 @@ if(GRAINFLOW_BUILD_APPS)
              COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_sweep.py $<TARGET_FILE:grainflow_app>
                      ${CMAKE_CURRENT_SOURCE_DIR}/sweep ${CMAKE_CURRENT_BINARY_DIR}/sweep_tools)
     set_tests_properties(sweep_tools PROPERTIES LABELS slow ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2)
-    # the reduced sweep: the study's three main trends at a small scale (15
+    # the reduced sweep: the study's three main trends at a small scale (12
     # runs of 2500 and 3500 bodies, 30 time units each), label long
     # (`ctest --preset long`), under 20 minutes on 2 cores
     add_test(NAME reduced_sweep
