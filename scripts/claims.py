@@ -150,8 +150,9 @@ def claims(rows, fits):
         verdicts.append("inconclusive" if law["chi2_per_dof"] > 3 and vv == "agree" else vv)
         parts.append(f"X_db {law['X_db']:g}: n = {fmt(law['n']['value'], law['n']['error'])} vs {law['n_study']:g} "
                      f"(z = {z:+.1f}, chi²/dof {law['chi2_per_dof']:.2g})" if z is not None else f"X_db {law['X_db']:g}: –")
+    v = combine(verdicts) if verdicts else "pending"
     add(S1, "Q ∝ (W/d)^(1.5 + X_db/2) at every X_db", "n of Q = C (W/d)^n per X_db against 1.5 + X_db/2",
-        "; ".join(parts) or "fewer than 3 widths per X_db", combine(verdicts) if verdicts else "pending")
+        "; ".join(parts) or "fewer than 3 widths per X_db", v + (" (so far)" if v == "agree" and len(verdicts) < 5 else ""))
     bev = fits.get("beverloo_discs")
     if bev:
         vv, z = value_verdict(bev["k"]["value"], bev["k"]["error"], 1.0, bev["chi2_per_dof"])

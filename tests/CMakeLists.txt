@@ -94,6 +94,12 @@ add_test(NAME plot_run
                  -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_figures.py
                  -DOUT=${CMAKE_CURRENT_BINARY_DIR}/plot_run
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_run.cmake)
+# scripts/claims.py's verdict rules on synthetic results whose verdicts are
+# known (tests/scripts/check_claims.py): agree, disagree, inconclusive,
+# "so far", widened errors, and --update's marked blocks
+add_test(NAME claims
+         COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_claims.py
+                 ${PROJECT_SOURCE_DIR}/scripts/claims.py ${CMAKE_CURRENT_BINARY_DIR}/claims)
 # The statistics of Q (scripts/q_statistics.py) on a Poisson and a clockwork
 # discharge stream whose block errors, Fano factors and autocorrelation time
 # are known (tests/scripts/check_q_statistics.py); no plotting.
