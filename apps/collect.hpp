@@ -220,6 +220,7 @@ inline std::string panel_fields(const Table& f) {
 /// One point's row.
 struct Row {
     std::string sweep, name, state, note;
+    std::filesystem::path run;  ///< DIR/runs/<point>
     json grid, scene, summary, derived;
 };
 
@@ -348,6 +349,7 @@ inline int collect(const CollectOptions& opt) {
             r.name = p["name"];
             r.grid = p["grid"];
             const fs::path run = fs::path(d) / "runs" / r.name;
+            r.run = run;
             const auto expected = read_json(fs::path(d) / "scenes" / (r.name + ".json"));
             r.scene = expected ? *expected : json();
             if (!fs::exists(run)) {
@@ -435,12 +437,7 @@ inline int collect(const CollectOptions& opt) {
         const fs::path keep = fs::path(opt.out) / r.sweep / r.name;
         fs::create_directories(keep);
         for (const char* f : {"summary.json", "scene.json", "timeseries.csv"}) {
-            std::string dir;
-            for (const auto& d : opt.dirs) {
-                const auto sw = read_json(fs::path(d) / "sweep.json");
-                if (sw && (*sw)["sweep"].value("name", "") == r.sweep) dir = d;
-            }
-            const fs::path from = fs::path(dir) / "runs" / r.name / f;
+            const fs::path from = r.run / f;
             if (fs::exists(from) && !fs::equivalent(from.parent_path(), keep))
                 grainflow::io::write_file_atomic((keep / f).string(), slurp(from));
         }
@@ -454,12 +451,7 @@ inline int collect(const CollectOptions& opt) {
             panel = panel && r.grid.contains(key) && !want.is_discarded() && r.grid[key] == want;
         }
         if (panel) {
-            std::string dir;
-            for (const auto& d : opt.dirs) {
-                const auto sw = read_json(fs::path(d) / "sweep.json");
-                if (sw && (*sw)["sweep"].value("name", "") == r.sweep) dir = d;
-            }
-            if (const auto f = read_csv(fs::path(dir) / "runs" / r.name / "fields.csv"))
+            if (const auto f = read_csv(r.run / "fields.csv"))
                 grainflow::io::write_file_atomic((keep / "fields_panel.csv").string(), panel_fields(*f));
         }
     }
