@@ -10,8 +10,9 @@
 //                        DIR), then one `grainflow run --continue` per point
 //   slurm.sh             the same lines as two Slurm job arrays, the runs after the beds
 //
-// It schedules nothing: `parallel -j 2 < DIR/manifest.txt` on one machine,
-// `bash DIR/slurm.sh` on a cluster.
+// It schedules nothing: on one machine
+// `parallel -j 2 --termseq INT,120000,KILL,25 < DIR/manifest.txt` (docs/sweeps.md
+// says why the --termseq), on a cluster `bash DIR/slurm.sh`.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
