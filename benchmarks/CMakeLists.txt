@@ -37,3 +37,8 @@ target_link_libraries(barrier_cost PRIVATE grainflow::grainflow grainflow_projec
 # (docs/accuracy.md, "How often to sample the fields").
 add_executable(sampling_interval sampling_interval.cpp)
 target_link_libraries(sampling_interval PRIVATE grainflow::grainflow grainflow_project_options)
+
+# lammps_export: a scene's settled bed (grainflow's bed cache) or its fill as
+# LAMMPS input, for benchmarks/lammps/study_q.sh (benchmarks/README.md)
+add_executable(lammps_export lammps_export.cpp)
+target_link_libraries(lammps_export PRIVATE grainflow::grainflow nlohmann_json::nlohmann_json grainflow_project_options)

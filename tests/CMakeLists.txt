@@ -106,6 +106,13 @@ add_test(NAME claims
 add_test(NAME q_statistics
          COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_q_statistics.py ${GRAINFLOW_PYTHON3}
                  ${PROJECT_SOURCE_DIR}/scripts/q_statistics.py ${CMAKE_CURRENT_BINARY_DIR}/q_statistics)
+# The collect step of benchmarks/lammps/study_q.sh (benchmarks/lammps/study_q.py)
+# on clockwork discharge streams and hand-made beds whose Q, errors (seeds,
+# blocks, paired), transient, per-kind rates and bed order are known
+# (tests/scripts/check_study_q.py); no LAMMPS.
+add_test(NAME study_q
+         COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_study_q.py ${GRAINFLOW_PYTHON3}
+                 ${PROJECT_SOURCE_DIR}/benchmarks/lammps/study_q.py ${CMAKE_CURRENT_BINARY_DIR}/study_q)
 # The study's figures (scripts/plot_study.py) on a results folder written by
 # the test with known values, failed, missing, incomplete and foreign rows:
 # each PNG checked by its pixels, every row that is not a result named, the
@@ -250,6 +257,13 @@ if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
                      --report_level=short -- ${lammps_discharge_seeds})
             set_tests_properties(lammps_discharge_compare PROPERTIES LABELS "lammps;slow"
                                  FIXTURES_REQUIRED lammps_discharges)
+            # the dumbbells' exact 2D inertia between runs (discharge.in -var rigid2d,
+            # settle.in): fix rigid/small infile reinit yes, the file rewritten by
+            # reinsert.py (tests/lammps/rigid_infile.py); four bodies, a second
+            add_test(NAME lammps_rigid_infile
+                     COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/lammps/rigid_infile.py ${GRAINFLOW_LMP}
+                             ${PROJECT_SOURCE_DIR}/benchmarks/lammps ${CMAKE_CURRENT_BINARY_DIR}/lammps/rigid_infile)
+            set_tests_properties(lammps_rigid_infile PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 120)
         endif()
     endif()
 endif()
