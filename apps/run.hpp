@@ -261,7 +261,8 @@ public:
         // refused here, not after scene.json is written (at step 0 setting a
         // step and setting dt back changes nothing: the time origin stays 0)
         if (settle_.fill_dt != sc_.dt) {
-            gf::scene::detail::at_path("phases.settle.fill_dt", [&] { sim_->set_time_step(settle_.fill_dt); });
+            gf::scene::detail::at_path(gf::detail::cat("phases.settle.fill_dt = ", settle_.fill_dt),
+                                       [&] { sim_->set_time_step(settle_.fill_dt); });
             sim_->set_time_step(sc_.dt);
         }
         // a scene that cannot finish in reasonable time: said before the work

@@ -145,6 +145,16 @@ if(GRAINFLOW_BUILD_APPS)
              COMMAND ${CMAKE_COMMAND} -DGRAINFLOW=$<TARGET_FILE:grainflow_app> -DTINY=${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json
                      -DWORK=${CMAKE_CURRENT_BINARY_DIR}/grainflow_cli -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/grainflow_cli.cmake)
     set_tests_properties(grainflow_cli PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+    # every key of docs/scenes.md's tables, read from them: a value outside each
+    # condition of its range (and of the wrong type) exits 2 naming the key and
+    # the value, from validate and run; the default is what validate fills in;
+    # every key validate fills in is a row (tests/scene/keys_table.py): about 600
+    # runs of the program that stop before any work
+    add_test(NAME scene_keys
+             COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scene/keys_table.py $<TARGET_FILE:grainflow_app>
+                     ${PROJECT_SOURCE_DIR}/docs/scenes.md ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json
+                     ${CMAKE_CURRENT_BINARY_DIR}/scene_keys)
+    set_tests_properties(scene_keys PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take

@@ -7,7 +7,7 @@
 //
 // Every error is a scene::SceneError (a grainflow::error) whose message starts
 // with the key path of the value at fault, e.g.
-//   geometry.W = 120: the orifice top (bottom + W = 123.5) is above the wall top ...
+//   geometry.W = 120 with bottom = 3.5: the orifice top (bottom + W = 123.5) is above the wall top ...
 //   particles.fil: unknown key (did you mean 'fill'?)
 //   scenes/x.json:4:12: malformed JSON: ...
 // The checks the library makes of its own definitions (the boundaries'
@@ -163,7 +163,7 @@ inline std::string nearest(std::string_view key, const std::vector<std::string>&
 }
 
 inline std::string type_name(const nlohmann::json& j) {
-    if (j.is_number()) return "a number";
+    if (j.is_number()) return "a number " + j.dump();
     if (j.is_string()) return "a string " + j.dump();
     if (j.is_boolean()) return std::string("a boolean ") + (j.get<bool>() ? "true" : "false");
     if (j.is_array()) return "an array";
@@ -324,7 +324,8 @@ auto at_path(const std::string& path, F&& f) -> decltype(f()) {
 }
 
 /// The user's rectangles of a region observer: [{"name", "x0", "x1", "y0", "y1", "bins", "axis"}].
-inline std::vector<observe::Region> user_regions(Obj& o) {
+/// `first` regions (the study's) come before them: a name already taken is refused.
+inline std::vector<observe::Region> user_regions(Obj& o, const std::vector<observe::Region>& first = {}) {
     std::vector<observe::Region> out;
     const nlohmann::json* v = o.raw("regions");
     nlohmann::json echo = nlohmann::json::array();
@@ -337,12 +338,13 @@ inline std::vector<observe::Region> user_regions(Obj& o) {
             Obj r(&(*v)[k], grainflow::detail::cat(o.at("regions"), '[', k, ']'), e);
             observe::Region reg;
             reg.name = r.string("name", grainflow::detail::cat("region", k));
+            if (reg.name.empty()) Obj::fail(r.at("name"), "= \"\": a region needs a name (its key in summary.json)");
             reg.x0 = r.number("x0", 0);
             reg.x1 = r.number("x1", 0);
             reg.y0 = r.number("y0", 0);
             reg.y1 = r.number("y1", 0);
-            if (!r.has("x0") || !r.has("x1") || !r.has("y0") || !r.has("y1"))
-                Obj::fail(r.path(), "a rectangle needs x0, x1, y0 and y1");
+            for (const char* c : {"x0", "x1", "y0", "y1"})
+                if (!r.has(c)) Obj::fail(r.at(c), "missing (a rectangle needs x0, x1, y0 and y1)");
             if (reg.x1 <= reg.x0) Obj::fail(r.at("x1"), grainflow::detail::cat("= ", reg.x1, ": must exceed x0 = ", reg.x0));
             if (reg.y1 <= reg.y0) Obj::fail(r.at("y1"), grainflow::detail::cat("= ", reg.y1, ": must exceed y0 = ", reg.y0));
             reg.profile.axis = r.choice("axis", "y", {"x", "y"}) == "x" ? observe::Axis::x : observe::Axis::y;
@@ -350,6 +352,14 @@ inline std::vector<observe::Region> user_regions(Obj& o) {
             reg.profile.origin = r.number("origin", 0);
             reg.profile.scale = r.number("scale", 1, positive());
             r.finish();
+            for (std::size_t i = 0; i < first.size(); ++i)
+                if (first[i].name == reg.name)
+                    Obj::fail(r.at("name"), grainflow::detail::cat("= \"", reg.name, "\": the name of the study's region ",
+                                                                   first[i].name, " (set study_regions false, or rename it)"));
+            for (std::size_t i = 0; i < out.size(); ++i)
+                if (out[i].name == reg.name)
+                    Obj::fail(r.at("name"), grainflow::detail::cat("= \"", reg.name, "\": the name of ", o.at("regions"), '[',
+                                                                   i, "] (each region's name is its key in summary.json)"));
             out.push_back(reg);
             echo.push_back(e);
         }
@@ -712,6 +722,14 @@ inline void read_particles(Obj o, Scene& sc) {
         Obj::fail(s.at("cutoff"), cat("= ", p.sizes.cutoff, ": only a \"gaussian\" distribution has a cutoff "
                                       "(particles.sizes.distribution is \"", dist, "\")"));
     s.finish();
+    // the smallest scale at least 0.1 (SizeDistribution::validate), said with the keys that make it
+    if (dist == "uniform" && 1 - p.sizes.spread < 0.1)
+        Obj::fail(s.at("spread"), cat("= ", p.sizes.spread, ": the smallest scale 1 - spread = ", 1 - p.sizes.spread,
+                                      " is below 0.1"));
+    if (dist == "gaussian" && 1 - p.sizes.cutoff * p.sizes.spread < 0.1)
+        Obj::fail(s.at("spread"), cat("= ", p.sizes.spread, " with cutoff = ", p.sizes.cutoff,
+                                      ": the smallest scale 1 - cutoff spread = ", 1 - p.sizes.cutoff * p.sizes.spread,
+                                      " is below 0.1"));
     at_path(s.path(), [&] { p.sizes.validate(); });
     if (!p.sizes.mono() && p.X_db > 0)
         Obj::fail(s.at("distribution"), cat("= \"", dist, "\": polydisperse fills are of discs only (one-circle "
@@ -787,10 +805,12 @@ void read_region_observer(Obj& o, Scene& sc, RegionObserver& ro, bool study_defa
     if (use_study) {
         if (sc.geometry.silo == Silo::hopper)
             Obj::fail(o.at("study_regions"), "= true: the study defines no regions for a hopper (give regions)");
-        ro.regions = at_path(o.at("study_regions"), study);
+        ro.regions = at_path(o.at("study_regions") + " = true", study);
     }
-    for (auto& r : user_regions(o)) ro.regions.push_back(r);
-    if (ro.regions.empty()) Obj::fail(o.path(), "no regions: set study_regions or give regions");
+    const std::size_t n_study = ro.regions.size();
+    for (auto& r : user_regions(o, ro.regions)) ro.regions.push_back(r);
+    if (ro.regions.empty())
+        Obj::fail(o.at("regions"), "= []: no regions (study_regions is false): give regions or set study_regions");
     at_path(o.path(), [&] { observe::validate_regions(ro.regions, "regions"); });
     ro.sample_every = o.number("sample_every", 0.01, positive());
     ro.from = o.number("from", sc.phases.observe_from, non_negative());
@@ -803,9 +823,11 @@ void read_region_observer(Obj& o, Scene& sc, RegionObserver& ro, bool study_defa
         Obj::fail(o.at("sample_every"), cat("= ", ro.sample_every, ": no sample between from = ", ro.from,
                                             " and the end of the discharge (phases.discharge.time = ",
                                             sc.phases.discharge_time, ")"));
-    at_path(o.path(), [&] {
-        for (const auto& r : ro.regions) inside_the_silo(sc, "region '" + r.name + "'", r.x0, r.x1, r.y0, r.y1);
-    });
+    for (std::size_t k = 0; k < ro.regions.size(); ++k) {
+        const auto& r = ro.regions[k];
+        at_path(k < n_study ? o.at("study_regions") + " = true" : cat(o.at("regions"), '[', k - n_study, ']'),
+                [&] { inside_the_silo(sc, "region '" + r.name + "'", r.x0, r.x1, r.y0, r.y1); });
+    }
     // the echo lists every region, the study's resolved: read again, it is the same scene
     nlohmann::json all = nlohmann::json::array();
     for (const auto& r : ro.regions) all.push_back(region_json(r));
@@ -956,10 +978,21 @@ inline void check_scene(Scene& sc) {
     }
     sc.echo["geometry"]["wall_height"] = g.wall_height;
     if (g.silo == Silo::lateral && g.bottom + g.W > g.wall_height)
-        throw SceneError(cat("geometry.W = ", g.W, ": the orifice top (bottom + W = ", g.bottom + g.W,
-                             ") is above the wall top (geometry.wall_height = ", g.wall_height, ")"));
+        throw SceneError(cat("geometry.W = ", g.W, " with bottom = ", g.bottom, ": the orifice top (bottom + W = ",
+                             g.bottom + g.W, ") is above the wall top (geometry.wall_height = ", g.wall_height, ")"));
     // the largest circle (shape/shape.hpp): a disc's diameter is sqrt 2, a dumbbell's circles' 1
     const double largest = (p.X_db < 1 ? std::numbers::sqrt2 : 1.0) * (p.sizes.mono() ? 1.0 : p.sizes.max_scale());
+    // the library's checks below (validate(largest)) with the keys in front: the
+    // opening (base_orifices with L = 0: one of 2W) and the silo wider than a circle
+    const bool one_opening = g.silo == Silo::base_orifices && g.L == 0;
+    if ((one_opening ? 2 * g.W : g.W) <= largest)
+        throw SceneError(cat("geometry.W = ", g.W, one_opening ? cat(" with L = 0 (one opening of 2W = ", 2 * g.W, ")")
+                                                               : std::string(),
+                             ": the orifice must be wider than the largest circle diameter (", largest,
+                             p.X_db < 1 ? ": the discs" : ": the dumbbells' circles", ")"));
+    if (width <= largest)
+        throw SceneError(cat("geometry.half_width = ", g.half_width, ": the silo (2 half_width = ", width,
+                             ") cannot hold the largest circle (diameter ", largest, ")"));
     at_path("geometry", [&] {
         switch (g.silo) {
             case Silo::lateral: boundary::LateralOrifice(lateral_def(g)).validate(largest); break;
@@ -1045,10 +1078,14 @@ inline Scene read(const std::string& text, const std::string& source = "scene", 
 inline Scene read_file(const std::string& path) {
     std::ifstream is(path, std::ios::binary);
     if (!is) throw SceneError("cannot open the scene file '" + path + "'");
-    // at most max_file_bytes + 1 (to know it is larger): /dev/zero is finite here
-    std::string text(detail::max_file_bytes + 1, '\0');
-    is.read(text.data(), static_cast<std::streamsize>(text.size()));
-    text.resize(static_cast<std::size_t>(is.gcount()));
+    // at most max_file_bytes + 1 (to know it is larger): /dev/zero is finite here;
+    // read in blocks, not into a buffer of that size (16 MiB zeroed for every scene)
+    std::string text;
+    char block[1 << 16];
+    while (is && text.size() <= detail::max_file_bytes) {
+        is.read(block, static_cast<std::streamsize>(std::min(sizeof block, detail::max_file_bytes + 1 - text.size())));
+        text.append(block, static_cast<std::size_t>(is.gcount()));
+    }
     if (text.size() > detail::max_file_bytes)
         throw SceneError(grainflow::detail::cat("the scene file '", path, "' is larger than ",
                                                 detail::max_file_bytes >> 20, " MiB: not a scene"));

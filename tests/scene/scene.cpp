@@ -102,18 +102,18 @@ BOOST_AUTO_TEST_CASE(inconsistent_geometry) {
                 "geometry.W = 50 with L = 60: the orifices [-L/2 - W, -L/2] and [L/2, L/2 + W] reach x = +-80, "
                 "wider than the base (half_width = 75)");
     check_error(R"({"geometry": {"wall_height": 300, "W": 400}, "particles": {"N": 100}})",
-                "geometry.W = 400: the orifice top (bottom + W = 403.5) is above the wall top "
+                "geometry.W = 400 with bottom = 3.5: the orifice top (bottom + W = 403.5) is above the wall top "
                 "(geometry.wall_height = 300)");
     check_error(R"({"geometry": {"silo": "hopper", "half_width": 5, "W": 10}})",
                 "geometry.W = 10: the orifice is not narrower than the hopper (2 half_width = 10)");
-    // the library's own check (boundary validate()), with the path in front
+    // the library's own check (boundary validate()), made first with the key and the value
     check_error(R"({"geometry": {"W": 0.8}, "particles": {"N": 100}})",
-                "geometry: orifice width W (0.8) must exceed the largest circle diameter (1.4142135623730951)");
+                "geometry.W = 0.8: the orifice must be wider than the largest circle diameter (1.4142135623730951: the discs)");
     // the mixture's discs are sqrt 2 across too: W = 1.2 passed the reader
     // (it took diameter 1) and failed when the run was built; all dumbbells
     // (circles of diameter 1) pass
     check_error(R"({"geometry": {"W": 1.2}, "particles": {"N": 100, "X_db": 0.5}})",
-                "geometry: orifice width W (1.2) must exceed the largest circle diameter (1.4142135623730951)");
+                "geometry.W = 1.2: the orifice must be wider than the largest circle diameter (1.4142135623730951");
     BOOST_TEST(error_of(R"({"geometry": {"W": 1.2}, "particles": {"N": 100, "X_db": 1}})").empty());
     // an N that cannot fit below given walls: 15000 bodies at 0.34 in a width of 100 need about 520
     check_error(R"({"geometry": {"wall_height": 100}})",
@@ -121,7 +121,7 @@ BOOST_AUTO_TEST_CASE(inconsistent_geometry) {
     check_error(R"({"geometry": {"wall_height": 100}})", "above the walls (geometry.wall_height = 100)");
     // the study's regions need a wide orifice: the library's message under the observer's key
     check_error(R"({"geometry": {"W": 10}, "observers": {"order_parameter": {}}})",
-                "observers.order_parameter.study_regions: order-parameter region A (b + 6.5 < y < b + W - 8.5) "
+                "observers.order_parameter.study_regions = true: order-parameter region A (b + 6.5 < y < b + W - 8.5) "
                 "needs an orifice width W > 15, got W = 10");
     check_error(R"({"particles": {"X_db": 0}, "observers": {"order_parameter": {}}})",
                 "observers.order_parameter: the order parameter is of dumbbells; particles.X_db is 0");
@@ -440,7 +440,7 @@ BOOST_AUTO_TEST_CASE(values_in_range_that_make_no_sense_are_refused) {
     check_error(R"({"observers": {"coarse_grain": {"x0": 60, "x1": 90}}})",
                 "observers.coarse_grain: the grid (x 60 to 90, y 1.5 to 148.5) lies outside the silo (x -50 to 50");
     check_error(R"({"observers": {"region_stats": {"study_regions": false, "regions": [{"name": "sky", "x0": -5, "x1": 5, "y0": 1e4, "y1": 2e4}]}}})",
-                "observers.region_stats: region 'sky' (x -5 to 5, y 10000 to 20000) lies outside the silo");
+                "observers.region_stats.regions[0]: region 'sky' (x -5 to 5, y 10000 to 20000) lies outside the silo");
     // an observer that takes no sample (every 1e9: no frame, no fields file)
     check_error(R"({"observers": {"coarse_grain": {"sample_every": 1e9}}})",
                 "observers.coarse_grain.sample_every = 1000000000: no frame between from = 4 and the end of the "
