@@ -4,6 +4,7 @@
 //   grainflow resume DIR [--threads N]                 continue DIR from its checkpoint
 //   grainflow run SCENE.json --out DIR --continue      the same, or skip DIR if it holds this scene's
 //                                                      complete run, or resume it if it holds a partial one
+//   grainflow run|resume ... --stop-at T               stop the discharge at t = T as a signal would (exit 0)
 //   grainflow settle SCENE.json [--threads N]          fill and settle the scene's bed into its cache
 //   grainflow validate SCENE.json                      check a scene, print it with its defaults
 //   grainflow sweep SWEEP.json --out DIR               a sweep's scenes, manifest and Slurm script (sweep.hpp)
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
     cli.require_subcommand(1);
     std::string scene_path, out, dir;
     int threads = 0;
+    double stop_at = 0;
     bool keep_going = false;
     auto* run = cli.add_subcommand("run", "fill, settle and discharge a scene; write its outputs into --out");
     run->add_option("scene", scene_path, "the scene file (JSON)")->required();
@@ -57,12 +59,16 @@ int main(int argc, char** argv) {
     run->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
     run->add_flag("--continue", keep_going,
                   "if --out holds a run of this scene: skip it when complete, resume it otherwise (a sweep's step)");
+    const char* stop_help = "stop the discharge at this time after the opening (sqrt(d/g), rounded to a step) as a "
+                            "signal would: checkpoint and outputs written, exit 0; `grainflow resume DIR` continues";
+    run->add_option("--stop-at", stop_at, stop_help)->check(CLI::PositiveNumber);
     auto* settle = cli.add_subcommand("settle", "fill and settle a scene's bed into its bed cache (phases.settle.cache)");
     settle->add_option("scene", scene_path, "the scene file (JSON)")->required();
     settle->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
     auto* resume = cli.add_subcommand("resume", "continue a run folder from its checkpoint");
     resume->add_option("dir", dir, "the run folder")->required();
     resume->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
+    resume->add_option("--stop-at", stop_at, stop_help)->check(CLI::PositiveNumber);
     auto* validate = cli.add_subcommand("validate", "check a scene; print it with every default filled in");
     validate->add_option("scene", scene_path, "the scene file (JSON)")->required();
     app::SweepOptions so;
@@ -132,7 +138,8 @@ int main(int argc, char** argv) {
                 throw grainflow::scene::SceneError("resume: '" + dir + "' is not a run folder");
         }
         q.scene = grainflow::scene::read_file(scene_path);
-        q.validate_only = validate->parsed();  // the run is built and checked (run.hpp, drive), then printed
+        q.validate_only = validate->parsed();
+        q.stop_at = stop_at;  // the run is built and checked (run.hpp, drive), then printed
         if (*settle) {
             q.settle_only = true;
             if (q.scene.phases.cache.empty())

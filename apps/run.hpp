@@ -87,6 +87,8 @@ struct Request {
     bool resume = false;  ///< continue DIR/checkpoint.ckpt (or start over if there is none)
     bool settle_only = false;  ///< fill and settle into the bed cache, nothing else (`grainflow settle`)
     bool validate_only = false;  ///< build the run and make its checks, nothing else (`grainflow validate`)
+    /// --stop-at: stop the discharge at this time (> 0) as a signal would, then exit 0; 0: run to the end
+    double stop_at = 0;
 };
 
 /// What stops a run before it writes anything but is not the scene's fault
@@ -499,9 +501,21 @@ private:
         const std::int64_t ck = sc_.outputs.checkpoint_every > 0 ? sc_.steps(sc_.outputs.checkpoint_every) : 0;
         const std::int64_t du = sc_.outputs.dump_every > 0 ? sc_.steps(sc_.outputs.dump_every) : 0;
         const std::int64_t cap = chunk_cap();
+        // --stop-at: the step the discharge stops at (none if it is the end or beyond)
+        const std::int64_t stop = q_.stop_at > 0 && sc_.steps(q_.stop_at) < total_ ? sc_.steps(q_.stop_at) : -1;
         while (sim.step_count() < total_) {
             const std::int64_t s = sim.step_count();
+            if (stop >= 0 && s >= stop) {
+                save_checkpoint();
+                write_outputs(false);
+                progress_.end_line();
+                progress_.note(gf::detail::cat("grainflow: stopped at t = ", sim.time(), " (step ", s, ", --stop-at ",
+                                               q_.stop_at, "); checkpoint and outputs written: `grainflow resume ",
+                                               dir_, "` continues"));
+                return exit_ok;
+            }
             std::int64_t next = std::min({total_, next_multiple(s, ts), s + cap});
+            if (stop > s) next = std::min(next, stop);
             if (ck) next = std::min(next, next_multiple(s, ck));
             if (du) next = std::min(next, next_multiple(s, du));
             const auto t0 = std::chrono::steady_clock::now();

@@ -155,6 +155,14 @@ if(GRAINFLOW_BUILD_APPS)
                      ${PROJECT_SOURCE_DIR}/docs/scenes.md ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json
                      ${CMAKE_CURRENT_BINARY_DIR}/scene_keys)
     set_tests_properties(scene_keys PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+    # each silo through the program (lateral, right and left wall; two base
+    # orifices; a hopper; polydisperse discs): run, and run --stop-at then
+    # resume, bit for bit against the uninterrupted run (tests/app/silos_run.py):
+    # 17 runs of 300 bodies
+    add_test(NAME app_silos
+             COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/silos_run.py $<TARGET_FILE:grainflow_app>
+                     ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json ${CMAKE_CURRENT_BINARY_DIR}/app_silos)
+    set_tests_properties(app_silos PROPERTIES LABELS slow ENVIRONMENT OMP_NUM_THREADS=1)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
