@@ -293,13 +293,12 @@ public:
                               "' is not a folder this process can write in (" + std::strerror(errno) + ")");
             const auto inputs = bed_inputs();
             const std::string bed = gf::bed::path(cache, inputs);
-            if (gf::bed::cached(bed, inputs)) {
-                try {
-                    gf::bed::verify(bed, inputs);
-                } catch (const gf::error& e) {
-                    throw Refused(std::string("phases.settle.cache: ") + e.what());
-                }
-            } else {
+            if (const std::string why = bed_damage(bed, inputs); !why.empty()) {
+                // a damaged bed is never used: the run settles it again (settle() says why)
+                if (q_.validate_only)
+                    progress_.note("grainflow: warning: phases.settle.cache: the cached bed " + bed + " is not used: " +
+                                   why + "; a run settles it again");
+            } else if (!gf::bed::cached(bed, inputs)) {
                 // room for the bed: its checkpoint is the run's, about as large as one
                 const double need = 2 * static_cast<double>(sim_->size()) * 400;
                 std::error_code ec;
@@ -379,6 +378,23 @@ private:
                                       std::round(static_cast<double>(sp.available) / 1e7) / 100, " GB free in '",
                                       p.string(), "'"));
     }
+    /// Why the cached bed `bed` cannot be used ("" if it is whole or absent): the
+    /// checks settle() makes before loading it, and the load's own of a bed
+    /// without a sum file (its header and checksum).
+    static std::string bed_damage(const std::string& bed, const nlohmann::json& inputs) {
+        if (!gf::bed::cached(bed, inputs))
+            return fs::exists(bed) && fs::exists(gf::bed::inputs_path(bed))
+                       ? "its inputs file '" + gf::bed::inputs_path(bed) +
+                             "' does not hold these inputs (damaged, or cut short)"
+                       : std::string();
+        try {
+            if (!gf::bed::verify(bed, inputs)) gf::io::check_file(gf::bed::file_bytes(bed), bed);
+        } catch (const gf::error& e) {
+            return e.what();
+        }
+        return {};
+    }
+
     nlohmann::json bed_inputs() const {
         return gf::bed::inputs(settle_, Shape{}, sim_->law(), sim_->boundary(), def_, fill_);
     }
@@ -397,23 +413,38 @@ private:
         if (!bed.empty()) {
             fs::create_directories(fs::path(bed).parent_path());
             bool told = false;
-            for (;;) {
-                if (gf::bed::cached(bed, inputs)) {
-                    const bool checked = gf::bed::verify(bed, inputs);
-                    sim.load(bed);
-                    bed_["source"] = "cache";
-                    progress_.note("grainflow: loaded the settled bed " + bed +
-                                   (checked ? std::string() : " (saved without a sum file: its bytes are not checked)"));
-                    return exit_ok;
+            std::string damaged;  // why the bed there was not used (said once)
+            // the cached bed loaded, if it is whole and the one saved for these
+            // inputs; a damaged one is never used (load() changes nothing when it fails)
+            const auto load_cached = [&] {
+                std::string why = bed_damage(bed, inputs);
+                if (why.empty() && gf::bed::cached(bed, inputs)) {
+                    try {
+                        const bool checked = gf::bed::verify(bed, inputs);
+                        sim.load(bed);
+                        bed_["source"] = "cache";
+                        progress_.note("grainflow: loaded the settled bed " + bed +
+                                       (checked ? std::string() : " (saved without a sum file: its bytes are not checked)"));
+                        return true;
+                    } catch (const gf::error& e) {  // (changed since bed_damage looked)
+                        why = e.what();
+                    }
                 }
+                if (!why.empty() && why != damaged)
+                    progress_.note("grainflow: the cached bed " + bed + " is not used: " + why + "; settling it again");
+                damaged = why;
+                return false;
+            };
+            for (;;) {
+                if (load_cached()) return exit_ok;
                 auto [l, holder] = gf::io::LockFile::try_acquire(bed + ".lock");
                 if (holder && holder->error != 0)
                     throw gf::error("phases.settle.cache = \"" + cache + "\": cannot create the bed's lock file: " +
                                     holder->host);
                 if (l.held()) {
                     lock = std::move(l);
-                    if (!gf::bed::cached(bed, inputs)) break;  // ours to make
-                    continue;                                  // finished just before we took the lock
+                    if (load_cached()) return exit_ok;  // made just before we took the lock
+                    break;                              // ours to make (or to make again)
                 }
                 if (!told)
                     progress_.note("grainflow: the bed " + bed + " is being made by " + holder->describe() +

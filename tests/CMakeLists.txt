@@ -163,6 +163,14 @@ if(GRAINFLOW_BUILD_APPS)
              COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/silos_run.py $<TARGET_FILE:grainflow_app>
                      ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json ${CMAKE_CURRENT_BINARY_DIR}/app_silos)
     set_tests_properties(app_silos PROPERTIES LABELS slow ENVIRONMENT OMP_NUM_THREADS=1)
+    # the bed cache: each input changed alone settles a new bed, the rest reuse
+    # it (and a fresh settle gives its bytes); damaged beds are never used but
+    # settled again; two processes on one bed (tests/app/bed_cache.py): about
+    # 70 settles of 120 bodies, at times two at once
+    add_test(NAME bed_cache
+             COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/bed_cache.py $<TARGET_FILE:grainflow_app>
+                     ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json ${CMAKE_CURRENT_BINARY_DIR}/bed_cache)
+    set_tests_properties(bed_cache PROPERTIES LABELS slow ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take

@@ -225,23 +225,25 @@ inline std::string file_bytes(const std::string& path) {
 
 /// Checks a cached bed (cached() true) against its sum file: a grainflow::error
 /// naming the files when the .ckpt is not the one saved for these inputs (a
-/// bed of another seed copied over it, a damaged file). Returns false for a
-/// bed without a sum file (saved before them: its .ckpt cannot be checked).
+/// truncated or damaged file, said as io::check_file says it; a bed of another
+/// seed copied over it). Returns false for a bed without a sum file (saved
+/// before them: its .ckpt cannot be checked beyond its own checksum, which
+/// Simulation::load checks).
 inline bool verify(const std::string& bed, const nlohmann::json& inputs) {
     std::ifstream is(sum_path(bed));
     if (!is) return false;
     std::string magic, in, ck;
     int version = 0;
     is >> magic >> version >> in >> ck;
-    const std::string fix = detail::cat("; remove '", bed, "', '", inputs_path(bed), "' and '", sum_path(bed),
-                                        "' to settle it again");
     require(magic == "grainflow-bed" && version == 1 && in.size() == 16 && ck.size() == 16, "'", sum_path(bed),
-            "' is not a bed's sum file", fix);
+            "' is not a bed's sum file");
     require(in == hex64(io::fnv1a64(inputs.dump())), "the bed '", bed, "' was saved for other inputs than '",
-            inputs_path(bed), "' holds (its sum file '", sum_path(bed), "' says so)", fix);
-    const std::string got = hex64(io::fnv1a64(file_bytes(bed)));
+            inputs_path(bed), "' holds (its sum file '", sum_path(bed), "' says so)");
+    const std::string bytes = file_bytes(bed);
+    io::check_file(bytes, bed);  // truncated, or damaged inside: its own header and checksum say so
+    const std::string got = hex64(io::fnv1a64(bytes));
     require(ck == got, "the bed '", bed, "' is not the bed saved with '", inputs_path(bed), "' (its bytes hash to ",
-            got, ", its sum file '", sum_path(bed), "' holds ", ck, ": another bed copied over it, or damaged)", fix);
+            got, ", its sum file '", sum_path(bed), "' holds ", ck, ": another bed copied over it, or damaged)");
     return true;
 }
 

@@ -279,8 +279,9 @@ BOOST_AUTO_TEST_CASE(a_run_folder_in_use_is_refused_naming_its_holder) {
 }
 
 // catches: a bed cache's .ckpt swapped for another seed's (its .json kept)
-// loaded without complaint; a bed saved before sum files no longer loading
-BOOST_AUTO_TEST_CASE(a_bed_swapped_for_another_seeds_is_refused) {
+// loaded without complaint (or refused, leaving the run to the user); a bed
+// saved before sum files no longer loading
+BOOST_AUTO_TEST_CASE(a_bed_swapped_for_another_seeds_is_not_used) {
     const fs::path d = scratch("bed_swap");
     const fs::path beds = d / "beds";
     for (int seed : {3, 4})
@@ -302,16 +303,21 @@ BOOST_AUTO_TEST_CASE(a_bed_swapped_for_another_seeds_is_refused) {
     // the same bed loads (its sum file checked)
     BOOST_TEST(run({"run", (d / "seed3.json").string(), "--out", (d / "ok").string()}, d / "log_ok") == 0);
     BOOST_TEST(slurp(d / "log_ok").find("loaded the settled bed " + bed3.string() + "\n") != std::string::npos);
-    // seed 4's bed copied over seed 3's: refused before anything is written, by validate too
+    // seed 4's bed copied over seed 3's: never used; validate warns, run says why and settles seed 3's again
+    const std::string good3 = slurp(bed3);
     fs::copy_file(bed4, bed3, fs::copy_options::overwrite_existing);
-    BOOST_TEST(run({"validate", (d / "seed3.json").string()}, d / "log_v") == 2);
-    BOOST_TEST(run({"run", (d / "seed3.json").string(), "--out", (d / "swapped").string()}, d / "log_s") == 2);
+    BOOST_TEST(run({"validate", (d / "seed3.json").string()}, d / "log_v") == 0);
+    BOOST_TEST(slurp(d / "log_v").find("warning: phases.settle.cache: the cached bed " + bed3.string() +
+                                       " is not used: the bed '" + bed3.string() + "' is not the bed saved with") !=
+               std::string::npos);
+    BOOST_TEST(run({"run", (d / "seed3.json").string(), "--out", (d / "swapped").string()}, d / "log_s") == 0);
     const std::string said = slurp(d / "log_s");
     BOOST_TEST_INFO(said);
-    BOOST_TEST(said.find("phases.settle.cache: the bed '" + bed3.string() + "' is not the bed saved with") !=
-               std::string::npos);
-    BOOST_TEST(said.find("to settle it again") != std::string::npos);
-    BOOST_TEST(!fs::exists(d / "swapped"));
+    BOOST_TEST(said.find("the cached bed " + bed3.string() + " is not used: the bed '" + bed3.string() +
+                         "' is not the bed saved with") != std::string::npos);
+    BOOST_TEST(said.find("; settling it again") != std::string::npos);
+    BOOST_TEST(nlohmann::json::parse(slurp(d / "swapped" / "bed.json"))["source"].get<std::string>() == "settled");
+    BOOST_TEST((slurp(bed3) == good3));  // seed 3's bed made again in its place, the same bytes
     // a bed saved before sum files (none beside it): loaded, and said to be unchecked
     fs::remove(fs::path(bed4).replace_extension(".sum"));
     BOOST_TEST(run({"run", (d / "seed4.json").string(), "--out", (d / "old").string()}, d / "log_old") == 0);
