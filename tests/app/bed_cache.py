@@ -166,7 +166,7 @@ def check_inputs():
         p = settle(edited(sc, key, value))
         what = f"{key} = {json.dumps(value)}"
         # the bed it settled, or loaded (another base scene's: X_db = 0 is DISCS' bed), never the base's
-        used = re.findall(r"^grainflow: (?:saved the settled bed to|loaded the settled bed) (\S+)$", p.stderr, re.M)
+        used = re.findall(r"^grainflow: (?:saved the settled bed to|loaded the settled bed) (\S+)(?: \(.*\))?$", p.stderr, re.M)
         if not check(p.returncode == 0 and len(used) == 1 and pathlib.Path(used[0]) != base_bed,
                      f"{what}: an input of the bed, so not the base scene's bed {base_bed.name}; got exit "
                      f"{p.returncode}: {p.stderr[-600:]}"):
