@@ -1002,9 +1002,10 @@ inline void check_scene(Scene& sc) {
     });
     if (g.silo == Silo::hopper) {
         // reinsertion spreads bodies over the whole width: the settled bed must fill
-        // the cone and reach the vertical walls (at most the densest packing of discs)
+        // the cone and reach the vertical walls (at most the densest packing of discs);
+        // every body has area pi/2 (a disc sqrt 2 across, a dumbbell's two circles of 1)
         const double cone = (g.W + 2 * g.half_width) / 2 * y0;
-        const double area = static_cast<double>(p.N) * (std::numbers::pi / 4) * (1 + p.X_db);
+        const double area = static_cast<double>(p.N) * (std::numbers::pi / 2) * p.sizes.mean_square();
         if (area / (std::numbers::pi / (2 * std::sqrt(3.0))) <= cone)
             throw SceneError(cat("particles.N = ", p.N, ": too few bodies to fill the hopper's cone (area ", cone,
                                  " below y = ", y0, "); reinsertion needs the bed to reach above it"));

@@ -23,7 +23,6 @@ settled (one bed cache in the work folder).
 
 Usage: silos_run.py GRAINFLOW TINY_JSON WORK_DIR
 """
-import copy
 import csv
 import json
 import math

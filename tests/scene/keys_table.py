@@ -460,10 +460,6 @@ def case(edits, value, fragments=(), by_path=False, silo=None, sizes=None, key_p
             "key_path": key_path}
 
 
-def P(s):
-    return tokens(s)
-
-
 def prose_cases(key, clause, echo):
     """The cases of a condition in words (None: not known to this script)."""
     k = key.path
@@ -485,7 +481,15 @@ def prose_cases(key, clause, echo):
     if clause == "the loose fill below a given wall_height":
         return [case({tuple(k): 3000, ("geometry", "wall_height"): 40}, 3000, ["the loose fill", "above the walls"])]
     if clause == "enough bodies to fill the cone":
-        return [case({tuple(k): 50}, 50, ["too few bodies to fill the hopper's cone"])]
+        # the fewest bodies whose area N pi/2 over pi / (2 sqrt 3) exceeds the cone's (W/2 + half_width) x height;
+        # W = 4.3 puts the edge 0.38 of a body from a whole N (at W = 4 it is one: a tie, left to round-off)
+        echo = copy.deepcopy(echo)
+        echo["geometry"]["W"] = 4.3
+        g = echo["geometry"]
+        cone = (g["W"] / 2 + g["half_width"]) * fill_bottom(echo)
+        n = math.floor(cone * (math.pi / (2 * math.sqrt(3))) / (math.pi / 2)) + 1
+        return [case({tuple(k): n - 1, ("geometry", "W"): 4.3}, n - 1, ["too few bodies to fill the hopper's cone"]),
+                case({tuple(k): n, ("geometry", "W"): 4.3}, n, None)]
     if clause == "not mono: discs only":
         return [case({("particles", "X_db"): 0.5, ("particles", "sizes"): {"distribution": "uniform", "spread": 0.1}},
                      "uniform", ["polydisperse fills are of discs only"])]
