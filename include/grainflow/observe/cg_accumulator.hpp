@@ -54,7 +54,7 @@ class FrameAccumulator {
 public:
     FrameAccumulator() = default;
     /// Zero sums for a grid of `points` points.
-    explicit FrameAccumulator(std::size_t points) { acc_.setZero(n_acc, static_cast<Eigen::Index>(points)); }
+    explicit FrameAccumulator(std::size_t points) { sums_.setZero(n_acc, static_cast<Eigen::Index>(points)); }
 
     /// A frame's circles into the mean diameter's sums; returns the frame's
     /// mean circle diameter.
@@ -70,58 +70,59 @@ public:
     /// frame's planes, added to its sums (see the file comment); d: the
     /// frame's mean circle diameter (the d of I).
     void add_frame(const FramePlanes& planes, const GridLayout& layout, const CoarseGrainDef& def, double d) {
-        const auto np = static_cast<std::size_t>(acc_.cols());
+        const auto np = static_cast<std::size_t>(sums_.cols());
         const int nx = layout.grid().nx;
-        const std::size_t stride = layout.stride();
+        const std::size_t row_stride = layout.row_stride();
         // per point (each point's accumulators written by one thread)
-        grainflow::detail::parallel_ranges(np, [&](std::size_t plo, std::size_t phi_) {
-        for (auto p = static_cast<Eigen::Index>(plo); p < static_cast<Eigen::Index>(phi_); ++p) {
-            // the point's place in the padded planes of frame_ and stress_
-            const auto sp = static_cast<Eigen::Index>(static_cast<std::size_t>(p / nx) * stride +
-                                                      static_cast<std::size_t>(p % nx));
-            const auto F = [&](int q, Eigen::Index) { return planes.circles(sp, q); };
-            const double phi = F(f_phi, p);
-            Eigen::Matrix2d s;
-            s << planes.stress(sp, s_xx), planes.stress(sp, s_xy), planes.stress(sp, s_yx), planes.stress(sp, s_yy);
-            const double pressure = -0.5 * s.trace(), tau = shear_of(s);
-            auto a = acc_.col(p);  // this point's accumulators, contiguous
-            a(a_phi) += phi;
-            a(a_sxx) += s(0, 0);
-            a(a_sxy) += s(0, 1);
-            a(a_syx) += s(1, 0);
-            a(a_syy) += s(1, 1);
-            a(a_p) += pressure;
-            a(a_tau) += tau;
+        grainflow::detail::parallel_ranges(np, [&](std::size_t p_lo, std::size_t p_hi) {
+        for (auto p = static_cast<Eigen::Index>(p_lo); p < static_cast<Eigen::Index>(p_hi); ++p) {
+            // the point's place in the padded planes
+            const auto padded = static_cast<Eigen::Index>(static_cast<std::size_t>(p / nx) * row_stride +
+                                                          static_cast<std::size_t>(p % nx));
+            const auto frame_sum = [&](int q) { return planes.circles(padded, q); };
+            const double phi = frame_sum(f_phi);
+            Eigen::Matrix2d stress;
+            stress << planes.stress(padded, s_xx), planes.stress(padded, s_xy), planes.stress(padded, s_yx),
+                planes.stress(padded, s_yy);
+            const double pressure = -0.5 * stress.trace(), tau = shear_of(stress);
+            auto point_sums = sums_.col(p);  // this point's accumulators, contiguous
+            point_sums(a_phi) += phi;
+            point_sums(a_sxx) += stress(0, 0);
+            point_sums(a_sxy) += stress(0, 1);
+            point_sums(a_syx) += stress(1, 0);
+            point_sums(a_syy) += stress(1, 1);
+            point_sums(a_p) += pressure;
+            point_sums(a_tau) += tau;
             if (!(phi >= def.phi_min) || phi <= 0) continue;
             const double inv = 1.0 / phi;
-            const Eigen::Vector2d v(F(f_px, p) * inv, F(f_py, p) * inv);
-            const Eigen::Vector2d gphi(F(f_phi_x, p), F(f_phi_y, p));
+            const Eigen::Vector2d v(frame_sum(f_px) * inv, frame_sum(f_py) * inv);
+            const Eigen::Vector2d gphi(frame_sum(f_phi_x), frame_sum(f_phi_y));
             Eigen::Matrix2d gp, svv;
-            gp << F(f_px_x, p), F(f_px_y, p), F(f_py_x, p), F(f_py_y, p);
-            svv << F(f_vxx, p), F(f_vxy, p), F(f_vxy, p), F(f_vyy, p);
+            gp << frame_sum(f_px_x), frame_sum(f_px_y), frame_sum(f_py_x), frame_sum(f_py_y);
+            svv << frame_sum(f_vxx), frame_sum(f_vxy), frame_sum(f_vxy), frame_sum(f_vyy);
             const Eigen::Matrix2d grad = (gp - v * gphi.transpose()) * inv;  // (grad v)_ab = d v_a / d x_b
             const Eigen::Matrix2d kin = -(svv - phi * v * v.transpose());
-            const double om = F(f_om, p) * inv;
-            a(a_valid) += 1;
-            a(a_vx) += v.x();
-            a(a_vy) += v.y();
-            a(a_speed) += v.norm();
-            a(a_om) += om;
-            a(a_omfl) += std::max(0.0, F(f_om2, p) * inv - om * om);
-            a(a_tg) += std::max(0.0, 0.5 * (svv.trace() * inv - v.squaredNorm()));
-            a(a_kxx) += kin(0, 0);
-            a(a_kxy) += kin(0, 1);
-            a(a_kyy) += kin(1, 1);
-            a(a_gxx) += grad(0, 0);
-            a(a_gxy) += grad(0, 1);
-            a(a_gyx) += grad(1, 0);
-            a(a_gyy) += grad(1, 1);
+            const double om = frame_sum(f_om) * inv;
+            point_sums(a_valid) += 1;
+            point_sums(a_vx) += v.x();
+            point_sums(a_vy) += v.y();
+            point_sums(a_speed) += v.norm();
+            point_sums(a_om) += om;
+            point_sums(a_omfl) += std::max(0.0, frame_sum(f_om2) * inv - om * om);
+            point_sums(a_tg) += std::max(0.0, 0.5 * (svv.trace() * inv - v.squaredNorm()));
+            point_sums(a_kxx) += kin(0, 0);
+            point_sums(a_kxy) += kin(0, 1);
+            point_sums(a_kyy) += kin(1, 1);
+            point_sums(a_gxx) += grad(0, 0);
+            point_sums(a_gxy) += grad(0, 1);
+            point_sums(a_gyx) += grad(1, 0);
+            point_sums(a_gyy) += grad(1, 1);
             const double shear = shear_rate_of(grad);
-            a(a_shear_frames) += shear;
+            point_sums(a_shear_frames) += shear;
             if (def.contact_stress && pressure > 0) {
-                a(a_mu_valid) += 1;
-                a(a_mu) += tau / pressure;
-                a(a_i) += shear * d / std::sqrt(pressure);
+                point_sums(a_mu_valid) += 1;
+                point_sums(a_mu) += tau / pressure;
+                point_sums(a_i) += shear * d / std::sqrt(pressure);
             }
         }
         });
@@ -129,7 +130,7 @@ public:
     }
 
     /// (n_acc, points): the sums over frames, one column per point.
-    const Eigen::ArrayXXd& sums() const { return acc_; }
+    const Eigen::ArrayXXd& sums() const { return sums_; }
     std::size_t frames() const { return frames_; }
     /// Mean circle diameter over the frames' circles [d] (the d of I).
     double mean_diameter() const { return diameter_count_ > 0 ? diameter_sum_ / diameter_count_ : 0.0; }
@@ -143,9 +144,9 @@ public:
         w.put(static_cast<std::uint64_t>(frames_));
         w.put(diameter_sum_);
         w.put(diameter_count_);
-        w.put(static_cast<std::uint64_t>(acc_.rows()));
-        w.put(static_cast<std::uint64_t>(acc_.cols()));
-        w.put_vec(std::vector<double>(acc_.data(), acc_.data() + acc_.size()));
+        w.put(static_cast<std::uint64_t>(sums_.rows()));
+        w.put(static_cast<std::uint64_t>(sums_.cols()));
+        w.put_vec(std::vector<double>(sums_.data(), sums_.data() + sums_.size()));
     }
     template <class Reader>
     void restore_state(Reader& r) {
@@ -155,26 +156,26 @@ public:
         r.get(diameter_count_);
         r.get(rows);
         r.get(cols);
-        require(rows == static_cast<std::uint64_t>(acc_.rows()) && cols == static_cast<std::uint64_t>(acc_.cols()),
+        require(rows == static_cast<std::uint64_t>(sums_.rows()) && cols == static_cast<std::uint64_t>(sums_.cols()),
                 "checkpoint '", r.path, "': CoarseGrain state of ", rows, " x ", cols, " sums, this grid has ",
-                acc_.rows(), " x ", acc_.cols());
+                sums_.rows(), " x ", sums_.cols());
         std::vector<double> v;
         r.get_vec(v);
-        require(v.size() == static_cast<std::size_t>(acc_.size()), "checkpoint '", r.path,
+        require(v.size() == static_cast<std::size_t>(sums_.size()), "checkpoint '", r.path,
                 "': CoarseGrain state is inconsistent");
-        std::copy(v.begin(), v.end(), acc_.data());
+        std::copy(v.begin(), v.end(), sums_.data());
         frames_ = static_cast<std::size_t>(frames);
     }
 
     /// Forgets every frame.
     void clear() {
-        acc_.setZero();
+        sums_.setZero();
         frames_ = 0;
         diameter_sum_ = diameter_count_ = 0;
     }
 
 private:
-    Eigen::ArrayXXd acc_;  ///< (n_acc, points): sums over frames
+    Eigen::ArrayXXd sums_;  ///< (n_acc, points): sums over frames
     std::size_t frames_ = 0;
     double diameter_sum_ = 0, diameter_count_ = 0;
 };

@@ -71,15 +71,15 @@ inline FieldSet fields_of(const FrameAccumulator& accumulator, const Grid& grid,
     Eigen::ArrayXd shear(np), inertial(np), mu(np);
     const double d = accumulator.mean_diameter();
     for (Eigen::Index p = 0; p < np; ++p) {
-        Eigen::Matrix2d g = Eigen::Matrix2d::Zero();
-        if (valid(p) > 0) g << acc(a_gxx, p), acc(a_gxy, p), acc(a_gyx, p), acc(a_gyy, p);
-        g /= std::max(valid(p), 1.0);
-        shear(p) = shear_rate_of(g);
-        Eigen::Matrix2d s;
-        s << acc(a_sxx, p), acc(a_sxy, p), acc(a_syx, p), acc(a_syy, p);
-        s /= nf;
-        const double pressure = -0.5 * s.trace();
-        mu(p) = pressure > 0 ? shear_of(s) / pressure : 0.0;
+        Eigen::Matrix2d grad = Eigen::Matrix2d::Zero();
+        if (valid(p) > 0) grad << acc(a_gxx, p), acc(a_gxy, p), acc(a_gyx, p), acc(a_gyy, p);
+        grad /= std::max(valid(p), 1.0);
+        shear(p) = shear_rate_of(grad);
+        Eigen::Matrix2d stress;
+        stress << acc(a_sxx, p), acc(a_sxy, p), acc(a_syx, p), acc(a_syy, p);
+        stress /= nf;
+        const double pressure = -0.5 * stress.trace();
+        mu(p) = pressure > 0 ? shear_of(stress) / pressure : 0.0;
         inertial(p) = pressure > 0 ? shear(p) * d / std::sqrt(pressure) : 0.0;
     }
     add("shear_rate", "1/sqrt(d/g)", {grid_of(shear)});

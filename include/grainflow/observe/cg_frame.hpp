@@ -3,7 +3,7 @@
 // that the circle sums (cg_circle_sums.hpp) and the leg integrals
 // (cg_leg_integrals.hpp) write and the frame accumulator (cg_accumulator.hpp)
 // reads at the end of the frame. One plane per sum, each the grid's points
-// with the rows padded to GridLayout::stride() points (cg_grid.hpp), so that
+// with the rows padded to GridLayout::row_stride() points (cg_grid.hpp), so that
 // circles and legs write whole aligned blocks of 8 columns.
 #include <Eigen/Core>
 #include <cstddef>
@@ -23,13 +23,13 @@ enum FrameSum : int {
 enum StressSum : int { s_xx, s_xy, s_yx, s_yy, n_stress };
 
 struct FramePlanes {
-    Eigen::ArrayXXd circles;  ///< (plane, n_frame): this frame's sums over circles, rows padded to stride()
+    Eigen::ArrayXXd circles;  ///< (plane, n_frame): this frame's sums over circles, rows padded to row_stride()
     /// (plane, n_stress): this frame's contact stress, one plane per component,
-    /// its rows padded to stride() points (aligned blocks of 8 for the legs)
+    /// its rows padded to row_stride() points (aligned blocks of 8 for the legs)
     Eigen::ArrayXXd stress;
 
     FramePlanes() = default;
-    /// Both zeroed, `plane` points each (GridLayout::stress_plane()).
+    /// Both zeroed, `plane` points each (GridLayout::plane_points()).
     explicit FramePlanes(std::size_t plane) {
         circles.setZero(static_cast<Eigen::Index>(plane), n_frame);
         stress.setZero(static_cast<Eigen::Index>(plane), n_stress);

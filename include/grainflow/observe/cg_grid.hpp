@@ -3,7 +3,8 @@
 // its per-frame planes (docs/architecture.md, "Coarse-graining observer"):
 // the grid points (field_set.hpp's Grid), the kernel whose reach decides
 // which columns and rows a circle or leg touches, the planes' rows padded to
-// a multiple of 8 points (aligned blocks of 8 columns), and the columns' x.
+// a multiple of 8 points (aligned blocks of 8 columns), and the columns' x;
+// and two helpers of the leg integrals' bands (band_rows, PointOf).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -16,9 +17,19 @@
 
 namespace grainflow::observe::cg {
 
+/// The relative slack of points_along: an end that is a whole number of
+/// spacings from the start up to rounding is a point (0.3 / 0.1 is
+/// 2.9999999999999996 in doubles, and x = 0, 0.1, 0.2, 0.3 are 4 points); far
+/// above the rounding of one division (1.1e-16), far below a spacing's
+/// fraction that a scene would mean (a grid of 1e8 points along one axis
+/// moves its end by 1e-4 spacings).
+inline constexpr double grid_end_slack = 1e-12;
+
 /// The points along one axis from lo to hi at spacing h, both ends included
 /// (as a double: before any cap on the grid's size is checked).
-inline double points_along(double lo, double hi, double h) { return std::floor((hi - lo) / h * (1 + 1e-12)) + 1; }
+inline double points_along(double lo, double hi, double h) {
+    return std::floor((hi - lo) / h * (1 + grid_end_slack)) + 1;
+}
 
 /// The grid rows of a band of the legs' lists (leg integrals: a band holds
 /// most legs whole; larger bands were no faster on the study's grid:
@@ -36,28 +47,32 @@ struct PointOf {
     }
 };
 
+/// The grid, its kernel, and the planes' layout: point (i, j) of a plane is
+/// at j row_stride() + i, a plane has plane_points() points.
 class GridLayout {
 public:
     GridLayout() = default;
     GridLayout(const Grid& grid, const Kernel& kernel) : grid_(grid), kernel_(kernel) {
         const double r = kernel_.support();
         reach_ = {grid_.x0 - r, grid_.x(grid_.nx - 1) + r, grid_.y0 - r, grid_.y(grid_.ny - 1) + r};
-        colx_.resize(stride());
-        colxw_.resize(stride());
-        for (std::size_t i = 0; i < colx_.size(); ++i) {
-            colx_[i] = grid_.x(static_cast<int>(i));
-            colxw_[i] = grid_.x(static_cast<int>(i)) * (1.0 / kernel_.w);
+        column_x_.resize(row_stride());
+        column_x_in_w_.resize(row_stride());
+        for (std::size_t i = 0; i < column_x_.size(); ++i) {
+            column_x_[i] = grid_.x(static_cast<int>(i));
+            column_x_in_w_[i] = grid_.x(static_cast<int>(i)) * (1.0 / kernel_.w);
         }
     }
 
     const Grid& grid() const { return grid_; }
     const Kernel& kernel() const { return kernel_; }
 
-    /// The stress planes' row stride: nx rounded up to a multiple of 8.
-    std::size_t stride() const { return (static_cast<std::size_t>(grid_.nx) + 7) & ~static_cast<std::size_t>(7); }
+    /// The planes' row stride: nx rounded up to a multiple of 8 (whole aligned
+    /// blocks of 8 columns).
+    std::size_t row_stride() const { return (static_cast<std::size_t>(grid_.nx) + 7) & ~static_cast<std::size_t>(7); }
     /// The aligned blocks of 8 columns that hold columns i0 .. i0 + ni - 1.
     static int blocks_of(int i0, int ni) { return (i0 + ni + 7) / 8 - i0 / 8; }
-    std::size_t stress_plane() const { return stride() * static_cast<std::size_t>(grid_.ny); }
+    /// The points of a plane: row_stride() ny.
+    std::size_t plane_points() const { return row_stride() * static_cast<std::size_t>(grid_.ny); }
 
     /// Whether the box [xlo, xhi] x [ylo, yhi] comes within the kernel's reach
     /// of the grid (reach_: the grid's extent grown by it, set at construction);
@@ -72,6 +87,8 @@ public:
         return y + r >= ylo && y - r <= yhi && reaches_grid(x - r, x + r, y - r, y + r);
     }
 
+    /// The columns whose x is within the kernel's support c w of [xlo, xhi]:
+    /// i0 .. i0 + ni - 1 (ni = 0: none).
     void columns_of(double xlo, double xhi, int& i0, int& ni) const {
         const double r = kernel_.support();
         const double a = std::ceil((xlo - r - grid_.x0) / grid_.h), b = std::floor((xhi + r - grid_.x0) / grid_.h);
@@ -79,6 +96,7 @@ public:
         i0 = static_cast<int>(lo);
         ni = hi >= lo ? static_cast<int>(hi - lo) + 1 : 0;
     }
+    /// The rows whose y is within the support of [ylo, yhi]: j0 .. j1 (j1 < j0: none).
     void rows_of(double ylo, double yhi, int& j0, int& j1) const {
         const double r = kernel_.support();
         const double a = std::ceil((ylo - r - grid_.y0) / grid_.h), b = std::floor((yhi + r - grid_.y0) / grid_.h);
@@ -86,17 +104,18 @@ public:
         j1 = static_cast<int>(std::min(b, static_cast<double>(grid_.ny - 1)));
     }
 
-    /// The grid columns' x, padded to stride() (circle sums).
-    const std::vector<double>& colx() const { return colx_; }
-    /// The same in units of w (leg integrals).
-    const std::vector<double>& colxw() const { return colxw_; }
+    /// The grid columns' x(i), i < row_stride() (the padding's too: the
+    /// circle sums read whole blocks of 8).
+    const std::vector<double>& column_x() const { return column_x_; }
+    /// The same in units of w (the leg integrals').
+    const std::vector<double>& column_x_in_w() const { return column_x_in_w_; }
 
 private:
     Grid grid_;
     Kernel kernel_;
-    std::array<double, 4> reach_{};  ///< the grid's x0, x1, y0, y1 grown by the kernel's reach
-    std::vector<double> colx_;       // the grid columns' x, padded to stride() (add_circles)
-    std::vector<double> colxw_;      // the same in units of w (legs_of_rows)
+    std::array<double, 4> reach_{};       ///< the grid's x0, x1, y0, y1 grown by the kernel's reach
+    std::vector<double> column_x_;        ///< column_x()
+    std::vector<double> column_x_in_w_;   ///< column_x_in_w()
 };
 
 }  // namespace grainflow::observe::cg

@@ -292,6 +292,18 @@ struct Kernel {
     }
 };
 
+/// sqrt(pi)/2 = int_0^inf exp(-t^2) dt: int_a^b exp(-t^2) dt = (sqrt(pi)/2)
+/// (erf(b) - erf(a)), the factor of every erf and erfcx form here and in the
+/// leg integrals. A literal (std::sqrt is not constexpr in C++20), the double
+/// nearest sqrt(pi)/2 (tests/observe/cg_leg_integrals.cpp checks it).
+inline constexpr double half_sqrt_pi = 0.88622692545275801365;
+
+/// The 4-point Gauss-Legendre rule on [-1, 1] (nodes +-gl4_x[k], weights
+/// gl4_w[k]): the short intervals' rule of leg_interval and cut_interval,
+/// exact for polynomials of degree 7.
+inline constexpr double gl4_x[2] = {0.33998104358485626480, 0.86113631159405257522};
+inline constexpr double gl4_w[2] = {0.65214515486254614263, 0.34785484513745385737};
+
 /// Legs shorter than this (in units of w) are points at their midpoint.
 inline constexpr double point_leg = 1e-8;
 /// Interval lengths (in units of w) below which the Gauss rule replaces the erfcx form.
@@ -309,15 +321,13 @@ inline constexpr double cut_short_interval = 0.01;
 /// short leg far from the point, t_hi - t_lo would lose the length's digits
 /// (|t| ~ 3 against len ~ 1e-8 leaves 8 of them). See the file comment.
 inline double leg_interval(double d2, double t_lo, double len, double e_lo, double e_hi) {
-    constexpr double half_sqrt_pi = 0.88622692545275801365;  // sqrt(pi)/2
     const double t_hi = t_lo + len;
     // the integrand varies across the interval by about len * max(1, |t|) in
     // its exponent: the measure of both the Gauss rule's error and the erfcx
     // form's cancellation
     if (len * std::max(1.0, std::fabs(t_lo + 0.5 * len)) < short_interval) {
         // 4-point Gauss-Legendre on [t_lo, t_hi]
-        constexpr double x1 = 0.33998104358485626480, x2 = 0.86113631159405257522;
-        constexpr double w1 = 0.65214515486254614263, w2 = 0.34785484513745385737;
+        constexpr double x1 = gl4_x[0], x2 = gl4_x[1], w1 = gl4_w[0], w2 = gl4_w[1];
         const double m = 0.5 * (t_lo + t_hi), h = 0.5 * len;
         const double a = m - h * x2, b = m - h * x1, c = m + h * x1, e = m + h * x2;
         return h * (w2 * (std::exp(-(d2 + a * a)) + std::exp(-(d2 + e * e))) +
@@ -354,10 +364,8 @@ inline double segment_integral(double ux, double uy, double lx, double ly, doubl
 /// cut_short_interval; shorter intervals take the Gauss rule.
 /// The observer's inner loop and segment_integral_cut both use it.
 inline double cut_interval(double t_lo, double len, double e_d2) {
-    constexpr double half_sqrt_pi = 0.88622692545275801365;  // sqrt(pi)/2
-    if (len < cut_short_interval) {
-        constexpr double x1 = 0.33998104358485626480, x2 = 0.86113631159405257522;
-        constexpr double w1 = 0.65214515486254614263, w2 = 0.34785484513745385737;
+    if (len < cut_short_interval) {  // 4-point Gauss-Legendre on [t_lo, t_lo + len]
+        constexpr double x1 = gl4_x[0], x2 = gl4_x[1], w1 = gl4_w[0], w2 = gl4_w[1];
         const double h = 0.5 * len, m = t_lo + h;
         const double a = m - h * x2, b = m - h * x1, c = m + h * x1, e = m + h * x2;
         return h * e_d2 * (w2 * (exp_poly(-a * a) + exp_poly(-e * e)) + w1 * (exp_poly(-b * b) + exp_poly(-c * c)));

@@ -38,16 +38,19 @@ inline void build_lists(std::size_t n, std::size_t nlists, Range range_of, std::
 /// only part of the study's grid, so equal ranges leave one thread more
 /// circles and legs. Any cuts give the same bits.
 struct RowSplit {
-    std::vector<double> weight, time;
-    std::vector<std::size_t> cut;
+    std::vector<double> weight, time;  // each thread's weight (its share of rows) and time of the last run
+    std::vector<std::size_t> cut;      // thread t's rows: cut[t] .. cut[t + 1] - 1
+    /// f(jlo, jhi, t) on `threads` threads, thread t taking the rows jlo ..
+    /// jhi - 1 of 0 .. ny - 1 (none when its range is empty); then the
+    /// weights moved by the threads' measured speeds.
     template <class F>
-    void run(int T, std::size_t ny, F&& f) {
-        const auto Ts = static_cast<std::size_t>(T);
-        if (weight.size() != Ts) weight.assign(Ts, 1.0);
-        if (!grainflow::detail::balance_threads) weight.assign(Ts, 1.0);
+    void run(int threads, std::size_t ny, F&& f) {
+        const auto thread_count = static_cast<std::size_t>(threads);
+        if (weight.size() != thread_count) weight.assign(thread_count, 1.0);
+        if (!grainflow::detail::balance_threads) weight.assign(thread_count, 1.0);
         grainflow::detail::weighted_cuts(ny, weight, cut);
-        time.assign(Ts, 0.0);
-        grainflow::detail::parallel_for_each_range(T, [&](int t) {
+        time.assign(thread_count, 0.0);
+        grainflow::detail::parallel_for_each_range(threads, [&](int t) {
             const auto t0 = std::chrono::steady_clock::now();
             const std::size_t lo = cut[static_cast<std::size_t>(t)], hi = cut[static_cast<std::size_t>(t) + 1];
             if (lo < hi) f(lo, hi, t);
@@ -55,8 +58,8 @@ struct RowSplit {
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         });
         // the weights half-way to the ranges' rows per second
-        bool timed = Ts > 1;
-        for (std::size_t t = 0; t < Ts; ++t) timed = timed && time[t] > 0 && cut[t + 1] > cut[t];
+        bool timed = thread_count > 1;
+        for (std::size_t t = 0; t < thread_count; ++t) timed = timed && time[t] > 0 && cut[t + 1] > cut[t];
         if (timed)
             grainflow::detail::move_weights(
                 weight, [&](std::size_t t) { return static_cast<double>(cut[t + 1] - cut[t]) / time[t]; });

@@ -78,26 +78,26 @@ public:
         const auto [nxd, nyd] = grid_points(def);
         layout_ = cg::GridLayout(Grid{def.x0, def.y0, def.spacing, static_cast<int>(nxd), static_cast<int>(nyd)},
                                  cg::Kernel{def.width, def.cut});
-        planes_ = cg::FramePlanes(layout_.stress_plane());
+        planes_ = cg::FramePlanes(layout_.plane_points());
         accumulator_ = cg::FrameAccumulator(layout_.grid().size());
     }
 
-    /// The grid's columns and rows for `def` (as doubles: before the 1e8 cap is checked).
+    /// The grid's columns and rows for `def` (as doubles: before the cg::max_grid_points cap is checked).
     static std::pair<double, double> grid_points(const CoarseGrainDef& def) { return cg::grid_points(def); }
     /// What the constructor allocates for `def`'s grid [bytes]: the frame and
     /// stress planes (rows padded to a multiple of 8 points) and the
     /// accumulators; before any allocation (a memory estimate, scene.hpp).
     static double storage_bytes(const CoarseGrainDef& def) {
         const auto [nx, ny] = grid_points(def);
-        const double stride = std::ceil(nx / 8) * 8;
+        const double row_stride = std::ceil(nx / 8) * 8;  // GridLayout::row_stride()
         const double planes = static_cast<int>(cg::n_frame) + static_cast<int>(cg::n_stress),
                      acc = static_cast<int>(cg::n_acc);
-        return 8 * (planes * stride * ny + acc * nx * ny);
+        return static_cast<double>(sizeof(double)) * (planes * row_stride * ny + acc * nx * ny);
     }
     /// The accumulators' share of storage_bytes() (what save_state copies).
     static double accumulator_bytes(const CoarseGrainDef& def) {
         const auto [nx, ny] = grid_points(def);
-        return 8.0 * static_cast<int>(cg::n_acc) * nx * ny;
+        return static_cast<double>(sizeof(double)) * static_cast<int>(cg::n_acc) * nx * ny;
     }
 
     std::int64_t sample_every() const { return def_.sample_every; }
@@ -122,17 +122,17 @@ public:
             // leg. Contacts whose bodies are out of reach are left out before
             // their records (about half of a bed's).
             const double r = kernel().support();
-            legs_.for_row_ranges(layout_, [&](int jlo, int jhi, cg::LegWork& W) {
+            legs_.for_row_ranges(layout_, [&](int jlo, int jhi, cg::LegWork& work) {
                 const double ylo = grid().y(jlo) - r, yhi = grid().y(jhi - 1) + r;
-                W.buf.clear();
+                work.collected.clear();
                 for (std::size_t k = 0; k < view.size(); ++k) {
                     const auto d = view.body_discs(k);
                     if (!layout_.disc_reaches(d[0], d[1], d[2], ylo, yhi) &&
                         !layout_.disc_reaches(d[3], d[4], d[5], ylo, yhi))
                         continue;
-                    append_legs(view[k], Sim::one_circle || view.one_circle_bodies(k), W.buf);
+                    append_legs(view[k], Sim::one_circle || view.one_circle_bodies(k), work.collected);
                 }
-                cg::LegIntegrals::legs_of_rows(W.buf, jlo, jhi, layout_, planes_.stress.data(), W);
+                cg::LegIntegrals::legs_of_rows(work.collected, jlo, jhi, layout_, planes_.stress.data(), work);
             });
         }
         accumulator_.add_frame(planes_, layout_, def_, diameter);
@@ -142,8 +142,8 @@ public:
     void sample_frame(const CircleView& c, std::span<const StressLeg> legs) {
         const double d = begin_frame(c);
         if (def_.contact_stress)
-            legs_.for_row_ranges(layout_, [&](int jlo, int jhi, cg::LegWork& W) {
-                cg::LegIntegrals::legs_of_rows(legs, jlo, jhi, layout_, planes_.stress.data(), W);
+            legs_.for_row_ranges(layout_, [&](int jlo, int jhi, cg::LegWork& work) {
+                cg::LegIntegrals::legs_of_rows(legs, jlo, jhi, layout_, planes_.stress.data(), work);
             });
         accumulator_.add_frame(planes_, layout_, def_, d);
     }
