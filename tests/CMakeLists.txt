@@ -35,6 +35,11 @@ grainflow_test(coarse_grain observe/coarse_grain.cpp)
 # AVX-512 runs (the release build here takes the AVX-512 loops)
 grainflow_test(coarse_grain_scalar observe/coarse_grain.cpp)
 target_compile_definitions(test_coarse_grain_scalar PRIVATE GRAINFLOW_NO_AVX512)
+# CoarseGrain's parts alone (observe/cg_*.hpp): the grid, and the leg integrals
+# against the kernel's line integral (cg_kernel.hpp); again on the scalar loops
+grainflow_test(cg_parts observe/cg_grid.cpp observe/cg_leg_integrals.cpp)
+grainflow_test(cg_parts_scalar observe/cg_grid.cpp observe/cg_leg_integrals.cpp)
+target_compile_definitions(test_cg_parts_scalar PRIVATE GRAINFLOW_NO_AVX512)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)
