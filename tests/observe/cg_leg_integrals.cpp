@@ -111,8 +111,9 @@ BOOST_AUTO_TEST_CASE(each_point_is_the_cut_line_integral_of_its_leg) {
     double worst = 0;
     int legs = 0, reached = 0, wrong_zero = 0;
     for (double len : {0.0, 5e-9, 2e-8, 1e-3, 0.05, 0.3, 0.7071, 1.0, 1.6, 1.99, 2.0, 2.01, 3.0, 5.0})
-        for (int d = 0; d < 16; ++d) {
-            const double th = d < 12 ? 2 * std::numbers::pi * d / 12 + 0.1 : std::numbers::pi / 2 * (d - 12);
+        for (int d = 0; d < 17; ++d) {
+            // 12 directions, the 4 axes, and one 1e-10 off the rows' direction
+            const double th = d < 12 ? 2 * std::numbers::pi * d / 12 + 0.1 : d < 16 ? std::numbers::pi / 2 * (d - 12) : 1e-10;
             const Against a = against_the_line_integral(g, leg_at(len, th));
             worst = std::max(worst, a.worst);
             reached += a.reached;
@@ -139,7 +140,8 @@ BOOST_AUTO_TEST_CASE(a_leg_wider_than_the_band_kernel_is_the_line_integral_too) 
     // out: a relative error of 1.
     const cg::GridLayout g = layout_of(-12, -8, 0.25, 97, 65);
     const StressLeg wide{-10.0, -3.0, 20.0, 6.0, 0.7, -1.1}, along_rows{-10.0, 0.3, 20.0, 0.0, 0.7, -1.1};
-    for (const StressLeg& leg : {wide, along_rows}) {
+    const StressLeg nearly_along_rows{-10.0, 0.3, 20.0, 2e-9, 0.7, -1.1};  // hy = 1e-10
+    for (const StressLeg& leg : {wide, along_rows, nearly_along_rows}) {
         const Against a = against_the_line_integral(g, leg);
         BOOST_TEST_MESSAGE("leg (" << leg.lx << ", " << leg.ly << "): " << a.reached << " points reached, worst "
                                    << a.worst);

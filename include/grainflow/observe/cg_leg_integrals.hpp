@@ -407,8 +407,12 @@ private:
         if (std::fabs(it.hy) > parallel_to_rows) {
             const double a = (uy * it.hx - cut) * it.inv_hy, b = (uy * it.hx + cut) * it.inv_hy;
             const double lo = std::min(a, b), hi = std::max(a, b);  // ux range
-            q0 = std::max(q0, static_cast<int>(std::floor((lo - x[0]) * inv_dcol)));
-            q1 = std::min(q1, static_cast<int>(std::ceil((hi - x[0]) * inv_dcol)) + 1);
+            // the strip's columns clamped to the box before they become ints:
+            // for a leg a little off the rows' direction (|hy| ~ 1e-10) its
+            // ends are beyond any int, whose conversion lost the row
+            const double box_lo = q0, box_hi = q1;
+            q0 = static_cast<int>(std::clamp(std::floor((lo - x[0]) * inv_dcol), box_lo, box_hi));
+            q1 = static_cast<int>(std::clamp(std::ceil((hi - x[0]) * inv_dcol) + 1, box_lo, box_hi));
         } else if (std::fabs(uy * it.hx) >= cut) {
             return n;
         }
