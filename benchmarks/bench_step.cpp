@@ -3,6 +3,7 @@
 //   bench_step [--case LIST] [--repeats R] [--steps S] [--warmup T] [--quick]
 //              [--cache DIR] [--json FILE] [--refill] [--threshold E] [--list]
 //              [--export-lammps DIR [--lammps-check K]] [--threads N] [--equal-cuts]
+//              [--no-fallback]
 //
 // Cases (--case takes a comma-separated list of ids or groups; default: all):
 //   bed      settled beds of N = 15000 in the lateral silo (LateralOrifice's
@@ -101,6 +102,7 @@ struct Options {
     double skin = 0.3;  ///< Verlet skin of the timed runs (a performance knob: the beds are shared)
     std::uint64_t seed = 1;
     int threads = 0;                ///< --threads: 0 = what OpenMP gives (OMP_NUM_THREADS or the cores)
+    bool fallback = true;           ///< --no-fallback: the step keeps its threads (Simulation::set_thread_fallback)
     fs::path export_dir;            ///< --export-lammps: LAMMPS data files of the bed-disc cases
     std::int64_t lammps_check = 0;  ///< --lammps-check: steps of the check run (0: none)
     bool export_warm = false;       ///< --export-warm: discharge cases exported after the warm-up
@@ -124,6 +126,8 @@ void usage(std::FILE* f) {
                  "  --seed K         fill seed (default 1)\n"
                  "  --threads N      threads of the step (default: what OpenMP gives, OMP_NUM_THREADS or the cores)\n"
                  "  --equal-cuts     the step's thread ranges equal, not by the threads' measured speeds\n"
+                 "  --no-fallback    the step keeps its threads where they are slower than one (a busy machine;\n"
+                 "                   docs/performance.md, \"Threads on a shared machine\")\n"
                  "  --json FILE      also write the results as JSON\n"
 
                  "  --export-lammps DIR  bed-disc-* cases: write the bed as DIR/<case>.data (LAMMPS data file);\n"
@@ -395,6 +399,8 @@ struct Result {
     std::size_t discharged = 0;   ///< bodies that left during the timed repeats
     std::vector<std::size_t> discharged_per_repeat;  ///< the same, per repeat (flow-rate blocks)
     int threads = 1;
+    std::vector<int> threads_per_repeat;  ///< the threads that ran the last step of each repeat (a fallback: 1)
+    json thread_events = json::array();   ///< the step's fallbacks and retries (Simulation::thread_use)
     double warmup = 0;
     double dt = 0;
     FillInfo fill;
@@ -441,6 +447,8 @@ struct Result {
                   {"rebuilds_per_1000_steps",
                    1000.0 * static_cast<double>(rebuilds) / (static_cast<double>(steps) * repeats)},
                   {"threads", threads},
+                  {"threads_per_repeat", threads_per_repeat},
+                  {"thread_events", thread_events},
                   {"fill", fill.to_json()},
                   {"after_timed_steps", after.to_json()}};
         if (!lammps.is_null()) j["lammps"] = lammps;
@@ -467,6 +475,9 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
     r.repeats = o.repeats;
     r.steps = o.steps;
     r.dt = sim.def().dt;
+    gf::ThreadFallback fb;
+    fb.enabled = o.fallback;
+    sim.set_thread_fallback(fb);
     // untimed: a rebuild (the lists as this build of the library makes them,
     // not as the cached checkpoint holds them), then warm caches
     sim.request_rebuild();
@@ -480,6 +491,7 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
         sim.run(o.steps);
         r.seconds.push_back(seconds_since(t0));
         r.discharged_per_repeat.push_back(sim.discharges().size() - dk);
+        r.threads_per_repeat.push_back(sim.thread_use().used);
     }
     r.rebuilds = sim.rebuild_count() - rb0;
     r.discharged = sim.discharges().size() - d0;
@@ -501,6 +513,19 @@ void time_steps(Sim& sim, const Options& o, Result& r) {
         std::printf("  thread shares after the timed steps:");
         for (const double w : sim.thread_shares()) std::printf(" %.3f", w);
         std::printf("\n");
+        // the fallback (docs/performance.md, "Threads on a shared machine")
+        const gf::ThreadUse& u = sim.thread_use();
+        std::printf("  threads: %d asked, %d ran the last step of each repeat:", u.requested, u.used);
+        for (const int t : r.threads_per_repeat) std::printf(" %d", t);
+        std::printf("; %lld threaded steps; last watch ratio %.3g%s\n", static_cast<long long>(u.threaded_steps),
+                    u.ratio, o.fallback ? "" : " (--no-fallback)");
+        for (const auto& e : u.events) {
+            std::printf("    step %lld: %d -> %d threads", static_cast<long long>(e.step), e.from, e.to);
+            if (e.to < e.from) std::printf(" (ratio %.3g; retry after %g s)", e.ratio, e.retry_after);
+            std::printf("\n");
+            r.thread_events.push_back(
+                {{"step", e.step}, {"from", e.from}, {"to", e.to}, {"ratio", e.ratio}, {"retry_after", e.retry_after}});
+        }
     }
     {  // how the pair scatter splits on 2 threads (docs/architecture.md, "Threads")
         const auto& pl = sim.pair_list();
@@ -842,6 +867,8 @@ int main(int argc, char** argv) try {
             if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1, got " + std::to_string(o.threads));
         } else if (a == "--equal-cuts") {
             gf::detail::balance_threads = false;
+        } else if (a == "--no-fallback") {
+            o.fallback = false;
         } else if (a == "--export-warm") {
             o.export_warm = true;
         } else if (a == "--overlaps") {

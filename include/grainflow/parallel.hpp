@@ -10,7 +10,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <exception>
+#include <limits>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -53,7 +55,89 @@ inline void set_threads(int n) {
 #endif
 }
 
+/// When a step on several threads gives them up for one, and when it tries
+/// them again (Simulation::set_thread_fallback; docs/performance.md, "Threads
+/// on a shared machine"). The step watches its force phase (the pair and wall
+/// kernels, most of a step): in each period, the phase's wall time on the
+/// team against the time the fastest of its threads, at the speed it showed,
+/// would take for all of the phase's work alone. Where another process holds
+/// one of the cores, the thread that shares it arrives late at every barrier
+/// and the ratio exceeds 1; on cores of its own it is about 1 / threads. The
+/// bits are the same on any number of threads, so the switch changes nothing
+/// but the speed.
+struct ThreadFallback {
+    bool enabled = true;  ///< false: the step keeps its threads, whatever it measures
+    /// A period: this much wall time at least (the scheduler's time slices are
+    /// milliseconds: a period sees many of them). > 0.
+    double period_seconds = 0.5;
+    /// Consecutive periods over `ratio` that make the step fall back: one slow
+    /// period (another program's burst) is not enough. >= 1.
+    int periods = 3;
+    /// A period is slow when the force phase's wall time exceeds `ratio` times
+    /// the one-thread estimate. 1: fall back only when the threads are slower
+    /// than one would be. > 0.
+    double ratio = 1.0;
+    /// After a fallback the step tries its threads again after this much wall
+    /// time on one thread, doubled at every fallback after the first (so a
+    /// machine that stays busy costs a period or three of slow steps now and
+    /// then, fewer and fewer); 0: never. >= 0.
+    double retry_seconds = 60;
+};
+
+/// A change of the step's threads (Simulation::thread_use).
+struct ThreadEvent {
+    std::int64_t step = 0;  ///< the step count after which it happened (step_count())
+    double time = 0;        ///< the simulated time then (time())
+    int from = 1, to = 1;   ///< threads before and after
+    /// A fallback: the ratio of its last period (force phase wall time over
+    /// the one-thread estimate); a retry: 0.
+    double ratio = 0;
+    /// A fallback: the wall seconds on one thread before the retry (0: none).
+    double retry_after = 0;
+};
+
+/// How the step used its threads (Simulation::thread_use).
+struct ThreadUse {
+    int requested = 1;  ///< threads the last step would use without a fallback (detail::threads_for)
+    int used = 1;       ///< distinct threads that ran the last step's ranges
+    std::int64_t threaded_steps = 0;  ///< steps in which more than one thread ran ranges
+    /// The last watch period's ratio (force phase wall time over the
+    /// one-thread estimate); NaN before a period ended.
+    double ratio = std::numeric_limits<double>::quiet_NaN();
+    std::vector<ThreadEvent> events;  ///< fallbacks and retries, in order
+    bool fallen_back() const { return used < requested && !events.empty() && events.back().to == 1; }
+};
+
 namespace detail {
+
+/// The fallback's decision over the watch periods (ThreadFallback): a streak
+/// of slow periods. Kept apart from the step so that the tests can feed it
+/// the periods of an idle and of a busy machine.
+class SlowStreak {
+public:
+    /// A period ended: `wall` seconds of the force phase on the team, `alone`
+    /// the one-thread estimate of the same work. True when the step should
+    /// fall back. A period with nothing measured (a zero) leaves the streak as it is.
+    bool end_period(double wall, double alone, const ThreadFallback& f) {
+        if (!(wall > 0) || !(alone > 0)) return false;
+        ratio_ = wall / alone;
+        streak_ = ratio_ > f.ratio ? streak_ + 1 : 0;
+        return streak_ >= f.periods;
+    }
+    void reset() { streak_ = 0; }
+    double ratio() const { return ratio_; }
+    int streak() const { return streak_; }
+
+private:
+    int streak_ = 0;
+    double ratio_ = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// A test's hook into the threaded step: when set, each thread calls it with
+/// its thread number at the start of each of its ranges' force phase (the
+/// tests make a thread late with it and watch the step fall back). Null in
+/// any program.
+inline void (*force_phase_hook)(int thread) = nullptr;
 
 /// Elements a thread gets at least before a loop is split (below it the fork
 /// and join, about a microsecond, would cost more than the loop). A variable,
@@ -157,36 +241,92 @@ void move_weights(std::vector<double>& weight, Speed speed) {
     for (double& w : weight) w /= w_sum;
 }
 
-/// A barrier for the threads of one OpenMP region, spinning (with the CPU's
-/// pause hint, and yielding after a few thousand rounds so that a descheduled
-/// partner gets its core back). It costs a fraction of OpenMP's own barrier
-/// (benchmarks/barrier_cost.cpp; docs/performance.md, "Threads"), and the
-/// step has five of them. The arrival's acq_rel and the release of the new
+/// Seconds on a steady clock (the load balance's per-range timings, the
+/// barrier's spin).
+inline double seconds_now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// How long a thread that reaches a Barrier before its partners spins before
+/// it sleeps in the kernel. The rule of competitive spinning: spin about as
+/// long as a sleep and a wake-up cost, and a wait never costs more than twice
+/// the better of spinning through it and sleeping through it. A sleep costs
+/// the waker a futex call and the sleeper its wake-up latency, tens of
+/// microseconds on a virtual machine (benchmarks/barrier_cost.cpp measures
+/// it: "partner late by"); the threads of the step reach its barriers within
+/// a few microseconds of each other when each has a core, so on an idle
+/// machine they never sleep and the barrier costs what a spin costs. And it is
+/// short against a scheduler's time slice (milliseconds): when the partner
+/// has lost its core to another process, the waiting thread gives its own
+/// core back after this long, and the kernel can run the partner there
+/// (docs/performance.md, "Threads on a shared machine"). Timed, not counted in
+/// pause rounds: the length of a pause differs by an order of magnitude
+/// between CPUs (barrier_cost prints this one's).
+inline constexpr double barrier_spin_seconds = 50e-6;
+
+/// A barrier for the threads of one OpenMP region: it spins (the CPU's pause
+/// hint) for barrier_spin_seconds, then sleeps on the generation
+/// (std::atomic::wait: a futex on Linux) until the last thread to arrive
+/// wakes it. The last arrival calls notify only when a thread sleeps, so a
+/// barrier that nobody slept at makes no system call. A counter and a
+/// generation on separate cache lines; it costs a fraction of OpenMP's own
+/// barrier (benchmarks/barrier_cost.cpp; docs/performance.md, "Threads"), and
+/// the step has several. The arrival's acq_rel and the release of the new
 /// generation make every write before the barrier visible after it.
-class SpinBarrier {
+class Barrier {
 public:
+    explicit Barrier(double spin_seconds = barrier_spin_seconds) : spin_(spin_seconds) {}
+
     void wait(int nt) {
         if (nt <= 1) return;
         const unsigned g = generation_.load(std::memory_order_acquire);
         if (arrived_.fetch_add(1, std::memory_order_acq_rel) == nt - 1) {
             arrived_.store(0, std::memory_order_relaxed);
-            generation_.store(g + 1, std::memory_order_release);
+            // seq_cst with the sleeper's count and load (the store-buffering
+            // pattern): a thread that counted itself before this store is
+            // seen here and woken; one that counts itself after sees g + 1
+            generation_.store(g + 1, std::memory_order_seq_cst);
+            if (sleepers_.load(std::memory_order_seq_cst) != 0) generation_.notify_all();
             return;
         }
-        for (int spins = 0; generation_.load(std::memory_order_acquire) == g;) {
-            if (++spins < 4096) {
+        if (spin(g)) return;
+        sleepers_.fetch_add(1, std::memory_order_seq_cst);
+        sleeps_.fetch_add(1, std::memory_order_relaxed);
+        while (generation_.load(std::memory_order_seq_cst) == g) generation_.wait(g, std::memory_order_acquire);
+        sleepers_.fetch_sub(1, std::memory_order_relaxed);
+    }
+
+    /// How many times a thread slept at this barrier (the tests, barrier_cost).
+    std::uint64_t sleeps() const { return sleeps_.load(std::memory_order_relaxed); }
+
+private:
+    /// Spins until the generation moves on (true) or the spin time is up
+    /// (false). The clock is read every 16 rounds, from the 16th on, so that
+    /// a barrier reached at once by every thread never reads it.
+    bool spin(unsigned g) const {
+        double deadline = -1;
+        for (unsigned k = 1;; ++k) {
+            if (generation_.load(std::memory_order_acquire) != g) return true;
 #if defined(__x86_64__) || defined(__i386__)
-                __builtin_ia32_pause();
+            __builtin_ia32_pause();
+#elif defined(__aarch64__)
+            asm volatile("yield");
 #endif
-            } else {
-                std::this_thread::yield();
+            if ((k & 15) == 0) {
+                const double now = seconds_now();
+                if (deadline < 0)
+                    deadline = now + spin_;
+                else if (now >= deadline)
+                    return false;
             }
         }
     }
 
-private:
     alignas(64) std::atomic<int> arrived_{0};
     alignas(64) std::atomic<unsigned> generation_{0};
+    alignas(64) std::atomic<int> sleepers_{0};
+    std::atomic<std::uint64_t> sleeps_{0};
+    double spin_;
 };
 
 /// One thread's view of a team working through the phases of a step in one
@@ -194,7 +334,7 @@ private:
 /// slot for an error of a serial section.
 struct Team {
     int t = 0, nt = 1;
-    SpinBarrier* barrier = nullptr;
+    Barrier* barrier = nullptr;
     std::exception_ptr* error = nullptr;
     std::atomic<bool>* failed = nullptr;
 
@@ -229,7 +369,7 @@ struct Team {
 /// a thread of the region would end the program.
 template <class F>
 void run_team(int T, F&& f) {
-    SpinBarrier barrier;
+    Barrier barrier;
     std::exception_ptr error;
     std::atomic<bool> failed{false};
 #if defined(_OPENMP)
@@ -247,11 +387,6 @@ void run_team(int T, F&& f) {
         f(team);
     }
     if (error) std::rethrow_exception(error);
-}
-
-/// Seconds on a steady clock (the load balance's per-range timings).
-inline double seconds_now() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace detail

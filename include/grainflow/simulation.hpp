@@ -17,6 +17,7 @@
 // Forces are computed exactly once per step.
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -139,14 +140,17 @@ public:
     // ---- running -------------------------------------------------------------
 
     void step() {
-        // T threads when every range gets detail::min_per_thread circles
-        const int T = detail::threads_for(circle_count());
+        // T threads when every range gets detail::min_per_thread circles; one
+        // after a fallback (watch_threads)
+        const int asked = detail::threads_for(circle_count());
+        const int T = watch_.capped ? 1 : asked;
         if (split_.ranges != T) reset_split(T);
         size_buffers();
         store_outputs_ = keep_records_ || sampling_due(step_ + 1);
         detail::run_team(T, [&](const detail::Team& team) { step_phases(team); });
         ++step_;
         time_ = time_origin_ + static_cast<double>(step_ - step_origin_) * def_.dt;
+        watch_threads(asked, T);
         if (energy_check_due_) guard_energy();  // after a rebuild: at the step's end, where x, v and F agree
         // observers before the after-step: reinsertion moves bodies, and what
         // an observer sees (bodies, contacts()) must be of the force instant
@@ -264,6 +268,23 @@ public:
         for (double& x : w) x /= sum;
         return w;
     }
+    /// Whether and when the step gives up its threads for one where they are
+    /// slower than one would be, and tries them again (ThreadFallback,
+    /// parallel.hpp; docs/performance.md, "Threads on a shared machine"): on
+    /// by default. Checked; setting it lifts a fallback in force and starts
+    /// the watch afresh. The bits are the same either way.
+    void set_thread_fallback(const ThreadFallback& f) {
+        require_positive("thread fallback period_seconds", f.period_seconds);
+        require(f.periods >= 1, "thread fallback periods must be >= 1, got ", f.periods);
+        require_positive("thread fallback ratio", f.ratio);
+        require_non_negative("thread fallback retry_seconds", f.retry_seconds);
+        fallback_ = f;
+        watch_ = ThreadWatch{};
+    }
+    const ThreadFallback& thread_fallback() const { return fallback_; }
+    /// How the step used its threads: asked for and used in the last step,
+    /// the steps that ran on more than one, the fallbacks and retries.
+    const ThreadUse& thread_use() const { return use_; }
     /// Store the per-contact forces in every step (on), or only in the steps
     /// at which an observer samples (off, the default: a step whose records
     /// nobody reads does not write them, which saves a measurable share of a
@@ -890,6 +911,56 @@ private:
         tally_.assign(static_cast<std::size_t>(T), RangeTally{});
         cut_bodies();
         plan_.ranges = 0;  // the pair and wall cuts follow in the step's serial section
+        watch_.start = -1;  // the watch of the threads: a new period from the next step
+        watch_.streak.reset();
+    }
+
+    /// After a step on T threads (`asked` without the fallback): what ran it,
+    /// and the fallback's watch (ThreadFallback). A period ends at the first
+    /// step after fallback_.period_seconds of wall time; its force phase's
+    /// wall time on the team (thread 0, from its start to the barrier after
+    /// it) against the estimate for one thread: all of the phase's work at
+    /// the fastest range's speed. A thread that lost its core to another
+    /// process shows a low speed, and the others wait for it at the barrier.
+    /// Per step: a loop over the ranges; per period: a few divisions.
+    void watch_threads(int asked, int T) {
+        use_.requested = asked;
+        std::uint64_t ran = 0;
+        for (const RangeTally& t : tally_) ran |= std::uint64_t{1} << (t.ran_on & 63);
+        use_.used = std::popcount(ran);
+        if (use_.used > 1) ++use_.threaded_steps;
+        if (!fallback_.enabled) return;
+        if (T > 1) {
+            if (watch_.start >= 0 && watch_.now - watch_.start < fallback_.period_seconds) return;
+            if (watch_.start >= 0) {
+                double work = 0, fastest = 0;
+                for (const RangeTally& t : tally_) {
+                    work += t.watch_work;
+                    if (t.watch_time > 0) fastest = std::max(fastest, t.watch_work / t.watch_time);
+                }
+                const bool slow = watch_.streak.end_period(watch_.force_wall, fastest > 0 ? work / fastest : 0.0,
+                                                           fallback_);
+                use_.ratio = watch_.streak.ratio();
+                if (slow) {
+                    watch_.capped = true;
+                    watch_.fell_at = detail::seconds_now();
+                    watch_.retry_wait = fallback_.retry_seconds <= 0 ? 0.0
+                                        : watch_.retry_wait > 0      ? 2 * watch_.retry_wait
+                                                                     : fallback_.retry_seconds;
+                    use_.events.push_back({step_, time_, T, 1, use_.ratio, watch_.retry_wait});
+                    watch_.streak.reset();
+                    return;
+                }
+            }
+            // a period starts (the first step on these threads measured nothing before it)
+            watch_.start = watch_.now;
+            watch_.force_wall = 0;
+            for (RangeTally& t : tally_) t.watch_time = t.watch_work = 0;
+        } else if (watch_.capped && asked > 1 && watch_.retry_wait > 0 && step_ % 16 == 0 &&
+                   detail::seconds_now() - watch_.fell_at >= watch_.retry_wait) {
+            watch_.capped = false;  // the next step runs on `asked` threads, a new period
+            use_.events.push_back({step_, time_, 1, asked, 0.0, 0.0});
+        }
     }
 
     /// The cuts of the pair list (with its ScatterPlan), the wall list, the bodies
@@ -956,6 +1027,7 @@ private:
             Bodies& B = bodies_;
             const auto [lo, hi] = part(split_.body, B.size(), r, R);
             RangeTally& tl = tally_[static_cast<std::size_t>(r)];
+            tl.ran_on = team.t;
             detail::kick_drift(hi - lo, dt, g, B.x.data() + lo, B.y.data() + lo, B.theta.data() + lo,
                                B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo,
                                B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo,
@@ -996,22 +1068,34 @@ private:
             }))
             return;
 
-        // C: the pair kernel and the owned sides of the scatter, the wall kernel
+        // C: the pair kernel and the owned sides of the scatter, the wall
+        // kernel; on R > 1 ranges each range's time and work (the load
+        // balance's and the fallback's), and the phase's wall time on thread 0
         const CircleView c = circle_view();
+        double tc = R > 1 ? detail::seconds_now() : 0.0;
+        const double c_start = tc;
         for (int r = team.t; r < R; r += team.nt) {
-            const double t0 = R > 1 ? detail::seconds_now() : 0.0;
+            if (detail::force_phase_hook != nullptr) detail::force_phase_hook(team.t);
             const auto [plo, phi] = part(split_.pair, pairs_.size(), r, R);
             const auto [wlo, whi] = part(split_.wall, walls_.size(), r, R);
             pair_range(c, dt, r, R, plo, phi);
             wall_kernel_range(c, dt, wlo, whi);
             if (R > 1) {
                 RangeTally& tl = tally_[static_cast<std::size_t>(r)];
-                tl.time += detail::seconds_now() - t0;
-                tl.work += static_cast<double>((phi - plo) + (whi - wlo));
+                const double t1 = detail::seconds_now(), w = static_cast<double>((phi - plo) + (whi - wlo));
+                tl.time += t1 - tc;
+                tl.work += w;
+                tl.watch_time += t1 - tc;
+                tl.watch_work += w;
+                tc = t1;
             }
         }
         // the deferred sides in list order
         team.sync();
+        if (R > 1 && team.master()) {
+            watch_.now = detail::seconds_now();
+            watch_.force_wall += watch_.now - c_start;
+        }
         if (!team.serial([&] {
                 if (R > 1) scatter_deferred();
                 records_stale_ = false;
@@ -1042,6 +1126,12 @@ private:
             }
             tally_[static_cast<std::size_t>(r)].exits = out;
         }
+        // every thread leaves the region together: a thread that waits for
+        // another here sleeps after barrier_spin_seconds, where at OpenMP's
+        // join it would spin for far longer (libgomp: GOMP_SPINCOUNT), on a
+        // core the late thread may need (docs/performance.md, "Threads on a
+        // shared machine")
+        team.sync();
     }
 
     /// The pair kernel's rows (detail/circle_rows.hpp) of circles [lo, hi).
@@ -1470,6 +1560,8 @@ private:
     /// What a range's thread found and measured in a step (one cache line each).
     struct alignas(64) RangeTally {
         double time = 0, work = 0;  ///< force phase since the last cut: seconds, pairs + wall contacts
+        double watch_time = 0, watch_work = 0;  ///< the same since the fallback watch's period began
+        int ran_on = 0;             ///< the team thread that ran the range in the last step
         bool moved = false;         ///< a circle moved beyond half the skin (or is NaN)
         bool large = false;         ///< a drift angle above 0.1 (the axes from theta)
         long exits = 0;             ///< bodies that left the silo
@@ -1494,6 +1586,17 @@ private:
     std::vector<std::size_t> exits_;
     std::vector<DischargeEvent> discharges_;
     detail::EnergyGuard energy_guard_;  ///< the guard's energy reference (not in checkpoints: load() resets it)
+    ThreadFallback fallback_;           ///< set_thread_fallback (not in checkpoints: a property of the machine)
+    /// The fallback's watch (watch_threads): the period's start and latest
+    /// force-phase end on thread 0's clock, its force phases' wall time, the
+    /// streak of slow periods, and a fallback in force with its retry.
+    struct ThreadWatch {
+        double start = -1, now = 0, force_wall = 0;
+        detail::SlowStreak streak;
+        bool capped = false;  ///< fallen back: the step runs on one thread
+        double fell_at = 0, retry_wait = 0;
+    } watch_;
+    ThreadUse use_;  ///< thread_use()
     bool energy_check_due_ = false;     ///< a rebuild ran in this step: check the energy at its end
 };
 

@@ -5,10 +5,14 @@
 // detail::min_per_thread elements (2048); these scenes are small, so the tests
 // lower it to 8 and every loop of the step, the pair scatter included, runs
 // split, with cuts inside the pair list that straddle many circles.
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <grainflow/boundary/silos.hpp>
@@ -39,6 +43,7 @@ struct Outcome {
     std::uint64_t hash = 0;
     std::size_t discharged = 0;
     std::int64_t rebuilds = 0;
+    gf::ThreadUse threads;  ///< how the step used its threads
     gf::observe::FieldSet fields;  ///< coarse-grained over the last steps
 };
 
@@ -83,9 +88,12 @@ Outcome discharge(const Shape& shape, std::size_t n, double x_db, double spread,
     Sim sim({}, shape, {}, gf::boundary::BaseOrifices(gf::boundary::BaseOrifices::two_orifices(4, 2, 0.5 * width, h + 8)),
             gf::fill::place(shape, fill), gf::observe::FlowRate{},
             gf::observe::CoarseGrain(fine_grid(0.5 * width, 40)));
+    // the threads asked for, throughout: a fallback (a busy machine) would
+    // leave the T-thread paths untested (the fallback's own tests are below)
+    sim.set_thread_fallback({.enabled = false});
     sim.open_orifices();
     sim.run(25000);
-    return {sim.state_hash(), sim.discharges().size(), sim.rebuild_count(),
+    return {sim.state_hash(), sim.discharges().size(), sim.rebuild_count(), sim.thread_use(),
             sim.template observer<gf::observe::CoarseGrain>().fields()};
 }
 
@@ -108,6 +116,17 @@ void same_on_1_2_4_threads(F run, std::uint64_t pinned, const char* what) {
         BOOST_TEST(o.hash == one.hash, what << ": state hash on " << t << " threads " << std::hex << o.hash
                                             << " != " << one.hash << " on 1");
         BOOST_TEST(o.discharged == one.discharged);
+        // the threads ran: every step's ranges by as many distinct threads as
+        // asked (a runtime that gave one thread, or a step that ran its
+        // ranges on the calling thread, has the same bits and would pass the
+        // hash check alone; issue 30)
+        if (gf::has_threads) {
+            const int n = t > 0 ? t : -t;
+            BOOST_TEST(o.threads.requested == n);
+            BOOST_TEST(o.threads.used == n, what << ": " << o.threads.used << " threads ran the ranges of the last step");
+            BOOST_TEST(o.threads.threaded_steps == 25000, what << ": " << o.threads.threaded_steps
+                                                               << " of 25000 steps ran on more than one thread");
+        }
         // the coarse-grained fields (circles by rows, stress legs by bands,
         // the per-point frame sums) bit for bit
         BOOST_REQUIRE(o.fields.fields.size() == one.fields.fields.size());
@@ -261,4 +280,264 @@ BOOST_AUTO_TEST_CASE(asking_for_threads_is_checked) {
     gtest::expect_error([] { gf::set_threads(0); }, {"threads must be >= 1, got 0"});
     gf::set_threads(1);
     BOOST_TEST(gf::threads() == 1);
+}
+
+// ---- the barrier and the fallback on a shared machine ---------------------------------
+// (docs/performance.md, "Threads on a shared machine")
+
+namespace {
+
+/// What a thread of the barrier test does before it arrives: mostly nothing
+/// (the threads arrive together and pass on the spin), sometimes a busy wait
+/// of up to 20 us (shorter than the spin, barrier_spin_seconds = 50 us), and
+/// one time in fifty a sleep of 0.1 to 1 ms (longer: the others sleep too).
+void random_delay(std::mt19937& rng) {
+    const auto u = rng() % 100;
+    if (u < 90) return;
+    if (u < 98) {
+        const double until = gf::detail::seconds_now() + 1e-6 * static_cast<double>(rng() % 20);
+        while (gf::detail::seconds_now() < until) {
+        }
+        return;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(100 + rng() % 900));
+}
+
+}  // namespace
+
+// Every thread stamps its slot with the iteration, waits, and reads every
+// slot: each must hold this iteration (no thread passed before the last
+// arrived, and every write before the barrier is seen after it); a second wait
+// keeps a fast thread from stamping the next iteration before the slow ones
+// have read this one. On 2 and 3 threads, with the step's spin and with none
+// (every waiting thread sleeps in the kernel). The bugs caught: a release one
+// arrival early (stale slots), a lost wake-up (a sleeper never woken: the
+// timeout fails the test), a reset of the count that races the next
+// generation (stale slots or a hang).
+BOOST_AUTO_TEST_CASE(the_barrier_holds_every_thread_until_the_last_arrives, *boost::unit_test::timeout(600)) {
+    for (const int nt : {2, 3})
+        for (const double spin : {gf::detail::barrier_spin_seconds, 0.0}) {
+            gf::detail::Barrier barrier(spin);
+            constexpr int iterations = 10000;
+            std::vector<std::atomic<int>> slot(static_cast<std::size_t>(nt));
+            std::atomic<long> stale{0};
+            auto body = [&](int t) {
+                std::mt19937 rng(static_cast<unsigned>(17 * nt + t));
+                for (int it = 1; it <= iterations; ++it) {
+                    random_delay(rng);
+                    slot[static_cast<std::size_t>(t)].store(it, std::memory_order_relaxed);
+                    barrier.wait(nt);
+                    for (const auto& s : slot)
+                        if (s.load(std::memory_order_relaxed) != it) stale.fetch_add(1, std::memory_order_relaxed);
+                    barrier.wait(nt);
+                }
+            };
+            std::vector<std::thread> team;
+            for (int t = 1; t < nt; ++t) team.emplace_back(body, t);
+            body(0);
+            for (auto& th : team) th.join();
+            BOOST_TEST(stale.load() == 0, nt << " threads, spin " << spin << " s: " << stale.load()
+                                             << " slots read before their thread reached the barrier");
+            // the sleeps of up to 1 ms are longer than any spin here, and
+            // about 2 % of 10000 iterations have one a thread: the waiting
+            // threads slept, so the futex path ran (with no spin, nearly every
+            // wait sleeps: at least the iterations, one waiter each)
+            BOOST_TEST(barrier.sleeps() > 0u, nt << " threads, spin " << spin << " s: nobody slept");
+            if (spin == 0.0)
+                BOOST_TEST(barrier.sleeps() >= static_cast<std::uint64_t>(iterations),
+                           nt << " threads, no spin: " << barrier.sleeps() << " sleeps in " << 2 * iterations
+                              << " barriers");
+        }
+}
+
+// The fallback's criterion on synthetic periods (force phase wall time, the
+// one-thread estimate). An idle machine on 2 threads: ratio about 0.55 (a
+// speed-up of 1.8), with one slow period in five and two in a row now and
+// then (another program's burst): never falls back. A busy core: three
+// periods in a row over 1 fall back, at the third. The bugs caught: a streak
+// that is not reset by a good period (the idle machine falls back), a
+// decision on one period (the bursts do), a ratio the wrong way up.
+BOOST_AUTO_TEST_CASE(the_fallback_needs_consecutive_slow_periods) {
+    const gf::ThreadFallback f;  // the defaults: 3 periods over a ratio of 1
+    BOOST_TEST(f.periods == 3);
+    BOOST_TEST(f.ratio == 1.0);
+    gf::detail::SlowStreak idle;
+    int fell = 0;
+    for (int p = 0; p < 1000; ++p) {
+        const bool burst = p % 5 == 0 || p % 50 == 1;  // at p = 50k: two slow periods in a row
+        fell += idle.end_period(burst ? 1.5 : 0.55, 1.0, f) ? 1 : 0;
+    }
+    BOOST_TEST(fell == 0);
+    BOOST_TEST(idle.streak() == 0);  // the last period (999) was a good one
+    gf::detail::SlowStreak busy;
+    BOOST_TEST(!busy.end_period(1.2, 1.0, f));
+    BOOST_TEST(!busy.end_period(0.0, 1.0, f));  // nothing measured: the streak stays at 1
+    BOOST_TEST(busy.streak() == 1);
+    BOOST_TEST(!busy.end_period(2.4, 2.0, f));  // 1.2 again
+    BOOST_TEST(busy.end_period(3.0, 1.0, f));   // the third slow period
+    BOOST_TEST(busy.ratio() == 3.0);
+    BOOST_TEST(!gf::detail::SlowStreak{}.end_period(1.0, 1.0, f));  // equal to one thread: not slower
+}
+
+namespace {
+
+using SmallSim = gf::Simulation<gf::shape::Mixture, gf::contact::HertzHistory, gf::boundary::BaseOrifices,
+                                gf::observe::FlowRate>;
+
+/// The mixture discharge of `discharge` above (200 bodies, X_db = 0.5, two
+/// base orifices open from the start), without the coarse-graining, on
+/// `threads` threads, the fallback off until a test sets it.
+std::unique_ptr<SmallSim> small_discharge(int threads) {
+    gf::set_threads(threads);
+    const gf::shape::Mixture shape;
+    gf::fill::FillDef fill;
+    fill.count = 200;
+    fill.dumbbell_fraction = 0.5;
+    fill.method = gf::fill::Method::lattice;
+    const double width = 14, h = gf::fill::lattice_height(shape, width, 200, 0.5);
+    fill.region = {-0.5 * width, 0.5 * width, 0.6, 0.6 + h};
+    auto sim = std::make_unique<SmallSim>(
+        gf::SimulationDef{}, shape, gf::contact::HertzHistory{},
+        gf::boundary::BaseOrifices(gf::boundary::BaseOrifices::two_orifices(4, 2, 0.5 * width, h + 8)),
+        gf::fill::place(shape, fill), gf::observe::FlowRate{});
+    sim->set_thread_fallback({.enabled = false});
+    sim->open_orifices();
+    return sim;
+}
+
+/// Makes thread 1 late by 1 ms in every force phase while on (the test
+/// hook detail::force_phase_hook): as a thread that lost its core would be.
+std::atomic<bool> late_thread{false};
+void late_thread_1(int thread) {
+    if (thread == 1 && late_thread.load(std::memory_order_relaxed)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+}
+
+/// Sets the hook for the lifetime of the object, and splits small loops.
+struct LateThreadHook {
+    SplitSmallLoops split;
+    LateThreadHook() {
+        late_thread = false;
+        gf::detail::force_phase_hook = late_thread_1;
+    }
+    ~LateThreadHook() {
+        gf::detail::force_phase_hook = nullptr;
+        late_thread = false;
+    }
+};
+
+/// A fallback's watch in milliseconds (the tests' steps take tens of
+/// microseconds, a late one a millisecond): periods of 2 ms, three in a row.
+gf::ThreadFallback quick_watch(double retry_seconds) {
+    gf::ThreadFallback f;
+    f.period_seconds = 0.002;
+    f.periods = 3;
+    f.retry_seconds = retry_seconds;
+    return f;
+}
+
+constexpr std::int64_t before = 300, after = 700;  ///< steps before the late thread, and with it
+
+}  // namespace
+
+// A run on 2 threads whose thread 1 turns late after 300 steps falls back to
+// one thread and ends with the bits of the runs on 1 and on 2 threads
+// (the state hash: bodies, circles, contact lists and histories, clock,
+// events, generator). The first 300 steps run with the fallback off and on 2
+// threads (checked), so the fallback is mid-run whatever this machine's load.
+// The bugs caught: a fallback that changes the bits (a rebuild forced to make
+// the new split: the bodies re-sorted at another step), one that never comes
+// (the watch's ratio or period wrong), one that does not leave the threads.
+BOOST_AUTO_TEST_CASE(a_run_that_falls_back_mid_run_keeps_the_bits) {
+    if (!gf::has_threads) {
+        BOOST_TEST_MESSAGE("compiled without OpenMP: no threads to fall back from");
+        return;
+    }
+    LateThreadHook hook;
+    auto one = small_discharge(1);
+    one->run(before + after);
+    auto two = small_discharge(2);
+    two->run(before + after);
+    BOOST_TEST(two->thread_use().threaded_steps == before + after);
+    BOOST_TEST(two->state_hash() == one->state_hash());
+
+    auto sim = small_discharge(2);
+    sim->run(before);
+    BOOST_TEST(sim->thread_use().threaded_steps == before);
+    sim->set_thread_fallback(quick_watch(0));  // no retry
+    late_thread = true;
+    sim->run(after);
+    const gf::ThreadUse& u = sim->thread_use();
+    BOOST_REQUIRE(u.events.size() == 1u);
+    const gf::ThreadEvent& e = u.events[0];
+    // the watch: a period after the first step, three periods of 2 ms at
+    // least 1 ms a step: 7 steps at the least; at most a fifth of the steps
+    BOOST_TEST(e.step > before + 5);
+    BOOST_TEST(e.step < before + after / 5, "fell back at step " << e.step);
+    BOOST_TEST(e.from == 2);
+    BOOST_TEST(e.to == 1);
+    // thread 1's force phase takes 1 ms, the whole step's work on thread 0
+    // tens of microseconds: the ratio is far above 1
+    BOOST_TEST(e.ratio > 2.0);
+    BOOST_TEST(e.retry_after == 0.0);
+    BOOST_TEST(u.fallen_back());
+    BOOST_TEST(u.requested == 2);
+    BOOST_TEST(u.used == 1);
+    BOOST_TEST(u.threaded_steps == e.step);  // 2 threads up to the fallback, one after it
+    BOOST_TEST(sim->state_hash() == one->state_hash(), "after the fallback at step " << e.step);
+}
+
+// The way back: on one thread for retry_seconds of wall time, the step tries
+// its 2 threads again; thread 1 still late, it falls back again, and waits
+// twice as long before the next try. Then thread 1 is on time again: the
+// next retry finds 2 threads no slower and keeps them. The same bits as one
+// thread at the end. The bugs caught: no retry, a retry that does not double
+// its wait (a busy machine retried every minute forever), bits that change.
+BOOST_AUTO_TEST_CASE(a_fallback_tries_the_threads_again_and_waits_longer_each_time) {
+    if (!gf::has_threads) return;
+    LateThreadHook hook;
+    const std::int64_t steps = 6000;
+    auto one = small_discharge(1);
+    one->run(steps);
+    auto sim = small_discharge(2);
+    sim->set_thread_fallback(quick_watch(0.01));
+    late_thread = true;
+    std::int64_t done = 0;
+    while (done < steps && sim->thread_use().events.size() < 3) {
+        sim->step();
+        ++done;
+    }
+    auto events = sim->thread_use().events;
+    BOOST_REQUIRE(events.size() == 3u);
+    BOOST_TEST(events[0].to == 1);
+    BOOST_TEST(events[0].retry_after == 0.01);
+    BOOST_TEST(events[1].from == 1);
+    BOOST_TEST(events[1].to == 2);
+    // the retry after 10 ms on one thread, checked every 16 steps
+    BOOST_TEST(events[1].step > events[0].step);
+    BOOST_TEST(events[1].step % 16 == 0);
+    BOOST_TEST(events[2].to == 1);
+    BOOST_TEST(events[2].retry_after == 0.02);
+    late_thread = false;
+    sim->run(steps - done);
+    // thread 1 on time: the retry after 20 ms found 2 threads (on a machine
+    // whose other core is busy they may fall back again: only the retry and
+    // the bits are certain)
+    events = sim->thread_use().events;
+    BOOST_REQUIRE(events.size() >= 4u);
+    BOOST_TEST(events[3].to == 2);
+    BOOST_TEST(sim->state_hash() == one->state_hash());
+}
+
+BOOST_AUTO_TEST_CASE(the_fallback_settings_are_checked) {
+    auto sim = small_discharge(1);
+    gf::ThreadFallback f;
+    f.periods = 0;
+    gtest::expect_error([&] { sim->set_thread_fallback(f); }, {"thread fallback periods must be >= 1, got 0"});
+    f = {};
+    f.period_seconds = 0;
+    gtest::expect_error([&] { sim->set_thread_fallback(f); }, {"period_seconds"});
+    f = {};
+    f.retry_seconds = -1;
+    gtest::expect_error([&] { sim->set_thread_fallback(f); }, {"retry_seconds"});
+    BOOST_TEST(!sim->thread_fallback().enabled);  // a rejected setting changes nothing
 }
