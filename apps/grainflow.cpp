@@ -2,6 +2,8 @@
 //
 //   grainflow run SCENE.json --out DIR [--threads N]   fill, settle, discharge; outputs in DIR
 //   grainflow resume DIR [--threads N]                 continue DIR from its checkpoint
+//       (run, resume, settle: --no-thread-fallback keeps N threads where they
+//       run slower than one, docs/performance.md "Threads on a shared machine")
 //   grainflow run SCENE.json --out DIR --continue      the same, or skip DIR if it holds this scene's
 //                                                      complete run, or resume it if it holds a partial one
 //   grainflow settle SCENE.json [--threads N]          fill and settle the scene's bed into its cache
@@ -50,19 +52,25 @@ int main(int argc, char** argv) {
     cli.require_subcommand(1);
     std::string scene_path, out, dir;
     int threads = 0;
-    bool keep_going = false;
+    bool keep_going = false, no_fallback = false;
+    const char* no_fallback_help =
+        "keep the threads where they run slower than one would (another process on a core): by default the "
+        "step falls back to one thread, with the same results";
     auto* run = cli.add_subcommand("run", "fill, settle and discharge a scene; write its outputs into --out");
     run->add_option("scene", scene_path, "the scene file (JSON)")->required();
     run->add_option("--out", out, "the run folder (new or empty)")->required();
     run->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
+    run->add_flag("--no-thread-fallback", no_fallback, no_fallback_help);
     run->add_flag("--continue", keep_going,
                   "if --out holds a run of this scene: skip it when complete, resume it otherwise (a sweep's step)");
     auto* settle = cli.add_subcommand("settle", "fill and settle a scene's bed into its bed cache (phases.settle.cache)");
     settle->add_option("scene", scene_path, "the scene file (JSON)")->required();
     settle->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
+    settle->add_flag("--no-thread-fallback", no_fallback, no_fallback_help);
     auto* resume = cli.add_subcommand("resume", "continue a run folder from its checkpoint");
     resume->add_option("dir", dir, "the run folder")->required();
     resume->add_option("--threads", threads, "threads (overrides the scene's threads)")->check(CLI::Range(1, 1024));
+    resume->add_flag("--no-thread-fallback", no_fallback, no_fallback_help);
     auto* validate = cli.add_subcommand("validate", "check a scene; print it with every default filled in");
     validate->add_option("scene", scene_path, "the scene file (JSON)")->required();
     app::SweepOptions so;
@@ -170,6 +178,7 @@ int main(int argc, char** argv) {
         }
         if (threads > 0) q.scene.threads = threads;
         grainflow::set_threads(q.scene.threads);
+        q.thread_fallback = !no_fallback;
     } catch (const grainflow::error& e) {
         std::fprintf(stderr, "grainflow: %s\n", e.what());
         return app::exit_usage;

@@ -2,7 +2,8 @@
 // Progress of a long run on stderr: one line updated in place (\r) when
 // stderr is a terminal, at most 5 times a second; plain lines every 10 s
 // otherwise (a log file, CI). Each line: phase, simulated time, % done,
-// body-steps/s, discharged bodies, running Q, ETA.
+// body-steps/s, the threads when the step fell back from them, discharged
+// bodies, running Q, ETA.
 #include <unistd.h>
 
 #include <chrono>
@@ -20,6 +21,7 @@ struct Status {
     std::size_t discharged = 0;
     double q = NAN;           ///< running Q (NaN: not yet)
     std::string detail;       ///< e.g. the kinetic energy while settling
+    std::string threads;      ///< e.g. "1 of 2 threads" after a fallback; empty: as asked
 };
 
 class Progress {
@@ -42,6 +44,7 @@ public:
         if (s.fraction >= 0) line += "  " + fmt("%5.1f", 100 * s.fraction) + " %";
         if (!s.detail.empty()) line += "  " + s.detail;
         line += "  " + fmt("%.3g", s.rate) + " body-steps/s";
+        if (!s.threads.empty()) line += "  " + s.threads;
         if (s.phase == "discharge") {
             line += "  discharged " + std::to_string(s.discharged);
             line += std::isnan(s.q) ? std::string("  Q -") : "  Q " + fmt("%.2f", s.q);

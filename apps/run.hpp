@@ -6,7 +6,7 @@
 //
 //   scene.json       the scene with every default filled in
 //   summary.json     Q with its errors and drift flag (total, per orifice, per
-//                    kind), every observer's results, run time, version
+//                    kind), every observer's results, run time, threads, version
 //   discharge.csv    one row per discharge event (io/events.hpp)
 //   timeseries.csv   t, discharged bodies and mass, kinetic energy per body, running Q
 //   fields.csv/.vti  coarse-grained fields (with observers.coarse_grain)
@@ -87,6 +87,9 @@ struct Request {
     bool resume = false;  ///< continue DIR/checkpoint.ckpt (or start over if there is none)
     bool settle_only = false;  ///< fill and settle into the bed cache, nothing else (`grainflow settle`)
     bool validate_only = false;  ///< build the run and make its checks, nothing else (`grainflow validate`)
+    /// The step falls back to one thread where its threads run slower than
+    /// one (Simulation::set_thread_fallback); false: --no-thread-fallback.
+    bool thread_fallback = true;
 };
 
 /// What stops a run before it writes anything but is not the scene's fault
@@ -253,6 +256,11 @@ public:
         else
             sim_.emplace(def, Shape{}, law, make_boundary<Boundary>(sc_), bodies, gf::observe::FlowRate(frd), rs, op);
         sim_->set_reinsertion(sc_.phases.reinsertion);
+        if (!q.thread_fallback) {
+            gf::ThreadFallback f;
+            f.enabled = false;
+            sim_->set_thread_fallback(f);
+        }
         settle_.threshold = sc_.phases.settle_threshold;
         settle_.fill_dt = sc_.phases.fill_dt;
         settle_.max_time = sc_.phases.settle_max_time;
@@ -434,6 +442,8 @@ private:
             s.rate = wall > 0 ? static_cast<double>(settler.steps()) * static_cast<double>(sim.size()) / wall : 0;
             s.detail = "KE/body " + Progress::fmt("%.2e", sim.kinetic_energy_per_body()) + " -> " +
                        Progress::fmt("%.0e", settler.target());
+            note_thread_events(phase_settle);
+            s.threads = threads_status();
             progress_.update(s);
             if (stop_signal) {
                 progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal),
@@ -573,14 +583,64 @@ private:
     }
 
     void show() {
+        note_thread_events(phase_discharge);
         Status s;
         s.phase = "discharge";
+        s.threads = threads_status();
         s.time = sim_->time();
         s.fraction = static_cast<double>(sim_->step_count()) / static_cast<double>(total_);
         s.rate = wall_ > 0 ? body_steps_ / wall_ : 0;
         s.discharged = sim_->discharges().size();
         if (!series_.empty()) s.q = series_.back()[4];
         progress_.update(s);
+    }
+
+    // ---- threads ----------------------------------------------------------------------
+
+    static constexpr double phase_settle = 0, phase_discharge = 1;
+
+    /// The step's fallbacks and retries since the last look (Simulation::
+    /// thread_use), each said on stderr and kept for summary.json (and the
+    /// checkpoint, so that a resumed run lists those before it).
+    void note_thread_events(double phase) {
+        const auto& ev = sim_->thread_use().events;
+        const std::string when = phase == phase_settle ? " of the settling" : " of the discharge";
+        for (; seen_events_ < ev.size(); ++seen_events_) {
+            const gf::ThreadEvent& e = ev[seen_events_];
+            thread_events_.push_back({phase, e.time, static_cast<double>(e.step), static_cast<double>(e.from),
+                                      static_cast<double>(e.to), e.ratio, e.retry_after});
+            if (e.to < e.from)
+                progress_.note(gf::detail::cat(
+                    "grainflow: ", e.from, " threads ran slower than one would (the force phase at ", Progress::fmt("%.3g", e.ratio),
+                    " times the one-thread estimate, ", sim_->thread_fallback().periods,
+                    " periods in a row: another process on a core?); one thread from t = ", e.time, when,
+                    ", with the same results",
+                    e.retry_after > 0 ? gf::detail::cat("; ", e.from, " again after ", e.retry_after, " s") : "",
+                    " (--no-thread-fallback keeps them)"));
+            else
+                progress_.note(gf::detail::cat("grainflow: trying ", e.to, " threads again at t = ", e.time, when));
+        }
+    }
+
+    /// The progress line's thread part: empty while the step has the threads
+    /// it asked for, "1 of 2 threads" after a fallback.
+    std::string threads_status() const {
+        const gf::ThreadUse& u = sim_->thread_use();
+        if (!u.fallen_back()) return {};
+        return gf::detail::cat(u.used, " of ", u.requested, " threads");
+    }
+
+    nlohmann::json thread_events_json() const {
+        nlohmann::json a = nlohmann::json::array();
+        for (const auto& e : thread_events_)
+            a.push_back({{"phase", e[0] == phase_settle ? "settle" : "discharge"},
+                         {"t", e[1]},
+                         {"step", static_cast<std::int64_t>(e[2])},
+                         {"from", static_cast<int>(e[3])},
+                         {"to", static_cast<int>(e[4])},
+                         {"ratio", e[5]},
+                         {"retry_after", e[6]}});
+        return a;
     }
 
     void summary_note() {
@@ -683,7 +743,11 @@ private:
         out["performance"] = {{"discharge_wall_seconds", wall_},
                               {"body_steps", body_steps_},
                               {"body_steps_per_second", wall_ > 0 ? body_steps_ / wall_ : 0.0},
-                              {"threads", gf::threads()}};
+                              {"threads", gf::threads()},
+                              // the threads that ran the last step (1 after a fallback),
+                              // and every fallback and retry (docs/scenes.md, "The run folder")
+                              {"threads_used", sim.thread_use().used},
+                              {"thread_events", thread_events_json()}};
         // the silo's walls as they are now (open: with the orifices' gaps), for the figures
         json walls = json::array();
         for (const auto& w : sim.boundary().segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1});
@@ -702,7 +766,8 @@ private:
     // then .state, then .next renamed to .ckpt: a stop between the last two
     // leaves a .state whose hash is the .next's, which resume recognises.
 
-    static constexpr char state_magic[8] = {'G', 'F', 'R', 'U', 'N', '0', '0', '1'};
+    // 002: the thread events after the time series; 001 (without them) is read too
+    static constexpr char state_magic[8] = {'G', 'F', 'R', 'U', 'N', '0', '0', '2'};
 
     std::uint64_t scene_hash() const { return gf::io::fnv1a64(sc_.echo.dump()); }
 
@@ -718,6 +783,7 @@ private:
         w.put(wall_);
         w.put(body_steps_);
         w.put_vec(series_);
+        w.put_vec(thread_events_);
         if (const auto* rs = sim.template observer<1>().get()) rs->save_state(w);
         if (const auto* op = sim.template observer<2>().get()) op->save_state(w);
         if constexpr (CoarseGraining)
@@ -734,8 +800,9 @@ private:
         Sim& sim = *sim_;
         const std::string sp = path("checkpoint.state"), ckpt = path("checkpoint.ckpt"), next = ckpt + ".next";
         const std::string file = read_bytes(sp);
-        gf::require(file.size() >= 24 && file.compare(0, 8, state_magic, 8) == 0, "'", sp,
-                    "' is not a grainflow run state");
+        gf::require(file.size() >= 24 && file.compare(0, 7, state_magic, 7) == 0 && (file[7] == '1' || file[7] == '2'),
+                    "'", sp, "' is not a grainflow run state");
+        const bool has_thread_events = file[7] == '2';
         std::uint64_t n = 0, sum = 0;
         std::memcpy(&n, file.data() + 8, 8);
         std::memcpy(&sum, file.data() + 16, 8);
@@ -761,6 +828,8 @@ private:
         r.get(wall_);
         r.get(body_steps_);
         r.get_vec(series_);
+        thread_events_.clear();
+        if (has_thread_events) r.get_vec(thread_events_);
         if (auto* rs = sim.template observer<1>().get()) rs->restore_state(r);
         if (auto* op = sim.template observer<2>().get()) op->restore_state(r);
         if constexpr (CoarseGraining)
@@ -779,6 +848,10 @@ private:
     bool finished_ = false;
     double wall_ = 0, body_steps_ = 0;
     std::vector<std::array<double, 5>> series_;
+    /// The step's fallbacks and retries: phase (phase_settle, phase_discharge),
+    /// t, step, threads from, to, ratio, retry_after (note_thread_events).
+    std::vector<std::array<double, 7>> thread_events_;
+    std::size_t seen_events_ = 0;  ///< of sim_->thread_use().events, noted
     nlohmann::json bed_ = nlohmann::json::object();  ///< the bed's source and settling (bed.json)
     Progress progress_;
     bool dump_warned_ = false;

@@ -122,6 +122,14 @@ if(GRAINFLOW_BUILD_APPS)
                                GRAINFLOW_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}"
                                GRAINFLOW_TEST_BINARY="${CMAKE_CURRENT_BINARY_DIR}")
     add_dependencies(test_app_run grainflow_app)
+    # the program's report of a fallback to one thread (apps/run.hpp), driven
+    # in this process so that the library's test hook can make a thread late:
+    # three runs of the 300-body scene, one of them on 2 threads
+    grainflow_test(app_threads app/app_threads.cpp)
+    target_include_directories(test_app_threads PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+    target_compile_definitions(test_app_threads PRIVATE GRAINFLOW_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}"
+                               GRAINFLOW_TEST_BINARY="${CMAKE_CURRENT_BINARY_DIR}")
+    set_tests_properties(app_threads PROPERTIES LABELS slow RUN_SERIAL TRUE)
     # four runs of a 300-body scene: 11 s in Release, many minutes under the sanitizers
     set_tests_properties(app_run PROPERTIES LABELS slow)
     # grainflow sweep, the manifests under GNU parallel, grainflow collect and

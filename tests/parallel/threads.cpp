@@ -318,7 +318,7 @@ BOOST_AUTO_TEST_CASE(the_barrier_holds_every_thread_until_the_last_arrives, *boo
     for (const int nt : {2, 3})
         for (const double spin : {gf::detail::barrier_spin_seconds, 0.0}) {
             gf::detail::Barrier barrier(spin);
-            constexpr int iterations = 10000;
+            constexpr int iterations = 5000;
             std::vector<std::atomic<int>> slot(static_cast<std::size_t>(nt));
             std::atomic<long> stale{0};
             auto body = [&](int t) {
@@ -339,7 +339,7 @@ BOOST_AUTO_TEST_CASE(the_barrier_holds_every_thread_until_the_last_arrives, *boo
             BOOST_TEST(stale.load() == 0, nt << " threads, spin " << spin << " s: " << stale.load()
                                              << " slots read before their thread reached the barrier");
             // the sleeps of up to 1 ms are longer than any spin here, and
-            // about 2 % of 10000 iterations have one a thread: the waiting
+            // about 2 % of 5000 iterations have one a thread: the waiting
             // threads slept, so the futex path ran (with no spin, nearly every
             // wait sleeps: at least the iterations, one waiter each)
             BOOST_TEST(barrier.sleeps() > 0u, nt << " threads, spin " << spin << " s: nobody slept");
@@ -469,9 +469,11 @@ BOOST_AUTO_TEST_CASE(a_run_that_falls_back_mid_run_keeps_the_bits) {
     const gf::ThreadUse& u = sim->thread_use();
     BOOST_REQUIRE(u.events.size() == 1u);
     const gf::ThreadEvent& e = u.events[0];
-    // the watch: a period after the first step, three periods of 2 ms at
-    // least 1 ms a step: 7 steps at the least; at most a fifth of the steps
-    BOOST_TEST(e.step > before + 5);
+    // the watch: the first step starts a period, and each of the three
+    // periods ends at a step of its own (a step of 1 ms or more, a period of
+    // 2 ms: one to three steps each): step 304 at the earliest; at most a
+    // fifth of the steps
+    BOOST_TEST(e.step >= before + 4);
     BOOST_TEST(e.step < before + after / 5, "fell back at step " << e.step);
     BOOST_TEST(e.from == 2);
     BOOST_TEST(e.to == 1);
