@@ -1586,7 +1586,8 @@ private:
     std::vector<std::size_t> exits_;
     std::vector<DischargeEvent> discharges_;
     detail::EnergyGuard energy_guard_;  ///< the guard's energy reference (not in checkpoints: load() resets it)
-    ThreadFallback fallback_;           ///< set_thread_fallback (not in checkpoints: a property of the machine)
+    bool energy_check_due_ = false;     ///< a rebuild ran in this step: check the energy at its end
+    ThreadFallback fallback_;  ///< set_thread_fallback (not in checkpoints: a property of the machine)
     /// The fallback's watch (watch_threads): the period's start and latest
     /// force-phase end on thread 0's clock, its force phases' wall time, the
     /// streak of slow periods, and a fallback in force with its retry.
@@ -1597,7 +1598,6 @@ private:
         double fell_at = 0, retry_wait = 0;
     } watch_;
     ThreadUse use_;  ///< thread_use()
-    bool energy_check_due_ = false;     ///< a rebuild ran in this step: check the energy at its end
 };
 
 }  // namespace grainflow

@@ -314,7 +314,7 @@ void random_delay(std::mt19937& rng) {
 // arrival early (stale slots), a lost wake-up (a sleeper never woken: the
 // timeout fails the test), a reset of the count that races the next
 // generation (stale slots or a hang).
-BOOST_AUTO_TEST_CASE(the_barrier_holds_every_thread_until_the_last_arrives, *boost::unit_test::timeout(600)) {
+BOOST_AUTO_TEST_CASE(the_barrier_holds_every_thread_until_the_last_arrives, *boost::unit_test::timeout(300)) {
     for (const int nt : {2, 3})
         for (const double spin : {gf::detail::barrier_spin_seconds, 0.0}) {
             gf::detail::Barrier barrier(spin);
