@@ -94,6 +94,7 @@ struct ThreadEvent {
     double ratio = 0;
     /// A fallback: the wall seconds on one thread before the retry (0: none).
     double retry_after = 0;
+    double wall = 0;  ///< when, on the steady clock (detail::seconds_now)
 };
 
 /// How the step used its threads (Simulation::thread_use).

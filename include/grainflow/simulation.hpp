@@ -947,7 +947,7 @@ private:
                     watch_.retry_wait = fallback_.retry_seconds <= 0 ? 0.0
                                         : watch_.retry_wait > 0      ? 2 * watch_.retry_wait
                                                                      : fallback_.retry_seconds;
-                    use_.events.push_back({step_, time_, T, 1, use_.ratio, watch_.retry_wait});
+                    use_.events.push_back({step_, time_, T, 1, use_.ratio, watch_.retry_wait, watch_.fell_at});
                     watch_.streak.reset();
                     return;
                 }
@@ -956,10 +956,11 @@ private:
             watch_.start = watch_.now;
             watch_.force_wall = 0;
             for (RangeTally& t : tally_) t.watch_time = t.watch_work = 0;
-        } else if (watch_.capped && asked > 1 && watch_.retry_wait > 0 && step_ % 16 == 0 &&
-                   detail::seconds_now() - watch_.fell_at >= watch_.retry_wait) {
+        } else if (watch_.capped && asked > 1 && watch_.retry_wait > 0 && step_ % 16 == 0) {
+            const double now = detail::seconds_now();
+            if (now - watch_.fell_at < watch_.retry_wait) return;
             watch_.capped = false;  // the next step runs on `asked` threads, a new period
-            use_.events.push_back({step_, time_, 1, asked, 0.0, 0.0});
+            use_.events.push_back({step_, time_, 1, asked, 0.0, 0.0, now});
         }
     }
 

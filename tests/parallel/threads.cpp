@@ -497,37 +497,42 @@ BOOST_AUTO_TEST_CASE(a_run_that_falls_back_mid_run_keeps_the_bits) {
 BOOST_AUTO_TEST_CASE(a_fallback_tries_the_threads_again_and_waits_longer_each_time) {
     if (!gf::has_threads) return;
     LateThreadHook hook;
-    const std::int64_t steps = 6000;
-    auto one = small_discharge(1);
-    one->run(steps);
     auto sim = small_discharge(2);
     sim->set_thread_fallback(quick_watch(0.01));
     late_thread = true;
     std::int64_t done = 0;
-    while (done < steps && sim->thread_use().events.size() < 3) {
-        sim->step();
-        ++done;
-    }
+    // steps until the step has made n changes of its threads (at most `cap` steps in all)
+    auto until = [&](std::size_t n, std::int64_t cap) {
+        while (done < cap && sim->thread_use().events.size() < n) {
+            sim->step();
+            ++done;
+        }
+    };
+    until(3, 6000);
     auto events = sim->thread_use().events;
     BOOST_REQUIRE(events.size() == 3u);
     BOOST_TEST(events[0].to == 1);
     BOOST_TEST(events[0].retry_after == 0.01);
     BOOST_TEST(events[1].from == 1);
     BOOST_TEST(events[1].to == 2);
-    // the retry after 10 ms on one thread, checked every 16 steps
+    // the retry after 10 ms on one thread (the clock looked at every 16 steps)
     BOOST_TEST(events[1].step > events[0].step);
     BOOST_TEST(events[1].step % 16 == 0);
+    BOOST_TEST(events[1].wall - events[0].wall >= 0.01);
     BOOST_TEST(events[2].to == 1);
     BOOST_TEST(events[2].retry_after == 0.02);
-    late_thread = false;
-    sim->run(steps - done);
-    // thread 1 on time: the retry after 20 ms found 2 threads (on a machine
+    // thread 1 on time: the retry after 20 ms finds 2 threads (on a machine
     // whose other core is busy they may fall back again: only the retry and
-    // the bits are certain)
+    // the bits are certain); 20000 steps of one thread are far more than 20 ms
+    late_thread = false;
+    until(4, 20000);
     events = sim->thread_use().events;
-    BOOST_REQUIRE(events.size() >= 4u);
+    BOOST_REQUIRE(events.size() == 4u);
     BOOST_TEST(events[3].to == 2);
-    BOOST_TEST(sim->state_hash() == one->state_hash());
+    BOOST_TEST(events[3].wall - events[2].wall >= 0.02);  // twice the first wait
+    auto one = small_discharge(1);
+    one->run(done);
+    BOOST_TEST(sim->state_hash() == one->state_hash(), "after " << done << " steps");
 }
 
 BOOST_AUTO_TEST_CASE(the_fallback_settings_are_checked) {
