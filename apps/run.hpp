@@ -87,6 +87,8 @@ struct Request {
     bool resume = false;  ///< continue DIR/checkpoint.ckpt (or start over if there is none)
     bool settle_only = false;  ///< fill and settle into the bed cache, nothing else (`grainflow settle`)
     bool validate_only = false;  ///< build the run and make its checks, nothing else (`grainflow validate`)
+    /// --stop-at: stop the discharge at this time (> 0) as a signal would, then exit 0; 0: run to the end
+    double stop_at = 0;
     /// The step falls back to one thread where its threads run slower than
     /// one (Simulation::set_thread_fallback); false: --no-thread-fallback.
     bool thread_fallback = true;
@@ -269,7 +271,8 @@ public:
         // refused here, not after scene.json is written (at step 0 setting a
         // step and setting dt back changes nothing: the time origin stays 0)
         if (settle_.fill_dt != sc_.dt) {
-            gf::scene::detail::at_path("phases.settle.fill_dt", [&] { sim_->set_time_step(settle_.fill_dt); });
+            gf::scene::detail::at_path(gf::detail::cat("phases.settle.fill_dt = ", settle_.fill_dt),
+                                       [&] { sim_->set_time_step(settle_.fill_dt); });
             sim_->set_time_step(sc_.dt);
         }
         // a scene that cannot finish in reasonable time: said before the work
@@ -298,13 +301,12 @@ public:
                               "' is not a folder this process can write in (" + std::strerror(errno) + ")");
             const auto inputs = bed_inputs();
             const std::string bed = gf::bed::path(cache, inputs);
-            if (gf::bed::cached(bed, inputs)) {
-                try {
-                    gf::bed::verify(bed, inputs);
-                } catch (const gf::error& e) {
-                    throw Refused(std::string("phases.settle.cache: ") + e.what());
-                }
-            } else {
+            if (const std::string why = bed_damage(bed, inputs); !why.empty()) {
+                // a damaged bed is never used: the run settles it again (settle() says why)
+                if (q_.validate_only)
+                    progress_.note("grainflow: warning: phases.settle.cache: the cached bed " + bed + " is not used: " +
+                                   why + "; a run settles it again");
+            } else if (!gf::bed::cached(bed, inputs)) {
                 // room for the bed: its checkpoint is the run's, about as large as one
                 const double need = 2 * static_cast<double>(sim_->size()) * 400;
                 std::error_code ec;
@@ -384,6 +386,23 @@ private:
                                       std::round(static_cast<double>(sp.available) / 1e7) / 100, " GB free in '",
                                       p.string(), "'"));
     }
+    /// Why the cached bed `bed` cannot be used ("" if it is whole or absent): the
+    /// checks settle() makes before loading it, and the load's own of a bed
+    /// without a sum file (its header and checksum).
+    static std::string bed_damage(const std::string& bed, const nlohmann::json& inputs) {
+        if (!gf::bed::cached(bed, inputs))
+            return fs::exists(bed) && fs::exists(gf::bed::inputs_path(bed))
+                       ? "its inputs file '" + gf::bed::inputs_path(bed) +
+                             "' does not hold these inputs (damaged, or cut short)"
+                       : std::string();
+        try {
+            if (!gf::bed::verify(bed, inputs)) gf::io::check_file(gf::bed::file_bytes(bed), bed);
+        } catch (const gf::error& e) {
+            return e.what();
+        }
+        return {};
+    }
+
     nlohmann::json bed_inputs() const {
         return gf::bed::inputs(settle_, Shape{}, sim_->law(), sim_->boundary(), def_, fill_);
     }
@@ -402,23 +421,38 @@ private:
         if (!bed.empty()) {
             fs::create_directories(fs::path(bed).parent_path());
             bool told = false;
-            for (;;) {
-                if (gf::bed::cached(bed, inputs)) {
-                    const bool checked = gf::bed::verify(bed, inputs);
-                    sim.load(bed);
-                    bed_["source"] = "cache";
-                    progress_.note("grainflow: loaded the settled bed " + bed +
-                                   (checked ? std::string() : " (saved without a sum file: its bytes are not checked)"));
-                    return exit_ok;
+            std::string damaged;  // why the bed there was not used (said once)
+            // the cached bed loaded, if it is whole and the one saved for these
+            // inputs; a damaged one is never used (load() changes nothing when it fails)
+            const auto load_cached = [&] {
+                std::string why = bed_damage(bed, inputs);
+                if (why.empty() && gf::bed::cached(bed, inputs)) {
+                    try {
+                        const bool checked = gf::bed::verify(bed, inputs);
+                        sim.load(bed);
+                        bed_["source"] = "cache";
+                        progress_.note("grainflow: loaded the settled bed " + bed +
+                                       (checked ? std::string() : " (saved without a sum file: its bytes are not checked)"));
+                        return true;
+                    } catch (const gf::error& e) {  // (changed since bed_damage looked)
+                        why = e.what();
+                    }
                 }
+                if (!why.empty() && why != damaged)
+                    progress_.note("grainflow: the cached bed " + bed + " is not used: " + why + "; settling it again");
+                damaged = why;
+                return false;
+            };
+            for (;;) {
+                if (load_cached()) return exit_ok;
                 auto [l, holder] = gf::io::LockFile::try_acquire(bed + ".lock");
                 if (holder && holder->error != 0)
                     throw gf::error("phases.settle.cache = \"" + cache + "\": cannot create the bed's lock file: " +
                                     holder->host);
                 if (l.held()) {
                     lock = std::move(l);
-                    if (!gf::bed::cached(bed, inputs)) break;  // ours to make
-                    continue;                                  // finished just before we took the lock
+                    if (load_cached()) return exit_ok;  // made just before we took the lock
+                    break;                              // ours to make (or to make again)
                 }
                 if (!told)
                     progress_.note("grainflow: the bed " + bed + " is being made by " + holder->describe() +
@@ -508,9 +542,21 @@ private:
         const std::int64_t ck = sc_.outputs.checkpoint_every > 0 ? sc_.steps(sc_.outputs.checkpoint_every) : 0;
         const std::int64_t du = sc_.outputs.dump_every > 0 ? sc_.steps(sc_.outputs.dump_every) : 0;
         const std::int64_t cap = chunk_cap();
+        // --stop-at: the step the discharge stops at (none if it is the end or beyond)
+        const std::int64_t stop = q_.stop_at > 0 && sc_.steps(q_.stop_at) < total_ ? sc_.steps(q_.stop_at) : -1;
         while (sim.step_count() < total_) {
             const std::int64_t s = sim.step_count();
+            if (stop >= 0 && s >= stop) {
+                save_checkpoint();
+                write_outputs(false);
+                progress_.end_line();
+                progress_.note(gf::detail::cat("grainflow: stopped at t = ", sim.time(), " (step ", s, ", --stop-at ",
+                                               q_.stop_at, "); checkpoint and outputs written: `grainflow resume ",
+                                               dir_, "` continues"));
+                return exit_ok;
+            }
             std::int64_t next = std::min({total_, next_multiple(s, ts), s + cap});
+            if (stop > s) next = std::min(next, stop);
             if (ck) next = std::min(next, next_multiple(s, ck));
             if (du) next = std::min(next, next_multiple(s, du));
             const auto t0 = std::chrono::steady_clock::now();

@@ -106,6 +106,13 @@ add_test(NAME claims
 add_test(NAME q_statistics
          COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_q_statistics.py ${GRAINFLOW_PYTHON3}
                  ${PROJECT_SOURCE_DIR}/scripts/q_statistics.py ${CMAKE_CURRENT_BINARY_DIR}/q_statistics)
+# The collect step of benchmarks/lammps/study_q.sh (benchmarks/lammps/study_q.py)
+# on clockwork discharge streams and hand-made beds whose Q, errors (seeds,
+# blocks, paired), transient, per-kind rates and bed order are known
+# (tests/scripts/check_study_q.py); no LAMMPS.
+add_test(NAME study_q
+         COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_study_q.py ${GRAINFLOW_PYTHON3}
+                 ${PROJECT_SOURCE_DIR}/benchmarks/lammps/study_q.py ${CMAKE_CURRENT_BINARY_DIR}/study_q)
 # The study's figures (scripts/plot_study.py) on a results folder written by
 # the test with known values, failed, missing, incomplete and foreign rows:
 # each PNG checked by its pixels, every row that is not a result named, the
@@ -153,6 +160,32 @@ if(GRAINFLOW_BUILD_APPS)
              COMMAND ${CMAKE_COMMAND} -DGRAINFLOW=$<TARGET_FILE:grainflow_app> -DTINY=${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json
                      -DWORK=${CMAKE_CURRENT_BINARY_DIR}/grainflow_cli -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/grainflow_cli.cmake)
     set_tests_properties(grainflow_cli PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+    # every key of docs/scenes.md's tables, read from them: a value outside each
+    # condition of its range (and of the wrong type) exits 2 naming the key and
+    # the value, from validate and run; the default is what validate fills in;
+    # every key validate fills in is a row (tests/scene/keys_table.py): about 600
+    # runs of the program that stop before any work
+    add_test(NAME scene_keys
+             COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scene/keys_table.py $<TARGET_FILE:grainflow_app>
+                     ${PROJECT_SOURCE_DIR}/docs/scenes.md ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json
+                     ${CMAKE_CURRENT_BINARY_DIR}/scene_keys)
+    set_tests_properties(scene_keys PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+    # each silo through the program (lateral, right and left wall; two base
+    # orifices; a hopper; polydisperse discs): run, and run --stop-at then
+    # resume, bit for bit against the uninterrupted run (tests/app/silos_run.py):
+    # 17 runs of 300 bodies
+    add_test(NAME app_silos
+             COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/silos_run.py $<TARGET_FILE:grainflow_app>
+                     ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json ${CMAKE_CURRENT_BINARY_DIR}/app_silos)
+    set_tests_properties(app_silos PROPERTIES LABELS slow ENVIRONMENT OMP_NUM_THREADS=1)
+    # the bed cache: each input changed alone settles a new bed, the rest reuse
+    # it (and a fresh settle gives its bytes); damaged beds are never used but
+    # settled again; two processes on one bed (tests/app/bed_cache.py): about
+    # 70 settles of 120 bodies, at times two at once
+    add_test(NAME bed_cache
+             COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/bed_cache.py $<TARGET_FILE:grainflow_app>
+                     ${CMAKE_CURRENT_SOURCE_DIR}/app/tiny.json ${CMAKE_CURRENT_BINARY_DIR}/bed_cache)
+    set_tests_properties(bed_cache PROPERTIES LABELS slow ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2)
 endif()
 
 # The two tests that run long scenes (a 2000-disc pour, silo discharges) take
@@ -258,6 +291,13 @@ if(NOT GRAINFLOW_TEST_LAMMPS STREQUAL "OFF")
                      --report_level=short -- ${lammps_discharge_seeds})
             set_tests_properties(lammps_discharge_compare PROPERTIES LABELS "lammps;slow"
                                  FIXTURES_REQUIRED lammps_discharges)
+            # the dumbbells' exact 2D inertia between runs (discharge.in -var rigid2d,
+            # settle.in): fix rigid/small infile reinit yes, the file rewritten by
+            # reinsert.py (tests/lammps/rigid_infile.py); four bodies, a second
+            add_test(NAME lammps_rigid_infile
+                     COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/lammps/rigid_infile.py ${GRAINFLOW_LMP}
+                             ${PROJECT_SOURCE_DIR}/benchmarks/lammps ${CMAKE_CURRENT_BINARY_DIR}/lammps/rigid_infile)
+            set_tests_properties(lammps_rigid_infile PROPERTIES LABELS lammps ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 120)
         endif()
     endif()
 endif()
