@@ -26,17 +26,36 @@ BOOST_AUTO_TEST_CASE(regular_stream_gives_its_rate) {
 }
 
 BOOST_AUTO_TEST_CASE(poisson_stream_error_bar_covers_the_rate) {
-    // Poisson events at rate lambda with random masses: the block error must
-    // cover the true rate about as often as a standard error should. Over 400
-    // streams, |Q - Q_true| < 2 sigma_block should hold in ~90%+ (B = 5 blocks
-    // give a t-distribution with 4 dof: P(|t| < 2) = 0.88); require 80%, and
-    // the mean of Q within 3 standard errors of the mean of the truth.
+    // Poisson events at rate lambda = 40 with masses uniform in [1, 2], fitted
+    // over [2, 20] in B = 5 blocks: the block error must cover the true rate as
+    // often as a standard error of its kind should, no more and no less.
+    //   The expected spread. The least-squares slope of a cumulative curve is
+    // int W(s) dM(s) with the weight W(s) = 6 s (T - s) / T^3 over a window T,
+    // so var(Q) = lambda E[m^2] int W^2 ds = 1.2 lambda E[m^2] / T (the formula
+    // tests/observe/flow_drift.cpp uses), E[m^2] = 7/3 here: var(Q) = 6.22. The
+    // mean of B block slopes has the same variance (each block's is B times
+    // larger), and the B disjoint blocks' slopes are independent, so the block
+    // error squared, var(block slopes) / B, estimates var(Q) without bias, and
+    // (Q - Q_true) / block error is close to Student's t with B - 1 = 4 degrees
+    // of freedom: P(|t| < 2) = 0.884 (measured 0.888 over 10^5 streams).
+    //   Bounds. The coverage over n = 1000 streams has the binomial standard
+    // deviation sqrt(0.884 x 0.116 / 1000) = 0.0101: asserted within 4 of them
+    // of 0.884, [0.843, 0.925] (a false failure about once in 1.6e4 seeds).
+    // Block errors 1.5, 2 or 3 times too large cover 0.963, 0.986 and 0.998
+    // (P(|t_4| < 3, 4, 6)): all beyond the upper bound; half as large, 0.63.
+    // var(Q) over the streams against 1.2 lambda E[m^2] / T: the sample
+    // variance of 1000 has the relative standard deviation sqrt(2/999) = 4.5 %,
+    // bound 20 % (4.5 of them); the mean of block error^2 (4 block_error^2 /
+    // var(Q) is chi^2 with 4 degrees of freedom, relative spread sqrt(1/2)
+    // each, 2.2 % for the mean of 1000) against the same, bound 10 % (4.5 of
+    // them). An error twice too large is 4 times that mean.
     gf::Random rng(2026);
-    const double lambda = 40, mean_mass = 1.5, t_end = 20;
+    const double lambda = 40, mean_mass = 1.5, mean_mass2 = 7.0 / 3.0, t_begin = 2, t_end = 20;
     const double q_true = lambda * mean_mass;
+    const double var_q = 1.2 * lambda * mean_mass2 / (t_end - t_begin);
     int covered = 0;
-    double sum_q = 0, sum_q2 = 0;
-    const int trials = 400;
+    double sum_q = 0, sum_q2 = 0, sum_e2 = 0;
+    const int trials = 1000;
     for (int trial = 0; trial < trials; ++trial) {
         std::vector<std::pair<double, double>> ev;
         double t = 0;
@@ -45,15 +64,23 @@ BOOST_AUTO_TEST_CASE(poisson_stream_error_bar_covers_the_rate) {
             if (t > t_end) break;
             ev.emplace_back(t, rng.uniform(1.0, 2.0));
         }
-        const auto f = fit_flow_rate(ev, 2.0, t_end, 5);
+        const auto f = fit_flow_rate(ev, t_begin, t_end, 5);
         if (std::fabs(f.rate - q_true) < 2 * f.block_error) ++covered;
         sum_q += f.rate;
         sum_q2 += f.rate * f.rate;
+        sum_e2 += f.block_error * f.block_error;
     }
-    const double mean = sum_q / trials, sd = std::sqrt(sum_q2 / trials - mean * mean);
-    BOOST_TEST_MESSAGE("coverage " << covered << "/" << trials << ", mean Q " << mean << " sd " << sd);
-    BOOST_TEST(covered > 0.8 * trials);
-    BOOST_TEST(std::fabs(mean - q_true) < 3 * sd / std::sqrt(trials));
+    const double mean = sum_q / trials, var = (sum_q2 - trials * mean * mean) / (trials - 1);
+    const double coverage = static_cast<double>(covered) / trials, mean_e2 = sum_e2 / trials;
+    const double p = 0.884, spread = std::sqrt(p * (1 - p) / trials);
+    BOOST_TEST_MESSAGE("coverage " << covered << "/" << trials << " (expected " << p << " +- " << spread
+                                   << "), mean Q " << mean << ", var(Q) " << var << " and mean block error^2 "
+                                   << mean_e2 << " (expected " << var_q << ")");
+    BOOST_TEST(coverage > p - 4 * spread);
+    BOOST_TEST(coverage < p + 4 * spread);
+    BOOST_TEST(var / var_q == 1.0, boost::test_tools::tolerance(0.2));
+    BOOST_TEST(mean_e2 / var_q == 1.0, boost::test_tools::tolerance(0.1));
+    BOOST_TEST(std::fabs(mean - q_true) < 4 * std::sqrt(var_q / trials));  // 4 standard errors of the mean
 }
 
 BOOST_AUTO_TEST_CASE(observer_splits_by_orifice_and_kind_and_skips_the_transient) {
