@@ -25,13 +25,46 @@ using DiscSim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::b
 
 BOOST_AUTO_TEST_SUITE(polydisperse)
 
+namespace {
+/// E[s^2] of the size law, computed here by quadrature (not the library's
+/// closed forms): uniform, s = 1 + spread u, u uniform in [-1, 1]; Gaussian, s
+/// = 1 + spread z, z standard normal truncated to [-cutoff, cutoff]. Simpson's
+/// rule on 20000 intervals: the integrands are smooth (polynomials times
+/// exp(-z^2/2)), and the rule's error, h^4/180 times the fourth derivative's
+/// bound (h = 2e-4 at cutoff 2), is far below round-off.
+double second_moment(const Dist& d) {
+    const bool gauss = d.kind == Dist::Kind::gaussian;
+    const double c = gauss ? d.cutoff : 1.0;
+    const int n = 20000;
+    const double h = 2 * c / n;
+    double num = 0, den = 0;
+    for (int k = 0; k <= n; ++k) {
+        const double z = -c + h * k, wk = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
+        const double weight = gauss ? std::exp(-0.5 * z * z) : 1.0;
+        const double s = 1 + d.spread * z;
+        num += wk * s * s * weight;
+        den += wk * weight;
+    }
+    return num / den;
+}
+}  // namespace
+
 BOOST_AUTO_TEST_CASE(the_fill_draws_the_asked_sizes_without_overlap) {
     // N = 2000 discs at area fraction 0.34, uniform (spread 0.1) and truncated
     // Gaussian (sigma 0.1, cut at 2 sigma). Tolerances: the mean scale to 4
     // standard errors (sigma_s / sqrt(N): 0.0052 uniform, 0.0079 Gaussian); the
     // variance to 15 % (the sample variance's relative error, sqrt(2/N) times
-    // the kurtosis factor, is 3 %, 5 sigma); the area fraction to 2 % (the mean
-    // of s^2 over 2000 bodies: 0.45 % relative, 4 sigma).
+    // the kurtosis factor, is 3 %, 5 sigma).
+    //   The region height: N (pi / 2) E[s^2] / (width x 0.34), E[s^2] by
+    // quadrature here (second_moment: 1.00333 uniform, 1.00774 Gaussian), to
+    // 1e-12 relative (the library's closed forms and this quadrature are two
+    // computations of one number: they differ by round-off). A height that
+    // ignores E[s^2] is 0.33 % and 0.77 % low, billions of times the bound
+    // (the area fraction to 2 %, the bound before, could not see it). The drawn
+    // bodies' area over the region is 0.34 x (their mean s^2) / E[s^2] to
+    // 1e-12 (round-off of sums of 2000 terms), and their mean s^2 is E[s^2] to
+    // 4 of its standard errors (from the sample's own spread of s^2: 0.26 %
+    // uniform, 0.39 % Gaussian), the test of the drawn law's second moment.
     // Catches: sizes not drawn or drawn from the wrong law, overlap tests with
     // the unscaled radius, a region height that ignores E[s^2].
     gf::shape::Disc shape;
@@ -41,27 +74,40 @@ BOOST_AUTO_TEST_CASE(the_fill_draws_the_asked_sizes_without_overlap) {
         def.seed = 4;
         def.sizes = d;
         const double h = gf::fill::region_height(shape, 40, def.count, 0.0, 0.34, d);
+        const double es2 = second_moment(d);
+        const double h_expected = 2000 * (std::numbers::pi / 2) * es2 / (40 * 0.34);
+        BOOST_TEST_MESSAGE("size law " << (d.kind == Dist::Kind::uniform ? "uniform" : "gaussian") << ": E[s^2] "
+                                       << es2 << " (library " << d.mean_square() << "), region height " << h
+                                       << " (expected " << h_expected << ")");
+        BOOST_TEST(gtest::rel(h, h_expected) < 1e-12);
         def.region = {-20, 20, 0, h};
         const auto bodies = gf::fill::place(shape, def);
         BOOST_TEST_REQUIRE(bodies.size() == 2000u);
-        double m1 = 0, m2 = 0, lo = 10, hi = 0, area = 0;
+        double m1 = 0, m2 = 0, lo = 10, hi = 0, area = 0, s2 = 0, s4 = 0;
         for (const auto& b : bodies) {
             m1 += b.scale;
             lo = std::min(lo, b.scale);
             hi = std::max(hi, b.scale);
             const double r = 0.5 * std::numbers::sqrt2 * b.scale;
             area += std::numbers::pi * r * r;
+            s2 += b.scale * b.scale;
+            s4 += b.scale * b.scale * b.scale * b.scale;
         }
         m1 /= 2000;
+        s2 /= 2000;
+        s4 /= 2000;
         for (const auto& b : bodies) m2 += (b.scale - m1) * (b.scale - m1);
         m2 /= 1999;
-        const double var = d.mean_square() - 1;  // E[s] = 1: E[s^2] - 1 is the variance
+        const double var = es2 - 1;  // E[s] = 1: E[s^2] - 1 is the variance
         BOOST_TEST(std::fabs(m1 - 1) < (d.kind == Dist::Kind::uniform ? 0.0052 : 0.0079));
         BOOST_TEST(m2 == var, boost::test_tools::tolerance(0.15));
         BOOST_TEST(lo >= 1 - d.max_scale() + 1 - 1e-12);  // symmetric bounds: 1 -+ (max - 1)
         BOOST_TEST(hi <= d.max_scale() + 1e-12);
         BOOST_TEST(hi > 1.05);  // the distribution really spreads
-        BOOST_TEST(area / (40 * h) == 0.34, boost::test_tools::tolerance(0.02));
+        const double s2_error = std::sqrt((s4 - s2 * s2) / 1999);  // standard error of the mean of s^2
+        BOOST_TEST_MESSAGE("  mean s^2 of the drawn bodies " << s2 << " +- " << s2_error);
+        BOOST_TEST(std::fabs(s2 - es2) < 4 * s2_error);
+        BOOST_TEST(gtest::rel(area / (40 * h), 0.34 * s2 / es2) < 1e-12);
         std::size_t overlaps = 0, outside = 0;
         for (std::size_t i = 0; i < bodies.size(); ++i) {
             const double ri = 0.5 * std::numbers::sqrt2 * bodies[i].scale;
