@@ -2,6 +2,7 @@
 // velocity scaled, no contact history of the reinserted body after the rebuild
 // that follows.
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include <grainflow/boundary/silos.hpp>
@@ -19,7 +20,8 @@ using Sim = gf::Simulation<gf::shape::Mixture, gf::contact::HertzHistory, BaseOr
 
 /// 600 bodies (half dumbbells) in a silo 20 wide with an opening of 7: filled,
 /// briefly settled, opened.
-Sim make_open_silo(std::uint64_t seed) {
+template <class S = Sim, class... Observers>
+S make_open_silo(std::uint64_t seed, Observers... observers) {
     gf::shape::Mixture shape;
     gf::fill::FillDef fill;
     fill.count = 600;
@@ -34,7 +36,7 @@ Sim make_open_silo(std::uint64_t seed) {
     d.orifices = {{-3.5, 3.5}};
     gf::SimulationDef def;
     def.seed = seed;
-    Sim sim(def, shape, {}, BaseOrifices{d}, gf::fill::place(shape, fill));
+    S sim(def, shape, {}, BaseOrifices{d}, gf::fill::place(shape, fill), observers...);
     sim.run(150000);  // 15 time units: the pour has landed
     sim.open_orifices();
     return sim;
@@ -140,23 +142,75 @@ BOOST_AUTO_TEST_CASE(reinsertion_never_overlaps_and_is_deterministic) {
         (a.bodies().x[first] != c.bodies().x[first_c] || a.discharges().front().time != c.discharges().front().time));
 }
 
+namespace {
+/// Samples every step, at the end of the step and before its after-step (the
+/// discharge and reinsertion, simulation.hpp): every body's velocity and spin
+/// by id, so that a discharge event's exit velocity can be compared with the
+/// body's own at the instant it left, read here, not from the event.
+struct ExitWatch {
+    std::int64_t sample_every() const { return 1; }
+    std::vector<double> vx, vy, omega;  ///< by body id, at the last sample
+    struct Exit {
+        gf::DischargeEvent event;
+        double vx, vy, omega;  ///< the body's at the sample of the step it left in
+    };
+    std::vector<Exit> exits;
+    template <class S>
+    void sample(const S& sim) {
+        const gf::Bodies& b = sim.bodies();
+        vx.assign(b.size(), 0.0);
+        vy.assign(b.size(), 0.0);
+        omega.assign(b.size(), 0.0);
+        for (std::size_t i = 0; i < b.size(); ++i) {
+            const auto id = static_cast<std::size_t>(b.id[i]);
+            vx[id] = b.vx[i];
+            vy[id] = b.vy[i];
+            omega[id] = b.omega[i];
+        }
+    }
+    void on_discharge(const gf::DischargeEvent& e) {
+        const auto id = static_cast<std::size_t>(e.body);
+        exits.push_back({e, vx[id], vy[id], omega[id]});
+    }
+};
+}  // namespace
+
 BOOST_AUTO_TEST_CASE(reinsertion_keeps_a_fraction_of_the_velocity_when_asked) {
+    // speed_factor 0.5: the reinserted body's velocity and spin are half its
+    // exit velocity and spin, exactly (a power of two), and the event's
+    // velocity is the exit velocity, exactly; the exit velocity is the body's
+    // own at the end of the step it left in, recorded by an observer (ExitWatch)
+    // that samples every step before the after-step. Non-vacuous: the bodies
+    // leave through the base moving down (vy < -0.1: they fall through the
+    // orifice, measured about -2 to -4 sqrt(g d)) and spinning.
+    // Bugs it catches: a reinsertion that zeroes the body's velocity before the
+    // event is written (both the body's and the event's velocity 0, which the
+    // comparison of the two alone passes), an event written after the
+    // reinsertion, the spin not scaled.
     gtest::QuietWarnings quiet;
-    Sim sim = make_open_silo(5);
+    using WatchSim = gf::Simulation<gf::shape::Mixture, gf::contact::HertzHistory, BaseOrifices, ExitWatch>;
+    WatchSim sim = make_open_silo<WatchSim>(5, ExitWatch{});
     sim.set_reinsertion({.speed_factor = 0.5});
-    std::size_t checked = 0;
+    std::size_t checked = 0, spinning = 0;
     for (int s = 0; s < 30000 && checked < 5; ++s) {
-        const std::size_t before = sim.discharges().size();
+        const std::size_t before = sim.template observer<ExitWatch>().exits.size();
         sim.step();
-        for (std::size_t e = before; e < sim.discharges().size(); ++e) {
-            const auto& ev = sim.discharges()[e];
-            const std::size_t idx = sim.index_of(ev.body);
-            // exact: the exit velocity times 0.5 (a power of two)
-            BOOST_TEST(sim.bodies().vx[idx] == 0.5 * ev.vx);
-            BOOST_TEST(sim.bodies().vy[idx] == 0.5 * ev.vy);
+        const auto& exits = sim.template observer<ExitWatch>().exits;
+        for (std::size_t e = before; e < exits.size(); ++e) {
+            const ExitWatch::Exit& x = exits[e];
+            const std::size_t idx = sim.index_of(x.event.body);
+            BOOST_TEST(x.event.vx == x.vx);
+            BOOST_TEST(x.event.vy == x.vy);
+            BOOST_TEST(x.vy < -0.1);
+            BOOST_TEST(sim.bodies().vx[idx] == 0.5 * x.vx);
+            BOOST_TEST(sim.bodies().vy[idx] == 0.5 * x.vy);
+            BOOST_TEST(sim.bodies().omega[idx] == 0.5 * x.omega);
+            spinning += x.omega != 0.0;
             ++checked;
         }
     }
     BOOST_TEST(checked >= 5u);
+    BOOST_TEST(spinning > 0u);
+    BOOST_TEST(sim.discharges().size() == sim.template observer<ExitWatch>().exits.size());
     gtest::expect_error([&] { sim.set_reinsertion({.speed_factor = -1}); }, {"speed_factor", "-1"});
 }
