@@ -1,6 +1,7 @@
 // The contact records (Simulation::contacts()): pair and wall contacts in one
 // record, written by one kernel. Checked against quantities computed here
-// independently (the virial from brute-force contacts and the law, wall
+// independently (the virial from brute-force contacts and the law written
+// here from docs/physics.md, wall
 // contacts from the geometry), across a forced rebuild, and the trajectories
 // pinned bit for bit by a state hash taken from the code before the records.
 // Part of test_contact (the module is defined in hertz_history.cpp); its own suite.
@@ -10,8 +11,10 @@
 #include <cstdint>
 #include <cstring>
 #include <map>
+#include <numbers>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include <grainflow/boundary/silos.hpp>
@@ -173,34 +176,107 @@ Tensor record_virial(const View& v, std::size_t& touching) {
     return t;
 }
 
-/// The same virial the old way: every touching pair of circles of different
-/// bodies found by brute force, every touching circle-wall contact found from
-/// the segments, each force recomputed with the law from the force instant's
-/// positions and velocities and the history before the step (from `pre`, the
-/// simulation one step earlier), r_ab from the bodies' centres of mass.
+/// The force on circle a of one contact, written here from docs/physics.md
+/// ("Contact law": LAMMPS gran/hertz/history, dampflag 1), not with the
+/// library's kinematics() or law: r = c_a - c_b, n = r / |r|, overlap delta,
+/// v_rel = v_a - v_b - (R_a w_i + R_b w_j) perp(n) from the circle centres'
+/// velocities, h = sqrt(R_eff delta), F_n = h (K_n delta - m_eff gamma_n
+/// v_n); the spring xi += v_t dt, |xi|^2 kept before it is projected onto the
+/// tangent line, F_t = -h (K_t xi + m_eff gamma_t v_t), the Coulomb cap with
+/// the spring rescaled (xi != 0) or F_t = 0. A wall is a partner at rest of
+/// radius 0 (R_eff = R_a, m_eff = M_i). The parameters are physics.md's table.
+struct TestForce {
+    double fx, fy;
+    std::array<double, 2> xi;  ///< the spring after the step
+};
+TestForce hertz_force(double rx, double ry, double ra, double rb, double r_eff, double m_eff, double dvx, double dvy,
+                      double rolling, double dt, std::array<double, 2> xi) {
+    const double k_n = 2.0e6, k_t = 2.45e6, gamma_n = 1000, gamma_t = 1000, mu = 0.5;
+    const double dist = std::sqrt(rx * rx + ry * ry), nx = rx / dist, ny = ry / dist;
+    const double delta = ra + rb - dist;
+    // relative velocity of the contact point: the centres' minus the rolling term along perp(n) = (-ny, nx)
+    const double vrx = dvx + rolling * ny, vry = dvy - rolling * nx;
+    const double vn = vrx * nx + vry * ny;
+    const double vtx = vrx - vn * nx, vty = vry - vn * ny;
+    const double h = std::sqrt(r_eff * delta);
+    const double fn = h * (k_n * delta - m_eff * gamma_n * vn);
+    xi[0] += vtx * dt;
+    xi[1] += vty * dt;
+    const bool has_spring = xi[0] * xi[0] + xi[1] * xi[1] != 0.0;  // before the projection (LAMMPS shrmag)
+    const double along = xi[0] * nx + xi[1] * ny;
+    xi[0] -= along * nx;
+    xi[1] -= along * ny;
+    double ftx = -h * (k_t * xi[0] + m_eff * gamma_t * vtx);
+    double fty = -h * (k_t * xi[1] + m_eff * gamma_t * vty);
+    const double ft = std::hypot(ftx, fty), cap = mu * std::fabs(fn);
+    if (ft > cap) {
+        const double scale = has_spring ? cap / ft : 0.0;
+        ftx *= scale;
+        fty *= scale;
+        // the spring that gives the capped force: K_t xi + m_eff gamma_t v_t scaled alike
+        if (has_spring)
+            for (int q = 0; q < 2; ++q) {
+                const double damp = m_eff * gamma_t * (q == 0 ? vtx : vty) / k_t;
+                xi[static_cast<std::size_t>(q)] = scale * (xi[static_cast<std::size_t>(q)] + damp) - damp;
+            }
+    }
+    return {fn * nx + ftx, fn * ny + fty, xi};
+}
+
+/// The closest point of segment (x0, y0)-(x1, y1) to (px, py), written here:
+/// the projection onto the line, clamped to the ends.
+std::pair<double, double> closest_on_segment(const gf::geometry::Segment& s, double px, double py) {
+    const double ex = s.x1 - s.x0, ey = s.y1 - s.y0;
+    const double t = std::clamp(((px - s.x0) * ex + (py - s.y0) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+    return {s.x0 + t * ex, s.y0 + t * ey};
+}
+
+/// The same virial found independently: the circles placed here from the
+/// bodies' centres and angles and the shapes of docs/physics.md ("Bodies": a
+/// disc, one circle of diameter sqrt 2 at the centre; a dumbbell, circles of
+/// diameter 1 at (+-1/2, 0) in its frame), every touching pair of circles of
+/// different bodies found by brute force, every touching circle-wall contact
+/// from the segments, each force computed by hertz_force from the force
+/// instant's positions and velocities (the first half kick of velocity Verlet
+/// from `pre`, the simulation one step earlier) and the history before the
+/// step (pre's records), r_ab from the bodies' centres of mass. Also returns
+/// each contact's force by key, to compare record by record.
 template <class Sim>
-Tensor old_virial(const Sim& pre, const Sim& post, std::size_t& touching) {
+Tensor independent_virial(const Sim& pre, const Sim& post, std::size_t& touching,
+                          std::map<gf::ContactKey, TestForce>& forces) {
     const double dt = post.def().dt, half = 0.5 * dt, g = post.def().gravity;
-    const Law& law = post.law();
     const gf::Bodies& B = post.bodies();
     const gf::Bodies& P = pre.bodies();
     // velocities at the force instant: the first half kick of the step, from pre
     std::vector<double> vx(B.size()), vy(B.size()), w(B.size());
     for (std::size_t i = 0; i < B.size(); ++i) {
         const std::size_t p = pre.index_of(B.id[i]);
-        vx[i] = P.vx[p] + half * (P.fx[p] * P.inv_mass[p]);
-        vy[i] = P.vy[p] + half * (P.fy[p] * P.inv_mass[p] - g);
-        w[i] = P.omega[p] + half * (P.torque[p] * P.inv_inertia[p]);
+        vx[i] = P.vx[p] + half * (P.fx[p] / P.mass[p]);
+        vy[i] = P.vy[p] + half * (P.fy[p] / P.mass[p] - g);
+        w[i] = P.omega[p] + half * (P.torque[p] / P.inertia[p]);
     }
     // histories before the step, by key
-    std::map<gf::ContactKey, std::array<double, Law::history_size>> hist;
+    std::map<gf::ContactKey, std::array<double, 2>> hist;
     const auto pv = pre.contacts();
     for (std::size_t k = 0; k < pv.size(); ++k) hist[pv.key(k)] = pv.history(k);
     auto history_of = [&](const gf::ContactKey& key) {
         const auto it = hist.find(key);
-        return it == hist.end() ? std::array<double, Law::history_size>{} : it->second;
+        return it == hist.end() ? std::array<double, 2>{} : it->second;
     };
-    const std::vector<TestCircle> cs = test_circles(post);
+    // the circles from the bodies: key body id * 2 + circle number (the study's
+    // shapes' stride, docs/architecture.md "State")
+    std::vector<TestCircle> cs;
+    for (std::size_t i = 0; i < B.size(); ++i) {
+        if (B.kind[i] == 0) {
+            cs.push_back({B.x[i], B.y[i], std::numbers::sqrt2 / 2, 2 * B.id[i], i});
+        } else {
+            const double c = std::cos(B.theta[i]), s = std::sin(B.theta[i]);
+            for (int k = 0; k < 2; ++k) {
+                const double ox = k == 0 ? -0.5 : 0.5;  // circle 0 at -1/2 along the axis
+                cs.push_back({B.x[i] + c * ox, B.y[i] + s * ox, 0.5, 2 * B.id[i] + k, i});
+            }
+        }
+    }
     auto velocity = [&](const TestCircle& c, double& cvx, double& cvy) {
         const double rx = c.x - B.x[c.body], ry = c.y - B.y[c.body];
         cvx = vx[c.body] - w[c.body] * ry;
@@ -208,39 +284,38 @@ Tensor old_virial(const Sim& pre, const Sim& post, std::size_t& touching) {
     };
     Tensor t{};
     touching = 0;
+    forces.clear();
     for (std::size_t p = 0; p < cs.size(); ++p)
         for (std::size_t q = p + 1; q < cs.size(); ++q) {
             if (cs[p].body == cs[q].body) continue;
             const TestCircle& a = cs[p].key < cs[q].key ? cs[p] : cs[q];
             const TestCircle& b = cs[p].key < cs[q].key ? cs[q] : cs[p];
-            const double rx = a.x - b.x, ry = a.y - b.y, dist = std::hypot(rx, ry);
-            if (dist >= a.r + b.r) continue;
+            const double rx = a.x - b.x, ry = a.y - b.y;
+            if (std::hypot(rx, ry) >= a.r + b.r) continue;
             ++touching;
             double avx, avy, bvx, bvy;
             velocity(a, avx, avy);
             velocity(b, bvx, bvy);
             const double ma = B.mass[a.body], mb = B.mass[b.body];
-            const gf::contact::Kinematics kin =
-                gf::contact::kinematics(rx, ry, dist, a.r + b.r - dist, a.r * b.r / (a.r + b.r), ma * mb / (ma + mb),
-                                        avx - bvx, avy - bvy, a.r * w[a.body] + b.r * w[b.body]);
-            auto h = history_of({a.key, b.key, false});
-            const gf::contact::Force f = law.force(kin, dt, h);
-            add_outer(t, B.x[a.body] - B.x[b.body], B.y[a.body] - B.y[b.body], f.fn * kin.nx + f.ftx,
-                      f.fn * kin.ny + f.fty);
+            const gf::ContactKey key{a.key, b.key, false};
+            const TestForce f = hertz_force(rx, ry, a.r, b.r, a.r * b.r / (a.r + b.r), ma * mb / (ma + mb), avx - bvx,
+                                            avy - bvy, a.r * w[a.body] + b.r * w[b.body], dt, history_of(key));
+            forces[key] = f;
+            add_outer(t, B.x[a.body] - B.x[b.body], B.y[a.body] - B.y[b.body], f.fx, f.fy);
         }
     for (const TestCircle& a : cs)
         for (const gf::geometry::Segment& s : post.boundary().segments()) {
-            const gf::geometry::ClosestPoint q = gf::geometry::closest_point(s, a.x, a.y);
-            const double rx = a.x - q.x, ry = a.y - q.y, dist = std::hypot(rx, ry);
-            if (dist >= a.r) continue;
+            const auto [qx, qy] = closest_on_segment(s, a.x, a.y);
+            const double rx = a.x - qx, ry = a.y - qy;
+            if (std::hypot(rx, ry) >= a.r) continue;
             ++touching;
             double avx, avy;
             velocity(a, avx, avy);
-            const gf::contact::Kinematics kin = gf::contact::kinematics(rx, ry, dist, a.r - dist, a.r, B.mass[a.body],
-                                                                        avx, avy, a.r * w[a.body]);
-            auto h = history_of({a.key, s.wall_id, true});
-            const gf::contact::Force f = law.force(kin, dt, h);
-            add_outer(t, B.x[a.body] - q.x, B.y[a.body] - q.y, f.fn * kin.nx + f.ftx, f.fn * kin.ny + f.fty);
+            const gf::ContactKey key{a.key, s.wall_id, true};
+            const TestForce f =
+                hertz_force(rx, ry, a.r, 0.0, a.r, B.mass[a.body], avx, avy, a.r * w[a.body], dt, history_of(key));
+            forces[key] = f;
+            add_outer(t, B.x[a.body] - qx, B.y[a.body] - qy, f.fx, f.fy);
         }
     return t;
 }
@@ -248,22 +323,66 @@ Tensor old_virial(const Sim& pre, const Sim& post, std::size_t& touching) {
 template <class Shape>
 void check_virial(double x_db) {
     auto sim = box_bed<Shape>(x_db);
+    const auto& p = sim.law().params;
+    // the parameters hertz_force assumes (docs/physics.md's table)
+    BOOST_TEST_REQUIRE((p.k_n == 2.0e6 && p.k_t == 2.45e6 && p.gamma_n == 1000 && p.gamma_t == 1000 && p.mu == 0.5 &&
+                        !p.limit_damping));
     const auto pre = sim;
     sim.step();
-    std::size_t n_rec = 0, n_old = 0;
+    std::size_t n_rec = 0, n_ind = 0;
+    std::map<gf::ContactKey, TestForce> forces;
     const Tensor rec = record_virial(sim.contacts(), n_rec);
-    const Tensor old = old_virial(pre, sim, n_old);
+    const Tensor ind = independent_virial(pre, sim, n_ind, forces);
     double scale = 0, worst = 0;
-    for (int q = 0; q < 4; ++q) scale = std::max(scale, std::fabs(old[static_cast<std::size_t>(q)]));
+    for (int q = 0; q < 4; ++q) scale = std::max(scale, std::fabs(ind[static_cast<std::size_t>(q)]));
     for (int q = 0; q < 4; ++q)
-        worst = std::max(worst, std::fabs(rec[static_cast<std::size_t>(q)] - old[static_cast<std::size_t>(q)]));
+        worst = std::max(worst, std::fabs(rec[static_cast<std::size_t>(q)] - ind[static_cast<std::size_t>(q)]));
+    // record by record: the force on a and the spring after the step against
+    // hertz_force's for the same key
+    double f_scale = 0, f_worst = 0, xi_scale = 0, xi_worst = 0;
+    std::size_t matched = 0, sliding = 0;
+    const auto v = sim.contacts();
+    for (std::size_t k = 0; k < v.size(); ++k) {
+        const gf::ContactRecord r = v[k];
+        if (!r.touching) continue;
+        const auto it = forces.find(r.key);
+        if (it == forces.end()) continue;
+        ++matched;
+        f_scale = std::max(f_scale, std::hypot(it->second.fx, it->second.fy));
+        f_worst = std::max(f_worst, std::hypot(r.fx - it->second.fx, r.fy - it->second.fy));
+        const auto h = v.history(k);
+        xi_scale = std::max(xi_scale, std::hypot(it->second.xi[0], it->second.xi[1]));
+        xi_worst = std::max(xi_worst, std::hypot(h[0] - it->second.xi[0], h[1] - it->second.xi[1]));
+        sliding += std::fabs(r.ft) >= 0.5 * std::fabs(r.fn) * (1 - 1e-12);
+    }
     BOOST_TEST_MESSAGE("shape::" << Shape::name << ": " << n_rec << " touching records, virial xx " << rec[0]
                                  << " xy " << rec[1] << " yx " << rec[2] << " yy " << rec[3]
-                                 << ", largest difference to the old way " << worst << " (" << worst / scale
-                                 << " of the largest component)");
-    BOOST_TEST(n_rec == n_old);
+                                 << ", largest difference to the independent one " << worst << " (" << worst / scale
+                                 << " of the largest component); per record " << f_worst / f_scale
+                                 << " of the largest force and " << xi_worst / xi_scale << " of the largest spring, "
+                                 << sliding << " at the Coulomb limit");
+    BOOST_TEST(n_rec == n_ind);
+    BOOST_TEST(matched == n_rec);
     BOOST_TEST(n_rec > 100u);
-    BOOST_TEST(worst <= 1e-9 * scale);
+    // Tolerances, relative to the largest virial component and the largest
+    // force. Discs, 1e-14: the same positions and velocities, the law's terms
+    // summed in another order (round-off; measured 7e-17 and 8e-17).
+    // Dumbbells, 1e-10: the circles are placed here with cos and sin of theta,
+    // the step's with an axis rotated by Taylor series since the last rebuild
+    // (docs/physics.md, "Time integration"), so their positions differ by a
+    // few 1e-16 to 1e-15, which a contact's stiffness (K_n sqrt(R delta),
+    // about 5e4 here) turns into about 5e-12 of a force of 10 (measured 1.9e-12
+    // and 5.3e-12 per record, 1.2e-13 and 4.6e-13 of the virial, the mixture
+    // and the dumbbells). A normal damping without m_eff moves the forces by
+    // 1e-2 of the largest (measured), a wrong sign of the rolling term, a cap
+    // on the wrong force or a spring not projected by as much or more; a spring
+    // not rescaled at the Coulomb limit moves the springs of the sliding
+    // contacts (the springs are compared to the same tolerance).
+    const double tol = Shape::one_circle_per_body ? 1e-14 : 1e-10;
+    BOOST_TEST(worst <= tol * scale);
+    BOOST_TEST(f_worst <= tol * f_scale);
+    BOOST_TEST(xi_worst <= tol * xi_scale);
+    BOOST_TEST(sliding > 10u);  // the cap and the rescaled spring are exercised
 }
 
 }  // namespace
