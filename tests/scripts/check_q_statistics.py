@@ -16,6 +16,21 @@
   2. A clockwork stream (one body every 0.05 units): every block holds the
      same count, so sigma(tau) is zero to rounding and the Fano factor < 0.01.
      Catches a sigma that measures the counts' mean instead of their spread.
+  2b. A rising stream (Poisson, rate 10 + t/20 from 10 to 30 over 400 units,
+     seeded): the block rates of n blocks of length tau spread as the ramp's
+     n block means, sample variance 400 (n + 1) / (12 n), plus the Poisson
+     part, mean rate / tau, so sigma(tau)^2 = 400 (n + 1) / (12 n) tau + 20
+     grows without a plateau. The plateau's log-slope (tau 3.2 .. 12.8) is
+     then 0.463, not 0: must be flagged not converged. Tolerances: sigma at
+     each tau of the plateau within 3 of the script's standard errors
+     (sigma / sqrt(2 (n - 1)), the iid figure, larger than the spread of a
+     sample variance dominated by the ramp's fixed part: over 200 seeds,
+     measured outside the test, sigma(3.2) = 11.32 +- 0.36 and sigma(12.8) =
+     21.35 +- 0.77 against the script's 0.70 and 2.7) of the formula, and the
+     log-slope within 0.05 of the formula's (over the same 200 seeds 0.458 +-
+     0.009, smallest 0.429: 0.05 is the 0.005 bias and 5 standard
+     deviations). Catches a script that says "converged" whatever sigma(tau)
+     does (and a log-slope measured on the wrong block lengths).
   3. A folder without discharge.csv: exit status non-zero and a message
      naming the folder.
   4. The figure of the Poisson run is written (a PNG above 20 kB).
@@ -23,6 +38,7 @@
 Usage: check_q_statistics.py PYTHON SCRIPT OUT_DIR
 """
 import json
+import math
 import pathlib
 import random
 import subprocess
@@ -101,6 +117,39 @@ def main():
         check(abs(r["Q"] - 20) < 1e-9, f"clockwork: Q = {r['Q']} is 20")
         worst = max(b["fano"] for b in r["block_error"])
         check(worst < 0.01, f"clockwork: Fano factor below 0.01 at every tau (largest {worst:.2e})")
+
+    # a rising stream: Poisson of rate 10 + t / 20 by thinning a stream of rate 30
+    rng = random.Random(11)
+    t, times = 0.0, []
+    while True:
+        t += rng.expovariate(30.0)
+        if t >= 400:
+            break
+        if rng.random() * 30.0 < 10.0 + t / 20.0:
+            times.append(t)
+    d = out / "rising"
+    write_run(d, times, 400.0)
+    rc, text = run(python, script, d)
+    print(text)
+    check(rc == 0, f"rising: exit status 0 (got {rc})")
+    if rc == 0:
+        r = json.loads((d / "q_statistics.json").read_text())
+
+        def expected_sigma(tau, n):
+            return (400 * (n + 1) / (12 * n) * tau + 20) ** 0.5
+
+        plateau = [b for b in r["block_error"] if b["tau"] in r["sigma_inf_from"]]
+        check(len(plateau) == 3, f"rising: three block lengths in the plateau ({r['sigma_inf_from']})")
+        for b in plateau:
+            e = expected_sigma(b["tau"], b["blocks"])
+            check(abs(b["sigma"] - e) < 3 * b["sigma_error"],
+                  f"rising: sigma({b['tau']:g}) = {b['sigma']:.2f}, expected {e:.2f} +- 3 x {b['sigma_error']:.2f}")
+        lo, hi = plateau[0], plateau[-1]
+        slope = (math.log(expected_sigma(hi["tau"], hi["blocks"]) / expected_sigma(lo["tau"], lo["blocks"])) /
+                 math.log(hi["tau"] / lo["tau"]))
+        check(abs(r["plateau_log_slope"] - slope) < 0.05,
+              f"rising: plateau log-slope {r['plateau_log_slope']:.3f}, expected {slope:.3f} +- 0.05")
+        check(r["converged"] is False, f"rising: sigma(tau) flagged not converged (converged = {r['converged']})")
 
     d = out / "no_events"
     d.mkdir(parents=True, exist_ok=True)
