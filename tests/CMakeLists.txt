@@ -29,7 +29,7 @@ grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
-grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp)
+grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp observe/flow_magnitude.cpp)
 grainflow_test(coarse_grain observe/coarse_grain.cpp)
 # the same checks on CoarseGrain's scalar loops, the code a CPU without
 # AVX-512 runs (the release build here takes the AVX-512 loops)
