@@ -451,9 +451,17 @@ BOOST_AUTO_TEST_CASE(a_leg_wider_than_64_columns_is_taken_row_by_row) {
 BOOST_AUTO_TEST_CASE(area_fraction_of_a_triangular_lattice) {
     // Touching discs of the study's size (diameter sqrt 2) on a triangular
     // lattice: phi = pi / (2 sqrt 3) = 0.9069. The kernel damps the lattice's
-    // first harmonic by exp(-|G|^2 w^2 / 4) = 2e-6 and the cut adds ~1e-5:
-    // tol 1e-3 (the requirement) catches a wrong normalisation (the cut's
-    // 1/(1 - e^-9) is 1.2e-4; the pi w^2 factor, a radius for a diameter).
+    // first harmonic by exp(-|G|^2 w^2 / 4) = 2e-6; the cut circle, whose
+    // kernel value W(3w) = 2e-5 jumps to 0, crosses lattice points unevenly
+    // as r_p moves, which leaves 8.9e-5 at the worst point (docs/physics.md;
+    // the lattice, the grid and the kernel are fixed, so the figure is the
+    // same on every build to round-off: the scalar loops give it too), and
+    // averages out over the 961 points: their mean is phi to 1.7e-6. Bounds:
+    // the worst point 1.2e-4, the mean 1e-5. A normalisation off by 6e-5
+    // (half the cut's 1/(1 - e^-9)) moves the mean by 6.0e-5 and the worst
+    // point to 1.45e-4: both fail, where the bound before (1e-3) let a
+    // normalisation error of 1e-3 pass; so do a missing 1/(1 - e^-9) (1.2e-4),
+    // a wrong pi w^2 factor, a radius for a diameter.
     const double r = std::numbers::sqrt2 / 2;
     const TestCircles lat = triangular_lattice(r, -30, 30, -30, 30);
     CoarseGrainDef def = grid_def(-15, 15, -15, 15, 1.0);
@@ -464,9 +472,11 @@ BOOST_AUTO_TEST_CASE(area_fraction_of_a_triangular_lattice) {
     const Eigen::ArrayXXd& phi = fs("phi");
     const double expected = std::numbers::pi / (2 * std::sqrt(3.0));
     const double worst = max_dev(phi, expected);
-    BOOST_TEST_MESSAGE("lattice phi: mean " << mean_of(phi) << ", expected " << expected << ", largest deviation "
-                                            << worst);
-    BOOST_TEST(worst < 1e-3);
+    const double mean_error = gtest::rel(mean_of(phi), expected);
+    BOOST_TEST_MESSAGE("lattice phi: mean " << mean_of(phi) << ", expected " << expected << " (relative "
+                                            << mean_error << "), largest deviation " << worst);
+    BOOST_TEST(worst < 1.2e-4);
+    BOOST_TEST(mean_error < 1e-5);
 }
 
 BOOST_AUTO_TEST_CASE(area_integral_of_phi_is_the_circle_area) {
@@ -474,9 +484,11 @@ BOOST_AUTO_TEST_CASE(area_integral_of_phi_is_the_circle_area) {
     // spacing 1 (the study's): every kernel's support inside. The grid sum of
     // a Gaussian of width 1.414 at spacing 1 is exact to exp(-pi^2 w^2) ~
     // 1e-9; the cut adds a jump of 2e-5 per point along the cut circle, which
-    // averages out over 300 circles. tol 1e-4 relative (the requirement):
-    // catches a missing renormalisation (1.2e-4) and points or circles
-    // dropped at the support's edge.
+    // averages out over 300 circles: measured 1.27e-6 (docs/physics.md; fixed
+    // circles and grid, the same on every build to round-off). Bound 2e-6:
+    // catches a normalisation off by 6e-5 (measured 6.3e-5; the bound before,
+    // 1e-4, let it pass), a missing renormalisation (1.2e-4), and points or
+    // circles dropped at the support's edge.
     TestCircles cs;
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> U(0, 1);
@@ -488,7 +500,7 @@ BOOST_AUTO_TEST_CASE(area_integral_of_phi_is_the_circle_area) {
     const double integral = sum_of(c.fields()("phi")) * 1.0 * 1.0;
     BOOST_TEST_MESSAGE("integral of phi " << integral << ", circle area " << cs.area() << ", relative difference "
                                           << gtest::rel(integral, cs.area()));
-    BOOST_TEST(gtest::rel(integral, cs.area()) < 1e-4);
+    BOOST_TEST(gtest::rel(integral, cs.area()) < 2e-6);
 }
 
 // ---- contact stress: the virial -------------------------------------------------------------------------
@@ -514,9 +526,12 @@ double tensor_difference(const Tensor& a, const Tensor& b, double& scale) {
 BOOST_AUTO_TEST_CASE(area_integral_of_contact_stress_is_the_virial_hand_built) {
     // 400 legs of random direction, length 0..3 and force, in [-8, 8]^2; grid
     // [-16, 16]^2 at spacing 0.5. int J(r) d^2r = 1 for every leg, so the grid
-    // sum of sigma is -sum f (x) l. tol 1e-4 of the largest component (the
-    // requirement; the grid sum of the cut kernel is good to ~1e-5): catches
-    // a lost 1/L, a wrong norm, legs clipped at the edge of their reach.
+    // sum of sigma is -sum f (x) l, to the grid sum of the cut kernel along
+    // each leg: measured 2.5e-6 of the largest component (docs/physics.md;
+    // fixed legs and grid: the same on every build to round-off). Bound 5e-6:
+    // catches a normalisation off by 6e-5 (measured 6.4e-5; the bound before,
+    // 1e-4, let it pass), a lost 1/L, a wrong norm, legs clipped at the edge
+    // of their reach.
     std::mt19937_64 rng(9);
     std::uniform_real_distribution<double> U(-1, 1);
     std::vector<StressLeg> legs;
@@ -535,8 +550,9 @@ BOOST_AUTO_TEST_CASE(area_integral_of_contact_stress_is_the_virial_hand_built) {
     double scale = 0;
     const double worst = tensor_difference(grid_integral_of_stress(c.fields()), virial, scale);
     BOOST_TEST_MESSAGE("hand-built legs: virial xx " << virial[0] << " xy " << virial[1] << " yx " << virial[2]
-                                                     << " yy " << virial[3] << "; largest difference " << worst);
-    BOOST_TEST(worst <= 1e-4 * scale);
+                                                     << " yy " << virial[3] << "; largest difference " << worst << " ("
+                                                     << worst / scale << " of the largest component)");
+    BOOST_TEST(worst <= 5e-6 * scale);
 }
 
 namespace {
@@ -591,9 +607,14 @@ Tensor record_virial(const Sim& sim) {
 BOOST_AUTO_TEST_CASE(area_integral_of_contact_stress_is_the_virial_of_a_bed) {
     // 160 bodies settled in a box 20 wide (discs; and a mixture, X_db = 0.5,
     // whose dumbbells' paths have two legs), grid over the box and 5 beyond
-    // at spacing 0.5: the grid sum of sigma is the records' virial. tol 1e-4
-    // (the requirement): catches a leg of the wrong sign or end (two legs of
-    // a dumbbell that do not add up to X_a - X_b), a wall leg from the wrong point.
+    // at spacing 0.5: the grid sum of sigma is the records' virial, to the
+    // grid sum of the cut kernel: measured 9.7e-7 (discs) and 2.4e-6 (the
+    // mixture) of the largest component (docs/physics.md). Bound 5e-6 (twice
+    // the larger: a bed from another build's trajectory has other contacts,
+    // whose grid error is of the same size): catches a normalisation off by
+    // 6e-5 (measured 6.3e-5 and 6.1e-5; the bound before, 1e-4, let it pass),
+    // a leg of the wrong sign or end (two legs of a dumbbell that do not add
+    // up to X_a - X_b), a wall leg from the wrong point.
     auto check = [](auto sim) {
         CoarseGrain c(grid_def(-15, 15, -5, 25, 0.5));
         c.sample(sim);
@@ -604,7 +625,7 @@ BOOST_AUTO_TEST_CASE(area_integral_of_contact_stress_is_the_virial_of_a_bed) {
                                      << virial[1] << " yx " << virial[2] << " yy " << virial[3]
                                      << "; largest difference " << worst << " (" << worst / scale << ")");
         BOOST_TEST(scale > 100);
-        BOOST_TEST(worst <= 1e-4 * scale);
+        BOOST_TEST(worst <= 5e-6 * scale);
     };
     check(box_bed<gf::shape::Disc>(0.0, 160, 20, 3.0, 0.5));
     check(box_bed<gf::shape::Mixture>(0.5, 160, 20, 3.0, 0.5));
@@ -688,6 +709,9 @@ namespace {
 /// K(z) = int_{-inf}^{z} k(t) dt, k the marginal in y of the cut kernel:
 /// k(t) = norm w sqrt(pi) exp(-t^2/w^2) erf(sqrt(R^2 - t^2)/w), |t| < R = 3w
 /// (400-point Gauss-Legendre: the integrand is smooth but at +-R, where it is 1e-4 x 0).
+/// norm = 1 / (pi w^2 (1 - exp(-c^2))), written here (docs/physics.md,
+/// "Coarse-graining"), not the observer's Kernel::norm(): the identity below
+/// must see a wrong normalisation.
 double kernel_cdf(double z, const cg::Kernel& k) {
     static const GaussLegendre gl(20);
     const double R = k.support(), w = k.w, hi = std::min(z, R);
@@ -702,7 +726,8 @@ double kernel_cdf(double z, const cg::Kernel& k) {
                  std::erf(std::sqrt(std::max(0.0, R * R - t * t)) / w);
         }
     }
-    return k.norm() * w * std::sqrt(std::numbers::pi) * s;
+    const double norm = 1.0 / (std::numbers::pi * w * w * (1.0 - std::exp(-k.cut * k.cut)));
+    return norm * w * std::sqrt(std::numbers::pi) * s;
 }
 }  // namespace
 
@@ -713,15 +738,23 @@ BOOST_AUTO_TEST_CASE(static_bed_carries_its_weight) {
     // top: -int sigma_yy dx (y) = sum_i F_i,y K(Y_i - y), F_i the contact
     // force on body i, Y_i its centre of mass, K the cumulative marginal of
     // the kernel, exactly at every instant (legs end at the centres of mass).
-    // (1) That identity at one instant: tol 1e-4 of the weight (the grid sum
-    // of the cut kernel, ~1e-5); catches a missing or misplaced leg (a
-    // dumbbell's second leg), a wrong wall path, a wrong norm.
+    // (1) That identity at one instant, to the grid sum of the cut kernel:
+    // measured 5.5e-7 (discs) and 1.8e-6 (the mixture) of the weight
+    // (docs/physics.md); bound 4e-6 (twice the larger, as for the bed's
+    // virial above). Catches a missing or misplaced leg (a dumbbell's second
+    // leg), a wrong wall path, a wrong norm (off by 6e-5: the bound before,
+    // 1e-4, let it pass).
     // (2) Static: F_i,y = m_i g on average, so the time average over 1 time
     // unit (100 frames) of -int sigma_yy dx is the weight above y, smoothed:
     // sum m_i g K(Y_i - y). The bed rings (stiff contacts: one frame's
     // stress differs by up to 9 % from the weight); the average, measured
-    // 1.6 % for the disc crystal (which rings longest) and 0.14 % for the
-    // mixture, to tol 3 %; catches a stress off by a factor, or of the wrong sign.
+    // 1.56 % for the disc crystal (which rings longest: its frames' error is
+    // the ringing's, 8.7 %, averaged over 100 frames of one time unit) and
+    // 0.14 % for the mixture (3.9 % a frame). Bounds: 2 % and 0.2 % (the
+    // measured figures and 30 to 40 % for a bed whose trajectory differs on
+    // another build); catches a stress off by a factor beyond 1.005 in the
+    // mixture (the bound before, 3 % for both, let a factor 1.03 pass), or of
+    // the wrong sign.
     // Checked between 3w above the base and 3w below the top.
     auto check = [](auto sim) {
         const CoarseGrainDef def = grid_def(-15, 15, -5, 30, 0.5);
@@ -764,8 +797,8 @@ BOOST_AUTO_TEST_CASE(static_bed_carries_its_weight) {
                                      << " of the weight; time average vs weight worst " << worst_avg
                                      << " (one frame: " << worst_frame << ")");
         BOOST_TEST(checked > 10);
-        BOOST_TEST(worst_now < 1e-4);
-        BOOST_TEST(worst_avg < 3e-2);
+        BOOST_TEST(worst_now < 4e-6);
+        BOOST_TEST(worst_avg < (decltype(sim)::one_circle ? 2e-2 : 2e-3));
     };
     check(box_bed<gf::shape::Disc>(0.0, 400, 20, 2.0, 0.0, 1e-5));
     check(box_bed<gf::shape::Mixture>(0.5, 400, 20, 2.0, 0.0, 1e-5));
@@ -969,17 +1002,27 @@ BOOST_AUTO_TEST_CASE(simple_shear_velocity_gradient_and_inertial_number) {
     c2.sample_frame(cs.view(), legs);
     const auto f2 = c2.fields();
     const double P = f2("pressure")(2, 2), rate = f2("shear_rate")(2, 2);
-    BOOST_TEST_MESSAGE("pressure " << P << " (expected 0.2 / 0.0625 = 3.2), shear rate " << rate << ", d "
-                                   << c2.mean_diameter() << ", I " << f2("inertial_number")(2, 2));
-    BOOST_TEST(gtest::rel(P, 0.2 / 0.0625) < 1e-4);  // f l per cell area; tol: the grid sum's 1e-5
+    BOOST_TEST_MESSAGE("pressure " << P << " (expected 0.2 / 0.0625 = 3.2, relative error " << gtest::rel(P, 3.2)
+                                   << "), shear rate " << rate << ", d " << c2.mean_diameter() << ", I "
+                                   << f2("inertial_number")(2, 2) << " (relative error "
+                                   << gtest::rel(f2("inertial_number")(2, 2), gamma * 0.016 / std::sqrt(3.2)) << ")");
+    // f l per cell area, to the grid sum of the cut kernel along the legs:
+    // measured 7.0e-6; bound 1e-5 (the hand-built legs' 2.5e-6 of the largest
+    // component above, here on a lattice of legs; fixed, so the same on every
+    // build). A normalisation off by 6e-5 fails (measured 6.9e-5).
+    BOOST_TEST(gtest::rel(P, 0.2 / 0.0625) < 1e-5);
     BOOST_TEST(gtest::rel(c2.mean_diameter(), 0.016) < 1e-10);  // a sum of 5e5 diameters: rounding
     BOOST_TEST(gtest::rel(f2("inertial_number")(2, 2), rate * c2.mean_diameter() / std::sqrt(P)) < 1e-14);
-    BOOST_TEST(gtest::rel(f2("inertial_number")(2, 2), gamma * 0.016 / std::sqrt(3.2)) < 1e-4);
+    // I against gamma d / sqrt(3.2): P's error halved by the square root, and grad v's 6.8e-7
+    BOOST_TEST(gtest::rel(f2("inertial_number")(2, 2), gamma * 0.016 / std::sqrt(3.2)) < 1e-5);
     // The mu(I) table: legs along x only give sigma = diag(-3.2, 0), so P =
     // 1.6, |tau| = 1.6, mu = 1, and I = gamma d / sqrt(P) = 4.68e-3 at every
     // point: all 25 points (phi = 0.907 > 0.5, shear rate > 0) in the bin of
-    // log10 I = -2.33, [-2.5, -2.25). tol 1e-4 (the grid sum, as P above):
-    // catches a wrong bin, mu taken from the wrong stress, points not counted.
+    // log10 I = -2.33, [-2.5, -2.25). Tolerances: mu = |tau| / P, a ratio of
+    // sums over the same legs, whose grid error is common to both: 1e-12
+    // (round-off); I to 1e-5 as above (P's grid error halved, and the shear
+    // rate's). Catches a wrong bin, mu taken from the wrong stress, points not
+    // counted.
     CoarseGrain c3(d2);
     std::vector<StressLeg> xlegs;
     for (double x = -8; x <= 8; x += 0.25)
@@ -995,8 +1038,10 @@ BOOST_AUTO_TEST_CASE(simple_shear_velocity_gradient_and_inertial_number) {
                                          << " points, I " << bin.i_mean << ", mu " << bin.mu_mean << " +- " << bin.mu_std);
         BOOST_TEST(bin.log10_i_lo <= std::log10(i_expected));
         BOOST_TEST(bin.log10_i_hi > std::log10(i_expected));
-        BOOST_TEST(gtest::rel(bin.mu_mean, 1.0) < 1e-4);
-        BOOST_TEST(gtest::rel(bin.i_mean, i_expected) < 1e-4);
+        BOOST_TEST_MESSAGE("  relative errors: mu " << gtest::rel(bin.mu_mean, 1.0) << ", I "
+                                                   << gtest::rel(bin.i_mean, i_expected));
+        BOOST_TEST(gtest::rel(bin.mu_mean, 1.0) < 1e-12);
+        BOOST_TEST(gtest::rel(bin.i_mean, i_expected) < 1e-5);
     }
     BOOST_TEST(table.size() == 16u);
     BOOST_TEST(counted == c3.grid().size());
