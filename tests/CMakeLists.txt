@@ -161,10 +161,14 @@ set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
 grainflow_test(stability_scenes stability/hard_scenes.cpp)
 set_tests_properties(stability_scenes PROPERTIES LABELS slow)
 
-# 10^6 steps of a settled bed and of a discharge: label `long`, left out of the
-# release and debug test presets (CMakePresets.json); `ctest --preset long` runs it.
-grainflow_test(stability_long stability/long_run.cpp)
-set_tests_properties(stability_long PROPERTIES LABELS long)
+# Long runs with the energy measured from the state (a settled bed, a damped
+# discharge against its budget, an undamped one conserving its energy):
+# stability_run, 2 x 10^5 steps of each, in the default set; stability_long,
+# the same with 10^6 steps, label `long`, left out of the release and debug
+# test presets (CMakePresets.json); `ctest --preset long` runs it.
+grainflow_test(stability_run stability/long_run.cpp)
+add_test(NAME stability_long COMMAND test_stability_run --log_level=test_suite --report_level=short -- 1000000)
+set_tests_properties(stability_long PROPERTIES LABELS long ENVIRONMENT OMP_NUM_THREADS=1)
 
 # LAMMPS as a test oracle (tests/lammps/oracle.cpp): grainflow and Debian's
 # LAMMPS (`lmp`, the `lammps` package: a test-only dependency, the library
