@@ -7,7 +7,9 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include <grainflow/boundary/silos.hpp>
 
@@ -24,16 +26,48 @@ struct DischargeResult {
     std::size_t discharged = 0;
     double max_overlap = 0;  ///< deepest contact during the discharge, fraction of the smaller radius
     double energy_gain = 0;  ///< what reinsertion added to the guard's budget
+    double ledger_gain = 0;  ///< the same, worked out here from the state (ExitLedger)
+    double ledger_scale = 0; ///< sum of the |terms| of ledger_gain (its round-off scale)
     double ke_max = 0;       ///< largest kinetic energy per body during the discharge [M g d]
+    double v_max = 0;        ///< largest body speed seen (sampled every 100 steps)
     std::size_t n = 0, dumbbells = 0;
+};
+
+/// Samples every step, before the after-step (simulation.hpp): each body's
+/// kinetic (translation and spin) and gravitational energy, by id, so that a
+/// body's energy when it left is known (on_discharge reads it) and, after
+/// the step, the energy it was given back on top.
+struct ExitLedger {
+    std::int64_t sample_every() const { return 1; }
+    std::vector<double> energy;  ///< by body id, at the last sample
+    std::vector<std::int64_t> left;
+    std::vector<double> left_energy;
+    template <class S>
+    void sample(const S& sim) {
+        const gf::Bodies& b = sim.bodies();
+        energy.resize(b.size());
+        for (std::size_t i = 0; i < b.size(); ++i)
+            energy[static_cast<std::size_t>(b.id[i])] = body_energy(b, i, sim.def().gravity);
+    }
+    void on_discharge(const gf::DischargeEvent& e) {
+        left.push_back(e.body);
+        left_energy.push_back(energy[static_cast<std::size_t>(e.body)]);
+    }
+    static double body_energy(const gf::Bodies& b, std::size_t i, double g) {
+        return 0.5 * b.mass[i] * (b.vx[i] * b.vx[i] + b.vy[i] * b.vy[i]) + 0.5 * b.inertia[i] * b.omega[i] * b.omega[i] +
+               b.mass[i] * g * b.y[i];
+    }
 };
 
 /// 400 bodies in a silo 20 wide (LateralOrifice, W = 8 from 3.5 up), random
 /// fill, settled to 1e-4 M g d per body, opened, discharged for 10 time units
-/// with reinsertion; the deepest overlap sampled every 100 steps.
+/// with reinsertion; the deepest overlap and the fastest body sampled every
+/// 100 steps; the energy reinsertion gave, from the state: per body that
+/// left, its kinetic and gravitational energy after the step (back on top)
+/// minus that at the sample before the after-step (ExitLedger).
 template <class Shape>
 DischargeResult settle_and_discharge(const Shape& shape, double mu, double x_db) {
-    using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, LateralOrifice>;
+    using Sim = gf::Simulation<Shape, gf::contact::HertzHistory, LateralOrifice, ExitLedger>;
     gf::fill::FillDef fd;
     fd.region = {-9.8, 9.8, 0.2, 110};
     fd.count = 400;
@@ -45,14 +79,26 @@ DischargeResult settle_and_discharge(const Shape& shape, double mu, double x_db)
     ld.half_width = 10;
     ld.wall_height = 150;
     ld.width = 8;
-    Sim sim({}, shape, law, LateralOrifice(ld), gf::fill::place(shape, fd));
+    Sim sim({}, shape, law, LateralOrifice(ld), gf::fill::place(shape, fd), ExitLedger{});
     DischargeResult r;
     r.settle_steps = sim.run_until_settled(1e-4, 60.0, 2000, 2.0);
     sim.open_orifices();
     for (int k = 0; k < 1000; ++k) {
-        sim.run(100);
+        for (int s = 0; s < 100; ++s) {
+            sim.step();
+            ExitLedger& l = const_cast<ExitLedger&>(sim.template observer<ExitLedger>());
+            for (std::size_t e = 0; e < l.left.size(); ++e) {
+                const double now = ExitLedger::body_energy(sim.bodies(), sim.index_of(l.left[e]), sim.def().gravity);
+                r.ledger_gain += now - l.left_energy[e];
+                r.ledger_scale += std::fabs(now) + std::fabs(l.left_energy[e]);
+            }
+            l.left.clear();
+            l.left_energy.clear();
+        }
         r.max_overlap = std::max(r.max_overlap, max_relative_overlap(sim));
         r.ke_max = std::max(r.ke_max, sim.kinetic_energy_per_body());
+        for (std::size_t b = 0; b < sim.size(); ++b)
+            r.v_max = std::max(r.v_max, std::hypot(sim.bodies().vx[b], sim.bodies().vy[b]));
     }
     r.discharged = sim.discharges().size();
     r.energy_gain = sim.energy_guard().total_gain;
@@ -64,8 +110,47 @@ DischargeResult settle_and_discharge(const Shape& shape, double mu, double x_db)
 void report(const char* what, const DischargeResult& r) {
     BOOST_TEST_MESSAGE(what << ": settled in " << r.settle_steps << " steps, " << r.discharged
                             << " discharged in 10 time units, deepest overlap " << r.max_overlap
-                            << " of a radius, largest KE per body " << r.ke_max << " M g d, reinsertion gain "
-                            << r.energy_gain);
+                            << " of a radius, fastest body " << r.v_max << ", largest KE per body " << r.ke_max
+                            << " M g d, reinsertion gain " << r.energy_gain << " (from the state "
+                            << r.ledger_gain << ")");
+}
+
+/// The deepest overlap, as a fraction of the circle radius R, that an impact
+/// can reach in these scenes, from Hertz (docs/physics.md, "Contact law"):
+/// a head-on collision of effective mass m_eff at relative speed v_rel
+/// stores m_eff v_rel^2 / 2 = (2/5) K_n sqrt(R_eff) delta^(5/2) at its
+/// deepest; with every body slower than v_max, m_eff v_rel^2 <= 2 M v_max^2
+/// (two bodies of mass M head on at 2 v_max, m_eff = M / 2; a wall: M at
+/// v_max), R_eff = R / 2 (two circles of radius R). A contact also carries
+/// the bed's weight above it, at most the whole bed's N M g, whose Hertz
+/// force adds to the impact's: delta^(3/2) <= delta_impact^(3/2) +
+/// delta_static^(3/2). (Sampled every 100 steps, the speeds and overlaps are
+/// both lower estimates; the falls from the band are the fastest motions.)
+double hertz_bound(double v_max, double mass, double radius, std::size_t n) {
+    const double k_n = 2e6, r_eff = radius / 2;
+    const double impact = std::pow(5 * 2 * mass * v_max * v_max / (4 * k_n * std::sqrt(r_eff)), 0.4);
+    const double stat = std::pow(static_cast<double>(n) * mass / (k_n * std::sqrt(r_eff)), 2.0 / 3.0);
+    return std::pow(std::pow(impact, 1.5) + std::pow(stat, 1.5), 2.0 / 3.0) / radius;
+}
+
+/// The checks shared by the three discharges. The reinsertion gain: the
+/// guard's tally against the state's (ExitLedger), to 1e-12 of the sum of
+/// the terms' magnitudes (round-off of about 50 differences of energies of
+/// about 70; measured 0: the guard sums the same terms in the same order). The deepest overlap: below
+/// hertz_bound at the fastest speed seen (0.029 to 0.047 here), and below
+/// 0.025 (the deepest over 12 fills of each scene was 0.0177, measured
+/// outside the test with the project's flags: seeds 1 to 12 of the fill;
+/// the bound before, 0.1, was 6 times that).
+void check_discharge(const DischargeResult& r, double mass, double radius) {
+    BOOST_TEST(r.n == 400u);
+    BOOST_TEST(r.ledger_gain > 0);
+    BOOST_TEST(std::fabs(r.energy_gain - r.ledger_gain) <= 1e-12 * r.ledger_scale);
+    const double bound = hertz_bound(r.v_max, mass, radius, r.n);
+    BOOST_TEST_MESSAGE("  deepest overlap " << r.max_overlap << " of a radius, Hertz's bound at the fastest speed "
+                                            << bound << "; gain difference " << r.energy_gain - r.ledger_gain
+                                            << " of a scale " << r.ledger_scale);
+    BOOST_TEST(r.max_overlap < bound);
+    BOOST_TEST(r.max_overlap < 0.025);
 }
 
 }  // namespace
@@ -73,37 +158,45 @@ void report(const char* what, const DischargeResult& r) {
 // mu = 10 (twenty times the study's) and mu = 0: the bed settles (the
 // tangential springs of mu = 10 store far more energy, which the energy guard
 // counts, and must not mistake for energy from nowhere when they let go), and
-// it discharges. Bounds: the deepest overlap below 0.1 of a radius (a settled
-// bed of this depth overlaps by about 0.003, the free fall of reinserted
-// bodies from the band, about 15 sqrt(g d) at most, by 0.06 Hertz); some
-// discharge in 10 units (measured 16 at mu = 10, 59 at mu = 0, from the
-// opening: the flow through W = 5.7 d starts slowly; asserted > 5); reinsertion added energy to the guard's budget (the
-// bodies lifted from the orifice to the band). The bugs: a guard that fires on
-// a legitimate high-friction release, an instability of the Coulomb cap at
-// large mu, a discharge that never starts.
+// it discharges. Bounds: check_discharge (the reinsertion gain, the deepest
+// overlap: a settled bed of this depth overlaps by about 0.003, the bodies
+// falling from the band at up to 5 sqrt(g d) by about 0.015); the discharge
+// in 10 units, measured over 12 fills (seeds 1 to 12, outside the test):
+// 41 to 63 bodies at mu = 0 (mean 51), 11 to 29 at mu = 10 (mean 23), this
+// fill (seed 2) 59 and 16; asserted at least 30 and 5, and more at mu = 0
+// than at mu = 10 (by 13 to 43 in every one of the 12: friction slows the
+// flow). The bugs: a guard that fires on a legitimate high-friction
+// release, an instability of the Coulomb cap at large mu, a discharge that
+// never starts or runs through an orifice narrower than asked, friction
+// that does not act, a guard whose reinsertion tally is not the state's.
 BOOST_AUTO_TEST_CASE(high_and_zero_friction_settle_and_discharge) {
+    std::size_t count[2] = {0, 0};
     for (double mu : {10.0, 0.0}) {
         const DischargeResult r = settle_and_discharge(gf::shape::Disc{}, mu, 0.0);
         report(mu == 0 ? "discs, mu = 0" : "discs, mu = 10", r);
-        BOOST_TEST(r.n == 400u);
-        BOOST_TEST(r.discharged > 5u);
-        BOOST_TEST(r.max_overlap < 0.1);
-        BOOST_TEST(r.energy_gain > 0);
+        check_discharge(r, std::numbers::pi / 2, std::numbers::sqrt2 / 2);
+        BOOST_TEST(r.discharged >= (mu == 0 ? 30u : 5u));
+        count[mu == 0 ? 1 : 0] = r.discharged;
     }
+    BOOST_TEST(count[1] > count[0]);
 }
 
 // X_db = 1: 400 dumbbells (circle diameter 1) settle and discharge through W =
-// 8 circle diameters (4 dumbbell lengths). The same bounds, and every body is
-// still a dumbbell (reinsertion keeps the kind). The bug: the multi-circle
-// path (axis rotation, force reduction) going unstable in a dense flow.
+// 8 circle diameters (4 dumbbell lengths). check_discharge's bounds (the
+// circles' radius 1/2, the body's mass pi/2), and every body is still a
+// dumbbell (reinsertion keeps the kind). The discharge: measured over 12
+// fills (seeds 1 to 12, outside the test) 1 to 14 bodies, this fill 10;
+// in 3 of the 12 an arch forms after the first body (dumbbells through 4
+// lengths clog), so at least one body leaving is what the spread allows
+// (the bound before, more than 5, failed 5 of the 12 fills). The bug: the
+// multi-circle path (axis rotation, force reduction) going unstable in a
+// dense flow; a discharge that never starts.
 BOOST_AUTO_TEST_CASE(all_dumbbells_settle_and_discharge) {
     const DischargeResult r = settle_and_discharge(gf::shape::Mixture{}, 0.5, 1.0);
     report("dumbbells, X_db = 1", r);
-    BOOST_TEST(r.n == 400u);
+    check_discharge(r, std::numbers::pi / 2, 0.5);
     BOOST_TEST(r.dumbbells == 400u);
-    BOOST_TEST(r.discharged > 5u);  // measured 10 (the discharge through 4 lengths is slow to start)
-    BOOST_TEST(r.max_overlap < 0.1);
-    BOOST_TEST(r.energy_gain > 0);
+    BOOST_TEST(r.discharged >= 1u);
 }
 
 // A frictionless column six discs wide and 130 diameters deep (825 discs d =
