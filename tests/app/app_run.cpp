@@ -92,6 +92,32 @@ bool appears(const fs::path& p, double seconds) {
     return true;
 }
 
+/// Waits until the run folder's summary.json (written whole at every
+/// checkpoint, io/atomic_file.hpp) says the discharge has reached `steps`
+/// (at most `seconds`): an event of the run, not a clock, so that a faster
+/// or slower machine signals the run at the same point of it.
+bool summary_reaches(const fs::path& summary, long steps, double seconds) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    for (;;) {
+        if (fs::exists(summary)) {
+            const auto j = nlohmann::json::parse(slurp(summary), nullptr, false);
+            if (!j.is_discarded() && j.contains("steps") && j["steps"].get<long>() >= steps) return true;
+        }
+        if (std::chrono::steady_clock::now() > end) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+}
+
+/// Waits until the log holds `text` (at most `seconds`).
+bool log_shows(const fs::path& log, const std::string& text, double seconds) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (slurp(log).find(text) == std::string::npos) {
+        if (std::chrono::steady_clock::now() > end) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return true;
+}
+
 /// The same end state: the final checkpoints byte for byte, and every result
 /// (the summaries but for the wall times, the time series, the fields).
 void check_same_as_straight(const fs::path& d) {
@@ -209,19 +235,32 @@ BOOST_AUTO_TEST_CASE(tiny_run_writes_every_output) {
 }
 
 // catches: observer sums or the time series restarted (or counted twice) on
-// resume, a checkpoint written mid-step, a SIGINT that leaves nothing to resume
+// resume, a checkpoint written mid-step, a SIGINT that leaves nothing to resume.
+// The signal goes on an event of the run, not after a fixed wait (400 ms
+// before, by which time this machine, loaded, had reached t = 3.1 of 6: a
+// machine twice as fast would have finished first): the checkpoint at t = 2
+// (the scene's checkpoint_every, step 20000), from which the observers sample
+// (their `from`, the fit window's start), seen in summary.json. The run
+// looks at the signal every 0.1 time units (the time series' rows), so it
+// stops at t = 2.1 or a little after, however fast the machine, with the
+// observers' sums begun and the discharge under way, the state resume must
+// carry on.
 BOOST_AUTO_TEST_CASE(sigint_during_discharge_then_resume_equals_straight) {
     const fs::path d = scratch("sigint");
     const fs::path out = d / "run";
     const pid_t pid = spawn({"run", tiny, "--out", out.string()}, d / "log");
-    // the opening's checkpoint (step 0 of the discharge), then a moment of discharge
-    BOOST_REQUIRE(appears(out / "checkpoint.state", 120));
-    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    BOOST_REQUIRE(appears(out / "checkpoint.state", 120));  // the opening's checkpoint (step 0 of the discharge)
+    BOOST_REQUIRE(summary_reaches(out / "summary.json", 20000, 120));
     kill(pid, SIGINT);
     BOOST_TEST(wait_for(pid) == 130);
     const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
+    BOOST_TEST_MESSAGE("stopped at step " << s["steps"].get<long>() << " of 60000, "
+                                          << s["observers"]["region_stats"]["samples"].get<long>()
+                                          << " region samples");
     BOOST_TEST(!s["complete"].get<bool>());
+    BOOST_TEST(s["steps"].get<long>() > 20000);  // after the t = 2 checkpoint
     BOOST_TEST(s["steps"].get<long>() < 60000);
+    BOOST_TEST(s["observers"]["region_stats"]["samples"].get<long>() > 1);  // sums to carry over
     BOOST_TEST(!fs::exists(out / "checkpoint.ckpt.next"));
     BOOST_TEST(run({"resume", out.string()}, d / "log2") == 0);
     BOOST_TEST(slurp(d / "log2").find("resuming") != std::string::npos);
@@ -351,7 +390,10 @@ BOOST_AUTO_TEST_CASE(a_long_placement_shows_progress_and_stops_on_sigint) {
     std::ofstream(d / "scene.json") << R"({"geometry": {"half_width": 10, "W": 5}, "particles": {"N": 3000000, "X_db": 0},
         "phases": {"settle": {"cache": ""}}})";
     const pid_t pid = spawn({"run", (d / "scene.json").string(), "--out", (d / "out").string()}, d / "log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    // on an event, not after a fixed wait (2.5 s before: a machine 8 times
+    // faster would have placed them all): the progress line, which the
+    // placement writes after 1 s of it
+    BOOST_REQUIRE(log_shows(d / "log", " of 3000000 bodies placed", 60));
     const auto t0 = std::chrono::steady_clock::now();
     kill(pid, SIGINT);
     const int rc = wait_for(pid);
