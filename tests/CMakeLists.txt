@@ -166,7 +166,10 @@ set_tests_properties(stability_scenes PROPERTIES LABELS slow)
 # stability_run, 2 x 10^5 steps of each, in the default set; stability_long,
 # the same with 10^6 steps, label `long`, left out of the release and debug
 # test presets (CMakePresets.json); `ctest --preset long` runs it.
+# stability_run is also `slow`: seconds in Release, many times that under the
+# sanitizers, which the guards and energy tests of `stability` cover.
 grainflow_test(stability_run stability/long_run.cpp)
+set_tests_properties(stability_run PROPERTIES LABELS slow)
 add_test(NAME stability_long COMMAND test_stability_run --log_level=test_suite --report_level=short -- 1000000)
 set_tests_properties(stability_long PROPERTIES LABELS long ENVIRONMENT OMP_NUM_THREADS=1)
 
