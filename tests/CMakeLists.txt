@@ -29,7 +29,7 @@ grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
-grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp)
+grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp observe/flow_magnitude.cpp)
 grainflow_test(coarse_grain observe/coarse_grain.cpp)
 # the same checks on CoarseGrain's scalar loops, the code a CPU without
 # AVX-512 runs (the release build here takes the AVX-512 loops)
@@ -207,10 +207,17 @@ set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
 grainflow_test(stability_scenes stability/hard_scenes.cpp)
 set_tests_properties(stability_scenes PROPERTIES LABELS slow)
 
-# 10^6 steps of a settled bed and of a discharge: label `long`, left out of the
-# release and debug test presets (CMakePresets.json); `ctest --preset long` runs it.
-grainflow_test(stability_long stability/long_run.cpp)
-set_tests_properties(stability_long PROPERTIES LABELS long)
+# Long runs with the energy measured from the state (a settled bed, a damped
+# discharge against its budget, an undamped one conserving its energy):
+# stability_run, 2 x 10^5 steps of each, in the default set; stability_long,
+# the same with 10^6 steps, label `long`, left out of the release and debug
+# test presets (CMakePresets.json); `ctest --preset long` runs it.
+# stability_run is also `slow`: seconds in Release, many times that under the
+# sanitizers, which the guards and energy tests of `stability` cover.
+grainflow_test(stability_run stability/long_run.cpp)
+set_tests_properties(stability_run PROPERTIES LABELS slow)
+add_test(NAME stability_long COMMAND test_stability_run --log_level=test_suite --report_level=short -- 1000000)
+set_tests_properties(stability_long PROPERTIES LABELS long ENVIRONMENT OMP_NUM_THREADS=1)
 
 # LAMMPS as a test oracle (tests/lammps/oracle.cpp): grainflow and Debian's
 # LAMMPS (`lmp`, the `lammps` package: a test-only dependency, the library
