@@ -111,6 +111,12 @@ add_test(NAME claims
 add_test(NAME q_statistics
          COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_q_statistics.py ${GRAINFLOW_PYTHON3}
                  ${PROJECT_SOURCE_DIR}/scripts/q_statistics.py ${CMAKE_CURRENT_BINARY_DIR}/q_statistics)
+# The fabric of a run against its flow rate (scripts/fabric.py) on a hand-made
+# run folder whose area fractions, dumbbell order, reinserted fractions and Q
+# are known (tests/scripts/check_fabric.py)
+add_test(NAME fabric
+         COMMAND ${GRAINFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_fabric.py
+                 ${PROJECT_SOURCE_DIR}/scripts/fabric.py ${CMAKE_CURRENT_BINARY_DIR}/fabric)
 # The collect step of benchmarks/lammps/study_q.sh (benchmarks/lammps/study_q.py)
 # on clockwork discharge streams and hand-made beds whose Q, errors (seeds,
 # blocks, paired), transient, per-kind rates and bed order are known
