@@ -3,6 +3,7 @@
 "Why the mixture's transient is long").
 
     python3 scripts/fabric.py RUN_DIR [--window T] [--json FILE]
+    python3 scripts/fabric.py --report KEPT [--update DOC]
 
 For every dump of a run folder (dumps/dump.<step>.lammpstrj, docs/outputs.md),
 at its time t = step * dt (dt: scene.json's dt, else 1e-4), one row:
@@ -28,8 +29,16 @@ Regions, from scene.json's geometry (the silos of docs/scenes.md):
             0 <= y <= 2 W
   band      the whole width between 0.2 H and 0.8 H
 
-A body is in a region when its centre (the mean of its circles) is. Exit
-status: 0 when the table was written, 1 on a missing or malformed input (the
+A body is in a region when its centre (the mean of its circles) is.
+
+--report KEPT reads every KEPT/<sweep>/<run>/fabric.json (written by
+scripts/collect_study.sh with --json) and prints one row per run: Q over
+t = 0 .. 10, 10 .. 40 and 40 .. 100 (the mean of the windows starting there), the band's cos2 and phi
+at t = 0, 40 and the last dump, the orifice region's phi at t = 0 and its
+mean after t = 10; --update DOC puts that table between DOC's
+<!-- fabric:begin --> and <!-- fabric:end --> lines.
+
+Exit status: 0 when the table was written, 1 on a missing or malformed input (the
 file and what is wrong with it), 2 on bad arguments.
 """
 
@@ -206,15 +215,80 @@ def table(result):
     return "\n".join(out)
 
 
+def at(rows, t):
+    """The row of the dump nearest to t."""
+    return min(rows, key=lambda r: abs(r["t"] - t))
+
+
+def mean_of(values):
+    v = [x for x in values if x is not None]
+    return sum(v) / len(v) if v else None
+
+
+def report(kept):
+    files = sorted(glob.glob(os.path.join(kept, "*", "*", "fabric.json")))
+    if not files:
+        raise InputError(f"{kept}: no <sweep>/<run>/fabric.json")
+    out = [
+        "| run | Q 0..10 | Q 10..40 | Q 40..100 | band cos2 t=0 | t=40 | last | band phi t=0 | last | orifice phi t=0 | after 10 |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for f in files:
+        try:
+            with open(f) as fh:
+                rows = json.load(fh)["rows"]
+            name = os.path.basename(os.path.dirname(f))
+            first, mid, last = rows[0], at(rows, 40), rows[-1]
+            q_early = mean_of(r["Q"] for r in rows if r["t"] < 10 - 1e-9)
+            q_mid = mean_of(r["Q"] for r in rows if 10 - 1e-9 <= r["t"] < 40 - 1e-9)
+            q_late = mean_of(r["Q"] for r in rows if 40 - 1e-9 <= r["t"] < 100 - 1e-9)
+            orifice_late = mean_of(r["orifice"]["phi"] for r in rows if r["t"] >= 10 - 1e-9)
+        except (OSError, ValueError, KeyError, IndexError, TypeError) as e:
+            raise InputError(f"{f}: not a fabric.py --json file ({e})")
+        out.append("| " + " | ".join([
+            name, fmt(q_early, ".1f"), fmt(q_mid, ".1f"), fmt(q_late, ".1f"),
+            fmt(first["band"]["cos2"], "+.3f"), fmt(mid["band"]["cos2"], "+.3f"), fmt(last["band"]["cos2"], "+.3f"),
+            fmt(first["band"]["phi"], ".3f"), fmt(last["band"]["phi"], ".3f"),
+            fmt(first["orifice"]["phi"], ".3f"), fmt(orifice_late, ".3f")]) + " |")
+    return "\n".join(out)
+
+
+def update(doc, block):
+    try:
+        with open(doc) as f:
+            text = f.read()
+    except OSError as e:
+        raise InputError(f"{doc}: {e.strerror}")
+    new, n = re.subn(r"(<!-- fabric:begin -->\n)(?:.*?\n)?(<!-- fabric:end -->)",
+                     lambda m: m.group(1) + block + "\n" + m.group(2), text, count=1, flags=re.S)
+    if n != 1:
+        raise InputError(f"{doc}: no <!-- fabric:begin --> ... <!-- fabric:end --> block")
+    with open(doc + ".tmp", "w") as f:
+        f.write(new)
+    os.replace(doc + ".tmp", doc)
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("run", help="a grainflow run folder (scene.json, dumps/, discharge.csv)")
+    p.add_argument("run", nargs="?", help="a grainflow run folder (scene.json, dumps/, discharge.csv)")
     p.add_argument("--window", type=float, help="the window of Q (default: the dumps' interval)")
     p.add_argument("--json", help="also write the rows to this file")
+    p.add_argument("--report", metavar="KEPT", help="the table of every KEPT/<sweep>/<run>/fabric.json")
+    p.add_argument("--update", metavar="DOC", help="with --report: write the table into DOC's fabric block")
     a = p.parse_args(argv)
+    if (a.run is None) == (a.report is None):
+        p.error("give a run folder or --report KEPT (one of the two)")
+    if a.update and not a.report:
+        p.error("--update needs --report")
     if a.window is not None and not a.window > 0:
         p.error(f"--window = {a.window}: must be > 0")
     try:
+        if a.report:
+            block = report(a.report)
+            print(block)
+            if a.update:
+                update(a.update, block)
+            return 0
         result = fabric(a.run, a.window)
     except InputError as e:
         print(f"fabric.py: {e}", file=sys.stderr)

@@ -23,6 +23,10 @@ dt = 1e-3, two dumps (steps 0 and 1000: t = 0 and 1) and a discharge.csv:
     1/4 (body 1 is there), the band's 1/2 (body 5 is one of its two discs).
 The numbers are exact up to the 6-digit dump text: tolerance 1e-9 on the
 quantities built from exactly representable inputs, 1e-6 elsewhere.
+--report on a kept folder holding that run's rows as <sweep>/<run>/fabric.json:
+Q over t < 10 is the mean of pi and pi/2 (2.4 to one decimal), nothing after
+10, the band's phi pi/240 = 0.013, the orifice's pi/8 = 0.393, and --update
+replaces exactly the marked block of a document.
 Bad input: a dump without its mol column, a missing scene.json and
 --window 0 each fail with exit status 1, 1 and 2, naming the file or option.
 """
@@ -117,6 +121,21 @@ def main():
     check(b0["cos2"] is None and b0["S2"] is None, f"no dumbbell in the band: {b0['cos2']}, {b0['S2']}")
     near(b1["fresh"], 0.5, 1e-12, "band fresh at t = 1")
     check("| 1 | 1.6 | 20 |" in p.stdout, "the table's second row starts | 1 | 1.6 | 20 |")
+
+    # --report and --update
+    kept = OUT / "kept" / "lateral" / "run"
+    kept.mkdir(parents=True, exist_ok=True)
+    shutil.copy(OUT / "fabric.json", kept / "fabric.json")
+    doc = OUT / "doc.md"
+    doc.write_text("before\n<!-- fabric:begin -->\nold\n<!-- fabric:end -->\nafter\n")
+    p = run("--report", OUT / "kept", "--update", doc)
+    row = "| run | 2.4 |  |  |  |  |  | 0.013 | 0.013 | 0.393 |  |"
+    check(p.returncode == 0 and row in p.stdout, f"--report row {row!r}, got {p.returncode}: {p.stdout} {p.stderr}")
+    text = doc.read_text()
+    check(text.startswith("before\n<!-- fabric:begin -->\n| run |") and text.endswith(row + "\n<!-- fabric:end -->\nafter\n")
+          and "old" not in text, f"--update wrote the block between the markers only: {text!r}")
+    p = run("--report", OUT / "nothing")
+    check(p.returncode == 1 and "fabric.json" in p.stderr, f"--report of an empty folder: exit 1, got {p.returncode}: {p.stderr}")
 
     # bad input
     bad = OUT / "bad"
