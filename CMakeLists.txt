@@ -65,7 +65,13 @@ if(GRAINFLOW_NATIVE)
 endif()
 if(GRAINFLOW_SANITIZE)
     target_compile_options(grainflow_project_options INTERFACE
-        -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+        -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+        # GCC 12 at -O1 under the sanitizers reports an uninitialised variable
+        # inside its own AVX-512 intrinsics (avx512fintrin.h's
+        # _mm256_undefined_pd, inlined into Eigen's reductions in apps/fits.hpp):
+        # a false positive of the instrumented build; the release build keeps
+        # the warning
+        -Wno-maybe-uninitialized)
     target_link_options(grainflow_project_options INTERFACE -fsanitize=address,undefined)
 endif()
 
