@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "shape/shape.hpp"
+#include "body_kind.hpp"
 
 namespace grainflow {
 
