@@ -1,6 +1,6 @@
 // The row-staged pair kernel (detail/circle_rows.hpp) against the gathering
-// kernel it replaced (detail::pair_kernel, kept as the reference) and the
-// list-order scatter (detail::scatter_pair_forces): the same outputs, history
+// kernel it replaced (reference::pair_kernel, kept as the reference in
+// tests/reference_kernels.hpp) and the list-order scatter (reference::scatter_pair_forces): the same outputs, history
 // and forces, bit for bit, on random pairs of which about half touch.
 //
 // What it catches: a wrong lane in the 8 x 8 transpose (the rows' fields go to
@@ -29,6 +29,8 @@
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/detail/circle_rows.hpp>
 #include <grainflow/detail/step_kernels.hpp>
+
+#include "reference_kernels.hpp"
 
 namespace gf = grainflow;
 
@@ -91,11 +93,11 @@ void check_same_bits(const Law& law, const Scene& s, std::size_t& touching) {
     auto h_ref = h0;
     std::array<double*, H> hp{};
     for (std::size_t q = 0; q < H; ++q) hp[q] = h_ref[q].data();
-    gf::detail::pair_kernel<Uniform>(law, dt, s.np, s.a.data(), s.b.data(), s.r_eff.data(), s.m_eff.data(),
+    gf::reference::pair_kernel<Uniform>(law, dt, s.np, s.a.data(), s.b.data(), s.r_eff.data(), s.m_eff.data(),
                                      s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.w.data(), s.rad.data(), r_u,
                                      r_eff_u, m_eff_u, ofx.data(), ofy.data(), onx.data(), hp);
     std::vector<double> fx(s.n, 0.0), fy(s.n, 0.0), tq(s.n, 0.0);
-    gf::detail::scatter_pair_forces<Uniform>(s.np, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
+    gf::reference::scatter_pair_forces<Uniform>(s.np, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
                                              s.rad.data(), r_u, fx.data(), fy.data(), tq.data());
 
     // the rows, the staged kernel and its fused scatter
@@ -182,7 +184,7 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
                                         rows.data(), 0.0, 0.0, ofx.data(), ofy.data(), onx.data(), hp, sink);
     // the serial reference from the same outputs
     std::vector<double> rx(s.n, 0.0), ry(s.n, 0.0), rt(s.n, 0.0);
-    gf::detail::scatter_pair_forces<false>(s.np, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
+    gf::reference::scatter_pair_forces<false>(s.np, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
                                            s.rad.data(), 0.0, rx.data(), ry.data(), rt.data());
     // before the deferred sides: the circles of a deferred side lack that term
     std::size_t lacking = 0;
@@ -196,10 +198,10 @@ BOOST_AUTO_TEST_CASE(the_fused_scatter_skips_exactly_the_deferred_sides) {
     for (std::size_t s_ = 0; s_ < special.size(); ++s_) {
         const auto k = static_cast<std::size_t>(special[s_]);
         if (defer[s_] & gf::neighbor::ScatterPlan::defer_a)
-            gf::detail::scatter_pair_side<false>(k, 0, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
+            gf::reference::scatter_pair_side<false>(k, 0, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
                                                  s.rad.data(), 0.0, F.data());
         if (defer[s_] & gf::neighbor::ScatterPlan::defer_b)
-            gf::detail::scatter_pair_side<false>(k, 1, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
+            gf::reference::scatter_pair_side<false>(k, 1, s.a.data(), s.b.data(), ofx.data(), ofy.data(), onx.data(),
                                                  s.rad.data(), 0.0, F.data());
     }
     std::vector<double> fx(s.n), fy(s.n), tq(s.n);

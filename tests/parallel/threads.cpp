@@ -23,6 +23,7 @@
 #include <grainflow/parallel.hpp>
 #include <grainflow/simulation.hpp>
 
+#include "reference_kernels.hpp"
 #include "support.hpp"
 
 namespace gf = grainflow;
@@ -183,7 +184,7 @@ BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_ord
     }
     for (double& r : rad) r = 0.5 + 0.1 * u(rng);
     std::vector<double> fx(n, 0.0), fy(n, 0.0), tq(n, 0.0);
-    gf::detail::scatter_pair_forces<false>(np, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(), rad.data(),
+    gf::reference::scatter_pair_forces<false>(np, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(), rad.data(),
                                            0.0, fx.data(), fy.data(), tq.data());
     // equal ranges (2, 3, 7 of them), then uneven cuts as the load balance
     // makes them, with empty ranges and a range of one pair
@@ -204,7 +205,7 @@ BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_ord
         BOOST_TEST(plan.deferred_sides() > 0u);  // long-range pairs: many deferred sides
         gf::detail::AlignedRows F(n * gf::detail::force_width, 0.0);  // the step's force rows
         auto side = [&](std::size_t k, int s) {
-            gf::detail::scatter_pair_side<false>(k, s, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(),
+            gf::reference::scatter_pair_side<false>(k, s, a.data(), b.data(), ofx.data(), ofy.data(), onx.data(),
                                                  rad.data(), 0.0, F.data());
         };
         // ranges in reverse order: the owned sides do not depend on which range runs first
