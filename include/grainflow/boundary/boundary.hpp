@@ -51,6 +51,14 @@ private:
     double slack_ = 2.0;
 };
 
+/// Gives a boundary that derives its escape tolerance from the bodies present
+/// (EscapeSlack) the largest bounding radius of those bodies; other boundaries
+/// have none to set.
+template <class B>
+void set_largest_bounding_radius(B& boundary, double r) {
+    if constexpr (requires { boundary.set_largest_bounding_radius(r); }) boundary.set_largest_bounding_radius(r);
+}
+
 template <class B>
 concept BoundaryPolicy = requires(B b, const B cb, double x, double y, double r) {
     { B::name } -> std::convertible_to<std::string_view>;

@@ -1,8 +1,10 @@
 #pragma once
-// The run's guard (docs/accuracy.md, "Stability"): the reductions it runs at
-// every neighbour-list rebuild and the energy bookkeeping between rebuilds.
-// The checks themselves, and their messages, are Simulation members
-// (detail/guard_checks.hpp, included at the end of simulation.hpp).
+// The run's guard (docs/accuracy.md, "Stability"): what its checks see of a
+// simulation (GuardScene), the energy bookkeeping between rebuilds
+// (EnergyGuard) and the motion reduction it runs at every neighbour-list
+// rebuild. The checks themselves, and their messages, are
+// include/grainflow/detail/guard_checks.hpp; the overlaps and energies are reductions of
+// include/grainflow/simulation/diagnostics.hpp.
 //
 // Nothing here runs in the step's hot loops: a rebuild happens every ten to a
 // few hundred steps, and each reduction is one pass over the bodies or the
@@ -11,8 +13,12 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <string_view>
+#include <vector>
 
 #include "../geometry/segment.hpp"
+#include "../neighbor/verlet_list.hpp"
+#include "../simulation/def.hpp"
 #include "../state.hpp"
 
 namespace grainflow::detail {
@@ -34,45 +40,32 @@ struct EnergyGuard {
     void reset() { *this = EnergyGuard{}; }
 };
 
-/// Largest overlap of the listed circle pairs at the current positions, as a
-/// fraction of the smaller radius (0 when none touch). NaN positions give NaN
-/// distances, which compare false and are left to the finite-state check.
-inline double max_pair_overlap(std::size_t np, const index_t* a, const index_t* b, const double* x, const double* y,
-                               const double* r, std::size_t& worst) {
-    double m = 0;
-    worst = np;
-    for (std::size_t k = 0; k < np; ++k) {
-        const auto i = static_cast<std::size_t>(a[k]), j = static_cast<std::size_t>(b[k]);
-        const double dx = x[i] - x[j], dy = y[i] - y[j], rs = r[i] + r[j];
-        const double d2 = dx * dx + dy * dy;
-        if (!(d2 < rs * rs)) continue;  // most candidates do not touch
-        const double rel = (rs - std::sqrt(d2)) / std::fmin(r[i], r[j]);
-        if (rel > m) {
-            m = rel;
-            worst = k;
-        }
-    }
-    return m;
-}
+/// What the guard's checks read of a simulation: its parameters, law, bodies,
+/// circles and contact lists, and the step and time its messages name.
+template <class Law, int H>
+struct GuardScene {
+    const SimulationDef& def;
+    const Law& law;
+    const Bodies& bodies;
+    CircleView circles;
+    const index_t* circle_body;  ///< the body of each circle (null: one circle a body, the same index)
+    const neighbor::ContactList<H>& pairs;
+    const neighbor::ContactList<H>& walls;
+    const std::vector<geometry::Segment>& segments;
+    std::string_view boundary_name;
+    double container_height;
+    double contact_time;       ///< the shortest estimated contact time (the time-step check's)
+    double max_circle_radius;  ///< of the kinds present
+    std::int64_t step;         ///< the step the messages name
+    double time;               ///< and its time
+    /// No force evaluation since load() or open_orifices(): the wall list may
+    /// hold the closed walls' segments, the velocities are the user's.
+    bool no_forces_yet;
 
-/// Largest overlap of the listed circle-wall contacts, as a fraction of the circle's radius.
-inline double max_wall_overlap(std::size_t nw, const index_t* a, const index_t* seg,
-                               const geometry::Segment* segments, const double* x, const double* y, const double* r,
-                               std::size_t& worst) {
-    double m = 0;
-    worst = nw;
-    for (std::size_t k = 0; k < nw; ++k) {
-        const auto i = static_cast<std::size_t>(a[k]);
-        const double d2 = geometry::distance2(segments[static_cast<std::size_t>(seg[k])], x[i], y[i]);
-        if (!(d2 < r[i] * r[i])) continue;
-        const double rel = (r[i] - std::sqrt(d2)) / r[i];
-        if (rel > m) {
-            m = rel;
-            worst = k;
-        }
+    std::size_t body_of(std::size_t c) const {
+        return circle_body == nullptr ? c : static_cast<std::size_t>(circle_body[c]);
     }
-    return m;
-}
+};
 
 /// Largest distance a point of a body moves in one step at its current
 /// velocity, dt (|v| + |w| R_b), and which body; a reduction over the body

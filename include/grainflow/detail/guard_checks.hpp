@@ -1,11 +1,13 @@
 #pragma once
-// The guard's checks beyond a finite state and no escape (Simulation::check_state
-// in simulation.hpp), run at every neighbour-list rebuild, and their messages
-// (docs/accuracy.md, "Stability"). Each throws grainflow::numerical_error that
-// names the body (or the two bodies of a contact), the step, the time, the
-// quantity, its value and its limit, and what to change. Included at the end
-// of simulation.hpp: these are member definitions of its class template.
+// The run's guard checks, run at every neighbour-list rebuild (the energy at
+// the end of that step), and their messages (docs/accuracy.md, "Stability"):
+// free functions of what they read (GuardScene, detail/guard.hpp). Each throws
+// grainflow::numerical_error that names the body (or the two bodies of a
+// contact), the step, the time, the quantity, its value and its limit, and
+// what to change.
 //
+//   state    every body's position, velocity, spin and angle finite, and every
+//            circle inside the walls (Boundary::escaped);
 //   overlap  the deepest listed contact, as a fraction of the smaller radius,
 //            against max(max_overlap, max_initial_overlap);
 //   motion   the largest distance a body's point moves in one step, dt (|v| +
@@ -20,177 +22,188 @@
 //            times the kinetic + elastic energy in play (at that lowest point
 //            or now, the larger).
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <string>
 
-#include "../simulation.hpp"  // (included from its end: a no-op then)
+#include "../contact/contact.hpp"
+#include "../error.hpp"
+#include "../simulation/diagnostics.hpp"
+#include "guard.hpp"
 
-namespace grainflow {
+namespace grainflow::detail {
 
-template <class Shape, class Law, class Boundary, class... Observers>
-std::string Simulation<Shape, Law, Boundary, Observers...>::stability_hint(double overlap, double r_eff,
-                                                                            double m_eff) const {
+/// The fewest steps per contact the guard's advice asks for, whatever
+/// min_steps_per_contact: the runs of docs/accuracy.md go unstable at 2 to
+/// 2.5 steps per contact, and 5 is the coarsest step the time-step check
+/// accepts at its default (hard_steps_fraction of 20).
+inline constexpr double guard_min_steps_per_contact = 5.0;
+/// The relative step of the finite difference that gives the law's normal
+/// stiffness dF/d(delta) at an overlap (the hint's stability limit): small
+/// against the overlap, large against round-off.
+inline constexpr double stiffness_step = 1e-6;
+/// The guard's round-off allowance on the energy balance: this fraction of
+/// the largest terms (|gravitational| + kinetic + elastic).
+inline constexpr double energy_round_off = 1e-12;
+/// The least energy scale the message divides by (a state at rest has none).
+inline constexpr double min_energy_scale = 1e-300;
+
+/// What to change when a contact went too deep: dt against the shortest
+/// contact and against velocity Verlet's stability limit at the law's
+/// stiffness at this overlap, or the stiffness.
+template <class Law, int H>
+std::string stability_hint(const GuardScene<Law, H>& s, double overlap, double r_eff, double m_eff) {
     // the law's normal stiffness at this overlap, dF/d(delta), at rest (no damping, no history change)
     contact::Kinematics k;
     k.nx = 1;
     k.r_eff = r_eff;
     k.m_eff = m_eff;
-    std::array<double, history_size> h0{}, h1{};
+    std::array<double, static_cast<std::size_t>(H)> h0{}, h1{};
     k.overlap = overlap;
-    const double f0 = law_.force(k, 0.0, h0).fn;
-    const double dd = 1e-6 * overlap;
+    const double f0 = s.law.force(k, 0.0, h0).fn;
+    const double dd = stiffness_step * overlap;
     k.overlap = overlap + dd;
-    const double stiffness = dd > 0 ? (law_.force(k, 0.0, h1).fn - f0) / dd : 0.0;
-    const double per_contact = contact_time_ / def_.dt;
-    std::string s = detail::cat("dt = ", def_.dt, " resolves the shortest estimated contact (t_c = ", contact_time_,
-                                ") with ", per_contact, " steps");
+    const double stiffness = dd > 0 ? (s.law.force(k, 0.0, h1).fn - f0) / dd : 0.0;
+    const double dt = s.def.dt;
+    const double per_contact = s.contact_time / dt;
+    std::string hint = cat("dt = ", dt, " resolves the shortest estimated contact (t_c = ", s.contact_time, ") with ",
+                           per_contact, " steps");
     if (stiffness > 0 && std::isfinite(stiffness)) {
         const double limit = 2 * std::sqrt(m_eff / stiffness);
-        s += detail::cat("; at this overlap the contact's stiffness dF/d(delta) = ", stiffness,
-                         " (m_eff = ", m_eff, ") sets velocity Verlet's stability limit dt < 2 sqrt(m_eff / k) = ",
-                         limit, ", and dt is ", def_.dt / limit, " of it");
+        hint += cat("; at this overlap the contact's stiffness dF/d(delta) = ", stiffness, " (m_eff = ", m_eff,
+                    ") sets velocity Verlet's stability limit dt < 2 sqrt(m_eff / k) = ", limit, ", and dt is ",
+                    dt / limit, " of it");
     }
-    // 5 steps per contact: the runs of docs/accuracy.md go unstable at 2 to 2.5
-    s += detail::cat(": if dt is too large for k_n, reduce dt below t_c / max(5, min_steps_per_contact) = ",
-                     contact_time_ / std::max(5.0, def_.min_steps_per_contact),
-                     "; if the contacts are too soft for the load (a static overlap), raise k_n");
-    return s;
+    hint += cat(": if dt is too large for k_n, reduce dt below t_c / max(5, min_steps_per_contact) = ",
+                s.contact_time / std::max(guard_min_steps_per_contact, s.def.min_steps_per_contact),
+                "; if the contacts are too soft for the load (a static overlap), raise k_n");
+    return hint;
 }
 
-template <class Shape, class Law, class Boundary, class... Observers>
-void Simulation<Shape, Law, Boundary, Observers...>::guard_overlaps() const {
-    const double lim = std::max(def_.max_overlap, def_.max_initial_overlap);
-    if (!(lim < std::numeric_limits<double>::infinity())) return;
-    const CircleView c = circles();
-    std::size_t wp = 0, ww = 0;
-    const double op =
-        detail::max_pair_overlap(pairs_.size(), pairs_.a.data(), pairs_.b.data(), c.x, c.y, c.radius, wp);
+/// Every body's state finite, every circle inside the walls.
+template <class Law, int H, class Boundary>
+void check_state(const GuardScene<Law, H>& s, const Boundary& boundary) {
+    const Bodies& B = s.bodies;
+    for (std::size_t b = 0; b < B.size(); ++b) {
+        const bool finite = std::isfinite(B.x[b]) && std::isfinite(B.y[b]) && std::isfinite(B.vx[b]) &&
+                            std::isfinite(B.vy[b]) && std::isfinite(B.omega[b]) && std::isfinite(B.theta[b]);
+        if (!finite)
+            throw numerical_error(cat("body ", B.id[b], " has a non-finite state in step ", s.step, " (t = ", s.time,
+                                      "): x = ", B.x[b], ", y = ", B.y[b], ", vx = ", B.vx[b], ", vy = ", B.vy[b],
+                                      ", omega = ", B.omega[b],
+                                      "; the time step is probably too large for the contact stiffness"));
+    }
+    const CircleView& c = s.circles;
+    for (std::size_t i = 0; i < c.n; ++i)
+        if (boundary.escaped(c.x[i], c.y[i])) {
+            const std::size_t b = s.body_of(i);
+            throw numerical_error(cat("body ", B.id[b], " escaped through a wall of ", s.boundary_name, " in step ",
+                                      s.step, " (t = ", s.time, "): circle at x = ", c.x[i], ", y = ", c.y[i],
+                                      ", body velocity (", B.vx[b], ", ", B.vy[b], ")"));
+        }
+}
+
+/// The deepest listed contact against max(max_overlap, max_initial_overlap).
+template <class Law, int H>
+void check_overlaps(const GuardScene<Law, H>& s) {
+    const double limit = std::max(s.def.max_overlap, s.def.max_initial_overlap);
+    if (!(limit < std::numeric_limits<double>::infinity())) return;
+    const CircleView& c = s.circles;
+    std::size_t worst_pair = 0, worst_wall = 0;
+    const double op = diagnostics::max_pair_overlap(c, s.pairs, worst_pair);
     // the wall list refers to the segments of its build: after open_orifices()
-    // or load() it is stale until this rebuild (records_stale_)
-    const double ow = records_stale_ ? 0.0
-                                     : detail::max_wall_overlap(walls_.size(), walls_.a.data(), walls_.b.data(),
-                                                                boundary_.segments().data(), c.x, c.y, c.radius, ww);
-    if (op <= lim && ow <= lim) return;
-    auto body_of = [&](std::size_t ci) { return one_circle ? ci : static_cast<std::size_t>(circles_.body[ci]); };
-    const Bodies& B = bodies_;
-    const std::string where = detail::cat(" in step ", step_ + 1, " (t = ", guard_time(), ")");
+    // or load() it is stale until this rebuild
+    const double ow = s.no_forces_yet ? 0.0 : diagnostics::max_wall_overlap(c, s.walls, s.segments, worst_wall);
+    if (op <= limit && ow <= limit) return;
+    const Bodies& B = s.bodies;
+    const std::string where = cat(" in step ", s.step, " (t = ", s.time, ")");
     if (op >= ow) {
-        const auto i = static_cast<std::size_t>(pairs_.a[wp]), j = static_cast<std::size_t>(pairs_.b[wp]);
-        const double dx = c.x[i] - c.x[j], dy = c.y[i] - c.y[j], dist = std::sqrt(dx * dx + dy * dy);
-        const double overlap = c.radius[i] + c.radius[j] - dist;
-        const double vn = ((c.vx[i] - c.vx[j]) * dx + (c.vy[i] - c.vy[j]) * dy) / dist;
-        const double r_eff = c.radius[i] * c.radius[j] / (c.radius[i] + c.radius[j]);
+        const auto i = static_cast<std::size_t>(s.pairs.a[worst_pair]),
+                   j = static_cast<std::size_t>(s.pairs.b[worst_pair]);
+        const geometry::PairGap g = geometry::pair_gap(c.x[i], c.y[i], c.radius[i], c.x[j], c.y[j], c.radius[j]);
+        const double dist = std::sqrt(g.distance2());
+        const double overlap = g.rs - dist;
+        const double vn = ((c.vx[i] - c.vx[j]) * g.dx + (c.vy[i] - c.vy[j]) * g.dy) / dist;
+        const double r_eff = diagnostics::effective_radius(c.radius[i], c.radius[j]);
         const double m_eff = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
-        throw numerical_error(detail::cat(
-            "body ", B.id[body_of(i)], " overlaps body ", B.id[body_of(j)], " by ", overlap, " d", where, ": ", op,
-            " of the smaller circle radius, more than max_overlap = ", lim, " (circles of radius ", c.radius[i], " and ",
-            c.radius[j], " at (", c.x[i], ", ", c.y[i], ") and (", c.x[j], ", ", c.y[j],
-            "), normal relative velocity ", vn, "); ", stability_hint(overlap, r_eff, m_eff)));
+        throw numerical_error(
+            cat("body ", B.id[s.body_of(i)], " overlaps body ", B.id[s.body_of(j)], " by ", overlap, " d", where, ": ",
+                op, " of the smaller circle radius, more than max_overlap = ", limit, " (circles of radius ",
+                c.radius[i], " and ", c.radius[j], " at (", c.x[i], ", ", c.y[i], ") and (", c.x[j], ", ", c.y[j],
+                "), normal relative velocity ", vn, "); ", stability_hint(s, overlap, r_eff, m_eff)));
     }
-    const auto i = static_cast<std::size_t>(walls_.a[ww]);
-    const auto& seg = boundary_.segments()[static_cast<std::size_t>(walls_.b[ww])];
-    const double overlap = c.radius[i] - std::sqrt(geometry::distance2(seg, c.x[i], c.y[i]));
-    throw numerical_error(detail::cat("body ", B.id[body_of(i)], " overlaps wall ", seg.wall_id, " of ",
-                                      Boundary::name, " by ", overlap, " d", where, ": ", ow,
-                                      " of its circle's radius, more than max_overlap = ", lim, " (circle of radius ",
-                                      c.radius[i], " at (", c.x[i], ", ", c.y[i], "), velocity (", c.vx[i], ", ",
-                                      c.vy[i], ")); ", stability_hint(overlap, c.radius[i], c.mass[i])));
+    const auto i = static_cast<std::size_t>(s.walls.a[worst_wall]);
+    const geometry::Segment& seg = s.segments[static_cast<std::size_t>(s.walls.b[worst_wall])];
+    const double overlap = geometry::wall_gap(seg, c.x[i], c.y[i], c.radius[i]).overlap();
+    throw numerical_error(cat("body ", B.id[s.body_of(i)], " overlaps wall ", seg.wall_id, " of ", s.boundary_name,
+                              " by ", overlap, " d", where, ": ", ow,
+                              " of its circle's radius, more than max_overlap = ", limit, " (circle of radius ",
+                              c.radius[i], " at (", c.x[i], ", ", c.y[i], "), velocity (", c.vx[i], ", ", c.vy[i],
+                              ")); ", stability_hint(s, overlap, c.radius[i], c.mass[i])));
 }
 
-template <class Shape, class Law, class Boundary, class... Observers>
-void Simulation<Shape, Law, Boundary, Observers...>::guard_motion() const {
+/// The largest motion of a body's point in one step against the largest
+/// circle radius or the skin, the larger.
+template <class Law, int H>
+void check_motion(const GuardScene<Law, H>& s) {
     // not at construction, nor at the first rebuild after a load or the
     // opening: the velocities given are the user's (a body thrown at a wall
     // faster than the lists can follow is stopped by the escape check)
-    if (records_stale_) return;
-    const Bodies& B = bodies_;
+    if (s.no_forces_yet) return;
+    const Bodies& B = s.bodies;
+    const double dt = s.def.dt;
     std::size_t w = 0;
-    const double s =
-        detail::max_step_motion(B.size(), def_.dt, B.vx.data(), B.vy.data(), B.omega.data(), B.radius.data(), w);
+    const double moved = max_step_motion(B.size(), dt, B.vx.data(), B.vy.data(), B.omega.data(), B.radius.data(), w);
     // the lists follow any speed (they are rebuilt before the forces whenever a
     // circle moved skin/2), but a body that moves more than a circle radius in
     // one step runs through contacts within a step or two
-    const double lim = std::max(def_.skin, max_circle_radius_);
-    if (s <= lim) return;
+    const double limit = std::max(s.def.skin, s.max_circle_radius);
+    if (moved <= limit) return;
     const double speed = std::hypot(B.vx[w], B.vy[w]);
-    const double fall = std::sqrt(2 * def_.gravity * boundary_.container().height());
-    throw numerical_error(detail::cat(
-        "body ", B.id[w], " moves ", s, " d in one step", " in step ", step_ + 1, " (t = ", guard_time(),
-        "): dt (|v| + |omega| R_b) with velocity (", B.vx[w], ", ", B.vy[w], "), speed ", speed, ", omega = ",
-        B.omega[w], ", R_b = ", B.radius[w], ", more than the largest circle radius or the Verlet skin, whichever is "
-        "larger (", lim, "): it would pass through a neighbour within a step or two. The free-fall speed from the top "
-        "of the container is ",
-        fall, "; a body this fast was accelerated by an unstable contact: dt = ", def_.dt,
-        " resolves the shortest estimated contact (t_c = ", contact_time_, ") with ", contact_time_ / def_.dt,
-        " steps; reduce dt below t_c / max(5, min_steps_per_contact) = ",
-        contact_time_ / std::max(5.0, def_.min_steps_per_contact)));
+    const double fall = std::sqrt(2 * s.def.gravity * s.container_height);
+    throw numerical_error(cat("body ", B.id[w], " moves ", moved, " d in one step", " in step ", s.step,
+                              " (t = ", s.time, "): dt (|v| + |omega| R_b) with velocity (", B.vx[w], ", ", B.vy[w],
+                              "), speed ", speed, ", omega = ", B.omega[w], ", R_b = ", B.radius[w],
+                              ", more than the largest circle radius or the Verlet skin, whichever is "
+                              "larger (",
+                              limit,
+                              "): it would pass through a neighbour within a step or two. The free-fall speed from the "
+                              "top of the container is ",
+                              fall, "; a body this fast was accelerated by an unstable contact: dt = ", dt,
+                              " resolves the shortest estimated contact (t_c = ", s.contact_time, ") with ",
+                              s.contact_time / dt, " steps; reduce dt below t_c / max(5, min_steps_per_contact) = ",
+                              s.contact_time / std::max(guard_min_steps_per_contact, s.def.min_steps_per_contact)));
 }
 
-template <class Shape, class Law, class Boundary, class... Observers>
-double Simulation<Shape, Law, Boundary, Observers...>::body_energy(std::size_t b) const {
-    const Bodies& B = bodies_;
-    return 0.5 * B.mass[b] * (B.vx[b] * B.vx[b] + B.vy[b] * B.vy[b]) + 0.5 * B.inertia[b] * B.omega[b] * B.omega[b] +
-           B.mass[b] * def_.gravity * B.y[b];
-}
-
-template <class Shape, class Law, class Boundary, class... Observers>
-void Simulation<Shape, Law, Boundary, Observers...>::guard_energy() {
-    energy_check_due_ = false;
+/// The energy balance against the guard's reference `eg` (laws with
+/// normal_energy): a new lowest energy becomes the reference; more than the
+/// tolerance above it plus what reinsertion added since is an error.
+template <class Law, int H>
+void check_energy(const GuardScene<Law, H>& s, EnergyGuard& eg) {
     if constexpr (requires(const Law l) { l.normal_energy(1.0, 1.0); }) {
-        if (!(def_.energy_tolerance < std::numeric_limits<double>::infinity())) return;
-        const Bodies& B = bodies_;
+        if (!(s.def.energy_tolerance < std::numeric_limits<double>::infinity())) return;
+        const Bodies& B = s.bodies;
         const std::size_t n = B.size();
         double kinetic = 0, potential = 0, potential_abs = 0, k_max = -1;
         std::size_t k_body = 0;
         for (std::size_t b = 0; b < n; ++b) {
-            const double e = 0.5 * B.mass[b] * (B.vx[b] * B.vx[b] + B.vy[b] * B.vy[b]) +
-                             0.5 * B.inertia[b] * B.omega[b] * B.omega[b];
+            const double e = diagnostics::body_kinetic_energy(B, b);
             kinetic += e;
             if (e > k_max) {
                 k_max = e;
                 k_body = b;
             }
-            const double p = B.mass[b] * def_.gravity * B.y[b];
+            const double p = B.mass[b] * s.def.gravity * B.y[b];
             potential += p;
             potential_abs += std::fabs(p);
         }
-        const CircleView c = circles();
-        double elastic = 0, deepest = 0, deepest_r = 0, deepest_m = 0;  // the deepest pair: the hint's stiffness
-        auto tangential = [&](const neighbor::ContactList<history_size>& list, std::size_t k, double d, double r) {
-            if constexpr (requires(const Law l, const std::array<double, history_size>& xi) {
-                              l.tangential_energy(1.0, 1.0, xi);
-                          }) {
-                std::array<double, history_size> xi{};
-                for (int q = 0; q < history_size; ++q)
-                    xi[static_cast<std::size_t>(q)] = list.history[static_cast<std::size_t>(q)][k];
-                return law_.tangential_energy(d, r, xi);
-            } else {
-                return 0.0;
-            }
-        };
-        for (std::size_t k = 0; k < pairs_.size(); ++k) {
-            const auto i = static_cast<std::size_t>(pairs_.a[k]), j = static_cast<std::size_t>(pairs_.b[k]);
-            const double d = c.radius[i] + c.radius[j] - std::hypot(c.x[i] - c.x[j], c.y[i] - c.y[j]);
-            if (!(d > 0)) continue;
-            const double r = c.radius[i] * c.radius[j] / (c.radius[i] + c.radius[j]);
-            elastic += law_.normal_energy(d, r) + tangential(pairs_, k, d, r);
-            if (d > deepest) {
-                deepest = d;
-                deepest_r = r;
-                deepest_m = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
-            }
-        }
-        const auto& segs = boundary_.segments();
-        for (std::size_t k = 0; k < walls_.size(); ++k) {
-            const auto i = static_cast<std::size_t>(walls_.a[k]);
-            const double d = c.radius[i] - std::sqrt(geometry::distance2(segs[static_cast<std::size_t>(walls_.b[k])],
-                                                                         c.x[i], c.y[i]));
-            if (!(d > 0)) continue;
-            elastic += law_.normal_energy(d, c.radius[i]) + tangential(walls_, k, d, c.radius[i]);
-        }
+        // the deepest pair: the hint's stiffness
+        const diagnostics::ElasticInPlay el =
+            diagnostics::elastic_in_play(s.law, s.circles, s.pairs, s.walls, s.segments);
+        const double elastic = el.energy;
         const double total = kinetic + potential + elastic, active = kinetic + elastic;
-        detail::EnergyGuard& eg = energy_guard_;
         // the reference is the lowest energy seen (plus what reinsertion added
         // since): energy cannot grow between any two checks without a source,
         // so the tightest bound is from the lowest point, and the dissipation of
@@ -200,30 +213,33 @@ void Simulation<Shape, Law, Boundary, Observers...>::guard_energy() {
             eg.reference = total;
             eg.gain = 0;
             eg.scale = active;
-            eg.ref_step = step_;
-            eg.ref_time = time_;
+            eg.ref_step = s.step;
+            eg.ref_time = s.time;
             return;
         }
         const double excess = total - (eg.reference + eg.gain);
-        // Verlet's error scales with the energy in play, then or now; round-off: 1e-12 of the largest terms
+        // Verlet's error scales with the energy in play, then or now; round-off: of the largest terms
         const double scale = std::max(eg.scale, active);
-        const double allowed = def_.energy_tolerance * scale + 1e-12 * (potential_abs + active);
+        const double allowed = s.def.energy_tolerance * scale + energy_round_off * (potential_abs + active);
         if (!(excess > allowed)) return;
         const std::size_t b = k_body;
-        throw numerical_error(detail::cat(
-            "the total energy grew without a source in step ", step_, " (t = ", time_, "): ", total, " (kinetic ",
+        throw numerical_error(cat(
+            "the total energy grew without a source in step ", s.step, " (t = ", s.time, "): ", total, " (kinetic ",
             kinetic, ", elastic ", elastic, ", gravitational ", potential, ") against ", eg.reference, " at step ",
             eg.ref_step, " (t = ", eg.ref_time, ")",
-            eg.gain != 0 ? detail::cat(" plus ", eg.gain, " added by reinsertion since") : std::string(),
-            "; the excess ", excess, " is ", excess / std::max(scale, 1e-300),
-            " of the kinetic + elastic energy in play (", scale, "), more than energy_tolerance = ",
-            def_.energy_tolerance, ". The body of the largest kinetic energy is body ", B.id[b], " (kinetic energy ",
-            k_max, ", velocity (", B.vx[b], ", ", B.vy[b], "), omega = ", B.omega[b], ", at (", B.x[b], ", ", B.y[b],
+            eg.gain != 0 ? cat(" plus ", eg.gain, " added by reinsertion since") : std::string(), "; the excess ",
+            excess, " is ", excess / std::max(scale, min_energy_scale), " of the kinetic + elastic energy in play (",
+            scale, "), more than energy_tolerance = ", s.def.energy_tolerance,
+            ". The body of the largest kinetic energy is body ", B.id[b], " (kinetic energy ", k_max, ", velocity (",
+            B.vx[b], ", ", B.vy[b], "), omega = ", B.omega[b], ", at (", B.x[b], ", ", B.y[b],
             ")). The time step is probably too large for the contact stiffness",
-            deepest > 0 ? detail::cat(" (the deepest contact overlaps by ", deepest, " d): ",
-                                      stability_hint(deepest, deepest_r, deepest_m))
-                        : detail::cat(": ", stability_hint(0.0, 1.0, 1.0))));
+            el.deepest > 0 ? cat(" (the deepest contact overlaps by ", el.deepest,
+                                 " d): ", stability_hint(s, el.deepest, el.deepest_r_eff, el.deepest_m_eff))
+                           : cat(": ", stability_hint(s, 0.0, 1.0, 1.0))));
+    } else {
+        (void)s;
+        (void)eg;
     }
 }
 
-}  // namespace grainflow
+}  // namespace grainflow::detail

@@ -1,6 +1,6 @@
 #pragma once
 // The checkpoint file format and its safe reading (the state a Simulation
-// writes into it is Simulation::write_payload / read_payload).
+// writes into it is io/simulation_payload.hpp's write_payload / read_payload).
 //
 // A file: 8 bytes of magic ("GRAINFL5"), the payload's size in bytes
 // (uint64), its FNV-1a 64 checksum (uint64), the payload. Native endianness,
@@ -11,13 +11,17 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <fstream>
+#include <ios>
 #include <ostream>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "../error.hpp"
 #include "../neighbor/verlet_list.hpp"
+#include "atomic_file.hpp"
 
 namespace grainflow::io {
 
@@ -139,6 +143,30 @@ inline void get_list(Reader& r, neighbor::ContactList<H>& l) {
             require(std::isfinite(h), "checkpoint '", r.path, "' has a non-finite contact history");
     }
     l.reset_scratch();
+}
+
+/// A checkpoint file of `payload` (format 5: magic, size, checksum, payload),
+/// whole or absent: written to a temporary name, then renamed (atomic_file.hpp).
+inline void write_checkpoint(const std::string& path, const std::string& payload) {
+    std::ostringstream os(std::ios::binary);
+    os.write(magic, sizeof magic);
+    put(os, static_cast<std::uint64_t>(payload.size()));
+    put(os, fnv1a64(payload));
+    os.write(payload.data(), static_cast<std::streamsize>(payload.size()));
+    write_file_atomic(path, os.str());
+}
+
+/// The bytes of a checkpoint file, whole (check_file checks them).
+inline std::string read_checkpoint_file(const std::string& path) {
+    std::ifstream is(path, std::ios::binary | std::ios::ate);
+    require(static_cast<bool>(is), "cannot open checkpoint file '", path, "'");
+    const std::streamoff size = is.tellg();
+    require(size >= 0, "cannot read checkpoint file '", path, "'");
+    std::string file(static_cast<std::size_t>(size), '\0');
+    is.seekg(0);
+    is.read(file.data(), static_cast<std::streamsize>(file.size()));
+    require(static_cast<bool>(is), "reading checkpoint file '", path, "' failed");
+    return file;
 }
 
 }  // namespace grainflow::io
