@@ -26,6 +26,9 @@ grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp con
 grainflow_test(pair_rows_scalar contact/pair_kernel_rows.cpp)
 target_compile_definitions(test_pair_rows_scalar PRIVATE GRAINFLOW_NO_AVX512 GRAINFLOW_PAIR_ROWS_MODULE)
 grainflow_test(neighbor neighbor/verlet_list.cpp)
+# Simulation's parts alone (include/grainflow/simulation/*.hpp): the contact geometry and
+# the diagnostics, the clock, the body store, the neighbour manager, the thread plan, the scene checks
+grainflow_test(sim_parts simulation/parts.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
