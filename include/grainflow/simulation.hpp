@@ -528,21 +528,11 @@ private:
 
     /// What the guard reads, naming `step` and `time` in its messages.
     detail::GuardScene<Law, history_size> guard_scene(std::int64_t step, double time) const {
-        return {def_,
-                law_,
-                store_.bodies,
-                store_.view(),
-                store_.circle_body(),
-                neighbors_.pairs,
-                neighbors_.walls,
-                boundary_.segments(),
-                Boundary::name,
-                boundary_.container().height(),
-                contact_time_,
-                store_.sizes.max_circle_radius,
-                step,
-                time,
-                records_stale_};
+        // clang-format off
+        return {def_, law_, store_.bodies, store_.view(), store_.circle_body(), neighbors_.pairs, neighbors_.walls,
+                boundary_.segments(), Boundary::name, boundary_.container().height(), contact_time_,
+                store_.sizes.max_circle_radius, step, time, records_stale_};
+        // clang-format on
     }
 
     /// The guard at every rebuild, inside the step (its messages name the step

@@ -99,7 +99,7 @@ struct ContactList {
     }
 
     /// Sizes the per-contact scratch to the list (zeros); the constants are
-    /// left empty for the simulation to fill (Simulation::update_pair_constants).
+    /// left empty for the simulation to fill (NeighborManager::update_pair_constants).
     void reset_scratch() {
         const std::size_t n = size();
         r_eff.clear();
