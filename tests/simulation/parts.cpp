@@ -90,7 +90,7 @@ BOOST_AUTO_TEST_CASE(diagnostics_are_reductions_over_the_contact_geometry) {
     BOOST_TEST(in_play.deepest_r_eff == 0.5);
     BOOST_TEST(in_play.deepest_m_eff == 1.0);
     // nothing touches: no worst contact
-    row.x[1] = 3.0;
+    row.x[1] = -3.0;
     BOOST_TEST(gf::diagnostics::max_pair_overlap(row.view(), row.pairs, worst) == 0.0);
     BOOST_TEST(worst == row.pairs.size());
 }
