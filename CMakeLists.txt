@@ -69,6 +69,15 @@ if(GRAINFLOW_SANITIZE)
     target_link_options(grainflow_project_options INTERFACE -fsanitize=address,undefined)
 endif()
 
+# The command line of the examples and the benchmarks (cli/grainflow_cli/args.hpp),
+# read by CLI11 as the grainflow program's is
+if(GRAINFLOW_BUILD_TESTS OR GRAINFLOW_BUILD_EXAMPLES OR GRAINFLOW_BUILD_BENCHMARKS OR GRAINFLOW_BUILD_APPS)
+    find_package(CLI11 CONFIG REQUIRED)
+    add_library(grainflow_cli INTERFACE)
+    target_include_directories(grainflow_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+    target_link_libraries(grainflow_cli INTERFACE grainflow::grainflow CLI11::CLI11)
+endif()
+
 if(GRAINFLOW_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)

@@ -1,5 +1,4 @@
 # The grainflow program (apps/grainflow.cpp): scenes, run folders, resume.
-find_package(CLI11 CONFIG REQUIRED)
 
 # the library's version and the commit it was built from ("unknown" outside git)
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
@@ -11,6 +10,6 @@ endif()
 
 add_executable(grainflow_app grainflow.cpp run_lateral.cpp run_base_orifices.cpp run_hopper.cpp)
 set_target_properties(grainflow_app PROPERTIES OUTPUT_NAME grainflow)
-target_link_libraries(grainflow_app PRIVATE grainflow::grainflow grainflow_project_options CLI11::CLI11)
+target_link_libraries(grainflow_app PRIVATE grainflow::grainflow grainflow_project_options grainflow_cli)
 target_compile_definitions(grainflow_app PRIVATE GRAINFLOW_VERSION="${PROJECT_VERSION}"
                            GRAINFLOW_GIT_HASH="${grainflow_git_hash}")

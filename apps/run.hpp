@@ -1,8 +1,8 @@
 #pragma once
 // The `grainflow` program's run of one scene, for one compiled Simulation
 // type (shape x silo x observer set): fill and settle (or load the cached
-// bed), open, discharge, and the run folder (docs/scenes.md, "The run
-// folder"):
+// bed), open, discharge, the library's sequence (grainflow/pipeline.hpp),
+// and the run folder (docs/scenes.md, "The run folder"):
 //
 //   scene.json       the scene with every default filled in
 //   summary.json     Q with its errors and drift flag (total, per orifice, per
@@ -51,6 +51,7 @@
 #include <grainflow/observe/order_parameter.hpp>
 #include <grainflow/observe/region_stats.hpp>
 #include <grainflow/parallel.hpp>
+#include <grainflow/pipeline.hpp>
 #include <grainflow/scene.hpp>
 #include <grainflow/simulation.hpp>
 
@@ -177,9 +178,6 @@ inline nlohmann::json to_json(const gf::observe::FlowFit& f) {
                        {"t_critical", f.trend_t_critical}, {"trend", f.trend}}}};
 }
 
-/// The step count after `s` that is a multiple of `every` (every > 0).
-inline std::int64_t next_multiple(std::int64_t s, std::int64_t every) { return (s / every + 1) * every; }
-
 inline std::string read_bytes(const std::string& path) {
     std::ifstream is(path, std::ios::binary);
     gf::require(static_cast<bool>(is), "cannot open '", path, "'");
@@ -207,21 +205,27 @@ class Run {
     template <class... Extra>
     using SimWith = gf::Simulation<Shape, Law, Boundary, gf::observe::FlowRate, RS, OP, Extra...>;
     using Sim = std::conditional_t<CoarseGraining, SimWith<CG>, SimWith<>>;
+    using Pipeline = gf::pipeline::Pipeline<Sim>;
 
 public:
     /// Builds the simulation: every check of the library's (placement,
     /// time step, overlaps) happens here, before anything is written.
     explicit Run(const Request& q) : q_(q), sc_(q.scene), dir_(q.dir) {
-        gf::SimulationDef def;
-        def.dt = sc_.dt;
-        def.seed = sc_.particles.seed;
-        def_ = def;
-        fill_ = gf::scene::fill_def(sc_);
+        gf::pipeline::PipelineDef pd;
+        pd.sim.dt = sc_.dt;
+        pd.sim.seed = sc_.particles.seed;
+        pd.fill = gf::scene::fill_def(sc_);
+        pd.settle.threshold = sc_.phases.settle_threshold;
+        pd.settle.fill_dt = sc_.phases.fill_dt;
+        pd.settle.max_time = sc_.phases.settle_max_time;
+        pd.cache = sc_.phases.cache;
+        pd.cache_name = "phases.settle.cache";
+        pd.threshold_name = "phases.settle.threshold";
         Law law;
         law.params = sc_.law;
         // the placement shows its progress and stops on a signal (N = 1e7 takes a minute)
         const auto t_fill = std::chrono::steady_clock::now();
-        fill_.progress = [&](std::size_t placed, std::size_t n) {
+        pd.fill.progress = [&](std::size_t placed, std::size_t n) {
             const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_fill).count();
             if (wall > 1) {
                 Status st;
@@ -233,8 +237,6 @@ public:
             }
             return stop_signal == 0;
         };
-        const auto bodies = gf::fill::place(Shape{}, fill_);  // the checkpoint or the bed replaces them
-        fill_.progress = nullptr;
         gf::observe::FlowRateDef frd;
         frd.t_begin = sc_.phases.fit_from;
         frd.blocks = sc_.phases.fit_blocks;
@@ -252,27 +254,28 @@ public:
             d.director = ob.director;
             op = OP(gf::observe::OrderParameter(d), sc_.steps(ob.order_parameter.from));
         }
+        // the fill (the checkpoint or the bed replaces its bodies)
         if constexpr (CoarseGraining)
-            sim_.emplace(def, Shape{}, law, make_boundary<Boundary>(sc_), bodies, gf::observe::FlowRate(frd), rs, op,
-                         CG(gf::observe::CoarseGrain(ob.cg), sc_.steps(ob.cg_from)));
+            pipeline_.emplace(std::move(pd), Shape{}, law, make_boundary<Boundary>(sc_), gf::observe::FlowRate(frd), rs,
+                              op, CG(gf::observe::CoarseGrain(ob.cg), sc_.steps(ob.cg_from)));
         else
-            sim_.emplace(def, Shape{}, law, make_boundary<Boundary>(sc_), bodies, gf::observe::FlowRate(frd), rs, op);
+            pipeline_.emplace(std::move(pd), Shape{}, law, make_boundary<Boundary>(sc_), gf::observe::FlowRate(frd), rs,
+                              op);
+        sim_ = &pipeline_->sim();
         sim_->set_reinsertion(sc_.phases.reinsertion);
         if (!q.thread_fallback) {
             gf::ThreadFallback f;
             f.enabled = false;
             sim_->set_thread_fallback(f);
         }
-        settle_.threshold = sc_.phases.settle_threshold;
-        settle_.fill_dt = sc_.phases.fill_dt;
-        settle_.max_time = sc_.phases.settle_max_time;
         total_ = sc_.steps(sc_.phases.discharge_time);
         // the fall's step against the contact time, as the Settler will set it:
         // refused here, not after scene.json is written (at step 0 setting a
         // step and setting dt back changes nothing: the time origin stays 0)
-        if (settle_.fill_dt != sc_.dt) {
-            gf::scene::detail::at_path(gf::detail::cat("phases.settle.fill_dt = ", settle_.fill_dt),
-                                       [&] { sim_->set_time_step(settle_.fill_dt); });
+        const double fill_dt = pipeline_->def().settle.fill_dt;
+        if (fill_dt != sc_.dt) {
+            gf::scene::detail::at_path(gf::detail::cat("phases.settle.fill_dt = ", fill_dt),
+                                       [&] { sim_->set_time_step(fill_dt); });
             sim_->set_time_step(sc_.dt);
         }
         // a scene that cannot finish in reasonable time: said before the work
@@ -299,9 +302,9 @@ public:
             if (!fs::is_directory(p) || !can_create_in(p))
                 throw Refused("phases.settle.cache = \"" + cache + "\": '" + p.string() +
                               "' is not a folder this process can write in (" + std::strerror(errno) + ")");
-            const auto inputs = bed_inputs();
-            const std::string bed = gf::bed::path(cache, inputs);
-            if (const std::string why = bed_damage(bed, inputs); !why.empty()) {
+            const auto inputs = pipeline_->bed_inputs();
+            const std::string bed = pipeline_->bed_file(inputs);
+            if (const std::string why = gf::bed::damage(bed, inputs); !why.empty()) {
                 // a damaged bed is never used: the run settles it again (settle() says why)
                 if (q_.validate_only)
                     progress_.note("grainflow: warning: phases.settle.cache: the cached bed " + bed + " is not used: " +
@@ -386,90 +389,18 @@ private:
                                       std::round(static_cast<double>(sp.available) / 1e7) / 100, " GB free in '",
                                       p.string(), "'"));
     }
-    /// Why the cached bed `bed` cannot be used ("" if it is whole or absent): the
-    /// checks settle() makes before loading it, and the load's own of a bed
-    /// without a sum file (its header and checksum).
-    static std::string bed_damage(const std::string& bed, const nlohmann::json& inputs) {
-        if (!gf::bed::cached(bed, inputs))
-            return fs::exists(bed) && fs::exists(gf::bed::inputs_path(bed))
-                       ? "its inputs file '" + gf::bed::inputs_path(bed) +
-                             "' does not hold these inputs (damaged, or cut short)"
-                       : std::string();
-        try {
-            if (!gf::bed::verify(bed, inputs)) gf::io::check_file(gf::bed::file_bytes(bed), bed);
-        } catch (const gf::error& e) {
-            return e.what();
-        }
-        return {};
-    }
-
-    nlohmann::json bed_inputs() const {
-        return gf::bed::inputs(settle_, Shape{}, sim_->law(), sim_->boundary(), def_, fill_);
-    }
 
     // ---- fill and settle --------------------------------------------------------------
 
+    /// The settled bed (pipeline.hpp: from the bed cache, or settled and saved
+    /// there), its progress on stderr; a signal stops it (128 + signal).
     int settle() {
         Sim& sim = *sim_;
-        const nlohmann::json inputs = bed_inputs();
-        const std::string cache = sc_.phases.cache;
-        const std::string bed = cache.empty() ? std::string() : gf::bed::path(cache, inputs);
-        bed_ = {{"source", "settled"}, {"file", bed.empty() ? nlohmann::json(nullptr) : nlohmann::json(bed)}};
-        // One process makes a bed; another that finds it being made waits for
-        // it (the lock file names the holder), then loads it.
-        gf::io::LockFile lock;
-        if (!bed.empty()) {
-            fs::create_directories(fs::path(bed).parent_path());
-            bool told = false;
-            std::string damaged;  // why the bed there was not used (said once)
-            // the cached bed loaded, if it is whole and the one saved for these
-            // inputs; a damaged one is never used (load() changes nothing when it fails)
-            const auto load_cached = [&] {
-                std::string why = bed_damage(bed, inputs);
-                if (why.empty() && gf::bed::cached(bed, inputs)) {
-                    try {
-                        const bool checked = gf::bed::verify(bed, inputs);
-                        sim.load(bed);
-                        bed_["source"] = "cache";
-                        progress_.note("grainflow: loaded the settled bed " + bed +
-                                       (checked ? std::string() : " (saved without a sum file: its bytes are not checked)"));
-                        return true;
-                    } catch (const gf::error& e) {  // (changed since bed_damage looked)
-                        why = e.what();
-                    }
-                }
-                if (!why.empty() && why != damaged)
-                    progress_.note("grainflow: the cached bed " + bed + " is not used: " + why + "; settling it again");
-                damaged = why;
-                return false;
-            };
-            for (;;) {
-                if (load_cached()) return exit_ok;
-                auto [l, holder] = gf::io::LockFile::try_acquire(bed + ".lock");
-                if (holder && holder->error != 0)
-                    throw gf::error("phases.settle.cache = \"" + cache + "\": cannot create the bed's lock file: " +
-                                    holder->host);
-                if (l.held()) {
-                    lock = std::move(l);
-                    if (load_cached()) return exit_ok;  // made just before we took the lock
-                    break;                              // ours to make (or to make again)
-                }
-                if (!told)
-                    progress_.note("grainflow: the bed " + bed + " is being made by " + holder->describe() +
-                                   " (" + bed + ".lock); waiting for it");
-                told = true;
-                for (int k = 0; k < 10 && !stop_signal; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-                if (stop_signal) return 128 + stop_signal;
-            }
-        }
-        progress_.note(gf::detail::cat("grainflow: ", sc_.particles.N, " bodies placed (", gf::fill::to_string(fill_.method),
-                                       ", region ", fill_.region.y_max - fill_.region.y_min, " high); settling"));
-        gf::bed::Settler<Sim> settler(sim, settle_);
-        const std::int64_t cap = chunk_cap();
-        const auto t0 = std::chrono::steady_clock::now();
-        while (!settler.done()) {
-            settler.advance(cap);
-            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        gf::pipeline::Hooks<Sim> hooks;
+        hooks.note = [&](const std::string& m) { progress_.note("grainflow: " + m); };
+        hooks.stop = [] { return stop_signal != 0; };
+        hooks.chunk = chunk_cap();
+        hooks.settling = [&](const gf::bed::Settler<Sim>& settler, double wall) {
             Status s;
             s.phase = settler.stage() == gf::bed::Settler<Sim>::Stage::fall ? "settle (fall)" : "settle (relax)";
             s.time = sim.time();
@@ -479,33 +410,22 @@ private:
             note_thread_events(phase_settle);
             s.threads = threads_status();
             progress_.update(s);
-            if (stop_signal) {
-                progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal),
-                                               " while settling (t = ", sim.time(), "); ",
-                                               q_.settle_only ? std::string("`grainflow settle` starts again from the fill")
-                                                              : "`grainflow resume " + dir_ + "` starts again from the fill"));
-                return 128 + stop_signal;
-            }
-        }
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const auto st = gf::fill::bed_stats(sim);
-        progress_.note(gf::detail::cat("grainflow: settled in ", settler.steps(), " steps (t = ", sim.time(), ", ",
-                                       static_cast<long>(wall), " s): bed ", st.height, " high, bulk area fraction ",
-                                       st.area_fraction));
-        // a bed whose bodies touch almost nothing did not settle (a threshold
-        // the loose fill is already below: dt = fill_dt = 1e-6 checks it after
-        // 0.005 time units of fall); never cached, never discharged
-        if (st.bodies_in_band > 0 && st.coordination < 1)
-            throw gf::error(gf::detail::cat(
-                "the bed did not settle: its bodies touch ", st.coordination, " others on average (a settled bed: about ",
-                "3 or 4) when its kinetic energy per body fell below phases.settle.threshold = ", settle_.threshold,
-                " after ", settler.steps(), " steps (t = ", sim.time(), "); not saved to the bed cache"));
-        bed_["settle_wall_seconds"] = wall;
-        bed_["settle_steps"] = settler.steps();
-        bed_["settle_time"] = sim.time();
-        if (!bed.empty()) {
-            gf::bed::save(sim, bed, inputs);
-            progress_.note("grainflow: saved the settled bed to " + bed);
+        };
+        const gf::pipeline::BedReport bed = pipeline_->settle(hooks);
+        using Stop = gf::pipeline::BedReport::Stop;
+        if (bed.stopped == Stop::settling)
+            progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal),
+                                           " while settling (t = ", sim.time(), "); ",
+                                           q_.settle_only ? std::string("`grainflow settle` starts again from the fill")
+                                                          : "`grainflow resume " + dir_ + "` starts again from the fill"));
+        if (bed.stopped != Stop::none) return 128 + stop_signal;
+        const bool cached = bed.source == gf::pipeline::BedReport::Source::cache;
+        bed_ = {{"source", cached ? "cache" : "settled"},
+                {"file", bed.file.empty() ? nlohmann::json(nullptr) : nlohmann::json(bed.file)}};
+        if (!cached) {
+            bed_["settle_wall_seconds"] = bed.wall_seconds;
+            bed_["settle_steps"] = bed.steps;
+            bed_["settle_time"] = bed.time;
         }
         return exit_ok;
     }
@@ -544,35 +464,32 @@ private:
         const std::int64_t cap = chunk_cap();
         // --stop-at: the step the discharge stops at (none if it is the end or beyond)
         const std::int64_t stop = q_.stop_at > 0 && sc_.steps(q_.stop_at) < total_ ? sc_.steps(q_.stop_at) : -1;
-        while (sim.step_count() < total_) {
-            const std::int64_t s = sim.step_count();
-            if (stop >= 0 && s >= stop) {
-                save_checkpoint();
-                write_outputs(false);
-                progress_.end_line();
-                progress_.note(gf::detail::cat("grainflow: stopped at t = ", sim.time(), " (step ", s, ", --stop-at ",
-                                               q_.stop_at, "); checkpoint and outputs written: `grainflow resume ",
-                                               dir_, "` continues"));
-                return exit_ok;
-            }
-            std::int64_t next = std::min({total_, next_multiple(s, ts), s + cap});
-            if (stop > s) next = std::min(next, stop);
-            if (ck) next = std::min(next, next_multiple(s, ck));
-            if (du) next = std::min(next, next_multiple(s, du));
-            const auto t0 = std::chrono::steady_clock::now();
-            sim.run(next - s);
-            wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            body_steps_ += static_cast<double>(next - s) * static_cast<double>(sim.size());
-            if (sim.step_count() < total_) at_step();
-            show();
-            if (stop_signal) {
-                save_checkpoint();
-                write_outputs(false);
-                progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal),
-                                               " at t = ", sim.time(), "; checkpoint and outputs written: `grainflow resume ",
-                                               dir_, "` continues"));
-                return 128 + stop_signal;
-            }
+        // chunks that end at each output's steps (pipeline.hpp), then the outputs
+        const bool ran = pipeline_->discharge(stop >= 0 ? stop : total_, {ts, ck, du}, cap,
+                                              [&](std::int64_t steps, double wall) {
+                                                  wall_ += wall;
+                                                  body_steps_ += static_cast<double>(steps) *
+                                                                 static_cast<double>(sim.size());
+                                                  if (sim.step_count() < total_) at_step();
+                                                  show();
+                                                  return stop_signal == 0;
+                                              });
+        if (!ran) {
+            save_checkpoint();
+            write_outputs(false);
+            progress_.note(gf::detail::cat("grainflow: stopped by signal ", static_cast<int>(stop_signal), " at t = ",
+                                           sim.time(), "; checkpoint and outputs written: `grainflow resume ", dir_,
+                                           "` continues"));
+            return 128 + stop_signal;
+        }
+        if (stop >= 0) {
+            save_checkpoint();
+            write_outputs(false);
+            progress_.end_line();
+            progress_.note(gf::detail::cat("grainflow: stopped at t = ", sim.time(), " (step ", sim.step_count(),
+                                           ", --stop-at ", q_.stop_at, "); checkpoint and outputs written: `grainflow resume ",
+                                           dir_, "` continues"));
+            return exit_ok;
         }
         finished_ = true;
         timeseries_row();
@@ -604,7 +521,7 @@ private:
 
     /// Q fitted over the window at the current time, if the window is open yet.
     std::optional<gf::observe::FlowFit> fit_total() const {
-        const auto& fr = sim_->template observer<0>();
+        const auto& fr = gf::observe::find_observer<gf::observe::FlowRate>(*sim_);
         const auto [t0, t1] = fr.window(sim_->time());
         if (!(t1 > t0)) return std::nullopt;
         return fr.total(sim_->time());
@@ -725,7 +642,7 @@ private:
         }
         gf::io::write_file_atomic(path("timeseries.csv"), ts);
         if constexpr (CoarseGraining) {
-            const auto* cg = sim.template observer<3>().get();
+            const auto* cg = gf::observe::find_observer<CG>(sim).get();
             if (sc_.outputs.fields && cg && cg->frames() > 0) {
                 const auto f = cg->fields();
                 gf::io::write_fields_csv(path("fields.csv"), f);
@@ -750,7 +667,7 @@ private:
         out["steps"] = sim.step_count();
         out["discharged"] = {{"bodies", sim.discharges().size()}, {"mass", discharged_mass()}};
         // Q: total, per orifice, per kind (null before the fit window opens)
-        const auto& fr = sim.template observer<0>();
+        const auto& fr = gf::observe::find_observer<gf::observe::FlowRate>(sim);
         json q;
         const auto total = fit_total();
         q["total"] = total ? to_json(*total) : json(nullptr);
@@ -768,10 +685,10 @@ private:
         }
         out["flow_rate"] = q;
         json obs = json::object();
-        if (const auto* rs = sim.template observer<1>().get()) obs["region_stats"] = rs->json();
-        if (const auto* op = sim.template observer<2>().get()) obs["order_parameter"] = op->json();
+        if (const auto* rs = gf::observe::find_observer<RS>(sim).get()) obs["region_stats"] = rs->json();
+        if (const auto* op = gf::observe::find_observer<OP>(sim).get()) obs["order_parameter"] = op->json();
         if constexpr (CoarseGraining) {
-            if (const auto* cg = sim.template observer<3>().get()) {
+            if (const auto* cg = gf::observe::find_observer<CG>(sim).get()) {
                 json mu = json::array();
                 if (cg->def().contact_stress && cg->frames() > 0)
                     for (const auto& b : cg->mu_of_i())
@@ -830,10 +747,10 @@ private:
         w.put(body_steps_);
         w.put_vec(series_);
         w.put_vec(thread_events_);
-        if (const auto* rs = sim.template observer<1>().get()) rs->save_state(w);
-        if (const auto* op = sim.template observer<2>().get()) op->save_state(w);
+        if (const auto* rs = gf::observe::find_observer<RS>(sim).get()) rs->save_state(w);
+        if (const auto* op = gf::observe::find_observer<OP>(sim).get()) op->save_state(w);
         if constexpr (CoarseGraining)
-            if (const auto* cg = sim.template observer<3>().get()) cg->save_state(w);
+            if (const auto* cg = gf::observe::find_observer<CG>(sim).get()) cg->save_state(w);
         std::string file(state_magic, sizeof state_magic);
         gf::io::put(file, static_cast<std::uint64_t>(w.bytes.size()));
         gf::io::put(file, gf::io::fnv1a64(w.bytes));
@@ -876,20 +793,18 @@ private:
         r.get_vec(series_);
         thread_events_.clear();
         if (has_thread_events) r.get_vec(thread_events_);
-        if (auto* rs = sim.template observer<1>().get()) rs->restore_state(r);
-        if (auto* op = sim.template observer<2>().get()) op->restore_state(r);
+        if (auto* rs = gf::observe::find_observer<RS>(sim).get()) rs->restore_state(r);
+        if (auto* op = gf::observe::find_observer<OP>(sim).get()) op->restore_state(r);
         if constexpr (CoarseGraining)
-            if (auto* cg = sim.template observer<3>().get()) cg->restore_state(r);
+            if (auto* cg = gf::observe::find_observer<CG>(sim).get()) cg->restore_state(r);
         gf::require(r.left == 0, "'", sp, "' has ", r.left, " bytes after the state");
     }
 
     const Request& q_;
     const gf::scene::Scene& sc_;
     std::string dir_;
-    gf::SimulationDef def_;
-    gf::fill::FillDef fill_;
-    gf::bed::SettleDef settle_;
-    std::optional<Sim> sim_;
+    std::optional<Pipeline> pipeline_;  ///< the fill, the settling, the discharge (pipeline.hpp)
+    Sim* sim_ = nullptr;                ///< pipeline_'s simulation
     std::int64_t total_ = 0;
     bool finished_ = false;
     double wall_ = 0, body_steps_ = 0;

@@ -28,12 +28,13 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <grainflow/parallel.hpp>
+
+#include "common.hpp"
 
 #if defined(_OPENMP)
 #include <omp.h>
@@ -49,26 +50,6 @@ double now() { return grainflow::detail::seconds_now(); }
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
-}
-
-std::vector<double> parse_list(const std::string& s, const char* what) {
-    std::vector<double> out;
-    std::stringstream ss(s);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        char* end = nullptr;
-        const double v = std::strtod(item.c_str(), &end);
-        if (item.empty() || *end != '\0' || !(v >= 0)) {
-            std::fprintf(stderr, "barrier_cost: %s: '%s' is not a number >= 0\n", what, item.c_str());
-            std::exit(2);
-        }
-        out.push_back(v);
-    }
-    if (out.empty()) {
-        std::fprintf(stderr, "barrier_cost: %s is empty\n", what);
-        std::exit(2);
-    }
-    return out;
 }
 
 /// The step's barrier before detail::Barrier: 4096 pause rounds, then
@@ -109,25 +90,17 @@ void busy_wait(double seconds) {
 
 int main(int argc, char** argv) {
     int reps = 20000;
-    std::vector<double> spins{0, 10, 50, 200}, lates{0, 20, 100, 300};
+    std::vector<double> spins, lates;
     bool same_cpu = false;
-    for (int a = 1; a < argc; ++a) {
-        const std::string s = argv[a];
-        if (s == "--reps" && a + 1 < argc) {
-            reps = std::atoi(argv[++a]);
-        } else if (s == "--spin" && a + 1 < argc) {
-            spins = parse_list(argv[++a], "--spin");
-        } else if (s == "--late" && a + 1 < argc) {
-            lates = parse_list(argv[++a], "--late");
-        } else if (s == "--same-cpu") {
-            same_cpu = true;
-        } else {
-            std::fprintf(stderr, "usage: barrier_cost [--reps R] [--spin LIST] [--late LIST] [--same-cpu]\n");
-            return 2;
-        }
-    }
-    if (reps < 1) {
-        std::fprintf(stderr, "barrier_cost: --reps must be >= 1, got %d\n", reps);
+    try {
+        const bench::Args a(argc, argv, {{"reps", "20000"}, {"spin", "0,10,50,200"}, {"late", "0,20,100,300"}},
+                            {"same-cpu"}, "usage: barrier_cost [--reps R] [--spin LIST] [--late LIST] [--same-cpu]");
+        reps = static_cast<int>(a.count("reps", 1e9));
+        spins = a.list("spin", true);
+        lates = a.list("late", true);
+        same_cpu = a.flag("same-cpu");
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "barrier_cost: %s\n", e.what());
         return 2;
     }
 #if !defined(_OPENMP)

@@ -829,66 +829,51 @@ void print_table(const std::vector<Result>& rs) {
 
 int main(int argc, char** argv) try {
     Options o;
-    bool steps_given = false, repeats_given = false, warmup_given = false, list = false;
-    std::string case_arg;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        auto value = [&]() -> std::string {
-            if (k + 1 >= argc) throw std::invalid_argument("option " + a + " needs a value");
-            return argv[++k];
-        };
-        if (a == "--case" || a == "--cases") {
-            case_arg += (case_arg.empty() ? "" : ",") + value();
-        } else if (a == "--repeats") {
-            o.repeats = std::stoi(value());
-            repeats_given = true;
-        } else if (a == "--steps") {
-            o.steps = std::stoll(value());
-            steps_given = true;
-        } else if (a == "--warmup") {
-            o.warmup = std::stod(value());
-            warmup_given = true;
-        } else if (a == "--cache") {
-            o.cache = value();
-        } else if (a == "--json") {
-            o.json_path = value();
-        } else if (a == "--threshold") {
-            o.threshold = std::stod(value());
-        } else if (a == "--skin") {
-            o.skin = std::stod(value());
-        } else if (a == "--max-settle") {
-            o.max_settle = std::stod(value());
-        } else if (a == "--seed") {
-            o.seed = std::stoull(value());
-        } else if (a == "--export-lammps") {
-            o.export_dir = value();
-        } else if (a == "--threads") {
-            o.threads = std::stoi(value());
-            if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1, got " + std::to_string(o.threads));
-        } else if (a == "--equal-cuts") {
-            gf::detail::balance_threads = false;
-        } else if (a == "--no-fallback") {
-            o.fallback = false;
-        } else if (a == "--export-warm") {
-            o.export_warm = true;
-        } else if (a == "--overlaps") {
-            o.overlaps = true;
-        } else if (a == "--lammps-check") {
-            o.lammps_check = std::stoll(value());
-        } else if (a == "--quick") {
-            o.quick = true;
-        } else if (a == "--refill") {
-            o.refill = true;
-        } else if (a == "--list") {
-            list = true;
-        } else if (a == "-h" || a == "--help") {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            throw std::invalid_argument("unknown option '" + a + "'");
-        }
+    // the options, read by CLI11 (usage() above says each)
+    bool list = false, equal_cuts = false, no_fallback = false, help = false;
+    std::vector<std::string> case_args;  // each a comma-separated list; --case given twice: both
+    std::string cache = o.cache.string(), export_dir;
+    CLI::App cli{"bench_step", "bench_step"};
+    cli.set_help_flag();
+    cli.add_flag("-h,--help", help);
+    cli.add_option("--case,--cases", case_args)->allow_extra_args(false);
+    const CLI::Option* repeats = cli.add_option("--repeats", o.repeats);
+    const CLI::Option* steps = cli.add_option("--steps", o.steps);
+    const CLI::Option* warmup = cli.add_option("--warmup", o.warmup);
+    cli.add_option("--cache", cache);
+    cli.add_option("--json", o.json_path);
+    cli.add_option("--threshold", o.threshold);
+    cli.add_option("--skin", o.skin);
+    cli.add_option("--max-settle", o.max_settle);
+    cli.add_option("--seed", o.seed);
+    cli.add_option("--export-lammps", export_dir);
+    cli.add_option("--threads", o.threads)->check(CLI::Range(1, 1024));
+    cli.add_option("--lammps-check", o.lammps_check);
+    cli.add_flag("--equal-cuts", equal_cuts);
+    cli.add_flag("--no-fallback", no_fallback);
+    cli.add_flag("--export-warm", o.export_warm);
+    cli.add_flag("--overlaps", o.overlaps);
+    cli.add_flag("--quick", o.quick);
+    cli.add_flag("--refill", o.refill);
+    cli.add_flag("--list", list);
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        usage(stderr);
+        throw std::invalid_argument(e.what());
     }
+    if (help) {
+        usage(stdout);
+        return 0;
+    }
+    const bool steps_given = steps->count() > 0, repeats_given = repeats->count() > 0,
+               warmup_given = warmup->count() > 0;
+    if (equal_cuts) gf::detail::balance_threads = false;
+    o.fallback = !no_fallback;
+    o.cache = cache;
+    o.export_dir = export_dir;
+    std::string case_arg;
+    for (const auto& c : case_args) case_arg += (case_arg.empty() ? "" : ",") + c;
     if (o.quick) {
         if (!steps_given) o.steps = 300;
         if (!repeats_given) o.repeats = 3;

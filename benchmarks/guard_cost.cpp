@@ -6,8 +6,9 @@
 // and the rebuilds. Usage: guard_cost [N (3000)] [steps (20000)] [repeats (3)]
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
+
+#include <grainflow_cli/args.hpp>
 
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
@@ -18,13 +19,14 @@ namespace gf = grainflow;
 using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::LateralOrifice>;
 
 int main(int argc, char** argv) {
-    const std::size_t n = argc > 1 ? std::strtoul(argv[1], nullptr, 10) : 3000;
-    const long steps = argc > 2 ? std::strtol(argv[2], nullptr, 10) : 20000;
-    const int repeats = argc > 3 ? std::atoi(argv[3]) : 3;
-    if (n < 10 || steps < 1 || repeats < 1) {
-        std::fprintf(stderr, "usage: guard_cost [N >= 10] [steps >= 1] [repeats >= 1]\n");
-        return 2;
-    }
+    std::size_t n = 3000;
+    long steps = 20000;
+    int repeats = 3;
+    CLI::App cli{"the run's guard on and off: wall time per step of the same discharge", "guard_cost"};
+    cli.add_option("N", n, "discs (default 3000)")->check(CLI::Range(std::size_t{10}, std::size_t{1} << 30));
+    cli.add_option("steps", steps, "steps per repeat (default 20000)")->check(CLI::Range(1L, 1L << 40));
+    cli.add_option("repeats", repeats, "repeats of each (default 3)")->check(CLI::Range(1, 1000000));
+    if (const int rc = grainflow_cli::parse(cli, argc, argv, 2); rc >= 0) return rc;
     gf::boundary::LateralOrifice::Def ld;
     ld.half_width = 20;
     ld.wall_height = 400;

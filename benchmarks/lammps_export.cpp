@@ -39,6 +39,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <grainflow_cli/args.hpp>
+
 #include <grainflow/bed.hpp>
 #include <grainflow/boundary/silos.hpp>
 #include <grainflow/contact/hertz_history.hpp>
@@ -173,26 +175,14 @@ int by_shape(const gf::scene::Scene& sc, const Options& o) {
 
 int main(int argc, char** argv) {
     Options o;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        if (a == "--out" && k + 1 < argc) {
-            o.prefix = argv[++k];
-        } else if (a == "--fill") {
-            o.fill = true;
-        } else if (a == "--bed-path") {
-            o.bed_path = true;
-        } else if (a == "-h" || a == "--help") {
-            std::printf("usage: lammps_export SCENE.json --out PREFIX [--fill] | --bed-path\n"
-                        "  the scene's settled bed (from its bed cache; --fill: its fill before the settling)\n"
-                        "  as PREFIX.data, PREFIX.scene, PREFIX.rigid (dumbbells) and PREFIX.json\n");
-            return 0;
-        } else if (!a.empty() && a[0] != '-' && o.scene.empty()) {
-            o.scene = a;
-        } else {
-            std::fprintf(stderr, "lammps_export: unknown or incomplete argument '%s' (--help)\n", a.c_str());
-            return 2;
-        }
-    }
+    CLI::App cli{"the scene's settled bed (from its bed cache; --fill: its fill before the settling) as "
+                 "PREFIX.data, PREFIX.scene, PREFIX.rigid (dumbbells) and PREFIX.json",
+                 "lammps_export"};
+    cli.add_option("scene", o.scene, "the scene file (JSON)");
+    cli.add_option("--out", o.prefix, "the prefix of the files written");
+    cli.add_flag("--fill", o.fill, "the fill before the settling, not the settled bed");
+    cli.add_flag("--bed-path", o.bed_path, "print the path of the scene's cached bed, nothing else");
+    if (const int rc = grainflow_cli::parse(cli, argc, argv, 2); rc >= 0) return rc;
     if (o.scene.empty() || (o.prefix.empty() && !o.bed_path)) {
         std::fprintf(stderr, "lammps_export: usage: lammps_export SCENE.json --out PREFIX [--fill]\n");
         return 2;

@@ -446,7 +446,7 @@ Run lateral_discharge(const Options& o, const LateralScene& s, double dt) {
     sim.run(static_cast<std::int64_t>(std::llround(o.duration / dt)));
     r.wall = seconds_since(t0);
     r.sim_time = sim.time();
-    const auto q = sim.observer<0>().total(sim.time());
+    const auto q = gf::observe::find_observer<gf::observe::FlowRate>(sim).total(sim.time());
     r.q["Q"] = q.rate;
     r.err["Q"] = q.block_error;
     r.q["discharged"] = static_cast<double>(sim.discharges().size());

@@ -1,6 +1,6 @@
 function(grainflow_example name)
     add_executable(${name} ${name}.cpp)
-    target_link_libraries(${name} PRIVATE grainflow::grainflow grainflow_project_options)
+    target_link_libraries(${name} PRIVATE grainflow::grainflow grainflow_cli grainflow_project_options)
 endfunction()
 
 grainflow_example(settle_box)

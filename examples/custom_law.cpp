@@ -5,8 +5,9 @@
 //
 //   custom_law [--n N] [--seed K]
 #include <cstdio>
-#include <cstdlib>
 #include <string>
+
+#include <grainflow_cli/args.hpp>
 
 #include <grainflow/boundary/boundary.hpp>
 #include <grainflow/fill.hpp>
@@ -17,19 +18,10 @@
 namespace gf = grainflow;
 
 int main(int argc, char** argv) try {
-    std::size_t n = 600;
-    std::uint64_t seed = 1;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        gf::require(k + 1 < argc || a == "--help", "option ", a, " needs a value");
-        if (a == "--n") n = std::stoul(argv[++k]);
-        else if (a == "--seed") seed = std::stoull(argv[++k]);
-        else if (a == "--help") {
-            std::printf("usage: custom_law [--n N] [--seed K]\n");
-            return 0;
-        } else
-            throw gf::error("unknown option '" + a + "' (--help lists them)");
-    }
+    const grainflow_cli::Args a(argc, argv, {{"n", "600"}, {"seed", "1"}},
+                                "custom_law: discs settling in a box on a contact law of the user's own");
+    const std::size_t n = a.count("n", 1e7);
+    const std::uint64_t seed = a.whole("seed", 9007199254740992.0);
     gf::require(n >= 10, "--n must be >= 10, got ", n);
     const gf::shape::Disc shape;
     const double width = 20;

@@ -33,27 +33,29 @@ int main(int argc, char** argv) try {
                            {"events", "none"},
                            {"cache", "runs/beds"}},
                           "hopper: discharge through the orifice at the bottom of a hopper with inclined walls");
-    example::Scene sc = example::scene_from(a);
+    const example::Options o = example::options_from(a);  // the fill, the settling, the bed cache, the run
+    const gf::fill::FillDef& fill = o.def.fill;
     gf::boundary::Hopper::Def d;
-    d.half_width = sc.half_width;
+    d.half_width = o.half_width;
     d.width = a.num("W");
     d.half_angle = a.num("half_angle");
     d.wall_height = 1e300;  // first the inclined walls' height, then the walls 10 above the loose fill
     const double junction = gf::boundary::Hopper(d).junction_height();
-    d.wall_height = junction + example::loose_fill_height(sc) + 10;
+    d.wall_height = junction + example::loose_fill_height(o) + 10;
     // reinsertion spreads bodies over the whole width: the settled bed must
     // fill the cone and reach the vertical walls. Even at the densest packing
     // of discs (pi / (2 sqrt 3) = 0.907) N bodies of area pi/2 cover at most
     // N (pi/2) / 0.907 of it
     const double cone = (d.width + 2 * d.half_width) / 2 * junction;
-    const double most = static_cast<double>(sc.n) * (std::numbers::pi / 2) / (std::numbers::pi / (2 * std::sqrt(3.0)));
-    gf::require(most > cone, "--N ", sc.n, " bodies cannot fill the hopper's cone (area ", cone,
+    const double most =
+        static_cast<double>(fill.count) * (std::numbers::pi / 2) / (std::numbers::pi / (2 * std::sqrt(3.0)));
+    gf::require(most > cone, "--N ", fill.count, " bodies cannot fill the hopper's cone (area ", cone,
                 " below the inclined walls' top at y = ", junction, "); reinsertion needs the bed to reach above it");
     std::printf("hopper: N = %zu, X_db = %.2f, W = %.1f, half-angle %.1f degrees, walls x = +-%.0f from y = %.1f, "
                 "%.0f time units\n",
-                sc.n, sc.xdb, d.width, d.half_angle, sc.half_width, junction, sc.duration);
-    if (sc.xdb == 0) return example::run<gf::shape::Disc>(sc, gf::boundary::Hopper(d));
-    return example::run<gf::shape::Mixture>(sc, gf::boundary::Hopper(d));
+                fill.count, fill.dumbbell_fraction, d.width, d.half_angle, o.half_width, junction, o.duration);
+    if (fill.dumbbell_fraction == 0) return example::run<gf::shape::Disc>(o, gf::boundary::Hopper(d));
+    return example::run<gf::shape::Mixture>(o, gf::boundary::Hopper(d));
 } catch (const std::exception& e) {
     std::fprintf(stderr, "hopper: %s\n", e.what());
     return 1;

@@ -26,19 +26,20 @@ int main(int argc, char** argv) try {
                            {"events", "none"},
                            {"cache", "runs/beds"}},
                           "lateral_orifice: discharge through an orifice in the right wall of a silo");
-    example::Scene sc = example::scene_from(a);
+    const example::Options o = example::options_from(a);  // the fill, the settling, the bed cache, the run
+    const gf::fill::FillDef& fill = o.def.fill;
     gf::boundary::LateralOrifice::Def d;
-    d.half_width = sc.half_width;
+    d.half_width = o.half_width;
     d.width = a.num("W");
     d.bottom = a.num("bottom");
     // the walls 10 above the loose fill, whatever W: the closed silo, and so the
     // settled bed, is the same for every W of a sweep
-    d.wall_height = example::loose_fill_height(sc) + 10;
-    std::printf("lateral orifice silo: N = %zu, X_db = %.2f, W = %.1f, walls x = +-%.0f, %.0f time units\n", sc.n,
-                sc.xdb, d.width, sc.half_width, sc.duration);
-    if (sc.xdb == 0)  // discs only: the zero-overhead disc path
-        return example::run<gf::shape::Disc>(sc, gf::boundary::LateralOrifice(d));
-    return example::run<gf::shape::Mixture>(sc, gf::boundary::LateralOrifice(d));
+    d.wall_height = example::loose_fill_height(o) + 10;
+    std::printf("lateral orifice silo: N = %zu, X_db = %.2f, W = %.1f, walls x = +-%.0f, %.0f time units\n", fill.count,
+                fill.dumbbell_fraction, d.width, o.half_width, o.duration);
+    if (fill.dumbbell_fraction == 0)  // discs only: the zero-overhead disc path
+        return example::run<gf::shape::Disc>(o, gf::boundary::LateralOrifice(d));
+    return example::run<gf::shape::Mixture>(o, gf::boundary::LateralOrifice(d));
 } catch (const std::exception& e) {
     std::fprintf(stderr, "lateral_orifice: %s\n", e.what());
     return 1;

@@ -2,8 +2,9 @@
 // side-wall silo with discs and dumbbells, settle it, open the orifice,
 // discharge with reinsertion on top and print the mass flow rate.
 // Everything here is public API (include <grainflow/grainflow.hpp>); the
-// study-sized programs (lateral_orifice, the grainflow program) add caching,
-// options and outputs around the same calls.
+// study-sized programs (lateral_orifice, the grainflow program) run the same
+// calls through grainflow/pipeline.hpp, which adds the cache of settled beds,
+// and add options and outputs around them.
 //
 //   minimal_lateral        (35 s on one core of the project's VM, busy, at W = 8)
 #include <cstdio>
@@ -38,7 +39,7 @@ int main() try {
     sim.run_until_settled(1e-3, 200.0);  // kinetic energy per body below 1e-3 M g d
     sim.open_orifices();                 // t = 0 of the discharge
     sim.run(100000);                     // 10 time units sqrt(d/g)
-    const gf::observe::FlowFit q = sim.observer<gf::observe::FlowRate>().total(sim.time());
+    const gf::observe::FlowFit q = gf::observe::find_observer<gf::observe::FlowRate>(sim).total(sim.time());
     std::printf("minimal_lateral: %zu bodies, W = %g: %zu discharged in t = %g; Q = %.3f +- %.3f (block error) "
                 "over t = %g .. %g%s\n",
                 n, W, sim.discharges().size(), sim.time(), q.rate, q.block_error, q.t_begin, q.t_end,

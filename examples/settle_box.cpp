@@ -12,6 +12,8 @@
 #include <string_view>
 #include <system_error>
 
+#include <CLI/CLI.hpp>
+
 #include <grainflow/boundary/boundary.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
@@ -50,17 +52,30 @@ double number(const char* what, std::string_view text, double lo, double hi, con
 }  // namespace
 
 int main(int argc, char** argv) try {
-    for (int i = 1; i < argc; ++i)
-        if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
-            std::printf("%s", usage);
-            return 0;
-        }
-    gf::require(argc <= 4, "at most three arguments (N, width, seed), got ", argc - 1, "; try --help");
+    // the arguments by position, read by CLI11 (the texts checked below, by name)
+    std::string n_text = "2000", width_text = "40", seed_text = "1";
+    CLI::App cli{usage};
+    cli.add_option("N", n_text);
+    cli.add_option("width", width_text);
+    cli.add_option("seed", seed_text);
+    cli.allow_extras();  // a fourth argument: said below
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::CallForHelp&) {
+        std::printf("%s", usage);
+        return 0;
+    } catch (const CLI::ParseError& e) {
+        throw gf::error(std::string(e.what()) + "; try --help");
+    }
+    if (const auto extra = cli.remaining(); !extra.empty()) {
+        gf::require(extra.front().rfind("-", 0) != 0, "unknown option '", extra.front(), "'; try --help");
+        throw gf::error(gf::detail::cat("at most three arguments (N, width, seed), got ", argc - 1, "; try --help"));
+    }
     // bounds: 1e7 discs take 0.3 s a step (31 ns a body-step, README); the
     // fill lays a lattice across the whole width
-    const std::size_t n = argc > 1 ? whole("N", argv[1], 1, 10000000, " (10 million discs take 0.3 s a step)") : 2000;
-    const double width = argc > 2 ? number("width", argv[2], 2.0, 1e5, " (more than a disc diameter)") : 40.0;
-    const std::uint64_t seed = argc > 3 ? whole("seed", argv[3], 0, UINT64_MAX, "") : 1;
+    const std::size_t n = whole("N", n_text, 1, 10000000, " (10 million discs take 0.3 s a step)");
+    const double width = number("width", width_text, 2.0, 1e5, " (more than a disc diameter)");
+    const std::uint64_t seed = whole("seed", seed_text, 0, UINT64_MAX, "");
     using Sim = gf::Simulation<gf::shape::Disc, gf::contact::HertzHistory, gf::boundary::Box>;
 
     gf::shape::Disc shape;

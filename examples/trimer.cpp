@@ -32,22 +32,22 @@ int main(int argc, char** argv) try {
                            {"events", "none"},
                            {"cache", "runs/beds"}},
                           "trimer: discs and trimers (a user-defined shape) through a side-wall orifice");
-    example::Scene sc = example::scene_from(a);
+    example::Options o = example::options_from(a);
     const double xtr = a.num("xtr");
     gf::require_in_range("--xtr", xtr, 0.0, 1.0);
     user::Trimers shape;
     shape.trimer_def.bend = a.num("bend");
     (void)user::trimer_geometry(shape.trimer_def);  // a bend out of range is an error before any work
-    sc.kinds = {{user::Trimers::trimer, xtr}, {gf::BodyKind::disc, 1 - xtr}};
+    o.def.fill.kinds = {{user::Trimers::trimer, xtr}, {gf::BodyKind::disc, 1 - xtr}};
     gf::boundary::LateralOrifice::Def d;
-    d.half_width = sc.half_width;
+    d.half_width = o.half_width;
     d.width = a.num("W");
     d.bottom = a.num("bottom");
-    d.wall_height = example::loose_fill_height(shape, sc) + 10;
+    d.wall_height = example::loose_fill_height(shape, o) + 10;
     std::printf("lateral orifice silo with trimers: N = %zu, trimer fraction %.2f, bend %.0f degrees, W = %.1f, "
                 "walls x = +-%.0f, %.0f time units\n",
-                sc.n, xtr, shape.trimer_def.bend, d.width, sc.half_width, sc.duration);
-    return example::run(sc, gf::boundary::LateralOrifice(d), shape);
+                o.def.fill.count, xtr, shape.trimer_def.bend, d.width, o.half_width, o.duration);
+    return example::run(o, gf::boundary::LateralOrifice(d), shape);
 } catch (const std::exception& e) {
     std::fprintf(stderr, "trimer: %s\n", e.what());
     return 1;

@@ -25,14 +25,15 @@ int main(int argc, char** argv) try {
                            {"events", "none"},
                            {"cache", "runs/beds"}},
                           "two_orifices: discharge through two orifices in the base of a silo");
-    example::Scene sc = example::scene_from(a);
+    const example::Options o = example::options_from(a);  // the fill, the settling, the bed cache, the run
+    const gf::fill::FillDef& fill = o.def.fill;
     // the walls 10 above the loose fill, whatever W and L: one settled bed serves a sweep
-    const double wall = example::loose_fill_height(sc) + 10;
-    const auto d = gf::boundary::BaseOrifices::two_orifices(a.num("W"), a.num("L"), sc.half_width, wall);
-    std::printf("two-orifice silo: N = %zu, X_db = %.2f, W = %.1f, L = %.1f, walls x = +-%.0f, %.0f time units\n", sc.n,
-                sc.xdb, a.num("W"), a.num("L"), sc.half_width, sc.duration);
-    if (sc.xdb == 0) return example::run<gf::shape::Disc>(sc, gf::boundary::BaseOrifices(d));
-    return example::run<gf::shape::Mixture>(sc, gf::boundary::BaseOrifices(d));
+    const double wall = example::loose_fill_height(o) + 10;
+    const auto d = gf::boundary::BaseOrifices::two_orifices(a.num("W"), a.num("L"), o.half_width, wall);
+    std::printf("two-orifice silo: N = %zu, X_db = %.2f, W = %.1f, L = %.1f, walls x = +-%.0f, %.0f time units\n",
+                fill.count, fill.dumbbell_fraction, a.num("W"), a.num("L"), o.half_width, o.duration);
+    if (fill.dumbbell_fraction == 0) return example::run<gf::shape::Disc>(o, gf::boundary::BaseOrifices(d));
+    return example::run<gf::shape::Mixture>(o, gf::boundary::BaseOrifices(d));
 } catch (const std::exception& e) {
     std::fprintf(stderr, "two_orifices: %s\n", e.what());
     return 1;

@@ -51,6 +51,7 @@ target_include_directories(test_fits PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 # the benchmarks' shared helpers: their command-line reader and the cache names of the beds
 grainflow_test(bench_common bench/common.cpp)
 target_include_directories(test_bench_common PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
+target_link_libraries(test_bench_common PRIVATE grainflow_cli)
 grainflow_test(smoke smoke.cpp)
 grainflow_test(scene scene/scene.cpp)
 target_compile_definitions(test_scene PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -70,6 +71,13 @@ add_test(NAME shape_compile_fail
          COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
                  -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/compile/bad_shape.cpp -DOUT=${CMAKE_CURRENT_BINARY_DIR}/compile
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/compile_fail.cmake)
+# An observer reached by a type the simulation has none or two of fails to
+# compile, with find_observer's message (observe/observer.hpp).
+add_test(NAME find_observer_compile_fail
+         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
+                 "-DEIGEN=$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
+                 -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/compile/find_observer.cpp
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/find_observer.cmake)
 
 # The examples' command lines: bad arguments are clear errors before any work,
 # --help works. Runs the built example programs (a CMake script, not Boost.Test).

@@ -1,7 +1,7 @@
 #pragma once
 // Settled beds: settling a fill in chunks (so that a program can show
 // progress and stop between chunks), and the cache of settled beds named by a
-// hash of every input they depend on (examples/discharge.hpp, apps/grainflow).
+// hash of every input they depend on (pipeline.hpp uses both).
 //
 // Settling (docs/physics.md, "Filling"): the fall at the coarser fill step until the
 // kinetic energy per body is below 10 x threshold (checked every 2500 steps,
@@ -245,6 +245,23 @@ inline bool verify(const std::string& bed, const nlohmann::json& inputs) {
     require(ck == got, "the bed '", bed, "' is not the bed saved with '", inputs_path(bed), "' (its bytes hash to ",
             got, ", its sum file '", sum_path(bed), "' holds ", ck, ": another bed copied over it, or damaged)");
     return true;
+}
+
+/// Why the cached bed `bed` cannot be used for `inputs` ("" if it is whole, or
+/// absent): an inputs file that does not hold these inputs, a sum file that
+/// does not match (verify), or a bed without a sum file whose own header and
+/// checksum fail (io::check_file).
+inline std::string damage(const std::string& bed, const nlohmann::json& inputs) {
+    if (!cached(bed, inputs))
+        return std::filesystem::exists(bed) && std::filesystem::exists(inputs_path(bed))
+                   ? "its inputs file '" + inputs_path(bed) + "' does not hold these inputs (damaged, or cut short)"
+                   : std::string();
+    try {
+        if (!verify(bed, inputs)) io::check_file(file_bytes(bed), bed);
+    } catch (const error& e) {
+        return e.what();
+    }
+    return {};
 }
 
 /// Saves a settled bed and its inputs into the cache (each file written whole

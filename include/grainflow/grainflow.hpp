@@ -21,6 +21,7 @@
 #include "observe/region.hpp"
 #include "observe/region_stats.hpp"
 #include "parallel.hpp"
+#include "pipeline.hpp"
 #include "random.hpp"
 #include "reinsertion.hpp"
 #include "shape/shape.hpp"

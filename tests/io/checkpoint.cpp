@@ -95,11 +95,12 @@ BOOST_AUTO_TEST_CASE(mixture_discharge_save_load_continue_is_bitwise) {
     first.save(path);
     Sim resumed = make();
     resumed.load(path);
-    BOOST_TEST(resumed.observer<0>().events().size() == first.discharges().size());  // replayed into observers
+    const auto& flow = gf::observe::find_observer<gf::observe::FlowRate>(resumed);
+    BOOST_TEST(flow.events().size() == first.discharges().size());  // replayed into observers
     resumed.run(20000);
     BOOST_TEST(straight.discharges().size() > first.discharges().size());
     BOOST_TEST(bitwise_equal(straight, resumed));
-    BOOST_TEST(resumed.observer<0>().events().size() == straight.discharges().size());
+    BOOST_TEST(flow.events().size() == straight.discharges().size());
     fs::remove(path);
 }
 
@@ -422,14 +423,14 @@ BOOST_AUTO_TEST_CASE(loading_does_not_count_discharges_twice) {
     const std::string path = temp("grainflow_test_events.ckpt");
     sim.save(path);
     sim.run(20000);
-    BOOST_TEST_REQUIRE(sim.observer<0>().events().size() > at_save);
+    BOOST_TEST_REQUIRE(gf::observe::find_observer<gf::observe::FlowRate>(sim).events().size() > at_save);
     sim.load(path);
     BOOST_TEST(sim.discharges().size() == at_save);
-    BOOST_TEST(sim.observer<0>().events().size() == at_save);
+    BOOST_TEST(gf::observe::find_observer<gf::observe::FlowRate>(sim).events().size() == at_save);
     sim.load(path);
-    BOOST_TEST(sim.observer<0>().events().size() == at_save);
+    BOOST_TEST(gf::observe::find_observer<gf::observe::FlowRate>(sim).events().size() == at_save);
     for (std::size_t k = 0; k < at_save; ++k)
-        BOOST_TEST(sim.observer<0>().events()[k].body == sim.discharges()[k].body);
+        BOOST_TEST(gf::observe::find_observer<gf::observe::FlowRate>(sim).events()[k].body == sim.discharges()[k].body);
     fs::remove(path);
 }
 

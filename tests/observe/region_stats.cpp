@@ -245,7 +245,7 @@ BOOST_AUTO_TEST_CASE(temperature_is_zero_for_a_rigid_translation) {
     gf::Simulation<gf::shape::Mixture, Law, Box, obs::RegionStats> sim(still_def(), {}, Law{}, Box({0, 50, 0, 50}),
                                                                       b, observer);
     sim.run(50);
-    const obs::RegionStats& s = sim.observer<0>();
+    const obs::RegionStats& s = obs::find_observer<obs::RegionStats>(sim);
     BOOST_TEST(s.samples() == 5);  // steps 10, 20, ..., 50: the sample hook ran every sample_every steps
     const obs::RegionResult bed = s.result("bed");
     BOOST_TEST(bed.body_samples == 5.0 * 64);
@@ -386,7 +386,7 @@ BOOST_AUTO_TEST_CASE(json_read_back_equals_the_results) {
         def, {}, Law{}, Box({0, 30, 0, 30}), l.bodies,
         obs::RegionStats({.regions = {region("bed", 0, 30, 0, 3), prof}, .sample_every = 500}));
     sim.run(20000);  // the bed lands (t = 2): contacts, a changing cut at y = 3
-    const obs::RegionStats& s = sim.observer<0>();
+    const obs::RegionStats& s = obs::find_observer<obs::RegionStats>(sim);
     const nlohmann::json j = nlohmann::json::parse(s.json().dump(2));
     BOOST_TEST(j["samples"].get<std::int64_t>() == 40);
     BOOST_REQUIRE(j["regions"].size() == 2u);
@@ -451,9 +451,9 @@ BOOST_AUTO_TEST_CASE(study_regions_in_a_small_side_wall_discharge) {
         obs::RegionStats({.regions = regions, .sample_every = 100}));
     sim.run(30000);
     sim.open_orifices();
-    sim.observer<0>() = obs::RegionStats({.regions = regions, .sample_every = 100});
+    obs::find_observer<obs::RegionStats>(sim) = obs::RegionStats({.regions = regions, .sample_every = 100});
     sim.run(30000);
-    const obs::RegionResult r1 = sim.observer<0>().result("R1");
+    const obs::RegionResult r1 = obs::find_observer<obs::RegionStats>(sim).result("R1");
     BOOST_TEST_MESSAGE("discharge: " << sim.discharges().size() << " bodies out; R1 phi " << r1.area_fraction.value
                                      << ", T_g " << r1.temperature.value << ", V (" << r1.vx.value << ", "
                                      << r1.vy.value << "), z " << r1.coordination.value);

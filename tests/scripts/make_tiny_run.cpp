@@ -52,7 +52,8 @@ int main(int argc, char** argv) try {
             gf::observe::FlowRate{}, gf::observe::CoarseGrain(cd));
     sim.run(80000);  // the fall (from up to h ~ 30: 8 time units)
     sim.open_orifices();
-    sim.observer<1>() = gf::observe::CoarseGrain(cd);  // fields of the discharge only
+    // fields of the discharge only
+    gf::observe::find_observer<gf::observe::CoarseGrain>(sim) = gf::observe::CoarseGrain(cd);
 
     fs::create_directories(out / "dumps");
     auto dump = [&] {
@@ -99,11 +100,11 @@ int main(int argc, char** argv) try {
     }
     gf::io::write_file_atomic((out / "discharge.csv").string(), ev);
     gf::io::write_file_atomic((out / "timeseries.csv").string(), ts);
-    const gf::observe::FieldSet fields = sim.observer<1>().fields();
+    const gf::observe::FieldSet fields = gf::observe::find_observer<gf::observe::CoarseGrain>(sim).fields();
     gf::io::write_fields_csv((out / "fields.csv").string(), fields);
     gf::io::write_fields_vti((out / "fields.vti").string(), fields);
 
-    const auto q = sim.observer<0>().total(sim.time());
+    const auto q = gf::observe::find_observer<gf::observe::FlowRate>(sim).total(sim.time());
     nlohmann::json walls = nlohmann::json::array();
     // as apps/run.hpp writes them: one [x0, y0, x1, y1] per segment of the open silo
     for (const auto& w : sim.boundary().segments()) walls.push_back({w.x0, w.y0, w.x1, w.y1});

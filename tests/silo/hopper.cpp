@@ -360,7 +360,7 @@ HopperRun hopper_discharge(const Shape& shape, double W, double xdb, double dura
     run.crossings = audit.crossings;
     run.worst_gap = audit.worst_gap;
     run.worst_crossing_overlap = audit.worst_crossing_overlap;
-    run.q = sim.template observer<0>().total(sim.time());
+    run.q = gf::observe::find_observer<gf::observe::FlowRate>(sim).total(sim.time());
     run.events = sim.discharges().size();
     BOOST_TEST(run.reinserted == run.events);
     BOOST_TEST_MESSAGE("hopper W " << W << ", X_db " << xdb << ": Q = " << run.q.rate << " +- " << run.q.block_error

@@ -290,7 +290,7 @@ Discharge discharge(const Shape& shape, const std::string& bed, double wall_heig
     const auto steps = static_cast<std::int64_t>(duration / sim.def().dt);
     if (!check_invariants) {
         sim.run(steps);
-        return {sim.template observer<0>().total(sim.time()), sim.discharges().size()};
+        return {gf::observe::find_observer<gf::observe::FlowRate>(sim).total(sim.time()), sim.discharges().size()};
     }
     const std::size_t n = sim.size();
     auto kind_counts = [&] {
@@ -330,7 +330,7 @@ Discharge discharge(const Shape& shape, const std::string& bed, double wall_heig
     // orifice cut 0.01 narrower than W fails it
     BOOST_TEST(audit.worst_crossing_overlap < 0.01);
     BOOST_TEST((kind_counts() == kinds0));
-    return {sim.template observer<0>().total(sim.time()), sim.discharges().size()};
+    return {gf::observe::find_observer<gf::observe::FlowRate>(sim).total(sim.time()), sim.discharges().size()};
 }
 }  // namespace
 
@@ -348,7 +348,7 @@ BOOST_AUTO_TEST_CASE(flow_through_base_orifices) {
         sim.load(disc_bed);
         sim.run(20000);
         BOOST_TEST(sim.discharges().empty());
-        BOOST_TEST(sim.observer<0>().total(sim.time()).rate == 0.0);
+        BOOST_TEST(gf::observe::find_observer<gf::observe::FlowRate>(sim).total(sim.time()).rate == 0.0);
     }
 
     // Q grows with W: openings of 7, 10, 13 (5 to 9 disc diameters)
