@@ -52,6 +52,8 @@ target_include_directories(test_fits PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 grainflow_test(bench_common bench/common.cpp)
 target_include_directories(test_bench_common PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
 target_link_libraries(test_bench_common PRIVATE grainflow_cli)
+# the run's sequence (grainflow/pipeline.hpp): settle, the bed cache, the discharge's chunks
+grainflow_test(pipeline pipeline/pipeline.cpp)
 grainflow_test(smoke smoke.cpp)
 grainflow_test(scene scene/scene.cpp)
 target_compile_definitions(test_scene PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
