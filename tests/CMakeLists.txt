@@ -1,4 +1,15 @@
-find_package(Boost 1.74 REQUIRED COMPONENTS unit_test_framework)
+# Boost.Test as its compiled library, or in its header-only form where that
+# library is not at hand (the aarch64 cross build: CMakePresets.json)
+option(GRAINFLOW_BOOST_TEST_HEADER_ONLY "Boost.Test in its header-only form (no library to link)" OFF)
+if(GRAINFLOW_BOOST_TEST_HEADER_ONLY)
+    # its implementation and main() compiled once, linked into every module
+    find_path(GRAINFLOW_BOOST_INCLUDE boost/test/included/unit_test.hpp REQUIRED)
+    add_library(grainflow_boost_test STATIC boost_test_included.cpp)
+    target_include_directories(grainflow_boost_test SYSTEM PUBLIC ${GRAINFLOW_BOOST_INCLUDE})
+    target_compile_features(grainflow_boost_test PUBLIC cxx_std_20)
+else()
+    find_package(Boost 1.74 REQUIRED COMPONENTS unit_test_framework)
+endif()
 
 # One executable per area; each registers with CTest under its own name.
 function(grainflow_test name)
@@ -7,10 +18,15 @@ function(grainflow_test name)
             message(FATAL_ERROR "test source ${src} of test ${name} is missing")
         endif()
     endforeach()
-    add_executable(test_${name} ${ARGN})
-    target_link_libraries(test_${name} PRIVATE grainflow::grainflow grainflow_project_options
-                          Boost::unit_test_framework)
-    target_compile_definitions(test_${name} PRIVATE BOOST_TEST_DYN_LINK)
+    if(GRAINFLOW_BOOST_TEST_HEADER_ONLY)
+        add_executable(test_${name} ${ARGN})
+        target_link_libraries(test_${name} PRIVATE grainflow::grainflow grainflow_project_options grainflow_boost_test)
+    else()
+        add_executable(test_${name} ${ARGN})
+        target_link_libraries(test_${name} PRIVATE grainflow::grainflow grainflow_project_options
+                              Boost::unit_test_framework)
+        target_compile_definitions(test_${name} PRIVATE BOOST_TEST_DYN_LINK)
+    endif()
     target_include_directories(test_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     add_test(NAME ${name} COMMAND test_${name} --log_level=test_suite --report_level=short)
     # CTest runs two tests at a time on the 2-core machines: one thread each,
@@ -20,26 +36,37 @@ function(grainflow_test name)
 endfunction()
 
 grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp contact/time_step_convergence.cpp
-               contact/hertz_frictionless.cpp contact/pair_kernel_rows.cpp)
-# the row pair kernel's checks on its scalar staging, the code a CPU without
-# AVX-512 runs (the release build here takes the AVX-512 staging)
-grainflow_test(pair_rows_scalar contact/pair_kernel_rows.cpp)
-target_compile_definitions(test_pair_rows_scalar PRIVATE GRAINFLOW_NO_AVX512 GRAINFLOW_PAIR_ROWS_MODULE)
+               contact/hertz_frictionless.cpp contact/pair_kernel_rows.cpp contact/simd_primitives.cpp)
+# the row pair kernel's checks and detail/simd.hpp's primitives on the other
+# backends this build can run (detail/simd.hpp): AVX2 (GRAINFLOW_NO_AVX512;
+# on an AVX-512 build, the code an AVX2 CPU runs) and the plain loops
+# (GRAINFLOW_NO_SIMD, the code of a CPU with none of AVX-512, AVX2, NEON)
+grainflow_test(pair_rows_avx2 contact/pair_kernel_rows.cpp contact/simd_primitives.cpp)
+target_compile_definitions(test_pair_rows_avx2 PRIVATE GRAINFLOW_NO_AVX512 GRAINFLOW_PAIR_ROWS_MODULE)
+grainflow_test(pair_rows_scalar contact/pair_kernel_rows.cpp contact/simd_primitives.cpp)
+target_compile_definitions(test_pair_rows_scalar PRIVATE GRAINFLOW_NO_SIMD GRAINFLOW_PAIR_ROWS_MODULE)
 grainflow_test(neighbor neighbor/verlet_list.cpp)
 grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisperse.cpp)
 grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp observe/flow_magnitude.cpp)
 grainflow_test(coarse_grain observe/coarse_grain.cpp)
-# the same checks on CoarseGrain's scalar loops, the code a CPU without
-# AVX-512 runs (the release build here takes the AVX-512 loops)
+# the same checks on CoarseGrain's scalar loops (GRAINFLOW_NO_SIMD: the
+# vector kernels' reference, and the code of a CPU without SIMD) and on the
+# AVX2 backend of its vector kernels (GRAINFLOW_NO_AVX512; on an AVX-512
+# build, the code an AVX2 CPU runs)
 grainflow_test(coarse_grain_scalar observe/coarse_grain.cpp)
-target_compile_definitions(test_coarse_grain_scalar PRIVATE GRAINFLOW_NO_AVX512)
+target_compile_definitions(test_coarse_grain_scalar PRIVATE GRAINFLOW_NO_SIMD)
+grainflow_test(coarse_grain_avx2 observe/coarse_grain.cpp)
+target_compile_definitions(test_coarse_grain_avx2 PRIVATE GRAINFLOW_NO_AVX512)
 # CoarseGrain's parts alone (observe/cg_*.hpp): the grid, and the leg integrals
-# against the kernel's line integral (cg_kernel.hpp); again on the scalar loops
+# against the kernel's line integral (cg_kernel.hpp); again on the scalar
+# loops and on the AVX2 backend
 grainflow_test(cg_parts observe/cg_grid.cpp observe/cg_leg_integrals.cpp)
 grainflow_test(cg_parts_scalar observe/cg_grid.cpp observe/cg_leg_integrals.cpp)
-target_compile_definitions(test_cg_parts_scalar PRIVATE GRAINFLOW_NO_AVX512)
+target_compile_definitions(test_cg_parts_scalar PRIVATE GRAINFLOW_NO_SIMD)
+grainflow_test(cg_parts_avx2 observe/cg_grid.cpp observe/cg_leg_integrals.cpp)
+target_compile_definitions(test_cg_parts_avx2 PRIVATE GRAINFLOW_NO_AVX512)
 grainflow_test(fill fill/fill.cpp)
 grainflow_test(regions observe/region_stats.cpp observe/order_parameter.cpp)
 grainflow_test(checkpoint io/checkpoint.cpp)

@@ -10,10 +10,12 @@
 // or doubles a side of a special pair, and rows that do not see a circle's
 // radius (the general form: radii per circle).
 // (Part of the `contact` test module: BOOST_TEST_MODULE is in hertz_history.cpp.
-// Built alone as test_pair_rows_scalar with GRAINFLOW_NO_AVX512: the same
-// checks on the scalar staging that a CPU without AVX-512 runs.)
+// Built alone as test_pair_rows_avx2 with GRAINFLOW_NO_AVX512 and as
+// test_pair_rows_scalar with GRAINFLOW_NO_SIMD: the same checks on the other
+// backends of detail/simd.hpp, the code an AVX2 CPU and a CPU without SIMD run.
+// Every backend must give the gathering kernel's bits: no tolerance on any.)
 #ifdef GRAINFLOW_PAIR_ROWS_MODULE
-#define BOOST_TEST_MODULE pair_rows_scalar
+#define BOOST_TEST_MODULE pair_rows
 #endif
 #include <algorithm>
 #include <array>

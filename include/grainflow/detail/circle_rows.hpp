@@ -22,8 +22,11 @@
 // value is the operation that kernel did (x_i - x_j, R_i w_i + R_j w_j,
 // R_i + R_j) on the same operands, the law sees the same inputs, and the
 // pairs left out of the scatter add +0 (tests/contact/pair_kernel_rows.cpp).
-// Without AVX-512 (and AVX-512VL), or with GRAINFLOW_NO_AVX512, the staging
-// is a scalar loop with the same operations.
+// One source for every CPU: the vector code is written over detail/simd.hpp's
+// primitives (8 doubles: AVX-512, AVX2, NEON or plain loops, whichever the
+// compiler targets), which move bits or do the named IEEE operation lane by
+// lane, so every backend gives the same bits; only the last pairs of a list
+// (fewer than 8) are staged one by one.
 #include <array>
 #include <cstddef>
 #include <cstdlib>
@@ -32,16 +35,8 @@
 
 #include "../neighbor/verlet_list.hpp"
 #include "../state.hpp"
+#include "simd.hpp"
 #include "step_kernels.hpp"
-
-// The vector staging: AVX-512F and VL, unless GRAINFLOW_NO_AVX512 asks for
-// the scalar loops (as observe::CoarseGrain; test_pair_rows_scalar runs them)
-#if defined(__AVX512F__) && defined(__AVX512VL__) && !defined(GRAINFLOW_NO_AVX512)
-#define GRAINFLOW_ROWS_AVX512 1
-#include <immintrin.h>
-#else
-#define GRAINFLOW_ROWS_AVX512 0
-#endif
 
 // GCC 12's unpack and shuffle intrinsics start from _mm512_undefined_pd(),
 // which -Wmaybe-uninitialized reports once inlined (a known false positive).
@@ -72,28 +67,6 @@ struct Aligned64 {
 };
 using AlignedRows = std::vector<double, Aligned64<double>>;
 
-#if GRAINFLOW_ROWS_AVX512
-/// In-place transpose of an 8 x 8 block of doubles held as 8 rows.
-[[gnu::always_inline]] inline void transpose8(__m512d (&r)[8]) {
-    const __m512d t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]);
-    const __m512d t2 = _mm512_unpacklo_pd(r[2], r[3]), t3 = _mm512_unpackhi_pd(r[2], r[3]);
-    const __m512d t4 = _mm512_unpacklo_pd(r[4], r[5]), t5 = _mm512_unpackhi_pd(r[4], r[5]);
-    const __m512d t6 = _mm512_unpacklo_pd(r[6], r[7]), t7 = _mm512_unpackhi_pd(r[6], r[7]);
-    // 128-bit lanes 0 and 2 (0x88), 1 and 3 (0xDD) of each operand
-    const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x88), u1 = _mm512_shuffle_f64x2(t0, t2, 0xDD);
-    const __m512d u2 = _mm512_shuffle_f64x2(t1, t3, 0x88), u3 = _mm512_shuffle_f64x2(t1, t3, 0xDD);
-    const __m512d u4 = _mm512_shuffle_f64x2(t4, t6, 0x88), u5 = _mm512_shuffle_f64x2(t4, t6, 0xDD);
-    const __m512d u6 = _mm512_shuffle_f64x2(t5, t7, 0x88), u7 = _mm512_shuffle_f64x2(t5, t7, 0xDD);
-    r[0] = _mm512_shuffle_f64x2(u0, u4, 0x88);
-    r[4] = _mm512_shuffle_f64x2(u0, u4, 0xDD);
-    r[2] = _mm512_shuffle_f64x2(u1, u5, 0x88);
-    r[6] = _mm512_shuffle_f64x2(u1, u5, 0xDD);
-    r[1] = _mm512_shuffle_f64x2(u2, u6, 0x88);
-    r[5] = _mm512_shuffle_f64x2(u2, u6, 0xDD);
-    r[3] = _mm512_shuffle_f64x2(u3, u7, 0x88);
-    r[7] = _mm512_shuffle_f64x2(u3, u7, 0xDD);
-}
-#endif
 
 /// Rows of circles [0, n) from their columns (rows points at circle 0's row).
 [[gnu::noinline]] inline void fill_rows(std::size_t n, const double* __restrict x, const double* __restrict y,
@@ -101,21 +74,14 @@ using AlignedRows = std::vector<double, Aligned64<double>>;
                                         const double* __restrict w, const double* __restrict rad,
                                         double* __restrict rows) {
     std::size_t i = 0;
-#if GRAINFLOW_ROWS_AVX512
     for (; i + 8 <= n; i += 8) {
-        const __m512d r = _mm512_loadu_pd(rad + i);
-        __m512d v[8] = {_mm512_loadu_pd(x + i),
-                                 _mm512_loadu_pd(y + i),
-                                 _mm512_loadu_pd(vx + i),
-                                 _mm512_loadu_pd(vy + i),
-                                 _mm512_mul_pd(r, _mm512_loadu_pd(w + i)),
-                                 r,
-                                 _mm512_setzero_pd(),
-                                 _mm512_setzero_pd()};
-        transpose8(v);
-        for (std::size_t q = 0; q < 8; ++q) _mm512_store_pd(rows + (i + q) * row_width, v[q]);
+        const simd::V8 r = simd::loadu(rad + i);
+        simd::V8 v[8] = {simd::loadu(x + i),  simd::loadu(y + i), simd::loadu(vx + i),
+                         simd::loadu(vy + i), simd::mul(r, simd::loadu(w + i)),
+                         r,                   simd::zero(),       simd::zero()};
+        simd::transpose8(v);
+        for (std::size_t q = 0; q < 8; ++q) simd::store(rows + (i + q) * row_width, v[q]);
     }
-#endif
     for (; i < n; ++i) {
         double* p = rows + i * row_width;
         p[0] = x[i];
@@ -141,9 +107,9 @@ struct Block {
     enum Col : std::size_t { rx, ry, dvx, dvy, roll, rs, re, me, fx, fy, nxft, n_cols };
     alignas(64) double col[n_cols][cap];
     alignas(64) std::array<std::array<double, cap>, H> hist;
-    std::array<unsigned char, size / 8> mask;  ///< vector staging: which of 8 pairs touch, a bit each
+    std::array<unsigned char, size / 8> mask;  ///< which of 8 pairs staged together touch, a bit each
     std::array<index_t, cap> touching;         ///< the touching pairs' places in the block, ascending
-    std::size_t k_vec = 0;                     ///< pairs staged 8 at a time (the rest one by one)
+    std::size_t k_vec = 0;                     ///< pairs staged 8 at a time (the rest, < 8, one by one)
     std::size_t m_vec = 0;                     ///< touching pairs among those
     std::size_t m = 0;                         ///< touching pairs staged
 };
@@ -158,32 +124,27 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
                         double* ofx, double* ofy, double* onxft, Block<H>& b) {
     using C = Block<H>;
     std::size_t k = 0, m = 0;
-#if GRAINFLOW_ROWS_AVX512
     for (; k + 8 <= n; k += 8) {
-        __m512d v[8];
+        simd::V8 v[8];
         for (std::size_t q = 0; q < 8; ++q) {
-            const __m512d p = _mm512_load_pd(rows + static_cast<std::size_t>(A[k + q]) * row_width);
-            const __m512d o = _mm512_load_pd(rows + static_cast<std::size_t>(Bi[k + q]) * row_width);
-            v[q] = _mm512_mask_add_pd(_mm512_sub_pd(p, o), 0x30, p, o);  // lanes 4, 5: sums
+            const simd::V8 p = simd::load(rows + static_cast<std::size_t>(A[k + q]) * row_width);
+            const simd::V8 o = simd::load(rows + static_cast<std::size_t>(Bi[k + q]) * row_width);
+            v[q] = simd::add_lanes<0x30>(simd::sub(p, o), p, o);  // lanes 4, 5: sums
         }
-        transpose8(v);
-        const __m512d rsq = _mm512_add_pd(_mm512_mul_pd(v[0], v[0]), _mm512_mul_pd(v[1], v[1]));
-        const __mmask8 t = _mm512_cmp_pd_mask(rsq, _mm512_mul_pd(v[5], v[5]), _CMP_LT_OQ);
-        auto put = [&](std::size_t c, __m512d x) { _mm512_storeu_pd(b.col[c] + m, _mm512_maskz_compress_pd(t, x)); };
-        for (std::size_t c = 0; c < 6; ++c) put(c, v[c]);
+        simd::transpose8(v);
+        const simd::V8 rsq = simd::add(simd::mul(v[0], v[0]), simd::mul(v[1], v[1]));
+        const simd::mask8 t = simd::lt(rsq, simd::mul(v[5], v[5]));
+        for (std::size_t c = 0; c < 6; ++c) simd::compress_store(t, v[c], b.col[c] + m);
         if constexpr (!Uniform) {
-            put(C::re, _mm512_loadu_pd(r_eff + k));
-            put(C::me, _mm512_loadu_pd(m_eff + k));
+            simd::compress_store(t, simd::loadu(r_eff + k), b.col[C::re] + m);
+            simd::compress_store(t, simd::loadu(m_eff + k), b.col[C::me] + m);
         }
-        for (std::size_t q = 0; q < H; ++q)
-            _mm512_storeu_pd(b.hist[q].data() + m, _mm512_maskz_compress_pd(t, _mm512_loadu_pd(hist[q] + k)));
-        const __m256i place = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)),
-                                               _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.touching.data() + m), _mm256_maskz_compress_epi32(t, place));
-        b.mask[k / 8] = t;
-        m += static_cast<std::size_t>(__builtin_popcount(t));
+        for (std::size_t q = 0; q < H; ++q) simd::compress_store(t, simd::loadu(hist[q] + k), b.hist[q].data() + m);
+        static_assert(sizeof(index_t) == sizeof(std::int32_t));
+        simd::compress_index(t, static_cast<std::int32_t>(k), reinterpret_cast<std::int32_t*>(b.touching.data() + m));
+        b.mask[k / 8] = static_cast<unsigned char>(t);
+        m += simd::popcount(t);
     }
-#endif
     b.k_vec = k;
     b.m_vec = m;
     for (; k < n; ++k) {
@@ -214,7 +175,11 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
 
 /// The law over a block's m staged pairs: contiguous columns in and out.
 /// Out of line, so that GCC keeps the restrict qualifiers and vectorises it
-/// (step_kernels.hpp).
+/// (step_kernels.hpp). GCC 12 vectorises it with AVX-512 (masked division
+/// and square root for the law's selects) but not with AVX2 unless
+/// -fno-trapping-math lets it compute both sides of those selects
+/// (docs/architecture.md, "SIMD: one source per kernel"); a function
+/// attribute cannot say so here: GCC then refuses to inline the law into it.
 template <bool Uniform, class Law, std::size_t H>
 [[gnu::noinline]] void staged_block(const Law& law, double dt, double r_eff_u, double m_eff_u, Block<H>& b) {
     using C = Block<H>;
@@ -242,27 +207,25 @@ template <bool Uniform, class Law, std::size_t H>
 }
 
 /// The law's outputs of a block's touching pairs back to their places in the
-/// list (the others were zeroed by stage_pairs; with AVX-512 the outputs are
-/// written here for all, zero where apart), and the history. Null outputs
+/// list (those staged one by one that do not touch were zeroed by
+/// stage_pairs; those staged 8 at a time are written here, zero where apart),
+/// and the history. Null outputs
 /// (`ofx`): the history only.
 template <std::size_t H>
 inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist, double* ofx,
                           double* ofy, double* onxft) {
     using C = Block<H>;
     std::size_t m = 0;
-#if GRAINFLOW_ROWS_AVX512
     for (std::size_t k = 0; k < b.k_vec; k += 8) {
-        const __mmask8 t = b.mask[k / 8];
-        auto get = [&](const double* src) { return _mm512_maskz_expand_pd(t, _mm512_loadu_pd(src + m)); };
+        const simd::mask8 t = b.mask[k / 8];
         if (ofx != nullptr) {
-            _mm512_storeu_pd(ofx + k, get(b.col[C::fx]));
-            _mm512_storeu_pd(ofy + k, get(b.col[C::fy]));
-            _mm512_storeu_pd(onxft + k, get(b.col[C::nxft]));
+            simd::storeu(ofx + k, simd::expand_load(t, b.col[C::fx] + m));
+            simd::storeu(ofy + k, simd::expand_load(t, b.col[C::fy] + m));
+            simd::storeu(onxft + k, simd::expand_load(t, b.col[C::nxft] + m));
         }
-        for (std::size_t q = 0; q < H; ++q) _mm512_storeu_pd(hist[q] + k, get(b.hist[q].data()));
-        m += static_cast<std::size_t>(__builtin_popcount(t));
+        for (std::size_t q = 0; q < H; ++q) simd::storeu(hist[q] + k, simd::expand_load(t, b.hist[q].data() + m));
+        m += simd::popcount(t);
     }
-#endif
     for (m = b.m_vec; m < b.m; ++m) {
         const auto j = static_cast<std::size_t>(b.touching[m]);
         if (ofx != nullptr) {
@@ -280,23 +243,21 @@ inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist,
 using SpecialPairs = neighbor::ScatterPlan::Cursor;
 
 /// Adds a pair side's force row (fx, fy, torque; the scratch lane is not
-/// read) to circle c's: lane by lane, what the 256-bit add of scatter_block
+/// read) to circle c's: lane by lane, what the row add of scatter_block
 /// does, and the operations of the list-order scatter (x + (-y) = x - y).
 inline void add_row(double* F, std::size_t c, const double* row) {
     double* r = F + force_width * c;
     for (std::size_t q = 0; q < 3; ++q) r[q] += row[q];
 }
 
-#if GRAINFLOW_ROWS_AVX512
 /// A deferred side's row kept for the add after the barrier (scatter_block).
-inline void defer_side(SpecialPairs& sp, std::size_t c, __m256d v) {
+inline void defer_side(SpecialPairs& sp, std::size_t c, simd::V4 v) {
     if (sp.out == nullptr) return;
     neighbor::ScatterPlan::DeferredSide s;
     s.circle = static_cast<index_t>(c);
-    _mm256_storeu_pd(s.row, v);
+    simd::storeu4(s.row, v);
     sp.out->push_back(s);
 }
-#endif
 
 /// Adds deferred sides' rows to the force rows, in their order.
 inline void add_deferred(const std::vector<neighbor::ScatterPlan::DeferredSide>& sides, double* F) {
@@ -310,9 +271,10 @@ inline void add_deferred(const std::vector<neighbor::ScatterPlan::DeferredSide>&
 /// changes no bit (no sum of such terms is ever -0). A special pair gets its
 /// owned sides only; its deferred sides' rows are appended to `sp.out` when
 /// it is given (the step adds them after the barrier). `A` and `Bi` start at the block, whose first pair has
-/// list index `base`. With AVX-512 the block's columns are first transposed
-/// into rows (fx, fy, nxft, 0), 8 pairs at a time, and each side is one
-/// multiply by (+-1, +-1, -R, 0), add and store.
+/// list index `base`. The block's columns are first transposed into rows
+/// (fx, fy, nxft, 0), 8 pairs at a time, and each side is one multiply by
+/// (1, 1, -R, 0), a sign flip of fx, fy for side b, an add and a store of a
+/// 4-double row (the list-order scatter's operations, lane by lane).
 template <bool Uniform, std::size_t H>
 inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A, const index_t* Bi,
                           const double* rad, double r_u, double* F, SpecialPairs& sp) {
@@ -323,78 +285,34 @@ inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A,
         while (sp.at < sp.end && static_cast<std::size_t>(sp.k[sp.at]) < k) ++sp.at;
         return sp.at < sp.end && static_cast<std::size_t>(sp.k[sp.at]) == k ? sp.defer[sp.at] : 0;
     };
-#if GRAINFLOW_ROWS_AVX512
     alignas(64) double rb[C::cap][force_width];
-    const __m512d z = _mm512_setzero_pd(), nr = _mm512_set1_pd(-r_u);
+    const simd::V8 nr = simd::set1(-r_u);
     for (std::size_t m = 0; m < b.m; m += 8) {
         // columns of 8 pairs -> their rows (the lanes past b.m are never
         // read); uniform: (fx, fy, -r nxft, 0), else (fx, fy, nxft, 0)
-        const __m512d FX = _mm512_load_pd(b.col[C::fx] + m), FY = _mm512_load_pd(b.col[C::fy] + m);
-        __m512d NX = _mm512_load_pd(b.col[C::nxft] + m);
-        if constexpr (Uniform) NX = _mm512_mul_pd(nr, NX);
-        const __m512d t0 = _mm512_unpacklo_pd(FX, FY), t1 = _mm512_unpackhi_pd(FX, FY);  // pairs 0 2 4 6, 1 3 5 7
-        const __m512d t2 = _mm512_unpacklo_pd(NX, z), t3 = _mm512_unpackhi_pd(NX, z);
-        const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x44), u1 = _mm512_shuffle_f64x2(t0, t2, 0xEE);
-        const __m512d u2 = _mm512_shuffle_f64x2(t1, t3, 0x44), u3 = _mm512_shuffle_f64x2(t1, t3, 0xEE);
-        const __m512d r02 = _mm512_shuffle_f64x2(u0, u0, 0xD8), r46 = _mm512_shuffle_f64x2(u1, u1, 0xD8);
-        const __m512d r13 = _mm512_shuffle_f64x2(u2, u2, 0xD8), r57 = _mm512_shuffle_f64x2(u3, u3, 0xD8);
-        _mm256_store_pd(rb[m + 0], _mm512_castpd512_pd256(r02));
-        _mm256_store_pd(rb[m + 1], _mm512_castpd512_pd256(r13));
-        _mm256_store_pd(rb[m + 2], _mm512_extractf64x4_pd(r02, 1));
-        _mm256_store_pd(rb[m + 3], _mm512_extractf64x4_pd(r13, 1));
-        _mm256_store_pd(rb[m + 4], _mm512_castpd512_pd256(r46));
-        _mm256_store_pd(rb[m + 5], _mm512_castpd512_pd256(r57));
-        _mm256_store_pd(rb[m + 6], _mm512_extractf64x4_pd(r46, 1));
-        _mm256_store_pd(rb[m + 7], _mm512_extractf64x4_pd(r57, 1));
+        simd::V8 NX = simd::load(b.col[C::nxft] + m);
+        if constexpr (Uniform) NX = simd::mul(nr, NX);
+        simd::cols_to_rows4(simd::load(b.col[C::fx] + m), simd::load(b.col[C::fy] + m), NX, rb + m);
     }
-    // side b: the force's sign flipped (exact), the same torque term
-    const __m256d flip = _mm256_set_pd(0.0, 0.0, -0.0, -0.0);
-    const __m256d plus = _mm256_set_pd(0.0, 0.0, 1.0, 1.0);
     for (std::size_t m = 0; m < b.m; ++m) {
         const auto kk = static_cast<std::size_t>(b.touching[m]);
         const unsigned char d = defer(kk);
         const auto i = static_cast<std::size_t>(A[kk]), j = static_cast<std::size_t>(Bi[kk]);
-        __m256d va = _mm256_load_pd(rb[m]), vb;
-        if constexpr (Uniform) {
-            vb = _mm256_xor_pd(va, flip);
-        } else {  // (fx, fy, nxft, 0) * (1, 1, -R, 0)
-            const __m256d row = va;
-            va = _mm256_mul_pd(row, _mm256_blend_pd(plus, _mm256_set1_pd(-rad[i]), 0x4));
-            vb = _mm256_xor_pd(_mm256_mul_pd(row, _mm256_blend_pd(plus, _mm256_set1_pd(-rad[j]), 0x4)), flip);
-        }
+        const simd::V4 row = simd::load4(rb[m]);
+        // side b: the force's sign flipped (exact), the same torque term
+        const simd::V4 va = simd::side_row<false, !Uniform>(row, Uniform ? 1.0 : -rad[i]);
+        const simd::V4 vb = simd::side_row<true, !Uniform>(row, Uniform ? 1.0 : -rad[j]);
         double* Fa = F + force_width * i;
         double* Fb = F + force_width * j;
         if ((d & neighbor::ScatterPlan::defer_a) == 0)
-            _mm256_store_pd(Fa, _mm256_add_pd(_mm256_load_pd(Fa), va));
+            simd::store4(Fa, simd::add4(simd::load4(Fa), va));
         else
             defer_side(sp, i, va);
         if ((d & neighbor::ScatterPlan::defer_b) == 0)
-            _mm256_store_pd(Fb, _mm256_add_pd(_mm256_load_pd(Fb), vb));
+            simd::store4(Fb, simd::add4(simd::load4(Fb), vb));
         else
             defer_side(sp, j, vb);
     }
-#else
-    const double* ofx = b.col[C::fx];
-    const double* ofy = b.col[C::fy];
-    const double* onx = b.col[C::nxft];
-    for (std::size_t m = 0; m < b.m; ++m) {
-        const auto kk = static_cast<std::size_t>(b.touching[m]);
-        const unsigned char d = defer(kk);
-        const auto i = static_cast<std::size_t>(A[kk]), j = static_cast<std::size_t>(Bi[kk]);
-        // side a: (fx, fy, -R_a nxft); side b: the force's opposite, -R_b nxft
-        const double ra = Uniform ? r_u : rad[i], rb = Uniform ? r_u : rad[j];
-        const neighbor::ScatterPlan::DeferredSide sa{static_cast<index_t>(i), {ofx[m], ofy[m], -(ra * onx[m]), 0.0}};
-        const neighbor::ScatterPlan::DeferredSide sb{static_cast<index_t>(j), {-ofx[m], -ofy[m], -(rb * onx[m]), 0.0}};
-        auto put = [&](bool owned, const neighbor::ScatterPlan::DeferredSide& side) {
-            if (owned)
-                add_row(F, static_cast<std::size_t>(side.circle), side.row);
-            else if (sp.out != nullptr)
-                sp.out->push_back(side);
-        };
-        put((d & neighbor::ScatterPlan::defer_a) == 0, sa);
-        put((d & neighbor::ScatterPlan::defer_b) == 0, sb);
-    }
-#endif
 }
 
 /// Force rows [0, n) to the circles' columns (fx, fy, torque), and the rows
@@ -402,27 +320,18 @@ inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A,
 [[gnu::noinline]] inline void unpack_forces(std::size_t n, double* __restrict F, double* __restrict fx,
                                             double* __restrict fy, double* __restrict tq) {
     std::size_t i = 0;
-#if GRAINFLOW_ROWS_AVX512
-    // 8 rows = 4 zmm of two rows each -> fx, fy, torque of 8 circles
-    const __m512i lo_xy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);  // fx of 4 rows, then fy
-    const __m512i lo_t = _mm512_set_epi64(15, 11, 7, 3, 14, 10, 6, 2);  // torque of 4 rows, then scratch
-    const __m512d z = _mm512_setzero_pd();
+    // 8 rows -> fx, fy, torque of 8 circles (a range may start at an odd
+    // circle: rows are 32-byte aligned only)
+    const simd::V8 z = simd::zero();
     for (; i + 8 <= n; i += 8) {
         double* r = F + force_width * i;
-        // (a range may start at an odd circle: rows are 32-byte aligned only)
-        const __m512d a0 = _mm512_loadu_pd(r), a1 = _mm512_loadu_pd(r + 8);
-        const __m512d a2 = _mm512_loadu_pd(r + 16), a3 = _mm512_loadu_pd(r + 24);
-        const __m512d p01 = _mm512_permutex2var_pd(a0, lo_xy, a1), p23 = _mm512_permutex2var_pd(a2, lo_xy, a3);
-        const __m512d q01 = _mm512_permutex2var_pd(a0, lo_t, a1), q23 = _mm512_permutex2var_pd(a2, lo_t, a3);
-        _mm512_storeu_pd(fx + i, _mm512_shuffle_f64x2(p01, p23, 0x44));
-        _mm512_storeu_pd(fy + i, _mm512_shuffle_f64x2(p01, p23, 0xEE));
-        _mm512_storeu_pd(tq + i, _mm512_shuffle_f64x2(q01, q23, 0x44));
-        _mm512_storeu_pd(r, z);
-        _mm512_storeu_pd(r + 8, z);
-        _mm512_storeu_pd(r + 16, z);
-        _mm512_storeu_pd(r + 24, z);
+        simd::V8 a, b, c;
+        simd::rows4_to_cols(r, a, b, c);
+        simd::storeu(fx + i, a);
+        simd::storeu(fy + i, b);
+        simd::storeu(tq + i, c);
+        for (std::size_t q = 0; q < 4; ++q) simd::storeu(r + 8 * q, z);
     }
-#endif
     for (; i < n; ++i) {
         double* r = F + force_width * i;
         fx[i] = r[0];

@@ -28,7 +28,7 @@
 
 #include "../parallel.hpp"
 #include "../state.hpp"
-#include "cg_avx512.hpp"
+#include "cg_vector.hpp"
 #include "cg_frame.hpp"
 #include "cg_grid.hpp"
 #include "cg_kernel.hpp"
@@ -164,8 +164,8 @@ public:
         // so the same bits whatever the batch)
         double* ev = work.exp_vals.data();
         const std::size_t ne = work.exp_vals.size();
-#if GRAINFLOW_CG_AVX512
-        avx512::exp_in_place(ev, ne);
+#if GRAINFLOW_CG_VECTOR
+        vec::exp_in_place(ev, ne);
 #else
         for (std::size_t e = 0; e < ne; ++e) ev[e] = exp_poly(ev[e]);
 #endif
@@ -233,8 +233,8 @@ public:
                     gy = -gw * dy;
                     return it;
                 };
-#if GRAINFLOW_CG_AVX512
-                avx512::circle_block(nlist, circle, b, column_x, gw, iw2, c2, block_sums, plane);
+#if GRAINFLOW_CG_VECTOR
+                vec::circle_block(nlist, circle, b, column_x, gw, iw2, c2, block_sums, plane);
 #else
                 double s[n_frame][8] = {};
                 for (std::size_t i = 0; i < nlist; ++i) {

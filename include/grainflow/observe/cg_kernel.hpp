@@ -140,7 +140,7 @@ namespace detail {
 /// about their centres (remainder below 1.128 max|H_12 e^-x^2| (3/32)^13 / 13!
 /// ~ 1e-17), stored coefficient-major: c[j][k], coefficient j of interval k,
 /// so that a vector of 16 doubles holds one coefficient of every interval
-/// (the observer's AVX-512 loop looks them up with a permute, not a gather).
+/// (the observer's vector loop looks them up with a permute on AVX-512).
 struct ErfTable16 {
     static constexpr int intervals = 16;
     static constexpr int degree = 12;
@@ -170,7 +170,7 @@ inline const ErfTable16& erf_table16() {
     static const ErfTable16 t;
     return t;
 }
-/// The degree-12 polynomial in Estrin's order; the AVX-512 loop repeats these
+/// The degree-12 polynomial in Estrin's order; the vector loop repeats these
 /// operations lane by lane, so both give the same bits.
 template <class C>
 inline double erf16_poly(const C& c, std::size_t k, double z) {
@@ -208,11 +208,11 @@ inline double erf_fast(double x) { return erf_from(detail::erf_table(), x); }
 
 /// exp(x) for |x| <= 700, to about 2 ulp: x = n ln2 + r (Cody and Waite's split
 /// of ln2, |r| <= ln2/2), Taylor to degree 12 in Horner's order (remainder
-/// (ln2/2)^13 / 13! = 2e-16 relative), times 2^n. The AVX-512 loop of the
+/// (ln2/2)^13 / 13! = 2e-16 relative), times 2^n. The vector loop of the
 /// observer does the same operations lane by lane (scalef for ldexp), so the
 /// two give the same bits; no FMA (the project compiles with -ffp-contract=off).
 namespace detail {
-/// exp_poly's constants, shared with the observer's AVX-512 twin (exp8).
+/// exp_poly's constants, shared with the observer's vector twin (cg::vec::exp8).
 struct ExpPoly {
     static constexpr double log2e = 1.4426950408889634074, ln2_hi = 6.93147180369123816490e-01,
                             ln2_lo = 1.90821492927058770002e-10;

@@ -32,7 +32,7 @@
 
 #include "../contact/records.hpp"
 #include "../parallel.hpp"
-#include "cg_avx512.hpp"
+#include "cg_vector.hpp"
 #include "cg_frame.hpp"
 #include "cg_grid.hpp"
 #include "cg_kernel.hpp"
@@ -85,7 +85,7 @@ struct LegItem {
     bool point;                 // shorter than point_leg: a point at its midpoint
     double inv_hy;              // 1 / hy (the strip of columns)
     int i0, ni;                 // the box of columns within reach
-    int c0, nc;                 // the tables' columns (AVX-512: whole blocks of 8 around the box)
+    int c0, nc;                 // the tables' columns (vector loops: whole blocks of 8 around the box)
 };
 
 /// A thread's scratch of LegIntegrals::legs_of_rows for one leg in one band:
@@ -100,7 +100,7 @@ struct LegStream {
     std::vector<std::size_t> point;
     std::vector<std::uint32_t> short_list;        // the stream's points whose interval is below cut_short_interval
     std::vector<double> column_table, row_table;  // the Gauss rule's tables (leg_tables)
-    std::vector<double> transpose;                // the AVX-512 tables' transpose scratch
+    std::vector<double> transpose;                // the vector tables' transpose scratch
     std::vector<double> row_uy;                   // the band's rows' y relative to the leg, units of w
     std::vector<double> column_x;                 // the leg's table columns' x relative to the leg, units of w
 };
@@ -182,9 +182,9 @@ public:
             int j0, j1;
             layout.rows_of(std::min(ya, yb), std::max(ya, yb), j0, j1);
             if (it.ni == 0 || j1 < j0 || j1 < jlo || j0 >= jhi) continue;
-            // the table's columns: whole aligned blocks of 8 for the AVX-512
+            // the table's columns: whole aligned blocks of 8 for the vector
             // loop (the stress planes' rows are padded to row_stride, a multiple of 8)
-#if GRAINFLOW_CG_AVX512
+#if GRAINFLOW_CG_VECTOR
             it.c0 = it.i0 & ~7;
             it.nc = ((it.i0 + it.ni + 7) & ~7) - it.c0;
 #else
@@ -216,11 +216,11 @@ public:
         for (const LegItem& it : work.items) widest = std::max(widest, static_cast<std::size_t>(it.nc));
         for (const auto& r : work.item_rows) tallest = std::max(tallest, r.second - r.first + 1);
         const std::size_t stream_capacity = widest * band;
-        // the AVX-512 loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
+        // the vector loop covers arguments |t| <= 3 (cut <= 3): the 16-interval table
         [[maybe_unused]] const bool vector_ok = kernel.cut <= cg::detail::ErfTable16::x_max;
         const std::size_t plane = layout.plane_points(), row_stride = layout.row_stride();
         LegStream& stream = work.stream;
-        // (8 lanes of slack: leg_band_avx512 stores whole compressed vectors)
+        // (8 lanes of slack: vec::leg_band stores whole compressed vectors)
         for (auto* b : {&stream.value, &stream.x, &stream.uy, &stream.exp_perp}) b->resize(stream_capacity + 8);
         const std::size_t widest_pad = (widest + 7) & ~static_cast<std::size_t>(7);
         stream.column_table.resize(8 * widest_pad);
@@ -284,12 +284,12 @@ public:
                 if (use_gl) leg_tables(it, x, grid.y(j_first) * iw - it.ay, j_hi - j_first + 1, dcol, gl_ratio, stream);
                 const double* band_row_table = stream.row_table.data() + 8 * static_cast<std::size_t>(j_lo - j_first);
                 std::size_t n = 0;
-#if GRAINFLOW_CG_AVX512
+#if GRAINFLOW_CG_VECTOR
                 {
                     const int nblk = it.nc / 8;
-                    if (nblk <= avx512::max_band_blocks) {
+                    if (nblk <= vec::max_band_blocks) {
                         const double coef[4] = {it.cxx, it.cxy, it.cyx, it.cyy};
-                        n = avx512::leg_band_avx512(x, nblk, b0, it.ni, uys, nrow, use_gl, it.lx, it.ly, it.hx, it.hy,
+                        n = vec::leg_band(x, nblk, b0, it.ni, uys, nrow, use_gl, it.lx, it.ly, it.hx, it.hy,
                                                     it.len, c2, stream.column_table.data(), band_row_table, coef,
                                                     stress, plane, first, row_stride, stream.x.data(),
                                                     stream.uy.data());
@@ -308,10 +308,10 @@ public:
                                       plane, stream, n);
 #endif
                 if (n == 0) continue;
-                // exp(-perp^2) of the stream's points (the AVX-512 loop makes its own)
-                // and their points (the AVX-512 loops find them from x and uy)
+                // exp(-perp^2) of the stream's points (the vector loop makes its own)
+                // and their points (the vector loops find them from x and uy)
                 [[maybe_unused]] const PointOf point_of{x[0], uys[0], inv_dcol, first, row_stride};
-#if GRAINFLOW_CG_AVX512
+#if GRAINFLOW_CG_VECTOR
                 if (!vector_ok)
                     for (std::size_t q = 0; q < n; ++q) stream.point[q] = point_of(stream.x[q], stream.uy[q]);
                 if (!vector_ok)
@@ -328,9 +328,9 @@ public:
                 double* value = stream.value.data();
                 const int count = static_cast<int>(n);
                 int q_done = 0, n_short = 0;
-#if GRAINFLOW_CG_AVX512
+#if GRAINFLOW_CG_VECTOR
                 if (vector_ok)
-                    q_done = avx512::leg_row_avx512(count, stream_x, stream_uy, exp_perp, hx, hy, len, c2, value,
+                    q_done = vec::leg_row(count, stream_x, stream_uy, exp_perp, hx, hy, len, c2, value,
                                                     short_list, n_short, point_of, stream.point.data());
 #endif
                 for (int q = q_done; q < count; ++q) {
@@ -372,8 +372,8 @@ private:
     static void leg_tables(const LegItem& it, const double* x, double uy0, int nrow, double step, double ratio,
                            LegStream& stream) {
         // step: a column's (and row's) step in units of w, ratio = exp(-2 step^2): legs_of_rows'
-#if GRAINFLOW_CG_AVX512
-        avx512::gl_tables_avx512(x, it.nc, it.i0 - it.c0, it.ni, uy0, nrow, it.lx, it.ly, it.len, step, ratio,
+#if GRAINFLOW_CG_VECTOR
+        vec::gl_tables(x, it.nc, it.i0 - it.c0, it.ni, uy0, nrow, it.lx, it.ly, it.len, step, ratio,
                                  stream.column_table.data(), stream.row_table.data(), stream.transpose.data());
 #else
         for (int k = 0; k < 8; ++k) {
@@ -396,7 +396,7 @@ private:
     /// both ends) get the Gauss rule's value added to their stress sums; the
     /// rest of the capsule (within c of the leg) is appended to the stream
     /// (stream.x, stream.uy, stream.point) for the erf form. Returns the
-    /// stream's length. avx512::leg_band_avx512 does the same by blocks of 8
+    /// stream's length. vec::leg_band does the same by blocks of 8
     /// columns. |hy| <= parallel_to_rows: the strip is the whole box, or none.
     static std::size_t leg_strip_row(const double* x, double uy, bool use_gl, const LegItem& it, double c2,
                                      double inv_dcol, double cut, const double* column_table,
@@ -439,9 +439,9 @@ private:
     }
 
     /// Where the Gauss rule's column table (leg_tables) holds node k of table
-    /// column q: by blocks of 8 columns for the AVX-512 loop, node-major otherwise.
+    /// column q: by blocks of 8 columns for the vector loops, node-major otherwise.
     static std::size_t gl_column(int q, int k, int nc) {
-#if GRAINFLOW_CG_AVX512
+#if GRAINFLOW_CG_VECTOR
         (void)nc;
         return 64 * static_cast<std::size_t>(q / 8) + 8 * static_cast<std::size_t>(k) + static_cast<std::size_t>(q % 8);
 #else

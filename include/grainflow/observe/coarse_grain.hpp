@@ -45,7 +45,7 @@
 //   cg_frame.hpp          FramePlanes: one frame's sums on the padded grid
 //   cg_circle_sums.hpp    CircleSums: the circles' sums of a frame
 //   cg_leg_integrals.hpp  StressLeg, append_legs, LegIntegrals: the contact stress of a frame
-//   cg_avx512.hpp         the AVX-512 kernels of the two above
+//   cg_vector.hpp         the vector kernels of the two above (detail/simd.hpp)
 //   cg_accumulator.hpp    FrameAccumulator: the time sums per point, and their checkpoint I/O
 //   cg_fields.hpp         the averaged fields (FieldSet) and the mu(I) table
 // Each row of the grid is written by one thread and each point's sum has a

@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# The A/B of issue 33's SIMD work: bench_step and bench_observers of an old
+# and a new revision, each built twice (native: -march=native, the release
+# preset's flags; avx2: -march=x86-64-v3, the avx2 preset's), run in turn
+# (old native, new native, old avx2, new avx2, then again) on one thread with
+# the same cached beds, on an idle machine. Prints per case the median over
+# the rounds of each binary's median, the ratios new/old (native: the target
+# is >= 0.97) and avx2/native (the target is >= 0.6), and whether the state
+# hashes after the timed steps agree (the same bits: old and new native must).
+#
+#   benchmarks/simd_ab.sh [OLD_REV [NEW_REV]]     (defaults: main, HEAD)
+#
+# Environment: ROUNDS (3), STEPS (1000), REPEATS (3), CASES (bench_step's
+# five: bed-disc-0,bed-mix-0.5,lateral-disc-0,lateral-mix-0.5,two-mix-0.5),
+# FRAMES (11, bench_observers' frames a round), JOBS (1, the build's),
+# WORK (build/simd-ab: sources, builds, logs and JSON), CACHE (build/bench-cache,
+# bench_step's default: the settled beds, shared with it).
+# The beds are settled on first use (minutes each) and cached in CACHE.
+set -euo pipefail
+root=$(git rev-parse --show-toplevel)
+cd "$root"
+old_rev=${1:-main}
+new_rev=${2:-HEAD}
+rounds=${ROUNDS:-3}
+steps=${STEPS:-1000}
+repeats=${REPEATS:-3}
+cases=${CASES:-bed-disc-0,bed-mix-0.5,lateral-disc-0,lateral-mix-0.5,two-mix-0.5}
+frames=${FRAMES:-11}
+jobs=${JOBS:-1}
+work=${WORK:-$root/build/simd-ab}
+cache=${CACHE:-$root/build/bench-cache}
+mkdir -p "$cache" "$work/out"
+export OMP_NUM_THREADS=1
+
+build() {  # build REV_NAME REV FLAVOUR
+    local name=$1 rev=$2 flavour=$3 src="$work/src-$1" dir="$work/$1-$3"
+    if [ ! -d "$src" ]; then
+        mkdir -p "$src"
+        git archive "$rev" | tar -x -C "$src"
+        git rev-parse "$rev" > "$src/REVISION"
+    fi
+    local flags=(-DCMAKE_BUILD_TYPE=Release -DGRAINFLOW_BUILD_TESTS=OFF -DGRAINFLOW_BUILD_EXAMPLES=OFF
+                 -DGRAINFLOW_BUILD_APPS=OFF)
+    if [ "$flavour" = avx2 ]; then flags+=(-DGRAINFLOW_NATIVE=OFF -DCMAKE_CXX_FLAGS=-march=x86-64-v3); fi
+    cmake -S "$src" -B "$dir" "${flags[@]}" > "$work/out/configure-$1-$3.log"
+    cmake --build "$dir" --target bench_step bench_observers -j "$jobs" > "$work/out/build-$1-$3.log"
+}
+
+binaries=(old-native new-native old-avx2 new-avx2)
+for b in "${binaries[@]}"; do
+    name=${b%-*}
+    flavour=${b#*-}
+    rev=$old_rev
+    [ "$name" = new ] && rev=$new_rev
+    echo "building $b ($rev)"
+    build "$name" "$rev" "$flavour"
+done
+echo "old: $(cat "$work/src-old/REVISION")  new: $(cat "$work/src-new/REVISION")"
+grep -m1 "model name" /proc/cpuinfo || true
+uptime
+
+for r in $(seq 1 "$rounds"); do
+    for b in "${binaries[@]}"; do
+        echo "round $r: $b"
+        "$work/$b/benchmarks/bench_step" --case "$cases" --steps "$steps" --repeats "$repeats" --threads 1 \
+            --cache "$cache" --json "$work/out/step-$b-$r.json" > "$work/out/step-$b-$r.log"
+        "$work/$b/benchmarks/bench_observers" --shape disc --frames "$frames" --rounds 3 --steps "$steps" \
+            --cache "$cache" > "$work/out/observers-$b-$r.log"
+    done
+done
+
+python3 - "$work/out" "$rounds" <<'EOF'
+import json, re, statistics, sys
+out, rounds = sys.argv[1], int(sys.argv[2])
+bins = ["old-native", "new-native", "old-avx2", "new-avx2"]
+step, hashes = {}, {}
+for b in bins:
+    for r in range(1, rounds + 1):
+        for c in json.load(open(f"{out}/step-{b}-{r}.json"))["cases"]:
+            step.setdefault(c["id"], {}).setdefault(b, []).append(c["body_steps_per_second"]["median"])
+            hashes.setdefault(c["id"], {}).setdefault(b, set()).add(c["after_timed_steps"]["state_hash"])
+obs = {}
+for b in bins:
+    for r in range(1, rounds + 1):
+        text = open(f"{out}/observers-{b}-{r}.log").read()
+        m = re.search(r"one frame, grid .*?: ([0-9.]+) ms CPU median", text)
+        n = re.search(r"no observer\s+([0-9.]+)", text)
+        obs.setdefault("frame ms", {}).setdefault(b, []).append(float(m.group(1)))
+        obs.setdefault("step ns/body-step", {}).setdefault(b, []).append(float(n.group(1)))
+med = lambda v: statistics.median(v)
+print(f"\nbench_step, body-steps/s, median of {rounds} rounds (each the median of its repeats):")
+print(f"{'case':18s}" + "".join(f"{b:>12s}" for b in bins) + "  new/old nat  new/old avx2  avx2/nat new  avx2/nat old")
+for case, v in step.items():
+    m = {b: med(v[b]) for b in bins}
+    print(f"{case:18s}" + "".join(f"{m[b]:12.3e}" for b in bins) +
+          f"  {m['new-native'] / m['old-native']:11.3f}  {m['new-avx2'] / m['old-avx2']:12.3f}"
+          f"  {m['new-avx2'] / m['new-native']:12.3f}  {m['old-avx2'] / m['old-native']:12.3f}")
+print("\nstate hashes after the timed steps (one per binary; the same bits where they agree):")
+for case, h in hashes.items():
+    print(f"  {case:18s} " + "  ".join(f"{b}={'/'.join(f'{x:016x}' for x in sorted(h[b]))}" for b in bins))
+print(f"\nbench_observers (disc bed), CPU time, median of {rounds} rounds (lower is faster):")
+print(f"{'figure':18s}" + "".join(f"{b:>12s}" for b in bins) + "  old/new nat  old/new avx2  nat/avx2 new  nat/avx2 old")
+for fig, v in obs.items():
+    m = {b: med(v[b]) for b in bins}
+    print(f"{fig:18s}" + "".join(f"{m[b]:12.3f}" for b in bins) +
+          f"  {m['old-native'] / m['new-native']:11.3f}  {m['old-avx2'] / m['new-avx2']:12.3f}"
+          f"  {m['new-native'] / m['new-avx2']:12.3f}  {m['old-native'] / m['old-avx2']:12.3f}")
+print("(ratios are speeds: > 1 is faster for the first named)")
+EOF
