@@ -639,10 +639,10 @@ GRAINFLOW_SIMD_INLINE V4 add4(V4 a, V4 b) { return {vaddq_f64(a.lo, b.lo), vaddq
 struct M8 {
     uint64x2_t p[4];
 };
-#define GRAINFLOW_SIMD_NEON_MAP(expr)          \
-    V8 r;                                      \
-    for (int i = 0; i < 4; ++i) r.p[i] = expr; \
-    return r
+#define GRAINFLOW_SIMD_NEON_MAP(expr)              \
+    V8 out_;                                       \
+    for (int i = 0; i < 4; ++i) out_.p[i] = expr; \
+    return out_
 GRAINFLOW_SIMD_INLINE V8 fmadd(V8 a, V8 b, V8 c) { GRAINFLOW_SIMD_NEON_MAP(vfmaq_f64(c.p[i], a.p[i], b.p[i])); }
 GRAINFLOW_SIMD_INLINE V8 fnmadd(V8 a, V8 b, V8 c) { GRAINFLOW_SIMD_NEON_MAP(vfmsq_f64(c.p[i], a.p[i], b.p[i])); }
 // a b - c = -(c - a b), the negation exact
@@ -671,10 +671,10 @@ GRAINFLOW_SIMD_INLINE V8 copysign(V8 r, V8 t) {
     GRAINFLOW_SIMD_NEON_MAP(vbslq_f64(sign, t.p[i], r.p[i]));
 }
 #undef GRAINFLOW_SIMD_NEON_MAP
-#define GRAINFLOW_SIMD_NEON_MASK(expr)         \
-    M8 r;                                      \
-    for (int i = 0; i < 4; ++i) r.p[i] = expr; \
-    return r
+#define GRAINFLOW_SIMD_NEON_MASK(expr)             \
+    M8 out_;                                       \
+    for (int i = 0; i < 4; ++i) out_.p[i] = expr; \
+    return out_
 GRAINFLOW_SIMD_INLINE M8 cmp_lt(V8 a, V8 b) { GRAINFLOW_SIMD_NEON_MASK(vcltq_f64(a.p[i], b.p[i])); }
 GRAINFLOW_SIMD_INLINE M8 cmp_gt(V8 a, V8 b) { GRAINFLOW_SIMD_NEON_MASK(vcgtq_f64(a.p[i], b.p[i])); }
 GRAINFLOW_SIMD_INLINE M8 cmp_ge(V8 a, V8 b) { GRAINFLOW_SIMD_NEON_MASK(vcgeq_f64(a.p[i], b.p[i])); }
