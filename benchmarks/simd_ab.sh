@@ -13,6 +13,11 @@
 # Environment: ROUNDS (3), STEPS (1000), REPEATS (3), CASES (bench_step's
 # five: bed-disc-0,bed-mix-0.5,lateral-disc-0,lateral-mix-0.5,two-mix-0.5),
 # FRAMES (11, bench_observers' frames a round), JOBS (1, the build's),
+# NATIVE_FLAGS (none: the project's -march=native) and AVX2_FLAGS
+# (-march=x86-64-v3): CMAKE_CXX_FLAGS of the two flavours, both revisions
+# (e.g. AVX2_FLAGS="-march=x86-64-v3 -fno-trapping-math" NATIVE_FLAGS=-fno-trapping-math:
+# docs/architecture.md, "SIMD: one source per kernel"; a WORK of its own for
+# each set of flags),
 # WORK (build/simd-ab: sources, builds, logs and JSON), CACHE (build/bench-cache,
 # bench_step's default: the settled beds, shared with it).
 # The beds are settled on first use (minutes each) and cached in CACHE.
@@ -41,7 +46,11 @@ build() {  # build REV_NAME REV FLAVOUR
     fi
     local flags=(-DCMAKE_BUILD_TYPE=Release -DGRAINFLOW_BUILD_TESTS=OFF -DGRAINFLOW_BUILD_EXAMPLES=OFF
                  -DGRAINFLOW_BUILD_APPS=OFF)
-    if [ "$flavour" = avx2 ]; then flags+=(-DGRAINFLOW_NATIVE=OFF -DCMAKE_CXX_FLAGS=-march=x86-64-v3); fi
+    if [ "$flavour" = avx2 ]; then
+        flags+=(-DGRAINFLOW_NATIVE=OFF "-DCMAKE_CXX_FLAGS=${AVX2_FLAGS:--march=x86-64-v3}")
+    else
+        flags+=("-DCMAKE_CXX_FLAGS=${NATIVE_FLAGS:-}")
+    fi
     cmake -S "$src" -B "$dir" "${flags[@]}" > "$work/out/configure-$1-$3.log"
     cmake --build "$dir" --target bench_step bench_observers -j "$jobs" > "$work/out/build-$1-$3.log"
 }
