@@ -6,6 +6,7 @@
 // lower it to 8 and every loop of the step, the pair scatter included, runs
 // split, with cuts inside the pair list that straddle many circles.
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cstdint>
 #include <limits>
@@ -97,10 +98,37 @@ Outcome discharge(const Shape& shape, std::size_t n, double x_db, double spread,
             sim.template observer<gf::observe::CoarseGrain>().fields()};
 }
 
+/// FNV-1a over the bits of every component of every field, in order.
+std::uint64_t fields_hash(const gf::observe::FieldSet& fs) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (const auto& f : fs.fields)
+        for (const auto& c : f.components)
+            for (Eigen::Index i = 0; i < c.size(); ++i) {
+                std::uint64_t v = std::bit_cast<std::uint64_t>(c.data()[i]);
+                for (int b = 0; b < 8; ++b, v >>= 8) h = (h ^ (v & 0xffu)) * 1099511628211ull;
+            }
+    return h;
+}
+
+/// `pinned`: the state hash, the same on every SIMD backend (the step's
+/// bits do not depend on it); `pinned_fields`: the fields' hash (fields_hash)
+/// with the coarse-graining's vector kernels, which give the same bits on
+/// every vector backend (AVX-512, AVX2, NEON: detail/simd.hpp; 0: not
+/// pinned). Its scalar loops (GRAINFLOW_NO_SIMD) are a few ulp from those:
+/// not pinned here (tests/observe/coarse_grain.cpp holds them to the
+/// kernel's integrals). The pinned value was printed by this test with the
+/// kernels of c1477ba (GCC 12.2 Release, -march=native, AVX-512, on the
+/// project's AMD EPYC VM).
 template <class F>
-void same_on_1_2_4_threads(F run, std::uint64_t pinned, const char* what) {
+void same_on_1_2_4_threads(F run, std::uint64_t pinned, std::uint64_t pinned_fields, const char* what) {
     SplitSmallLoops split;
     const Outcome one = run(1);
+    const std::uint64_t fh = fields_hash(one.fields);
+    BOOST_TEST_MESSAGE(what << ": simd backend " << gf::detail::simd::name << ", state hash " << std::hex << one.hash
+                            << ", fields hash " << fh);
+    if (GRAINFLOW_CG_VECTOR && pinned_fields != 0)
+        BOOST_TEST(fh == pinned_fields,
+                   what << ": fields hash " << std::hex << fh << " on the " << gf::detail::simd::name << " backend");
     // the scene must exercise what it claims: bodies left and were reinserted
     // (3 is what 2.5 time units give: the first fall through the base takes
     // 1.5), and the lists were rebuilt (ScatterPlan made again) many times
@@ -152,14 +180,13 @@ BOOST_AUTO_TEST_CASE(a_mixture_discharge_has_the_same_bits_on_1_2_and_4_threads)
     // the Mixture path: axes, circle placement, force reduction to bodies
     if (!gf::has_threads) BOOST_TEST_MESSAGE("compiled without OpenMP: only one thread is checked");
     same_on_1_2_4_threads([](int t) { return discharge(gf::shape::Mixture{}, 200, 0.5, 0.0, t); },
-                          0x99b2f6506cb4f737ull, "mixture X_db = 0.5");
+                          0x99b2f6506cb4f737ull, 0x65ac261f4f0dd70cull, "mixture X_db = 0.5");
 }
 
 BOOST_AUTO_TEST_CASE(a_polydisperse_disc_discharge_has_the_same_bits_on_1_2_and_4_threads) {
     // the general pair kernel (radii per circle, R_eff and m_eff per pair)
     same_on_1_2_4_threads([](int t) { return discharge(gf::shape::Disc{}, 200, 0.0, 0.1, t); },
-                          0xfb50cdd2af56c5bcull,
-                          "polydisperse discs");
+                          0xfb50cdd2af56c5bcull, 0x0ull, "polydisperse discs");
 }
 
 BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_order) {
