@@ -116,7 +116,7 @@ std::uint64_t fields_hash(const gf::observe::FieldSet& fs) {
 /// every vector backend (AVX-512, AVX2, NEON: detail/simd.hpp; 0: not
 /// pinned). Its scalar loops (GRAINFLOW_NO_SIMD) are a few ulp from those:
 /// not pinned here (tests/observe/coarse_grain.cpp holds them to the
-/// kernel's integrals). The pinned value was printed by this test with the
+/// kernel's integrals). The pinned values were printed by this test with the
 /// kernels of c1477ba (GCC 12.2 Release, -march=native, AVX-512, on the
 /// project's AMD EPYC VM).
 template <class F>
@@ -186,7 +186,7 @@ BOOST_AUTO_TEST_CASE(a_mixture_discharge_has_the_same_bits_on_1_2_and_4_threads)
 BOOST_AUTO_TEST_CASE(a_polydisperse_disc_discharge_has_the_same_bits_on_1_2_and_4_threads) {
     // the general pair kernel (radii per circle, R_eff and m_eff per pair)
     same_on_1_2_4_threads([](int t) { return discharge(gf::shape::Disc{}, 200, 0.0, 0.1, t); },
-                          0xfb50cdd2af56c5bcull, 0x0ull, "polydisperse discs");
+                          0xfb50cdd2af56c5bcull, 0x950ad996764871d4ull, "polydisperse discs");
 }
 
 BOOST_AUTO_TEST_CASE(the_split_scatter_adds_the_terms_of_each_circle_in_list_order) {
