@@ -1,7 +1,7 @@
 #pragma once
 // Named SIMD primitives over 8 doubles, one implementation per instruction
 // set, so that each vector kernel (detail/circle_rows.hpp, the
-// coarse-graining's observe/cg_avx512.hpp) is written once over them
+// coarse-graining's observe/cg_vector.hpp) is written once over them
 // (docs/architecture.md, "SIMD: one source per kernel").
 //
 // V8 is 8 doubles, a circle row or 8 pairs' lanes: one zmm with AVX-512, two
