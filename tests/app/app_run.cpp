@@ -238,19 +238,22 @@ BOOST_AUTO_TEST_CASE(tiny_run_writes_every_output) {
 // resume, a checkpoint written mid-step, a SIGINT that leaves nothing to resume.
 // The signal goes on an event of the run, not after a fixed wait (400 ms
 // before, by which time this machine, loaded, had reached t = 3.1 of 6: a
-// machine twice as fast would have finished first): the checkpoint at t = 2
-// (the scene's checkpoint_every, step 20000), from which the observers sample
-// (their `from`, the fit window's start), seen in summary.json. The run
-// looks at the signal every 0.1 time units (the time series' rows), so it
-// stops at t = 2.1 or a little after, however fast the machine, with the
-// observers' sums begun and the discharge under way, the state resume must
-// carry on.
+// machine twice as fast would have finished first): the checkpoint at t = 4
+// (the scene's checkpoint_every is 2: step 40000), seen in summary.json; the
+// observers sample from t = 2 (their `from`, the fit window's start). The run
+// looks at the signal at the end of every chunk (the time series' rows, every
+// 0.1 time units, and the checkpoints), so it stops at t = 4 (a signal that
+// lands while the checkpoint at t = 4 is written is seen at that chunk's end)
+// or a little after, however fast the machine, with the observers' sums
+// under way, the state resume must carry on. (Signalled at the t = 2
+// checkpoint, a run that stopped at exactly t = 2 held one region sample:
+// too little to show that the sums carry over.)
 BOOST_AUTO_TEST_CASE(sigint_during_discharge_then_resume_equals_straight) {
     const fs::path d = scratch("sigint");
     const fs::path out = d / "run";
     const pid_t pid = spawn({"run", tiny, "--out", out.string()}, d / "log");
     BOOST_REQUIRE(appears(out / "checkpoint.state", 120));  // the opening's checkpoint (step 0 of the discharge)
-    BOOST_REQUIRE(summary_reaches(out / "summary.json", 20000, 120));
+    BOOST_REQUIRE(summary_reaches(out / "summary.json", 40000, 120));
     kill(pid, SIGINT);
     BOOST_TEST(wait_for(pid) == 130);
     const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
@@ -258,9 +261,9 @@ BOOST_AUTO_TEST_CASE(sigint_during_discharge_then_resume_equals_straight) {
                                           << s["observers"]["region_stats"]["samples"].get<long>()
                                           << " region samples");
     BOOST_TEST(!s["complete"].get<bool>());
-    BOOST_TEST(s["steps"].get<long>() > 20000);  // after the t = 2 checkpoint
+    BOOST_TEST(s["steps"].get<long>() >= 40000);  // at or after the t = 4 checkpoint
     BOOST_TEST(s["steps"].get<long>() < 60000);
-    BOOST_TEST(s["observers"]["region_stats"]["samples"].get<long>() > 1);  // sums to carry over
+    BOOST_TEST(s["observers"]["region_stats"]["samples"].get<long>() >= 201);  // sums to carry over (t = 2 to 4, every 100 steps)
     BOOST_TEST(!fs::exists(out / "checkpoint.ckpt.next"));
     BOOST_TEST(run({"resume", out.string()}, d / "log2") == 0);
     BOOST_TEST(slurp(d / "log2").find("resuming") != std::string::npos);
