@@ -275,8 +275,10 @@ inline void add_deferred(const std::vector<neighbor::ScatterPlan::DeferredSide>&
 /// (fx, fy, nxft, 0), 8 pairs at a time, and each side is one multiply by
 /// (1, 1, -R, 0), a sign flip of fx, fy for side b, an add and a store of a
 /// 4-double row (the list-order scatter's operations, lane by lane).
+/// Kept out of line: inlined into its one caller (simulation/force_pass.hpp)
+/// the step ran 3 to 5 % slower (CHANGELOG.md, 2026-12-25).
 template <bool Uniform, std::size_t H>
-inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A, const index_t* Bi,
+[[gnu::noinline]] inline void scatter_block(const Block<H>& b, std::size_t base, const index_t* A, const index_t* Bi,
                           const double* rad, double r_u, double* F, SpecialPairs& sp) {
     using C = Block<H>;
     auto defer = [&](std::size_t kk) -> unsigned char {
