@@ -206,9 +206,8 @@ def table(result):
             "| "
             + " | ".join(
                 [fmt(r["t"], "g"), fmt(r["Q"], ".1f"), fmt(r["H"], ".0f")]
-                + [fmt(g["phi"], ".3f") for g in (o,)]
-                + [fmt(o["cos2"], "+.3f"), fmt(o["S2"], ".3f"), fmt(o["fresh"], ".3f")]
-                + [fmt(b["phi"], ".3f"), fmt(b["cos2"], "+.3f"), fmt(b["S2"], ".3f"), fmt(b["fresh"], ".3f")]
+                + [fmt(g["phi"], ".3f") + " | " + fmt(g["cos2"], "+.3f") + " | " + fmt(g["S2"], ".3f") + " | "
+                   + fmt(g["fresh"], ".3f") for g in (o, b)]
             )
             + " |"
         )
