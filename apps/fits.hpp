@@ -33,27 +33,27 @@ struct Linear {
 /// Weighted least squares of y = X beta with two parameters (rows of X: the
 /// two regressors of a point); sigma > 0 for every row. The normal equations
 /// are summed point by point (2 x 2: no general matrix product).
-inline Linear linear_wls(const Eigen::MatrixX2d& X, const Eigen::VectorXd& y, const Eigen::VectorXd& sigma) {
-    if (X.rows() != y.size() || y.size() != sigma.size()) throw std::invalid_argument("linear_wls: sizes differ");
-    if (X.rows() < 2) throw std::invalid_argument("linear_wls: fewer points than parameters");
+inline Linear linear_wls(const Eigen::MatrixX2d& design, const Eigen::VectorXd& y, const Eigen::VectorXd& sigma) {
+    if (design.rows() != y.size() || y.size() != sigma.size()) throw std::invalid_argument("linear_wls: sizes differ");
+    if (design.rows() < 2) throw std::invalid_argument("linear_wls: fewer points than parameters");
     Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
     Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+    for (Eigen::Index i = 0; i < design.rows(); ++i) {
         if (!(sigma[i] > 0) || !std::isfinite(sigma[i]) || !std::isfinite(y[i]))
             throw std::invalid_argument("linear_wls: a point without a positive finite error");
         const double w = 1.0 / (sigma[i] * sigma[i]);
-        const Eigen::Vector2d x = X.row(i).transpose();
+        const Eigen::Vector2d x = design.row(i).transpose();
         A += w * x * x.transpose();
         rhs += w * y[i] * x;
     }
     Linear f;
     f.cov = A.inverse();
     f.beta = f.cov * rhs;
-    for (Eigen::Index i = 0; i < X.rows(); ++i) {
-        const double r = (y[i] - X.row(i).dot(f.beta)) / sigma[i];
+    for (Eigen::Index i = 0; i < design.rows(); ++i) {
+        const double r = (y[i] - design.row(i).dot(f.beta)) / sigma[i];
         f.chi2 += r * r;
     }
-    f.dof = static_cast<int>(X.rows() - 2);
+    f.dof = static_cast<int>(design.rows() - 2);
     return f;
 }
 
@@ -73,16 +73,16 @@ struct PowerLaw {
 
 inline PowerLaw power_law(const std::vector<double>& x, const std::vector<double>& q, const std::vector<double>& sq) {
     const auto m = static_cast<Eigen::Index>(x.size());
-    Eigen::MatrixX2d X(m, 2);
+    Eigen::MatrixX2d design(m, 2);
     Eigen::VectorXd y(m), s(m);
     for (Eigen::Index i = 0; i < m; ++i) {
         if (!(x[i] > 0) || !(q[i] > 0)) throw std::invalid_argument("power_law: x and Q must be positive");
-        X(i, 0) = 1;
-        X(i, 1) = std::log(x[i]);
+        design(i, 0) = 1;
+        design(i, 1) = std::log(x[i]);
         y[i] = std::log(q[i]);
         s[i] = sq[i] / q[i];
     }
-    const Linear f = linear_wls(X, y, s);
+    const Linear f = linear_wls(design, y, s);
     PowerLaw p;
     p.C = {std::exp(f.beta[0]), std::exp(f.beta[0]) * std::sqrt(f.cov(0, 0))};
     p.n = {f.beta[1], std::sqrt(f.cov(1, 1))};
@@ -102,16 +102,16 @@ struct Beverloo {
 
 inline Beverloo beverloo(const std::vector<double>& x, const std::vector<double>& q, const std::vector<double>& sq) {
     const auto m = static_cast<Eigen::Index>(x.size());
-    Eigen::MatrixX2d X(m, 2);
+    Eigen::MatrixX2d design(m, 2);
     Eigen::VectorXd y(m), s(m);
     for (Eigen::Index i = 0; i < m; ++i) {
         if (!(q[i] > 0)) throw std::invalid_argument("beverloo: Q must be positive");
-        X(i, 0) = x[i];
-        X(i, 1) = 1;
+        design(i, 0) = x[i];
+        design(i, 1) = 1;
         y[i] = std::pow(q[i], 2.0 / 3.0);
         s[i] = (2.0 / 3.0) * std::pow(q[i], -1.0 / 3.0) * sq[i];
     }
-    const Linear f = linear_wls(X, y, s);
+    const Linear f = linear_wls(design, y, s);
     const double a = f.beta[0], b = f.beta[1];
     Beverloo r;
     // k = -b/a: dk/da = b/a^2, dk/db = -1/a
@@ -135,15 +135,15 @@ struct LinearDecay {
 
 inline LinearDecay linear_decay(const std::vector<double>& xdb, const std::vector<double>& q, const std::vector<double>& sq) {
     const auto m = static_cast<Eigen::Index>(xdb.size());
-    Eigen::MatrixX2d X(m, 2);
+    Eigen::MatrixX2d design(m, 2);
     Eigen::VectorXd y(m), s(m);
     for (Eigen::Index i = 0; i < m; ++i) {
-        X(i, 0) = 1;
-        X(i, 1) = xdb[i];
+        design(i, 0) = 1;
+        design(i, 1) = xdb[i];
         y[i] = q[i];
         s[i] = sq[i];
     }
-    const Linear f = linear_wls(X, y, s);
+    const Linear f = linear_wls(design, y, s);
     const double p0 = f.beta[0], p1 = f.beta[1];
     LinearDecay r;
     r.Q0 = {p0, std::sqrt(f.cov(0, 0))};
@@ -183,16 +183,16 @@ inline Collapse collapse(const std::vector<double>& xdb, const std::vector<doubl
             if (y[i] > 0 && y[i] < 1) use.push_back(static_cast<Eigen::Index>(i));
         if (use.size() >= 3) {
             const auto n = static_cast<Eigen::Index>(use.size());
-            Eigen::MatrixX2d X(n, 2);
+            Eigen::MatrixX2d design(n, 2);
             Eigen::VectorXd z(n), s(n);
             for (Eigen::Index k = 0; k < n; ++k) {
                 const auto i = static_cast<std::size_t>(use[static_cast<std::size_t>(k)]);
-                X(k, 0) = 1;
-                X(k, 1) = std::log(l[i]);
+                design(k, 0) = 1;
+                design(k, 1) = std::log(l[i]);
                 z[k] = std::log(-std::log(y[i])) - std::log(1 + xdb[i]);
                 s[k] = sy[i] / (y[i] * std::fabs(std::log(y[i])));  // d ln(-ln y) / dy = 1 / (y ln y)
             }
-            const Linear f = linear_wls(X, z, s);
+            const Linear f = linear_wls(design, z, s);
             if (std::isfinite(f.beta[0]) && std::isfinite(f.beta[1])) {
                 b = std::exp(f.beta[0]);
                 c = f.beta[1];

@@ -448,10 +448,14 @@ private:
         gf::io::write_file_atomic(path("bed.json"), bed_.dump(2) + "\n");
     }
 
-    /// Steps between two looks at the signal flag and the progress line: about
-    /// 2e7 body-steps (a fraction of a second at the library's speed).
+    /// Body-steps between two looks at the signal flag and the progress line: a
+    /// fraction of a second at 4e7 to 9e7 body-steps/s (docs/performance.md),
+    /// so that SIGINT is answered at once and the progress line moves.
+    static constexpr std::int64_t body_steps_per_look = 20'000'000;
+    /// Steps between two looks: body_steps_per_look / bodies, at least 1.
     std::int64_t chunk_cap() const {
-        return std::max<std::int64_t>(1, 20000000 / static_cast<std::int64_t>(std::max<std::size_t>(1, sim_->size())));
+        return std::max<std::int64_t>(
+            1, body_steps_per_look / static_cast<std::int64_t>(std::max<std::size_t>(1, sim_->size())));
     }
 
     // ---- discharge ------------------------------------------------------------------
@@ -574,9 +578,9 @@ private:
                                       static_cast<double>(e.to), e.ratio, e.retry_after});
             if (e.to < e.from)
                 progress_.note(gf::detail::cat(
-                    "grainflow: ", e.from, " threads ran slower than one would (the force phase at ", Progress::fmt("%.3g", e.ratio),
-                    " times the one-thread estimate, ", sim_->thread_fallback().periods,
-                    " periods in a row: another process on a core?); one thread from t = ", e.time, when,
+                    "grainflow: ", e.from, " threads ran slower than one would (", Progress::fmt("%.3g", e.ratio),
+                    " times one thread's time per body-step: another process on a core?); one thread from t = ",
+                    e.time, when,
                     ", with the same results",
                     e.retry_after > 0 ? gf::detail::cat("; ", e.from, " again after ", e.retry_after, " s") : "",
                     " (--no-thread-fallback keeps them)"));

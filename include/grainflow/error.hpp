@@ -6,6 +6,7 @@
 // whose message names the quantity and the offending value. A run that goes
 // numerically wrong (NaN, a body escaping through a wall) throws
 // grainflow::numerical_error, which says where (body id, step, time) and why.
+#include <array>
 #include <cmath>
 #include <charconv>
 #include <sstream>
@@ -86,6 +87,20 @@ inline void require_non_negative(std::string_view name, double value) {
 inline void require_in_range(std::string_view name, double value, double lo, double hi) {
     require_finite(name, value);
     if (!(value >= lo && value <= hi)) throw error(detail::cat(name, " must be in [", lo, ", ", hi, "], got ", value));
+}
+
+/// The names of a rectangle's bounds in messages: {x low, x high, y low, y high}.
+using BoundNames = std::array<std::string_view, 4>;
+
+/// A rectangle's four bounds are finite and each high bound exceeds its low
+/// one; the messages name `who`, the bound and the values.
+inline void require_rectangle(std::string_view who, const BoundNames& names, double x_lo, double x_hi, double y_lo,
+                              double y_hi) {
+    const double value[4] = {x_lo, x_hi, y_lo, y_hi};
+    for (std::size_t k = 0; k < 4; ++k) require_finite(detail::cat(who, " ", names[k]), value[k]);
+    for (std::size_t axis = 0; axis < 2; ++axis)
+        require(value[2 * axis + 1] > value[2 * axis], who, " ", names[2 * axis + 1], " (", value[2 * axis + 1],
+                ") must exceed ", names[2 * axis], " (", value[2 * axis], ")");
 }
 
 /// Warnings (for example a time step close to the contact time) go through one

@@ -108,10 +108,11 @@ struct SizeDistribution {
         require(kind != Kind::gaussian || mono() || cutoff >= min_cutoff,
                 "size distribution cutoff must be >= ", min_cutoff, " (a gaussian keeps the fraction erf(cutoff / sqrt 2) "
                 "of its draws), got ", cutoff);
-        require(mono() || 1 - (kind == Kind::uniform ? spread : cutoff * spread) >= 0.1,
+        require(mono() || 1 - (kind == Kind::uniform ? spread : cutoff * spread) >= min_body_scale,
                 "size distribution: the smallest scale 1 - ", kind == Kind::uniform ? "spread" : "cutoff x spread",
-                " = ", 1 - (kind == Kind::uniform ? spread : cutoff * spread), " must be >= 0.1");
-        require(max_scale() <= 10, "size distribution: the largest scale ", max_scale(), " must be <= 10");
+                " = ", 1 - (kind == Kind::uniform ? spread : cutoff * spread), " must be >= ", min_body_scale);
+        require(max_scale() <= max_body_scale, "size distribution: the largest scale ", max_scale(), " must be <= ",
+                max_body_scale);
     }
     /// One scale from the stream (uniform: one draw; gaussian: Box-Muller, redrawn beyond the cut-off).
     double draw(Random& rng) const {

@@ -57,31 +57,36 @@ inline void set_threads(int n) {
 
 /// When a step on several threads gives them up for one, and when it tries
 /// them again (Simulation::set_thread_fallback; docs/performance.md, "Threads
-/// on a shared machine"). The step watches its force phase (the pair and wall
-/// kernels, most of a step): in each period, the phase's wall time on the
-/// team against the time the fastest of its threads, at the speed it showed,
-/// would take for all of the phase's work alone. Where another process holds
-/// one of the cores, the thread that shares it arrives late at every barrier
-/// and the ratio exceeds 1; on cores of its own it is about 1 / threads. The
-/// bits are the same on any number of threads, so the switch changes nothing
-/// but the speed.
+/// on a shared machine"). The step measures its own speed, body-steps per
+/// wall second over periods, on its threads and, in a probe period now and
+/// then, on one thread. Where another process holds one of the cores, the
+/// thread that shares it arrives late at every barrier and the team runs
+/// slower than one thread would; on cores of their own, two threads run
+/// about 1.8 times one. The bits are the same on any number of threads, so
+/// the switch changes nothing but the speed.
 struct ThreadFallback {
     bool enabled = true;  ///< false: the step keeps its threads, whatever it measures
     /// A period: this much wall time at least (the scheduler's time slices are
     /// milliseconds: a period sees many of them). > 0.
-    double period_seconds = 0.5;
-    /// Consecutive periods over `ratio` that make the step fall back: one slow
-    /// period (another program's burst) is not enough. >= 1.
-    int periods = 3;
-    /// A period is slow when the force phase's wall time exceeds `ratio` times
-    /// the one-thread estimate. 1: fall back only when the threads are slower
-    /// than one would be. > 0.
+    double period_seconds = 0.25;
+    /// Consecutive team periods slower than `ratio` times one thread that
+    /// make the step fall back: one slow period (another program's burst) is
+    /// not enough. >= 1.
+    int periods = 2;
+    /// A team period is slow when its time per body-step exceeds `ratio` times
+    /// one thread's (1: fall back only when the threads are slower than one
+    /// would be). > 0.
     double ratio = 1.0;
-    /// After a fallback the step tries its threads again after this much wall
-    /// time on one thread, doubled at every fallback after the first (so a
-    /// machine that stays busy costs a period or three of slow steps now and
-    /// then, fewer and fewer); 0: never. >= 0.
+    /// After a fallback the step tries its threads again (one period) after
+    /// this much wall time on one thread, doubled at every fallback after the
+    /// first (so a machine that stays busy costs a slow period now and then,
+    /// fewer and fewer); 0: never. >= 0.
     double retry_seconds = 60;
+    /// One thread's speed is measured in the first period and again in a
+    /// probe period once this much wall time has passed since the last
+    /// measurement (a probe costs an idle machine the second thread for one
+    /// period: 0.25 s in 60, 0.2 % of the run). > 0.
+    double probe_seconds = 60;
 };
 
 /// A change of the step's threads (Simulation::thread_use).
@@ -89,8 +94,8 @@ struct ThreadEvent {
     std::int64_t step = 0;  ///< the step count after which it happened (step_count())
     double time = 0;        ///< the simulated time then (time())
     int from = 1, to = 1;   ///< threads before and after
-    /// A fallback: the ratio of its last period (force phase wall time over
-    /// the one-thread estimate); a retry: 0.
+    /// A fallback: the ratio of its last period (the team's time per body-step
+    /// over one thread's); a retry: 0.
     double ratio = 0;
     /// A fallback: the wall seconds on one thread before the retry (0: none).
     double retry_after = 0;
@@ -100,10 +105,11 @@ struct ThreadEvent {
 /// How the step used its threads (Simulation::thread_use).
 struct ThreadUse {
     int requested = 1;  ///< threads the last step would use without a fallback (detail::threads_for)
-    int used = 1;       ///< distinct threads that ran the last step's ranges
+    int used = 1;       ///< distinct threads that ran the last step's ranges (a probe's step not counted)
     std::int64_t threaded_steps = 0;  ///< steps in which more than one thread ran ranges
-    /// The last watch period's ratio (force phase wall time over the
-    /// one-thread estimate); NaN before a period ended.
+    std::int64_t probe_steps = 0;     ///< steps run on one thread to measure its speed (ThreadFallback)
+    /// The last team period's ratio (its time per body-step over one
+    /// thread's); NaN before one ended.
     double ratio = std::numeric_limits<double>::quiet_NaN();
     std::vector<ThreadEvent> events;  ///< fallbacks and retries, in order
     bool fallen_back() const { return used < requested && !events.empty() && events.back().to == 1; }
@@ -116,8 +122,8 @@ namespace detail {
 /// the periods of an idle and of a busy machine.
 class SlowStreak {
 public:
-    /// A period ended: `wall` seconds of the force phase on the team, `alone`
-    /// the one-thread estimate of the same work. True when the step should
+    /// A team period ended: `wall` seconds on the team for some work, `alone`
+    /// the seconds one thread took for as much. True when the step should
     /// fall back. A period with nothing measured (a zero) leaves the streak as it is.
     bool end_period(double wall, double alone, const ThreadFallback& f) {
         if (!(wall > 0) || !(alone > 0)) return false;
@@ -139,6 +145,12 @@ private:
 /// tests make a thread late with it and watch the step fall back). Null in
 /// any program.
 inline void (*force_phase_hook)(int thread) = nullptr;
+
+/// A test's clock for the fallback's watch (ThreadPlan::watch): when set,
+/// the watch reads its time from it instead of the steady clock, so that a
+/// test can feed it the speeds of an idle and of a busy machine. Null in any
+/// program.
+inline double (*watch_clock)() = nullptr;
 
 /// Elements a thread gets at least before a loop is split (below it the fork
 /// and join, about a microsecond, would cost more than the loop). A variable,

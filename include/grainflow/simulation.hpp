@@ -115,7 +115,7 @@ public:
         forces_.store_outputs = keep_records_ || detail::sampling_due<Simulation>(observers_, clock_.step + 1);
         detail::run_team(T, [&](const detail::Team& team) { step_phases(team); });
         clock_.advance(def_.dt);
-        threads_.watch(asked, T, clock_.step, clock_.time);
+        threads_.watch(asked, T, clock_.step, clock_.time, store_.bodies.size());
         if (energy_check_due_) guard_energy();  // after a rebuild: at the step's end, where x, v and F agree
         // observers before the discharge: reinsertion moves bodies, and what
         // an observer sees (bodies, contacts()) must be of the force instant
@@ -390,9 +390,8 @@ private:
         if ((rebuild_now || scatter_stale) && !team.serial([&] { rebuild_and_split(rebuild_now); })) return;
 
         const CircleView c = store_.view();
-        const double force_start = threads_.timed_ranges(team, [&](int r) { return contact_forces(c, r); });
+        threads_.timed_ranges(team, [&](int r) { return contact_forces(c, r); });
         team.sync();
-        threads_.end_timed_phase(team, force_start);
         if (!team.serial([&] { contacts_done(); })) return;
 
         threads_.for_each_range(team, [&](int r) { collect_and_kick(r); });
@@ -413,9 +412,10 @@ private:
         const auto [lo, hi] = threads_.bodies(r, B.size());
         RangeTally& tally = threads_.tally(r);
         tally.ran_on = thread;
-        detail::kick_drift(hi - lo, def_.dt, def_.gravity, B.x.data() + lo, B.y.data() + lo, B.theta.data() + lo,
-                           B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo, B.fy.data() + lo,
-                           B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
+        detail::verlet_half<true>(hi - lo, def_.dt, def_.gravity, B.x.data() + lo, B.y.data() + lo,
+                                  B.theta.data() + lo, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo,
+                                  B.fx.data() + lo, B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo,
+                                  B.inv_inertia.data() + lo);
         if constexpr (one_circle) {
             tally.moved = detail::any_moved_beyond(hi - lo, skin_limit2, B.x.data() + lo, B.y.data() + lo,
                                                    neighbors_.ref_x.data() + lo,
@@ -481,9 +481,9 @@ private:
         const auto [wlo, whi] = threads_.walls(r, neighbors_.walls.size());
         const auto [clo, chi] = threads_.circles(r, store_.circle_count());
         forces_.collect(store_, neighbors_.walls, wlo, whi, clo, chi, lo, hi);
-        detail::kick(hi - lo, def_.dt, def_.gravity, B.vx.data() + lo, B.vy.data() + lo, B.omega.data() + lo,
-                     B.fx.data() + lo, B.fy.data() + lo, B.torque.data() + lo, B.inv_mass.data() + lo,
-                     B.inv_inertia.data() + lo);
+        detail::verlet_half<false>(hi - lo, def_.dt, def_.gravity, nullptr, nullptr, nullptr, B.vx.data() + lo,
+                                   B.vy.data() + lo, B.omega.data() + lo, B.fx.data() + lo, B.fy.data() + lo,
+                                   B.torque.data() + lo, B.inv_mass.data() + lo, B.inv_inertia.data() + lo);
         long out = 0;  // the bodies that left: discharge_and_reinsert's test
         if constexpr (Boundary::has_exits) {
             if (boundary_.is_open())

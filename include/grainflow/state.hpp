@@ -15,6 +15,13 @@ namespace grainflow {
 using index_t = std::int32_t;
 
 /// One body to put into a scene (the initial condition).
+/// The range of a body's scale (BodyInit::scale): a ratio of 100 in size
+/// between the smallest and largest disc. The cell grid is sized by the largest
+/// circle and the time step by the smallest, so a wider spread would put
+/// thousands of small circles in a cell and take thousands of steps per contact
+/// of the large ones; the checks and tests cover this range.
+inline constexpr double min_body_scale = 0.1, max_body_scale = 10.0;
+
 struct BodyInit {
     BodyKind kind = BodyKind::disc;
     double x = 0, y = 0;    ///< centre of mass [d]
@@ -23,7 +30,7 @@ struct BodyInit {
     double omega = 0;       ///< [1/sqrt(d/g)]
     /// Linear size relative to the kind's geometry (polydisperse discs): radius
     /// x scale, mass x scale^2, inertia x scale^4. One-circle shapes only; 1 for
-    /// every other shape. In [0.1, 10].
+    /// every other shape. In [min_body_scale, max_body_scale].
     double scale = 1.0;
 };
 

@@ -349,8 +349,9 @@ BOOST_AUTO_TEST_SUITE_END()
 // KE 6e-16 after 10 steps, 1.6e-13 after 1000, 5.9e-13 after 3000). The
 // tolerances are 5 to 10 times the differences measured after 1000 steps
 // (docs/accuracy.md), so that another compiler's or LAMMPS build's round-off
-// passes (a CPU without AVX-512 gives grainflow the same bits: its scalar pair
-// kernel, measured with GRAINFLOW_NO_AVX512); a force changed by a relative 1e-9 or more
+// passes (grainflow's bits do not depend on its SIMD backend: AVX-512, AVX2 and
+// plain loops give the same state hashes, tests/parallel/threads.cpp and
+// test_pair_rows_avx2 / _scalar); a force changed by a relative 1e-9 or more
 // does not (the Hertz factor sqrt(R delta) times 1 + 1e-6: KE differs by
 // 1.4e-6, positions by 5.8e-9 d; docs/accuracy.md lists the mutations).
 BOOST_AUTO_TEST_CASE(hertz_discs) {

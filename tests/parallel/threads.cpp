@@ -378,16 +378,18 @@ BOOST_AUTO_TEST_CASE(the_barrier_holds_every_thread_until_the_last_arrives, *boo
         }
 }
 
-// The fallback's criterion on synthetic periods (force phase wall time, the
-// one-thread estimate). An idle machine on 2 threads: ratio about 0.55 (a
-// speed-up of 1.8), with one slow period in five and two in a row now and
-// then (another program's burst): never falls back. A busy core: three
-// periods in a row over 1 fall back, at the third. The bugs caught: a streak
-// that is not reset by a good period (the idle machine falls back), a
-// decision on one period (the bursts do), a ratio the wrong way up.
+// The fallback's criterion on synthetic periods (the team's time for some
+// work, one thread's for as much), with 3 periods in a row (the default is
+// 2: 3 shows the streak better). An idle machine on 2 threads: ratio about
+// 0.55 (a speed-up of 1.8), with one slow period in five and two in a row
+// now and then (another program's burst): never falls back. A busy core:
+// three periods in a row over 1 fall back, at the third. The bugs caught: a
+// streak that is not reset by a good period (the idle machine falls back),
+// a decision on one period (the bursts do), a ratio the wrong way up.
 BOOST_AUTO_TEST_CASE(the_fallback_needs_consecutive_slow_periods) {
-    const gf::ThreadFallback f;  // the defaults: 3 periods over a ratio of 1
-    BOOST_TEST(f.periods == 3);
+    BOOST_TEST(gf::ThreadFallback{}.periods == 2);
+    gf::ThreadFallback f;
+    f.periods = 3;
     BOOST_TEST(f.ratio == 1.0);
     gf::detail::SlowStreak idle;
     int fell = 0;
@@ -453,13 +455,15 @@ struct LateThreadHook {
     }
 };
 
-/// A fallback's watch in milliseconds (the tests' steps take tens of
-/// microseconds, a late one a millisecond): periods of 2 ms, three in a row.
+/// A fallback's watch in milliseconds (the tests' steps take a few to tens
+/// of microseconds, a late one a millisecond): periods of 0.5 ms, three in a
+/// row, one thread measured again every 50 ms.
 gf::ThreadFallback quick_watch(double retry_seconds) {
     gf::ThreadFallback f;
-    f.period_seconds = 0.002;
+    f.period_seconds = 0.0005;
     f.periods = 3;
     f.retry_seconds = retry_seconds;
+    f.probe_seconds = 0.05;
     return f;
 }
 
@@ -495,14 +499,19 @@ BOOST_AUTO_TEST_CASE(a_run_that_falls_back_mid_run_keeps_the_bits) {
     late_thread = true;
     sim->run(after);
     const gf::ThreadUse& u = sim->thread_use();
-    BOOST_REQUIRE(u.events.size() == 1u);
+    BOOST_REQUIRE_MESSAGE(u.events.size() == 1u, u.events.size() << " thread events (" << u.probe_steps
+                                                                  << " probe steps, ratio " << u.ratio << ")");
     const gf::ThreadEvent& e = u.events[0];
-    // the watch: the first step starts a period, and each of the three
-    // periods ends at a step of its own (a step of 1 ms or more, a period of
-    // 2 ms: one to three steps each): step 304 at the earliest; at most a
-    // fifth of the steps
-    BOOST_TEST(e.step >= before + 4);
-    BOOST_TEST(e.step < before + after / 5, "fell back at step " << e.step);
+    // the watch: a probe of one thread first (0.5 ms of steps of a few to
+    // tens of microseconds, its first step untimed), then the team's first
+    // step untimed and three periods, each ending at a step of its own (a
+    // step of 1 ms or more, longer than a period): the probe's steps + 4 at
+    // the earliest; at most half the steps (the probe's are ten to a few
+    // hundred, by the machine's and the build's speed)
+    BOOST_TEST(u.probe_steps >= 2);
+    BOOST_TEST(e.step >= before + u.probe_steps + 4);
+    BOOST_TEST(e.step < before + after / 2, "fell back at step " << e.step << " after " << u.probe_steps
+                                                                  << " probe steps");
     BOOST_TEST(e.from == 2);
     BOOST_TEST(e.to == 1);
     // thread 1's force phase takes 1 ms, the whole step's work on thread 0
@@ -512,7 +521,8 @@ BOOST_AUTO_TEST_CASE(a_run_that_falls_back_mid_run_keeps_the_bits) {
     BOOST_TEST(u.fallen_back());
     BOOST_TEST(u.requested == 2);
     BOOST_TEST(u.used == 1);
-    BOOST_TEST(u.threaded_steps == e.step);  // 2 threads up to the fallback, one after it
+    // 2 threads up to the fallback but for the probe, one after it
+    BOOST_TEST(u.threaded_steps + u.probe_steps == e.step);
     BOOST_TEST(sim->state_hash() == one->state_hash(), "after the fallback at step " << e.step);
 }
 
@@ -543,9 +553,8 @@ BOOST_AUTO_TEST_CASE(a_fallback_tries_the_threads_again_and_waits_longer_each_ti
     BOOST_TEST(events[0].retry_after == 0.01);
     BOOST_TEST(events[1].from == 1);
     BOOST_TEST(events[1].to == 2);
-    // the retry after 10 ms on one thread (the clock looked at every 16 steps)
+    // the retry after 10 ms on one thread (at the end of a period)
     BOOST_TEST(events[1].step > events[0].step);
-    BOOST_TEST(events[1].step % 16 == 0);
     BOOST_TEST(events[1].wall - events[0].wall >= 0.01);
     BOOST_TEST(events[2].to == 1);
     BOOST_TEST(events[2].retry_after == 0.02);
@@ -574,5 +583,8 @@ BOOST_AUTO_TEST_CASE(the_fallback_settings_are_checked) {
     f = {};
     f.retry_seconds = -1;
     gtest::expect_error([&] { sim->set_thread_fallback(f); }, {"retry_seconds"});
+    f = {};
+    f.probe_seconds = 0;
+    gtest::expect_error([&] { sim->set_thread_fallback(f); }, {"probe_seconds"});
     BOOST_TEST(!sim->thread_fallback().enabled);  // a rejected setting changes nothing
 }

@@ -191,6 +191,125 @@ BOOST_AUTO_TEST_CASE(thread_plan_ranges_cover_the_arrays) {
     BOOST_TEST(plan.walls(0, 7).second == 7u);
 }
 
+namespace {
+
+/// The fallback watch's clock in this test (detail::watch_clock): seconds
+/// that the driver below advances by each step's cost on the machine it
+/// emulates.
+double fake_now = 0;
+double fake_clock() { return fake_now; }
+
+/// Steps of n bodies, 2 threads asked for, through ThreadPlan as
+/// Simulation::step uses it: one thread when capped(), else the team; each
+/// step costs n / (body-steps per second of one thread or of the team).
+struct WatchDriver {
+    static constexpr std::size_t n = 1000;
+    gf::Bodies bodies;
+    gf::ThreadPlan plan;
+    std::int64_t step = 0, on_one = 0;
+    double one_rate = 1e7, team_rate = 1.8e7;  ///< body-steps/s: an idle 2-core machine
+    WatchDriver() {
+        bodies.resize(n);
+        for (std::size_t b = 0; b < n; ++b) bodies.first_circle[b] = static_cast<index_t>(b);
+        fake_now = 1000;
+        gf::detail::watch_clock = fake_clock;
+        plan.set_fallback({});  // the defaults: periods of 0.25 s, 2 in a row, ratio 1, retry 60 s, probe 60 s
+    }
+    ~WatchDriver() { gf::detail::watch_clock = nullptr; }
+    void run_for(double seconds) {
+        const double end = fake_now + seconds;
+        while (fake_now < end) {
+            const int T = plan.capped() ? 1 : 2;
+            if (plan.ranges() != T) plan.reset(T, bodies, n);
+            for (int r = 0; r < T; ++r) plan.tally(r).ran_on = r;
+            fake_now += static_cast<double>(n) / (T == 1 ? one_rate : team_rate);
+            on_one += T == 1 ? 1 : 0;
+            ++step;
+            plan.watch(2, T, step, 1e-3 * static_cast<double>(step), n);
+        }
+    }
+};
+
+}  // namespace
+
+// The fallback's watch (ThreadPlan::watch) on an emulated machine: the
+// team's speed against one thread's, measured in probe periods. Idle (the
+// team 1.8 times one thread): only the probes run on one thread, no
+// fallback. Busy (the team at a quarter of one thread, the figure of
+// docs/performance.md's busy core): the probe, two slow team periods, then
+// one thread, at the ratio 4 exactly; the retry after 60 s finds it still
+// busy and waits 120 s; once idle the next retry keeps the team. The bugs
+// caught: a ratio the wrong way up (idle falls back), no probe (never falls
+// back), a retry that does not double its wait or never returns to the team.
+BOOST_AUTO_TEST_CASE(the_fallback_compares_the_team_with_a_one_thread_probe) {
+    WatchDriver idle;
+    BOOST_TEST(idle.plan.capped());  // the first period measures one thread
+    idle.run_for(150);
+    const gf::ThreadUse& u = idle.plan.use();
+    BOOST_TEST(u.events.empty());
+    // probes at the start, after 60 s and after 120 s: 3 periods of 0.25 s on one thread,
+    // each of 2500 steps of 1e-4 s plus its untimed first step (and the last team step's)
+    BOOST_TEST(u.probe_steps == idle.on_one);
+    BOOST_TEST(idle.on_one >= 3 * 2500);
+    BOOST_TEST(idle.on_one <= 3 * 2503);
+    BOOST_TEST(u.ratio == 1e7 / 1.8e7, boost::test_tools::tolerance(1e-9));  // team time over one thread's, per body-step
+    BOOST_TEST(u.used == 2);
+
+    WatchDriver busy;
+    busy.team_rate = 0.25e7;
+    busy.run_for(1.0);
+    BOOST_REQUIRE(busy.plan.use().events.size() == 1u);
+    const gf::ThreadEvent first = busy.plan.use().events[0];
+    BOOST_TEST(first.from == 2);
+    BOOST_TEST(first.to == 1);
+    BOOST_TEST(first.ratio == 4.0, boost::test_tools::tolerance(1e-9));
+    BOOST_TEST(first.retry_after == 60.0);
+    // the probe (2501 steps of 1e-4 s) and two team periods (626 steps of 4e-4 s each, and one untimed)
+    BOOST_TEST(first.step >= 2500 + 2 * 625);
+    BOOST_TEST(first.step <= 2503 + 2 * 627 + 1);
+    BOOST_TEST(busy.plan.capped());
+    busy.run_for(61);  // the retry: one team period, still busy
+    auto ev = busy.plan.use().events;
+    BOOST_REQUIRE(ev.size() == 3u);
+    BOOST_TEST(ev[1].to == 2);
+    BOOST_TEST(ev[1].wall - first.wall >= 60.0);
+    BOOST_TEST(ev[1].wall - first.wall <= 60.25 + 1e-3);
+    BOOST_TEST(ev[2].to == 1);
+    BOOST_TEST(ev[2].retry_after == 120.0);
+    busy.team_rate = 1.8e7;  // the other process ends
+    busy.run_for(121);
+    ev = busy.plan.use().events;
+    BOOST_REQUIRE(ev.size() == 4u);
+    BOOST_TEST(ev[3].to == 2);
+    BOOST_TEST(ev[3].wall - ev[2].wall >= 120.0);
+    BOOST_TEST(!busy.plan.capped());
+    BOOST_TEST(busy.plan.use().ratio == 1e7 / 1.8e7, boost::test_tools::tolerance(1e-9));
+    // back on the team for good: its probes of one thread resume (60 s after the last measurement)
+    const std::int64_t probes = busy.plan.use().probe_steps;
+    busy.run_for(61);
+    BOOST_TEST(busy.plan.use().probe_steps - probes >= 2500);
+    BOOST_TEST(busy.plan.use().events.size() == 4u);
+
+    // the fallback off: the team throughout, however slow, and no probe
+    WatchDriver off;
+    off.plan.set_fallback({.enabled = false});
+    off.team_rate = 0.25e7;
+    off.run_for(2);
+    BOOST_TEST(off.on_one == 0);
+    BOOST_TEST(off.plan.use().probe_steps == 0);
+    BOOST_TEST(off.plan.use().used == 2);
+    BOOST_TEST(off.plan.use().events.empty());
+
+    // a busy process that arrives mid-run: two team periods after it, one thread
+    WatchDriver later;
+    later.run_for(10);
+    const std::int64_t arrived = later.step;
+    later.team_rate = 0.25e7;
+    later.run_for(2);
+    BOOST_REQUIRE(later.plan.use().events.size() == 1u);
+    BOOST_TEST(later.plan.use().events[0].step - arrived <= 3 * 627);  // the period under way and two slow ones
+}
+
 BOOST_AUTO_TEST_CASE(scene_checks_name_the_quantity) {
     gf::SimulationDef def;
     def.dt = 0;

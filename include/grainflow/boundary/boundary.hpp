@@ -51,6 +51,42 @@ private:
     double slack_ = 2.0;
 };
 
+/// What every silo shares: EscapeSlack; walls as segments that Derived::build()
+/// writes (reading is_open()) at construction and again when the orifices open;
+/// the container of side walls at x = +-half_width from the base to wall_height
+/// (Derived::def()). Derived befriends WalledSilo<Derived> for build().
+template <class Derived>
+class WalledSilo : public EscapeSlack {
+public:
+    const std::vector<geometry::Segment>& segments() const { return segments_; }
+    Rect container() const {
+        const auto& def = static_cast<const Derived&>(*this).def();
+        return {-def.half_width, def.half_width, 0.0, def.wall_height};
+    }
+    void open() {
+        open_ = true;
+        static_cast<Derived&>(*this).build();
+    }
+    bool is_open() const { return open_; }
+
+protected:
+    std::vector<geometry::Segment> segments_;  ///< written by Derived::build()
+
+private:
+    bool open_ = false;
+};
+
+/// validate() of a silo with one orifice of width W between side walls at
+/// x = +-half_width: both W and the silo's width exceed the largest circle
+/// diameter (the messages name `orifice` and `silo`).
+inline void require_one_orifice_fits(std::string_view orifice, double width, std::string_view silo,
+                                     double half_width, double largest_circle_diameter) {
+    require(width > largest_circle_diameter, orifice, " (", width, ") must exceed the largest circle diameter (",
+            largest_circle_diameter, ")");
+    require(2 * half_width > largest_circle_diameter, silo, " ", 2 * half_width, " cannot hold a circle of diameter ",
+            largest_circle_diameter);
+}
+
 /// Gives a boundary that derives its escape tolerance from the bodies present
 /// (EscapeSlack) the largest bounding radius of those bodies; other boundaries
 /// have none to set.
@@ -118,12 +154,7 @@ public:
 
     Box() : Box(Rect{-50, 50, 0, 100}) {}
     explicit Box(Rect r) : rect_(r) {
-        require_finite("box x_min", r.x_min);
-        require_finite("box x_max", r.x_max);
-        require_finite("box y_min", r.y_min);
-        require_finite("box y_max", r.y_max);
-        require(r.x_max > r.x_min, "box x_max (", r.x_max, ") must exceed x_min (", r.x_min, ")");
-        require(r.y_max > r.y_min, "box y_max (", r.y_max, ") must exceed y_min (", r.y_min, ")");
+        require_rectangle("box", {"x_min", "x_max", "y_min", "y_max"}, r.x_min, r.x_max, r.y_min, r.y_max);
         segments_ = {{r.x_min, r.y_min, r.x_max, r.y_min, 0},
                      {r.x_max, r.y_min, r.x_max, r.y_max, 1},
                      {r.x_max, r.y_max, r.x_min, r.y_max, 2},

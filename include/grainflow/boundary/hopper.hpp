@@ -35,7 +35,7 @@ namespace wall_ids {
 inline constexpr int left_incline = 3, right_incline = 4;
 }
 
-class Hopper : public EscapeSlack {
+class Hopper : public WalledSilo<Hopper> {
 public:
     static constexpr std::string_view name = "hopper";
     static constexpr bool has_exits = true;
@@ -72,19 +72,10 @@ public:
     /// x of the right inclined wall at height y in [0, junction_height()] (the left one is its mirror).
     double incline_x(double y) const { return 0.5 * def_.width + y * tan_; }
 
-    const std::vector<geometry::Segment>& segments() const { return segments_; }
-    Rect container() const { return {-def_.half_width, def_.half_width, 0.0, def_.wall_height}; }
     void validate(double largest_circle_diameter) const {
-        require(def_.width > largest_circle_diameter, "hopper orifice width W (", def_.width,
-                ") must exceed the largest circle diameter (", largest_circle_diameter, ")");
-        require(2 * def_.half_width > largest_circle_diameter, "hopper width ", 2 * def_.half_width,
-                " cannot hold a circle of diameter ", largest_circle_diameter);
+        require_one_orifice_fits("hopper orifice width W", def_.width, "hopper width", def_.half_width,
+                                 largest_circle_diameter);
     }
-    void open() {
-        open_ = true;
-        build();
-    }
-    bool is_open() const { return open_; }
     int orifice_count() const { return 1; }
 
     /// Entirely below the orifice line y = 0.
@@ -101,12 +92,13 @@ public:
     /// rounding an edge into the space under an inclined wall).
     bool escaped(double x, double y) const {
         if (inside(x, y)) return false;
-        if (!open_) return true;
+        if (!is_open()) return true;
         const geometry::Segment orifice{-0.5 * def_.width, 0.0, 0.5 * def_.width, 0.0, wall_ids::base};
         return geometry::distance2(orifice, x, y) > escape_slack() * escape_slack();
     }
 
 private:
+    friend class WalledSilo<Hopper>;
     void build() {
         const double hw = def_.half_width, h = def_.wall_height, w = 0.5 * def_.width, hj = junction_;
         segments_.clear();
@@ -114,13 +106,11 @@ private:
         segments_.push_back({hw, hj, hw, h, wall_ids::right});
         segments_.push_back({-w, 0.0, -hw, hj, wall_ids::left_incline});
         segments_.push_back({w, 0.0, hw, hj, wall_ids::right_incline});
-        if (!open_) segments_.push_back({-w, 0.0, w, 0.0, wall_ids::base});
+        if (!is_open()) segments_.push_back({-w, 0.0, w, 0.0, wall_ids::base});
     }
 
     Def def_;
     double tan_ = 0, junction_ = 0;
-    bool open_ = false;
-    std::vector<geometry::Segment> segments_;
 };
 
 static_assert(check_boundary<Hopper>());

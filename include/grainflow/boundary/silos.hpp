@@ -21,7 +21,7 @@ inline constexpr int base = 0, left = 1, right = 2;
 }
 
 /// Side-wall silo. The study: half_width 50, orifice in the right wall from 3.5 to 3.5 + W.
-class LateralOrifice : public EscapeSlack {
+class LateralOrifice : public WalledSilo<LateralOrifice> {
 public:
     static constexpr std::string_view name = "lateral_orifice";
     static constexpr bool has_exits = true;
@@ -47,19 +47,9 @@ public:
     }
 
     const Def& def() const { return def_; }
-    const std::vector<geometry::Segment>& segments() const { return segments_; }
-    Rect container() const { return {-def_.half_width, def_.half_width, 0.0, def_.wall_height}; }
     void validate(double largest_circle_diameter) const {
-        require(def_.width > largest_circle_diameter, "orifice width W (", def_.width,
-                ") must exceed the largest circle diameter (", largest_circle_diameter, ")");
-        require(2 * def_.half_width > largest_circle_diameter, "silo width ", 2 * def_.half_width,
-                " cannot hold a circle of diameter ", largest_circle_diameter);
+        require_one_orifice_fits("orifice width W", def_.width, "silo width", def_.half_width, largest_circle_diameter);
     }
-    void open() {
-        open_ = true;
-        build();
-    }
-    bool is_open() const { return open_; }
     int orifice_count() const { return 1; }
 
     bool circle_outside(double x, double, double r) const {
@@ -74,11 +64,12 @@ public:
         const double side = def_.right_wall ? x : -x;  // > hw: beyond the orifice wall
         if (y < 0 && std::fabs(x) <= hw) return true;
         if (side < -hw) return true;
-        if (side > hw) return !(open_ && y <= def_.bottom + def_.width + escape_slack());
+        if (side > hw) return !(is_open() && y <= def_.bottom + def_.width + escape_slack());
         return false;
     }
 
 private:
+    friend class WalledSilo<LateralOrifice>;
     void build() {
         const double hw = def_.half_width, h = def_.wall_height;
         const double xo = def_.right_wall ? hw : -hw;  // orifice wall
@@ -88,7 +79,7 @@ private:
         segments_.clear();
         segments_.push_back({-hw, 0.0, hw, 0.0, wall_ids::base});
         segments_.push_back({xs, 0.0, xs, h, id_s});
-        if (!open_) {
+        if (!is_open()) {
             segments_.push_back({xo, 0.0, xo, h, id_o});
         } else {
             // no piece of zero length: an orifice may start at the base or reach the wall top
@@ -98,12 +89,10 @@ private:
     }
 
     Def def_;
-    bool open_ = false;
-    std::vector<geometry::Segment> segments_;
 };
 
 /// Base orifices, given as intervals [x_lo, x_hi] of the base.
-class BaseOrifices : public EscapeSlack {
+class BaseOrifices : public WalledSilo<BaseOrifices> {
 public:
     static constexpr std::string_view name = "base_orifices";
     static constexpr bool has_exits = true;
@@ -152,8 +141,6 @@ public:
     }
 
     const Def& def() const { return def_; }
-    const std::vector<geometry::Segment>& segments() const { return segments_; }
-    Rect container() const { return {-def_.half_width, def_.half_width, 0.0, def_.wall_height}; }
     void validate(double largest_circle_diameter) const {
         // adjacent intervals (L = 0) form one opening: check the merged widths
         double lo = def_.orifices.front().lo, hi = def_.orifices.front().hi;
@@ -170,11 +157,6 @@ public:
         }
         check(lo, hi);
     }
-    void open() {
-        open_ = true;
-        build();
-    }
-    bool is_open() const { return open_; }
     int orifice_count() const { return static_cast<int>(def_.orifices.size()); }
 
     bool circle_outside(double, double y, double r) const { return y + r <= 0.0; }
@@ -198,19 +180,20 @@ public:
     bool escaped(double x, double y) const {
         if (std::fabs(x) > def_.half_width) return true;
         if (y >= 0) return false;
-        if (!open_) return true;
+        if (!is_open()) return true;
         for (const Interval& o : def_.orifices)
             if (x >= o.lo - escape_slack() && x <= o.hi + escape_slack()) return false;
         return true;
     }
 
 private:
+    friend class WalledSilo<BaseOrifices>;
     void build() {
         const double hw = def_.half_width, h = def_.wall_height;
         segments_.clear();
         segments_.push_back({-hw, 0.0, -hw, h, wall_ids::left});
         segments_.push_back({hw, 0.0, hw, h, wall_ids::right});
-        if (!open_) {
+        if (!is_open()) {
             segments_.push_back({-hw, 0.0, hw, 0.0, wall_ids::base});
             return;
         }
@@ -223,8 +206,6 @@ private:
     }
 
     Def def_;
-    bool open_ = false;
-    std::vector<geometry::Segment> segments_;
 };
 
 static_assert(check_boundary<LateralOrifice>());

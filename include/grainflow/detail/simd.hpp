@@ -80,28 +80,24 @@ GRAINFLOW_SIMD_INLINE mask8 lanes_below(std::ptrdiff_t k) {
 
 // ---- the AVX2 backend's permutation tables (4-bit lane indices, packed) ----
 namespace tables {
-/// compress of 4 doubles: the int32 lanes (2 l, 2 l + 1) of the k-th set lane l, nibbles 2k, 2k + 1
-constexpr std::uint32_t compress4(unsigned m) {
+/// The int32 lane pairs (2 i, 2 i + 1) that move 4 doubles between each set
+/// lane l of m and its rank k among the set lanes, packed a nibble a lane:
+/// compress, slot k takes lane l; expand, lane l takes slot k.
+constexpr std::uint32_t rank_moves4(unsigned m, bool expand) {
     std::uint32_t r = 0;
     unsigned k = 0;
     for (unsigned l = 0; l < 4; ++l)
         if ((m >> l) & 1u) {
-            r |= (2u * l) << (8u * k) | (2u * l + 1u) << (8u * k + 4u);
+            const unsigned to = expand ? l : k, from = expand ? k : l;
+            r |= (2u * from) << (8u * to) | (2u * from + 1u) << (8u * to + 4u);
             ++k;
         }
     return r;
 }
+/// compress of 4 doubles: nibbles 2k, 2k + 1 = the int32 lanes of the k-th set lane
+constexpr std::uint32_t compress4(unsigned m) { return rank_moves4(m, false); }
 /// expand of 4 doubles: lane i (set) takes the double popcount(m below i)
-constexpr std::uint32_t expand4(unsigned m) {
-    std::uint32_t r = 0;
-    unsigned j = 0;
-    for (unsigned i = 0; i < 4; ++i)
-        if ((m >> i) & 1u) {
-            r |= (2u * j) << (8u * i) | (2u * j + 1u) << (8u * i + 4u);
-            ++j;
-        }
-    return r;
-}
+constexpr std::uint32_t expand4(unsigned m) { return rank_moves4(m, true); }
 /// compress of 8 lane indices: nibble k = the k-th set lane
 constexpr std::uint32_t index8(unsigned m) {
     std::uint32_t r = 0;
@@ -372,19 +368,17 @@ GRAINFLOW_SIMD_INLINE V8 expand_load(mask8 m, const double* src) {
     return {half(lo, src), half(hi, src + popcount(lo))};
 }
 GRAINFLOW_SIMD_INLINE void cols_to_rows4(V8 a, V8 b, V8 c, double (*rows)[4]) {
-    __m256d z = _mm256_setzero_pd(), z2 = z;
-    __m256d a0 = a.lo, b0 = b.lo, c0 = c.lo;
-    avx2::transpose4(a0, b0, c0, z);
-    _mm256_store_pd(rows[0], a0);
-    _mm256_store_pd(rows[1], b0);
-    _mm256_store_pd(rows[2], c0);
-    _mm256_store_pd(rows[3], z);
-    __m256d a1 = a.hi, b1 = b.hi, c1 = c.hi;
-    avx2::transpose4(a1, b1, c1, z2);
-    _mm256_store_pd(rows[4], a1);
-    _mm256_store_pd(rows[5], b1);
-    _mm256_store_pd(rows[6], c1);
-    _mm256_store_pd(rows[7], z2);
+    // each half's three columns and a zero column, transposed into four rows
+    const auto half = [](__m256d x, __m256d y, __m256d w, double (*out)[4]) {
+        __m256d z = _mm256_setzero_pd();
+        avx2::transpose4(x, y, w, z);
+        _mm256_store_pd(out[0], x);
+        _mm256_store_pd(out[1], y);
+        _mm256_store_pd(out[2], w);
+        _mm256_store_pd(out[3], z);
+    };
+    half(a.lo, b.lo, c.lo, rows);
+    half(a.hi, b.hi, c.hi, rows + 4);
 }
 GRAINFLOW_SIMD_INLINE void rows4_to_cols(const double* r, V8& a, V8& b, V8& c) {
     __m256d r0 = _mm256_loadu_pd(r), r1 = _mm256_loadu_pd(r + 4), r2 = _mm256_loadu_pd(r + 8),

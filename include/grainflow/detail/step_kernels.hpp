@@ -142,27 +142,13 @@ template <class Count>
     }
 }
 
-/// Velocity Verlet, first half: v += a dt/2 (gravity -g along y), then x += v dt.
-/// The kick is repeated here rather than calling kick() and a drift, on
-/// purpose: one pass over the body arrays instead of two.
-[[gnu::noinline]] inline void kick_drift(std::size_t n, double dt, double g, double* __restrict x, double* __restrict y,
-                                         double* __restrict th, double* __restrict vx, double* __restrict vy,
-                                         double* __restrict w, const double* __restrict fx, const double* __restrict fy,
-                                         const double* __restrict tq, const double* __restrict im,
-                                         const double* __restrict ii) {
-    const double half = 0.5 * dt;
-    for (std::size_t b = 0; b < n; ++b) {
-        vx[b] += half * (fx[b] * im[b]);
-        vy[b] += half * (fy[b] * im[b] - g);
-        w[b] += half * (tq[b] * ii[b]);
-        x[b] += dt * vx[b];
-        y[b] += dt * vy[b];
-        th[b] += dt * w[b];
-    }
-}
-
-/// Velocity Verlet, second half: v += a dt/2 with the new forces.
-[[gnu::noinline]] inline void kick(std::size_t n, double dt, double g, double* __restrict vx, double* __restrict vy,
+/// Velocity Verlet's kick v += a dt/2 (gravity -g along y) over n bodies and,
+/// with Drift, then x += v dt in the same pass (one pass over the body arrays
+/// instead of two): the step's first half is verlet_half<true>, its second
+/// (with the new forces) verlet_half<false>, which leaves x, y, th alone.
+template <bool Drift>
+[[gnu::noinline]] void verlet_half(std::size_t n, double dt, double g, double* __restrict x, double* __restrict y,
+                                   double* __restrict th, double* __restrict vx, double* __restrict vy,
                                    double* __restrict w, const double* __restrict fx, const double* __restrict fy,
                                    const double* __restrict tq, const double* __restrict im,
                                    const double* __restrict ii) {
@@ -171,6 +157,11 @@ template <class Count>
         vx[b] += half * (fx[b] * im[b]);
         vy[b] += half * (fy[b] * im[b] - g);
         w[b] += half * (tq[b] * ii[b]);
+        if constexpr (Drift) {
+            x[b] += dt * vx[b];
+            y[b] += dt * vy[b];
+            th[b] += dt * w[b];
+        }
     }
 }
 

@@ -37,6 +37,10 @@
 
 namespace grainflow::io {
 
+/// Relative tolerance of a checkpoint's body against its kind at its scale
+/// (radius, mass, inertia): round-off of a few operations is ~1e-16.
+inline constexpr double checkpoint_scale_tolerance = 1e-12;
+
 /// What a checkpoint must agree on with the simulation that loads it, by
 /// name: the run parameters the state depends on, the shape's geometry of
 /// every kind it accepts, the law's parameters (laws that list them with
@@ -210,10 +214,14 @@ void read_payload(Reader& r, const SimulationDef& def, const Shape& shape, const
         // a body is its kind's geometry at some scale s (1 but for polydisperse
         // one-circle bodies): radius base s, mass M s^2, inertia I s^4
         const double base = BodyStore<OneCircle>::base_radius(g), sc = B.radius[b] / base;
-        const bool of_kind = std::isfinite(sc) && sc >= 0.1 * (1 - 1e-12) && sc <= 10 * (1 + 1e-12) &&
-                             (one_circle || sc == 1.0) &&
-                             std::fabs(B.mass[b] - g.mass * (sc * sc)) <= 1e-12 * B.mass[b] &&
-                             std::fabs(B.inertia[b] - g.inertia * ((sc * sc) * (sc * sc))) <= 1e-12 * B.inertia[b];
+        // (sc is a quotient of two stored doubles and the mass and inertia were
+        // computed from the scale given, so they agree to a few roundings:
+        // checkpoint_scale_tolerance, far above that and far below any other kind)
+        const double tol = checkpoint_scale_tolerance;
+        const bool of_kind = std::isfinite(sc) && sc >= min_body_scale * (1 - tol) &&
+                             sc <= max_body_scale * (1 + tol) && (one_circle || sc == 1.0) &&
+                             std::fabs(B.mass[b] - g.mass * (sc * sc)) <= tol * B.mass[b] &&
+                             std::fabs(B.inertia[b] - g.inertia * ((sc * sc) * (sc * sc))) <= tol * B.inertia[b];
         require(of_kind, "checkpoint '", path, "' has body ", B.id[b], " with a mass or size not of its kind");
     }
     for (auto* col : B.doubles())

@@ -70,13 +70,8 @@ inline std::pair<double, double> grid_points(const CoarseGrainDef& def) {
 /// Every check of `def`, each message naming the quantity and its value
 /// (grainflow::error); CoarseGrain's constructor runs them before any work.
 inline void check(const CoarseGrainDef& def) {
-    require_finite("CoarseGrain x0", def.x0);
-    require_finite("CoarseGrain x1", def.x1);
-    require_finite("CoarseGrain y0", def.y0);
-    require_finite("CoarseGrain y1", def.y1);
+    require_rectangle("CoarseGrain", {"x0", "x1", "y0", "y1"}, def.x0, def.x1, def.y0, def.y1);
     require_positive("CoarseGrain grid spacing", def.spacing);
-    require(def.x1 > def.x0, "CoarseGrain x1 (", def.x1, ") must be > x0 (", def.x0, ")");
-    require(def.y1 > def.y0, "CoarseGrain y1 (", def.y1, ") must be > y0 (", def.y0, ")");
     require_positive("CoarseGrain kernel width w", def.width);
     require_positive("CoarseGrain kernel cut-off (in units of w)", def.cut);
     require(def.cut <= max_cut, "CoarseGrain kernel cut-off must be <= ", max_cut,

@@ -48,32 +48,61 @@ namespace grainflow::observe::cg {
 // ---- erfcx -------------------------------------------------------------------------
 
 namespace detail {
-/// Taylor polynomials of erfcx about the centres of 128 intervals of width
-/// 1/16 covering [0, 8): degree 8, remainder below (1/32)^9 / 9! max|erfcx^(9)|
-/// ~ 1e-17. Coefficients from the recurrence of y = erfcx: y' = 2 x y -
-/// 2/sqrt(pi), y^(n+1) = 2 x y^(n) + 2 n y^(n-1), started from std::erfc(x)
-/// exp(x^2) at the centre (x^2 exact: centres are multiples of 1/32).
-struct ErfcxTable {
-    static constexpr int intervals = 128;
-    static constexpr int degree = 8;
-    static constexpr double inv_width = 16.0;
-    static constexpr double x_max = intervals / inv_width;  // 8
+/// The Taylor coefficients y^(n)(xc) / n!, n = 0 .. Degree, of y = erfcx about
+/// xc, from the recurrence y' = 2 x y - 2/sqrt(pi), y^(n+1) = 2 x y^(n) +
+/// 2 n y^(n-1), started from std::erfc(xc) exp(xc^2).
+template <int Degree>
+std::array<double, Degree + 1> erfcx_taylor(double xc) {
+    std::array<double, Degree + 1> y{}, c{};
+    y[0] = std::erfc(xc) * std::exp(xc * xc);
+    y[1] = 2 * xc * y[0] - 2 / std::sqrt(std::numbers::pi);
+    for (int n = 1; n < Degree; ++n) y[n + 1] = 2 * xc * y[n] + 2 * n * y[n - 1];
+    double fact = 1;
+    for (int n = 0; n <= Degree; ++n) {
+        if (n > 0) fact *= n;
+        c[n] = y[n] / fact;
+    }
+    return c;
+}
+
+/// The Taylor coefficients erf^(n)(xc) / n!, n = 0 .. Degree, from
+/// erf^(n+1)(x) = (2/sqrt(pi)) (-1)^n H_n(x) exp(-x^2), H_n the Hermite
+/// polynomials (H_{n+1} = 2x H_n - 2n H_{n-1}).
+template <int Degree>
+std::array<double, Degree + 1> erf_taylor(double xc) {
+    const double g = 2 / std::sqrt(std::numbers::pi) * std::exp(-xc * xc);
+    std::array<double, Degree + 1> h{}, c{};  // H_0 .. H_Degree at xc
+    h[0] = 1;
+    h[1] = 2 * xc;
+    for (int n = 1; n < Degree; ++n) h[n + 1] = 2 * xc * h[n] - 2 * n * h[n - 1];
+    c[0] = std::erf(xc);
+    double fact = 1;
+    for (int n = 1; n <= Degree; ++n) {
+        fact *= n;
+        c[n] = ((n - 1) % 2 ? -1.0 : 1.0) * h[n - 1] * g / fact;
+    }
+    return c;
+}
+
+/// Taylor polynomials of degree Degree about the centres (k + 1/2) / InvWidth
+/// of Intervals intervals of width 1 / InvWidth covering [0, x_max): c[k] from
+/// Taylor(centre), interval-major.
+template <int Intervals, int Degree, int InvWidth, std::array<double, Degree + 1> (*Taylor)(double)>
+struct TaylorTable {
+    static constexpr int intervals = Intervals;
+    static constexpr int degree = Degree;
+    static constexpr double inv_width = InvWidth;
+    static constexpr double x_max = intervals / inv_width;
     std::array<std::array<double, degree + 1>, intervals> c{};
-    ErfcxTable() {
-        for (int k = 0; k < intervals; ++k) {
-            const double xc = (k + 0.5) / inv_width;
-            std::array<double, degree + 1> y{};
-            y[0] = std::erfc(xc) * std::exp(xc * xc);
-            y[1] = 2 * xc * y[0] - 2 / std::sqrt(std::numbers::pi);
-            for (int n = 1; n < degree; ++n) y[n + 1] = 2 * xc * y[n] + 2 * n * y[n - 1];
-            double fact = 1;
-            for (int n = 0; n <= degree; ++n) {
-                if (n > 0) fact *= n;
-                c[k][n] = y[n] / fact;
-            }
-        }
+    TaylorTable() {
+        for (int k = 0; k < intervals; ++k) c[static_cast<std::size_t>(k)] = Taylor((k + 0.5) / inv_width);
     }
 };
+
+/// erfcx on [0, 8): 128 intervals of width 1/16, degree 8, remainder below
+/// (1/32)^9 / 9! max|erfcx^(9)| ~ 1e-17 (the centres' squares are exact:
+/// multiples of 1/32).
+using ErfcxTable = TaylorTable<128, 8, 16, &erfcx_taylor<8>>;
 inline const ErfcxTable& erfcx_table() {
     static const ErfcxTable t;
     return t;
@@ -102,33 +131,9 @@ inline double erfcx(double x) {
 // ---- erf on [-6, 6] -------------------------------------------------------------------
 
 namespace detail {
-/// Taylor polynomials of erf about the centres of 192 intervals of width 1/32
-/// covering [0, 6): degree 7, remainder below (1/64)^8 / 8! max|erf^(8)| ~ 1e-16
-/// (absolute). Coefficients from erf^(n+1)(x) = (2/sqrt(pi)) (-1)^n H_n(x)
-/// exp(-x^2), H_n the Hermite polynomials (H_{n+1} = 2x H_n - 2n H_{n-1}).
-struct ErfTable {
-    static constexpr int intervals = 192;
-    static constexpr int degree = 7;
-    static constexpr double inv_width = 32.0;
-    static constexpr double x_max = intervals / inv_width;  // 6
-    std::array<std::array<double, degree + 1>, intervals> c{};
-    ErfTable() {
-        for (int k = 0; k < intervals; ++k) {
-            const double xc = (k + 0.5) / inv_width;
-            const double g = 2 / std::sqrt(std::numbers::pi) * std::exp(-xc * xc);
-            std::array<double, degree + 1> h{};  // H_0 .. H_degree at xc
-            h[0] = 1;
-            h[1] = 2 * xc;
-            for (int n = 1; n < degree; ++n) h[n + 1] = 2 * xc * h[n] - 2 * n * h[n - 1];
-            c[k][0] = std::erf(xc);
-            double fact = 1;
-            for (int n = 1; n <= degree; ++n) {
-                fact *= n;
-                c[k][n] = ((n - 1) % 2 ? -1.0 : 1.0) * h[n - 1] * g / fact;
-            }
-        }
-    }
-};
+/// erf on [0, 6): 192 intervals of width 1/32, degree 7, remainder below
+/// (1/64)^8 / 8! max|erf^(8)| ~ 1e-16 (absolute).
+using ErfTable = TaylorTable<192, 7, 32, &erf_taylor<7>>;
 inline const ErfTable& erf_table() {
     static const ErfTable t;
     return t;
@@ -150,19 +155,9 @@ struct ErfTable16 {
     alignas(64) std::array<std::array<double, intervals>, degree + 1> c{};
     ErfTable16() {
         for (int k = 0; k < intervals; ++k) {
-            const double xc = (static_cast<double>(k) + 0.5) * width;
-            const double g = 2 / std::sqrt(std::numbers::pi) * std::exp(-xc * xc);
-            std::array<double, degree + 1> h{};
-            h[0] = 1;
-            h[1] = 2 * xc;
-            for (int n = 1; n < degree; ++n) h[n + 1] = 2 * xc * h[n] - 2 * n * h[n - 1];
-            c[0][static_cast<std::size_t>(k)] = std::erf(xc);
-            double fact = 1;
-            for (int n = 1; n <= degree; ++n) {
-                fact *= n;
-                c[static_cast<std::size_t>(n)][static_cast<std::size_t>(k)] =
-                    ((n - 1) % 2 ? -1.0 : 1.0) * h[static_cast<std::size_t>(n - 1)] * g / fact;
-            }
+            const auto taylor = erf_taylor<degree>((static_cast<double>(k) + 0.5) * width);
+            for (int n = 0; n <= degree; ++n)
+                c[static_cast<std::size_t>(n)][static_cast<std::size_t>(k)] = taylor[static_cast<std::size_t>(n)];
         }
     }
 };

@@ -59,6 +59,12 @@ struct FlowFit {
     }
 };
 
+/// Caps of a flow-rate fit, so that a mistyped value fails at once instead of
+/// allocating: blocks (each at least 8 samples) and samples of M(t) (two arrays
+/// of doubles of that length: 160 MB at the cap).
+inline constexpr int max_flow_blocks = 100000;
+inline constexpr int max_flow_samples = 10000000;
+
 struct FlowRateDef {
     double t_begin = -1;         ///< fit window start; < 0: the transient rule
     double t_end = -1;           ///< fit window end; < 0: the last time observed
@@ -188,9 +194,9 @@ inline FlowFit fit_flow_rate(std::vector<std::pair<double, double>> events, doub
         require_finite(grainflow::detail::cat("flow-rate event ", k, " time"), events[k].first);
         require_finite(grainflow::detail::cat("flow-rate event ", k, " mass"), events[k].second);
     }
-    require(blocks <= 100000, "flow-rate blocks must be <= 100000, got ", blocks);
-    require(samples <= 10000000, "flow-rate samples must be <= 1e7 (M(t) is held in two arrays of that size), got ",
-            samples);
+    require(blocks <= max_flow_blocks, "flow-rate blocks must be <= ", max_flow_blocks, ", got ", blocks);
+    require(samples <= max_flow_samples, "flow-rate samples must be <= ", max_flow_samples,
+            " (M(t) is held in two arrays of that size), got ", samples);
     std::sort(events.begin(), events.end());
     FlowFit f = detail::fit_window(events, t_begin, t_end, blocks, samples);
     const double t_mid = 0.5 * (t_begin + t_end);
@@ -214,9 +220,10 @@ public:
         require_finite("FlowRate t_end (< 0: the last time observed)", def.t_end);
         require(def.t_begin < 0 || def.t_end < 0 || def.t_end > def.t_begin, "FlowRate window [", def.t_begin, ", ",
                 def.t_end, "] is empty");
-        require(def.blocks <= 100000, "FlowRate blocks must be <= 100000, got ", def.blocks);
-        require(def.samples >= 8 * def.blocks && def.samples <= 10000000,
-                "FlowRate samples must be in [8 x blocks = ", 8 * def.blocks, ", 1e7], got ", def.samples);
+        require(def.blocks <= max_flow_blocks, "FlowRate blocks must be <= ", max_flow_blocks, ", got ", def.blocks);
+        require(def.samples >= 8 * def.blocks && def.samples <= max_flow_samples,
+                "FlowRate samples must be in [8 x blocks = ", 8 * def.blocks, ", ", max_flow_samples, "], got ",
+                def.samples);
         require_non_negative("FlowRate min_skip", def.min_skip);
         require_in_range("FlowRate skip_fraction", def.skip_fraction, 0.0, 0.9);
         require(std::isfinite(def.drift_sigmas) && def.drift_sigmas > 0, "FlowRate drift_sigmas must be > 0, got ",

@@ -77,9 +77,7 @@ struct OrderParameterDef {
     double min_flow_speed = 1e-6;   ///< flow, mean_flow: a slower mean flow has no direction [sqrt(g d)]
 };
 
-struct OrderResult {
-    std::string name;
-    double x0 = 0, x1 = 0, y0 = 0, y1 = 0;  ///< [d]
+struct OrderResult : RegionLabel {
     std::int64_t samples = 0;               ///< samples taken
     std::int64_t used_samples = 0;          ///< samples with a director and a counted body in the region
     std::int64_t skipped_samples = 0;       ///< Director::flow: samples with bodies but no flow direction
@@ -93,7 +91,7 @@ struct OrderResult {
 
 inline nlohmann::json to_json(const OrderResult& r) {
     return {{"name", r.name},
-            {"rectangle", {{"x0", r.x0}, {"x1", r.x1}, {"y0", r.y0}, {"y1", r.y1}, {"unit", "d"}}},
+            {"rectangle", rectangle_json(r)},
             {"samples", r.samples},
             {"used_samples", r.used_samples},
             {"skipped_samples", r.skipped_samples},
@@ -104,11 +102,13 @@ inline nlohmann::json to_json(const OrderResult& r) {
             {"flow_angle", {{"value", r.flow_angle}, {"unit", "rad"}}}};
 }
 
-class OrderParameter {
+class OrderParameter : public RegionResults<OrderParameter> {
 public:
+    static constexpr std::string_view who = "OrderParameter";
+    using RegionResults<OrderParameter>::result;
+
     explicit OrderParameter(OrderParameterDef def) : def_(std::move(def)) {
-        validate_regions(def_.regions, "OrderParameter");
-        validate_sample_every("OrderParameter", def_.sample_every);
+        check_regions_and_sampling();
         require(!def_.kinds.empty(), "OrderParameter kinds: give at least one body kind");
         for (int k : def_.kinds) {
             require(k >= 0 && k < max_kinds, "OrderParameter kind must be in [0, ", max_kinds, "), got ", k);
@@ -119,9 +119,7 @@ public:
         acc_.resize(def_.regions.size());
     }
 
-    std::int64_t sample_every() const { return def_.sample_every; }
-    const std::vector<Region>& regions() const { return def_.regions; }
-    std::int64_t samples() const { return samples_; }
+    const OrderParameterDef& def() const { return def_; }
 
     template <class Sim>
     void sample(const Sim& sim) {
@@ -188,16 +186,8 @@ public:
     }
 
     OrderResult result(std::size_t r) const {
-        require(r < def_.regions.size(), "OrderParameter: no region ", r, " (there are ", def_.regions.size(), ")");
-        const Region& R = def_.regions[r];
+        OrderResult out = labelled_result<OrderResult>(def_.regions, r, samples_, who);
         const Accumulator& A = acc_[r];
-        OrderResult out;
-        out.name = R.name;
-        out.x0 = R.x0;
-        out.x1 = R.x1;
-        out.y0 = R.y0;
-        out.y1 = R.y1;
-        out.samples = samples_;
         out.used_samples = A.used;
         out.skipped_samples = A.skipped;
         out.body_samples = A.n;
@@ -228,20 +218,7 @@ public:
         out.mean_cos2 = 0.5 * (out.order.value + 1);
         return out;
     }
-    OrderResult result(const std::string& name) const {
-        for (std::size_t r = 0; r < def_.regions.size(); ++r)
-            if (def_.regions[r].name == name) return result(r);
-        throw error(grainflow::detail::cat("OrderParameter: no region named '", name, "'"));
-    }
-    std::vector<OrderResult> results() const {
-        std::vector<OrderResult> out;
-        for (std::size_t r = 0; r < def_.regions.size(); ++r) out.push_back(result(r));
-        return out;
-    }
-
     nlohmann::json json() const {
-        nlohmann::json regions = nlohmann::json::array();
-        for (const OrderResult& r : results()) regions.push_back(to_json(r));
         nlohmann::json kinds = def_.kinds;
         return {{"observer", "order_parameter"},
                 {"sample_every", def_.sample_every},
@@ -249,7 +226,7 @@ public:
                 {"kinds", kinds},
                 {"director", std::string(to_string(def_.director))},
                 {"axis_angle", def_.axis_angle},
-                {"regions", regions}};
+                {"regions", regions_json()}};
     }
 
     /// The accumulated sums, for a checkpoint (io/state_stream.hpp); see RegionStats::save_state.
@@ -279,7 +256,6 @@ private:
 
     OrderParameterDef def_;
     std::array<bool, 256> counted_{};
-    std::int64_t samples_ = 0;
     std::vector<Accumulator> acc_;
 };
 

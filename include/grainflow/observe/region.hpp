@@ -39,6 +39,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "../boundary/silos.hpp"
 #include "../error.hpp"
 
@@ -57,6 +59,9 @@ struct ProfileDef {
     double scale = 1;     ///< [d] the length normalised by (the study: the orifice width W)
 };
 
+/// The most bins of a velocity profile (a mistyped count fails instead of allocating).
+inline constexpr int max_profile_bins = 100000;
+
 /// A named rectangle [x0, x1) x [y0, y1) [d].
 struct Region {
     std::string name;
@@ -67,6 +72,37 @@ struct Region {
     /// The centre (x, y) lies in the region (half-open: x0 <= x < x1, y0 <= y < y1).
     bool contains(double x, double y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
 };
+
+/// A region's name and rectangle, as its observers' results report them.
+struct RegionLabel {
+    std::string name;
+    double x0 = 0, x1 = 0, y0 = 0, y1 = 0;  ///< [d]
+
+    static RegionLabel of(const Region& r) { return {r.name, r.x0, r.x1, r.y0, r.y1}; }
+};
+
+/// `"rectangle": {x0, x1, y0, y1, unit}` of a result's region.
+inline nlohmann::json rectangle_json(const RegionLabel& r) {
+    return {{"x0", r.x0}, {"x1", r.x1}, {"y0", r.y0}, {"y1", r.y1}, {"unit", "d"}};
+}
+
+/// A region observer's result for region r, its label and sample count filled
+/// in; an error naming the observer (`who`) if there is no region r.
+template <class Result>
+Result labelled_result(const std::vector<Region>& regions, std::size_t r, std::int64_t samples, std::string_view who) {
+    require(r < regions.size(), who, ": no region ", r, " (there are ", regions.size(), ")");
+    Result out;
+    static_cast<RegionLabel&>(out) = RegionLabel::of(regions[r]);
+    out.samples = samples;
+    return out;
+}
+
+/// The index of the region called `name`; an error naming the observer (`who`) if there is none.
+inline std::size_t region_index(const std::vector<Region>& regions, std::string_view name, std::string_view who) {
+    for (std::size_t r = 0; r < regions.size(); ++r)
+        if (regions[r].name == name) return r;
+    throw error(grainflow::detail::cat(who, ": no region named '", name, "'"));
+}
 
 /// Checks a set of regions, naming the observer (`who`), the region and the
 /// value: at least one region, non-empty unique names, finite bounds with
@@ -80,14 +116,9 @@ inline void validate_regions(const std::vector<Region>& regions, std::string_vie
             require(regions[j].name != r.name, who, ": duplicate region name '", r.name, "' (regions ", j, " and ", k,
                     ")");
         const std::string n = grainflow::detail::cat(who, " region '", r.name, "'");
-        require_finite(n + " x0", r.x0);
-        require_finite(n + " x1", r.x1);
-        require_finite(n + " y0", r.y0);
-        require_finite(n + " y1", r.y1);
-        require(r.x1 > r.x0, n, ": x1 (", r.x1, ") must exceed x0 (", r.x0, ")");
-        require(r.y1 > r.y0, n, ": y1 (", r.y1, ") must exceed y0 (", r.y0, ")");
-        require(r.profile.bins > 0 && r.profile.bins <= 100000, n, " profile bins must be in [1, 100000], got ",
-                r.profile.bins);
+        require_rectangle(n, {"x0", "x1", "y0", "y1"}, r.x0, r.x1, r.y0, r.y1);
+        require(r.profile.bins > 0 && r.profile.bins <= max_profile_bins, n, " profile bins must be in [1, ",
+                max_profile_bins, "], got ", r.profile.bins);
         require_finite(n + " profile origin", r.profile.origin);
         require_positive(n + " profile scale", r.profile.scale);
     }
@@ -97,6 +128,48 @@ inline void validate_regions(const std::vector<Region>& regions, std::string_vie
 inline void validate_sample_every(std::string_view who, std::int64_t every) {
     require(every > 0, who, " sample_every must be > 0, got ", every);
 }
+
+/// What a region observer (RegionStats, OrderParameter) offers beyond its
+/// own sums: its definition's sampling interval and regions, the samples taken
+/// (samples_, counted by Derived::sample), a region's result by name, every
+/// region's result in order, and their JSON array. Derived has def() (with
+/// `regions` and `sample_every`), result(std::size_t) and
+/// `static constexpr std::string_view who`, and says
+/// `using RegionResults<Derived>::result;`.
+template <class Derived>
+class RegionResults {
+public:
+    std::int64_t sample_every() const { return self().def().sample_every; }
+    const std::vector<Region>& regions() const { return self().def().regions; }
+    std::int64_t samples() const { return samples_; }
+
+    /// The result of the region called `name` (an error if there is none).
+    auto result(std::string_view name) const { return self().result(region_index(self().regions(), name, Derived::who)); }
+    auto results() const {
+        std::vector<decltype(self().result(std::size_t{}))> out;
+        for (std::size_t r = 0; r < self().regions().size(); ++r) out.push_back(self().result(r));
+        return out;
+    }
+
+protected:
+    std::int64_t samples_ = 0;  ///< samples taken (saved in the observer's checkpoint state)
+
+    /// The checks every region observer's constructor runs first: its regions and sample_every.
+    void check_regions_and_sampling() const {
+        validate_regions(self().def().regions, Derived::who);
+        validate_sample_every(Derived::who, self().def().sample_every);
+    }
+
+    /// `to_json` of every region's result: the observer's `"regions"` array.
+    nlohmann::json regions_json() const {
+        nlohmann::json regions = nlohmann::json::array();
+        for (const auto& r : results()) regions.push_back(to_json(r));
+        return regions;
+    }
+
+private:
+    const Derived& self() const { return static_cast<const Derived&>(*this); }
+};
 
 // ---- the study's regions (see the file comment for how they follow the silo) ----
 

@@ -85,9 +85,7 @@ struct Profile {
     std::vector<ProfileBin> bins;
 };
 
-struct RegionResult {
-    std::string name;
-    double x0 = 0, x1 = 0, y0 = 0, y1 = 0;  ///< [d]
+struct RegionResult : RegionLabel {
     std::int64_t samples = 0;               ///< S
     double body_samples = 0;                ///< (body, sample) pairs with the centre in the region
     double mean_bodies = 0;                 ///< body_samples / S
@@ -128,7 +126,7 @@ inline nlohmann::json to_json(const RegionResult& r) {
                         {"vx_normalised", b.vx_normalised},
                         {"vy_normalised", b.vy_normalised}});
     return {{"name", r.name},
-            {"rectangle", {{"x0", r.x0}, {"x1", r.x1}, {"y0", r.y0}, {"y1", r.y1}, {"unit", "d"}}},
+            {"rectangle", rectangle_json(r)},
             {"samples", r.samples},
             {"body_samples", r.body_samples},
             {"mean_bodies", r.mean_bodies},
@@ -150,18 +148,18 @@ inline nlohmann::json to_json(const RegionResult& r) {
               {"bins", bins}}}};
 }
 
-class RegionStats {
+class RegionStats : public RegionResults<RegionStats> {
 public:
+    static constexpr std::string_view who = "RegionStats";
+    using RegionResults<RegionStats>::result;
+
     explicit RegionStats(RegionStatsDef def) : def_(std::move(def)) {
-        validate_regions(def_.regions, "RegionStats");
-        validate_sample_every("RegionStats", def_.sample_every);
+        check_regions_and_sampling();
         acc_.resize(def_.regions.size());
         for (std::size_t r = 0; r < acc_.size(); ++r) acc_[r].bins.resize(static_cast<std::size_t>(def_.regions[r].profile.bins));
     }
 
-    std::int64_t sample_every() const { return def_.sample_every; }
-    const std::vector<Region>& regions() const { return def_.regions; }
-    std::int64_t samples() const { return samples_; }
+    const RegionStatsDef& def() const { return def_; }
 
     /// One instant: positions, velocities and contacts of the force evaluation.
     template <class Sim>
@@ -273,16 +271,9 @@ public:
 
     /// The results of region r so far.
     RegionResult result(std::size_t r) const {
-        require(r < def_.regions.size(), "RegionStats: no region ", r, " (there are ", def_.regions.size(), ")");
+        RegionResult out = labelled_result<RegionResult>(def_.regions, r, samples_, who);
         const Region& R = def_.regions[r];
         const Accumulator& A = acc_[r];
-        RegionResult out;
-        out.name = R.name;
-        out.x0 = R.x0;
-        out.x1 = R.x1;
-        out.y0 = R.y0;
-        out.y1 = R.y1;
-        out.samples = samples_;
         out.max_speed = A.max_speed;
         // first pass: pooled sums
         Moments t;
@@ -361,27 +352,12 @@ public:
         return out;
     }
 
-    /// The results of the region named `name`.
-    RegionResult result(const std::string& name) const {
-        for (std::size_t r = 0; r < def_.regions.size(); ++r)
-            if (def_.regions[r].name == name) return result(r);
-        throw error(grainflow::detail::cat("RegionStats: no region named '", name, "'"));
-    }
-
-    std::vector<RegionResult> results() const {
-        std::vector<RegionResult> out;
-        for (std::size_t r = 0; r < def_.regions.size(); ++r) out.push_back(result(r));
-        return out;
-    }
-
     /// {"observer": "region_stats", "sample_every": ..., "samples": ..., "regions": [to_json(result), ...]}
     nlohmann::json json() const {
-        nlohmann::json regions = nlohmann::json::array();
-        for (const RegionResult& r : results()) regions.push_back(to_json(r));
         return {{"observer", "region_stats"},
                 {"sample_every", def_.sample_every},
                 {"samples", samples_},
-                {"regions", regions}};
+                {"regions", regions_json()}};
     }
 
     /// The accumulated sums (not the definition), for a checkpoint
@@ -391,15 +367,7 @@ public:
     void save_state(Writer& w) const {
         w.put(samples_);
         w.put(static_cast<std::uint64_t>(acc_.size()));
-        for (const Accumulator& a : acc_) {
-            w.put(a.shifted);
-            w.put(a.kx);
-            w.put(a.ky);
-            w.put(a.kw);
-            w.put(a.max_speed);
-            w.put_vec(a.samples);
-            w.put_vec(a.bins);
-        }
+        for (const Accumulator& a : acc_) Accumulator::for_each_field(a, [&](const auto& v) { put_field(w, v); });
     }
     template <class Reader>
     void restore_state(Reader& r) {
@@ -410,13 +378,7 @@ public:
                 acc_.size());
         for (Accumulator& a : acc_) {
             const std::size_t bins = a.bins.size();
-            r.get(a.shifted);
-            r.get(a.kx);
-            r.get(a.ky);
-            r.get(a.kw);
-            r.get(a.max_speed);
-            r.get_vec(a.samples);
-            r.get_vec(a.bins);
+            Accumulator::for_each_field(a, [&](auto& v) { get_field(r, v); });
             require(a.bins.size() == bins, "checkpoint '", r.path, "': RegionStats profile of ", a.bins.size(),
                     " bins, this run has ", bins);
         }
@@ -463,10 +425,25 @@ private:
         double max_speed = 0;
         std::vector<Moments> samples;
         std::vector<Bin> bins;
+
+        /// f(member) for each member of `a` (an Accumulator, const or not), in the checkpoint's order.
+        template <class Self, class F>
+        static void for_each_field(Self& a, F&& f) {
+            f(a.shifted), f(a.kx), f(a.ky), f(a.kw), f(a.max_speed), f(a.samples), f(a.bins);
+        }
     };
+    template <class Writer, class T>
+    static void put_field(Writer& w, const T& v) {
+        if constexpr (requires { v.data(); }) w.put_vec(v);
+        else w.put(v);
+    }
+    template <class Reader, class T>
+    static void get_field(Reader& r, T& v) {
+        if constexpr (requires { v.data(); }) r.get_vec(v);
+        else r.get(v);
+    }
 
     RegionStatsDef def_;
-    std::int64_t samples_ = 0;
     std::vector<Accumulator> acc_;
     // per-sample scratch
     std::vector<std::int64_t> dense_;

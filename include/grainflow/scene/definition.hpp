@@ -112,24 +112,14 @@ struct Scene {
 // ---- the silo and the fill of a scene ---------------------------------------------
 
 inline boundary::LateralOrifice::Def lateral_def(const Geometry& g) {
-    boundary::LateralOrifice::Def d;
-    d.half_width = g.half_width;
-    d.wall_height = g.wall_height;
-    d.width = g.W;
-    d.bottom = g.bottom;
-    d.right_wall = g.right_wall;
-    return d;
+    return {.half_width = g.half_width, .wall_height = g.wall_height, .width = g.W, .bottom = g.bottom,
+            .right_wall = g.right_wall};
 }
 inline boundary::BaseOrifices::Def base_def(const Geometry& g) {
     return boundary::BaseOrifices::two_orifices(g.W, g.L, g.half_width, g.wall_height);
 }
 inline boundary::Hopper::Def hopper_def(const Geometry& g) {
-    boundary::Hopper::Def d;
-    d.half_width = g.half_width;
-    d.wall_height = g.wall_height;
-    d.width = g.W;
-    d.half_angle = g.half_angle;
-    return d;
+    return {.half_width = g.half_width, .wall_height = g.wall_height, .width = g.W, .half_angle = g.half_angle};
 }
 
 /// The bottom of the fill region: the base, or the top of a hopper's inclined walls.

@@ -92,6 +92,22 @@ inline std::int64_t samples_in(const Scene& sc, double every, double from) {
 
 /// A rectangle of an observer that does not meet the silo's interior
 /// [-half_width, half_width] x [0, wall_height] sees no body: an error.
+/// An observer's `from` and `sample_every` (read from o): from before the end of
+/// the discharge, sample_every at least one step, and at least one `sample`
+/// ("sample", "frame") in between (`missing`: what the run would then lack).
+inline void check_sampling(const Scene& sc, const Obj& o, double every, double from, std::string_view sample,
+                           std::string_view missing) {
+    if (from >= sc.phases.discharge_time)
+        Obj::fail(o.at("from"), cat("= ", from, ": must be before the end of the discharge (phases.discharge.time = ",
+                                    sc.phases.discharge_time, ")"));
+    if (shorter_than_a_step(sc, every))
+        Obj::fail(o.at("sample_every"), cat("= ", every, ": shorter than one time step (dt = ", sc.dt, ")"));
+    if (samples_in(sc, every, from) < 1)
+        Obj::fail(o.at("sample_every"), cat("= ", every, ": no ", sample, " between from = ", from,
+                                            " and the end of the discharge (phases.discharge.time = ",
+                                            sc.phases.discharge_time, ")", missing));
+}
+
 inline void inside_the_silo(const Scene& sc, const std::string& what, double x0, double x1, double y0, double y1) {
     const double hw = sc.geometry.half_width, top = sc.geometry.wall_height;
     if (x1 <= -hw || x0 >= hw || y1 <= 0 || y0 >= top)
@@ -244,15 +260,7 @@ void read_region_observer(Obj& o, Scene& sc, RegionObserver& ro, bool study_defa
     at_path(o.path(), [&] { observe::validate_regions(ro.regions, "regions"); });
     ro.sample_every = o.number("sample_every", 0.01, positive());
     ro.from = o.number("from", sc.phases.observe_from, non_negative());
-    if (ro.from >= sc.phases.discharge_time)
-        Obj::fail(o.at("from"), cat("= ", ro.from, ": must be before the end of the discharge (phases.discharge.time = ",
-                                    sc.phases.discharge_time, ")"));
-    if (shorter_than_a_step(sc, ro.sample_every))
-        Obj::fail(o.at("sample_every"), cat("= ", ro.sample_every, ": shorter than one time step (dt = ", sc.dt, ")"));
-    if (samples_in(sc, ro.sample_every, ro.from) < 1)
-        Obj::fail(o.at("sample_every"), cat("= ", ro.sample_every, ": no sample between from = ", ro.from,
-                                            " and the end of the discharge (phases.discharge.time = ",
-                                            sc.phases.discharge_time, ")"));
+    check_sampling(sc, o, ro.sample_every, ro.from, "sample", "");
     for (std::size_t k = 0; k < ro.regions.size(); ++k) {
         const auto& r = ro.regions[k];
         at_path(k < n_study ? o.at("study_regions") + " = true" : cat(o.at("regions"), '[', k - n_study, ']'),
@@ -323,15 +331,7 @@ inline void read_observers(Obj o, Scene& sc) {
         d.contact_stress = c.boolean("contact_stress", d.contact_stress);
         ob.cg_sample_every = c.number("sample_every", 0.01, positive());
         ob.cg_from = c.number("from", sc.phases.observe_from, non_negative());
-        if (ob.cg_from >= sc.phases.discharge_time)
-            Obj::fail(c.at("from"), cat("= ", ob.cg_from, ": must be before the end of the discharge "
-                                        "(phases.discharge.time = ", sc.phases.discharge_time, ")"));
-        if (shorter_than_a_step(sc, ob.cg_sample_every))
-            Obj::fail(c.at("sample_every"), cat("= ", ob.cg_sample_every, ": shorter than one time step (dt = ", sc.dt, ")"));
-        if (samples_in(sc, ob.cg_sample_every, ob.cg_from) < 1)
-            Obj::fail(c.at("sample_every"), cat("= ", ob.cg_sample_every, ": no frame between from = ", ob.cg_from,
-                                                " and the end of the discharge (phases.discharge.time = ",
-                                                sc.phases.discharge_time, "): no fields"));
+        check_sampling(sc, c, ob.cg_sample_every, ob.cg_from, "frame", ": no fields");
         d.sample_every = sc.steps(ob.cg_sample_every);
         if (d.x1 <= d.x0) Obj::fail(c.at("x1"), cat("= ", d.x1, ": must exceed x0 = ", d.x0));
         if (d.y1 <= d.y0) Obj::fail(c.at("y1"), cat("= ", d.y1, ": must exceed y0 = ", d.y0));

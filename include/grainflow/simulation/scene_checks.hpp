@@ -79,7 +79,7 @@ void check_segments(const Boundary& boundary) {
 }
 
 /// What the initial bodies are before the shape's geometry is asked: kinds the
-/// shape holds, finite values, scales in [0.1, 10] (1 for shapes of several
+/// shape holds, finite values, scales in [min_body_scale, max_body_scale] (1 for shapes of several
 /// circles), and not more than max_bodies.
 template <class Shape>
 void check_body_inits(const Shape& shape, std::span<const BodyInit> init) {
@@ -101,7 +101,7 @@ void check_body_inits(const Shape& shape, std::span<const BodyInit> init) {
         require_finite(q("vx"), s.vx);
         require_finite(q("vy"), s.vy);
         require_finite(q("omega"), s.omega);
-        require_in_range(q("scale"), s.scale, 0.1, 10.0);
+        require_in_range(q("scale"), s.scale, min_body_scale, max_body_scale);
         require(one_circle || s.scale == 1.0, "body ", b, " has scale ", s.scale, ", but shape::", Shape::name,
                 " has bodies of several circles: scales other than 1 (polydisperse bodies) need a one-circle "
                 "shape such as shape::Disc");

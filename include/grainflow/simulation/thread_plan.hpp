@@ -27,8 +27,7 @@ namespace grainflow {
 
 /// What a range's thread found and measured in a step (one cache line each).
 struct alignas(64) RangeTally {
-    double time = 0, work = 0;              ///< force phase since the last cut: seconds, pairs + wall contacts
-    double watch_time = 0, watch_work = 0;  ///< the same since the fallback watch's period began
+    double time = 0, work = 0;  ///< force phase since the last cut: seconds, pairs + wall contacts
     int ran_on = 0;                         ///< the team thread that ran the range in the last step
     bool moved = false;                     ///< a circle moved beyond half the skin (or is NaN)
     bool large = false;                     ///< a drift angle above 0.1 (the axes from theta)
@@ -42,9 +41,6 @@ public:
     /// last cut (1 + pairs / R per unit): a few steps' work, so that one
     /// step's timer noise does not move the cuts.
     static constexpr double min_timed_work_per_unit = 20.0;
-    /// The fallback's retry is looked at every this many steps (a clock read).
-    static constexpr std::int64_t retry_check_steps = 16;
-
     int ranges() const { return split_.ranges; }
 
     /// Range r's bodies, circles, pairs and wall contacts, [lo, hi) of n (the
@@ -79,14 +75,11 @@ public:
 
     /// The force phase's range loop: f(r) for each range of the team's thread,
     /// returning the range's work (pairs + wall contacts); on R > 1 ranges each
-    /// range's time and work are added to its tally (the load balance's and
-    /// the fallback's). Returns the phase's start on this thread's clock, for
-    /// end_timed_phase after the barrier.
+    /// range's time and work are added to its tally (the load balance's).
     template <class F>
-    double timed_ranges(const detail::Team& team, F&& f) {
+    void timed_ranges(const detail::Team& team, F&& f) {
         const int R = split_.ranges;
         double tc = R > 1 ? detail::seconds_now() : 0.0;
-        const double start = tc;
         for (int r = team.t; r < R; r += team.nt) {
             if (detail::force_phase_hook != nullptr) detail::force_phase_hook(team.t);
             const double w = f(r);
@@ -95,18 +88,8 @@ public:
                 const double t1 = detail::seconds_now();
                 tl.time += t1 - tc;
                 tl.work += w;
-                tl.watch_time += t1 - tc;
-                tl.watch_work += w;
                 tc = t1;
             }
-        }
-        return start;
-    }
-    /// After the barrier that ends the force phase: its wall time on thread 0.
-    void end_timed_phase(const detail::Team& team, double start) {
-        if (split_.ranges > 1 && team.master()) {
-            watch_.now = detail::seconds_now();
-            watch_.force_wall += watch_.now - start;
         }
     }
 
@@ -117,8 +100,6 @@ public:
         tallies_.assign(static_cast<std::size_t>(T), RangeTally{});
         cut_bodies(bodies, circle_count);
         scatter_.ranges = 0;  // the pair and wall cuts follow in the step's serial section
-        watch_.start = -1;    // the watch of the threads: a new period from the next step
-        watch_.streak.reset();
     }
     /// No split: the next step makes one from equal shares (after a load).
     void clear() { split_.ranges = 0; }
@@ -157,7 +138,7 @@ public:
         // thread evaluates the wall contacts of the circles of its bodies
         // (phase C) and adds them to those circles (phase D). Cut by equal
         // shares, a thread read the other's circles near the walls, and the
-        // other then waited for those cache lines in its own phases (kick_drift
+        // other then waited for those cache lines in its own phases (the kick and drift
         // of range 0 ran slower than range 1's: CHANGELOG.md, "Force rows").
         split_.wall.resize(Rs + 1);
         for (std::size_t r = 0; r <= Rs; ++r)
@@ -198,7 +179,8 @@ public:
         return w;
     }
 
-    bool capped() const { return watch_.capped; }
+    /// The next step runs on one thread: a fallback in force, or a probe of one thread's speed.
+    bool capped() const { return fallback_.enabled && (watch_.mode == Mode::probe || watch_.mode == Mode::fallen); }
     const ThreadFallback& fallback() const { return fallback_; }
     /// A new fallback setting, checked: lifts a fallback in force, starts the watch afresh.
     void set_fallback(const ThreadFallback& f) {
@@ -206,58 +188,83 @@ public:
         require(f.periods >= 1, "thread fallback periods must be >= 1, got ", f.periods);
         require_positive("thread fallback ratio", f.ratio);
         require_non_negative("thread fallback retry_seconds", f.retry_seconds);
+        require_positive("thread fallback probe_seconds", f.probe_seconds);
         fallback_ = f;
         watch_ = ThreadWatch{};
     }
     const ThreadUse& use() const { return use_; }
 
-    /// After a step on T threads (`asked` without the fallback), the step
-    /// count and time after it: what ran it, and the fallback's watch
-    /// (ThreadFallback). A period ends at the first step after
-    /// fallback.period_seconds of wall time; its force phase's wall time on
-    /// the team (thread 0, from its start to the barrier after it) against the
-    /// estimate for one thread: all of the phase's work at the fastest range's
-    /// speed. A thread that lost its core to another process shows a low
-    /// speed, and the others wait for it at the barrier. Per step: a loop over
-    /// the ranges; per period: a few divisions.
-    void watch(int asked, int T, std::int64_t step, double time) {
+    /// After a step on T threads (`asked` without the fallback) of `bodies`
+    /// bodies, the step count and time after it: what ran it, and the
+    /// fallback's watch (ThreadFallback). The watch measures the whole step's
+    /// speed, body-steps per wall second, over periods of at least
+    /// fallback.period_seconds, and compares the team's with one thread's,
+    /// measured in a probe period on one thread (the first period, and again
+    /// after probe_seconds). `periods` team periods in a row slower than one
+    /// thread by more than `ratio` make the step fall back; on one thread it
+    /// keeps measuring one thread's speed, and after retry_seconds (doubled at
+    /// each fallback after the first) tries the team for one period, kept if
+    /// it is no slower. The first step of a period is not timed (a new thread
+    /// count re-cuts the ranges in it). Per step: a clock read.
+    void watch(int asked, int T, std::int64_t step, double time, std::size_t bodies) {
         use_.requested = asked;
         std::uint64_t ran = 0;
         for (const RangeTally& t : tallies_) ran |= std::uint64_t{1} << (t.ran_on & 63);
-        use_.used = std::popcount(ran);
-        if (use_.used > 1) ++use_.threaded_steps;
-        if (!fallback_.enabled) return;
-        if (T > 1) {
-            if (watch_.start >= 0 && watch_.now - watch_.start < fallback_.period_seconds) return;
-            if (watch_.start >= 0) {
-                double work = 0, fastest = 0;
-                for (const RangeTally& t : tallies_) {
-                    work += t.watch_work;
-                    if (t.watch_time > 0) fastest = std::max(fastest, t.watch_work / t.watch_time);
+        const bool probing = fallback_.enabled && watch_.mode == Mode::probe;
+        if (!probing) use_.used = std::popcount(ran);  // (a probe's one thread is not the run's)
+        if (std::popcount(ran) > 1) ++use_.threaded_steps;
+        if (probing) ++use_.probe_steps;
+        if (!fallback_.enabled || asked <= 1) return;
+        const double now = detail::watch_clock != nullptr ? detail::watch_clock() : detail::seconds_now();
+        if (watch_.start < 0) {  // the period's first step: its end starts the clock
+            watch_.start = now;
+            watch_.body_steps = 0;
+            return;
+        }
+        watch_.body_steps += static_cast<double>(bodies);
+        if (now - watch_.start < fallback_.period_seconds) return;
+        const double rate = watch_.body_steps / (now - watch_.start);  // body-steps per second over the period
+        watch_.start = now;  // the next period, on the same threads, starts now
+        watch_.body_steps = 0;
+        const auto switch_to = [&](Mode m) {
+            watch_.mode = m;
+            watch_.start = -1;  // a new thread count: its first step is not timed
+        };
+        const auto fall_back = [&](double ratio) {
+            watch_.fell_at = now;
+            watch_.retry_wait = fallback_.retry_seconds <= 0 ? 0.0
+                                : watch_.retry_wait > 0      ? 2 * watch_.retry_wait
+                                                             : fallback_.retry_seconds;
+            use_.events.push_back({step, time, T, 1, ratio, watch_.retry_wait, now});
+            watch_.streak.reset();
+            switch_to(Mode::fallen);
+        };
+        switch (watch_.mode) {
+            case Mode::team:
+                if (watch_.one_rate > 0) {  // team against one thread: times per body-step
+                    const bool slow = watch_.streak.end_period(1 / rate, 1 / watch_.one_rate, fallback_);
+                    use_.ratio = watch_.streak.ratio();
+                    if (slow) return fall_back(use_.ratio);
                 }
-                const bool slow =
-                    watch_.streak.end_period(watch_.force_wall, fastest > 0 ? work / fastest : 0.0, fallback_);
-                use_.ratio = watch_.streak.ratio();
-                if (slow) {
-                    watch_.capped = true;
-                    watch_.fell_at = detail::seconds_now();
-                    watch_.retry_wait = fallback_.retry_seconds <= 0 ? 0.0
-                                        : watch_.retry_wait > 0      ? 2 * watch_.retry_wait
-                                                                     : fallback_.retry_seconds;
-                    use_.events.push_back({step, time, T, 1, use_.ratio, watch_.retry_wait, watch_.fell_at});
-                    watch_.streak.reset();
-                    return;
+                if (!(watch_.one_rate > 0) || now - watch_.one_at >= fallback_.probe_seconds) switch_to(Mode::probe);
+                return;
+            case Mode::probe:
+                watch_.one_rate = rate;
+                watch_.one_at = now;
+                return switch_to(Mode::team);
+            case Mode::fallen:
+                watch_.one_rate = rate;
+                watch_.one_at = now;
+                if (watch_.retry_wait > 0 && now - watch_.fell_at >= watch_.retry_wait) {
+                    use_.events.push_back({step, time, 1, asked, 0.0, 0.0, now});
+                    switch_to(Mode::trial);
                 }
-            }
-            // a period starts (the first step on these threads measured nothing before it)
-            watch_.start = watch_.now;
-            watch_.force_wall = 0;
-            for (RangeTally& t : tallies_) t.watch_time = t.watch_work = 0;
-        } else if (watch_.capped && asked > 1 && watch_.retry_wait > 0 && step % retry_check_steps == 0) {
-            const double now = detail::seconds_now();
-            if (now - watch_.fell_at < watch_.retry_wait) return;
-            watch_.capped = false;  // the next step runs on `asked` threads, a new period
-            use_.events.push_back({step, time, 1, asked, 0.0, 0.0, now});
+                return;
+            case Mode::trial:  // one period decides: the team's time per body-step over one thread's
+                use_.ratio = watch_.one_rate / rate;
+                if (use_.ratio > fallback_.ratio) return fall_back(use_.ratio);
+                watch_.mode = Mode::team;  // the same threads: the period just started goes on
+                return;
         }
     }
 
@@ -294,13 +301,18 @@ private:
     /// Each range's deferred scatter sides of the step in progress (specials).
     std::vector<std::vector<neighbor::ScatterPlan::DeferredSide>> deferred_;
     ThreadFallback fallback_;  ///< not in checkpoints: a property of the machine
-    /// The fallback's watch: the period's start and latest force-phase end on
-    /// thread 0's clock, its force phases' wall time, the streak of slow
-    /// periods, and a fallback in force with its retry.
+    /// The fallback's watch (watch()): on the team (team), measuring one
+    /// thread (probe), fallen back to one thread (fallen), trying the team
+    /// again (trial).
+    enum class Mode { team, probe, fallen, trial };
+    /// The watch's state: its mode, the period's start (-1: at the end of the
+    /// next step) and body-steps, one thread's last measured speed and when,
+    /// the streak of slow team periods, and a fallback's time and retry wait.
     struct ThreadWatch {
-        double start = -1, now = 0, force_wall = 0;
+        Mode mode = Mode::probe;  ///< the first period measures one thread
+        double start = -1, body_steps = 0;
+        double one_rate = 0, one_at = 0;  ///< body-steps/s on one thread (0: not measured yet)
         detail::SlowStreak streak;
-        bool capped = false;  ///< fallen back: the step runs on one thread
         double fell_at = 0, retry_wait = 0;
     } watch_;
     ThreadUse use_;
