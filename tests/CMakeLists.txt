@@ -36,7 +36,8 @@ function(grainflow_test name)
 endfunction()
 
 grainflow_test(contact contact/hertz_history.cpp contact/contact_records.cpp contact/time_step_convergence.cpp
-               contact/hertz_frictionless.cpp contact/pair_kernel_rows.cpp contact/simd_primitives.cpp)
+               contact/hertz_frictionless.cpp contact/pair_kernel_rows.cpp contact/simd_primitives.cpp
+               contact/limit_damping.cpp contact/hooke_tangential.cpp)
 # the row pair kernel's checks and detail/simd.hpp's primitives on the other
 # backends this build can run (detail/simd.hpp): AVX2 (GRAINFLOW_NO_AVX512;
 # on an AVX-512 build, the code an AVX2 CPU runs) and the plain loops
@@ -98,18 +99,41 @@ set_tests_properties(threads PROPERTIES RUN_SERIAL TRUE)
 # the clog detector (tests/stability/, docs/accuracy.md "Stability")
 grainflow_test(stability stability/guards.cpp stability/energy.cpp stability/clog.cpp)
 
-# A shape policy that lacks a member fails to compile, with a message naming it.
-add_test(NAME shape_compile_fail
-         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
-                 -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/compile/bad_shape.cpp -DOUT=${CMAKE_CURRENT_BINARY_DIR}/compile
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/compile_fail.cmake)
+# Compile-fail tests (tests/compile/compile_fail.cmake): a test a case of
+# `source`, <name>_0 the complete case that must compile, <name>_<n> each case
+# that must fail with the message of its `// CASE <n> fails with: ` line. The
+# cases are read from the source at configure time (a new case re-runs CMake).
+function(grainflow_compile_fail name source)
+    cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "EXTRA_INCLUDE")
+    set(src ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
+    file(STRINGS ${src} marks REGEX "^// CASE [0-9]+ fails with: ")
+    if(NOT marks)
+        message(FATAL_ERROR "${source} has no line '// CASE <n> fails with: <message>'")
+    endif()
+    set(cases 0)
+    foreach(m IN LISTS marks)
+        string(REGEX REPLACE "^// CASE ([0-9]+) fails with: .*" "\\1" n "${m}")
+        list(APPEND cases ${n})
+    endforeach()
+    foreach(n IN LISTS cases)
+        add_test(NAME ${name}_${n}
+                 COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
+                         "-DEXTRA_INCLUDE=${arg_EXTRA_INCLUDE}" -DSRC=${src} -DCASE=${n}
+                         -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/compile_fail.cmake)
+        set_tests_properties(${name}_${n} PROPERTIES LABELS compile_fail)
+    endforeach()
+endfunction()
+# A shape policy, a contact law or a boundary that lacks a member (or has it
+# with the wrong signature) fails to compile, with the message of
+# check_shape, check_contact_law or check_boundary that names it.
+grainflow_compile_fail(shape_compile_fail compile/bad_shape.cpp)
+grainflow_compile_fail(contact_law_compile_fail compile/bad_contact_law.cpp)
+grainflow_compile_fail(boundary_compile_fail compile/bad_boundary.cpp)
 # An observer reached by a type the simulation has none or two of fails to
 # compile, with find_observer's message (observe/observer.hpp).
-add_test(NAME find_observer_compile_fail
-         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
-                 "-DEIGEN=$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
-                 -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/compile/find_observer.cpp
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/find_observer.cmake)
+grainflow_compile_fail(find_observer_compile_fail compile/find_observer.cpp
+                       EXTRA_INCLUDE "$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
 
 # The examples' command lines: bad arguments are clear errors before any work,
 # --help works. Runs the built example programs (a CMake script, not Boost.Test).

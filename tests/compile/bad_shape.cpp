@@ -1,7 +1,15 @@
 // Shapes that lack something, compiled by compile_fail.cmake, one CASE at a
-// time: each must fail to compile with the message of shape::check_shape that
-// names what is missing. CASE 0 is a complete shape and must compile (so that
-// the failures are the shapes' and not the harness's).
+// time (a test each: shape_compile_fail_<n>, tests/CMakeLists.txt): each must
+// fail to compile with the message of shape::check_shape
+// (include/grainflow/shape/shape.hpp) that names what is missing, given below.
+// CASE 0 is a complete shape and must compile (so that the failures are the
+// shapes' and not the harness's).
+// clang-format off
+// CASE 1 fails with: shape policy: needs `static constexpr std::string_view name`
+// CASE 2 fails with: shape policy: needs `static constexpr bool one_circle_per_body`
+// CASE 3 fails with: shape policy: needs `bool accepts(BodyKind) const`
+// CASE 4 fails with: shape policy: needs `BodyGeometry geometry(BodyKind) const`
+// clang-format on
 #include <string_view>
 
 #include <grainflow/boundary/boundary.hpp>

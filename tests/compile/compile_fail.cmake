@@ -1,32 +1,47 @@
-# A shape that lacks a member fails to compile with a message that names it
-# (shape::check_shape's static_asserts), and a complete one compiles.
-# Bug it catches: a check_shape requirement dropped or reworded (a shape that
-# lacks the member compiles, or fails with the compiler's generic message), or
-# a constraint on Simulation's parameters that fires before the static_asserts.
-#   cmake -DCXX=<compiler> -DINCLUDE=<include dir> -DSRC=bad_shape.cpp -DOUT=<dir> -P compile_fail.cmake
-set(cases
-    "1|needs `static constexpr std::string_view name`"
-    "2|needs `static constexpr bool one_circle_per_body`"
-    "3|needs `bool accepts(BodyKind) const`"
-    "4|needs `BodyGeometry geometry(BodyKind) const`")
-file(MAKE_DIRECTORY ${OUT})
-execute_process(COMMAND ${CXX} -std=c++20 -fsyntax-only -DCASE=0 -I${INCLUDE} ${SRC}
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "the complete shape (CASE 0) does not compile:\n${err}")
-endif()
-foreach(c IN LISTS cases)
-    string(REPLACE "|" ";" parts "${c}")
-    list(GET parts 0 n)
-    list(GET parts 1 expect)
-    execute_process(COMMAND ${CXX} -std=c++20 -fsyntax-only -DCASE=${n} -I${INCLUDE} ${SRC}
-                    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-    if(rc EQUAL 0)
-        message(FATAL_ERROR "CASE ${n}: a shape without what '${expect}' asks for compiled")
+# One case of a compile-fail test: the source SRC compiled with -DCASE=<CASE>
+# (-fsyntax-only). CASE 0 must compile (so that a failure of the other cases is
+# theirs and not the harness's); CASE n > 0 must fail, and the compiler's
+# message must hold the text that SRC's line
+#   // CASE <n> fails with: <text>
+# gives (a static_assert's sentence that names what is missing). One
+# parameterised driver for every such test: tests/CMakeLists.txt registers a
+# test per case with grainflow_compile_fail().
+# Bug it catches: a requirement's static_assert dropped or reworded (a type
+# that lacks the member compiles, or fails with the compiler's generic
+# message), a constraint on Simulation's parameters that fires before the
+# static_asserts, a complete type that no longer compiles.
+#   cmake -DCXX=<compiler> -DINCLUDE=<include dir> [-DEXTRA_INCLUDE=<dirs>] -DSRC=<source> -DCASE=<n>
+#         -P compile_fail.cmake
+foreach(v CXX INCLUDE SRC CASE)
+    if(NOT DEFINED ${v})
+        message(FATAL_ERROR "compile_fail.cmake needs -D${v}=...")
     endif()
-    string(FIND "${err}" "shape policy: ${expect}" at)
-    if(at EQUAL -1)
-        message(FATAL_ERROR "CASE ${n}: the compiler's message does not say 'shape policy: ${expect}':\n${err}")
-    endif()
-    message(STATUS "CASE ${n}: fails with 'shape policy: ${expect}'")
 endforeach()
+set(flags -std=c++20 -fsyntax-only -DCASE=${CASE} -I${INCLUDE})
+foreach(d IN LISTS EXTRA_INCLUDE)
+    list(APPEND flags -I${d})
+endforeach()
+get_filename_component(name ${SRC} NAME)
+if(CASE EQUAL 0)
+    execute_process(COMMAND ${CXX} ${flags} ${SRC} RESULT_VARIABLE rc ERROR_VARIABLE err)
+    if(NOT rc EQUAL 0)
+        message(FATAL_ERROR "${name} CASE 0 (complete) does not compile:\n${err}")
+    endif()
+    message(STATUS "${name} CASE 0 compiles")
+    return()
+endif()
+file(STRINGS ${SRC} marks REGEX "^// CASE ${CASE} fails with: ")
+list(LENGTH marks n_marks)
+if(NOT n_marks EQUAL 1)
+    message(FATAL_ERROR "${name} has ${n_marks} lines '// CASE ${CASE} fails with: ...' (one expected)")
+endif()
+string(REGEX REPLACE "^// CASE ${CASE} fails with: " "" expect "${marks}")
+execute_process(COMMAND ${CXX} ${flags} ${SRC} RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(rc EQUAL 0)
+    message(FATAL_ERROR "${name} CASE ${CASE} compiled; expected it to fail with '${expect}'")
+endif()
+string(FIND "${err}" "${expect}" at)
+if(at EQUAL -1)
+    message(FATAL_ERROR "${name} CASE ${CASE}: the compiler's message does not say '${expect}':\n${err}")
+endif()
+message(STATUS "${name} CASE ${CASE} fails with '${expect}'")

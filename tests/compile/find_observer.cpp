@@ -1,7 +1,15 @@
 // observe::find_observer<T>(sim): an observer reached by its type. CASE 0
 // compiles (each type once, a const simulation too); CASE 1 asks for a type
 // the simulation does not observe with, CASE 2 for one it observes with twice:
-// each fails with find_observer's own message (tests/compile/find_observer.cmake).
+// each fails with find_observer's own message (include/grainflow/observe/observer.hpp),
+// given below, not std::get's (tests/compile/compile_fail.cmake, a test a case:
+// find_observer_compile_fail_<n>).
+// Bug it catches: a lookup that returns the wrong observer, or fails with the
+// compiler's generic message instead of saying what is wrong.
+// clang-format off
+// CASE 1 fails with: find_observer<T>(sim): the simulation has no observer of type T
+// CASE 2 fails with: find_observer<T>(sim): the simulation has more than one observer of type T
+// clang-format on
 #include <type_traits>
 
 #include <grainflow/boundary/silos.hpp>

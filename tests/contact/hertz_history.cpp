@@ -132,9 +132,11 @@ HeadOnErrors scan_head_on(double v, double dt, const HeadOn& ref) {
 //
 // Bug it catches: any change of the normal force (stiffness, R_eff or m_eff
 // wrong, e.g. m_eff = M instead of M/2, the damping term's sign or its
-// sqrt(R delta) factor, a clamp at zero) moves e by far more than 1e-3 and t_c by
-// percents; an integrator of first order (a kick with the old force) moves e
-// by ~dt/t_c ~ 1e-2 at dt = 1e-4.
+// sqrt(R delta) factor) moves e by far more than 1e-3 and t_c by percents; a
+// clamp at zero moves them less (e by 1.2e-4 relative at v = 0.01 to 2e-3 at
+// v = 3, t_c by 2e-5 at most: tests/contact/limit_damping.cpp tests it), still
+// 24 times the bound on e at t_c/4000 and more; an integrator of first order
+// (a kick with the old force) moves e by ~dt/t_c ~ 1e-2 at dt = 1e-4.
 BOOST_AUTO_TEST_CASE(head_on_disc_disc_matches_reference_integration) {
     gtest::QuietWarnings quiet;
     const double m_eff = disc_mass / 2, r_eff = disc_radius / 2;
