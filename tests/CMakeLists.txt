@@ -53,14 +53,17 @@ grainflow_test(shape shape/shapes.cpp shape/dumbbell_dynamics.cpp shape/polydisp
 grainflow_test(settle settle/settle_box.cpp)
 grainflow_test(silo silo/silos.cpp silo/reinsertion.cpp silo/hopper.cpp)
 grainflow_test(flow_rate observe/flow_rate.cpp observe/flow_drift.cpp observe/flow_magnitude.cpp)
-grainflow_test(coarse_grain observe/coarse_grain.cpp)
+# observe/cg_derived_fields.cpp: the fields with no numeric check before
+# (kinetic_stress_yy, speed, shear_stress, mu, the per-frame means) against
+# values worked out in the test (issue 30)
+grainflow_test(coarse_grain observe/coarse_grain.cpp observe/cg_derived_fields.cpp)
 # the same checks on CoarseGrain's scalar loops (GRAINFLOW_NO_SIMD: the
 # vector kernels' reference, and the code of a CPU without SIMD) and on the
 # AVX2 backend of its vector kernels (GRAINFLOW_NO_AVX512; on an AVX-512
 # build, the code an AVX2 CPU runs)
-grainflow_test(coarse_grain_scalar observe/coarse_grain.cpp)
+grainflow_test(coarse_grain_scalar observe/coarse_grain.cpp observe/cg_derived_fields.cpp)
 target_compile_definitions(test_coarse_grain_scalar PRIVATE GRAINFLOW_NO_SIMD)
-grainflow_test(coarse_grain_avx2 observe/coarse_grain.cpp)
+grainflow_test(coarse_grain_avx2 observe/coarse_grain.cpp observe/cg_derived_fields.cpp)
 target_compile_definitions(test_coarse_grain_avx2 PRIVATE GRAINFLOW_NO_AVX512)
 # CoarseGrain's parts alone (observe/cg_*.hpp): the grid, and the leg integrals
 # against the kernel's line integral (cg_kernel.hpp); again on the scalar
