@@ -22,10 +22,11 @@
 # median of its repeats, as bench_step prints them) and the threads that ran
 # each repeat's last step, and the ratios the targets are about:
 # 2-alone / 1-alone (target >= 1.7) and 2-busy / 1-busy (target >= 1).
-# The fallback watches periods of 0.5 s, three in a row (ThreadFallback's
-# defaults): the first 1.5 s or so of 2-busy are on 2 threads, so its repeats
-# must be long enough that their median is after the decision (7 x 2000
-# steps of bed-disc-0 are about 4 s at 4e7 body-steps/s).
+# The fallback (ThreadFallback's defaults) probes one thread for 0.25 s,
+# then falls back after two slow team periods of 0.25 s: the first 0.5 s or
+# so of 2-busy are on 2 threads, so its repeats must be long enough that
+# their median is after the decision (7 x 2000 steps of bed-disc-0 are about
+# 4 s at 4e7 body-steps/s).
 # The JSON of each run is kept in DIR (default runs/threads-busy). Options
 # after -- go to every bench_step run (e.g. --cache DIR, or --quick for a
 # check of the script: N / 5, not a benchmark). For figures, run it on an

@@ -1,7 +1,7 @@
 # Cross build for aarch64 (NEON) with Debian's cross compiler, its tests run
 # under qemu-user (the aarch64 preset, CMakePresets.json):
 #   apt-get install -y g++-aarch64-linux-gnu qemu-user
-# Eigen, nlohmann_json and Boost.Test (in its header-only form,
+# Eigen, nlohmann_json, CLI11 and Boost.Test (in its header-only form,
 # GRAINFLOW_BOOST_TEST_HEADER_ONLY) are the host's headers: they hold no
 # architecture's code. They are reached through a folder of links to them
 # only, so that the cross compiler never sees the host's /usr/include (whose
@@ -13,8 +13,8 @@ set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
 set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64 -L /usr/aarch64-linux-gnu)
 
 set(grainflow_host_headers ${CMAKE_BINARY_DIR}/host-headers)
-foreach(link IN ITEMS usr/include/eigen3 usr/include/nlohmann usr/include/boost usr/share/eigen3
-                      usr/share/cmake/nlohmann_json)
+foreach(link IN ITEMS usr/include/eigen3 usr/include/nlohmann usr/include/boost usr/include/CLI usr/share/eigen3
+                      usr/share/cmake/nlohmann_json usr/share/cmake/CLI11)
     get_filename_component(parent ${grainflow_host_headers}/${link} DIRECTORY)
     file(MAKE_DIRECTORY ${parent})
     if(NOT EXISTS ${grainflow_host_headers}/${link})

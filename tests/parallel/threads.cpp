@@ -368,11 +368,15 @@ BOOST_AUTO_TEST_CASE(the_barrier_holds_every_thread_until_the_last_arrives, *boo
                                              << " slots read before their thread reached the barrier");
             // the sleeps of up to 1 ms are longer than any spin here, and
             // about 2 % of 5000 iterations have one a thread: the waiting
-            // threads slept, so the futex path ran (with no spin, nearly every
-            // wait sleeps: at least the iterations, one waiter each)
+            // threads slept, so the futex path ran. With no spin a waiter
+            // sleeps unless the last thread arrives while it checks: natively
+            // nearly every wait (at least the iterations, one waiter each),
+            // under qemu-user (the aarch64 preset) 2772 of the 10000 barriers;
+            // a barrier that spun would sleep only at the ~2 % delays (about
+            // 200): the bound, a tenth of the barriers, lies between
             BOOST_TEST(barrier.sleeps() > 0u, nt << " threads, spin " << spin << " s: nobody slept");
             if (spin == 0.0)
-                BOOST_TEST(barrier.sleeps() >= static_cast<std::uint64_t>(iterations),
+                BOOST_TEST(barrier.sleeps() >= static_cast<std::uint64_t>(iterations / 5),
                            nt << " threads, no spin: " << barrier.sleeps() << " sleeps in " << 2 * iterations
                               << " barriers");
         }
