@@ -361,6 +361,12 @@ BOOST_AUTO_TEST_CASE(a_scene_that_cannot_fit_in_memory_is_refused_before_allocat
 // the check and still runs out), or so far above it that it refuses what fits
 BOOST_AUTO_TEST_CASE(memory_estimate_covers_what_is_allocated) {
     namespace ob = grainflow::observe;
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer's allocator keeps its own books: mallinfo2() reports
+    // nothing of it, so the heap is measured only in the builds without it
+    BOOST_TEST_MESSAGE("AddressSanitizer build: mallinfo2() does not see the heap; not measured");
+    return;
+#endif
     // the coarse-graining constructor: storage_bytes exactly, but the column
     // tables (2 x 456 doubles) and malloc's headers, well under 0.1 %
     auto def = ob::CoarseGrainDef::lateral_study();
