@@ -20,6 +20,7 @@
 #include <random>
 #include <vector>
 
+#include "cg_test_grid.hpp"
 #include <grainflow/observe/coarse_grain.hpp>
 
 #include "support.hpp"
@@ -75,15 +76,7 @@ Gas triangular_lattice(double radius, double half, std::vector<int>& row) {
     return g;
 }
 
-CoarseGrainDef grid_def(double x0, double x1, double y0, double y1, double h) {
-    CoarseGrainDef d;
-    d.x0 = x0;
-    d.x1 = x1;
-    d.y0 = y0;
-    d.y1 = y1;
-    d.spacing = h;
-    return d;
-}
+using cg_test::grid_def;
 
 /// worst = max(worst, e), a NaN kept (std::max drops a NaN second argument:
 /// a field that is NaN somewhere must fail its bound, not pass it).

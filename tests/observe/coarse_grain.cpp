@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cg_test_grid.hpp"
 #include <grainflow/boundary/boundary.hpp>
 #include <grainflow/contact/hertz_history.hpp>
 #include <grainflow/fill.hpp>
@@ -91,15 +92,7 @@ TestCircles triangular_lattice(double radius, double x0, double x1, double y0, d
     return c;
 }
 
-CoarseGrainDef grid_def(double x0, double x1, double y0, double y1, double h) {
-    CoarseGrainDef d;
-    d.x0 = x0;
-    d.x1 = x1;
-    d.y0 = y0;
-    d.y1 = y1;
-    d.spacing = h;
-    return d;
-}
+using cg_test::grid_def;
 
 // ---- brute-force quadrature ----------------------------------------------------------
 
