@@ -273,6 +273,10 @@ endif()
 # under the sanitizers (2.5 min wall on the shared 2-core VM), for a test
 # whose subject is the Python script.
 set_tests_properties(settle silo plot_run PROPERTIES LABELS slow)
+# The tests of the Python scripts alone (no grainflow code runs in them):
+# label `script`, left out of the sanitized run (CMakePresets.json's debug
+# test preset), whose subject is the C++ code under ASan and UBSan.
+set_tests_properties(claims q_statistics fabric study_q plot_study PROPERTIES LABELS script)
 
 # Hard scenes with the guard on (high and zero friction, all dumbbells, a column
 # 130 d deep, bodies dropped from high up): settles and discharges, slow under
