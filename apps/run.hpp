@@ -256,10 +256,10 @@ public:
         }
         // the fill (the checkpoint or the bed replaces its bodies)
         if constexpr (CoarseGraining)
-            pipeline_.emplace(std::move(pd), Shape{}, law, make_boundary<Boundary>(sc_), gf::observe::FlowRate(frd), rs,
+            pipeline_.emplace(std::move(pd), gf::scene::shape_of<Shape>(sc_), law, make_boundary<Boundary>(sc_), gf::observe::FlowRate(frd), rs,
                               op, CG(gf::observe::CoarseGrain(ob.cg), sc_.steps(ob.cg_from)));
         else
-            pipeline_.emplace(std::move(pd), Shape{}, law, make_boundary<Boundary>(sc_), gf::observe::FlowRate(frd), rs,
+            pipeline_.emplace(std::move(pd), gf::scene::shape_of<Shape>(sc_), law, make_boundary<Boundary>(sc_), gf::observe::FlowRate(frd), rs,
                               op);
         sim_ = &pipeline_->sim();
         sim_->set_reinsertion(sc_.phases.reinsertion);

@@ -201,7 +201,7 @@ std::string bed_of(const gf::scene::Scene& sc) {
     st.threshold = sc.phases.settle_threshold;
     st.fill_dt = sc.phases.fill_dt;
     st.max_time = sc.phases.settle_max_time;
-    const auto inputs = gf::bed::inputs(st, Shape{}, law, make_boundary<Boundary>(sc), def, gf::scene::fill_def(sc));
+    const auto inputs = gf::bed::inputs(st, gf::scene::shape_of<Shape>(sc), law, make_boundary<Boundary>(sc), def, gf::scene::fill_def(sc));
     return gf::bed::path(sc.phases.cache, inputs);
 }
 

@@ -490,6 +490,10 @@ def prose_cases(key, clause, echo):
         n = math.floor(cone * (math.pi / (2 * math.sqrt(3))) / (math.pi / 2)) + 1
         return [case({tuple(k): n - 1, ("geometry", "W"): 4.3}, n - 1, ["too few bodies to fill the hopper's cone"]),
                 case({tuple(k): n, ("geometry", "W"): 4.3}, n, None)]
+    if clause == "`2d` when X_db = 0":
+        return [case({("particles", "X_db"): 0, tuple(k): "lammps_spheres"}, "lammps_spheres",
+                     ["the scene has no dumbbells"]),
+                case({("particles", "X_db"): 0, tuple(k): "2d"}, "2d", None)]
     if clause == "not mono: discs only":
         return [case({("particles", "X_db"): 0.5, ("particles", "sizes"): {"distribution": "uniform", "spread": 0.1}},
                      "uniform", ["polydisperse fills are of discs only"])]

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <numbers>
 #include <string>
 
 #include <grainflow/scene.hpp>
@@ -151,6 +152,31 @@ BOOST_AUTO_TEST_CASE(defaults_are_the_study_s) {
     BOOST_TEST(b.geometry.L == 10.0);
     // observers start where the flow-rate fit does: max(2, 0.2 x 20) = 4
     BOOST_TEST(s.phases.observe_from == 4.0);
+}
+
+// particles.dumbbell_inertia: the scene's choice reaches the shape the
+// program builds (scene::shape_of, which apps/run.hpp and the bed cache's
+// inputs use), the echo holds it, and it is refused where it means nothing.
+// Bug it catches: the key read but not passed on (every run at 3 pi/16), a
+// disc-only scene accepting it silently, a value outside the two.
+BOOST_AUTO_TEST_CASE(dumbbell_inertia_reaches_the_shape) {
+    constexpr double pi = std::numbers::pi;
+    using grainflow::BodyKind;
+    const sc::Scene plane = sc::read("{}");
+    const sc::Scene spheres = sc::read(R"({"particles": {"dumbbell_inertia": "lammps_spheres"}})");
+    // closed forms 3 pi/16 and 7 pi/40 (tests/shape/shapes.cpp): 1e-15 for the roundings of pi r^2
+    const double i_plane = sc::shape_of<grainflow::shape::Mixture>(plane).geometry(BodyKind::dumbbell).inertia;
+    const double i_spheres = sc::shape_of<grainflow::shape::Mixture>(spheres).geometry(BodyKind::dumbbell).inertia;
+    BOOST_TEST(std::fabs(i_plane / (3 * pi / 16) - 1) < 1e-15);
+    BOOST_TEST(std::fabs(i_spheres / (7 * pi / 40) - 1) < 1e-15);
+    BOOST_TEST(plane.echo["particles"]["dumbbell_inertia"].get<std::string>() == "2d");
+    BOOST_TEST(spheres.echo["particles"]["dumbbell_inertia"].get<std::string>() == "lammps_spheres");
+    // the discs are the same either way
+    BOOST_TEST(sc::shape_of<grainflow::shape::Mixture>(spheres).geometry(BodyKind::disc).inertia ==
+               sc::shape_of<grainflow::shape::Mixture>(plane).geometry(BodyKind::disc).inertia);
+    check_error(R"({"particles": {"X_db": 0, "dumbbell_inertia": "lammps_spheres"}})",
+                "particles.dumbbell_inertia = \"lammps_spheres\": the scene has no dumbbells");
+    check_error(R"({"particles": {"dumbbell_inertia": "3d"}})", "particles.dumbbell_inertia");
 }
 
 // catches: an echo (the run's scene.json, what resume reads) that is not the

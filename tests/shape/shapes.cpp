@@ -158,6 +158,35 @@ BOOST_AUTO_TEST_CASE(default_dumbbell_mass_pi_over_2_inertia_3pi_over_16) {
     check_geometry(g, 1.0, "default dumbbell");
 }
 
+// The LAMMPS convention (DumbbellInertia::spheres): fix rigid/small sums a
+// body of spheres, 2 m r^2/5 each about its centre. Against the closed form
+// written here, 2 (2 m r^2/5 + m r^2) = 2.8 m r^2 = 7 pi/40 for the default
+// (m = pi/4, r = 1/2); LAMMPS' own log of the same body printed 0.549779
+// (runs/lammps_q, benchmarks/lammps/study_q.sh's check). Only the inertia
+// changes: the mass, circles and bounding radius are the plane body's. Bug it
+// catches: the option ignored (3 pi/16), the sphere's 2/5 applied to the
+// parallel-axis term too (0.4 x 2 x 2 x m r^2 ... = 0.2 pi), a mass changed.
+BOOST_AUTO_TEST_CASE(lammps_spheres_inertia_is_7pi_over_40_the_rest_unchanged) {
+    gf::shape::DumbbellDef def;
+    def.inertia = gf::shape::DumbbellInertia::spheres;
+    const BodyGeometry s = gf::shape::dumbbell_geometry(def);
+    const BodyGeometry p = gf::shape::dumbbell_geometry({});
+    BOOST_TEST(gtest::rel(s.inertia, 7 * pi / 40) < 1e-15);  // a few roundings of pi r^2 (above)
+    BOOST_TEST(std::fabs(s.inertia - 0.549779) < 5e-7);      // LAMMPS' printed digits
+    BOOST_TEST(s.mass == p.mass);
+    BOOST_TEST(s.n_circles == p.n_circles);
+    BOOST_TEST(s.offset_x == p.offset_x);
+    BOOST_TEST(s.radius == p.radius);
+    BOOST_TEST(s.bounding_radius == p.bounding_radius);
+    // at another size and density: 1.4 M r^2 (against the plane body's 1.5)
+    gf::shape::DumbbellDef big;
+    big.circle_diameter = 3.3;
+    big.density = 0.4;
+    big.inertia = gf::shape::DumbbellInertia::spheres;
+    const BodyGeometry b = gf::shape::dumbbell_geometry(big);
+    BOOST_TEST(gtest::rel(b.inertia, 1.4 * b.mass * 1.65 * 1.65) < 1e-15);
+}
+
 BOOST_AUTO_TEST_CASE(equal_areas_of_the_default_disc_and_dumbbell) {
     // the study's premise: a disc and a dumbbell have the same area (mass at rho = 1)
     const BodyGeometry d = gf::shape::Disc{}.geometry(BodyKind::disc);

@@ -49,6 +49,7 @@ struct Particles {
     fill::Method fill = fill::Method::random;
     double fill_phi = fill::default_area_fraction;
     fill::SizeDistribution sizes{};  ///< discs only (X_db = 0)
+    shape::DumbbellInertia dumbbell_inertia = shape::DumbbellInertia::plane;
     double loose_height = 0;         ///< filled in: the height of the loose fill's region [d]
 };
 
@@ -146,5 +147,14 @@ inline fill::FillDef fill_def(const Scene& sc) {
 
 /// Whether the scene runs the disc-only code (shape::Disc): no dumbbells.
 inline bool discs_only(const Scene& sc) { return sc.particles.X_db == 0; }
+
+/// The shape policy of a scene's bodies: shape::Disc or shape::Mixture, the
+/// dumbbells' inertia as particles.dumbbell_inertia says.
+template <class Shape>
+Shape shape_of(const Scene& sc) {
+    Shape s{};
+    if constexpr (requires { s.dumbbell; }) s.dumbbell.inertia = sc.particles.dumbbell_inertia;
+    return s;
+}
 
 }  // namespace grainflow::scene

@@ -182,6 +182,10 @@ inline void read_particles(Obj o, Scene& sc) {
                                             "bodies); particles.X_db is ", p.X_db));
     if (!p.sizes.mono() && p.fill == fill::Method::lattice)
         Obj::fail(s.at("distribution"), cat("= \"", dist, "\": polydisperse fills need particles.fill = \"random\""));
+    const std::string inertia = o.choice("dumbbell_inertia", "2d", {"2d", "lammps_spheres"});
+    p.dumbbell_inertia = inertia == "2d" ? shape::DumbbellInertia::plane : shape::DumbbellInertia::spheres;
+    if (p.X_db == 0 && inertia != "2d")
+        Obj::fail(o.at("dumbbell_inertia"), cat("= \"", inertia, "\": the scene has no dumbbells (particles.X_db is 0)"));
     o.finish();
 }
 

@@ -58,10 +58,19 @@ struct DiscDef {
     double density = 1.0;                   ///< areal density [rho]
 };
 
+/// How a dumbbell's moment of inertia is summed over its two circles.
+///   plane:   each circle a uniform disc, m r^2/2 about its centre (the exact
+///            2D body: 3 pi/16 = 0.589 for circles of d = 1, density 1);
+///   spheres: each circle a solid sphere of the same mass, 2 m r^2/5 about its
+///            centre, as LAMMPS' fix rigid/small sums a body of spheres
+///            (7 pi/40 = 0.550): to replay a LAMMPS study (docs/physics.md).
+enum class DumbbellInertia { plane, spheres };
+
 /// Parameters of a dumbbell body: two touching circles (centre distance = diameter).
 struct DumbbellDef {
     double circle_diameter = 1.0;  ///< [d]
     double density = 1.0;          ///< areal density [rho]
+    DumbbellInertia inertia = DumbbellInertia::plane;
 };
 
 inline BodyGeometry disc_geometry(const DiscDef& def) {
@@ -87,8 +96,10 @@ inline BodyGeometry dumbbell_geometry(const DumbbellDef& def) {
     g.radius = {r, r};
     const double m_circle = def.density * std::numbers::pi * r * r;
     g.mass = 2 * m_circle;
-    // each circle: m r^2/2 about its own centre, plus m r^2 by parallel axes
-    g.inertia = 2 * (0.5 * m_circle * r * r + m_circle * r * r);
+    // each circle: m r^2/2 (a disc) or 2 m r^2/5 (a sphere) about its own
+    // centre, plus m r^2 by parallel axes
+    const double own = def.inertia == DumbbellInertia::plane ? 0.5 : 0.4;
+    g.inertia = 2 * (own * m_circle * r * r + m_circle * r * r);
     g.bounding_radius = 2 * r;
     return g;
 }
