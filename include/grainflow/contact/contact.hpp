@@ -10,6 +10,8 @@
 #include <concepts>
 #include <string_view>
 
+#include "../select_bits.hpp"
+
 namespace grainflow::contact {
 
 /// What a law sees of one contact. `n` points from the partner to this circle;

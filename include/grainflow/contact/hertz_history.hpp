@@ -18,8 +18,10 @@
 //  * the normal force is not clamped at zero unless limit_damping is set, so it
 //    can turn slightly attractive as the circles separate;
 //  * a contact's tangential damping acts even when the spring is at the Coulomb limit.
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string_view>
 #include <utility>
@@ -83,18 +85,29 @@ inline Force history_force(const HistoryParams& p, const Kinematics& k, double h
     const double damp_y = k.m_eff * p.gamma_t * k.vty;
     double ftx = -h * (p.k_t * sx + damp_x);
     double fty = -h * (p.k_t * sy + damp_y);
-    // 4. Coulomb cap: rescale the force, and the spring so that it gives that force
+    // 4. Coulomb cap: rescale the force, and the spring so that it gives that force.
+    //    Every operation is done for every contact and only the results are
+    //    selected (an operation that may trap, done under a select, is one GCC
+    //    will not if-convert without -fno-trapping-math, and the loop would not
+    //    vectorise for AVX2 or NEON). scale = fc / ft where the contact slides
+    //    (ft > fc >= 0: ft itself is the denominator, every positive double
+    //    being >= the least one) and 1 where it sticks (fc / ft >= 1, or
+    //    infinite at ft = 0; at ft = fc = 0 it is 0, and F_t is then a zero
+    //    that 0 and 1 scale to the same bits).
     const double ft = std::sqrt(ftx * ftx + fty * fty);
     const double fc = p.mu * std::fabs(fn);
     const bool slide = ft > fc;
-    const double scale = slide ? fc / (ft > 0.0 ? ft : 1.0) : 1.0;
+    const double scale = std::min(fc / std::max(ft, std::numeric_limits<double>::denorm_min()), 1.0);
     const bool has_spring = shear_norm2 != 0.0;
-    const double inv_kt = p.k_t > 0.0 ? 1.0 / p.k_t : 0.0;
+    // 1 / k_t, or 0 without a tangential spring (k_t = 0: 0 / the least double)
+    const double inv_kt = (p.k_t > 0.0 ? 1.0 : 0.0) / std::max(p.k_t, std::numeric_limits<double>::denorm_min());
     const double slid_x = scale * (sx + damp_x * inv_kt) - damp_x * inv_kt;
     const double slid_y = scale * (sy + damp_y * inv_kt) - damp_y * inv_kt;
-    sx = slide && has_spring ? slid_x : sx;
-    sy = slide && has_spring ? slid_y : sy;
-    const double fscale = slide ? (has_spring ? scale : 0.0) : 1.0;
+    const bool rescale = slide & has_spring;  // (& not &&: no branch)
+    sx = select_bits(rescale, slid_x, sx);
+    sy = select_bits(rescale, slid_y, sy);
+    // sliding with no spring (LAMMPS: shrmag 0) F_t is 0 (a zero of F_t's sign)
+    const double fscale = select_bits(slide & !has_spring, 0.0, scale);
     ftx *= fscale;
     fty *= fscale;
     xi[0] = sx;

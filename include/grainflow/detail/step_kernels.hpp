@@ -199,13 +199,17 @@ template <class Law, std::size_t H>
                                                           double rolling, std::array<double, H>& h) {
     const double rsq = rx * rx + ry * ry;
     const bool touching = touches(rx, ry, rs);
-    const double dist = touching ? std::sqrt(rsq) : rs;
+    // every operation done for every pair and only the results selected
+    // (select_bits.hpp: the loops vectorise for AVX2 and NEON too)
+    const double root = std::sqrt(rsq);
+    const double dist = select_bits(touching, root, rs);
     const contact::Kinematics kin = contact::kinematics(rx, ry, dist, rs - dist, re, me, dvx, dvy, rolling);
     const contact::Force f = law.force(kin, dt, h);
     const double fx = f.fn * kin.nx + f.ftx;
     const double fy = f.fn * kin.ny + f.fty;
     const double nxft = kin.nx * f.fty - kin.ny * f.ftx;  // n x F_t
-    return {touching ? fx : 0.0, touching ? fy : 0.0, touching ? nxft : 0.0, touching};
+    return {select_bits(touching, fx, 0.0), select_bits(touching, fy, 0.0),
+            select_bits(touching, nxft, 0.0), touching};
 }
 
 /// The loads and stores around contact_response, in the loop of each kernel
@@ -218,7 +222,7 @@ template <class Law, std::size_t H>
     ofx[k] = o.fx;
     ofy[k] = o.fy;
     onxft[k] = o.nxft;
-    for (std::size_t q = 0; q < H; ++q) hist[q][k] = o.touching ? h[q] : 0.0;
+    for (std::size_t q = 0; q < H; ++q) hist[q][k] = select_bits(o.touching, h[q], 0.0);
 }
 
 /// Phase 1 of the wall loop: the same response, the partner of circle A[k]

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "../error.hpp"
+#include "../select_bits.hpp"
 
 namespace grainflow::geometry {
 
@@ -65,12 +66,14 @@ struct ClosestPoint {
     bool corner;
 };
 
+/// Branch-free (select_bits.hpp), so that the wall loop vectorises without masked operations.
 inline ClosestPoint closest_point(const Segment& s, double px, double py) {
     const double ex = s.x1 - s.x0, ey = s.y1 - s.y0;
     const double t = ((px - s.x0) * ex + (py - s.y0) * ey) / (ex * ex + ey * ey);
-    if (t <= 0.0) return {s.x0, s.y0, true};
-    if (t >= 1.0) return {s.x1, s.y1, true};
-    return {s.x0 + t * ex, s.y0 + t * ey, false};
+    const bool before = t <= 0.0, after = t >= 1.0;
+    const double ix = s.x0 + t * ex, iy = s.y0 + t * ey;
+    return {select_bits(before, s.x0, select_bits(after, s.x1, ix)), select_bits(before, s.y0, select_bits(after, s.y1, iy)),
+            static_cast<bool>(before | after)};
 }
 
 /// Squared distance from (px, py) to the segment.
