@@ -19,6 +19,11 @@ target_include_directories(grainflow INTERFACE
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(grainflow INTERFACE cxx_std_20)
+# The contact loops take square roots, which GCC and Clang vectorise only
+# without errno: the package asks for -fno-math-errno in its users' code too
+# (tests/compile/vectorised.cmake checks the loops with it; docs/architecture.md,
+# "SIMD: one source per kernel")
+target_compile_options(grainflow INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>)
 target_link_libraries(grainflow INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
 if(GRAINFLOW_OPENMP)
     target_link_libraries(grainflow INTERFACE OpenMP::OpenMP_CXX)

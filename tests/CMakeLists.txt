@@ -138,6 +138,31 @@ grainflow_compile_fail(boundary_compile_fail compile/bad_boundary.cpp)
 grainflow_compile_fail(find_observer_compile_fail compile/find_observer.cpp
                        EXTRA_INCLUDE "$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
 
+# The contact loops vectorise with a user's flags (-O3 -fno-math-errno and a
+# -march) on each SIMD target GCC can compile for here: AVX-512 (x86-64-v4),
+# AVX2 (x86-64-v3) and, with Debian's cross compiler, NEON
+# (tests/compile/vectorised.cmake). Compile only: they run on any host. GCC's
+# report is what they read, so GCC only.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    foreach(target IN ITEMS "avx512;-march=x86-64-v4" "avx2;-march=x86-64-v3")
+        list(GET target 0 tag)
+        list(GET target 1 march)
+        add_test(NAME vectorised_${tag}
+                 COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
+                         -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/compile/vector_loops.cpp -DMARCH=${march}
+                         -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/vectorised.cmake)
+        set_tests_properties(vectorised_${tag} PROPERTIES LABELS compile)
+    endforeach()
+    find_program(GRAINFLOW_AARCH64_CXX aarch64-linux-gnu-g++)
+    if(GRAINFLOW_AARCH64_CXX)
+        add_test(NAME vectorised_neon
+                 COMMAND ${CMAKE_COMMAND} -DCXX=${GRAINFLOW_AARCH64_CXX} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
+                         -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/compile/vector_loops.cpp -DMARCH=-march=armv8-a
+                         -P ${CMAKE_CURRENT_SOURCE_DIR}/compile/vectorised.cmake)
+        set_tests_properties(vectorised_neon PROPERTIES LABELS compile)
+    endif()
+endif()
+
 # The examples' command lines: bad arguments are clear errors before any work,
 # --help works. Runs the built example programs (a CMake script, not Boost.Test).
 if(GRAINFLOW_BUILD_EXAMPLES)

@@ -3,7 +3,7 @@
 #
 #   benchmarks/lammps/discharge.sh [BENCH_STEP] [--scenes LIST] [--procs "1 2"]
 #       [--from warm|bed] [--warmup T] [--chunk K] [--warm-chunks W] [--blocks B]
-#       [--block-chunks C] [--repeats R] [--native DIR] [--cache DIR] [--out DIR]
+#       [--block-chunks C] [--repeats R] [--native DIR] [--avx2 BENCH_STEP] [--cache DIR] [--out DIR]
 #
 # Scenes (--scenes, comma-separated; default all three):
 #   lateral-disc-0   lateral discharge, N = 15000, W = 25, X_db = 0 (shape::Disc)
@@ -23,9 +23,13 @@
 # grainflow: bench_step --case <scene> --warmup T --repeats B --steps (C K).
 # Each of R rounds (default 1) runs, for each process count P of --procs
 # (default "1 2"): Debian's LAMMPS on P MPI ranks (mpirun -np P; P = 1 without
-# mpirun), grainflow on P threads (--threads P), and the LAMMPS of
+# mpirun), grainflow on P threads (--threads P), the LAMMPS of
 # build_native.sh on P ranks when DIR/bin/lmp exists (--native, default
-# /work/lammps-native). It prints body-steps/s of each (LAMMPS: bodies x timed
+# /work/lammps-native), and with --avx2 a second bench_step, the build of a CPU
+# without AVX-512 (`cmake --preset avx2 && cmake --build --preset avx2 --target
+# bench_step`: build/avx2/benchmarks/bench_step), on P threads: what a
+# researcher's AVX2 workstation gets against Debian's LAMMPS (itself a generic
+# x86-64 build). It prints body-steps/s of each (LAMMPS: bodies x timed
 # steps / the sum of the timed runs' "Loop time"; the setups between runs and the
 # Python reinsertion calls are not in it and are printed apart as "+overhead"),
 # the ratios grainflow / LAMMPS, and both flow rates Q (bodies per time unit,
@@ -50,6 +54,7 @@ blocks=5
 block_chunks=5
 repeats=1
 native=/work/lammps-native
+avx2=
 cache=build/bench-cache
 out=runs/lammps-discharge
 while [[ $# -gt 0 ]]; do
@@ -64,6 +69,7 @@ while [[ $# -gt 0 ]]; do
         --block-chunks) block_chunks=$2; shift ;;
         --repeats) repeats=$2; shift ;;
         --native) native=$2; shift ;;
+        --avx2) avx2=$(realpath -m "$2"); shift ;;
         --cache) cache=$2; shift ;;
         --out) out=$2; shift ;;
         -h | --help) awk 'NR > 1 && /^#/{sub(/^# ?/, ""); print; next} NR > 1{exit}' "${BASH_SOURCE[0]}"; exit 0 ;;
@@ -85,6 +91,7 @@ done
 ((blocks >= 2)) || { echo "discharge.sh: --blocks must be >= 2 (the flow rate's block error), got $blocks" >&2; exit 2; }
 cd "$root"
 [[ -x $bench ]] || { echo "discharge.sh: no bench_step at $bench (build it first)" >&2; exit 1; }
+[[ -z $avx2 || -x $avx2 ]] || { echo "discharge.sh: --avx2: no bench_step at $avx2 (build the avx2 preset's first)" >&2; exit 1; }
 command -v jq > /dev/null || { echo "discharge.sh: needs jq" >&2; exit 1; }
 lmp_debian=$(command -v lmp || true)
 [[ -n $lmp_debian ]] || echo "discharge.sh: no lmp on PATH (Debian's lammps package): LAMMPS runs skipped" >&2
@@ -143,10 +150,11 @@ run_lammps() {  # run_lammps LMP P SCENE TAG: rate, overhead seconds and Q of on
     echo "$rate $over $q"
 }
 
-run_grainflow() {  # run_grainflow P SCENE: rate median, min, max and Q of one bench_step run
-    local p=$1 s=$2 j=$out/$s.grainflow.t$p.json
-    "$bench" --case "$s" --cache "$cache" --warmup "$warm_time" --repeats "$blocks" --steps "$block_steps" \
-        --threads "$p" --json "$j" > "$out/$s.grainflow.t$p.log" 2>&1 || { echo "discharge.sh: bench_step failed (see $out/$s.grainflow.t$p.log)" >&2; echo "- - - - -"; return; }
+run_grainflow() {  # run_grainflow BENCH_STEP TAG P SCENE: rate median, min, max and Q of one bench_step run
+    local bin=$1 tag=$2 p=$3 s=$4
+    local j=$out/$s.$tag.t$p.json
+    "$bin" --case "$s" --cache "$cache" --warmup "$warm_time" --repeats "$blocks" --steps "$block_steps" \
+        --threads "$p" --json "$j" > "$out/$s.$tag.t$p.log" 2>&1 || { echo "discharge.sh: bench_step failed (see $out/$s.$tag.t$p.log)" >&2; echo "- - - - -"; return; }
     local rate q
     rate=$(jq -r '.cases[0].body_steps_per_second | "\(.median) \(.min) \(.max)"' "$j")
     q=$(jq -r --argjson t "$(calc "$block_steps * $dt")" '.cases[0].discharged_per_repeat[] / $t' "$j" | q_stats)
@@ -164,11 +172,12 @@ for s in "${scene_list[@]}"; do
         || { echo "discharge.sh: bench_step failed for $s (see $out/$s.export.log)" >&2; exit 1; }
     for ((r = 1; r <= repeats; ++r)); do
         for p in $procs; do
-            l="- - - -"; nl="- - - -"
+            l="- - - -"; nl="- - - -"; a="- - - - -"
             [[ -n $lmp_debian ]] && l=$(run_lammps "$lmp_debian" "$p" "$s" debian)
-            g=$(run_grainflow "$p" "$s")
+            g=$(run_grainflow "$bench" grainflow "$p" "$s")
             [[ -n $lmp_native ]] && nl=$(run_lammps "$lmp_native" "$p" "$s" native)
-            echo "$s $p $r | $l | $nl | $g" | tee -a "$results" >&2
+            [[ -n $avx2 ]] && a=$(run_grainflow "$avx2" avx2 "$p" "$s")
+            echo "$s $p $r | $l | $nl | $g | $a" | tee -a "$results" >&2
         done
     done
 done
@@ -183,10 +192,10 @@ done
         echo "  from the settled bed: each code opens it and warms up for $warm_time time units ($warm_chunks x $chunk steps);"
     fi
     echo "  then $blocks blocks of $block_steps steps; LAMMPS reinsertion every $chunk steps"
-    echo "  LAMMPS (Debian): ${lmp_debian:-absent}; native: ${lmp_native:-absent}; grainflow: $bench"
+    echo "  LAMMPS (Debian): ${lmp_debian:-absent}; native: ${lmp_native:-absent}; grainflow: $bench; avx2: ${avx2:-absent}"
     [[ -n $lmp_debian ]] && { grep -h "^discharge-bench: rigid body" "$out"/*.debian.np1.log 2> /dev/null || true; } | sort -u | sed "s/^discharge-bench: /  LAMMPS /"
-    printf "\n%-16s %2s %11s %9s %11s %11s %9s %9s  %-18s %-18s %-18s\n" scene P LAMMPS +overhead native grainflow \
-        "g/LAMMPS" "g/native" "Q LAMMPS" "Q native" "Q grainflow"
+    printf "\n%-16s %2s %11s %9s %11s %11s %9s %9s %11s %9s  %-18s %-18s %-18s %-18s\n" scene P LAMMPS +overhead native \
+        grainflow "g/LAMMPS" "g/native" avx2 "a/LAMMPS" "Q LAMMPS" "Q native" "Q grainflow" "Q avx2"
     for s in "${scene_list[@]}"; do
         for p in $procs; do
             rows=$(awk -v s="$s" -v p="$p" '$1 == s && $2 == p' "$results")
@@ -195,14 +204,16 @@ done
             lr=$(col 2 1); lo=$(col 2 2); lq=$(col 2 3); le=$(col 2 4)
             nr=$(col 3 1); nq=$(col 3 3); ne=$(col 3 4)
             gr=$(col 4 1); gq=$(col 4 4); ge=$(col 4 5)
+            ar=$(col 5 1); aq=$(col 5 4); ae=$(col 5 5)
             ratio() { [[ $1 == - || $2 == - ]] && echo - || calc "$1 / $2"; }
-            printf "%-16s %2s %11s %9s %11s %11s %9s %9s  %-18s %-18s %-18s\n" "$s" "$p" "$lr" "${lo}s" "$nr" "$gr" \
-                "$(ratio "$gr" "$lr")" "$(ratio "$gr" "$nr")" "$lq +- $le" "$nq +- $ne" "$gq +- $ge"
+            printf "%-16s %2s %11s %9s %11s %11s %9s %9s %11s %9s  %-18s %-18s %-18s %-18s\n" "$s" "$p" "$lr" "${lo}s" "$nr" \
+                "$gr" "$(ratio "$gr" "$lr")" "$(ratio "$gr" "$nr")" "$ar" "$(ratio "$ar" "$lr")" "$lq +- $le" "$nq +- $ne" \
+                "$gq +- $ge" "$aq +- $ae"
         done
     done
     echo
     echo "body-steps/s (bodies, not circles); LAMMPS from its timed runs' Loop time (setups between the runs of"
-    echo "$chunk steps and reinsert.py not included: +overhead seconds for the whole timed part); grainflow the"
-    echo "median of its $blocks blocks. Q: bodies per time unit, mean of the $blocks blocks +- standard error."
+    echo "$chunk steps and reinsert.py not included: +overhead seconds for the whole timed part); grainflow (and avx2,"
+    echo "the --avx2 build) the median of its $blocks blocks. Q: bodies per time unit, mean of the $blocks blocks +- standard error."
     echo "Per-round rows: $results; logs in $out/"
 } | tee "$out/discharge.txt"

@@ -175,11 +175,9 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
 
 /// The law over a block's m staged pairs: contiguous columns in and out.
 /// Out of line, so that GCC keeps the restrict qualifiers and vectorises it
-/// (step_kernels.hpp). GCC 12 vectorises it with AVX-512 (masked division
-/// and square root for the law's selects) but not with AVX2 unless
-/// -fno-trapping-math lets it compute both sides of those selects
-/// (docs/architecture.md, "SIMD: one source per kernel"); a function
-/// attribute cannot say so here: GCC then refuses to inline the law into it.
+/// (step_kernels.hpp): with AVX-512, AVX2 and NEON alike, the law and
+/// contact_response being branch-free (select_bits.hpp), given -fno-math-errno
+/// (docs/architecture.md, "SIMD: one source per kernel").
 template <bool Uniform, class Law, std::size_t H>
 [[gnu::noinline]] void staged_block(const Law& law, double dt, double r_eff_u, double m_eff_u, Block<H>& b) {
     using C = Block<H>;
@@ -197,6 +195,7 @@ template <bool Uniform, class Law, std::size_t H>
     double* __restrict onx = b.col[C::nxft];
     std::array<double*, H> hist;
     for (std::size_t q = 0; q < H; ++q) hist[q] = b.hist[q].data();
+    // vectorised loop: staged_block (tests/compile/vectorised.cmake checks that it is)
     for (std::size_t k = 0; k < m; ++k) {
         std::array<double, H> h;
         for (std::size_t q = 0; q < H; ++q) h[q] = hist[q][k];

@@ -237,6 +237,7 @@ template <class Law, std::size_t H>
                                    const double* __restrict mass, double* __restrict ofx, double* __restrict ofy,
                                    double* __restrict onxft, std::array<double*, H> hist) {
     const Law law = law_in;
+    // vectorised loop: wall_kernel (tests/compile/vectorised.cmake checks that it is)
     for (std::size_t k = 0; k < nw; ++k) {
         const auto i = static_cast<std::size_t>(A[k]);
         const geometry::ClosestPoint q = geometry::closest_point(segs[static_cast<std::size_t>(S[k])], x[i], y[i]);
