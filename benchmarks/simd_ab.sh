@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # The A/B of issue 33's SIMD work: bench_step and bench_observers of an old
-# and a new revision, each built twice (native: -march=native, the release
-# preset's flags; avx2: -march=x86-64-v3, the avx2 preset's), run in turn
-# (old native, new native, old avx2, new avx2, then again) on one thread with
-# the same cached beds, on an idle machine. Prints per case the median over
-# the rounds of each binary's median, the ratios new/old (native: the target
-# is >= 0.97) and avx2/native (the target is >= 0.6), and whether the state
-# hashes after the timed steps agree (the same bits: old and new native must).
+# and a new revision, each built once per flavour (native: -march=native, the
+# release preset's flags; avx2: -march=x86-64-v3, the avx2 preset's; generic:
+# GCC's default x86-64, SSE2, the plain-loop backend of detail/simd.hpp, what
+# Debian's own packages are built for), run in turn (every binary once, then
+# again) on one thread pinned to cpu0 with the same cached beds, on an idle
+# machine. Prints per case the median over the rounds of each binary's
+# median, the ratios new/old per flavour (native: the target is >= 0.97) and
+# each flavour's new against native's new (avx2: the target is >= 0.6), and
+# whether the state hashes after the timed steps agree (the same bits: old and
+# new native must).
 #
 #   benchmarks/simd_ab.sh [OLD_REV [NEW_REV]]     (defaults: main, HEAD)
 #
-# Environment: ROUNDS (3), STEPS (1000), REPEATS (3), CASES (bench_step's
+# Environment: FLAVOURS ("native avx2"; add generic for the plain loops), ROUNDS (3), STEPS (1000), REPEATS (3), CASES (bench_step's
 # five: bed-disc-0,bed-mix-0.5,lateral-disc-0,lateral-mix-0.5,two-mix-0.5),
 # FRAMES (11, bench_observers' frames a round), JOBS (1, the build's),
 # NATIVE_FLAGS (none: the project's -march=native) and AVX2_FLAGS
@@ -48,6 +51,8 @@ build() {  # build REV_NAME REV FLAVOUR
                  -DGRAINFLOW_BUILD_APPS=OFF)
     if [ "$flavour" = avx2 ]; then
         flags+=(-DGRAINFLOW_NATIVE=OFF "-DCMAKE_CXX_FLAGS=${AVX2_FLAGS:--march=x86-64-v3}")
+    elif [ "$flavour" = generic ]; then
+        flags+=(-DGRAINFLOW_NATIVE=OFF "-DCMAKE_CXX_FLAGS=")
     else
         flags+=("-DCMAKE_CXX_FLAGS=${NATIVE_FLAGS:-}")
     fi
@@ -55,7 +60,12 @@ build() {  # build REV_NAME REV FLAVOUR
     cmake --build "$dir" --target bench_step bench_observers -j "$jobs" > "$work/out/build-$1-$3.log"
 }
 
-binaries=(old-native new-native old-avx2 new-avx2)
+flavours=(${FLAVOURS:-native avx2})
+binaries=()
+for f in "${flavours[@]}"; do
+    case $f in native | avx2 | generic) ;; *) echo "simd_ab.sh: FLAVOURS: native, avx2 or generic, got '$f'" >&2; exit 2 ;; esac
+    binaries+=("old-$f" "new-$f")
+done
 for b in "${binaries[@]}"; do
     name=${b%-*}
     flavour=${b#*-}
@@ -71,17 +81,18 @@ uptime
 for r in $(seq 1 "$rounds"); do
     for b in "${binaries[@]}"; do
         echo "round $r: $b"
-        "$work/$b/benchmarks/bench_step" --case "$cases" --steps "$steps" --repeats "$repeats" --threads 1 \
+        taskset -c 0 "$work/$b/benchmarks/bench_step" --case "$cases" --steps "$steps" --repeats "$repeats" --threads 1 \
             --cache "$cache" --json "$work/out/step-$b-$r.json" > "$work/out/step-$b-$r.log"
-        "$work/$b/benchmarks/bench_observers" --shape disc --frames "$frames" --rounds 3 --steps "$steps" \
+        taskset -c 0 "$work/$b/benchmarks/bench_observers" --shape disc --frames "$frames" --rounds 3 --steps "$steps" \
             --cache "$cache" > "$work/out/observers-$b-$r.log"
     done
 done
 
-python3 - "$work/out" "$rounds" <<'EOF'
+python3 - "$work/out" "$rounds" "${flavours[@]}" <<'EOF'
 import json, re, statistics, sys
-out, rounds = sys.argv[1], int(sys.argv[2])
-bins = ["old-native", "new-native", "old-avx2", "new-avx2"]
+out, rounds, flavours = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+bins = [f"{a}-{f}" for f in flavours for a in ("old", "new")]
+others = [f for f in flavours if f != "native"]
 step, hashes = {}, {}
 for b in bins:
     for r in range(1, rounds + 1):
@@ -98,21 +109,31 @@ for b in bins:
         obs.setdefault("step ns/body-step", {}).setdefault(b, []).append(float(n.group(1)))
 med = lambda v: statistics.median(v)
 print(f"\nbench_step, body-steps/s, median of {rounds} rounds (each the median of its repeats):")
-print(f"{'case':18s}" + "".join(f"{b:>12s}" for b in bins) + "  new/old nat  new/old avx2  avx2/nat new  avx2/nat old")
+print(f"{'case':18s}" + "".join(f"{b:>12s}" for b in bins) + "".join(f"  {'new/old ' + f:>14s}" for f in flavours)
+      + "".join(f"  {f + '/nat new':>14s}  {f + '/nat old':>14s}" for f in others))
 for case, v in step.items():
     m = {b: med(v[b]) for b in bins}
     print(f"{case:18s}" + "".join(f"{m[b]:12.3e}" for b in bins) +
-          f"  {m['new-native'] / m['old-native']:11.3f}  {m['new-avx2'] / m['old-avx2']:12.3f}"
-          f"  {m['new-avx2'] / m['new-native']:12.3f}  {m['old-avx2'] / m['old-native']:12.3f}")
+          "".join(f"  {m['new-' + f] / m['old-' + f]:14.3f}" for f in flavours) +
+          "".join(f"  {m['new-' + f] / m['new-native']:14.3f}  {m['old-' + f] / m['old-native']:14.3f}"
+                  for f in others if "native" in flavours))
+print(f"\nthe same, min and max over the {rounds} rounds (of each round's median):")
+for case, v in step.items():
+    print(f"{case:18s}" + "".join(f"  {b} {min(v[b]):.3e}..{max(v[b]):.3e}" for b in bins))
 print("\nstate hashes after the timed steps (one per binary; the same bits where they agree):")
 for case, h in hashes.items():
     print(f"  {case:18s} " + "  ".join(f"{b}={'/'.join(f'{x:016x}' for x in sorted(h[b]))}" for b in bins))
 print(f"\nbench_observers (disc bed), CPU time, median of {rounds} rounds (lower is faster):")
-print(f"{'figure':18s}" + "".join(f"{b:>12s}" for b in bins) + "  old/new nat  old/new avx2  nat/avx2 new  nat/avx2 old")
+print(f"{'figure':18s}" + "".join(f"{b:>12s}" for b in bins) + "".join(f"  {'old/new ' + f:>14s}" for f in flavours)
+      + "".join(f"  {'nat/' + f + ' new':>14s}  {'nat/' + f + ' old':>14s}" for f in others))
 for fig, v in obs.items():
     m = {b: med(v[b]) for b in bins}
     print(f"{fig:18s}" + "".join(f"{m[b]:12.3f}" for b in bins) +
-          f"  {m['old-native'] / m['new-native']:11.3f}  {m['old-avx2'] / m['new-avx2']:12.3f}"
-          f"  {m['new-native'] / m['new-avx2']:12.3f}  {m['old-native'] / m['old-avx2']:12.3f}")
+          "".join(f"  {m['old-' + f] / m['new-' + f]:14.3f}" for f in flavours) +
+          "".join(f"  {m['new-native'] / m['new-' + f]:14.3f}  {m['old-native'] / m['old-' + f]:14.3f}"
+                  for f in others if "native" in flavours))
+print(f"the same, min and max over the {rounds} rounds:")
+for fig, v in obs.items():
+    print(f"{fig:18s}" + "".join(f"  {b} {min(v[b]):.3f}..{max(v[b]):.3f}" for b in bins))
 print("(ratios are speeds: > 1 is faster for the first named)")
 EOF

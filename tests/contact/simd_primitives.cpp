@@ -4,7 +4,7 @@
 // and expand_load, the transposes, and the lane-by-lane arithmetic, bit for
 // bit. What it catches: a wrong table entry or lane order in a backend's
 // permutations (the pair kernel's and the coarse-graining's tests see only
-// the masks their scenes happen to make).
+// the masks their scenes happen to make), and the 16-entry lookup.
 // (Part of the `contact` test module and of the pair_rows_* modules.)
 #include <array>
 #include <bit>
@@ -76,6 +76,94 @@ BOOST_AUTO_TEST_CASE(simd_compress_and_expand_every_mask) {
     }
     BOOST_TEST(wrong == 0u);
 }
+
+// lookup: every index 0 .. 15 in every lane (16 shifts of a lane pattern
+// that puts 8 different indices in the 8 lanes), and 1000 random index
+// vectors, against the table's own entry, by the bits (the entries include
+// -0, a NaN with a payload, a subnormal and infinities, which a lookup must
+// move unchanged). Catches: a quarter or a half picked by the wrong index bit
+// (AVX2's permutes and blends), a lane's pair index off by one, the two
+// halves of the lanes swapped. (The plain-loop backend has no lookup: its
+// coarse-graining runs the scalar twins.)
+#if GRAINFLOW_SIMD >= 1
+BOOST_AUTO_TEST_CASE(simd_lookup_every_index_in_every_lane) {
+    std::array<double, 16> t;
+    for (std::size_t k = 0; k < 16; ++k) t[k] = 1.0 + 0.125 * static_cast<double>(k) * static_cast<double>(k);
+    t[3] = -0.0;
+    t[7] = std::bit_cast<double>(std::uint64_t{0x7ff8000000001234});
+    t[9] = 4.9e-324;
+    t[12] = -INFINITY;
+    t[15] = INFINITY;
+    const simd::Table16 tab = simd::table16(t.data());
+    std::size_t wrong = 0, checked = 0;
+    auto check = [&](const std::array<double, 8>& idx) {
+        const auto got = lanes(simd::lookup(tab, simd::index16(simd::loadu(idx.data()))));
+        for (std::size_t q = 0; q < 8; ++q) {
+            wrong += same(got[q], t[static_cast<std::size_t>(idx[q])]) ? 0 : 1;
+            ++checked;
+        }
+    };
+    for (unsigned shift = 0; shift < 16; ++shift) {
+        std::array<double, 8> idx;
+        for (unsigned q = 0; q < 8; ++q) idx[q] = static_cast<double>((5 * q + shift) % 16);
+        check(idx);
+        for (unsigned q = 0; q < 8; ++q) idx[q] = static_cast<double>(shift);  // every lane the same
+        check(idx);
+    }
+    std::mt19937_64 rng(11);
+    std::uniform_int_distribution<int> u(0, 15);
+    for (int r = 0; r < 1000; ++r) {
+        std::array<double, 8> idx;
+        for (double& x : idx) x = static_cast<double>(u(rng));
+        check(idx);
+    }
+    BOOST_TEST(checked == 8u * (32u + 1000u));
+    BOOST_TEST(wrong == 0u);
+}
+
+// lookup_rows: 13 coefficients of a 16-interval table at each lane's
+// interval (the coarse-graining's erf), given by coefficient and by interval,
+// against the entries by the bits, for the same index vectors as above.
+// Catches: AVX2's transpose giving a lane the wrong row or a coefficient the
+// wrong column, the last group (coefficient 12) read from the padding.
+BOOST_AUTO_TEST_CASE(simd_lookup_rows_every_index_in_every_lane) {
+    constexpr int n = 13;
+    std::array<double, 16 * 16> by_coef{}, by_row{};
+    for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j)
+        for (std::size_t k = 0; k < 16; ++k) {
+            const double v = std::ldexp(1.0 + static_cast<double>(k), static_cast<int>(j)) + 0.001 * static_cast<double>(j);
+            by_coef[16 * j + k] = by_row[16 * k + j] = v;
+        }
+    by_row[16 * 5 + 13] = by_row[16 * 5 + 14] = by_row[16 * 5 + 15] = 1e300;  // padding: never an output
+    const auto tab = simd::rows16<n>(by_coef.data(), by_row.data());
+    std::size_t wrong = 0, checked = 0;
+    auto check = [&](const std::array<double, 8>& idx) {
+        simd::V8 out[n];
+        simd::lookup_rows(tab, simd::index16(simd::loadu(idx.data())), out);
+        for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j) {
+            const auto got = lanes(out[j]);
+            for (std::size_t q = 0; q < 8; ++q) {
+                wrong += same(got[q], by_coef[16 * j + static_cast<std::size_t>(idx[q])]) ? 0 : 1;
+                ++checked;
+            }
+        }
+    };
+    for (unsigned shift = 0; shift < 16; ++shift) {
+        std::array<double, 8> idx;
+        for (unsigned q = 0; q < 8; ++q) idx[q] = static_cast<double>((5 * q + shift) % 16);
+        check(idx);
+    }
+    std::mt19937_64 rng(12);
+    std::uniform_int_distribution<int> u(0, 15);
+    for (int r = 0; r < 200; ++r) {
+        std::array<double, 8> idx;
+        for (double& x : idx) x = static_cast<double>(u(rng));
+        check(idx);
+    }
+    BOOST_TEST(checked == 8u * 13u * (16u + 200u));
+    BOOST_TEST(wrong == 0u);
+}
+#endif
 
 BOOST_AUTO_TEST_CASE(simd_transposes) {
     std::mt19937_64 rng(8);

@@ -862,6 +862,66 @@ GRAINFLOW_SIMD_INLINE V4 side_row(V4 row, double s) {
 #endif
 }
 
+#if GRAINFLOW_SIMD >= 1
+/// N coefficients of a table of 16 intervals, all at each lane's interval
+/// (a polynomial's coefficients: the coarse-graining's erf). Given the table
+/// twice, by coefficient (by_coef[j * 16 + k]) and by interval (by_row[k * 16
+/// + j], 16 a row, the entries past N unused), each backend takes the faster:
+/// AVX-512 holds the N tables in registers and permutes (N vpermt2pd); AVX2
+/// loads each lane's row and transposes it (4 loads and 8 shuffles give 4
+/// coefficients of 4 lanes, in place of 4 pairs of vgatherdpd;
+/// docs/performance.md has the times); NEON looks each up. The same bits as
+/// N lookup()s.
+template <int N>
+struct Rows16 {
+    static_assert(N >= 1 && N <= 16);
+#if GRAINFLOW_SIMD == 2
+    const double* rows;
+#else
+    Table16 c[N];
+#endif
+};
+template <int N>
+GRAINFLOW_SIMD_INLINE Rows16<N> rows16(const double* by_coef, const double* by_row) {
+    Rows16<N> t;
+#if GRAINFLOW_SIMD == 2
+    (void)by_coef;
+    t.rows = by_row;
+#else
+    (void)by_row;
+    for (int j = 0; j < N; ++j) t.c[j] = table16(by_coef + 16 * j);
+#endif
+    return t;
+}
+template <int N>
+GRAINFLOW_SIMD_INLINE void lookup_rows(const Rows16<N>& t, const Index16& i, V8 (&out)[N]) {
+#if GRAINFLOW_SIMD == 2
+    auto half = [&](__m128i k, __m256d* lane) {  // lane[j]: coefficient j of the 4 lanes, j < 16
+        const double* r0 = t.rows + 16 * _mm_extract_epi32(k, 0);
+        const double* r1 = t.rows + 16 * _mm_extract_epi32(k, 1);
+        const double* r2 = t.rows + 16 * _mm_extract_epi32(k, 2);
+        const double* r3 = t.rows + 16 * _mm_extract_epi32(k, 3);
+        for (int g = 0; g < (N + 3) / 4; ++g) {
+            const __m256d a = _mm256_loadu_pd(r0 + 4 * g), b = _mm256_loadu_pd(r1 + 4 * g);
+            const __m256d c = _mm256_loadu_pd(r2 + 4 * g), d = _mm256_loadu_pd(r3 + 4 * g);
+            const __m256d ab0 = _mm256_unpacklo_pd(a, b), ab1 = _mm256_unpackhi_pd(a, b);  // a0 b0 a2 b2, a1 b1 a3 b3
+            const __m256d cd0 = _mm256_unpacklo_pd(c, d), cd1 = _mm256_unpackhi_pd(c, d);
+            lane[4 * g] = _mm256_permute2f128_pd(ab0, cd0, 0x20);
+            lane[4 * g + 1] = _mm256_permute2f128_pd(ab1, cd1, 0x20);
+            lane[4 * g + 2] = _mm256_permute2f128_pd(ab0, cd0, 0x31);
+            lane[4 * g + 3] = _mm256_permute2f128_pd(ab1, cd1, 0x31);
+        }
+    };
+    __m256d lo[16], hi[16];
+    half(i.lo, lo);
+    half(i.hi, hi);
+    for (int j = 0; j < N; ++j) out[j] = {lo[j], hi[j]};
+#else
+    for (int j = 0; j < N; ++j) out[j] = lookup(t.c[j], i);
+#endif
+}
+#endif
+
 }  // namespace grainflow::detail::simd
 
 #if defined(__GNUC__) && !defined(__clang__)

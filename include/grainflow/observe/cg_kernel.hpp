@@ -152,12 +152,15 @@ struct ErfTable16 {
     static constexpr double width = 3.0 / 16;
     static constexpr double inv_width = 16.0 / 3;
     static constexpr double x_max = 3.0;
-    alignas(64) std::array<std::array<double, intervals>, degree + 1> c{};
+    alignas(64) std::array<std::array<double, intervals>, degree + 1> c{};  ///< c[n][k]
+    alignas(64) std::array<std::array<double, 16>, intervals> rows{};      ///< rows[k][n] = c[n][k] (n > degree: 0)
     ErfTable16() {
         for (int k = 0; k < intervals; ++k) {
             const auto taylor = erf_taylor<degree>((static_cast<double>(k) + 0.5) * width);
-            for (int n = 0; n <= degree; ++n)
+            for (int n = 0; n <= degree; ++n) {
                 c[static_cast<std::size_t>(n)][static_cast<std::size_t>(k)] = taylor[static_cast<std::size_t>(n)];
+                rows[static_cast<std::size_t>(k)][static_cast<std::size_t>(n)] = taylor[static_cast<std::size_t>(n)];
+            }
         }
     }
 };

@@ -123,16 +123,15 @@ GRAINFLOW_CG_KERNEL inline void circle_block(std::size_t nlist, const CircleAt& 
 /// (0 outside the cut circle and for intervals shorter than
 /// cut_short_interval, which are appended to short_list), exp_perp =
 /// exp(-perp^2) (the short intervals' rule reuses it) and point = their grid
-/// point (point_of). erf from the 16-interval table by lookups (permutes with
-/// AVX-512, gathers with AVX2), exp by exp8; the last lanes masked. Returns
+/// point (point_of). erf from the 16-interval table by simd::lookup_rows (permutes
+/// with AVX-512, row loads and transposes with AVX2), exp by exp8; the last lanes masked. Returns
 /// the points done (all). Needs |t| <= 3.
 GRAINFLOW_CG_KERNEL inline int leg_row(int count, const double* x, const double* uy, double* exp_perp, double hx,
                                        double hy, double len, double c2, double* value, std::uint32_t* short_list,
                                        int& n_short, const PointOf& point_of, std::size_t* point) {
     using U = cg::detail::ErfTable16;
     const auto& tab = cg::detail::erf_table16();
-    simd::Table16 coef[U::degree + 1];
-    for (int j = 0; j <= U::degree; ++j) coef[j] = simd::table16(tab.c[static_cast<std::size_t>(j)].data());
+    const auto coef = simd::rows16<U::degree + 1>(tab.c[0].data(), tab.rows[0].data());
     const V8 vhx = simd::set1(hx), vhy = simd::set1(hy);
     const V8 vlen = simd::set1(len), vc2 = simd::set1(c2), zero = simd::zero();
     const V8 inv_w = simd::set1(U::inv_width), width = simd::set1(U::width);
@@ -145,9 +144,10 @@ GRAINFLOW_CG_KERNEL inline int leg_row(int count, const double* x, const double*
         const V8 a = simd::abs(t);
         // min(top, k): top where k >= top, as std::min(k, top) (ties and zeros included)
         const V8 kd = simd::min(top, simd::trunc(simd::mul(a, inv_w)));
-        const simd::Index16 k = simd::index16(kd);
+        V8 cs[U::degree + 1];
+        simd::lookup_rows(coef, simd::index16(kd), cs);
         const V8 z = simd::sub(a, simd::mul(simd::add(kd, half_pt), width));
-        auto c = [&](int j) { return simd::lookup(coef[j], k); };
+        auto c = [&](int j) { return cs[j]; };
         const V8 z2 = simd::mul(z, z), z4 = simd::mul(z2, z2), z8 = simd::mul(z4, z4);
         const V8 p01 = simd::fmadd(c(1), z, c(0));
         const V8 p23 = simd::fmadd(c(3), z, c(2));
