@@ -108,32 +108,31 @@ for b in bins:
         obs.setdefault("frame ms", {}).setdefault(b, []).append(float(m.group(1)))
         obs.setdefault("step ns/body-step", {}).setdefault(b, []).append(float(n.group(1)))
 med = lambda v: statistics.median(v)
+
+
+def table(data, first, fmt, speed):
+    """Each row's median per binary, new/old per flavour and each flavour against native, as speeds
+    (speed: the figures are rates; else times, whose ratios are inverted)"""
+    sp = (lambda a, b: a / b) if speed else (lambda a, b: b / a)
+    print(f"{first:18s}" + "".join(f"{b:>12s}" for b in bins) + "".join(f"  {'new/old ' + f:>14s}" for f in flavours)
+          + "".join(f"  {f + '/nat new':>14s}  {f + '/nat old':>14s}" for f in others))
+    for row, v in data.items():
+        m = {b: med(v[b]) for b in bins}
+        print(f"{row:18s}" + "".join(f"{m[b]:12{fmt}}" for b in bins) +
+              "".join(f"  {sp(m['new-' + f], m['old-' + f]):14.3f}" for f in flavours) +
+              "".join(f"  {sp(m['new-' + f], m['new-native']):14.3f}  {sp(m['old-' + f], m['old-native']):14.3f}"
+                      for f in others if "native" in flavours))
+    print(f"the same, min and max over the {rounds} rounds (of each round's median):")
+    for row, v in data.items():
+        print(f"{row:18s}" + "".join(f"  {b} {min(v[b]):{fmt}}..{max(v[b]):{fmt}}" for b in bins))
+
+
 print(f"\nbench_step, body-steps/s, median of {rounds} rounds (each the median of its repeats):")
-print(f"{'case':18s}" + "".join(f"{b:>12s}" for b in bins) + "".join(f"  {'new/old ' + f:>14s}" for f in flavours)
-      + "".join(f"  {f + '/nat new':>14s}  {f + '/nat old':>14s}" for f in others))
-for case, v in step.items():
-    m = {b: med(v[b]) for b in bins}
-    print(f"{case:18s}" + "".join(f"{m[b]:12.3e}" for b in bins) +
-          "".join(f"  {m['new-' + f] / m['old-' + f]:14.3f}" for f in flavours) +
-          "".join(f"  {m['new-' + f] / m['new-native']:14.3f}  {m['old-' + f] / m['old-native']:14.3f}"
-                  for f in others if "native" in flavours))
-print(f"\nthe same, min and max over the {rounds} rounds (of each round's median):")
-for case, v in step.items():
-    print(f"{case:18s}" + "".join(f"  {b} {min(v[b]):.3e}..{max(v[b]):.3e}" for b in bins))
+table(step, "case", ".3e", True)
 print("\nstate hashes after the timed steps (one per binary; the same bits where they agree):")
 for case, h in hashes.items():
     print(f"  {case:18s} " + "  ".join(f"{b}={'/'.join(f'{x:016x}' for x in sorted(h[b]))}" for b in bins))
-print(f"\nbench_observers (disc bed), CPU time, median of {rounds} rounds (lower is faster):")
-print(f"{'figure':18s}" + "".join(f"{b:>12s}" for b in bins) + "".join(f"  {'old/new ' + f:>14s}" for f in flavours)
-      + "".join(f"  {'nat/' + f + ' new':>14s}  {'nat/' + f + ' old':>14s}" for f in others))
-for fig, v in obs.items():
-    m = {b: med(v[b]) for b in bins}
-    print(f"{fig:18s}" + "".join(f"{m[b]:12.3f}" for b in bins) +
-          "".join(f"  {m['old-' + f] / m['new-' + f]:14.3f}" for f in flavours) +
-          "".join(f"  {m['new-native'] / m['new-' + f]:14.3f}  {m['old-native'] / m['old-' + f]:14.3f}"
-                  for f in others if "native" in flavours))
-print(f"the same, min and max over the {rounds} rounds:")
-for fig, v in obs.items():
-    print(f"{fig:18s}" + "".join(f"  {b} {min(v[b]):.3f}..{max(v[b]):.3f}" for b in bins))
+print(f"\nbench_observers (disc bed), CPU time, median of {rounds} rounds (lower is faster; the ratios are speeds):")
+table(obs, "figure", ".3f", False)
 print("(ratios are speeds: > 1 is faster for the first named)")
 EOF
