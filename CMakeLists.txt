@@ -102,3 +102,16 @@ endif()
 if(GRAINFLOW_BUILD_APPS)
     add_subdirectory(apps)
 endif()
+
+# The targets of the sanitized CI run's tests (CMakePresets.json: build preset
+# "sanitize", test preset "debug"), as one target: make builds a build preset's
+# list of targets one after another, each alone, where one target's
+# dependencies are built two at a time.
+if(GRAINFLOW_BUILD_TESTS AND GRAINFLOW_BUILD_EXAMPLES AND GRAINFLOW_BUILD_APPS)
+    add_custom_target(sanitize_tests)
+    add_dependencies(sanitize_tests
+        test_contact test_neighbor test_sim_parts test_shape test_flow_rate test_coarse_grain test_cg_parts
+        test_fill test_regions test_checkpoint test_dump test_input_checks test_fits test_bench_common
+        test_pipeline test_smoke test_scene test_user_shape test_user_law test_threads test_stability
+        settle_box lateral_orifice two_orifices hopper fit_events trimer grainflow_app)
+endif()

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <unistd.h>
 #include <string>
 
@@ -21,6 +22,12 @@ inline std::string temp_path(const std::string& name) {
 
 /// Relative difference |a - b| / |b|.
 inline double rel(double a, double b) { return std::fabs(a - b) / std::fabs(b); }
+
+/// worst = max(worst, e) with a NaN kept: std::max(worst, NaN) returns worst,
+/// so a NaN error would pass its bound; a NaN worst fails every `worst < tol`.
+inline void keep_worst(double& worst, double e) {
+    worst = std::isnan(worst) || std::isnan(e) ? std::numeric_limits<double>::quiet_NaN() : std::max(worst, e);
+}
 
 /// Runs f, expects grainflow::error (or a subclass E) whose message contains every fragment.
 template <class E = grainflow::error, class F>

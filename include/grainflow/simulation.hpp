@@ -182,7 +182,10 @@ public:
         clock_.set_origin();
     }
 
-    /// Reinsertion parameters (reinsertion.hpp), checked.
+    /// Reinsertion parameters (reinsertion.hpp), checked. Set them before
+    /// open_orifices(): the band's bottom is fixed there, `gap` above the bed,
+    /// and a gap set after the opening does not move it (the other keys take
+    /// effect at the next reinsertion).
     void set_reinsertion(const ReinsertionDef& r) { reinserter_.set_def(r); }
 
     // ---- reading the state ----------------------------------------------------

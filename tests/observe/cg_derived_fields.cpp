@@ -78,15 +78,9 @@ Gas triangular_lattice(double radius, double half, std::vector<int>& row) {
 
 using cg_test::grid_def;
 
-/// worst = max(worst, e), a NaN kept (std::max drops a NaN second argument:
-/// a field that is NaN somewhere must fail its bound, not pass it).
-void keep_worst(double& worst, double e) {
-    worst = std::isnan(worst) || std::isnan(e) ? std::numeric_limits<double>::quiet_NaN() : std::max(worst, e);
-}
-
 double max_abs(const Eigen::ArrayXXd& a) {
     double m = 0;
-    for (Eigen::Index k = 0; k < a.size(); ++k) m = std::max(m, std::fabs(a(k)));
+    for (Eigen::Index k = 0; k < a.size(); ++k) gtest::keep_worst(m, std::fabs(a(k)));
     return m;
 }
 
@@ -207,8 +201,8 @@ BOOST_AUTO_TEST_CASE(kinetic_stress_yy_and_speed_of_a_gas_against_direct_sums) {
                 kyy += f.kyy;
                 kxx += f.kxx;
                 kxy += f.kxy;
-                speed_scale = std::max(speed_scale, std::hypot(f.vx, f.vy));
-                kin_scale = std::max(kin_scale, f.vyy);
+                gtest::keep_worst(speed_scale, std::hypot(f.vx, f.vy));
+                gtest::keep_worst(kin_scale, f.vyy);
             }
             if (near) continue;
             ++compared;
@@ -219,10 +213,10 @@ BOOST_AUTO_TEST_CASE(kinetic_stress_yy_and_speed_of_a_gas_against_direct_sums) {
                 continue;
             }
             (n == 1 ? in_one : in_both) += 1;
-            keep_worst(worst_speed, std::fabs(fs("speed")(i, j) - speed / n));
-            keep_worst(worst_kyy, std::fabs(fs("kinetic_stress_yy")(i, j) - kyy / n));
-            keep_worst(worst_kxx, std::fabs(fs("kinetic_stress_xx")(i, j) - kxx / n));
-            keep_worst(worst_kxy, std::fabs(fs("kinetic_stress_xy")(i, j) - kxy / n));
+            gtest::keep_worst(worst_speed, std::fabs(fs("speed")(i, j) - speed / n));
+            gtest::keep_worst(worst_kyy, std::fabs(fs("kinetic_stress_yy")(i, j) - kyy / n));
+            gtest::keep_worst(worst_kxx, std::fabs(fs("kinetic_stress_xx")(i, j) - kxx / n));
+            gtest::keep_worst(worst_kxy, std::fabs(fs("kinetic_stress_xy")(i, j) - kxy / n));
         }
     BOOST_TEST_MESSAGE("gas, two frames: " << compared << " points (" << in_both << " valid in both frames, "
                                            << in_one << " in one); largest differences: speed " << worst_speed
@@ -291,12 +285,12 @@ BOOST_AUTO_TEST_CASE(kinetic_stress_and_speed_of_a_sheared_lattice_with_a_veloci
     for (int j = 0; j < c.grid().ny; ++j)
         for (int i = 0; i < c.grid().nx; ++i) {
             const double phi = fs("phi")(i, j), yp = c.grid().y(j);
-            keep_worst(e_kyy, gtest::rel(fs("kinetic_stress_yy")(i, j), -u * u * phi));
-            keep_worst(e_kyy_lattice, gtest::rel(fs("kinetic_stress_yy")(i, j), -u * u * phi_lattice));
-            keep_worst(e_kxx, gtest::rel(fs("kinetic_stress_xx")(i, j), -gamma * gamma * phi * m2));
-            keep_worst(e_kxy, std::fabs(fs("kinetic_stress_xy")(i, j)) / (gamma * u));
-            keep_worst(e_speed, std::fabs(fs("speed")(i, j) - gamma * std::fabs(yp)) / gamma);
-            largest_speed = std::max(largest_speed, fs("speed")(i, j));
+            gtest::keep_worst(e_kyy, gtest::rel(fs("kinetic_stress_yy")(i, j), -u * u * phi));
+            gtest::keep_worst(e_kyy_lattice, gtest::rel(fs("kinetic_stress_yy")(i, j), -u * u * phi_lattice));
+            gtest::keep_worst(e_kxx, gtest::rel(fs("kinetic_stress_xx")(i, j), -gamma * gamma * phi * m2));
+            gtest::keep_worst(e_kxy, std::fabs(fs("kinetic_stress_xy")(i, j)) / (gamma * u));
+            gtest::keep_worst(e_speed, std::fabs(fs("speed")(i, j) - gamma * std::fabs(yp)) / gamma);
+            gtest::keep_worst(largest_speed, fs("speed")(i, j));
         }
     BOOST_TEST_MESSAGE("sheared lattice (" << cs.x.size() << " circles), m2 = " << m2
                                            << ": kinetic stress yy relative error " << e_kyy << " (against the "
@@ -413,7 +407,7 @@ BOOST_AUTO_TEST_CASE(shear_stress_mu_and_the_per_frame_means_over_four_frames) {
                             {"stress_yy", mean.yy, 1e-5}};
     for (const Check& k : checks) {
         double worst = 0;
-        for (Eigen::Index p = 0; p < fs(k.name).size(); ++p) keep_worst(worst, gtest::rel(fs(k.name)(p), k.expected));
+        for (Eigen::Index p = 0; p < fs(k.name).size(); ++p) gtest::keep_worst(worst, gtest::rel(fs(k.name)(p), k.expected));
         BOOST_TEST_MESSAGE("  " << k.name << ": expected " << k.expected << ", at (0, 0) " << fs(k.name)(2, 2)
                                 << ", worst relative error " << worst << " (bound " << k.tol << ")");
         BOOST_TEST(worst < k.tol, k.name << ": worst relative error " << worst << " against " << k.expected);

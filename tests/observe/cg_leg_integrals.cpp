@@ -15,6 +15,8 @@
 #include <grainflow/observe/cg_kernel.hpp>
 #include <grainflow/observe/cg_leg_integrals.hpp>
 
+#include "support.hpp"
+
 namespace cg = grainflow::observe::cg;
 using grainflow::observe::Grid;
 using grainflow::observe::StressLeg;
@@ -71,7 +73,7 @@ Against against_the_line_integral(const cg::GridLayout& g, const StressLeg& leg)
                     a.wrong_zero += got == 0.0 ? 0 : 1;
                     continue;
                 }
-                a.worst = std::max(a.worst, std::fabs(got - ref[q]) / std::fabs(ref[q]));
+                gtest::keep_worst(a.worst, std::fabs(got - ref[q]) / std::fabs(ref[q]));
             }
         }
     return a;
@@ -115,7 +117,7 @@ BOOST_AUTO_TEST_CASE(each_point_is_the_cut_line_integral_of_its_leg) {
             // 12 directions, the 4 axes, and one 1e-10 off the rows' direction
             const double th = d < 12 ? 2 * std::numbers::pi * d / 12 + 0.1 : d < 16 ? std::numbers::pi / 2 * (d - 12) : 1e-10;
             const Against a = against_the_line_integral(g, leg_at(len, th));
-            worst = std::max(worst, a.worst);
+            gtest::keep_worst(worst, a.worst);
             reached += a.reached;
             wrong_zero += a.wrong_zero;
             ++legs;
@@ -194,7 +196,7 @@ BOOST_AUTO_TEST_CASE(any_split_of_the_rows_gives_the_same_bits) {
     BOOST_TEST(nan_inside == 0);
     BOOST_TEST(written_outside == 0);
     double largest = 0;
-    for (double v : whole) largest = std::max(largest, std::fabs(v));
+    for (double v : whole) gtest::keep_worst(largest, std::fabs(v));
     BOOST_TEST(largest > 0.1);  // the legs do reach the grid
 }
 

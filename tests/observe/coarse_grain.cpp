@@ -48,12 +48,12 @@ double sum_of_row(const Eigen::ArrayXXd& a, Eigen::Index j) {
 /// max |a - value|
 double max_dev(const Eigen::ArrayXXd& a, double value = 0) {
     double m = 0;
-    for (Eigen::Index k = 0; k < a.size(); ++k) m = std::max(m, std::fabs(a(k) - value));
+    for (Eigen::Index k = 0; k < a.size(); ++k) gtest::keep_worst(m, std::fabs(a(k) - value));
     return m;
 }
 double max_diff(const Eigen::ArrayXXd& a, const Eigen::ArrayXXd& b) {
     double m = 0;
-    for (Eigen::Index k = 0; k < a.size(); ++k) m = std::max(m, std::fabs(a(k) - b(k)));
+    for (Eigen::Index k = 0; k < a.size(); ++k) gtest::keep_worst(m, std::fabs(a(k) - b(k)));
     return m;
 }
 double mean_of(const Eigen::ArrayXXd& a) { return sum_of(a) / static_cast<double>(a.size()); }
@@ -230,7 +230,7 @@ BOOST_AUTO_TEST_CASE(erfcx_and_erf_match_the_library) {
     double worst = 0;
     for (double x = 0; x < 10; x += 1.0 / 1024 + 1e-7) {
         const double ref = std::erfc(x) * std::exp(x * x);
-        worst = std::max(worst, gtest::rel(cg::erfcx(x), ref));
+        gtest::keep_worst(worst, gtest::rel(cg::erfcx(x), ref));
     }
     BOOST_TEST_MESSAGE("erfcx: worst relative error on [0, 10) " << worst);
     BOOST_TEST(worst < 1e-13);
@@ -239,7 +239,7 @@ BOOST_AUTO_TEST_CASE(erfcx_and_erf_match_the_library) {
     // interval index is off by 1e-6 or more
     double worst_erf = 0;
     for (double x = -7; x < 7; x += 1.0 / 1024 + 1e-7)
-        worst_erf = std::max(worst_erf, std::fabs(cg::erf_fast(x) - std::erf(x)));
+        gtest::keep_worst(worst_erf, std::fabs(cg::erf_fast(x) - std::erf(x)));
     BOOST_TEST_MESSAGE("erf_fast: worst absolute error on [-7, 7) " << worst_erf);
     BOOST_TEST(worst_erf < 1e-15);
 }
@@ -263,13 +263,13 @@ BOOST_AUTO_TEST_CASE(line_integral_matches_brute_force_quadrature) {
         const double ux = 4.5 * w * U(rng), uy = 4.5 * w * U(rng);
         const double ref = brute_segment(ux, uy, lx, ly, w, 0, 1);
         const double got = cg::segment_integral(ux, uy, lx, ly, w);
-        worst = std::max(worst, gtest::rel(got, ref));
+        gtest::keep_worst(worst, gtest::rel(got, ref));
         ++n;
         n_short += len < 0.1 * w ? 1 : 0;
         const double ref_cut = brute_segment_cut(ux, uy, lx, ly, w, c);
         const double got_cut = cg::segment_integral_cut(ux, uy, lx, ly, w, c);
         if (ref_cut > 0) {
-            worst_cut = std::max(worst_cut, gtest::rel(got_cut, ref_cut));
+            gtest::keep_worst(worst_cut, gtest::rel(got_cut, ref_cut));
             ++n_cut;
         } else {
             BOOST_TEST(got_cut == 0.0);
@@ -297,7 +297,7 @@ BOOST_AUTO_TEST_CASE(exp_poly_matches_the_library) {
     // relative (about 2 ulp: Taylor remainder 2e-16, Horner's rounding): a
     // wrong coefficient or a wrong ln 2 split is off by 1e-12 or more
     double worst = 0;
-    for (double x = -60; x < 20; x += 1.0 / 512 + 1e-7) worst = std::max(worst, gtest::rel(cg::exp_poly(x), std::exp(x)));
+    for (double x = -60; x < 20; x += 1.0 / 512 + 1e-7) gtest::keep_worst(worst, gtest::rel(cg::exp_poly(x), std::exp(x)));
     BOOST_TEST_MESSAGE("exp_poly: worst relative error on [-60, 20) " << worst);
     BOOST_TEST(worst < 5e-16);
 }
@@ -321,8 +321,8 @@ BOOST_AUTO_TEST_CASE(gauss_rule_is_exact_where_the_leg_is_inside_the_cut) {
         if (ux * ux + uy * uy >= c * c || (ux - lx) * (ux - lx) + (uy - ly) * (uy - ly) >= c * c) continue;
         const double ref = brute_segment(ux * w, uy * w, lx * w, ly * w, w, 0, 1);
         const double e = gtest::rel(cg::segment_integral_gl8(ux, uy, lx, ly), ref);
-        worst = std::max(worst, e);
-        if (L <= 1.25) worst_short = std::max(worst_short, e);
+        gtest::keep_worst(worst, e);
+        if (L <= 1.25) gtest::keep_worst(worst_short, e);
         ++n;
     }
     BOOST_TEST_MESSAGE("Gauss rule: " << n << " interior points, worst relative error " << worst
@@ -364,7 +364,7 @@ BOOST_AUTO_TEST_CASE(observer_stress_is_accurate_at_every_point_and_leg_length) 
                         continue;
                     }
                     ++points;
-                    worst = std::max(worst, gtest::rel(got, ref));
+                    gtest::keep_worst(worst, gtest::rel(got, ref));
                     BOOST_TEST(gtest::rel(fs("stress_yy")(i, j), -g.fy * g.ly * J) < 1e-8);
                 }
         }
@@ -395,8 +395,8 @@ LegAgainstReference one_leg_against_reference(const CoarseGrainDef& def, const S
             const double ref[4] = {-g.fx * g.lx * J, -g.fx * g.ly * J, -g.fy * g.lx * J, -g.fy * g.ly * J};
             const char* names[4] = {"stress_xx", "stress_xy", "stress_yx", "stress_yy"};
             for (int q = 0; q < 4; ++q) {
-                d.scale = std::max(d.scale, std::fabs(ref[q]));
-                d.worst = std::max(d.worst, std::fabs(fs(names[q])(i, j) - ref[q]));
+                gtest::keep_worst(d.scale, std::fabs(ref[q]));
+                gtest::keep_worst(d.worst, std::fabs(fs(names[q])(i, j) - ref[q]));
             }
         }
     return d;
@@ -509,8 +509,8 @@ double tensor_difference(const Tensor& a, const Tensor& b, double& scale) {
     double worst = 0;
     scale = 0;
     for (std::size_t q = 0; q < 4; ++q) {
-        scale = std::max(scale, std::fabs(b[q]));
-        worst = std::max(worst, std::fabs(a[q] - b[q]));
+        gtest::keep_worst(scale, std::fabs(b[q]));
+        gtest::keep_worst(worst, std::fabs(a[q] - b[q]));
     }
     return worst;
 }
@@ -631,8 +631,8 @@ std::pair<double, double> stress_difference(const gf::observe::FieldSet& a, cons
     double worst = 0, scale = 0;
     for (const char* name : {"stress_xx", "stress_xy", "stress_yx", "stress_yy"})
         for (Eigen::Index k = 0; k < b(name).size(); ++k) {
-            scale = std::max(scale, std::fabs(b(name)(k)));
-            worst = std::max(worst, std::fabs(a(name)(k) - b(name)(k)));
+            gtest::keep_worst(scale, std::fabs(b(name)(k)));
+            gtest::keep_worst(worst, std::fabs(a(name)(k) - b(name)(k)));
         }
     return {worst, scale};
 }
@@ -776,9 +776,9 @@ BOOST_AUTO_TEST_CASE(static_bed_carries_its_weight) {
                 forces += b.fy[i] * K;
                 weight += b.mass[i] * sim.def().gravity * K;
             }
-            worst_now = std::max(worst_now, std::fabs(carried - forces) / total);
-            worst_avg = std::max(worst_avg, gtest::rel(carried_avg, weight));
-            worst_frame = std::max(worst_frame, gtest::rel(carried, weight));
+            gtest::keep_worst(worst_now, std::fabs(carried - forces) / total);
+            gtest::keep_worst(worst_avg, gtest::rel(carried_avg, weight));
+            gtest::keep_worst(worst_frame, gtest::rel(carried, weight));
             ++checked;
             if (j % 8 == 0)
                 BOOST_TEST_MESSAGE("  y " << y << ": -int sigma_yy dx " << carried << " (sum F_y K " << forces
@@ -923,8 +923,8 @@ BOOST_AUTO_TEST_CASE(circle_sums_match_a_direct_sum_at_every_point) {
                 syy += A * cs.vy[a] * cs.vy[a] * W;
             }
             auto note = [&](int q, double got, double want, double sc) {
-                worst[q] = std::max(worst[q], std::fabs(got - want));
-                scale[q] = std::max(scale[q], sc);
+                gtest::keep_worst(worst[q], std::fabs(got - want));
+                gtest::keep_worst(scale[q], sc);
             };
             note(0, fs("phi")(i, j), phi, std::fabs(phi));
             if (std::fabs(phi - def.phi_min) < 1e-9 || phi < def.phi_min) continue;
@@ -972,8 +972,8 @@ BOOST_AUTO_TEST_CASE(simple_shear_velocity_gradient_and_inertial_number) {
     c.sample_frame(cs.view(), {});
     const auto fs = c.fields();
     const double e_xy = max_dev(fs("grad_v_xy"), gamma) / gamma;
-    const double e_other = std::max({max_dev(fs("grad_v_xx")), max_dev(fs("grad_v_yx")),
-                                     max_dev(fs("grad_v_yy"))}) / gamma;
+    double e_other = 0;  // (a NaN kept: gtest::keep_worst)
+    for (const char* name : {"grad_v_xx", "grad_v_yx", "grad_v_yy"}) gtest::keep_worst(e_other, max_dev(fs(name)) / gamma);
     const double e_rate = max_dev(fs("shear_rate"), gamma) / gamma;
     BOOST_TEST_MESSAGE("simple shear on " << cs.x.size() << " circles: grad_v_xy relative error " << e_xy
                                           << ", other components " << e_other << ", shear rate " << e_rate);
@@ -1128,7 +1128,7 @@ BOOST_AUTO_TEST_CASE(frames_are_taken_every_sample_every_steps) {
     double diff = 0;
     for (std::size_t f = 0; f < a.fields.size(); ++f)
         for (std::size_t k = 0; k < a.fields[f].components.size(); ++k)
-            diff = std::max(diff, max_diff(a.fields[f].components[k], h.fields[f].components[k]));
+            gtest::keep_worst(diff, max_diff(a.fields[f].components[k], h.fields[f].components[k]));
     BOOST_TEST(diff == 0.0);
     BOOST_TEST(max_dev(a("phi")) > 0.3);  // the bed is on the grid
 }
