@@ -92,8 +92,9 @@ inline Force history_force(const HistoryParams& p, const Kinematics& k, double h
     //    vectorise for AVX2 or NEON). scale = fc / ft where the contact slides
     //    (ft > fc >= 0: ft itself is the denominator, every positive double
     //    being >= the least one) and 1 where it sticks (fc / ft >= 1, or
-    //    infinite at ft = 0; at ft = fc = 0 it is 0, and F_t is then a zero
-    //    that 0 and 1 scale to the same bits).
+    //    infinite at ft = 0). At ft = fc = 0 it is 0: F_t is then a zero, which
+    //    0 and 1 scale to the same bits, unless its components are below
+    //    1e-154 (their squares underflow to ft = 0), which it sets to zero.
     const double ft = std::sqrt(ftx * ftx + fty * fty);
     const double fc = p.mu * std::fabs(fn);
     const bool slide = ft > fc;
