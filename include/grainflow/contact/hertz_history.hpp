@@ -91,14 +91,11 @@ inline Force history_force(const HistoryParams& p, const Kinematics& k, double h
     //    will not if-convert without -fno-trapping-math, and the loop would not
     //    vectorise for AVX2 or NEON). scale = fc / ft where the contact slides
     //    (ft > fc >= 0: ft itself is the denominator, every positive double
-    //    being >= the least one) and 1 where it sticks (fc / ft >= 1, or
-    //    infinite at ft = 0). At ft = fc = 0 it is 0: F_t is then a zero, which
-    //    0 and 1 scale to the same bits, unless its components are below
-    //    1e-154 (their squares underflow to ft = 0), which it sets to zero.
+    //    being >= the least one), 1 where it sticks.
     const double ft = std::sqrt(ftx * ftx + fty * fty);
     const double fc = p.mu * std::fabs(fn);
     const bool slide = ft > fc;
-    const double scale = std::min(fc / std::max(ft, std::numeric_limits<double>::denorm_min()), 1.0);
+    const double scale = select_bits(slide, fc / std::max(ft, std::numeric_limits<double>::denorm_min()), 1.0);
     const bool has_spring = shear_norm2 != 0.0;
     // 1 / k_t, or 0 without a tangential spring (k_t = 0: 0 / the least double)
     const double inv_kt = (p.k_t > 0.0 ? 1.0 : 0.0) / std::max(p.k_t, std::numeric_limits<double>::denorm_min());
