@@ -1,7 +1,7 @@
 // detail/simd.hpp's primitives against their definitions, on whichever
 // backend this build takes (AVX-512, AVX2, NEON or plain loops: the test
-// prints it): every one of the 256 masks of compress_store, compress_index
-// and expand_load, the transposes, and the lane-by-lane arithmetic, bit for
+// prints it): every one of the 256 masks of compress_store, compress_append,
+// compress_index and expand_load, the transposes, and the lane-by-lane arithmetic, bit for
 // bit. What it catches: a wrong table entry or lane order in a backend's
 // permutations (the pair kernel's and the coarse-graining's tests see only
 // the masks their scenes happen to make), and the 16-entry lookup.
@@ -61,6 +61,17 @@ BOOST_AUTO_TEST_CASE(simd_compress_and_expand_every_mask) {
                 ++k;
             }
         for (std::size_t s = 8; s < 16; ++s) wrong += out[s] == -1.0 && idx[s] == -1 ? 0 : 1;  // no write past 8
+#if GRAINFLOW_SIMD >= 1
+        // compress_append: the same from a lane mask, and the count
+        std::array<double, 16> app;
+        app.fill(-1.0);
+        const unsigned n_app = simd::compress_append(simd::mask_of(m), v, app.data());
+        wrong += n_app == n ? 0 : 1;
+        k = 0;
+        for (unsigned q = 0; q < 8; ++q)
+            if ((m >> q) & 1u) wrong += same(app[k++], src[q]) ? 0 : 1;
+        for (std::size_t s = 8; s < 16; ++s) wrong += app[s] == -1.0 ? 0 : 1;
+#endif
         // expand: lane q of m takes the next packed value, the others +0
         std::array<double, 16> packed;
         for (std::size_t s = 0; s < 16; ++s) packed[s] = 100.0 + static_cast<double>(s);

@@ -43,10 +43,13 @@
 #include <arm_neon.h>
 #endif
 
+// GRAINFLOW_SIMD_LAMBDA_INLINE: the same for a lambda (after its parameters)
 #if defined(__GNUC__)
 #define GRAINFLOW_SIMD_INLINE [[gnu::always_inline]] inline
+#define GRAINFLOW_SIMD_LAMBDA_INLINE __attribute__((always_inline))
 #else
 #define GRAINFLOW_SIMD_INLINE inline
+#define GRAINFLOW_SIMD_LAMBDA_INLINE
 #endif
 
 // GCC 12's AVX-512 unpack, shuffle and masked intrinsics start from
@@ -66,6 +69,11 @@ inline constexpr const char* name = GRAINFLOW_SIMD == 3   ? "avx512"
                                     : GRAINFLOW_SIMD == 2 ? "avx2"
                                     : GRAINFLOW_SIMD == 1 ? "neon"
                                                           : "scalar";
+
+/// Whether a masked load or store costs what a whole one does (AVX-512's mask
+/// registers): if not, a loop takes its whole vectors unmasked and masks only
+/// its last, partial one (AVX2's vmaskmov stores, NEON's lane-by-lane ones).
+inline constexpr bool masked_memory_is_cheap = GRAINFLOW_SIMD == 3;
 
 /// One bit a lane of a V8 (bit q: lane q).
 using mask8 = unsigned;
@@ -115,6 +123,19 @@ constexpr std::array<std::uint32_t, N> make() {
 inline constexpr std::array<std::uint32_t, 16> compress4_table = make<16, compress4>();
 inline constexpr std::array<std::uint32_t, 16> expand4_table = make<16, expand4>();
 inline constexpr std::array<std::uint32_t, 256> index8_table = make<256, index8>();
+/// compress4_table's nibbles unpacked: the 8 int32 lane indices of each mask,
+/// one aligned vector that vpermps reads straight from memory (no broadcast
+/// and shift on the path from the mask to the store)
+struct alignas(32) Lanes8 {
+    std::int32_t i[8];
+};
+constexpr std::array<Lanes8, 16> make_compress4_lanes() {
+    std::array<Lanes8, 16> t{};
+    for (unsigned m = 0; m < 16; ++m)
+        for (unsigned q = 0; q < 8; ++q) t[m].i[q] = static_cast<std::int32_t>((compress4(m) >> (4u * q)) & 0xfu);
+    return t;
+}
+inline constexpr std::array<Lanes8, 16> compress4_lanes = make_compress4_lanes();
 }  // namespace tables
 
 #if GRAINFLOW_SIMD == 3
@@ -268,6 +289,8 @@ GRAINFLOW_SIMD_INLINE void store_index(M8 m, std::size_t* p, V8 a) {
     static_assert(sizeof(std::size_t) == 8);
     _mm512_mask_storeu_epi64(p, m.k, _mm512_cvtpd_epi64(a.v));
 }
+/// all 8 lanes, as store_index
+GRAINFLOW_SIMD_INLINE void store_index(std::size_t* p, V8 a) { _mm512_storeu_si512(p, _mm512_cvtpd_epi64(a.v)); }
 /// 16 doubles held for lookups, and the lanes' indices into them
 struct Table16 {
     __m512d lo, hi;
@@ -348,10 +371,17 @@ GRAINFLOW_SIMD_INLINE void transpose8(V8 (&r)[8]) {
         r[q + 4].lo = upper_right;
     }
 }
+namespace avx2 {
+/// the set lanes of a (4 bits of m), first, as compress_store (the lanes past them unspecified)
+GRAINFLOW_SIMD_INLINE __m256d compress4(unsigned m, __m256d a) {
+    const __m256i lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(tables::compress4_lanes[m].i));
+    return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(a), lanes));
+}
+}  // namespace avx2
 GRAINFLOW_SIMD_INLINE void compress_store(mask8 m, V8 a, double* dst) {
     const unsigned lo = m & 0xfu, hi = (m >> 4) & 0xfu;
-    _mm256_storeu_pd(dst, avx2::permute(a.lo, tables::compress4_table[lo]));
-    _mm256_storeu_pd(dst + popcount(lo), avx2::permute(a.hi, tables::compress4_table[hi]));
+    _mm256_storeu_pd(dst, avx2::compress4(lo, a.lo));
+    _mm256_storeu_pd(dst + popcount(lo), avx2::compress4(hi, a.hi));
 }
 GRAINFLOW_SIMD_INLINE void compress_index(mask8 m, std::int32_t base, std::int32_t* dst) {
     const __m256i lanes = _mm256_and_si256(avx2::nibbles(tables::index8_table[m & 0xffu]), _mm256_set1_epi32(0xf));
@@ -360,7 +390,7 @@ GRAINFLOW_SIMD_INLINE void compress_index(mask8 m, std::int32_t base, std::int32
 GRAINFLOW_SIMD_INLINE V8 expand_load(mask8 m, const double* src) {
     const unsigned lo = m & 0xfu, hi = (m >> 4) & 0xfu;
     const __m256i bit = _mm256_setr_epi64x(63, 62, 61, 60);  // lane i's bit to its sign
-    auto half = [&](unsigned h, const double* s) {
+    auto half = [&](unsigned h, const double* s) GRAINFLOW_SIMD_LAMBDA_INLINE {
         const __m256d v = avx2::permute(_mm256_loadu_pd(s), tables::expand4_table[h]);
         const __m256d keep = _mm256_castsi256_pd(_mm256_sllv_epi64(_mm256_set1_epi64x(h), bit));
         return _mm256_blendv_pd(_mm256_setzero_pd(), v, keep);
@@ -473,6 +503,15 @@ GRAINFLOW_SIMD_INLINE mask8 bits(M8 m) {
     return static_cast<mask8>(_mm256_movemask_pd(m.lo)) | static_cast<mask8>(_mm256_movemask_pd(m.hi)) << 4;
 }
 GRAINFLOW_SIMD_INLINE M8 mask_of(mask8 m) { return {avx2::mask_half(m & 0xfu), avx2::mask_half((m >> 4) & 0xfu)}; }
+/// compress_store of the lanes of m, returning how many (each half's bits
+/// straight from its compare, not through the 8-bit mask)
+GRAINFLOW_SIMD_INLINE unsigned compress_append(M8 m, V8 a, double* dst) {
+    const auto lo = static_cast<unsigned>(_mm256_movemask_pd(m.lo)), hi = static_cast<unsigned>(_mm256_movemask_pd(m.hi));
+    const unsigned n_lo = popcount(lo);
+    _mm256_storeu_pd(dst, avx2::compress4(lo, a.lo));
+    _mm256_storeu_pd(dst + n_lo, avx2::compress4(hi, a.hi));
+    return n_lo + popcount(hi);
+}
 GRAINFLOW_SIMD_INLINE bool any(M8 m) { return bits(m) != 0; }
 GRAINFLOW_SIMD_INLINE V8 select(M8 m, V8 a, V8 b) {
     return {_mm256_blendv_pd(b.lo, a.lo, m.lo), _mm256_blendv_pd(b.hi, a.hi, m.hi)};
@@ -488,13 +527,23 @@ GRAINFLOW_SIMD_INLINE void storeu(M8 m, double* p, V8 a) {
 GRAINFLOW_SIMD_INLINE void store_index(M8 m, std::size_t* p, V8 a) {
     static_assert(sizeof(std::size_t) == 8);
     const __m256d magic = _mm256_set1_pd(4503599627370496.0);  // 2^52: a + 2^52 holds a in its low bits
-    auto half = [&](__m256d v, __m256d mk, std::size_t* q) {
+    auto half = [&](__m256d v, __m256d mk, std::size_t* q) GRAINFLOW_SIMD_LAMBDA_INLINE {
         const __m256i i = _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(v, magic)),
                                            _mm256_castpd_si256(magic));
         _mm256_maskstore_epi64(reinterpret_cast<long long*>(q), _mm256_castpd_si256(mk), i);
     };
     half(a.lo, m.lo, p);
     half(a.hi, m.hi, p + 4);
+}
+GRAINFLOW_SIMD_INLINE void store_index(std::size_t* p, V8 a) {  // all 8 lanes
+    const __m256d magic = _mm256_set1_pd(4503599627370496.0);
+    auto half = [&](__m256d v, std::size_t* q) GRAINFLOW_SIMD_LAMBDA_INLINE {
+        const __m256i i = _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(v, magic)),
+                                           _mm256_castpd_si256(magic));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(q), i);
+    };
+    half(a.lo, p);
+    half(a.hi, p + 4);
 }
 /// (the table stays in memory: a lookup is a gather)
 struct Table16 {
@@ -715,6 +764,10 @@ GRAINFLOW_SIMD_INLINE void store_index(M8 m, std::size_t* p, V8 a) {
         if ((b >> (2 * i + 1)) & 1u) p[2 * i + 1] = static_cast<std::size_t>(vgetq_lane_u64(v, 1));
     }
 }
+GRAINFLOW_SIMD_INLINE void store_index(std::size_t* p, V8 a) {  // all 8 lanes
+    static_assert(sizeof(std::size_t) == 8);
+    for (int i = 0; i < 4; ++i) vst1q_u64(reinterpret_cast<std::uint64_t*>(p + 2 * i), vreinterpretq_u64_s64(vcvtnq_s64_f64(a.p[i])));
+}
 struct Table16 {
     const double* t;
 };
@@ -862,6 +915,16 @@ GRAINFLOW_SIMD_INLINE V4 side_row(V4 row, double s) {
 #endif
 }
 
+#if GRAINFLOW_SIMD == 3 || GRAINFLOW_SIMD == 1
+/// compress_store of the lanes of m (a lane mask, as the compares give),
+/// returning how many (AVX2 has its own, from each half's compare)
+GRAINFLOW_SIMD_INLINE unsigned compress_append(M8 m, V8 a, double* dst) {
+    const mask8 b = bits(m);
+    compress_store(b, a, dst);
+    return popcount(b);
+}
+#endif
+
 #if GRAINFLOW_SIMD >= 1
 /// N coefficients of a table of 16 intervals, all at each lane's interval
 /// (a polynomial's coefficients: the coarse-graining's erf). Given the table
@@ -896,7 +959,7 @@ GRAINFLOW_SIMD_INLINE Rows16<N> rows16(const double* by_coef, const double* by_r
 template <int N>
 GRAINFLOW_SIMD_INLINE void lookup_rows(const Rows16<N>& t, const Index16& i, V8 (&out)[N]) {
 #if GRAINFLOW_SIMD == 2
-    auto half = [&](__m128i k, __m256d* lane) {  // lane[j]: coefficient j of the 4 lanes, j < 16
+    auto half = [&](__m128i k, __m256d* lane) GRAINFLOW_SIMD_LAMBDA_INLINE {  // lane[j]: coefficient j of the 4 lanes, j < 16
         const double* r0 = t.rows + 16 * _mm_extract_epi32(k, 0);
         const double* r1 = t.rows + 16 * _mm_extract_epi32(k, 1);
         const double* r2 = t.rows + 16 * _mm_extract_epi32(k, 2);

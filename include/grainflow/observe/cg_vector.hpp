@@ -13,6 +13,7 @@
 // them: the scalar loops; then this header defines nothing else).
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "../detail/simd.hpp"
 #include "cg_frame.hpp"
@@ -49,7 +50,7 @@ GRAINFLOW_SIMD_INLINE V8 exp8(V8 x) {
     const V8 n = simd::round(simd::mul(x, simd::set1(E::log2e)));
     const V8 r = simd::fnmadd(n, simd::set1(E::ln2_lo), simd::fnmadd(n, simd::set1(E::ln2_hi), x));
     // a_k = 1/k!: a_12 = lead, a_11 .. a_0 = inv_fact[0 .. 11]
-    auto a = [](int k) { return simd::set1(k == 12 ? E::lead : E::inv_fact[11 - k]); };
+    auto a = [](int k) GRAINFLOW_SIMD_LAMBDA_INLINE { return simd::set1(k == 12 ? E::lead : E::inv_fact[11 - k]); };
     const V8 r2 = simd::mul(r, r), r4 = simd::mul(r2, r2), r8 = simd::mul(r4, r4);
     const V8 q0 = simd::fmadd(a(1), r, a(0)), q1 = simd::fmadd(a(3), r, a(2));
     const V8 q2 = simd::fmadd(a(5), r, a(4)), q3 = simd::fmadd(a(7), r, a(6));
@@ -124,8 +125,9 @@ GRAINFLOW_CG_KERNEL inline void circle_block(std::size_t nlist, const CircleAt& 
 /// cut_short_interval, which are appended to short_list), exp_perp =
 /// exp(-perp^2) (the short intervals' rule reuses it) and point = their grid
 /// point (point_of). erf from the 16-interval table by simd::lookup_rows (permutes
-/// with AVX-512, row loads and transposes with AVX2), exp by exp8; the last lanes masked. Returns
-/// the points done (all). Needs |t| <= 3.
+/// with AVX-512, row loads and transposes with AVX2), exp by exp8; whole
+/// vectors, the last one's lanes past count masked. Returns the points done
+/// (all). Needs |t| <= 3.
 GRAINFLOW_CG_KERNEL inline int leg_row(int count, const double* x, const double* uy, double* exp_perp, double hx,
                                        double hy, double len, double c2, double* value, std::uint32_t* short_list,
                                        int& n_short, const PointOf& point_of, std::size_t* point) {
@@ -140,14 +142,14 @@ GRAINFLOW_CG_KERNEL inline int leg_row(int count, const double* x, const double*
     const V8 hsp = simd::set1(half_sqrt_pi);
     const V8 vx0 = simd::set1(point_of.x0), vuy0 = simd::set1(point_of.uy0), vinv = simd::set1(point_of.inv_step);
     const V8 vnxp = simd::set1(static_cast<double>(point_of.stride)), vfirst = simd::set1(static_cast<double>(point_of.first));
-    auto erf8 = [&](V8 t) {
+    auto erf8 = [&](V8 t) GRAINFLOW_SIMD_LAMBDA_INLINE {
         const V8 a = simd::abs(t);
         // min(top, k): top where k >= top, as std::min(k, top) (ties and zeros included)
         const V8 kd = simd::min(top, simd::trunc(simd::mul(a, inv_w)));
         V8 cs[U::degree + 1];
         simd::lookup_rows(coef, simd::index16(kd), cs);
         const V8 z = simd::sub(a, simd::mul(simd::add(kd, half_pt), width));
-        auto c = [&](int j) { return cs[j]; };
+        auto c = [&](int j) GRAINFLOW_SIMD_LAMBDA_INLINE { return cs[j]; };
         const V8 z2 = simd::mul(z, z), z4 = simd::mul(z2, z2), z8 = simd::mul(z4, z4);
         const V8 p01 = simd::fmadd(c(1), z, c(0));
         const V8 p23 = simd::fmadd(c(3), z, c(2));
@@ -161,12 +163,22 @@ GRAINFLOW_CG_KERNEL inline int leg_row(int count, const double* x, const double*
         const V8 r = simd::fmadd(z8, simd::fmadd(z4, c(12), q2), simd::fmadd(z4, q1, q0));
         return simd::copysign(r, t);
     };
-    int q = 0;
-    for (; q < count; q += 8) {
-        // the last columns masked: lanes past the row are neither read nor written
+    // 8 points from q; masked: lanes past count neither read nor written (the
+    // last, partial vector; every vector where masks cost nothing,
+    // simd::masked_memory_is_cheap, which keeps one copy of the loop)
+    auto points8 = [&](int q, auto masked_lanes) GRAINFLOW_SIMD_LAMBDA_INLINE {
+        constexpr bool masked = decltype(masked_lanes)::value;
         const simd::M8 lanes = simd::mask_of(simd::lanes_below(count - q));
-        const V8 ux = simd::loadu(lanes, x + q);
-        const V8 vuy = simd::loadu(lanes, uy + q);
+        auto load = [&](const double* p) GRAINFLOW_SIMD_LAMBDA_INLINE {
+            if constexpr (masked) return simd::loadu(lanes, p);
+            else return simd::loadu(p);
+        };
+        auto store = [&](double* p, V8 v) GRAINFLOW_SIMD_LAMBDA_INLINE {
+            if constexpr (masked) simd::storeu(lanes, p, v);
+            else simd::storeu(p, v);
+        };
+        const V8 ux = load(x + q);
+        const V8 vuy = load(uy + q);
         const V8 uyhx = simd::mul(vuy, vhx), uyhy = simd::mul(vuy, vhy);
         const V8 perp = simd::sub(simd::mul(ux, vhy), uyhx);
         const V8 d2 = simd::mul(perp, perp);
@@ -181,21 +193,26 @@ GRAINFLOW_CG_KERNEL inline int leg_row(int count, const double* x, const double*
             const V8 col = simd::round(simd::mul(simd::sub(ux, vx0), vinv));
             const V8 row = simd::round(simd::mul(simd::sub(vuy, vuy0), vinv));
             const V8 pt = simd::fmadd(row, vnxp, simd::add(col, vfirst));
-            simd::store_index(lanes, point + q, pt);
+            if constexpr (masked) simd::store_index(lanes, point + q, pt);
+            else simd::store_index(point + q, pt);
         }
         // exp(-perp^2), kept in exp_perp for the short intervals' Gauss rule
         const V8 g = exp8(simd::neg(d2));
-        simd::storeu(lanes, exp_perp + q, g);
+        store(exp_perp + q, g);
         const V8 val = simd::mul(simd::mul(hsp, g), simd::sub(erf8(hi), erf8(lo)));
         const simd::M8 inside = simd::cmp_lt(d2, vc2);
         const V8 width_lh = simd::sub(hi, lo);
         const simd::M8 wide = simd::cmp_ge(width_lh, shortv);
         const simd::M8 nonempty = simd::cmp_gt(hi, lo);
-        simd::storeu(lanes, value + q, simd::maskz(inside & wide, val));
+        store(value + q, simd::maskz(inside & wide, val));
         // the rare short intervals, listed (only the stream's lanes)
         unsigned m = simd::bits(simd::and_not(inside & nonempty & lanes, wide));
         for (; m; m &= m - 1) short_list[n_short++] = static_cast<std::uint32_t>(q + __builtin_ctz(m));
-    }
+    };
+    int q = 0;
+    if constexpr (!simd::masked_memory_is_cheap)
+        for (; q + 8 <= count; q += 8) points8(q, std::false_type{});
+    for (; q < count; q += 8) points8(q, std::true_type{});
     return count;
 }
 /// The Gauss rule's tables of one leg over one band (LegIntegrals::leg_tables,
@@ -213,7 +230,9 @@ GRAINFLOW_CG_KERNEL inline void gl_tables(const double* x, int ni, int b0, int n
     const V8 wk = simd::mul(simd::loadu(cg::gl8_w), simd::set1(len));
     const V8 vstep = simd::set1(step), step2 = simd::set1(step * step);
     const V8 vratio = simd::set1(ratio);
-    auto start = [&](double u0, double l, V8& e, V8& r) {
+    // (always inlined: GCC kept it out of line with AVX2, its two V8
+    // results through memory)
+    auto start = [&](double u0, double l, V8& e, V8& r) GRAINFLOW_SIMD_LAMBDA_INLINE {
         const V8 d = simd::sub(simd::set1(u0), simd::mul(s, simd::set1(l)));
         e = exp8(simd::neg(simd::mul(d, d)));
         r = exp8(simd::neg(simd::add(simd::mul(simd::add(d, d), vstep), step2)));
@@ -307,7 +326,7 @@ GRAINFLOW_CG_KERNEL inline std::size_t leg_band(const double* x, int nb, int b0,
                 double* s1 = s0 + plane;
                 double* s2 = s1 + plane;
                 double* s3 = s2 + plane;
-                auto acc = [&](double* sq, V8 cq) {
+                auto acc = [&](double* sq, V8 cq) GRAINFLOW_SIMD_LAMBDA_INLINE {
                     const V8 old = simd::loadu(sq);
                     simd::storeu(sq, simd::select(interior, simd::fmadd(cq, J, old), old));
                 };
@@ -320,18 +339,17 @@ GRAINFLOW_CG_KERNEL inline std::size_t leg_band(const double* x, int nb, int b0,
             const V8 par = simd::fmadd(ux, vhx, simd::set1(uyhy[r]));
             const simd::M8 beside = simd::cmp_lt(simd::mul(perp, perp), vc2) & simd::cmp_gt(par, zero) &
                                     simd::cmp_lt(par, vlen);
-            const simd::mask8 rim = simd::bits(simd::and_not(bm & (ina | inb | beside), interior));
+            const simd::M8 rim = simd::and_not(bm & (ina | inb | beside), interior);
             {
                 // compressed in registers and stored whole (the stream has 8
                 // lanes of slack): the compressing stores to memory are
                 // microcoded on Zen 4 and 5 (perf put a large share of this
                 // loop on the instructions after them); no branch on an empty
                 // rim (it mispredicted)
-                simd::compress_store(rim, ux, stream_x + n);
                 simd::storeu(stream_uy + n, simd::set1(uys[r]));  // (the row's uy in every lane: no compress)
                 // (the points are not stored: leg_row finds them from x and
                 // uy, a compress fewer here for every block and row)
-                n += simd::popcount(rim);
+                n += simd::compress_append(rim, ux, stream_x + n);
             }
         }
     }
