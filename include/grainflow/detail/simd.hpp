@@ -506,7 +506,8 @@ GRAINFLOW_SIMD_INLINE M8 mask_of(mask8 m) { return {avx2::mask_half(m & 0xfu), a
 /// compress_store of the lanes of m, returning how many (each half's bits
 /// straight from its compare, not through the 8-bit mask)
 GRAINFLOW_SIMD_INLINE unsigned compress_append(M8 m, V8 a, double* dst) {
-    const auto lo = static_cast<unsigned>(_mm256_movemask_pd(m.lo)), hi = static_cast<unsigned>(_mm256_movemask_pd(m.hi));
+    const auto lo = static_cast<unsigned>(_mm256_movemask_pd(m.lo));
+    const auto hi = static_cast<unsigned>(_mm256_movemask_pd(m.hi));
     const unsigned n_lo = popcount(lo);
     _mm256_storeu_pd(dst, avx2::compress4(lo, a.lo));
     _mm256_storeu_pd(dst + n_lo, avx2::compress4(hi, a.hi));
@@ -766,7 +767,8 @@ GRAINFLOW_SIMD_INLINE void store_index(M8 m, std::size_t* p, V8 a) {
 }
 GRAINFLOW_SIMD_INLINE void store_index(std::size_t* p, V8 a) {  // all 8 lanes
     static_assert(sizeof(std::size_t) == 8);
-    for (int i = 0; i < 4; ++i) vst1q_u64(reinterpret_cast<std::uint64_t*>(p + 2 * i), vreinterpretq_u64_s64(vcvtnq_s64_f64(a.p[i])));
+    for (int i = 0; i < 4; ++i)
+        vst1q_u64(reinterpret_cast<std::uint64_t*>(p + 2 * i), vreinterpretq_u64_s64(vcvtnq_s64_f64(a.p[i])));
 }
 struct Table16 {
     const double* t;
@@ -959,7 +961,8 @@ GRAINFLOW_SIMD_INLINE Rows16<N> rows16(const double* by_coef, const double* by_r
 template <int N>
 GRAINFLOW_SIMD_INLINE void lookup_rows(const Rows16<N>& t, const Index16& i, V8 (&out)[N]) {
 #if GRAINFLOW_SIMD == 2
-    auto half = [&](__m128i k, __m256d* lane) GRAINFLOW_SIMD_LAMBDA_INLINE {  // lane[j]: coefficient j of the 4 lanes, j < 16
+    // lane[j]: coefficient j of the 4 lanes, j < 16
+    auto half = [&](__m128i k, __m256d* lane) GRAINFLOW_SIMD_LAMBDA_INLINE {
         const double* r0 = t.rows + 16 * _mm_extract_epi32(k, 0);
         const double* r1 = t.rows + 16 * _mm_extract_epi32(k, 1);
         const double* r2 = t.rows + 16 * _mm_extract_epi32(k, 2);
