@@ -377,11 +377,17 @@ GRAINFLOW_SIMD_INLINE __m256d compress4(unsigned m, __m256d a) {
     const __m256i lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(tables::compress4_lanes[m].i));
     return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(a), lanes));
 }
+/// the set lanes of a (bits 0-3 of lo: a.lo's, of hi: a.hi's) to dst, in
+/// order, 8 doubles written (compress_store); returns how many were set
+GRAINFLOW_SIMD_INLINE unsigned compress_halves(unsigned lo, unsigned hi, V8 a, double* dst) {
+    const unsigned n_lo = popcount(lo);
+    _mm256_storeu_pd(dst, compress4(lo, a.lo));
+    _mm256_storeu_pd(dst + n_lo, compress4(hi, a.hi));
+    return n_lo + popcount(hi);
+}
 }  // namespace avx2
 GRAINFLOW_SIMD_INLINE void compress_store(mask8 m, V8 a, double* dst) {
-    const unsigned lo = m & 0xfu, hi = (m >> 4) & 0xfu;
-    _mm256_storeu_pd(dst, avx2::compress4(lo, a.lo));
-    _mm256_storeu_pd(dst + popcount(lo), avx2::compress4(hi, a.hi));
+    avx2::compress_halves(m & 0xfu, (m >> 4) & 0xfu, a, dst);
 }
 GRAINFLOW_SIMD_INLINE void compress_index(mask8 m, std::int32_t base, std::int32_t* dst) {
     const __m256i lanes = _mm256_and_si256(avx2::nibbles(tables::index8_table[m & 0xffu]), _mm256_set1_epi32(0xf));
@@ -506,12 +512,8 @@ GRAINFLOW_SIMD_INLINE M8 mask_of(mask8 m) { return {avx2::mask_half(m & 0xfu), a
 /// compress_store of the lanes of m, returning how many (each half's bits
 /// straight from its compare, not through the 8-bit mask)
 GRAINFLOW_SIMD_INLINE unsigned compress_append(M8 m, V8 a, double* dst) {
-    const auto lo = static_cast<unsigned>(_mm256_movemask_pd(m.lo));
-    const auto hi = static_cast<unsigned>(_mm256_movemask_pd(m.hi));
-    const unsigned n_lo = popcount(lo);
-    _mm256_storeu_pd(dst, avx2::compress4(lo, a.lo));
-    _mm256_storeu_pd(dst + n_lo, avx2::compress4(hi, a.hi));
-    return n_lo + popcount(hi);
+    return avx2::compress_halves(static_cast<unsigned>(_mm256_movemask_pd(m.lo)),
+                                 static_cast<unsigned>(_mm256_movemask_pd(m.hi)), a, dst);
 }
 GRAINFLOW_SIMD_INLINE bool any(M8 m) { return bits(m) != 0; }
 GRAINFLOW_SIMD_INLINE V8 select(M8 m, V8 a, V8 b) {
@@ -525,26 +527,21 @@ GRAINFLOW_SIMD_INLINE void storeu(M8 m, double* p, V8 a) {
     _mm256_maskstore_pd(p, _mm256_castpd_si256(m.lo), a.lo);
     _mm256_maskstore_pd(p + 4, _mm256_castpd_si256(m.hi), a.hi);
 }
+namespace avx2 {
+/// whole numbers v in [0, 2^52) as 64-bit integers (v + 2^52 holds v in its low bits)
+GRAINFLOW_SIMD_INLINE __m256i to_index(__m256d v) {
+    const __m256d magic = _mm256_set1_pd(4503599627370496.0);
+    return _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(v, magic)), _mm256_castpd_si256(magic));
+}
+}  // namespace avx2
 GRAINFLOW_SIMD_INLINE void store_index(M8 m, std::size_t* p, V8 a) {
     static_assert(sizeof(std::size_t) == 8);
-    const __m256d magic = _mm256_set1_pd(4503599627370496.0);  // 2^52: a + 2^52 holds a in its low bits
-    auto half = [&](__m256d v, __m256d mk, std::size_t* q) GRAINFLOW_SIMD_LAMBDA_INLINE {
-        const __m256i i = _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(v, magic)),
-                                           _mm256_castpd_si256(magic));
-        _mm256_maskstore_epi64(reinterpret_cast<long long*>(q), _mm256_castpd_si256(mk), i);
-    };
-    half(a.lo, m.lo, p);
-    half(a.hi, m.hi, p + 4);
+    _mm256_maskstore_epi64(reinterpret_cast<long long*>(p), _mm256_castpd_si256(m.lo), avx2::to_index(a.lo));
+    _mm256_maskstore_epi64(reinterpret_cast<long long*>(p + 4), _mm256_castpd_si256(m.hi), avx2::to_index(a.hi));
 }
 GRAINFLOW_SIMD_INLINE void store_index(std::size_t* p, V8 a) {  // all 8 lanes
-    const __m256d magic = _mm256_set1_pd(4503599627370496.0);
-    auto half = [&](__m256d v, std::size_t* q) GRAINFLOW_SIMD_LAMBDA_INLINE {
-        const __m256i i = _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(v, magic)),
-                                           _mm256_castpd_si256(magic));
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(q), i);
-    };
-    half(a.lo, p);
-    half(a.hi, p + 4);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), avx2::to_index(a.lo));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(p + 4), avx2::to_index(a.hi));
 }
 /// (the table stays in memory: a lookup is a gather)
 struct Table16 {
