@@ -2,6 +2,7 @@
 // and the policy concepts reject types that lack what they need.
 #define BOOST_TEST_MODULE smoke
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include <grainflow/grainflow.hpp>
@@ -166,4 +167,24 @@ BOOST_AUTO_TEST_CASE(every_composition_runs) {
     sim.run(200000);
     auto q = sim.observer<gf::observe::FlowRate>().total(sim.time());
     return q.rate;
+}
+
+// tests/support.hpp's keep_worst, which the tests' error bounds rely on: a
+// NaN error must reach `worst` and stay there (std::max(worst, NaN) is worst,
+// which would let a NaN pass `worst < tol`). Exact comparisons: the larger of
+// two numbers is one of them, bit for bit.
+BOOST_AUTO_TEST_CASE(keep_worst_keeps_a_nan) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    double worst = 0.5;
+    gtest::keep_worst(worst, 0.25);
+    BOOST_TEST(worst == 0.5);
+    gtest::keep_worst(worst, 2.0);
+    BOOST_TEST(worst == 2.0);
+    gtest::keep_worst(worst, nan);
+    BOOST_TEST(std::isnan(worst));
+    gtest::keep_worst(worst, 3.0);  // a later, larger error does not clear it
+    BOOST_TEST(std::isnan(worst));
+    double first_nan = nan;  // a NaN already there (std::max(NaN, e) is NaN, but say so)
+    gtest::keep_worst(first_nan, 1.0);
+    BOOST_TEST(std::isnan(first_nan));
 }
