@@ -493,7 +493,9 @@ def fig_two_orifices_q(rows, fits, out, dpi):
     b = pv(col, "b") if isinstance(col, dict) else None
     c = pv(col, "c") if isinstance(col, dict) else None
     fig, axes = plt.subplots(1, 3, figsize=(17, 5), dpi=dpi, layout="constrained")
-    Lmax = max(t[0] for v in data.values() for t in v)
+    # the study's curve over the sweep's L, complete runs or not (rows hold every run)
+    Lmax = max([t[0] for v in data.values() for t in v] +
+               [r["L"] for r in rows if math.isfinite(r["L"])])
     ll = np.linspace(0, max(Lmax, 1e-9), 200)
     for (X, pts), cc in zip(data.items(), colours(len(data))):
         L = np.array([t[0] for t in pts])
