@@ -54,6 +54,7 @@ option(GRAINFLOW_BUILD_BENCHMARKS "Build the benchmarks" ${grainflow_top_level})
 option(GRAINFLOW_BUILD_APPS "Build the grainflow program (apps/; needs CLI11)" ${grainflow_top_level})
 option(GRAINFLOW_NATIVE "Compile the project's own programs for this CPU (-march=native)" ON)
 option(GRAINFLOW_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(GRAINFLOW_BUILD_SIMD_PROTOTYPES "Build benchmarks/simd_libraries (needs libhwy-dev and libxsimd-dev)" OFF)
 
 # Flags of the project's own targets only: warnings as errors; no errno from
 # sqrt so that the pair kernel vectorises; no FMA contraction so that two code

@@ -42,3 +42,23 @@ target_link_libraries(sampling_interval PRIVATE grainflow::grainflow grainflow_c
 # LAMMPS input, for benchmarks/lammps/study_q.sh (benchmarks/README.md)
 add_executable(lammps_export lammps_export.cpp)
 target_link_libraries(lammps_export PRIVATE grainflow::grainflow grainflow_cli nlohmann_json::nlohmann_json grainflow_project_options)
+
+# stage_unstage: the pair kernel's staging and unstaging written with Highway
+# and xsimd beside the library's own, checked bit for bit and timed (issue 33's
+# prototype; docs/architecture.md, "SIMD: one source per kernel"). Not built by
+# default: -DGRAINFLOW_BUILD_SIMD_PROTOTYPES=ON, with libhwy-dev and libxsimd-dev.
+if(GRAINFLOW_BUILD_SIMD_PROTOTYPES)
+    find_package(hwy CONFIG REQUIRED)
+    # xsimd's headers alone (Debian's xsimd target also links xtl, which is not installed)
+    find_path(GRAINFLOW_XSIMD_INCLUDE xsimd/xsimd.hpp REQUIRED)
+    add_executable(stage_unstage simd_libraries/stage_unstage.cpp)
+    target_include_directories(stage_unstage SYSTEM PRIVATE ${GRAINFLOW_XSIMD_INCLUDE})
+    target_link_libraries(stage_unstage PRIVATE grainflow::grainflow hwy::hwy grainflow_project_options)
+    # static dispatch: the target the compile flags give (Highway 1.0.3's
+    # dynamic targets stop at a configuration error on Zen 5)
+    target_compile_definitions(stage_unstage PRIVATE HWY_COMPILE_ONLY_STATIC=1)
+    if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+        # Highway's AVX2 target also needs AES and CLMUL (every AVX2 CPU has them)
+        target_compile_options(stage_unstage PRIVATE -maes -mpclmul)
+    endif()
+endif()
