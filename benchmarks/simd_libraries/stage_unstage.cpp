@@ -64,7 +64,7 @@ struct Pairs {
 
 /// Discs of radius 0.5 on a jittered triangular lattice of spacing 0.98 (a
 /// settled bed's density), and every pair closer than 1.2 (a neighbour list's
-/// skin): about two thirds of them touch.
+/// skin): 78 % of them touch.
 Pairs make_pairs(std::size_t side, unsigned seed) {
     Pairs p;
     std::mt19937_64 rng(seed);
