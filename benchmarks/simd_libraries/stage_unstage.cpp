@@ -134,42 +134,9 @@ struct Grainflow {
     }
 };
 
-// The pairs left over (fewer than 8 at a list's end) and the unstaging of
-// them are the library's scalar loops in every variant: only the 8-at-a-time
-// part differs.
-void stage_tail(std::size_t k, std::size_t n, const index_t* A, const index_t* B, const double* rows,
-                const std::array<double*, H>& hist, double* fx, double* fy, double* nx, Block& b) {
-    std::size_t m = b.m_vec;
-    for (; k < n; ++k) {
-        const double* p = rows + static_cast<std::size_t>(A[k]) * gd::row_width;
-        const double* o = rows + static_cast<std::size_t>(B[k]) * gd::row_width;
-        const double rx = p[0] - o[0], ry = p[1] - o[1], rs = p[5] + o[5];
-        if (!gd::touches(rx, ry, rs)) {
-            fx[k] = fy[k] = nx[k] = 0.0;
-            for (std::size_t q = 0; q < H; ++q) hist[q][k] = 0.0;
-            continue;
-        }
-        b.touching[m] = static_cast<index_t>(k);
-        b.col[C::rx][m] = rx;
-        b.col[C::ry][m] = ry;
-        b.col[C::dvx][m] = p[2] - o[2];
-        b.col[C::dvy][m] = p[3] - o[3];
-        b.col[C::roll][m] = p[4] + o[4];
-        b.col[C::rs][m] = rs;
-        for (std::size_t q = 0; q < H; ++q) b.hist[q][m] = hist[q][k];
-        ++m;
-    }
-    b.m = m;
-}
-void unstage_tail(const Block& b, const std::array<double*, H>& hist, double* fx, double* fy, double* nx) {
-    for (std::size_t m = b.m_vec; m < b.m; ++m) {
-        const auto j = static_cast<std::size_t>(b.touching[m]);
-        fx[j] = b.col[C::fx][m];
-        fy[j] = b.col[C::fy][m];
-        nx[j] = b.col[C::nxft][m];
-        for (std::size_t q = 0; q < H; ++q) hist[q][j] = b.hist[q][m];
-    }
-}
+// The pairs left over (fewer than 8 at a block's end) are the library's
+// scalar loops in every variant (detail::stage_rest, unstage_rest): only the
+// 8-at-a-time part differs.
 
 // ---- Highway -----------------------------------------------------------------------------
 
@@ -251,7 +218,7 @@ struct Highway {
         }
         b.k_vec = k;
         b.m_vec = m;
-        stage_tail(k, n, A, B, rows, hist, fx, fy, nx, b);
+        gd::stage_rest<true, H>(k, n, A, B, rows, nullptr, nullptr, hist, fx, fy, nx, b);
     }
     static void unstage(const Block& b, const std::array<double*, H>& hist, double* fx, double* fy, double* nx) {
         const D d;
@@ -277,7 +244,7 @@ struct Highway {
             }
         }
         (void)di;
-        unstage_tail(b, hist, fx, fy, nx);
+        gd::unstage_rest<H>(b, hist, fx, fy, nx);
     }
 };
 
@@ -337,7 +304,7 @@ struct Xsimd {
         }
         b.k_vec = k;
         b.m_vec = m;
-        stage_tail(k, n, A, B, rows, hist, fx, fy, nx, b);
+        gd::stage_rest<true, H>(k, n, A, B, rows, nullptr, nullptr, hist, fx, fy, nx, b);
     }
     static void unstage(const Block& b, const std::array<double*, H>& hist, double* fx, double* fy, double* nx) {
         std::size_t m = 0;
@@ -360,7 +327,7 @@ struct Xsimd {
                 ++m;
             }
         }
-        unstage_tail(b, hist, fx, fy, nx);
+        gd::unstage_rest<H>(b, hist, fx, fy, nx);
     }
 };
 

@@ -114,6 +114,42 @@ struct Block {
     std::size_t m = 0;                         ///< touching pairs staged
 };
 
+/// Stages pairs [k, n) of a block one by one after the b.m_vec staged 8 at a
+/// time (stage_pairs' last pairs, fewer than 8): the touching ones' columns
+/// appended in list order, b.m set; the others' outputs (if ofx is not null)
+/// and history zeroed.
+template <bool Uniform, std::size_t H>
+inline void stage_rest(std::size_t k, std::size_t n, const index_t* A, const index_t* Bi, const double* rows,
+                       const double* r_eff, const double* m_eff, const std::array<double*, H>& hist, double* ofx,
+                       double* ofy, double* onxft, Block<H>& b) {
+    using C = Block<H>;
+    std::size_t m = b.m_vec;
+    for (; k < n; ++k) {
+        const double* p = rows + static_cast<std::size_t>(A[k]) * row_width;
+        const double* o = rows + static_cast<std::size_t>(Bi[k]) * row_width;
+        const double rx = p[0] - o[0], ry = p[1] - o[1], rs = p[5] + o[5];
+        if (!touches(rx, ry, rs)) {
+            if (ofx != nullptr) ofx[k] = ofy[k] = onxft[k] = 0.0;
+            for (std::size_t q = 0; q < H; ++q) hist[q][k] = 0.0;
+            continue;
+        }
+        b.touching[m] = static_cast<index_t>(k);
+        b.col[C::rx][m] = rx;
+        b.col[C::ry][m] = ry;
+        b.col[C::dvx][m] = p[2] - o[2];
+        b.col[C::dvy][m] = p[3] - o[3];
+        b.col[C::roll][m] = p[4] + o[4];
+        b.col[C::rs][m] = rs;
+        if constexpr (!Uniform) {
+            b.col[C::re][m] = r_eff[k];
+            b.col[C::me][m] = m_eff[k];
+        }
+        for (std::size_t q = 0; q < H; ++q) b.hist[q][m] = hist[q][k];
+        ++m;
+    }
+    b.m = m;
+}
+
 /// Stages pairs [0, n) of a block (n <= Block::size): the touching ones'
 /// columns, compacted in list order. The pairs staged one by one that do not
 /// touch get their zero outputs and history here; those staged 8 at a time,
@@ -147,30 +183,7 @@ inline void stage_pairs(std::size_t n, const index_t* A, const index_t* Bi, cons
     }
     b.k_vec = k;
     b.m_vec = m;
-    for (; k < n; ++k) {
-        const double* p = rows + static_cast<std::size_t>(A[k]) * row_width;
-        const double* o = rows + static_cast<std::size_t>(Bi[k]) * row_width;
-        const double rx = p[0] - o[0], ry = p[1] - o[1], rs = p[5] + o[5];
-        if (!touches(rx, ry, rs)) {
-            if (ofx != nullptr) ofx[k] = ofy[k] = onxft[k] = 0.0;
-            for (std::size_t q = 0; q < H; ++q) hist[q][k] = 0.0;
-            continue;
-        }
-        b.touching[m] = static_cast<index_t>(k);
-        b.col[C::rx][m] = rx;
-        b.col[C::ry][m] = ry;
-        b.col[C::dvx][m] = p[2] - o[2];
-        b.col[C::dvy][m] = p[3] - o[3];
-        b.col[C::roll][m] = p[4] + o[4];
-        b.col[C::rs][m] = rs;
-        if constexpr (!Uniform) {
-            b.col[C::re][m] = r_eff[k];
-            b.col[C::me][m] = m_eff[k];
-        }
-        for (std::size_t q = 0; q < H; ++q) b.hist[q][m] = hist[q][k];
-        ++m;
-    }
-    b.m = m;
+    stage_rest<Uniform, H>(k, n, A, Bi, rows, r_eff, m_eff, hist, ofx, ofy, onxft, b);
 }
 
 /// The law over a block's m staged pairs: contiguous columns in and out.
@@ -205,6 +218,23 @@ template <bool Uniform, class Law, std::size_t H>
     }
 }
 
+/// unstage_pairs for the pairs staged one by one (stage_rest): their outputs
+/// (if ofx is not null) and history back to their places in the list.
+template <std::size_t H>
+inline void unstage_rest(const Block<H>& b, const std::array<double*, H>& hist, double* ofx, double* ofy,
+                         double* onxft) {
+    using C = Block<H>;
+    for (std::size_t m = b.m_vec; m < b.m; ++m) {
+        const auto j = static_cast<std::size_t>(b.touching[m]);
+        if (ofx != nullptr) {
+            ofx[j] = b.col[C::fx][m];
+            ofy[j] = b.col[C::fy][m];
+            onxft[j] = b.col[C::nxft][m];
+        }
+        for (std::size_t q = 0; q < H; ++q) hist[q][j] = b.hist[q][m];
+    }
+}
+
 /// The law's outputs of a block's touching pairs back to their places in the
 /// list (those staged one by one that do not touch were zeroed by
 /// stage_pairs; those staged 8 at a time are written here, zero where apart),
@@ -225,15 +255,7 @@ inline void unstage_pairs(const Block<H>& b, const std::array<double*, H>& hist,
         for (std::size_t q = 0; q < H; ++q) simd::storeu(hist[q] + k, simd::expand_load(t, b.hist[q].data() + m));
         m += simd::popcount(t);
     }
-    for (m = b.m_vec; m < b.m; ++m) {
-        const auto j = static_cast<std::size_t>(b.touching[m]);
-        if (ofx != nullptr) {
-            ofx[j] = b.col[C::fx][m];
-            ofy[j] = b.col[C::fy][m];
-            onxft[j] = b.col[C::nxft][m];
-        }
-        for (std::size_t q = 0; q < H; ++q) hist[q][j] = b.hist[q][m];
-    }
+    unstage_rest<H>(b, hist, ofx, ofy, onxft);
 }
 
 /// The pairs of a list whose scatter skips a side: neighbor::ScatterPlan's
