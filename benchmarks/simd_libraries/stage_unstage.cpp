@@ -142,7 +142,7 @@ struct Grainflow {
 
 /// Whole: Compress and a whole store (the block has 8 doubles of slack);
 /// else CompressStore (AVX-512: vcompresspd to memory, microcoded on Zen 4
-/// and 5; AVX2: a masked store, vmaskmovpd).
+/// and 5; AVX2: Highway's own Compress and a whole store).
 template <bool Whole>
 struct Highway {
     static constexpr const char* name = Whole ? "hwy-whole" : "hwy-store";
