@@ -372,21 +372,18 @@ bool check(const Pairs& base, const std::vector<std::uint64_t>& want, std::size_
     return ok;
 }
 
+/// ns per pair of P passes over every pair (one round), from a fresh copy of the pairs
 template <class V>
-std::vector<double> time_it(const Pairs& base, int rounds, int passes) {
-    std::vector<double> ns;
-    for (int r = 0; r < rounds; ++r) {
-        Pairs p = base;
-        Block b{};
-        const auto t0 = std::chrono::steady_clock::now();
-        std::size_t sink = 0;
-        for (int q = 0; q < passes; ++q) sink += pass<V>(p, b);
-        const auto t1 = std::chrono::steady_clock::now();
-        if (sink == 0) std::printf("(no pairs)\n");
-        ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() /
-                     (static_cast<double>(passes) * static_cast<double>(p.A.size())));
-    }
-    return ns;
+double time_it(const Pairs& base, int passes) {
+    Pairs p = base;
+    Block b{};
+    const auto t0 = std::chrono::steady_clock::now();
+    std::size_t sink = 0;
+    for (int q = 0; q < passes; ++q) sink += pass<V>(p, b);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (sink == 0) std::printf("(no pairs)\n");
+    return std::chrono::duration<double, std::nano>(t1 - t0).count() /
+           (static_cast<double>(passes) * static_cast<double>(p.A.size()));
 }
 
 }  // namespace
@@ -429,10 +426,10 @@ int main(int argc, char** argv) {
     // in turn, so that a slow minute of the machine falls on all three
     std::vector<double> g, hs, hw, x;
     for (int r = 0; r < rounds; ++r) {
-        g.push_back(time_it<Grainflow>(base, 1, passes)[0]);
-        hs.push_back(time_it<Highway<false>>(base, 1, passes)[0]);
-        hw.push_back(time_it<Highway<true>>(base, 1, passes)[0]);
-        x.push_back(time_it<Xsimd>(base, 1, passes)[0]);
+        g.push_back(time_it<Grainflow>(base, passes));
+        hs.push_back(time_it<Highway<false>>(base, passes));
+        hw.push_back(time_it<Highway<true>>(base, passes));
+        x.push_back(time_it<Xsimd>(base, passes));
     }
     report(Grainflow::name, g);
     report(Highway<false>::name, hs);
